@@ -14,12 +14,36 @@ use std::path::PathBuf;
 /// Largest array length accepted from an importer: beyond this a length is a corrupted argument.
 const MAX_ARRAY: usize = 1 << 24;
 
-fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
+thread_local! {
+    /// The message and source location of the last panic on this thread, left by the hook that
+    /// [`report_panics_through_the_logger`] installs, for the FMI logger instead of stderr.
+    static LAST_PANIC: std::cell::RefCell<Option<String>> = const { std::cell::RefCell::new(None) };
+}
+
+fn payload_text(payload: &(dyn std::any::Any + Send)) -> String {
     payload
         .downcast_ref::<&str>()
         .map(|s| s.to_string())
         .or_else(|| payload.downcast_ref::<String>().cloned())
-        .unwrap_or_else(|| "unknown panic".into())
+        .unwrap_or_else(|| "a panic without a message".into())
+}
+
+fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
+    LAST_PANIC.with(|last| last.borrow_mut().take()).unwrap_or_else(|| payload_text(payload))
+}
+
+/// Makes panics of this binary silent on stderr: their message and location go to the FMI logger
+/// of the instance, with fmi2Fatal. A shared library links its own copy of std, so the hook sees only
+/// the FMU's panics, never the host's; `export_fmi2!` calls this from fmi2Instantiate.
+pub fn report_panics_through_the_logger() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        std::panic::set_hook(Box::new(|info| {
+            let location = info.location().map(|l| format!(" at {}:{}", l.file(), l.line())).unwrap_or_default();
+            let text = format!("{}{location}", payload_text(info.payload()));
+            LAST_PANIC.with(|last| *last.borrow_mut() = Some(text));
+        }));
+    });
 }
 
 /// Reads a C string argument; None for NULL.
@@ -100,13 +124,13 @@ pub unsafe fn instantiate(
     _visible: fmi2Boolean,
     logging_on: fmi2Boolean,
 ) -> fmi2Component {
+    if functions.is_null() {
+        return std::ptr::null_mut();
+    }
+    // SAFETY: non-null pointer to the importer's callback struct.
+    let callbacks = unsafe { *functions };
+    let name = unsafe { text(instance_name) }.unwrap_or_default();
     let result = catch_unwind(AssertUnwindSafe(|| {
-        if functions.is_null() {
-            return std::ptr::null_mut();
-        }
-        // SAFETY: non-null pointer to the importer's callback struct.
-        let callbacks = unsafe { *functions };
-        let name = unsafe { text(instance_name) }.unwrap_or_default();
         let early = |message: &str| {
             let logger = Logger::new(callbacks.logger, callbacks.componentEnvironment, &name, vec![], true);
             logger.log(fmi2Status_fmi2Error, &format!("fmi2Instantiate: {message}"));
@@ -155,19 +179,27 @@ pub unsafe fn instantiate(
             }
         }
     }));
-    result.unwrap_or(std::ptr::null_mut())
+    result.unwrap_or_else(|payload| {
+        let logger = Logger::new(callbacks.logger, callbacks.componentEnvironment, &name, vec![], true);
+        let message = format!("fmi2Instantiate: internal error (panic caught at the FMI boundary): {}", panic_text(&*payload));
+        logger.log(fmi2Status_fmi2Fatal, &message);
+        std::ptr::null_mut()
+    })
 }
 
 pub unsafe fn free_instance(c: fmi2Component) {
     if c.is_null() {
         return;
     }
-    let _ = catch_unwind(AssertUnwindSafe(|| {
-        // SAFETY: the component came from Box::into_raw in instantiate; the importer frees it once.
-        let instance = unsafe { Box::from_raw(c as *mut Instance) };
-        instance.logger.log(fmi2Status_fmi2OK, "fmi2FreeInstance");
-        drop(instance);
-    }));
+    // SAFETY: the component came from Box::into_raw in instantiate; the importer frees it once.
+    let instance = unsafe { Box::from_raw(c as *mut Instance) };
+    let logger = instance.logger.clone();
+    logger.log(fmi2Status_fmi2OK, "fmi2FreeInstance");
+    // A model whose destructor panics is still freed: unwinding drops the remaining fields.
+    if let Err(payload) = catch_unwind(AssertUnwindSafe(|| drop(instance))) {
+        let message = format!("fmi2FreeInstance: internal error (panic caught at the FMI boundary): {}", panic_text(&*payload));
+        logger.log(fmi2Status_fmi2Fatal, &message);
+    }
 }
 
 pub unsafe fn set_debug_logging(c: fmi2Component, on: fmi2Boolean, n: usize, categories: *const fmi2String) -> fmi2Status {
@@ -465,6 +497,7 @@ macro_rules! export_fmi2 {
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2Instantiate(name: fmi2String, kind: fmi2Type, guid: fmi2String, resources: fmi2String, functions: *const fmi2CallbackFunctions, visible: fmi2Boolean, logging_on: fmi2Boolean) -> fmi2Component {
+                ffi::report_panics_through_the_logger();
                 unsafe { ffi::instantiate($registry, name, kind, guid, resources, functions, visible, logging_on) }
             }
             #[no_mangle]

@@ -68,6 +68,7 @@ pub mod allowed {
 }
 
 /// The importer's logger and which categories are switched on.
+#[derive(Clone)]
 pub struct Logger {
     callback: fmi2CallbackLogger,
     environment: fmi2ComponentEnvironment,
@@ -344,6 +345,8 @@ impl Instance {
     }
 
     pub fn set_reals(&mut self, vrs: &[u32], values: &[f64]) -> Outcome {
+        // Checked before the loop too: a call with nvr = 0 must still obey the state machine.
+        self.check_state("fmi2SetReal", allowed::SET)?;
         for (vr, value) in vrs.iter().zip(values) {
             let i = self.settable("fmi2SetReal", *vr, BaseType::Real)?;
             let name = &self.info.variables[i].name;
@@ -356,6 +359,8 @@ impl Instance {
     }
 
     pub fn set_integers(&mut self, vrs: &[u32], values: &[i32]) -> Outcome {
+        // Checked before the loop too: a call with nvr = 0 must still obey the state machine.
+        self.check_state("fmi2SetInteger", allowed::SET)?;
         for (vr, value) in vrs.iter().zip(values) {
             self.settable("fmi2SetInteger", *vr, BaseType::Integer)?;
             self.slave.set_integer(*vr, *value).map_err(|m| (fmi2Status_fmi2Error, m))?;
@@ -364,6 +369,8 @@ impl Instance {
     }
 
     pub fn set_booleans(&mut self, vrs: &[u32], values: &[fmi2Boolean]) -> Outcome {
+        // Checked before the loop too: a call with nvr = 0 must still obey the state machine.
+        self.check_state("fmi2SetBoolean", allowed::SET)?;
         for (vr, value) in vrs.iter().zip(values) {
             self.settable("fmi2SetBoolean", *vr, BaseType::Boolean)?;
             self.slave.set_boolean(*vr, *value != 0).map_err(|m| (fmi2Status_fmi2Error, m))?;

@@ -1,0 +1,127 @@
+//! Instantiates, runs and frees an FMU's instances many times over, the way a master that restarts
+//! (or a parameter sweep) does, and reports the process's resident memory: run it under valgrind's
+//! memcheck for leaks, or natively with `--max-growth-kib` for growth.
+//!
+//! Each cycle: fmi2Instantiate, fmi2SetupExperiment, initialisation, three steps, fmi2GetReal of the
+//! given value references, an FMU state taken, serialized, deserialized, restored and both freed,
+//! one state left unfreed (the instance must free it), one illegal call (fmi2Error), fmi2Reset, a
+//! second initialisation and step, fmi2FreeInstance.
+
+use clap::Parser;
+use fmi2_host::sys::fmi2Status;
+use fmi2_host::{status_name, Instance, Instantiation, Library, OK};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(about = "Repeated instantiate/step/free cycles of an FMU binary, with a memory report")]
+struct Args {
+    /// The FMU's shared library (binaries/<platform>/<modelIdentifier>.so).
+    #[arg(long)]
+    library: PathBuf,
+    /// The model's GUID (modelDescription.xml's guid).
+    #[arg(long)]
+    guid: String,
+    #[arg(long, default_value_t = 10_000)]
+    cycles: usize,
+    /// Value references read with fmi2GetReal after the steps (comma-separated).
+    #[arg(long, value_delimiter = ',')]
+    reals: Vec<u32>,
+    /// Communication step, s.
+    #[arg(long, default_value_t = 1e-3)]
+    step: f64,
+    /// Fail if the resident set grows by more than this between the end of the warm-up (a tenth of
+    /// the cycles) and the last cycle.
+    #[arg(long)]
+    max_growth_kib: Option<u64>,
+}
+
+fn resident_kib() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmRSS:"))?;
+    line.split_whitespace().nth(1)?.parse().ok()
+}
+
+fn check(status: fmi2Status, what: &str, instance: &Instance) -> Result<(), String> {
+    if status == OK {
+        Ok(())
+    } else {
+        Err(format!("{what} returned {} in instance '{}'", status_name(status), instance.name()))
+    }
+}
+
+fn cycle(lib: &Library, args: &Args, k: usize) -> Result<(), String> {
+    let name = format!("cycle-{k}");
+    let fmu = Instance::instantiate(lib, &Instantiation::co_simulation(&name, &args.guid))
+        .ok_or_else(|| format!("fmi2Instantiate returned NULL for '{name}'"))?;
+    check(fmu.setup_experiment(None, 0.0, None), "fmi2SetupExperiment", &fmu)?;
+    check(fmu.enter_initialization_mode(), "fmi2EnterInitializationMode", &fmu)?;
+    check(fmu.exit_initialization_mode(), "fmi2ExitInitializationMode", &fmu)?;
+    let mut t = 0.0;
+    for _ in 0..3 {
+        check(fmu.do_step(t, args.step), "fmi2DoStep", &fmu)?;
+        t += args.step;
+    }
+    let (status, values) = fmu.get_real(&args.reals);
+    check(status, "fmi2GetReal", &fmu)?;
+    if let Some(v) = values.iter().find(|v| !v.is_finite()) {
+        return Err(format!("fmi2GetReal gave {v}"));
+    }
+    let mut state = std::ptr::null_mut();
+    check(fmu.get_fmu_state(&mut state), "fmi2GetFMUstate", &fmu)?;
+    let bytes = fmu.serialize_fmu_state(state).map_err(|s| format!("serializing: {}", status_name(s)))?;
+    let mut copy = std::ptr::null_mut();
+    check(fmu.deserialize_fmu_state(&bytes, &mut copy), "fmi2DeSerializeFMUstate", &fmu)?;
+    check(fmu.set_fmu_state(copy), "fmi2SetFMUstate", &fmu)?;
+    check(fmu.free_fmu_state(&mut copy), "fmi2FreeFMUstate", &fmu)?;
+    check(fmu.free_fmu_state(&mut state), "fmi2FreeFMUstate", &fmu)?;
+    let mut forgotten = std::ptr::null_mut();
+    check(fmu.get_fmu_state(&mut forgotten), "fmi2GetFMUstate", &fmu)?;
+    // An illegal call: the error path (message, error state) must not leak either.
+    if fmu.do_step(t + 1.0, args.step) == OK {
+        return Err("a step with a gap was accepted".into());
+    }
+    check(fmu.reset(), "fmi2Reset", &fmu)?;
+    check(fmu.setup_experiment(None, 0.0, None), "fmi2SetupExperiment after reset", &fmu)?;
+    check(fmu.enter_initialization_mode(), "fmi2EnterInitializationMode after reset", &fmu)?;
+    check(fmu.exit_initialization_mode(), "fmi2ExitInitializationMode after reset", &fmu)?;
+    check(fmu.do_step(0.0, args.step), "fmi2DoStep after reset", &fmu)?;
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    let args = Args::parse();
+    let lib = match Library::load(&args.library) {
+        Ok(lib) => lib,
+        Err(e) => {
+            eprintln!("{e}");
+            return ExitCode::FAILURE;
+        }
+    };
+    let warm_up = (args.cycles / 10).max(1);
+    let mut after_warm_up = None;
+    for k in 0..args.cycles {
+        if let Err(e) = cycle(&lib, &args, k) {
+            eprintln!("cycle {k}: {e}");
+            return ExitCode::FAILURE;
+        }
+        if k + 1 == warm_up {
+            after_warm_up = resident_kib();
+        }
+    }
+    let end = resident_kib();
+    println!("cycles: {}", args.cycles);
+    match (after_warm_up, end) {
+        (Some(a), Some(b)) => {
+            println!("resident after {warm_up} cycles: {a} KiB; after {}: {b} KiB", args.cycles);
+            if let Some(limit) = args.max_growth_kib {
+                if b > a + limit {
+                    eprintln!("resident memory grew by {} KiB, more than the allowed {limit} KiB", b - a);
+                    return ExitCode::FAILURE;
+                }
+            }
+        }
+        _ => println!("resident memory not readable on this platform"),
+    }
+    ExitCode::SUCCESS
+}

@@ -1,0 +1,168 @@
+//! The calling-sequence rules of FMI 2.0 Co-Simulation, transcribed from the standard (FMI 2.0.4,
+//! §4.2.4, the table of which functions may be called in which state) on the importer's side, apart
+//! from the slave layer's own masks: tests and fuzzers check the slave against this table.
+//!
+//! The asynchronous states stepInProgress and stepCanceled are left out: they exist only for FMUs
+//! with canRunAsynchronuously = true, and a slave that never returns fmi2Pending never enters them.
+
+/// The states of the Co-Simulation state machine a synchronous slave can be in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum State {
+    Instantiated,
+    InitializationMode,
+    StepComplete,
+    StepFailed,
+    Terminated,
+    Error,
+    Fatal,
+}
+
+impl State {
+    pub const ALL: [State; 7] = [
+        State::Instantiated,
+        State::InitializationMode,
+        State::StepComplete,
+        State::StepFailed,
+        State::Terminated,
+        State::Error,
+        State::Fatal,
+    ];
+}
+
+/// Every fmi2* function of a Co-Simulation slave that takes an instance.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Function {
+    SetDebugLogging,
+    SetupExperiment,
+    EnterInitializationMode,
+    ExitInitializationMode,
+    Terminate,
+    Reset,
+    GetReal,
+    GetInteger,
+    GetBoolean,
+    GetString,
+    SetReal,
+    SetInteger,
+    SetBoolean,
+    SetString,
+    GetFMUstate,
+    SetFMUstate,
+    FreeFMUstate,
+    SerializedFMUstateSize,
+    SerializeFMUstate,
+    DeSerializeFMUstate,
+    GetDirectionalDerivative,
+    SetRealInputDerivatives,
+    GetRealOutputDerivatives,
+    DoStep,
+    CancelStep,
+    GetStatus,
+    GetRealStatus,
+    GetIntegerStatus,
+    GetBooleanStatus,
+    GetStringStatus,
+    FreeInstance,
+}
+
+impl Function {
+    pub const ALL: [Function; 31] = [
+        Function::SetDebugLogging,
+        Function::SetupExperiment,
+        Function::EnterInitializationMode,
+        Function::ExitInitializationMode,
+        Function::Terminate,
+        Function::Reset,
+        Function::GetReal,
+        Function::GetInteger,
+        Function::GetBoolean,
+        Function::GetString,
+        Function::SetReal,
+        Function::SetInteger,
+        Function::SetBoolean,
+        Function::SetString,
+        Function::GetFMUstate,
+        Function::SetFMUstate,
+        Function::FreeFMUstate,
+        Function::SerializedFMUstateSize,
+        Function::SerializeFMUstate,
+        Function::DeSerializeFMUstate,
+        Function::GetDirectionalDerivative,
+        Function::SetRealInputDerivatives,
+        Function::GetRealOutputDerivatives,
+        Function::DoStep,
+        Function::CancelStep,
+        Function::GetStatus,
+        Function::GetRealStatus,
+        Function::GetIntegerStatus,
+        Function::GetBooleanStatus,
+        Function::GetStringStatus,
+        Function::FreeInstance,
+    ];
+
+    /// The C name, as it appears in messages.
+    pub fn c_name(self) -> String {
+        format!("fmi2{self:?}")
+    }
+
+    /// The states in which the standard allows the call.
+    pub fn allowed_in(self) -> &'static [State] {
+        use State::*;
+        const ANY_BUT_FATAL: &[State] = &[Instantiated, InitializationMode, StepComplete, StepFailed, Terminated, Error];
+        const GETTERS: &[State] = &[InitializationMode, StepComplete, StepFailed, Terminated, Error];
+        const SETTERS: &[State] = &[Instantiated, InitializationMode, StepComplete];
+        const STATUS: &[State] = &[StepComplete, StepFailed, Terminated];
+        match self {
+            Function::SetDebugLogging | Function::Reset | Function::FreeInstance => ANY_BUT_FATAL,
+            Function::GetFMUstate
+            | Function::SetFMUstate
+            | Function::FreeFMUstate
+            | Function::SerializedFMUstateSize
+            | Function::SerializeFMUstate
+            | Function::DeSerializeFMUstate => ANY_BUT_FATAL,
+            Function::SetupExperiment | Function::EnterInitializationMode => &[Instantiated],
+            Function::ExitInitializationMode => &[InitializationMode],
+            Function::Terminate => &[StepComplete, StepFailed],
+            Function::GetReal | Function::GetInteger | Function::GetBoolean | Function::GetString => GETTERS,
+            Function::GetDirectionalDerivative => GETTERS,
+            Function::SetReal | Function::SetInteger | Function::SetBoolean | Function::SetString => SETTERS,
+            Function::SetRealInputDerivatives => SETTERS,
+            Function::GetRealOutputDerivatives => &[StepComplete, StepFailed, Terminated, Error],
+            Function::DoStep => &[StepComplete],
+            // Only while an asynchronous step is in progress.
+            Function::CancelStep => &[],
+            Function::GetStatus
+            | Function::GetRealStatus
+            | Function::GetIntegerStatus
+            | Function::GetBooleanStatus
+            | Function::GetStringStatus => STATUS,
+        }
+    }
+
+    pub fn allowed(self, state: State) -> bool {
+        self.allowed_in().contains(&state)
+    }
+
+    /// The state after a successful call made in `state` (fmi2DoStep's fmi2Discard leads to
+    /// StepFailed instead). FreeInstance ends the instance; it is listed as staying put.
+    pub fn next_state(self, state: State) -> State {
+        match self {
+            Function::EnterInitializationMode => State::InitializationMode,
+            Function::ExitInitializationMode => State::StepComplete,
+            Function::Terminate => State::Terminated,
+            Function::Reset => State::Instantiated,
+            _ => state,
+        }
+    }
+}
+
+/// What a call returning `status` in `state` leaves behind (FMI 2.0 §2.1.3): fmi2Error puts the
+/// instance into the error state, fmi2Fatal into the fatal one; other statuses leave it as it is
+/// (successful calls then move on by [`Function::next_state`]).
+pub fn state_after_failure(state: State, status: fmi_sys::fmi2::fmi2Status) -> State {
+    match status {
+        crate::ERROR if state != State::Fatal => State::Error,
+        crate::FATAL => State::Fatal,
+        _ => state,
+    }
+}

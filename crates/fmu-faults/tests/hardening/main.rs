@@ -1,0 +1,13 @@
+//! The FMI surface under misuse, through the C functions of the real binaries loaded with dlopen:
+//! the product's `libfmu_models.so` and the test-only `libfmu_faults.so` (the same model with a
+//! panic injected where `fault.site` says). Every check states the standard's answer and asserts
+//! that the answer came with a log message and left the instance in the prescribed state.
+
+#![allow(non_upper_case_globals)]
+
+mod common;
+mod matrix;
+mod bad_values;
+mod fmu_state;
+mod panics;
+mod resources;

@@ -1,0 +1,1 @@
+//! Fuzz harnesses (work in progress).
