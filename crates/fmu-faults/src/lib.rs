@@ -1,5 +1,5 @@
 //! A test-only FMU binary: the ShutterMicrovibration model with one extra parameter, `fault.site`,
-//! that makes the model panic inside a chosen callback. It proves that the layer turns a panic
+//! that makes the model panic inside a chosen callback (or leak memory in every step). It proves that the layer turns a panic
 //! anywhere in a model into fmi2Fatal and a log line, leaves the host process running and the other
 //! instances untouched, and still frees the faulted instance. It is never packaged into an FMU.
 
@@ -7,7 +7,7 @@ use fmi2_slave::{Causality, Initial, InstantiateContext, ModelFactory, ModelInfo
 use shutter_fmu::fmu::shutter;
 use std::sync::OnceLock;
 
-/// Where the model panics once `fault.site` names it.
+/// Where the model misbehaves once `fault.site` names it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[repr(i32)]
 pub enum Site {
@@ -26,9 +26,12 @@ pub enum Site {
     Reset = 12,
     /// In the model's destructor, i.e. inside fmi2FreeInstance.
     Drop = 13,
+    /// Not a panic: every fmi2DoStep leaks 1 KiB, to show that the leak checks catch leaks.
+    LeakInDoStep = 14,
 }
 
 impl Site {
+    /// The sites that panic.
     pub const ALL: [Site; 13] = [
         Site::SetupExperiment,
         Site::EnterInitializationMode,
@@ -46,7 +49,7 @@ impl Site {
     ];
 
     fn from_i32(v: i32) -> Option<Site> {
-        std::iter::once(Site::None).chain(Site::ALL).find(|s| *s as i32 == v)
+        [Site::None, Site::LeakInDoStep].into_iter().chain(Site::ALL).find(|s| *s as i32 == v)
     }
 }
 
@@ -68,11 +71,11 @@ pub fn model_info() -> &'static ModelInfo {
         info.variables.push(Variable {
             name: "fault.site".into(),
             value_reference: site_value_reference(),
-            description: "where the model panics: 0 nowhere, else a fmu_faults::Site".into(),
+            description: "where the model misbehaves: 0 nowhere, else a fmu_faults::Site".into(),
             causality: Causality::Parameter,
             variability: Variability::Tunable,
             initial: Some(Initial::Exact),
-            var_type: VariableType::Integer { min: Some(0), max: Some(Site::Drop as i32), start: Some(0) },
+            var_type: VariableType::Integer { min: Some(0), max: Some(Site::LeakInDoStep as i32), start: Some(0) },
             output_dependencies: vec![],
         });
         info
@@ -129,7 +132,7 @@ impl Slave for Faulty {
     }
     fn set_integer(&mut self, vr: u32, value: i32) -> Result<(), String> {
         if vr == site_value_reference() {
-            self.site = Site::from_i32(value).ok_or_else(|| format!("fault.site = {value}: allowed 0..={}", Site::Drop as i32))?;
+            self.site = Site::from_i32(value).ok_or_else(|| format!("fault.site = {value}: allowed 0..={}", Site::LeakInDoStep as i32))?;
             return Ok(());
         }
         self.trip(Site::SetInteger);
@@ -153,6 +156,10 @@ impl Slave for Faulty {
     }
     fn do_step(&mut self, t: f64, h: f64) -> Result<(), StepFailure> {
         self.trip(Site::DoStep);
+        if self.site == Site::LeakInDoStep {
+            // black_box: an allocation nobody reads could be optimised away.
+            std::hint::black_box(Box::leak(vec![0u8; 1024].into_boxed_slice()));
+        }
         self.inner.do_step(t, h)
     }
     fn reset(&mut self) {

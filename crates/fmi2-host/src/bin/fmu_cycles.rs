@@ -2,7 +2,7 @@
 //! (or a parameter sweep) does, and reports the process's resident memory: run it under valgrind's
 //! memcheck for leaks, or natively with `--max-growth-kib` for growth.
 //!
-//! Each cycle: fmi2Instantiate, fmi2SetupExperiment, initialisation, three steps, fmi2GetReal of the
+//! Each cycle: fmi2Instantiate, the `--set-integer` start values, fmi2SetupExperiment, initialisation, three steps, fmi2GetReal of the
 //! given value references, an FMU state taken, serialized, deserialized, restored and both freed,
 //! one state left unfreed (the instance must free it), one illegal call (fmi2Error), fmi2Reset, a
 //! second initialisation and step, fmi2FreeInstance.
@@ -12,6 +12,7 @@ use fmi2_host::sys::fmi2Status;
 use fmi2_host::{status_name, Instance, Instantiation, Library, OK};
 use std::path::PathBuf;
 use std::process::ExitCode;
+use std::sync::OnceLock;
 
 #[derive(Parser)]
 #[command(about = "Repeated instantiate/step/free cycles of an FMU binary, with a memory report")]
@@ -27,6 +28,9 @@ struct Args {
     /// Value references read with fmi2GetReal after the steps (comma-separated).
     #[arg(long, value_delimiter = ',')]
     reals: Vec<u32>,
+    /// Integer start values set right after fmi2Instantiate, as VR=VALUE (repeatable).
+    #[arg(long = "set-integer", value_parser = parse_assignment)]
+    integers: Vec<(u32, i32)>,
     /// Communication step, s.
     #[arg(long, default_value_t = 1e-3)]
     step: f64,
@@ -34,6 +38,13 @@ struct Args {
     /// the cycles) and the last cycle.
     #[arg(long)]
     max_growth_kib: Option<u64>,
+}
+
+fn parse_assignment(text: &str) -> Result<(u32, i32), String> {
+    let (vr, value) = text.split_once('=').ok_or_else(|| format!("'{text}' is not VR=VALUE"))?;
+    let vr = vr.trim().parse().map_err(|e| format!("value reference '{vr}': {e}"))?;
+    let value = value.trim().parse().map_err(|e| format!("value '{value}': {e}"))?;
+    Ok((vr, value))
 }
 
 fn resident_kib() -> Option<u64> {
@@ -54,6 +65,9 @@ fn cycle(lib: &Library, args: &Args, k: usize) -> Result<(), String> {
     let name = format!("cycle-{k}");
     let fmu = Instance::instantiate(lib, &Instantiation::co_simulation(&name, &args.guid))
         .ok_or_else(|| format!("fmi2Instantiate returned NULL for '{name}'"))?;
+    for (vr, value) in &args.integers {
+        check(fmu.set_integer(&[*vr], &[*value]), "fmi2SetInteger", &fmu)?;
+    }
     check(fmu.setup_experiment(None, 0.0, None), "fmi2SetupExperiment", &fmu)?;
     check(fmu.enter_initialization_mode(), "fmi2EnterInitializationMode", &fmu)?;
     check(fmu.exit_initialization_mode(), "fmi2ExitInitializationMode", &fmu)?;
@@ -91,8 +105,11 @@ fn cycle(lib: &Library, args: &Args, k: usize) -> Result<(), String> {
 
 fn main() -> ExitCode {
     let args = Args::parse();
+    // Kept loaded to the end, in a static, as importers keep an FMU's library while it may be used:
+    // unloading it would turn the binary's one-time statics into reports of lost blocks.
+    static LIBRARY: OnceLock<Library> = OnceLock::new();
     let lib = match Library::load(&args.library) {
-        Ok(lib) => lib,
+        Ok(lib) => LIBRARY.get_or_init(|| lib),
         Err(e) => {
             eprintln!("{e}");
             return ExitCode::FAILURE;
@@ -101,7 +118,7 @@ fn main() -> ExitCode {
     let warm_up = (args.cycles / 10).max(1);
     let mut after_warm_up = None;
     for k in 0..args.cycles {
-        if let Err(e) = cycle(&lib, &args, k) {
+        if let Err(e) = cycle(lib, &args, k) {
             eprintln!("cycle {k}: {e}");
             return ExitCode::FAILURE;
         }

@@ -48,7 +48,7 @@ fn run_into(fmu: &Instance, site: Site) -> fmi2_host::sys::fmi2Status {
             fmu.set_fmu_state(state)
         }
         Site::Reset => fmu.reset(),
-        Site::None | Site::Drop => unreachable!("no call runs into {site:?}"),
+        Site::None | Site::Drop | Site::LeakInDoStep => unreachable!("no call panics at {site:?}"),
     }
 }
 
@@ -78,7 +78,7 @@ fn function_of(site: Site) -> &'static str {
         Site::RestoreState => "fmi2SetFMUstate",
         Site::Reset => "fmi2Reset",
         Site::Drop => "fmi2FreeInstance",
-        Site::None => unreachable!(),
+        Site::None | Site::LeakInDoStep => unreachable!("{site:?} does not panic"),
     }
 }
 
