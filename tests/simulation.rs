@@ -68,3 +68,30 @@ fn a_bad_interval_is_refused() {
     }
     assert_eq!(sim.time_s(), 0.01, "a refused interval leaves the simulation where it was");
 }
+
+/// ẏ = −sign(y): once y reaches 0 it chatters about it. A step that straddles zero has a local
+/// error of order h, and so does the state it would accept (|y| ≲ h), so the error over the
+/// tolerance, ≈ 2h/(rtol·h), never falls below 1 however small h becomes.
+struct Chattering;
+
+impl shutter_fmu::solver::OdeSystem<1> for Chattering {
+    fn derivative(&self, _t: f64, y: &[f64; 1], dydt: &mut [f64; 1]) {
+        dydt[0] = -y[0].signum();
+    }
+}
+
+#[test]
+fn the_adaptive_step_floor_is_reported_not_looped_on() {
+    let mut solver = shutter_fmu::solver::DormandPrince::<1>::new(1e-9, [1e-30], 1e-3);
+    let (mut t, mut y) = (0.0, [1e-3]);
+    let error = solver.advance(&Chattering, &mut t, &mut y, 1.0, None, &mut |_, _| {}).unwrap_err();
+    let SolverError::StepTooSmall { t_s, step_s, floor_s, .. } = error else { panic!("{error}") };
+    // It gives up where y reaches 0 (t = 1 ms), with the step below the floor 1e-13·max(t_end, 1).
+    assert!((t_s - 1e-3).abs() < 1e-6, "t = {t_s}");
+    assert!(step_s < floor_s && floor_s == 1e-13, "step {step_s}, floor {floor_s}");
+    assert!(error.to_string().contains("below the floor"), "{error}");
+    // At an error ratio of ~1e9 each rejection shrinks the step by the controller's clamp, 5×, so
+    // from 1 ms to the 1e-13 s floor takes about 15 rejections: a prompt report, not an endless loop.
+    assert!(solver.stats.evaluations < 10_000, "{} evaluations", solver.stats.evaluations);
+    assert!(y[0].is_finite() && t == t_s, "the state stays at the last accepted step");
+}

@@ -28,6 +28,9 @@ pub const DEFAULT_SOURCE: i32 = SOURCE_TRAPEZOID;
 
 /// Largest |ω| accepted on the input, as for `drive.speed`.
 const MAX_SPEED_RAD_S: f64 = 50.0;
+/// At most this many solver steps of `solver.max_step` in one fmi2DoStep (about half a minute of
+/// computing at the default settings): a longer communication step is refused, not run for hours.
+const MAX_SOLVER_STEPS_PER_CALL: f64 = 1e7;
 
 /// Quantities derived from the parameters, published as calculated parameters.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -404,6 +407,15 @@ impl Slave for ShutterSlave {
     }
 
     fn do_step(&mut self, t: f64, h: f64) -> Result<(), StepFailure> {
+        // A bound on the work of one call, so that no step size makes fmi2DoStep run for hours.
+        let longest = MAX_SOLVER_STEPS_PER_CALL * self.parameters.solver.max_step;
+        if h > longest {
+            return Err(StepFailure::Error(format!(
+                "communicationStepSize = {h:e} s would take more than {MAX_SOLVER_STEPS_PER_CALL:e} solver steps of \
+                 solver.max_step = {} s: allowed ≤ {longest:e} s",
+                self.parameters.solver.max_step
+            )));
+        }
         let profile = (self.source == SOURCE_INPUT).then(|| self.profile(t));
         let sim = self.simulation.as_mut().ok_or_else(|| StepFailure::Error("not initialised".into()))?;
         if let Some(profile) = profile {

@@ -402,6 +402,12 @@ impl Instance {
         if !(h.is_finite() && h > 0.0) {
             return Err((fmi2Status_fmi2Error, format!("communicationStepSize = {h}: allowed a finite value > 0")));
         }
+        if self.time + h == self.time {
+            return Err((
+                fmi2Status_fmi2Error,
+                format!("communicationStepSize = {h:e} s does not advance the time {} s: it is below the time's resolution", self.time),
+            ));
+        }
         // Masters accumulate t += h; differences of a few ulps from our own sum are the same instant.
         let slack = 1e-9 * self.time.abs().max(h).max(1e-3);
         if !t.is_finite() || (t - self.time).abs() > slack {

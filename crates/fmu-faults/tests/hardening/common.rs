@@ -90,7 +90,13 @@ fn prepare_divergence(fmu: &Instance) {
 /// A new instance of a shutter-like target (the product's or the faulty one), brought into `state`
 /// by the calls a master makes. Fatal needs the faulty binary.
 pub fn in_state(target: Target, state: State, prefix: &str) -> Instance<'static> {
+    in_state_with(target, state, prefix, &|_| {})
+}
+
+/// [`in_state`], with `prepare` run right after fmi2Instantiate (to set start values).
+pub fn in_state_with(target: Target, state: State, prefix: &str, prepare: &dyn Fn(&Instance)) -> Instance<'static> {
     let fmu = instantiate(target, prefix);
+    prepare(&fmu);
     if state == State::Instantiated {
         return fmu;
     }
