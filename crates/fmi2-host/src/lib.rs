@@ -11,6 +11,7 @@ pub use fmi_sys::fmi2 as sys;
 
 pub mod standard;
 
+use std::collections::HashMap;
 use std::ffi::CString;
 use std::path::{Path, PathBuf};
 use std::sync::{Mutex, Once};
@@ -74,7 +75,9 @@ pub struct Message {
     pub text: String,
 }
 
-static MESSAGES: Mutex<Vec<Message>> = Mutex::new(Vec::new());
+/// Recorded messages by instance name: a check reads its own instance's lines without scanning
+/// everyone else's.
+static MESSAGES: Mutex<Option<HashMap<String, Vec<Message>>>> = Mutex::new(None);
 
 struct Recorder;
 
@@ -85,7 +88,8 @@ impl log::Log for Recorder {
     fn log(&self, record: &log::Record) {
         // fmi-sys's C logger formats the message and hands it to `log` with the instance name as target.
         let message = Message { instance: record.target().to_string(), level: record.level(), text: record.args().to_string() };
-        MESSAGES.lock().unwrap_or_else(|e| e.into_inner()).push(message);
+        let mut messages = MESSAGES.lock().unwrap_or_else(|e| e.into_inner());
+        messages.get_or_insert_with(HashMap::new).entry(message.instance.clone()).or_default().push(message);
     }
     fn flush(&self) {}
 }
@@ -105,7 +109,14 @@ pub fn record_messages() {
 
 /// The messages recorded for one instance name, oldest first.
 pub fn messages_of(instance: &str) -> Vec<Message> {
-    MESSAGES.lock().unwrap_or_else(|e| e.into_inner()).iter().filter(|m| m.instance == instance).cloned().collect()
+    let messages = MESSAGES.lock().unwrap_or_else(|e| e.into_inner());
+    messages.as_ref().and_then(|m| m.get(instance)).cloned().unwrap_or_default()
+}
+
+/// The last message recorded for one instance name.
+pub fn last_message_of(instance: &str) -> Option<Message> {
+    let messages = MESSAGES.lock().unwrap_or_else(|e| e.into_inner());
+    messages.as_ref().and_then(|m| m.get(instance)).and_then(|v| v.last()).cloned()
 }
 
 /// The callback struct a well-behaved importer passes: fmi-sys's printf-style logger, no allocator
@@ -196,7 +207,7 @@ impl<'l> Instance<'l> {
     }
 
     pub fn last_message(&self) -> String {
-        self.messages().last().map(|m| m.text.clone()).unwrap_or_default()
+        last_message_of(&self.name).map(|m| m.text).unwrap_or_default()
     }
 
     fn raw(&self) -> &Fmi2Binding {

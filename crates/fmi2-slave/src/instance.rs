@@ -458,9 +458,7 @@ impl Instance {
 
     fn restore(&mut self, bytes: &[u8]) -> Result<(), (fmi2Status, String)> {
         let (layer, payload) = state::decode(self.guid, bytes).map_err(|m| (fmi2Status_fmi2Error, m))?;
-        let fsm = FsmState::from_u8(layer.fsm_state)
-            .filter(|s| *s != FsmState::Fatal)
-            .ok_or_else(|| (fmi2Status_fmi2Error, format!("FMU state holds an invalid machine state {}", layer.fsm_state)))?;
+        let fsm = restorable_machine_state(layer.fsm_state)?;
         self.slave.restore_state(payload).map_err(|m| (fmi2Status_fmi2Error, format!("FMU state rejected by the model: {m}")))?;
         self.state = fsm;
         self.time = layer.time;
@@ -537,8 +535,16 @@ impl Instance {
 
     pub fn deserialize(&mut self, bytes: &[u8], slot: &mut fmi2FMUstate) -> Outcome {
         self.check_state("fmi2DeSerializeFMUstate", allowed::NOT_FATAL)?;
-        // Validate fully before handing anything out: a state that cannot be restored is refused now.
-        state::decode(self.guid, bytes).map_err(|m| (fmi2Status_fmi2Error, m))?;
+        // Validate fully before handing anything out: a state that cannot be restored is refused
+        // now, not at fmi2SetFMUstate. The model's part is tried on the model itself, then undone.
+        let (layer, payload) = state::decode(self.guid, bytes).map_err(|m| (fmi2Status_fmi2Error, m))?;
+        restorable_machine_state(layer.fsm_state)?;
+        let current = self.slave.save_state();
+        let verdict = self.slave.restore_state(payload);
+        self.slave
+            .restore_state(&current)
+            .map_err(|m| (fmi2Status_fmi2Fatal, format!("the model could not take back its own state: {m}")))?;
+        verdict.map_err(|m| (fmi2Status_fmi2Error, format!("FMU state rejected by the model: {m}")))?;
         let copy = bytes.to_vec();
         if self.own(*slot) {
             // SAFETY: one of ours, alive.
@@ -554,6 +560,13 @@ impl Instance {
     pub fn variable_type(&self, vr: u32) -> Option<&VariableType> {
         self.info.variables.iter().find(|v| v.value_reference == vr).map(|v| &v.var_type)
     }
+}
+
+/// The machine state an FMU state may put an instance into: any but fatal.
+fn restorable_machine_state(byte: u8) -> Result<FsmState, (fmi2Status, String)> {
+    FsmState::from_u8(byte)
+        .filter(|s| *s != FsmState::Fatal)
+        .ok_or_else(|| (fmi2Status_fmi2Error, format!("FMU state holds an invalid machine state {byte}")))
 }
 
 impl Drop for Instance {
