@@ -1,21 +1,23 @@
-//! The FMU as an importer sees it: `libfmu_models.so` loaded with `dlopen` (libloading, through the
-//! bindings of fmi-sys), driven only through its exported fmi2* C functions, with a logger callback.
-//! The test makes sure the release workspace is built (cargo decides whether anything is stale) and
-//! takes the library and the `shutter-fmu` executable from cargo's own artifact report, so
-//! CARGO_TARGET_DIR and build.target-dir are respected.
+//! The FMU as an importer sees it: `libfmu_models.so` loaded with `dlopen` by the project's importer
+//! crate (fmi2-host: libloading through the bindings of fmi-sys), driven only through its exported
+//! fmi2* C functions, with a logger callback. The test makes sure the release workspace is built
+//! (cargo decides whether anything is stale) and takes the library and the `shutter-fmu` executable
+//! from cargo's own artifact report, so CARGO_TARGET_DIR and build.target-dir are respected. The
+//! misuse of the C API (every illegal call, bad value and fault) is in crates/fmu-faults.
 
 #![allow(non_upper_case_globals)]
 
-use fmi_sys::fmi2::*;
+use fmi2_host::sys::*;
+use fmi2_host::{Instance, Instantiation, Library};
 use shutter_fmu::drive::SpeedProfile;
 use shutter_fmu::fmu::shutter::{guid, value_reference};
 use shutter_fmu::outputs::{channel_index, CHANNELS, CHANNEL_COUNT};
 use shutter_fmu::{Parameters, Simulation};
-use std::ffi::{c_char, CString};
-use std::path::PathBuf;
+use std::ffi::c_char;
+use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::{Mutex, Once, OnceLock};
+use std::sync::OnceLock;
 
 const OK: fmi2Status = fmi2Status_fmi2OK;
 const DISCARD: fmi2Status = fmi2Status_fmi2Discard;
@@ -28,101 +30,29 @@ struct Artifacts {
     cli: PathBuf,
 }
 
-/// Runs `cargo build --release --workspace` once per test process and reads the paths of the FMU
-/// library and the command-line executable from cargo's JSON artifact messages.
+/// Builds the release workspace once per test process (cargo decides whether anything is stale)
+/// and takes the FMU library and the `shutter-fmu` executable from cargo's artifact report.
 fn artifacts() -> &'static Artifacts {
     static ARTIFACTS: OnceLock<Artifacts> = OnceLock::new();
     ARTIFACTS.get_or_init(|| {
-        let output = Command::new(env!("CARGO"))
-            .current_dir(env!("CARGO_MANIFEST_DIR"))
-            .args(["build", "--release", "--workspace", "--message-format=json-render-diagnostics"])
-            .output()
-            .expect("cargo runs");
-        let stdout = String::from_utf8_lossy(&output.stdout);
-        assert!(
-            output.status.success(),
-            "`cargo build --release --workspace` failed:\n{}\n{}",
-            String::from_utf8_lossy(&output.stderr),
-            stdout
-        );
-        let (mut library, mut cli) = (None, None);
-        for line in stdout.lines() {
-            let Ok(message) = serde_json::from_str::<serde_json::Value>(line) else { continue };
-            if message["reason"] != "compiler-artifact" {
-                continue;
-            }
-            let name = message["target"]["name"].as_str().unwrap_or("");
-            let kinds: Vec<&str> = message["target"]["kind"]
-                .as_array()
-                .map(|k| k.iter().filter_map(|v| v.as_str()).collect())
-                .unwrap_or_default();
-            if name == "fmu_models" && kinds.contains(&"cdylib") {
-                let files = message["filenames"].as_array().cloned().unwrap_or_default();
-                library = files
-                    .iter()
-                    .filter_map(|f| f.as_str())
-                    .find(|f| f.ends_with(std::env::consts::DLL_SUFFIX))
-                    .map(PathBuf::from);
-            }
-            if name == "shutter-fmu" && kinds.contains(&"bin") {
-                cli = message["executable"].as_str().map(PathBuf::from);
-            }
-        }
-        let library = library.expect("cargo reported the fmu_models cdylib");
-        let cli = cli.expect("cargo reported the shutter-fmu executable");
-        assert!(library.exists(), "{} does not exist", library.display());
-        Artifacts { library, cli }
+        let built = fmi2_host::build_release(Path::new(env!("CARGO_MANIFEST_DIR")), &[]).unwrap_or_else(|e| panic!("{e}"));
+        let find = |target, kind| fmi2_host::find_artifact(&built, target, kind).unwrap_or_else(|e| panic!("{e}")).path.clone();
+        Artifacts { library: find("fmu_models", "cdylib"), cli: find("shutter-fmu", "bin") }
     })
 }
 
 /// The FMU library, loaded once (dlopen) for the whole process, as an importer would.
-fn lib() -> &'static Fmi2Binding {
-    static LIB: OnceLock<Fmi2Binding> = OnceLock::new();
+fn lib() -> &'static Library {
+    static LIB: OnceLock<&'static Library> = OnceLock::new();
     LIB.get_or_init(|| {
-        install_logger();
-        let path = &artifacts().library;
-        // SAFETY: loading the project's own FMU library; its initialisers are Rust's std only.
-        unsafe { Fmi2Binding::new(path) }.unwrap_or_else(|e| panic!("loading {}: {e}", path.display()))
+        fmi2_host::record_messages();
+        Library::load_static(&artifacts().library).unwrap_or_else(|e| panic!("{e}"))
     })
 }
 
-// ---- the importer's logger -------------------------------------------------------------------
-
-/// Every message the FMU sent through the logger callback: (instance name, level, text).
-static LOG_LINES: Mutex<Vec<(String, log::Level, String)>> = Mutex::new(Vec::new());
-
-struct Collector;
-
-impl log::Log for Collector {
-    fn enabled(&self, _: &log::Metadata) -> bool {
-        true
-    }
-    fn log(&self, record: &log::Record) {
-        let line = (record.target().to_string(), record.level(), record.args().to_string());
-        LOG_LINES.lock().unwrap_or_else(|e| e.into_inner()).push(line);
-    }
-    fn flush(&self) {}
-}
-
-static COLLECTOR: Collector = Collector;
-
-fn install_logger() {
-    static ONCE: Once = Once::new();
-    ONCE.call_once(|| {
-        log::set_logger(&COLLECTOR).expect("no other logger in this test binary");
-        log::set_max_level(log::LevelFilter::Trace);
-    });
-}
-
-/// Messages logged by one instance (by its unique instance name).
+/// Messages logged by one instance (by its unique instance name): level and text.
 fn log_of(instance: &str) -> Vec<(log::Level, String)> {
-    LOG_LINES
-        .lock()
-        .unwrap_or_else(|e| e.into_inner())
-        .iter()
-        .filter(|(name, _, _)| name == instance)
-        .map(|(_, level, text)| (*level, text.clone()))
-        .collect()
+    fmi2_host::messages_of(instance).into_iter().map(|m| (m.level, m.text)).collect()
 }
 
 fn unique(prefix: &str) -> String {
@@ -142,13 +72,9 @@ fn output_vrs() -> Vec<u32> {
 
 type Sample = [f64; CHANNEL_COUNT];
 
+/// An instance of the importer crate, addressed by variable names of this model.
 struct Fmu {
-    lib: &'static Fmi2Binding,
-    c: fmi2Component,
-    name: String,
-    // Kept alive for the instance's lifetime, as FMI 2.0 requires of the importer.
-    _name_c: CString,
-    _callbacks: Box<fmi2CallbackFunctions>,
+    instance: Instance<'static>,
 }
 
 impl Fmu {
@@ -157,29 +83,8 @@ impl Fmu {
     }
 
     fn instantiate_as(name: &str, guid: &str, kind: fmi2Type) -> Option<Fmu> {
-        let lib = lib();
-        let name_c = CString::new(name).unwrap();
-        let guid_c = CString::new(guid).unwrap();
-        let callbacks = Box::new(fmi2CallbackFunctions {
-            logger: Some(fmi_sys::fmi2::logger::callback_logger_handler),
-            allocateMemory: None,
-            freeMemory: None,
-            stepFinished: None,
-            componentEnvironment: std::ptr::null_mut(),
-        });
-        // SAFETY: valid C strings and callback struct; the FMU copies what it keeps.
-        let c = unsafe {
-            lib.fmi2Instantiate(
-                name_c.as_ptr(),
-                kind,
-                guid_c.as_ptr(),
-                std::ptr::null(),
-                &*callbacks,
-                fmi2False as fmi2Boolean,
-                fmi2False as fmi2Boolean,
-            )
-        };
-        (!c.is_null()).then(|| Fmu { lib, c, name: name.to_string(), _name_c: name_c, _callbacks: callbacks })
+        let how = Instantiation { kind, ..Instantiation::co_simulation(name, guid) };
+        Instance::instantiate(lib(), &how).map(|instance| Fmu { instance })
     }
 
     fn new(prefix: &str) -> Fmu {
@@ -187,41 +92,41 @@ impl Fmu {
         Fmu::instantiate(&name, guid()).unwrap_or_else(|| panic!("fmi2Instantiate returned NULL: {:?}", log_of(&name)))
     }
 
+    /// The raw entry points and component, for the calls the importer crate does not wrap.
+    fn raw(&self) -> (&Fmi2Binding, fmi2Component) {
+        (self.instance.lib().raw(), self.instance.component())
+    }
+
     fn log(&self) -> Vec<(log::Level, String)> {
-        log_of(&self.name)
+        log_of(self.instance.name())
     }
 
     fn last_log(&self) -> String {
-        self.log().last().map(|(_, m)| m.clone()).unwrap_or_default()
+        self.instance.last_message()
     }
 
     fn setup(&self, start: f64, stop: Option<f64>) -> fmi2Status {
-        let (defined, stop) = match stop {
-            Some(s) => (fmi2True as fmi2Boolean, s),
-            None => (fmi2False as fmi2Boolean, 0.0),
-        };
-        unsafe { self.lib.fmi2SetupExperiment(self.c, fmi2False as fmi2Boolean, 0.0, start, defined, stop) }
+        self.instance.setup_experiment(None, start, stop)
     }
 
     fn enter_init(&self) -> fmi2Status {
-        unsafe { self.lib.fmi2EnterInitializationMode(self.c) }
+        self.instance.enter_initialization_mode()
     }
 
     fn exit_init(&self) -> fmi2Status {
-        unsafe { self.lib.fmi2ExitInitializationMode(self.c) }
+        self.instance.exit_initialization_mode()
     }
 
     fn terminate(&self) -> fmi2Status {
-        unsafe { self.lib.fmi2Terminate(self.c) }
+        self.instance.terminate()
     }
 
     fn reset(&self) -> fmi2Status {
-        unsafe { self.lib.fmi2Reset(self.c) }
+        self.instance.reset()
     }
 
     fn set_reals(&self, vrs: &[u32], values: &[f64]) -> fmi2Status {
-        assert_eq!(vrs.len(), values.len());
-        unsafe { self.lib.fmi2SetReal(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr()) }
+        self.instance.set_real(vrs, values)
     }
 
     fn set_real(&self, name: &str, value: f64) -> fmi2Status {
@@ -229,9 +134,7 @@ impl Fmu {
     }
 
     fn get_reals(&self, vrs: &[u32]) -> (fmi2Status, Vec<f64>) {
-        let mut values = vec![f64::NAN; vrs.len()];
-        let status = unsafe { self.lib.fmi2GetReal(self.c, vrs.as_ptr(), vrs.len(), values.as_mut_ptr()) };
-        (status, values)
+        self.instance.get_real(vrs)
     }
 
     fn get_real(&self, name: &str) -> f64 {
@@ -241,26 +144,21 @@ impl Fmu {
     }
 
     fn set_integer(&self, name: &str, value: i32) -> fmi2Status {
-        let vrs = [vr(name)];
-        unsafe { self.lib.fmi2SetInteger(self.c, vrs.as_ptr(), 1, &value) }
+        self.instance.set_integer(&[vr(name)], &[value])
     }
 
     fn get_integer(&self, name: &str) -> i32 {
-        let vrs = [vr(name)];
-        let mut value = -12345;
-        let status = unsafe { self.lib.fmi2GetInteger(self.c, vrs.as_ptr(), 1, &mut value) };
+        let (status, v) = self.instance.get_integer(&[vr(name)]);
         assert_eq!(status, OK, "fmi2GetInteger({name}): {}", self.last_log());
-        value
+        v[0]
     }
 
     fn set_derivative(&self, name: &str, order: i32, value: f64) -> fmi2Status {
-        let vrs = [vr(name)];
-        unsafe { self.lib.fmi2SetRealInputDerivatives(self.c, vrs.as_ptr(), 1, &order, &value) }
+        self.instance.set_real_input_derivatives(&[vr(name)], &[order], &[value])
     }
 
     fn do_step(&self, t: f64, h: f64) -> fmi2Status {
-        // noSetFMUStatePriorToCurrentPoint = false: the state test rolls back.
-        unsafe { self.lib.fmi2DoStep(self.c, t, h, fmi2False as fmi2Boolean) }
+        self.instance.do_step(t, h)
     }
 
     /// All outputs in one fmi2GetReal call, in channel order.
@@ -271,42 +169,29 @@ impl Fmu {
     }
 
     fn last_successful_time(&self) -> (fmi2Status, f64) {
-        let mut t = f64::NAN;
-        let status = unsafe { self.lib.fmi2GetRealStatus(self.c, fmi2StatusKind_fmi2LastSuccessfulTime, &mut t) };
-        (status, t)
+        self.instance.last_successful_time()
     }
 
     fn get_state(&self, state: &mut fmi2FMUstate) -> fmi2Status {
-        unsafe { self.lib.fmi2GetFMUstate(self.c, state) }
+        self.instance.get_fmu_state(state)
     }
 
     fn set_state(&self, state: fmi2FMUstate) -> fmi2Status {
-        unsafe { self.lib.fmi2SetFMUstate(self.c, state) }
+        self.instance.set_fmu_state(state)
     }
 
     fn free_state(&self, state: &mut fmi2FMUstate) -> fmi2Status {
-        unsafe { self.lib.fmi2FreeFMUstate(self.c, state) }
+        self.instance.free_fmu_state(state)
     }
 
     fn serialize(&self, state: fmi2FMUstate) -> Vec<u8> {
-        let mut size = 0usize;
-        let status = unsafe { self.lib.fmi2SerializedFMUstateSize(self.c, state, &mut size) };
-        assert_eq!(status, OK, "fmi2SerializedFMUstateSize: {}", self.last_log());
-        assert!(size > 0);
-        let mut bytes = vec![0u8; size];
-        let status = unsafe { self.lib.fmi2SerializeFMUstate(self.c, state, bytes.as_mut_ptr() as *mut fmi2Byte, size) };
-        assert_eq!(status, OK, "fmi2SerializeFMUstate: {}", self.last_log());
+        let bytes = self.instance.serialize_fmu_state(state).unwrap_or_else(|s| panic!("serializing: {s}: {}", self.last_log()));
+        assert!(!bytes.is_empty());
         bytes
     }
 
     fn deserialize(&self, bytes: &[u8], state: &mut fmi2FMUstate) -> fmi2Status {
-        unsafe { self.lib.fmi2DeSerializeFMUstate(self.c, bytes.as_ptr() as *const fmi2Byte, bytes.len(), state) }
-    }
-}
-
-impl Drop for Fmu {
-    fn drop(&mut self) {
-        unsafe { self.lib.fmi2FreeInstance(self.c) }
+        self.instance.deserialize_fmu_state(bytes, state)
     }
 }
 
@@ -711,17 +596,11 @@ fn fmu_state_round_trips_bit_identically() {
     error(a.set_state(early), &a, "fmi2SetFMUstate of a freed state");
 }
 
-/// Rewrites the trailing CRC-32 (IEEE, as crc32fast) of an FMU state frame.
+/// Re-seals an FMU state frame whose body was edited: a new CRC-32 over all but the last 4 bytes.
 fn with_crc(frame: &mut [u8]) {
     let n = frame.len() - 4;
-    let mut crc = 0xFFFF_FFFFu32;
-    for &byte in &frame[..n] {
-        crc ^= byte as u32;
-        for _ in 0..8 {
-            crc = if crc & 1 != 0 { (crc >> 1) ^ 0xEDB8_8320 } else { crc >> 1 };
-        }
-    }
-    frame[n..].copy_from_slice(&(!crc).to_le_bytes());
+    let crc = crc32fast::hash(&frame[..n]);
+    frame[n..].copy_from_slice(&crc.to_le_bytes());
 }
 
 // ---- 5. independence of instances ---------------------------------------------------------------
@@ -861,22 +740,22 @@ fn illegal_calls_are_refused() {
     ok(status, &fmu, "fmi2GetRealStatus(fmi2LastSuccessfulTime)");
     assert_eq!(t, 0.01 + 0.015);
     let mut value: fmi2Status = 99;
-    let status = unsafe { fmu.lib.fmi2GetStatus(fmu.c, fmi2StatusKind_fmi2DoStepStatus, &mut value) };
+    let status = { let (raw, c) = fmu.raw(); unsafe { raw.fmi2GetStatus(c, fmi2StatusKind_fmi2DoStepStatus, &mut value) } };
     assert_eq!(status, DISCARD, "fmi2GetStatus(fmi2DoStepStatus)");
     let mut terminated: fmi2Boolean = 7;
-    let status = unsafe { fmu.lib.fmi2GetBooleanStatus(fmu.c, fmi2StatusKind_fmi2Terminated, &mut terminated) };
+    let status = { let (raw, c) = fmu.raw(); unsafe { raw.fmi2GetBooleanStatus(c, fmi2StatusKind_fmi2Terminated, &mut terminated) } };
     ok(status, &fmu, "fmi2GetBooleanStatus(fmi2Terminated)");
     assert_eq!(terminated, fmi2False as fmi2Boolean);
     // Discard does not spoil the instance: it still steps.
     ok(fmu.do_step(0.025, 0.01), &fmu, "step after fmi2GetStatus");
-    let status = unsafe { fmu.lib.fmi2CancelStep(fmu.c) };
+    let status = { let (raw, c) = fmu.raw(); unsafe { raw.fmi2CancelStep(c) } };
     error(status, &fmu, "fmi2CancelStep");
     assert!(fmu.last_log().contains("fmi2CancelStep"), "log: {}", fmu.last_log());
 
     // Not provided by this FMU.
     let fmu = stepping("sm-output-derivatives", None);
     let (vrs, order, mut v) = ([vr("Fy")], [1], [0.0]);
-    let status = unsafe { fmu.lib.fmi2GetRealOutputDerivatives(fmu.c, vrs.as_ptr(), 1, order.as_ptr(), v.as_mut_ptr()) };
+    let status = { let (raw, c) = fmu.raw(); unsafe { raw.fmi2GetRealOutputDerivatives(c, vrs.as_ptr(), 1, order.as_ptr(), v.as_mut_ptr()) } };
     error(status, &fmu, "fmi2GetRealOutputDerivatives");
 
     // After an error only reset/free (and getters) are useful; the instance refuses to step.
@@ -929,7 +808,7 @@ fn wrong_guid_is_refused_and_logged() {
         "log: {lines:?}"
     );
     // Model Exchange is not offered.
-    let lib = lib();
+    let lib = lib().raw();
     let name = unique("model-exchange");
     assert!(Fmu::instantiate_as(&name, guid(), fmi2Type_fmi2ModelExchange).is_none());
     assert!(!log_of(&name).is_empty());
@@ -1023,7 +902,7 @@ fn exports_exactly_the_fmi2_co_simulation_functions() {
     expected.sort();
     assert_eq!(exported, expected, "nm -D --defined-only output:\n{text}");
     // And every one of them resolves through the dynamic loader.
-    let lib = lib();
+    let lib = lib().raw();
     assert!(lib.fmi2DoStep.is_ok() && lib.fmi2GetStringStatus.is_ok() && lib.fmi2SetRealInputDerivatives.is_ok());
     assert!(lib.fmi2EnterEventMode.is_err(), "a Model Exchange function is exported");
 }
@@ -1078,12 +957,7 @@ fn packaging_is_deterministic_and_complete() {
 fn debug_logging_follows_fmi2_set_debug_logging() {
     let fmu = Fmu::new("debug-logging");
     let infos = |fmu: &Fmu| fmu.log().iter().filter(|(level, _)| *level == log::Level::Info).count();
-    let set = |fmu: &Fmu, on: bool, names: &[&str]| {
-        let c_names: Vec<CString> = names.iter().map(|n| CString::new(*n).unwrap()).collect();
-        let pointers: Vec<*const c_char> = c_names.iter().map(|c| c.as_ptr()).collect();
-        let pointer = if pointers.is_empty() { std::ptr::null() } else { pointers.as_ptr() };
-        unsafe { fmu.lib.fmi2SetDebugLogging(fmu.c, on as fmi2Boolean, pointers.len(), pointer) }
-    };
+    let set = |fmu: &Fmu, on: bool, names: &[&str]| fmu.instance.set_debug_logging(on, names);
     // Instantiated with loggingOn = false: calls that succeed are not traced.
     assert_eq!(fmu.setup(0.0, None), OK);
     assert_eq!(infos(&fmu), 0, "{:?}", fmu.log());
