@@ -10,4 +10,5 @@ mod matrix;
 mod bad_values;
 mod fmu_state;
 mod panics;
+mod numerics;
 mod resources;

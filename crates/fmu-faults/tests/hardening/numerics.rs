@@ -1,0 +1,75 @@
+//! Numerical faults: parameter sets that the integration cannot follow. Each must end in fmi2Discard
+//! (the instance stays at its last communication point, fmi2StepFailed) with a message saying why,
+//! before any non-finite output; and none may hang.
+
+use crate::common::*;
+use fmi2_host::standard::State;
+use fmi2_host::{status_name, Instance, DISCARD, OK};
+
+struct Case {
+    what: &'static str,
+    reals: &'static [(&'static str, f64)],
+    integers: &'static [(&'static str, i32)],
+    /// Words the discard message must contain.
+    words: &'static [&'static str],
+}
+
+const CASES: [Case; 3] = [
+    Case {
+        what: "RK4 at 5 ms, 25× its stability limit",
+        reals: &[("solver.max_step", 5e-3)],
+        integers: &[("solver.method", 1)],
+        words: &["diverged", "solver.max_step"],
+    },
+    Case {
+        what: "bearings 10⁶ times too soft at full speed, RK4 at 1 ms",
+        reals: &[("bearing.hertz_constant", 1e4), ("drive.speed", 50.0), ("drive.accel_time", 0.01), ("solver.max_step", 1e-3)],
+        integers: &[("solver.method", 1)],
+        words: &["diverged"],
+    },
+    Case {
+        what: "a 10 t blade 10 m out at full speed: the shaft leaves its bearings",
+        reals: &[("blade.mass", 1e4), ("blade.radius", 10.0), ("drive.speed", 50.0), ("drive.accel_time", 0.01)],
+        integers: &[],
+        words: &["diverged"],
+    },
+];
+
+fn outputs_are_finite(fmu: &Instance) -> bool {
+    let (status, values) = fmu.get_real(&shutter_fmu::outputs::CHANNELS.map(|c| vr(c.name)));
+    status == OK && values.iter().all(|v| v.is_finite())
+}
+
+#[test]
+fn an_integration_that_cannot_be_followed_is_discarded_with_a_message_and_finite_outputs() {
+    for case in &CASES {
+        let fmu = in_state_with(shutter(), State::StepComplete, "numerics", &|f: &Instance| {
+            for (name, value) in case.reals {
+                expect(f.set_real(&[vr(name)], &[*value]), OK, f, name);
+            }
+            for (name, value) in case.integers {
+                expect(f.set_integer(&[vr(name)], &[*value]), OK, f, name);
+            }
+        });
+        let (h, mut t) = (1e-2, 0.0);
+        let mut status = OK;
+        while status == OK && t < 1.0 {
+            status = fmu.do_step(t, h);
+            if status == OK {
+                t += h;
+                assert!(outputs_are_finite(&fmu), "{}: non-finite outputs at {t} s before any discard", case.what);
+            }
+        }
+        assert_eq!(status, DISCARD, "{}: {} at {t} s; {:?}", case.what, status_name(status), fmu.messages());
+        let message = fmu.last_message();
+        for word in case.words {
+            assert!(message.contains(word), "{}: '{word}' not in: {message}", case.what);
+        }
+        assert!(outputs_are_finite(&fmu), "{}: outputs after the discard", case.what);
+        assert_eq!(machine_state(&fmu), State::StepFailed);
+        let (s, last) = fmu.last_successful_time();
+        assert!(s == OK && last == t, "{}: the last successful time {last} is the last communication point {t}", case.what);
+        // A master may roll back: the instance is still usable after fmi2Reset.
+        expect(fmu.reset(), OK, &fmu, "fmi2Reset after the discard");
+    }
+}
