@@ -75,6 +75,7 @@ fn bad_instantiate_arguments_give_null_with_a_message() {
     let here = format!("file://{}/", std::env::temp_dir().display());
     assert!(instantiate(Some(&unique("good-uri")), cs, Some(guid), Some(&here), Some(&good)));
     assert_eq!(cases, 14);
+    report("fmi2Instantiate arguments", cases);
 }
 
 // ---- NULL pointers and lengths -----------------------------------------------------------------
@@ -173,6 +174,7 @@ fn null_arrays_and_implausible_lengths_are_refused_by_name() {
         refused(&fmu, status, what, &[word]);
     }
     assert_eq!(cases, 26);
+    report("NULL arrays and lengths", cases);
 }
 
 // ---- value references ---------------------------------------------------------------------------
@@ -267,6 +269,8 @@ fn every_parameter_outside_its_range_is_refused_with_the_range_and_left_unchange
     }
     assert!(refused_cases >= 2 * PARAMETER_TABLE.len() - 4, "{refused_cases} cases for {} parameters", PARAMETER_TABLE.len());
     assert!(accepted_cases > PARAMETER_TABLE.len(), "{accepted_cases}");
+    report("parameter ranges (refused)", refused_cases);
+    report("parameter ranges (bounds accepted)", accepted_cases);
 }
 
 /// The start value, read in initialisation mode of a fresh instance (fmi2GetReal is not allowed
@@ -305,6 +309,7 @@ fn every_settable_variable_of_both_models_refuses_values_outside_the_declared_mi
         }
     }
     assert!(cases > 60, "{cases}");
+    report("declared min/max of both models", cases);
 }
 
 #[test]
@@ -331,6 +336,7 @@ fn nan_and_infinities_are_refused_for_every_real_of_both_models() {
         cases += 2;
     }
     assert!(cases > 150, "{cases}");
+    report("NaN and infinities", cases);
 }
 
 #[test]
@@ -349,6 +355,7 @@ fn fixed_parameters_cannot_change_after_initialisation() {
         cases += 1;
     }
     assert!(cases >= PARAMETER_TABLE.len(), "{cases}");
+    report("fixed parameters after initialisation", cases);
 }
 
 // ---- communication steps ----------------------------------------------------------------------

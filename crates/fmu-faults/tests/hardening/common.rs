@@ -148,3 +148,8 @@ pub fn machine_state(fmu: &Instance) -> State {
         other => panic!("machine state byte {other} in '{}'", fmu.name()),
     }
 }
+
+/// Notes how many cases a check tried (shown with `--nocapture`; README's fault table quotes them).
+pub fn report(check: &str, cases: usize) {
+    eprintln!("hardening: {check}: {cases} cases");
+}

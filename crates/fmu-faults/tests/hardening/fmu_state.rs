@@ -73,6 +73,7 @@ fn every_truncation_and_every_bit_flip_is_refused() {
     extended.push(0);
     assert_eq!(try_deserialize(&fmu, &extended).0, ERROR, "a trailing byte");
     assert_eq!(cases, bytes.len() * 9);
+    report("FMU state truncations and bit flips", cases);
 }
 
 #[test]

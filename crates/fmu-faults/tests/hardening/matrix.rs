@@ -220,12 +220,14 @@ fn every_function_in_every_state_answers_as_the_standard_says() {
     let cases = run_matrix(shutter(), &NOT_FATAL);
     // (30 functions + 6 of them again with empty arrays) × 6 states, and fmi2FreeInstance in each.
     assert_eq!(cases, (30 + 6) * 6 + 6);
+    report("call sequence (six non-fatal states)", cases);
 }
 
 #[test]
 fn in_the_fatal_state_every_function_answers_fatal_and_the_instance_still_frees() {
     let cases = run_matrix(faulty(), &[State::Fatal]);
     assert_eq!(cases, 30 + 6 + 1);
+    report("call sequence (fatal state)", cases);
 }
 
 #[test]
