@@ -165,6 +165,9 @@ fn c_string(s: &str) -> CString {
     CString::new(s.replace('\0', "?")).expect("NULs were replaced")
 }
 
+// The FMU-state functions pass the importer's state pointers through untouched: checking them is
+// the FMU's job, and handing it bad ones on purpose is what the hardening tests do.
+#[allow(clippy::not_unsafe_ptr_arg_deref)]
 impl<'l> Instance<'l> {
     /// fmi2Instantiate; None when the FMU returned NULL (its reason is in the recorded messages).
     pub fn instantiate(lib: &'l Library, how: &Instantiation) -> Option<Instance<'l>> {

@@ -12,6 +12,9 @@ use fmi2_slave::{Causality, ModelInfo, VariableType};
 use shutter_fmu::parameters::{Bound, ValueKind, PARAMETER_TABLE};
 use std::ffi::CString;
 
+/// One call of a check, made on the instance it is given.
+type Call = Box<dyn Fn(&Instance) -> fmi2Status>;
+
 /// Asserts fmi2Error, a log line containing every one of `words`, and the error state afterwards.
 fn refused(fmu: &Instance, status: fmi2Status, what: &str, words: &[&str]) {
     expect(status, ERROR, fmu, what);
@@ -137,7 +140,6 @@ fn null_arrays_and_implausible_lengths_are_refused_by_name() {
     let null_u32: *const u32 = std::ptr::null();
     let mut cases = 0;
     // (what, the call, the word the message must contain); each on a fresh stepping instance.
-    type Call = Box<dyn Fn(&Instance) -> fmi2Status>;
     let huge = usize::MAX;
     let calls: Vec<(&str, Call, &str)> = vec![
         ("GetReal vr = NULL", Box::new(move |f: &Instance| unsafe { f.lib().raw().fmi2GetReal(f.component(), null_u32, 1, [0.0].as_mut_ptr()) }), "vr is NULL"),
@@ -184,7 +186,7 @@ fn unknown_and_wrong_type_value_references_are_refused_by_name() {
     let unknown = 4_000_000u32;
     let real_vr = vr("blade.mass");
     let integer_vr = vr("bearing.balls");
-    let fmu_cases: Vec<(&str, Box<dyn Fn(&Instance) -> fmi2Status>, Vec<String>)> = vec![
+    let fmu_cases: Vec<(&str, Call, Vec<String>)> = vec![
         ("GetReal unknown", Box::new(move |f: &Instance| f.get_real(&[unknown]).0), vec![unknown.to_string()]),
         ("SetReal unknown", Box::new(move |f: &Instance| f.set_real(&[unknown], &[1.0])), vec![unknown.to_string()]),
         ("GetInteger unknown", Box::new(move |f: &Instance| f.get_integer(&[unknown]).0), vec![unknown.to_string()]),
@@ -280,16 +282,27 @@ fn start_value(vr: u32, integer: bool) -> f64 {
     get_value(&fresh, vr, integer)
 }
 
-/// Every variable an importer may set before initialisation, of both models, as the model
-/// description declares it: name, value reference, Real or not, min, max.
-fn settable_variables(info: &ModelInfo) -> Vec<(String, u32, bool, Option<f64>, Option<f64>)> {
+/// A variable an importer may set before initialisation, as the model description declares it.
+struct Settable {
+    name: String,
+    vr: u32,
+    real: bool,
+    min: Option<f64>,
+    max: Option<f64>,
+}
+
+/// Every Real and Integer parameter and input of a model.
+fn settable_variables(info: &ModelInfo) -> Vec<Settable> {
     info.variables
         .iter()
         .filter(|v| matches!(v.causality, Causality::Parameter | Causality::Input))
-        .filter_map(|v| match v.var_type {
-            VariableType::Real { min, max, .. } => Some((v.name.clone(), v.value_reference, true, min, max)),
-            VariableType::Integer { min, max, .. } => Some((v.name.clone(), v.value_reference, false, min.map(f64::from), max.map(f64::from))),
-            _ => None,
+        .filter_map(|v| {
+            let (real, min, max) = match v.var_type {
+                VariableType::Real { min, max, .. } => (true, min, max),
+                VariableType::Integer { min, max, .. } => (false, min.map(f64::from), max.map(f64::from)),
+                _ => return None,
+            };
+            Some(Settable { name: v.name.clone(), vr: v.value_reference, real, min, max })
         })
         .collect()
 }
@@ -298,7 +311,7 @@ fn settable_variables(info: &ModelInfo) -> Vec<(String, u32, bool, Option<f64>, 
 fn every_settable_variable_of_both_models_refuses_values_outside_the_declared_min_max() {
     let mut cases = 0;
     for (target, info) in [(shutter(), shutter_fmu::fmu::shutter::model_info()), (pointing(), shutter_fmu::fmu::pointing::model_info())] {
-        for (name, vr, real, min, max) in settable_variables(info) {
+        for Settable { name, vr, real, min, max } in settable_variables(info) {
             let step = |v: f64| if real { (v.abs() * 1e-6).max(1e-6) } else { 1.0 };
             for bad in [min.map(|m| m - step(m)), max.map(|m| m + step(m))].into_iter().flatten() {
                 let fmu = instantiate(target, "declared-range");
@@ -316,10 +329,7 @@ fn every_settable_variable_of_both_models_refuses_values_outside_the_declared_mi
 fn nan_and_infinities_are_refused_for_every_real_of_both_models() {
     let mut cases = 0;
     for (target, info) in [(shutter(), shutter_fmu::fmu::shutter::model_info()), (pointing(), shutter_fmu::fmu::pointing::model_info())] {
-        for (name, vr, real, _, _) in settable_variables(info) {
-            if !real {
-                continue;
-            }
+        for Settable { name, vr, .. } in settable_variables(info).into_iter().filter(|v| v.real) {
             for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
                 let fmu = instantiate(target, "non-finite");
                 refused(&fmu, fmu.set_real(&[vr], &[bad]), &format!("{name} = {bad}"), &[&name, "finite"]);
