@@ -490,9 +490,7 @@ impl Parameters {
 
     /// Checks every parameter's range and the relations between them.
     pub fn validate(&self) -> Result<(), ParameterError> {
-        for spec in PARAMETER_TABLE {
-            spec.check((spec.get)(self))?;
-        }
+        self.check_ranges()?;
         let b = &self.bearing;
         if b.ball_diameter >= b.pitch_diameter {
             return Err(ParameterError::Inconsistent(format!(
@@ -507,6 +505,15 @@ impl Parameters {
                  bearing.pitch_diameter = {} m (need Z·D_b < π·D_m)",
                 b.balls, b.ball_diameter, b.pitch_diameter
             )));
+        }
+        Ok(())
+    }
+
+    /// Checks every parameter's own range only: a set being edited one value at a time may break
+    /// the relations between parameters on the way (they are checked when it is used).
+    pub fn check_ranges(&self) -> Result<(), ParameterError> {
+        for spec in PARAMETER_TABLE {
+            spec.check((spec.get)(self))?;
         }
         Ok(())
     }

@@ -72,8 +72,10 @@ pub const LOAD_NAMES: [&str; 6] = ["Fx", "Fy", "Fz", "Mx", "My", "Mz"];
 /// Most modes a model may have.
 pub const MAX_MODES: usize = 64;
 
-/// Highest allowed natural frequency [Hz].
+/// Highest allowed natural frequency.
 pub const MAX_FREQUENCY_HZ: f64 = 1e5;
+/// Lowest natural frequency accepted (modes must oscillate; 1 µHz is far below any structure's).
+pub const MIN_FREQUENCY_HZ: f64 = 1e-6;
 
 /// The fraction of energy that defines R_EE80.
 pub const EE80: f64 = 0.8;
@@ -209,8 +211,9 @@ impl PointingParameters {
         for (i, m) in self.modes.iter().enumerate() {
             let k = i + 1;
             let f = m.frequency_hz;
-            if !(f.is_finite() && f > 0.0 && f <= MAX_FREQUENCY_HZ) {
-                return Err(out_of_range(format!("mode[{k}].frequency"), f, "0 < value ≤ 100000 (Hz)"));
+            if !(f.is_finite() && (MIN_FREQUENCY_HZ..=MAX_FREQUENCY_HZ).contains(&f)) {
+                let allowed = format!("{MIN_FREQUENCY_HZ:e} ≤ value ≤ {MAX_FREQUENCY_HZ} (Hz)");
+                return Err(out_of_range(format!("mode[{k}].frequency"), f, &allowed));
             }
             let z = m.damping_ratio;
             if !(z.is_finite() && (0.0..1.0).contains(&z)) {

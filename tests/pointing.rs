@@ -608,7 +608,7 @@ fn validation_errors_name_the_parameter_and_the_range() {
     };
     assert_eq!(
         msg(&|p| p.modes[0].frequency_hz = 0.0),
-        "mode[1].frequency = 0 is out of range: allowed 0 < value ≤ 100000 (Hz)"
+        "mode[1].frequency = 0 is out of range: allowed 1e-6 ≤ value ≤ 100000 (Hz)"
     );
     assert!(msg(&|p| p.modes[2].frequency_hz = 2e5).starts_with("mode[3].frequency = 200000 is out of range"));
     assert!(msg(&|p| p.modes[0].frequency_hz = f64::NAN).starts_with("mode[1].frequency = NaN"));

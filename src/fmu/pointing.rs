@@ -3,7 +3,7 @@
 //! [`PointingParameters`]: four mode slots of structured parameters (`mode[1].frequency` …).
 
 use super::{project_model_info, real};
-use crate::pointing::{PointingModel, PointingParameters, PointingSnapshot, LOAD_NAMES};
+use crate::pointing::{PointingModel, PointingParameters, PointingSnapshot, LOAD_NAMES, MAX_FREQUENCY_HZ, MIN_FREQUENCY_HZ};
 use fmi2_slave::{
     Causality, Initial, InstantiateContext, ModelFactory, ModelInfo, Slave, StepFailure,
     Variability, Variable, VariableType,
@@ -129,7 +129,7 @@ fn entries() -> &'static [Entry] {
         }
         for k in 0..MODE_SLOTS {
             let mut fields = vec![
-                (ModeField::Frequency, "frequency".to_string(), "Hz", "natural frequency", Some(1e-6), Some(1e5)),
+                (ModeField::Frequency, "frequency".to_string(), "Hz", "natural frequency", Some(MIN_FREQUENCY_HZ), Some(MAX_FREQUENCY_HZ)),
                 (ModeField::DampingRatio, "damping_ratio".to_string(), "1", "modal damping ratio (underdamped)", Some(0.0), Some(1.0)),
             ];
             for (j, load) in LOAD_NAMES.iter().enumerate() {

@@ -455,7 +455,13 @@ impl Slave for ShutterSlave {
 
     fn restore_state(&mut self, bytes: &[u8]) -> Result<(), String> {
         let saved: SavedState = serde_json::from_slice(bytes).map_err(|e| format!("malformed model state: {e}"))?;
-        saved.parameters.validate().map_err(|e| e.to_string())?;
+        // Before initialisation ends the importer may hold a set whose relations do not hold yet
+        // (the ball diameter set before the pitch diameter): its state must restore all the same.
+        match saved.simulation {
+            Some(_) => saved.parameters.validate(),
+            None => saved.parameters.check_ranges(),
+        }
+        .map_err(|e| e.to_string())?;
         let mut restored = Self {
             parameters: saved.parameters,
             source: saved.source,

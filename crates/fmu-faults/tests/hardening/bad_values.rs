@@ -312,7 +312,9 @@ fn every_settable_variable_of_both_models_refuses_values_outside_the_declared_mi
     let mut cases = 0;
     for (target, info) in [(shutter(), shutter_fmu::fmu::shutter::model_info()), (pointing(), shutter_fmu::fmu::pointing::model_info())] {
         for Settable { name, vr, real, min, max } in settable_variables(info) {
-            let step = |v: f64| if real { (v.abs() * 1e-6).max(1e-6) } else { 1.0 };
+            // Just outside: a millionth of the bound away (found by the fuzzer: a mode frequency
+            // a millionth below its declared minimum used to be accepted).
+            let step = |v: f64| if !real { 1.0 } else if v == 0.0 { 1e-6 } else { v.abs() * 1e-6 };
             for bad in [min.map(|m| m - step(m)), max.map(|m| m + step(m))].into_iter().flatten() {
                 let fmu = instantiate(target, "declared-range");
                 let status = set_value(&fmu, vr, !real, bad);

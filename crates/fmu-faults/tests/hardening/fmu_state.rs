@@ -173,3 +173,23 @@ fn freed_foreign_and_made_up_state_pointers_are_refused() {
     let mut null: fmi2FMUstate = std::ptr::null_mut();
     expect(e.free_fmu_state(&mut null), OK, &e, "fmi2FreeFMUstate(NULL)");
 }
+
+#[test]
+fn a_state_taken_while_parameters_are_being_edited_restores() {
+    // Found by the fuzzer: between two fmi2SetReal calls the relations between parameters may not
+    // hold yet (a ball larger than the pitch circle), and a state taken then must still restore.
+    let fmu = instantiate(shutter(), "state-mid-edit");
+    expect(fmu.set_real(&[vr("bearing.pitch_diameter")], &[1e-3]), OK, &fmu, "a pitch circle smaller than the ball");
+    let mut state: fmi2FMUstate = std::ptr::null_mut();
+    expect(fmu.get_fmu_state(&mut state), OK, &fmu, "fmi2GetFMUstate");
+    expect(fmu.set_fmu_state(state), OK, &fmu, "fmi2SetFMUstate of its own state");
+    let bytes = fmu.serialize_fmu_state(state).expect("serializes");
+    let fresh = instantiate(shutter(), "state-mid-edit-copy");
+    assert_eq!(try_deserialize(&fresh, &bytes).0, OK, "and in another instance: {:?}", fresh.messages());
+    // The relations are still enforced where they matter: at the end of initialisation.
+    expect(fmu.setup_experiment(None, 0.0, None), OK, &fmu, "setup");
+    expect(fmu.enter_initialization_mode(), OK, &fmu, "enter");
+    expect(fmu.exit_initialization_mode(), ERROR, &fmu, "exit with a ball larger than its pitch circle");
+    assert!(fmu.last_message().contains("bearing.pitch_diameter"), "{}", fmu.last_message());
+    expect(fmu.free_fmu_state(&mut state), OK, &fmu, "fmi2FreeFMUstate (allowed in the error state)");
+}
