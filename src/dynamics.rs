@@ -24,6 +24,8 @@ pub enum ModelError {
     Unsupported { direction: &'static str, why: String },
     #[error("no static equilibrium under gravity ({gravity_n:?} N): {why}")]
     NoEquilibrium { gravity_n: [f64; 3], why: String },
+    #[error("no modal analysis: {why}")]
+    Modal { why: String },
 }
 
 /// The shutter's rotor-bearing model, evaluated on one nominal-speed segment at a time.

@@ -4,7 +4,7 @@
 use crate::bearing::{BearingDerived, DOF};
 use crate::dynamics::{ModelError, ShutterModel};
 use crate::parameters::Parameters;
-use nalgebra::SMatrix;
+use nalgebra::{Schur, SMatrix, SymmetricEigen};
 use serde::Serialize;
 use std::f64::consts::PI;
 
@@ -34,6 +34,10 @@ pub struct ModalAnalysis {
     pub shaft_speed_rad_s: f64,
 }
 
+/// Iterations allowed to the eigenvalue solvers (nalgebra's default, 0, means no limit: a matrix on
+/// which they stall would hang the caller). Ten-by-ten matrices converge in a few dozen.
+const MAX_EIGEN_ITERATIONS: usize = 10_000;
+
 const COORDINATE_NAMES: [&str; DOF] = ["x (axial)", "y (radial)", "z (radial)", "θy (rocking)", "θz (rocking)"];
 
 /// Modes of the linearised model at shaft angle `angle` and speed `omega` (gyroscopic term).
@@ -44,12 +48,18 @@ pub fn analyse(params: &Parameters, angle_rad: f64, omega_rad_s: f64) -> Result<
     let (stiffness, damping) = model.linear_stiffness_damping(cage_angle);
 
     // Symmetric form: with M = L Lᵀ, A = L⁻¹ K L⁻ᵀ has eigenvalues ω² and eigenvectors Lᵀ v.
-    let chol = mass.cholesky().expect("the mass matrix is positive definite by validation");
-    let l = chol.l();
-    let l_inv = l.try_inverse().expect("a Cholesky factor of a positive definite matrix is invertible");
+    // Masses and inertias that are valid but extreme (5e-324 kg·m² is > 0) can still make these
+    // matrices singular or non-finite in floating point: that is an error, never a panic or a hang.
+    let modal = |why: &str| ModelError::Modal { why: format!("{why} (rotor.mass, rotor.inertia_* and the bearing stiffness differ by too many orders of magnitude)") };
+    let chol = mass.cholesky().ok_or_else(|| modal("the mass matrix is not positive definite in floating point"))?;
+    let l_inv = chol.l().try_inverse().ok_or_else(|| modal("the mass matrix's Cholesky factor is singular"))?;
     let a = &l_inv * stiffness * l_inv.transpose();
     let a = (a + a.transpose()) * 0.5;
-    let eigen = a.symmetric_eigen();
+    if !a.iter().all(|v| v.is_finite()) {
+        return Err(modal("the mass-normalised stiffness is not finite"));
+    }
+    let eigen = SymmetricEigen::try_new(a, f64::EPSILON, MAX_EIGEN_ITERATIONS)
+        .ok_or_else(|| modal("the symmetric eigenvalue iteration did not converge"))?;
     let mut undamped: Vec<(f64, [f64; DOF])> = (0..DOF)
         .map(|i| {
             let v = l_inv.transpose() * eigen.eigenvectors.column(i);
@@ -60,7 +70,9 @@ pub fn analyse(params: &Parameters, angle_rad: f64, omega_rad_s: f64) -> Result<
         .collect();
     undamped.sort_by(|p, q| p.0.total_cmp(&q.0));
 
-    let damped = damped_modes(&mass, &stiffness, &(damping + model.gyroscopic_matrix(omega_rad_s)));
+    let damped = damped_modes(&mass, &stiffness, &(damping + model.gyroscopic_matrix(omega_rad_s))).ok_or_else(|| {
+        modal("the damped first-order system's eigenvalues are not finite or did not converge")
+    })?;
     let modes = undamped
         .into_iter()
         .enumerate()
@@ -83,13 +95,14 @@ pub fn analyse(params: &Parameters, angle_rad: f64, omega_rad_s: f64) -> Result<
 
 /// (ωₙ, ζ, ω_d) of each mode of ẋ = [[0, I], [−M⁻¹K, −M⁻¹C]] x, in increasing ωₙ. An underdamped
 /// mode is a complex pair λ (ωₙ = |λ|, ζ = −Re λ/|λ|, ω_d = Im λ); an overdamped one two real roots
-/// with λ₁λ₂ = ωₙ² and λ₁ + λ₂ = −2ζωₙ (ω_d = 0).
+/// with λ₁λ₂ = ωₙ² and λ₁ + λ₂ = −2ζωₙ (ω_d = 0). None if the system matrix is not finite or the
+/// Schur iteration does not converge.
 fn damped_modes(
     mass: &SMatrix<f64, DOF, DOF>,
     stiffness: &SMatrix<f64, DOF, DOF>,
     damping: &SMatrix<f64, DOF, DOF>,
-) -> Vec<(f64, f64, f64)> {
-    let m_inv = mass.try_inverse().expect("positive definite mass matrix");
+) -> Option<Vec<(f64, f64, f64)>> {
+    let m_inv = mass.try_inverse()?;
     let mut a = SMatrix::<f64, { 2 * DOF }, { 2 * DOF }>::zeros();
     let mk = -(m_inv * stiffness);
     let mc = -(m_inv * damping);
@@ -100,7 +113,10 @@ fn damped_modes(
             a[(DOF + i, DOF + k)] = mc[(i, k)];
         }
     }
-    let eigenvalues = a.complex_eigenvalues();
+    if !a.iter().all(|v| v.is_finite()) {
+        return None;
+    }
+    let eigenvalues = Schur::try_new(a, f64::EPSILON, MAX_EIGEN_ITERATIONS)?.complex_eigenvalues();
     let mut modes: Vec<(f64, f64, f64)> = eigenvalues
         .iter()
         .filter(|l| l.im > 0.0)
@@ -115,5 +131,5 @@ fn damped_modes(
         }
     }
     modes.sort_by(|p, q| p.0.total_cmp(&q.0));
-    modes
+    Some(modes)
 }

@@ -191,7 +191,16 @@ pub enum PointingError {
     NonFiniteState { time_s: f64, h_s: f64 },
     #[error("state snapshot: {0}")]
     Snapshot(String),
+    #[error(
+        "a step covering {window_s} s of the exposure window needs {panels} quadrature panels at the highest mode \
+         frequency, more than {MAX_QUADRATURE_PANELS}: allowed steps ≤ {max_step_s:e} s inside the window"
+    )]
+    StepTooLong { window_s: f64, panels: f64, max_step_s: f64 },
 }
+
+/// Most quadrature panels (of 8 nodes each, about one per radian of the fastest mode) one step may
+/// need inside the exposure window: it bounds a step's memory and time (a few MB, milliseconds).
+pub const MAX_QUADRATURE_PANELS: f64 = 2e4;
 
 fn out_of_range(name: impl Into<String>, value: f64, allowed: &str) -> PointingError {
     PointingError::OutOfRange { name: name.into(), value: format!("{value}"), allowed: allowed.into() }
@@ -580,6 +589,11 @@ impl PointingModel {
         let hi = t1.min(self.window.1);
         let mut moments = self.moments;
         if hi > lo {
+            let panels = ((hi - lo) * self.omega_max).ceil();
+            if panels > MAX_QUADRATURE_PANELS {
+                let max_step_s = MAX_QUADRATURE_PANELS / self.omega_max;
+                return Err(PointingError::StepTooLong { window_s: hi - lo, panels, max_step_s });
+            }
             let whole = lo == t0 && hi == t1;
             let idx = self.cache_index(h);
             let local;

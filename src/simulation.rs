@@ -31,6 +31,28 @@ pub struct SimulationSnapshot {
     pub controller: Option<ControllerState>,
 }
 
+impl SimulationSnapshot {
+    /// Checks a snapshot that came from outside (a deserialized FMU state): finite time and state,
+    /// and a step controller that can go on (a positive, finite proposed step and error).
+    pub fn validate(&self) -> Result<(), String> {
+        if !self.time_s.is_finite() {
+            return Err(format!("snapshot time {} s is not finite", self.time_s));
+        }
+        if let Some(i) = self.state.iter().position(|v| !v.is_finite()) {
+            return Err(format!("snapshot state component {i} = {} is not finite", self.state[i]));
+        }
+        if let Some(c) = self.controller {
+            if !(c.proposed_step_s.is_finite() && c.proposed_step_s >= 0.0) {
+                return Err(format!("snapshot proposed step {} s: allowed finite, ≥ 0", c.proposed_step_s));
+            }
+            if !(c.previous_error.is_finite() && c.previous_error > 0.0) {
+                return Err(format!("snapshot step error {}: allowed finite, > 0", c.previous_error));
+            }
+        }
+        Ok(())
+    }
+}
+
 /// A sampled run: time and every output channel at each sample.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct TimeSeries {

@@ -418,6 +418,14 @@ impl Slave for ShutterSlave {
         }
         let profile = (self.source == SOURCE_INPUT).then(|| self.profile(t));
         let sim = self.simulation.as_mut().ok_or_else(|| StepFailure::Error("not initialised".into()))?;
+        // The layer's time and the model's agree unless an FMU state from outside said otherwise;
+        // integrating the gap would be unbounded work for a step of any size.
+        if (sim.time_s() - t).abs() > 1e-9 * t.abs().max(1.0) {
+            return Err(StepFailure::Error(format!(
+                "the model is at t = {} s but the communication point is {t} s: the FMU state restored last was inconsistent",
+                sim.time_s()
+            )));
+        }
         if let Some(profile) = profile {
             sim.set_profile(profile);
         }
@@ -462,6 +470,20 @@ impl Slave for ShutterSlave {
             None => saved.parameters.check_ranges(),
         }
         .map_err(|e| e.to_string())?;
+        // The rest is held to what fmi2Set* would accept: a state is bytes from outside.
+        if saved.source != SOURCE_INPUT && saved.source != SOURCE_TRAPEZOID {
+            return Err(format!("drive.source = {} in the state: allowed 0 or 1", saved.source));
+        }
+        if !(saved.omega.is_finite() && saved.omega.abs() <= MAX_SPEED_RAD_S) {
+            return Err(format!("omega = {} rad/s in the state: allowed |value| ≤ {MAX_SPEED_RAD_S}", saved.omega));
+        }
+        let times = [saved.omega_slope, saved.start_time, saved.line_start.unwrap_or(0.0)];
+        if times.iter().any(|v| !v.is_finite()) {
+            return Err(format!("the input slope and times in the state must be finite: {times:?}"));
+        }
+        if let Some(snapshot) = &saved.simulation {
+            snapshot.validate()?;
+        }
         let mut restored = Self {
             parameters: saved.parameters,
             source: saved.source,

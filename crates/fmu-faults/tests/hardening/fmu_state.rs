@@ -193,3 +193,44 @@ fn a_state_taken_while_parameters_are_being_edited_restores() {
     assert!(fmu.last_message().contains("bearing.pitch_diameter"), "{}", fmu.last_message());
     expect(fmu.free_fmu_state(&mut state), OK, &fmu, "fmi2FreeFMUstate (allowed in the error state)");
 }
+
+/// `bytes` with one occurrence of `from` in the model's JSON payload replaced by `to` (same length),
+/// re-sealed.
+fn with_payload_edit(bytes: &[u8], from: &str, to: &str) -> Vec<u8> {
+    assert_eq!(from.len(), to.len(), "a same-length edit keeps the frame's lengths");
+    let at = bytes.windows(from.len()).position(|w| w == from.as_bytes()).unwrap_or_else(|| panic!("'{from}' in the payload"));
+    let mut edited = bytes.to_vec();
+    edited[at..at + to.len()].copy_from_slice(to.as_bytes());
+    sealed(edited)
+}
+
+#[test]
+fn a_forged_payload_is_held_to_what_fmi2_set_would_accept() {
+    // Found by the fuzzer: a state whose JSON said drive.source = 4 or omega = 1000 rad/s was
+    // restored, and the instance then reported values outside their declared ranges.
+    let bytes = serialized(shutter());
+    let fmu = instantiate(shutter(), "state-forged");
+    for (from, to, word) in [("\"source\":1", "\"source\":4", "drive.source"), ("\"omega\":0.0", "\"omega\":1e3", "omega")] {
+        let (status, message) = try_deserialize(&fmu, &with_payload_edit(&bytes, from, to));
+        assert_eq!(status, ERROR, "{to}");
+        assert!(message.contains(word) && message.contains("allowed"), "{to}: {message}");
+    }
+}
+
+#[test]
+fn a_state_whose_layer_time_runs_ahead_of_the_model_cannot_make_a_step_integrate_the_gap() {
+    // Found while fuzzing: a frame claiming t = 10⁴ s around a model at 5 ms restored, and the next
+    // step of 1 ms then integrated 10⁴ s. The step is now refused, with the two times.
+    let bytes = serialized(shutter());
+    let guid_len = u32::from_le_bytes(bytes[12..16].try_into().unwrap()) as usize;
+    let time_at = 16 + guid_len + 1;
+    let mut forged = bytes.clone();
+    forged[time_at..time_at + 8].copy_from_slice(&1e4f64.to_le_bytes());
+    let forged = sealed(forged);
+    let fmu = instantiate(shutter(), "state-time-ahead");
+    let mut slot: fmi2FMUstate = std::ptr::null_mut();
+    expect(fmu.deserialize_fmu_state(&forged, &mut slot), OK, &fmu, "the frame itself is well formed");
+    expect(fmu.set_fmu_state(slot), OK, &fmu, "fmi2SetFMUstate");
+    expect(fmu.do_step(1e4, 1e-3), ERROR, &fmu, "the step after it");
+    assert!(fmu.last_message().contains("inconsistent"), "{}", fmu.last_message());
+}

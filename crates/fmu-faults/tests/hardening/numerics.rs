@@ -73,3 +73,33 @@ fn an_integration_that_cannot_be_followed_is_discarded_with_a_message_and_finite
         expect(fmu.reset(), OK, &fmu, "fmi2Reset after the discard");
     }
 }
+
+#[test]
+fn extreme_but_valid_inertias_give_an_error_from_the_modal_analysis_not_a_hang() {
+    // Found by the fuzzer: rotor.inertia_radial = 5e-324 kg·m² is inside (0, 1e4], but makes the
+    // mass-normalised stiffness infinite, and the eigenvalue iteration on it never returned.
+    let fmu = instantiate(shutter(), "modal-extreme");
+    expect(fmu.set_real(&[vr("rotor.inertia_radial")], &[5e-324]), OK, &fmu, "a sub-normal inertia");
+    expect(fmu.setup_experiment(None, 0.0, None), OK, &fmu, "setup");
+    expect(fmu.enter_initialization_mode(), OK, &fmu, "enter");
+    let (status, _) = fmu.get_real(&[vr("derived.natural_frequency[1]")]);
+    expect(status, fmi2_host::ERROR, &fmu, "the first natural frequency");
+    assert!(fmu.last_message().contains("no modal analysis"), "{}", fmu.last_message());
+}
+
+#[test]
+fn a_pointing_step_too_long_for_its_quadrature_is_discarded_with_the_longest_allowed() {
+    // Found by a review of the fuzzer's budget: at the 10⁵ Hz frequency limit a 100 s step inside a
+    // long exposure asked for 64 GB of quadrature nodes and aborted the process.
+    let info = shutter_fmu::fmu::pointing::model_info();
+    let vr_of = |name: &str| info.variable_by_name(name).unwrap_or_else(|| panic!("{name}")).value_reference;
+    let fmu = instantiate(pointing(), "pointing-long-step");
+    expect(fmu.set_real(&[vr_of("mode[1].frequency")], &[1e5]), OK, &fmu, "a 100 kHz mode");
+    expect(fmu.set_real(&[vr_of("exposure.duration")], &[1e3]), OK, &fmu, "a 1000 s exposure");
+    expect(fmu.setup_experiment(None, 0.0, None), OK, &fmu, "setup");
+    expect(fmu.enter_initialization_mode(), OK, &fmu, "enter");
+    expect(fmu.exit_initialization_mode(), OK, &fmu, "exit");
+    expect(fmu.do_step(0.0, 100.0), DISCARD, &fmu, "a 100 s step");
+    assert!(fmu.last_message().contains("quadrature panels"), "{}", fmu.last_message());
+    expect(fmu.reset(), OK, &fmu, "the instance recovers");
+}
