@@ -9,3 +9,5 @@ cargo build --release --locked --workspace
 cargo test --release --locked --workspace
 scripts/venv.sh
 .venv/bin/python -m pytest -q tests/python
+# A bounded fuzzing campaign of the FMI surface (45 s per target); scripts/fuzz.sh alone runs long ones.
+scripts/fuzz.sh 45

@@ -1,0 +1,74 @@
+//! Replays the committed fuzz corpus and seeds through the harnesses, so that every input a
+//! campaign found interesting stays checked by `cargo test`, without cargo-fuzz.
+
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+/// Longest an input may run before it counts as a hang (scripts/fuzz.sh gives libFuzzer 10 s; an
+/// unoptimised test build is slower). Inputs normally take milliseconds.
+const LIMIT: Duration = Duration::from_secs(30);
+
+fn fuzz_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fuzz")
+}
+
+/// The files of `fuzz/<kind>/<target>/`, sorted.
+fn inputs(kind: &str, target: &str) -> Vec<PathBuf> {
+    let dir = fuzz_dir().join(kind).join(target);
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
+        .map(|entry| entry.expect("a readable directory entry").path())
+        .filter(|p| p.is_file())
+        .collect();
+    files.sort();
+    files
+}
+
+/// Runs every input of the target's corpus and seeds; fails naming each one that fails the
+/// oracle or hangs.
+fn replay(target: &str, harness: fn(&[u8])) {
+    let corpus = inputs("corpus", target);
+    assert!(!corpus.is_empty(), "fuzz/corpus/{target} is empty");
+    let all: Vec<PathBuf> = corpus.into_iter().chain(inputs("seeds", target)).collect();
+    let mut failures = Vec::new();
+    for path in &all {
+        let name = path.strip_prefix(fuzz_dir()).unwrap_or(path).display().to_string();
+        let bytes = std::fs::read(path).expect("a readable input");
+        // On a thread of its own, so that a hang is reported instead of stalling the test.
+        let (done, outcome) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            let passed = std::panic::catch_unwind(|| harness(&bytes)).is_ok();
+            let _ = done.send(passed);
+        });
+        match outcome.recv_timeout(LIMIT) {
+            Ok(true) => {}
+            Ok(false) => failures.push(format!("fuzz/{name} fails the oracle (its panic is printed above)")),
+            Err(_) => failures.push(format!("fuzz/{name} runs longer than {LIMIT:?}: a hang")),
+        }
+    }
+    assert!(failures.is_empty(), "{} of {} inputs fail:\n{}", failures.len(), all.len(), failures.join("\n"));
+}
+
+#[test]
+fn call_sequence_corpus() {
+    replay("call_sequence", fmu_fuzz::call_sequence);
+}
+
+#[test]
+fn state_bytes_corpus() {
+    replay("state_bytes", fmu_fuzz::state_bytes);
+}
+
+/// The call-sequence seeds are what `fmu_fuzz::seeds` makes of the current encoding: regenerate
+/// them with `cargo run -p fmu-fuzz --example write_seeds` after changing it. (The state seeds hold
+/// the models' states and change with the models; a stale one is merely a less useful seed.)
+#[test]
+fn call_sequence_seeds_are_current() {
+    let seeds = fmu_fuzz::seeds::call_sequence();
+    assert_eq!(inputs("seeds", "call_sequence").len(), seeds.len(), "fuzz/seeds/call_sequence has other files than the generator writes");
+    for (name, bytes) in seeds {
+        let path = fuzz_dir().join("seeds/call_sequence").join(&name);
+        let stored = std::fs::read(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        assert!(stored == bytes, "{} is stale", path.display());
+    }
+}

@@ -1,0 +1,49 @@
+#!/usr/bin/env bash
+# Fuzzes the FMI surface with the cargo-fuzz targets of fuzz/ (the harnesses are crates/fmu-fuzz):
+#   call_sequence  random fmi2* call sequences with random arguments on up to three instances
+#   state_bytes    random bytes as a serialized FMU state (DeSerialize, Set, step, read)
+#
+# Usage: scripts/fuzz.sh [SECONDS] [TARGET...]
+#   SECONDS  per target: the argument, else $FUZZ_SECONDS, else 600 (a long campaign). CI runs a
+#            bounded one, e.g. `scripts/fuzz.sh 45`.
+#   TARGET   call_sequence and/or state_bytes; both by default.
+#   FUZZ_ARGS  extra libFuzzer flags, e.g. FUZZ_ARGS="-fork=1 -ignore_crashes=1" to keep going past
+#            findings in a long campaign.
+#
+# Stable Rust is enough (--sanitizer none); cargo-fuzz 0.13.2 is installed into target/tools on
+# first use. Each target starts from fuzz/corpus/<target> and fuzz/seeds/<target>; inputs that reach
+# new code are added to fuzz/corpus/<target>. The script exits non-zero at the first finding (a
+# panic of the oracle, a crash, a hang over 10 s); libFuzzer writes its input to
+# fuzz/artifacts/<target>/. To see what such an input does:
+#   FMU_FUZZ_TRACE=1 cargo run -p fmu-fuzz --example replay -- <target> fuzz/artifacts/<target>/<file>
+# To commit what a long campaign found, minimise the corpus first (keeping the bug-* reproducers of
+# open findings), then commit fuzz/corpus/ — `cargo test -p fmu-fuzz` replays it:
+#   cd fuzz && ../target/tools/bin/cargo-fuzz cmin --sanitizer none <target> corpus/<target> -- -max_len=<as below>
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+seconds="${1:-${FUZZ_SECONDS:-600}}"
+[ $# -gt 0 ] && shift
+targets=("$@")
+[ ${#targets[@]} -gt 0 ] || targets=(call_sequence state_bytes)
+
+tools="$PWD/target/tools"
+cargo_fuzz="$tools/bin/cargo-fuzz"
+if ! "$cargo_fuzz" --version 2>/dev/null | grep -q " 0\.13\.2"; then
+    cargo install cargo-fuzz --version 0.13.2 --locked --root "$tools"
+fi
+
+cd fuzz
+"$cargo_fuzz" build --sanitizer none
+for target in "${targets[@]}"; do
+    case "$target" in
+        # 64 operations of a few bytes each; a serialized state is about 1.5 kB.
+        call_sequence) max_len=512 ;;
+        state_bytes) max_len=4096 ;;
+        *) echo "unknown target '$target' (call_sequence or state_bytes)" >&2; exit 2 ;;
+    esac
+    mkdir -p "corpus/$target"
+    # shellcheck disable=SC2086 # FUZZ_ARGS is a list of flags
+    "$cargo_fuzz" run --sanitizer none "$target" "corpus/$target" "seeds/$target" -- \
+        -max_total_time="$seconds" -max_len="$max_len" -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 ${FUZZ_ARGS:-}
+done
