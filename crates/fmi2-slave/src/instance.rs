@@ -7,7 +7,9 @@ use crate::description::{BaseType, Causality, ModelInfo, Phase, VariableType};
 use crate::slave::{Slave, StepFailure};
 use crate::state::{self, LayerState};
 use fmi_sys::fmi2::*;
-use std::collections::{HashMap, HashSet};
+// Ordered collections: lookups cost the same here (a hundred variables, a few states), and their
+// behaviour does not depend on a random hash seed, which keeps fuzzing coverage reproducible.
+use std::collections::{BTreeMap, BTreeSet};
 use std::ffi::CString;
 
 /// States of the co-simulation state machine (a slave that never runs asynchronously never enters
@@ -155,13 +157,13 @@ pub struct Instance {
     pub logger: Logger,
     pub state: FsmState,
     slave: Box<dyn Slave>,
-    index: HashMap<(u32, u8), usize>,
+    index: BTreeMap<(u32, u8), usize>,
     time: f64,
     start_time: f64,
     stop_time: Option<f64>,
     last_successful_time: f64,
     /// FMU states handed out by this instance (addresses), so foreign or freed pointers are refused.
-    live_states: HashSet<usize>,
+    live_states: BTreeSet<usize>,
 }
 
 fn type_key(t: BaseType) -> u8 {
@@ -190,7 +192,7 @@ impl Instance {
             start_time: 0.0,
             stop_time: None,
             last_successful_time: 0.0,
-            live_states: HashSet::new(),
+            live_states: BTreeSet::new(),
         }
     }
 
@@ -572,7 +574,7 @@ fn restorable_machine_state(byte: u8) -> Result<FsmState, (fmi2Status, String)> 
 impl Drop for Instance {
     fn drop(&mut self) {
         // States the importer never freed die with their instance.
-        for pointer in self.live_states.drain() {
+        for pointer in std::mem::take(&mut self.live_states) {
             // SAFETY: every live pointer came from Box::into_raw of a Vec<u8> and was not freed.
             drop(unsafe { Box::from_raw(pointer as *mut Vec<u8>) });
         }
