@@ -11,14 +11,16 @@
 #            findings in a long campaign.
 #
 # Stable Rust is enough (--sanitizer none); cargo-fuzz 0.13.2 is installed into target/tools on
-# first use. Each target starts from fuzz/corpus/<target> and fuzz/seeds/<target>; inputs that reach
-# new code are added to fuzz/corpus/<target>. The script exits non-zero at the first finding (a
+# first use. Each target starts from fuzz/corpus/<target> and fuzz/seeds/<target>, which it only
+# reads; inputs that reach new code go to target/fuzz-corpus/<target>, so running the tests leaves
+# the work tree clean. The script exits non-zero at the first finding (a
 # panic of the oracle, a crash, a hang over 10 s); libFuzzer writes its input to
 # fuzz/artifacts/<target>/. To see what such an input does:
 #   FMU_FUZZ_TRACE=1 cargo run -p fmu-fuzz --example replay -- <target> fuzz/artifacts/<target>/<file>
-# To commit what a long campaign found, minimise the corpus first (keeping the bug-* reproducers of
-# open findings), then commit fuzz/corpus/ — `cargo test -p fmu-fuzz` replays it:
-#   cd fuzz && ../target/tools/bin/cargo-fuzz cmin --sanitizer none <target> corpus/<target> -- -max_len=<as below>
+# To commit what a long campaign found, merge it into the committed corpus minimised (the bug-* and
+# regress-* reproducers stay), then commit fuzz/corpus/ — `cargo test -p fmu-fuzz` replays it:
+#   cd fuzz && cp ../target/fuzz-corpus/<target>/* corpus/<target>/ &&
+#   ../target/tools/bin/cargo-fuzz cmin --sanitizer none <target> corpus/<target> -- -max_len=<as below>
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -42,8 +44,10 @@ for target in "${targets[@]}"; do
         state_bytes) max_len=4096 ;;
         *) echo "unknown target '$target' (call_sequence or state_bytes)" >&2; exit 2 ;;
     esac
-    mkdir -p "corpus/$target"
+    found="../target/fuzz-corpus/$target"
+    mkdir -p "$found"
+    # libFuzzer writes new inputs into its first corpus folder and only reads the others.
     # shellcheck disable=SC2086 # FUZZ_ARGS is a list of flags
-    "$cargo_fuzz" run --sanitizer none "$target" "corpus/$target" "seeds/$target" -- \
+    "$cargo_fuzz" run --sanitizer none "$target" "$found" "corpus/$target" "seeds/$target" -- \
         -max_total_time="$seconds" -max_len="$max_len" -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 ${FUZZ_ARGS:-}
 done
