@@ -430,13 +430,7 @@ mod tests {
     #[test]
     fn invalid_instantiation_arguments_must_be_refused_with_a_message() {
         capture::install();
-        let callbacks = fmi2CallbackFunctions {
-            logger: Some(logger::callback_logger_handler),
-            allocateMemory: None,
-            freeMemory: None,
-            stepFinished: None,
-            componentEnvironment: std::ptr::null_mut(),
-        };
+        let callbacks = fmi2_host::callbacks();
         let request = Request {
             name: Some(c"wrong-guid"),
             kind: fmi2Type_fmi2CoSimulation,

@@ -369,13 +369,7 @@ impl World {
             _ => Some(CString::new(model.guid).expect("no NUL")),
         };
         let kind = input.choose(&[fmi2Type_fmi2CoSimulation, fmi2Type_fmi2CoSimulation, fmi2Type_fmi2ModelExchange, 7]);
-        let full = fmi2CallbackFunctions {
-            logger: Some(logger::callback_logger_handler),
-            allocateMemory: None,
-            freeMemory: None,
-            stepFinished: None,
-            componentEnvironment: std::ptr::null_mut(),
-        };
+        let full = fmi2_host::callbacks();
         let mute = fmi2CallbackFunctions { logger: None, ..full };
         let callbacks = match input.u8() % 4 {
             0 => None,

@@ -57,13 +57,7 @@ impl Stage {
 
 /// A well-behaved instance of `model`.
 pub fn instance(model: &Model, name: &CStr, id: u64) -> Instance {
-    let callbacks = fmi2CallbackFunctions {
-        logger: Some(logger::callback_logger_handler),
-        allocateMemory: None,
-        freeMemory: None,
-        stepFinished: None,
-        componentEnvironment: std::ptr::null_mut(),
-    };
+    let callbacks = fmi2_host::callbacks();
     let guid = std::ffi::CString::new(model.guid).expect("GUIDs have no NUL");
     let request = Request {
         name: Some(name),
