@@ -571,12 +571,12 @@ fn fmu_state_round_trips_bit_identically() {
     let mut other_model = bytes.clone();
     let digit = guid_at + 1;
     other_model[digit] = if other_model[digit] == b'0' { b'1' } else { b'0' };
-    with_crc(&mut other_model);
+    fmi2_slave::state::reseal(&mut other_model);
     error(c.deserialize(&other_model, &mut slot), &c, "fmi2DeSerializeFMUstate(other GUID)");
     assert!(c.last_log().contains("GUID"), "log: {}", c.last_log());
     // Control: re-sealing the intact bytes gives the same bytes (the checksum above is right).
     let mut resealed = bytes.clone();
-    with_crc(&mut resealed);
+    fmi2_slave::state::reseal(&mut resealed);
     assert_eq!(resealed, bytes);
 
     ok(c.reset(), &c, "fmi2Reset");
@@ -596,12 +596,6 @@ fn fmu_state_round_trips_bit_identically() {
     error(a.set_state(early), &a, "fmi2SetFMUstate of a freed state");
 }
 
-/// Re-seals an FMU state frame whose body was edited: a new CRC-32 over all but the last 4 bytes.
-fn with_crc(frame: &mut [u8]) {
-    let n = frame.len() - 4;
-    let crc = crc32fast::hash(&frame[..n]);
-    frame[n..].copy_from_slice(&crc.to_le_bytes());
-}
 
 // ---- 5. independence of instances ---------------------------------------------------------------
 

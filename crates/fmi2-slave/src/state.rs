@@ -34,9 +34,18 @@ pub fn encode(guid: &str, layer: &LayerState, payload: &[u8]) -> Vec<u8> {
     }
     out.extend_from_slice(&(payload.len() as u64).to_le_bytes());
     out.extend_from_slice(payload);
-    let crc = crc32fast::hash(&out);
-    out.extend_from_slice(&crc.to_le_bytes());
+    out.extend_from_slice(&[0; 4]);
+    reseal(&mut out);
     out
+}
+
+/// Writes the trailing CRC-32 of a frame over everything before it (frames shorter than the CRC
+/// are left alone). Tests and fuzzers that edit a frame's body use it to get past the checksum.
+pub fn reseal(frame: &mut [u8]) {
+    if let Some(body) = frame.len().checked_sub(4) {
+        let crc = crc32fast::hash(&frame[..body]);
+        frame[body..].copy_from_slice(&crc.to_le_bytes());
+    }
 }
 
 struct Reader<'a> {

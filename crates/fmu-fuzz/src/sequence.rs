@@ -198,17 +198,9 @@ pub fn mutate(bytes: &mut Vec<u8>, input: &mut Input) -> bool {
         _ => false,
     };
     if changed && input.bool() {
-        fix_crc(bytes);
+        fmi2_slave::state::reseal(bytes);
     }
     changed
-}
-
-/// Rewrites the last 4 bytes as the CRC-32 of the others, as the state format has it.
-pub fn fix_crc(bytes: &mut [u8]) {
-    if let Some(body) = bytes.len().checked_sub(4) {
-        let crc = crc32fast::hash(&bytes[..body]);
-        bytes[body..].copy_from_slice(&crc.to_le_bytes());
-    }
 }
 
 /// The standard's name for a machine state the layer keeps in its FMU states.

@@ -14,7 +14,7 @@
 use crate::input::{self, Input};
 use crate::models::{always_readable, models, Model};
 use crate::oracle::{check_value, Expect, Instance, Record, Request};
-use crate::sequence::{decoded_record, fix_crc, mutate};
+use crate::sequence::{decoded_record, mutate};
 use fmi2_host::standard::{Function, State};
 use fmi2_host::OK;
 use fmi2_slave::fmi_sys::fmi2::*;
@@ -211,7 +211,7 @@ pub fn run(data: &[u8]) {
         1 => {
             let mut bytes = input.rest().to_vec();
             bytes.extend_from_slice(&[0; 4]);
-            fix_crc(&mut bytes);
+            fmi2_slave::state::reseal(&mut bytes);
             bytes
         }
         2 => {

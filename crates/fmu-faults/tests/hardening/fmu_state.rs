@@ -25,11 +25,9 @@ fn serialized(target: Target) -> Vec<u8> {
     bytes
 }
 
-/// Re-seals a frame whose body was edited: a new CRC-32 over everything but the last 4 bytes.
+/// A frame whose body was edited, re-sealed with the layer's own CRC.
 fn sealed(mut frame: Vec<u8>) -> Vec<u8> {
-    let n = frame.len() - 4;
-    let crc = crc32fast::hash(&frame[..n]);
-    frame[n..].copy_from_slice(&crc.to_le_bytes());
+    fmi2_slave::state::reseal(&mut frame);
     frame
 }
 
