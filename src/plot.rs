@@ -779,6 +779,20 @@ fn draw_header_labels<DB: DrawingBackend>(
     Ok(())
 }
 
+/// The column a header label points at: where its marker line was drawn (`drawn`: key and pixel
+/// column), else where the axis puts its key.
+fn marker_column<'a>(
+    drawn: &'a [(f64, i32)],
+    axis_x: impl Fn(f64) -> i32 + 'a,
+) -> impl Fn(f64) -> i32 + 'a {
+    move |key| {
+        drawn
+            .iter()
+            .find(|(k, _)| *k == key)
+            .map_or_else(|| axis_x(key), |(_, x)| *x)
+    }
+}
+
 fn draw_title<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     title: &str,
@@ -1164,23 +1178,15 @@ impl Painter for TimePainter<'_> {
         // Marker labels above the first panel.
         if let Some(top) = first_plot_top {
             let (labels, _) = self.header_labels();
-            let exact = |key: f64| {
-                marker_xs
-                    .iter()
-                    .find(|(k, _)| *k == key)
-                    .map(|(_, x)| *x)
-                    .unwrap_or_else(|| {
-                        x_to_px(
-                            key,
-                            self.t0,
-                            self.t1,
-                            TH_LEFT,
-                            WIDTH as i32 - TH_RIGHT,
-                            false,
-                        )
-                    })
-            };
-            draw_header_labels(root, &labels, TH_TITLE_H + header_h, top, exact)?;
+            let axis_x =
+                |t: f64| x_to_px(t, self.t0, self.t1, TH_LEFT, WIDTH as i32 - TH_RIGHT, false);
+            draw_header_labels(
+                root,
+                &labels,
+                TH_TITLE_H + header_h,
+                top,
+                marker_column(&marker_xs, axis_x),
+            )?;
         }
         Ok(())
     }
@@ -1440,23 +1446,23 @@ impl Painter for SpectraPainter<'_> {
         }
         if let Some(top) = first_plot_top {
             let (labels, _) = self.header_labels();
-            let exact = |key: f64| {
-                marker_xs
-                    .iter()
-                    .find(|(k, _)| *k == key)
-                    .map(|(_, x)| *x)
-                    .unwrap_or_else(|| {
-                        x_to_px(
-                            key,
-                            self.f_lo,
-                            self.f_hi,
-                            SP_LEFT,
-                            WIDTH as i32 - SP_RIGHT,
-                            true,
-                        )
-                    })
+            let axis_x = |f: f64| {
+                x_to_px(
+                    f,
+                    self.f_lo,
+                    self.f_hi,
+                    SP_LEFT,
+                    WIDTH as i32 - SP_RIGHT,
+                    true,
+                )
             };
-            draw_header_labels(root, &labels, self.title_h() + header_h, top, exact)?;
+            draw_header_labels(
+                root,
+                &labels,
+                self.title_h() + header_h,
+                top,
+                marker_column(&marker_xs, axis_x),
+            )?;
         }
         Ok(())
     }
