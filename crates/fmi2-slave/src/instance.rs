@@ -329,9 +329,9 @@ impl Instance {
         Ok(fmi2Status_fmi2OK)
     }
 
-    /// Checks that the variable may be set now; returns its index.
+    /// Checks that the variable may be set in the current phase; returns its index. The callers check
+    /// the state machine once per call, before their loop, so that a call with nvr = 0 obeys it too.
     fn settable(&self, function: &str, vr: u32, base: BaseType) -> Result<usize, (fmi2Status, String)> {
-        self.check_state(function, allowed::SET)?;
         let i = self.variable(vr, base)?;
         let v = &self.info.variables[i];
         if !v.settable_in(self.phase()) {
@@ -347,7 +347,6 @@ impl Instance {
     }
 
     pub fn set_reals(&mut self, vrs: &[u32], values: &[f64]) -> Outcome {
-        // Checked before the loop too: a call with nvr = 0 must still obey the state machine.
         self.check_state("fmi2SetReal", allowed::SET)?;
         for (vr, value) in vrs.iter().zip(values) {
             let i = self.settable("fmi2SetReal", *vr, BaseType::Real)?;
@@ -361,7 +360,6 @@ impl Instance {
     }
 
     pub fn set_integers(&mut self, vrs: &[u32], values: &[i32]) -> Outcome {
-        // Checked before the loop too: a call with nvr = 0 must still obey the state machine.
         self.check_state("fmi2SetInteger", allowed::SET)?;
         for (vr, value) in vrs.iter().zip(values) {
             self.settable("fmi2SetInteger", *vr, BaseType::Integer)?;
@@ -371,7 +369,6 @@ impl Instance {
     }
 
     pub fn set_booleans(&mut self, vrs: &[u32], values: &[fmi2Boolean]) -> Outcome {
-        // Checked before the loop too: a call with nvr = 0 must still obey the state machine.
         self.check_state("fmi2SetBoolean", allowed::SET)?;
         for (vr, value) in vrs.iter().zip(values) {
             self.settable("fmi2SetBoolean", *vr, BaseType::Boolean)?;
