@@ -823,43 +823,6 @@ fn messages_with_percent_signs_reach_the_logger_intact() {
 
 // ---- 7. exported symbols ------------------------------------------------------------------------
 
-const FMI2_CS_FUNCTIONS: [&str; 34] = [
-    "fmi2GetTypesPlatform",
-    "fmi2GetVersion",
-    "fmi2SetDebugLogging",
-    "fmi2Instantiate",
-    "fmi2FreeInstance",
-    "fmi2SetupExperiment",
-    "fmi2EnterInitializationMode",
-    "fmi2ExitInitializationMode",
-    "fmi2Terminate",
-    "fmi2Reset",
-    "fmi2GetReal",
-    "fmi2GetInteger",
-    "fmi2GetBoolean",
-    "fmi2GetString",
-    "fmi2SetReal",
-    "fmi2SetInteger",
-    "fmi2SetBoolean",
-    "fmi2SetString",
-    "fmi2GetFMUstate",
-    "fmi2SetFMUstate",
-    "fmi2FreeFMUstate",
-    "fmi2SerializedFMUstateSize",
-    "fmi2SerializeFMUstate",
-    "fmi2DeSerializeFMUstate",
-    "fmi2GetDirectionalDerivative",
-    "fmi2SetRealInputDerivatives",
-    "fmi2GetRealOutputDerivatives",
-    "fmi2DoStep",
-    "fmi2CancelStep",
-    "fmi2GetStatus",
-    "fmi2GetRealStatus",
-    "fmi2GetIntegerStatus",
-    "fmi2GetBooleanStatus",
-    "fmi2GetStringStatus",
-];
-
 #[test]
 fn exports_exactly_the_fmi2_co_simulation_functions() {
     if !cfg!(target_os = "linux") {
@@ -892,7 +855,7 @@ fn exports_exactly_the_fmi2_co_simulation_functions() {
         exported.push(name.split('@').next().unwrap().to_string());
     }
     exported.sort();
-    let mut expected: Vec<String> = FMI2_CS_FUNCTIONS.iter().map(|s| s.to_string()).collect();
+    let mut expected: Vec<String> = fmi2_host::standard::CO_SIMULATION_FUNCTIONS.iter().map(|s| s.to_string()).collect();
     expected.sort();
     assert_eq!(exported, expected, "nm -D --defined-only output:\n{text}");
     // And every one of them resolves through the dynamic loader.

@@ -10,6 +10,7 @@
 pub use fmi_sys::fmi2 as sys;
 
 pub mod standard;
+pub mod unpacked;
 
 use std::collections::HashMap;
 use std::ffi::CString;
@@ -364,17 +365,25 @@ pub struct Artifact {
 pub fn build_release(workspace: &Path, packages: &[&str]) -> Result<Vec<Artifact>, String> {
     let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
     let mut command = std::process::Command::new(cargo);
-    command.current_dir(workspace).args(["build", "--release", "--message-format=json-render-diagnostics"]);
+    command.current_dir(workspace).args(["build", "--release"]);
     if packages.is_empty() {
         command.arg("--workspace");
     }
     for p in packages {
         command.args(["-p", p]);
     }
-    let output = command.output().map_err(|e| format!("running cargo: {e}"))?;
+    cargo_artifacts(command)
+}
+
+/// Runs a prepared `cargo build` command (or a script that ends in one, such as the cross build's)
+/// with `--message-format=json-render-diagnostics` appended, and returns what cargo reports having
+/// built: executables, and the shared libraries (`.so`, `.dll`, `.dylib`) of cdylib targets.
+pub fn cargo_artifacts(mut command: std::process::Command) -> Result<Vec<Artifact>, String> {
+    command.arg("--message-format=json-render-diagnostics");
+    let output = command.output().map_err(|e| format!("running {command:?}: {e}"))?;
     let stdout = String::from_utf8_lossy(&output.stdout);
     if !output.status.success() {
-        return Err(format!("cargo build --release {packages:?} failed:\n{}", String::from_utf8_lossy(&output.stderr)));
+        return Err(format!("{command:?} failed:\n{}", String::from_utf8_lossy(&output.stderr)));
     }
     let mut artifacts = Vec::new();
     for line in stdout.lines() {
@@ -393,7 +402,7 @@ pub fn build_release(workspace: &Path, packages: &[&str]) -> Result<Vec<Artifact
                 .into_iter()
                 .flatten()
                 .filter_map(|f| f.as_str())
-                .find(|f| f.ends_with(std::env::consts::DLL_SUFFIX))
+                .find(|f| [".so", ".dll", ".dylib"].iter().any(|suffix| f.ends_with(suffix)))
                 .map(PathBuf::from)
         };
         if let Some(path) = path {
