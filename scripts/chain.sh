@@ -5,7 +5,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/deps.sh
-cargo build --release --locked --workspace
+scripts/build.sh
 target/release/shutter-fmu package --chain --out target/chain
 target/release/shutter-fmu chain --out out/chain/chain_reference.csv
 scripts/venv.sh

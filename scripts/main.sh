@@ -1,11 +1,15 @@
 #!/usr/bin/env bash
-# The main job: build the FMU with its embedded default parameters, package it, simulate it with
-# fmpy (the built-in stroke of MODEL.md §10) and plot the plate loads.
+# The main job: build the FMU binary for linux64 and, cross-compiled, for win64; package
+# target/fmu/ShutterMicrovibration.fmu with both and its embedded default parameters (and the
+# pointing FMU and the chain's system files beside it); simulate it with fmpy (the built-in stroke
+# of MODEL.md §10) and plot the plate loads.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/deps.sh
-cargo build --release --locked --workspace
-target/release/shutter-fmu package --out target/fmu
+scripts/build.sh
+# package takes target/x86_64-pc-windows-gnu/release/fmu_models.dll by itself when it is there;
+# --chain adds TelescopePointing.fmu, ShutterPointing.ssp and OspSystemStructure.xml.
+target/release/shutter-fmu package --chain --out target/fmu
 scripts/venv.sh
 mkdir -p out
 .venv/bin/python scripts/run_fmu.py target/fmu/ShutterMicrovibration.fmu --out out/fmu_stroke.csv

@@ -89,6 +89,9 @@ struct PackageArgs {
     /// Add a library built elsewhere, e.g. --add-binary win64=fmu_models.dll (repeatable).
     #[arg(long = "add-binary", value_name = "PLATFORM=FILE")]
     add_binary: Vec<String>,
+    /// Package only the host's library (and --add-binary ones), not the cross builds found in target/.
+    #[arg(long)]
+    host_only: bool,
     /// Also write TelescopePointing.fmu and the chain's system descriptions: ShutterPointing.ssp
     /// (SSP 1.0, both FMUs inside) and OspSystemStructure.xml (libcosim, beside the FMUs).
     #[arg(long)]
@@ -760,8 +763,8 @@ fn package(a: PackageArgs) -> Result<()> {
     let mut binaries: Vec<(String, PathBuf)> = Vec::new();
     let host = crate::package::host_platform();
     let library = a.binary.clone().or_else(crate::package::default_library_path);
-    match (host, library) {
-        (Some(platform), Some(path)) if path.exists() || a.binary.is_some() => binaries.push((platform.to_string(), path)),
+    match (host, &library) {
+        (Some(platform), Some(path)) if path.exists() || a.binary.is_some() => binaries.push((platform.to_string(), path.clone())),
         (Some(_), Some(path)) if a.add_binary.is_empty() => {
             return Err(input_error(format!(
                 "{} not found: build it first with `cargo build --release --workspace`, or pass --binary FILE",
@@ -770,12 +773,33 @@ fn package(a: PackageArgs) -> Result<()> {
         }
         _ => {}
     }
+    let mut added: Vec<(String, PathBuf)> = Vec::new();
     for spec in &a.add_binary {
         let (platform, file) = spec
             .split_once('=')
             .ok_or_else(|| input_error(format!("--add-binary {spec}: expected PLATFORM=FILE, e.g. win64=fmu_models.dll")))?;
-        binaries.push((platform.to_string(), PathBuf::from(file)));
+        added.push((platform.to_string(), PathBuf::from(file)));
     }
+    // Libraries cross-built beside the host's (scripts/cross-win64.sh), unless given explicitly.
+    if let (Some(host_library), false) = (&library, a.host_only) {
+        for (platform, path) in crate::package::cross_built_libraries(host_library) {
+            if added.iter().any(|(p, _)| *p == platform) {
+                continue;
+            }
+            if let (Ok(cross), Ok(own)) = (modified(&path), modified(host_library)) {
+                if cross < own {
+                    eprintln!(
+                        "warning: {} is older than {}: if the model changed since, rebuild it with scripts/cross-win64.sh",
+                        path.display(),
+                        host_library.display()
+                    );
+                }
+            }
+            println!("{platform}: {}", path.display());
+            binaries.push((platform, path));
+        }
+    }
+    binaries.extend(added);
     let platforms: Vec<&str> = binaries.iter().map(|(p, _)| p.as_str()).collect();
     let mut infos = vec![crate::fmu::shutter::model_info()];
     if a.chain {
@@ -806,6 +830,10 @@ fn package(a: PackageArgs) -> Result<()> {
         println!("wrote {} and {} (shutter.Fx … Mz → pointing.Fx … Mz)", ssp.display(), osp.display());
     }
     Ok(())
+}
+
+fn modified(path: &std::path::Path) -> std::io::Result<std::time::SystemTime> {
+    std::fs::metadata(path)?.modified()
 }
 
 fn plot_csv(a: PlotArgs) -> Result<()> {

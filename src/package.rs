@@ -43,6 +43,34 @@ pub fn default_library_path() -> Option<PathBuf> {
     Some(exe.parent()?.join(host_library_file_name()))
 }
 
+/// Cross builds `package` takes beside the host's library: (rustc target triple, FMI platform folder).
+/// `scripts/cross-win64.sh` makes the first; the others are what a cross build elsewhere would use.
+pub const CROSS_TARGETS: &[(&str, &str)] =
+    &[("x86_64-pc-windows-gnu", "win64"), ("x86_64-pc-windows-msvc", "win64"), ("x86_64-unknown-linux-gnu", "linux64")];
+
+fn library_file_name(platform: &str) -> &'static str {
+    match platform {
+        "win64" => "fmu_models.dll",
+        "darwin64" => "libfmu_models.dylib",
+        _ => "libfmu_models.so",
+    }
+}
+
+/// The libraries cross-built into the same target folder as `host_library` (`target/<profile>/…`
+/// → `target/<triple>/<profile>/…`), one per platform, except the host's own: (platform, path).
+pub fn cross_built_libraries(host_library: &Path) -> Vec<(String, PathBuf)> {
+    let (Some(profile_dir), Some(host)) = (host_library.parent(), host_platform()) else { return Vec::new() };
+    let (Some(profile), Some(target_dir)) = (profile_dir.file_name(), profile_dir.parent()) else { return Vec::new() };
+    let mut found: Vec<(String, PathBuf)> = Vec::new();
+    for (triple, platform) in CROSS_TARGETS {
+        let path = target_dir.join(triple).join(profile).join(library_file_name(platform));
+        if *platform != host && path.is_file() && !found.iter().any(|(p, _)| p == platform) {
+            found.push((platform.to_string(), path));
+        }
+    }
+    found
+}
+
 /// Builds the `.fmu` archive in memory: `binaries` are (platform, library path) pairs.
 pub fn fmu_archive(info: &ModelInfo, binaries: &[(String, PathBuf)]) -> Result<Vec<u8>> {
     if binaries.is_empty() {
@@ -179,4 +207,28 @@ Mechanism of Survey Space Telescope" (CSST), as fixed by the project's MODEL.md 
         guid = escape(&info.guid()),
         tool = escape(&info.generation_tool),
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cross_builds_are_found_beside_the_host_library_in_the_same_profile() {
+        let target = tempfile::tempdir().unwrap();
+        let touch = |relative: &str| {
+            let path = target.path().join(relative);
+            std::fs::create_dir_all(path.parent().unwrap()).unwrap();
+            std::fs::write(&path, b"").unwrap();
+            path
+        };
+        let host = touch("release/libfmu_models.so");
+        let gnu = touch("x86_64-pc-windows-gnu/release/fmu_models.dll");
+        touch("x86_64-pc-windows-msvc/release/fmu_models.dll"); // the same platform: the first one wins
+        let debug = touch("x86_64-pc-windows-gnu/debug/fmu_models.dll"); // another profile
+        touch("x86_64-unknown-linux-gnu/release/libfmu_models.so"); // the host's platform
+        assert_eq!(cross_built_libraries(&host), vec![("win64".to_string(), gnu)]);
+        assert_eq!(cross_built_libraries(&target.path().join("debug/libfmu_models.so")), vec![("win64".to_string(), debug)]);
+        assert!(cross_built_libraries(&target.path().join("bench/libfmu_models.so")).is_empty());
+    }
 }
