@@ -1,0 +1,241 @@
+//! The Windows binary every FMU carries: cross-built here with mingw-w64 (`scripts/cross-win64.sh`),
+//! packaged by `shutter-fmu package` without flags, and run under Wine by the project's own importer
+//! (`fmu-run` of `crates/fmi2-host`) cross-compiled for Windows, the way an importer on Windows loads
+//! it: from the unzipped FMU, with LoadLibrary. Its outputs must agree with the linux64 binary's at
+//! every communication point.
+//!
+//! Needs the cross toolchain and Wine (`scripts/deps.sh` installs both); without them these tests
+//! fail, as a release without win64 is a failed release.
+
+use fmi2_host::{cargo_artifacts, find_artifact};
+use object::read::pe::PeFile64;
+use object::{LittleEndian, Object};
+use std::collections::BTreeSet;
+use std::io::Read;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::sync::OnceLock;
+
+const WORKSPACE: &str = env!("CARGO_MANIFEST_DIR");
+
+/// The DLLs the Windows binary may import: all ship with Windows (10 and 11; the api-ms-win-core
+/// set is an API set Windows resolves itself). No C or C++ runtime DLL of mingw (libgcc_s_seh-1,
+/// libwinpthread-1, libstdc++-6): those are linked statically, as an FMU must run on a machine that
+/// has none of them.
+const WINDOWS_SYSTEM_DLLS: [&str; 7] = [
+    "api-ms-win-core-synch-l1-2-0.dll", // WaitOnAddress, WakeByAddress* (std's futex-like parking)
+    "bcryptprimitives.dll",             // ProcessPrng (std's random HashMap seeds)
+    "kernel32.dll",
+    "msvcrt.dll", // the C runtime mingw-w64 targets, part of every Windows
+    "ntdll.dll",
+    "userenv.dll", // GetUserProfileDirectoryW (std::env::home_dir)
+    "ws2_32.dll",  // Winsock, linked by std's networking
+];
+
+struct Build {
+    /// The cross-built FMU binary, target/x86_64-pc-windows-gnu/release/fmu_models.dll.
+    dll: PathBuf,
+    /// A folder with fmu-run.exe and Wine's stand-in bcryptprimitives.dll beside it.
+    windows_bin: PathBuf,
+    /// fmu-run built for this machine.
+    native_runner: PathBuf,
+    /// The FMUs, packaged by `shutter-fmu package --chain` without flags.
+    packaged: PathBuf,
+    wine: PathBuf,
+    scratch: tempfile::TempDir,
+}
+
+fn wine_binary() -> PathBuf {
+    for candidate in ["/usr/lib/wine/wine64", "/usr/bin/wine64", "/usr/bin/wine"] {
+        if Path::new(candidate).is_file() {
+            return candidate.into();
+        }
+    }
+    panic!("Wine is needed to run the win64 binary: scripts/deps.sh installs Debian's wine64");
+}
+
+fn build() -> &'static Build {
+    static BUILD: OnceLock<Build> = OnceLock::new();
+    BUILD.get_or_init(|| {
+        let workspace = Path::new(WORKSPACE);
+        let native = fmi2_host::build_release(workspace, &[]).unwrap_or_else(|e| panic!("{e}"));
+        let cli = find_artifact(&native, "shutter-fmu", "bin").unwrap().path.clone();
+        let native_runner = find_artifact(&native, "fmu-run", "bin").unwrap().path.clone();
+
+        let mut cross = Command::new("bash");
+        cross.current_dir(workspace).args(["scripts/cross-win64.sh", "build", "-p", "fmu-binary", "-p", "fmi2-host", "--lib", "--bin", "fmu-run"]);
+        let windows = cargo_artifacts(cross).unwrap_or_else(|e| panic!("the cross build failed: {e}"));
+        let dll = find_artifact(&windows, "fmu_models", "cdylib").unwrap().path.clone();
+        let runner = find_artifact(&windows, "fmu-run", "bin").unwrap().path.clone();
+        assert!(dll.extension().is_some_and(|e| e == "dll") && runner.extension().is_some_and(|e| e == "exe"), "{dll:?} {runner:?}");
+
+        let scratch = tempfile::tempdir().unwrap();
+        let windows_bin = scratch.path().join("bin");
+        std::fs::create_dir(&windows_bin).unwrap();
+        std::fs::copy(&runner, windows_bin.join("fmu-run.exe")).unwrap();
+        // Wine 8 lacks bcryptprimitives.dll; Windows resolves an executable's imports from its own
+        // folder first, so the stand-in sits beside the importer (and serves the FMU's DLL too).
+        let shim = Command::new("x86_64-w64-mingw32-gcc")
+            .args(["-shared", "-O2", "-o"])
+            .arg(windows_bin.join("bcryptprimitives.dll"))
+            .arg(Path::new(WORKSPACE).join("tests/wine/bcryptprimitives.c"))
+            .arg("-ladvapi32")
+            .output()
+            .expect("mingw-w64's gcc (scripts/deps.sh installs gcc-mingw-w64-x86-64)");
+        assert!(shim.status.success(), "building the Wine stand-in: {}", String::from_utf8_lossy(&shim.stderr));
+
+        let packaged = scratch.path().join("fmu");
+        let package = Command::new(&cli).args(["package", "--chain", "--out"]).arg(&packaged).output().unwrap();
+        assert!(package.status.success(), "package: {}", String::from_utf8_lossy(&package.stderr));
+        let said = String::from_utf8_lossy(&package.stdout);
+        assert!(said.contains("platforms linux64, win64"), "package did not take the cross-built DLL by itself:\n{said}");
+
+        let wine = wine_binary();
+        let build = Build { dll, windows_bin, native_runner, packaged, wine, scratch: scratch };
+        // One process creates the Wine prefix before the tests run in parallel.
+        let first = wine_command(&build).arg(build.windows_bin.join("fmu-run.exe")).arg("--help").output().unwrap();
+        assert!(first.status.success(), "fmu-run.exe --help under Wine: {}", String::from_utf8_lossy(&first.stderr));
+        build
+    })
+}
+
+fn wine_command(build: &Build) -> Command {
+    let mut command = Command::new(&build.wine);
+    let prefix = Path::new(WORKSPACE).join("target/wine-prefix");
+    command.env("WINEPREFIX", prefix).env("WINEDEBUG", "-all").env("WINEDLLOVERRIDES", "mscoree,mshtml=");
+    command
+}
+
+fn entry(archive: &Path, name: &str) -> Option<Vec<u8>> {
+    let mut zip = zip::ZipArchive::new(std::fs::File::open(archive).unwrap()).unwrap();
+    let mut file = zip.by_name(name).ok()?;
+    let mut bytes = Vec::new();
+    file.read_to_end(&mut bytes).unwrap();
+    Some(bytes)
+}
+
+#[test]
+fn every_packaged_fmu_carries_the_cross_built_dll_beside_the_linux_library() {
+    let b = build();
+    let dll = std::fs::read(&b.dll).unwrap();
+    for model in ["ShutterMicrovibration", "TelescopePointing"] {
+        let fmu = b.packaged.join(format!("{model}.fmu"));
+        assert_eq!(entry(&fmu, &format!("binaries/win64/{model}.dll")).as_deref(), Some(dll.as_slice()), "{model}.fmu: win64");
+        assert!(entry(&fmu, &format!("binaries/linux64/{model}.so")).is_some(), "{model}.fmu: linux64");
+        // The SSP carries these same FMUs.
+        let inner = entry(&b.packaged.join("ShutterPointing.ssp"), &format!("resources/{model}.fmu")).unwrap();
+        assert_eq!(inner, std::fs::read(&fmu).unwrap(), "the SSP's copy of {model}.fmu");
+    }
+}
+
+#[test]
+fn the_dll_exports_exactly_the_fmi2_functions_and_imports_only_windows_system_dlls() {
+    let bytes = std::fs::read(&build().dll).unwrap();
+    let pe = PeFile64::parse(&*bytes).expect("a PE32+ image");
+    let exports: BTreeSet<String> =
+        pe.exports().unwrap().iter().map(|e| String::from_utf8_lossy(e.name()).into_owned()).collect();
+    let expected: BTreeSet<String> = fmi2_host::standard::CO_SIMULATION_FUNCTIONS.iter().map(|s| s.to_string()).collect();
+    assert_eq!(exports, expected, "the DLL's export table");
+
+    let imported: BTreeSet<String> =
+        pe.imports().unwrap().iter().map(|i| String::from_utf8_lossy(i.library()).to_ascii_lowercase()).collect();
+    let foreign: Vec<&String> = imported.iter().filter(|dll| !WINDOWS_SYSTEM_DLLS.contains(&dll.as_str())).collect();
+    assert!(foreign.is_empty(), "the DLL imports {foreign:?}, which are not Windows system DLLs (all imports: {imported:?})");
+    // The runtime the FMU's panics and threads need is inside it, not beside it.
+    assert!(imported.contains("kernel32.dll") && imported.contains("msvcrt.dll"), "{imported:?}");
+
+    // No link time in the header: the same sources give the same DLL, and so the same FMU bytes.
+    let stamp = pe.nt_headers().file_header.time_date_stamp.get(LittleEndian);
+    assert_eq!(stamp, 0, "the COFF header carries a time stamp");
+}
+
+struct Run {
+    header: Vec<String>,
+    rows: Vec<Vec<f64>>,
+    summary: String,
+}
+
+fn read_run(csv: &Path, summary: String) -> Run {
+    let text = std::fs::read_to_string(csv).unwrap();
+    let mut lines = text.lines();
+    let header = lines.next().unwrap().split(',').map(str::to_string).collect();
+    let rows = lines.map(|l| l.split(',').map(|v| v.parse::<f64>().unwrap()).collect()).collect();
+    Run { header, rows, summary }
+}
+
+/// Runs `fmu` with fmu-run on linux64 (natively) and on win64 (under Wine).
+fn both_platforms(fmu: &str, settings: &[&str], tag: &str) -> (Run, Run) {
+    let b = build();
+    let fmu = b.packaged.join(fmu);
+    let out = b.scratch.path().join(tag);
+    std::fs::create_dir_all(&out).unwrap();
+    let mut args: Vec<String> = vec!["--fmu".into(), fmu.display().to_string(), "--step".into(), "1e-3".into()];
+    for s in settings {
+        args.extend(["--set".to_string(), s.to_string()]);
+    }
+    let linux_csv = out.join("linux64.csv");
+    let native = Command::new(&b.native_runner).args(&args).arg("--out").arg(&linux_csv).output().unwrap();
+    assert!(native.status.success(), "fmu-run on linux64: {}", String::from_utf8_lossy(&native.stderr));
+    let windows_csv = out.join("win64.csv");
+    let wine = wine_command(b).arg(b.windows_bin.join("fmu-run.exe")).args(&args).arg("--out").arg(&windows_csv).output().unwrap();
+    assert!(wine.status.success(), "fmu-run.exe on win64 under Wine: {}", String::from_utf8_lossy(&wine.stderr));
+    let linux = read_run(&linux_csv, String::from_utf8_lossy(&native.stdout).into_owned());
+    let windows = read_run(&windows_csv, String::from_utf8_lossy(&wine.stdout).into_owned());
+    (linux, windows)
+}
+
+/// The largest difference of each channel over the run, relative to the channel's peak on linux64.
+fn relative_differences(linux: &Run, windows: &Run) -> Vec<(String, f64)> {
+    assert_eq!(linux.header, windows.header);
+    assert_eq!(linux.rows.len(), windows.rows.len(), "communication points");
+    let mut worst = Vec::new();
+    for (j, name) in linux.header.iter().enumerate().skip(1) {
+        let peak = linux.rows.iter().map(|r| r[j].abs()).fold(0.0, f64::max);
+        let difference = linux.rows.iter().zip(&windows.rows).map(|(a, b)| (a[j] - b[j]).abs()).fold(0.0, f64::max);
+        assert!(peak > 0.0 || difference == 0.0, "{name} is zero on linux64 and not on win64");
+        worst.push((name.clone(), if peak > 0.0 { difference / peak } else { 0.0 }));
+    }
+    for (a, b) in linux.rows.iter().zip(&windows.rows) {
+        assert_eq!(a[0].to_bits(), b[0].to_bits(), "communication times");
+    }
+    worst
+}
+
+fn assert_within(linux: &Run, windows: &Run, limit: f64, what: &str) {
+    for run in [linux, windows] {
+        // fmu-run's own checks: FMU states replayed bit-identically, the illegal call refused.
+        assert!(run.summary.contains("bit-identically") && run.summary.contains("answered fmi2Error"), "{}", run.summary);
+    }
+    let worst = relative_differences(linux, windows);
+    let (name, largest) = worst.iter().cloned().fold((String::new(), 0.0), |a, b| if b.1 > a.1 { b } else { a });
+    eprintln!("{what}: win64 vs linux64 over {} points, largest difference {largest:.2e} of peak ({name})", linux.rows.len());
+    for (name, r) in &worst {
+        assert!(*r <= limit, "{what}: {name} differs by {r:.3e} of its peak, more than {limit:e}; all: {worst:?}");
+    }
+}
+
+#[test]
+fn the_default_stroke_with_rk4_agrees_with_linux64_at_round_off() {
+    // Fixed steps: the two builds do the same arithmetic; only the C runtimes' libm (sin, cos) differ
+    // in the last bit, and RK4 carries that forward without amplifying it through step decisions.
+    let (linux, windows) = both_platforms("ShutterMicrovibration.fmu", &["solver.method=1", "solver.max_step=1e-4"], "rk4");
+    assert_eq!(linux.rows.len(), 2421, "the default experiment, 2.42 s at 1 ms, and the start point");
+    assert_within(&linux, &windows, 1e-12, "rk4, h = 1e-4 s");
+}
+
+#[test]
+fn the_default_stroke_with_the_adaptive_solver_agrees_with_linux64_to_the_tolerance() {
+    // The step-size controller's accept/reject decisions turn last-bit differences of libm into
+    // differences of the order of the local error tolerance (1e-9 on states scaled by δ₀).
+    let (linux, windows) = both_platforms("ShutterMicrovibration.fmu", &[], "adaptive");
+    assert_within(&linux, &windows, 1e-6, "adaptive, tol 1e-9");
+}
+
+#[test]
+fn the_pointing_model_agrees_with_linux64_at_round_off() {
+    // Constant loads held over the run: the modal response of the exact discretisation.
+    let (linux, windows) = both_platforms("TelescopePointing.fmu", &["Fy=0.5", "My=0.2", "Mz=-0.1"], "pointing");
+    let peak_los = linux.rows.iter().map(|r| r[1].abs()).fold(0.0, f64::max);
+    assert!(peak_los > 1e-6, "the loads must move the line of sight (peak {peak_los} arcsec)");
+    assert_within(&linux, &windows, 1e-12, "TelescopePointing");
+}
