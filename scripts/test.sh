@@ -7,7 +7,7 @@ scripts/deps.sh
 # The FMU's shared libraries and the CLI first: the importer and Python tests load what this builds,
 # and every FMU they package carries the win64 DLL (a release without it is a failed release, so a
 # missing cross toolchain stops here with the line saying what is missing).
-scripts/build.sh --require-win64 -- -p fmi2-host --lib --bin fmu-run
+scripts/build.sh --require-win64 -- -p fmi2-host -p fmu-faults --lib --bin fmu-run --bin panic-sites
 cargo test --release --locked --workspace
 scripts/venv.sh
 .venv/bin/python -m pytest -q tests/python

@@ -18,6 +18,23 @@ use std::sync::OnceLock;
 
 const WORKSPACE: &str = env!("CARGO_MANIFEST_DIR");
 
+/// The Windows build these tests need (scripts/test.sh builds the same, so cargo finds it fresh).
+const CROSS_BUILD: [&str; 13] = [
+    "scripts/cross-win64.sh",
+    "build",
+    "-p",
+    "fmu-binary",
+    "-p",
+    "fmi2-host",
+    "-p",
+    "fmu-faults",
+    "--lib",
+    "--bin",
+    "fmu-run",
+    "--bin",
+    "panic-sites",
+];
+
 /// The DLLs the Windows binary may import: all ship with Windows (10 and 11; the api-ms-win-core
 /// set is an API set Windows resolves itself). No C or C++ runtime DLL of mingw (libgcc_s_seh-1,
 /// libwinpthread-1, libstdc++-6): those are linked statically, as an FMU must run on a machine that
@@ -35,7 +52,9 @@ const WINDOWS_SYSTEM_DLLS: [&str; 7] = [
 struct Build {
     /// The cross-built FMU binary, target/x86_64-pc-windows-gnu/release/fmu_models.dll.
     dll: PathBuf,
-    /// A folder with fmu-run.exe and Wine's stand-in bcryptprimitives.dll beside it.
+    /// The test-only binary whose model panics where `fault.site` says, built for Windows.
+    faulty_dll: PathBuf,
+    /// A folder with fmu-run.exe, panic-sites.exe and Wine's stand-in bcryptprimitives.dll beside it.
     windows_bin: PathBuf,
     /// fmu-run built for this machine.
     native_runner: PathBuf,
@@ -63,16 +82,19 @@ fn build() -> &'static Build {
         let native_runner = find_artifact(&native, "fmu-run", "bin").unwrap().path.clone();
 
         let mut cross = Command::new("bash");
-        cross.current_dir(workspace).args(["scripts/cross-win64.sh", "build", "-p", "fmu-binary", "-p", "fmi2-host", "--lib", "--bin", "fmu-run"]);
+        cross.current_dir(workspace).args(CROSS_BUILD);
         let windows = cargo_artifacts(cross).unwrap_or_else(|e| panic!("the cross build failed: {e}"));
         let dll = find_artifact(&windows, "fmu_models", "cdylib").unwrap().path.clone();
         let runner = find_artifact(&windows, "fmu-run", "bin").unwrap().path.clone();
+        let faulty_dll = find_artifact(&windows, "fmu_faults", "cdylib").unwrap().path.clone();
+        let panic_sites = find_artifact(&windows, "panic-sites", "bin").unwrap().path.clone();
         assert!(dll.extension().is_some_and(|e| e == "dll") && runner.extension().is_some_and(|e| e == "exe"), "{dll:?} {runner:?}");
 
         let scratch = tempfile::tempdir().unwrap();
         let windows_bin = scratch.path().join("bin");
         std::fs::create_dir(&windows_bin).unwrap();
         std::fs::copy(&runner, windows_bin.join("fmu-run.exe")).unwrap();
+        std::fs::copy(&panic_sites, windows_bin.join("panic-sites.exe")).unwrap();
         // Wine 8 lacks bcryptprimitives.dll; Windows resolves an executable's imports from its own
         // folder first, so the stand-in sits beside the importer (and serves the FMU's DLL too).
         let shim = Command::new("x86_64-w64-mingw32-gcc")
@@ -91,7 +113,7 @@ fn build() -> &'static Build {
         assert!(said.contains("platforms linux64, win64"), "package did not take the cross-built DLL by itself:\n{said}");
 
         let wine = wine_binary();
-        let build = Build { dll, windows_bin, native_runner, packaged, wine, scratch: scratch };
+        let build = Build { dll, faulty_dll, windows_bin, native_runner, packaged, wine, scratch };
         // One process creates the Wine prefix before the tests run in parallel.
         let first = wine_command(&build).arg(build.windows_bin.join("fmu-run.exe")).arg("--help").output().unwrap();
         assert!(first.status.success(), "fmu-run.exe --help under Wine: {}", String::from_utf8_lossy(&first.stderr));
@@ -238,4 +260,17 @@ fn the_pointing_model_agrees_with_linux64_at_round_off() {
     let peak_los = linux.rows.iter().map(|r| r[1].abs()).fold(0.0, f64::max);
     assert!(peak_los > 1e-6, "the loads must move the line of sight (peak {peak_los} arcsec)");
     assert_within(&linux, &windows, 1e-12, "TelescopePointing");
+}
+
+#[test]
+fn a_panic_in_the_win64_build_is_caught_at_the_fmi_boundary() {
+    // Unwinding on Windows is SEH-based, not DWARF as on Linux: the layer's catch_unwind must hold
+    // there too, for every site, with the message in the log and a bystander instance unharmed.
+    let b = build();
+    let run = wine_command(b).arg(b.windows_bin.join("panic-sites.exe")).arg(&b.faulty_dll).output().unwrap();
+    let (stdout, stderr) = (String::from_utf8_lossy(&run.stdout), String::from_utf8_lossy(&run.stderr));
+    assert!(run.status.success(), "panic-sites.exe under Wine: {stderr}");
+    assert!(stdout.contains("14 panic sites"), "{stdout}");
+    // Reported through the logger only: nothing on the process's stderr.
+    assert!(!stderr.contains("panicked"), "{stderr}");
 }

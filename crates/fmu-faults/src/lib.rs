@@ -3,6 +3,8 @@
 //! anywhere in a model into fmi2Fatal and a log line, leaves the host process running and the other
 //! instances untouched, and still frees the faulted instance. It is never packaged into an FMU.
 
+pub mod panic_sites;
+
 use fmi2_slave::{Causality, Initial, InstantiateContext, ModelFactory, ModelInfo, Slave, StepFailure, Variability, Variable, VariableType};
 use shutter_fmu::fmu::shutter;
 use std::sync::OnceLock;
