@@ -10,6 +10,9 @@ use shutter_fmu::spectrum::{amplitude_spectrum, Window};
 use shutter_fmu::{Simulation, TimeSeries};
 use std::f64::consts::PI;
 
+mod common;
+use common::hertz_by_hand;
+
 fn run(p: &Parameters, profile: SpeedProfile, t_end: f64, dt: f64) -> TimeSeries {
     let mut sim = Simulation::new(p, profile).expect("valid parameters");
     sim.run_sampled(t_end, dt).expect("integration succeeds")
@@ -33,32 +36,12 @@ fn unforced() -> Parameters {
 
 // ---- closed forms of §2, §8 and the reference figures of §10 ------------------------------------
 
-/// Brewe–Hamrock constants computed here from MODEL.md §2's formulas, independently of the crate.
-fn hertz_by_hand(p: &Parameters) -> (f64, f64, f64) {
-    let b = &p.bearing;
-    let gamma = b.ball_diameter * b.contact_angle.cos() / b.pitch_diameter;
-    let e_red = b.youngs_modulus / (1.0 - b.poisson_ratio * b.poisson_ratio);
-    let race = |rx: f64, ry: f64| {
-        let r = 1.0 / (1.0 / rx + 1.0 / ry);
-        let kappa = 1.0339 * (ry / rx).powf(0.636);
-        let e = 1.0003 + 0.5968 * rx / ry;
-        let f = 1.5277 + 0.6023 * (ry / rx).ln();
-        PI * kappa * e_red * (2.0 * e * r / (9.0 * f * f * f)).sqrt()
-    };
-    let fi = b.inner_conformity;
-    let fo = b.outer_conformity;
-    let kii = race(b.ball_diameter * (1.0 - gamma) / 2.0, fi * b.ball_diameter / (2.0 * fi - 1.0));
-    let kio = race(b.ball_diameter * (1.0 + gamma) / 2.0, fo * b.ball_diameter / (2.0 * fo - 1.0));
-    let kb = (kii.powf(-2.0 / 3.0) + kio.powf(-2.0 / 3.0)).powf(-1.5);
-    (kii, kio, kb)
-}
-
 #[test]
 fn hertz_constants_and_derived_values_match_closed_forms_and_model_md() {
     let p = Parameters::default();
     let set = BallSet::new(&p.bearing);
     let d = set.derived();
-    let (kii, kio, kb) = hertz_by_hand(&p);
+    let (kii, kio, kb) = hertz_by_hand(&p.bearing);
     // Same formulas, different code: agreement to round-off.
     assert!(relative(d.hertz.inner, kii) < 1e-12 && relative(d.hertz.outer, kio) < 1e-12);
     assert!(relative(d.hertz.ball, kb) < 1e-12);

@@ -1,0 +1,251 @@
+//! Features the checks of MODEL.md §11 do not reach, each against a reference that does not come
+//! from the crate: the ball loop against MODEL.md §2 written out ball by ball, the plate transfer
+//! M_P = M_O − p × F, the mounts in the equations of motion, the speed ripple's ω and ω̇, and the
+//! gyroscopic split of the rocking pair. Each test names the wrong model it rules out.
+
+mod common;
+
+use common::{bearing_force_by_hand, hertz_by_hand, preload_deflection_by_hand, stations_by_hand, SplitMix};
+use shutter_fmu::bearing::BallSet;
+use shutter_fmu::drive::SpeedProfile;
+use shutter_fmu::modes;
+use shutter_fmu::outputs::channel_index;
+use shutter_fmu::parameters::{Arrangement, Parameters};
+use shutter_fmu::spectrum::{amplitude_spectrum, Window};
+use shutter_fmu::{Simulation, TimeSeries};
+use std::f64::consts::PI;
+
+fn run(p: &Parameters, profile: SpeedProfile, t_end: f64, dt: f64) -> TimeSeries {
+    Simulation::new(p, profile).expect("valid parameters").run_sampled(t_end, dt).expect("integration succeeds")
+}
+
+fn column(series: &TimeSeries, name: &str) -> Vec<f64> {
+    series.channel(channel_index(name).unwrap_or_else(|| panic!("no channel {name}")))
+}
+
+fn peak(values: &[f64]) -> f64 {
+    values.iter().fold(0.0f64, |m, v| m.max(v.abs()))
+}
+
+// ---- the ball loop against MODEL.md §2 ------------------------------------------------------------
+
+/// Random shaft states around the preload state, from well inside contact to balls unloaded on one
+/// side (translations and tilts up to 3 δ₀ at the balls), with contact velocities large enough that
+/// the damping term alone can pull a ball's force to zero.
+#[test]
+fn the_ball_loop_is_the_sum_of_model_md_ball_forces_at_random_states() {
+    for arrangement in [Arrangement::DB, Arrangement::DF] {
+        for balls in [10, 7] {
+            let mut p = Parameters::default();
+            p.bearing.arrangement = arrangement;
+            p.bearing.balls = balls;
+            // DF with the default span puts the contact lines close to the axis; a longer span keeps
+            // its tilt stiffness well away from zero.
+            p.bearing.span = 0.04;
+            let b = &p.bearing;
+            let set = BallSet::new(b);
+            let delta0 = preload_deflection_by_hand(b);
+            let lever = stations_by_hand(b)[0].2.abs();
+            let kb = hertz_by_hand(b).2;
+            let q0 = kb * delta0.powf(1.5);
+            // Contact velocity at which damping equals the preload ball load.
+            let v0 = q0 / b.contact_damping;
+            let mut rng = SplitMix(0x5eed ^ balls as u64 ^ ((arrangement as u64) << 8));
+            let (mut unloaded, mut damping_clamped, mut cases) = (0, 0, 0);
+            for k in 0..400 {
+                let reach = 3.0 * (k as f64 / 400.0);
+                let q: [f64; 5] = std::array::from_fn(|i| rng.symmetric() * reach * if i < 3 { delta0 } else { delta0 / lever });
+                let qd: [f64; 5] = std::array::from_fn(|i| rng.symmetric() * 2.0 * v0 * if i < 3 { 1.0 } else { 1.0 / lever });
+                let cage = rng.symmetric() * 4.0 * PI;
+                let reference = bearing_force_by_hand(b, &q, &qd, cage);
+                let got = set.load(&q, &qd, cage.cos(), cage.sin());
+                // Summation order and the azimuths' rotation differ from the reference: round-off
+                // of the largest term, Z balls of up to a few Q₀ each.
+                let scale = [1.0, 1.0, 1.0, lever, lever].map(|l| 10.0 * balls as f64 * q0 * l);
+                for i in 0..5 {
+                    assert!(
+                        (got.force[i] - reference.force[i]).abs() <= 1e-12 * scale[i],
+                        "{arrangement:?}, Z = {balls}, case {k}: Q_b[{i}] = {} against {} by hand (q = {q:?}, q̇ = {qd:?}, φ_c = {cage})",
+                        got.force[i],
+                        reference.force[i]
+                    );
+                }
+                let min_error = (got.min_deflection_m - reference.min_deflection).abs();
+                assert!(min_error <= 1e-12 * delta0 * (1.0 + reach), "case {k}: min δ {} against {}", got.min_deflection_m, reference.min_deflection);
+                let load_error = (got.max_ball_load_n - reference.max_load).abs();
+                assert!(load_error <= 1e-12 * 10.0 * q0, "case {k}: max load {} against {}", got.max_ball_load_n, reference.max_load);
+                unloaded += (reference.unloaded > 0) as usize;
+                damping_clamped += (reference.clamped > 0) as usize;
+                cases += 1;
+            }
+            // The random states did reach the regimes they are meant to cover.
+            assert!(unloaded > cases / 4, "{arrangement:?}: only {unloaded} of {cases} states unload a ball");
+            assert!(damping_clamped > cases / 10, "{arrangement:?}: only {damping_clamped} of {cases} states clamp a damped ball");
+        }
+    }
+}
+
+// ---- the plate reference point ---------------------------------------------------------------------
+
+/// MODEL.md §7: moving the reference point leaves the force and changes the moment by −p × F.
+#[test]
+fn the_plate_moment_at_p_is_the_moment_at_o_minus_p_cross_f() {
+    let mut at_o = Parameters::default();
+    at_o.drive.hold_time = 0.2;
+    // A ripple gives Mx a value of its own, so the x row of the transfer is tested too.
+    at_o.drive.ripple_amplitude = 0.05;
+    at_o.drive.ripple_order = 3.0;
+    let mut at_p = at_o.clone();
+    let p = [0.031, -0.052, 0.077];
+    (at_p.plate.offset_x, at_p.plate.offset_y, at_p.plate.offset_z) = (p[0], p[1], p[2]);
+    let profile = SpeedProfile::trapezoid(&at_o.drive);
+    let (o, moved) = (run(&at_o, profile.clone(), 0.4, 1e-3), run(&at_p, profile, 0.4, 1e-3));
+    let f: Vec<[f64; 3]> = (0..o.samples.len()).map(|k| ["Fx", "Fy", "Fz"].map(|c| column(&o, c)[k])).collect();
+    for name in ["Fx", "Fy", "Fz"] {
+        assert_eq!(column(&o, name), column(&moved, name), "{name} does not depend on the reference point");
+    }
+    let m_o: Vec<[f64; 3]> = (0..o.samples.len()).map(|k| ["Mx", "My", "Mz"].map(|c| column(&o, c)[k])).collect();
+    let m_p: Vec<[f64; 3]> = (0..o.samples.len()).map(|k| ["Mx", "My", "Mz"].map(|c| column(&moved, c)[k])).collect();
+    let transfer = |f: &[f64; 3]| [p[1] * f[2] - p[2] * f[1], p[2] * f[0] - p[0] * f[2], p[0] * f[1] - p[1] * f[0]];
+    let largest_shift = f.iter().map(|f| transfer(f).iter().fold(0.0f64, |m, v| m.max(v.abs()))).fold(0.0, f64::max);
+    assert!(largest_shift > 0.1, "the offset must move the moment visibly (|p × F| up to {largest_shift} N·m)");
+    for k in 0..o.samples.len() {
+        let pxf = transfer(&f[k]);
+        for i in 0..3 {
+            let expected = m_o[k][i] - pxf[i];
+            assert!((m_p[k][i] - expected).abs() <= 1e-13 * largest_shift.max(peak(&column(&o, "My"))), "sample {k}, M[{i}]: {} against {expected}", m_p[k][i]);
+        }
+    }
+}
+
+// ---- the mounts ----------------------------------------------------------------------------------
+
+/// A radial mount in parallel with the bearings carries gravity with them: the shaft settles at
+/// m g / (k_radial + k_m) (to the Hertz contacts' second-order nonlinearity) and stays there. A model
+/// that leaves the mount out of the equilibrium, or out of the equations of motion, fails one of the two.
+#[test]
+fn a_radial_mount_shares_the_static_load_and_the_shaft_stays_at_that_equilibrium() {
+    let mut p = Parameters::default();
+    p.blade.mass = 0.0;
+    p.bearing.cage_imbalance = 0.0;
+    p.environment.gravity_y = -9.81;
+    p.mount.radial_stiffness = 1.0e8;
+    let b = &p.bearing;
+    let kb = hertz_by_hand(b).2;
+    let q0 = b.preload / (b.balls as f64 * b.contact_angle.sin());
+    let k_ball = 1.5 * kb.powf(2.0 / 3.0) * q0.cbrt();
+    let k_radial = b.balls as f64 * k_ball * b.contact_angle.cos().powi(2);
+    let expected = p.rotor.mass * p.environment.gravity_y / (k_radial + p.mount.radial_stiffness);
+    let series = run(&p, SpeedProfile::Constant { speed_rad_s: 0.0 }, 0.05, 1e-4);
+    let y = column(&series, "shaft.y");
+    // The radial approach is a few percent of δ₀; the first-order change of the ball stiffnesses
+    // cancels between opposite balls, the second order is (Δ/δ₀)² ≈ 1e-3.
+    let ratio = (expected / preload_deflection_by_hand(b)).abs();
+    assert!((y[0] - expected).abs() <= 2.0 * ratio * ratio * expected.abs(), "settled at {} m, closed form {expected} m", y[0]);
+    // At rest the solver's error per step is held to 1e-9 of δ₀ (2e-15 m); without the mount in the
+    // equations of motion the shaft would sink by m g/k_radial − m g/(k_radial + k_m) ≈ 5e-8 m.
+    let drift = y.iter().map(|v| (v - y[0]).abs()).fold(0.0, f64::max);
+    assert!(drift <= 1e-7 * preload_deflection_by_hand(b), "the shaft moved {drift} m from its equilibrium");
+    // And the plate carries the weight, to the force of that drift on both supports.
+    let fy = column(&series, "Fy");
+    let weight = p.rotor.mass * p.environment.gravity_y;
+    let allowed = 1e-7 * preload_deflection_by_hand(b) * (k_radial + p.mount.radial_stiffness);
+    assert!(fy.iter().all(|f| (f - weight).abs() <= allowed), "Fy from {:?} N, the weight {weight} N", fy.iter().fold((f64::MAX, f64::MIN), |(a, z), f| (a.min(*f), z.max(*f))));
+}
+
+/// A tilt mount as stiff as the bearing pair moves the rocking mode the start impact rings from
+/// √(k_tilt/I₁) to √(2 k_tilt/I₁): the stroke's spectrum shows it there, not at 120 Hz.
+#[test]
+fn a_tilt_mount_stiffens_the_rocking_mode_the_stroke_rings() {
+    let mut p = Parameters::default();
+    let b = &p.bearing;
+    let kb = hertz_by_hand(b).2;
+    let q0 = b.preload / (b.balls as f64 * b.contact_angle.sin());
+    let k_ball = 1.5 * kb.powf(2.0 / 3.0) * q0.cbrt();
+    let lambda = stations_by_hand(b)[0].2;
+    let k_tilt = b.balls as f64 * k_ball * lambda * lambda;
+    p.mount.tilt_stiffness = k_tilt;
+    p.drive.hold_time = 1.0;
+    let f_mounted = ((k_tilt + p.mount.tilt_stiffness) / p.rotor.inertia_radial).sqrt() / (2.0 * PI);
+    let f_bare = (k_tilt / p.rotor.inertia_radial).sqrt() / (2.0 * PI);
+    let dt = 2e-4;
+    let series = run(&p, SpeedProfile::trapezoid(&p.drive), 1.11, dt);
+    // One second of ringing after the start ramp, 1 Hz bins.
+    let from = (0.11 / dt).round() as usize;
+    let my: Vec<f64> = column(&series, "My")[from..from + 5000].to_vec();
+    let spectrum = amplitude_spectrum(&my, 1.0 / dt, Window::Hann).unwrap();
+    let (f_peak, _) = spectrum.peak_in(0.7 * f_bare, 1.5 * f_mounted).unwrap();
+    assert!((f_peak - f_mounted).abs() <= spectrum.resolution_hz, "peak at {f_peak} Hz; mounted mode {f_mounted} Hz, without the mount {f_bare} Hz");
+}
+
+// ---- the speed ripple ----------------------------------------------------------------------------
+
+/// MODEL.md §5 at constant ω_nom: ω = ω_nom (1 + ε sin(n_r α + ψ_r)) and the drive reaction
+/// Mx = −I_p ω̇ with ω̇ = ω_nom ε n_r ω cos(n_r α + ψ_r), checked against the closed form at the
+/// output's own α and against the derivative of the output ω itself.
+#[test]
+fn the_ripple_gives_the_speed_and_drive_torque_of_its_closed_form() {
+    let mut p = Parameters::default();
+    let (w_nom, eps, order, phase) = (1.3, 0.04, 3.0, 0.4);
+    (p.drive.ripple_amplitude, p.drive.ripple_order, p.drive.ripple_phase) = (eps, order, phase);
+    let dt = 1e-3;
+    let series = run(&p, SpeedProfile::Constant { speed_rad_s: w_nom }, 2.0, dt);
+    let (alpha, omega, mx) = (column(&series, "shaft.angle"), column(&series, "shaft.speed"), column(&series, "Mx"));
+    let ip = p.rotor.inertia_polar;
+    let mx_peak = ip * w_nom * eps * order * w_nom * (1.0 + eps);
+    for k in 0..alpha.len() {
+        let arg = order * alpha[k] + phase;
+        let w = w_nom * (1.0 + eps * arg.sin());
+        assert!((omega[k] - w).abs() <= 1e-12 * w_nom, "sample {k}: ω = {} against {w}", omega[k]);
+        let mx_closed = -ip * w_nom * eps * order * w * arg.cos();
+        assert!((mx[k] - mx_closed).abs() <= 1e-12 * mx_peak, "sample {k}: Mx = {} against {mx_closed}", mx[k]);
+    }
+    // Central differences of the output speed: error (dt²/6) |ω⃛| ≈ 2e-7 |ω̇|.
+    let mut largest: f64 = 0.0;
+    for k in 1..alpha.len() - 1 {
+        let w_dot = (omega[k + 1] - omega[k - 1]) / (2.0 * dt);
+        largest = largest.max((mx[k] + ip * w_dot).abs());
+    }
+    assert!(largest <= 1e-5 * mx_peak, "Mx differs from −I_p dω/dt by {largest} N·m (peak {mx_peak})");
+    // α̇ = ω: the angle is the integral of the speed (trapezoid rule, error (dt²/12) |ω̈| per step).
+    let mut integral = alpha[0];
+    for k in 1..alpha.len() {
+        integral += 0.5 * dt * (omega[k] + omega[k - 1]);
+        assert!((integral - alpha[k]).abs() <= 1e-6, "sample {k}: α = {} against ∫ω = {integral}", alpha[k]);
+    }
+}
+
+// ---- the gyroscopic split ------------------------------------------------------------------------
+
+/// MODEL.md §3, §8: with I₁ = I₂ = I, no damping and a spinning shaft, the rocking pair splits into
+/// forward and backward whirl, I ω² ∓ I_p Ω ω − k_tilt = 0, ω± = (√(I_p²Ω² + 4 I k_tilt) ± I_p Ω)/(2I).
+#[test]
+fn the_rocking_pair_splits_into_forward_and_backward_whirl_by_the_gyroscopic_term() {
+    let mut p = Parameters::default();
+    p.rotor.inertia_normal = p.rotor.inertia_radial;
+    p.bearing.contact_damping = 0.0;
+    let b = &p.bearing;
+    let kb = hertz_by_hand(b).2;
+    let q0 = b.preload / (b.balls as f64 * b.contact_angle.sin());
+    let k_ball = 1.5 * kb.powf(2.0 / 3.0) * q0.cbrt();
+    let lambda = stations_by_hand(b)[0].2;
+    let k_tilt = b.balls as f64 * k_ball * lambda * lambda;
+    let (i, ip) = (p.rotor.inertia_radial, p.rotor.inertia_polar);
+    for spin in [0.0, 20.0, -50.0] {
+        let analysis = modes::analyse(&p, 0.3, spin).unwrap();
+        let mut rocking: Vec<f64> = analysis.modes.iter().filter(|m| m.kind.contains("rocking")).map(|m| m.damped_frequency_hz).collect();
+        rocking.sort_by(f64::total_cmp);
+        let root = (ip * ip * spin * spin + 4.0 * i * k_tilt).sqrt();
+        let expected = [(root - ip * spin.abs()) / (2.0 * i), (root + ip * spin.abs()) / (2.0 * i)].map(|w| w / (2.0 * PI));
+        assert_eq!(rocking.len(), 2, "{:?}", analysis.modes);
+        // The Schur iteration resolves the double root at Ω = 0 to about √ε: 1e-7 relative.
+        for (got, want) in rocking.iter().zip(expected) {
+            assert!((got - want).abs() <= 1e-7 * want, "Ω = {spin} rad/s: rocking at {rocking:?} Hz, whirl closed form {expected:?} Hz");
+        }
+        if spin != 0.0 {
+            // The split itself (≈ I_p Ω / (2π I)) is what a model without G would miss.
+            let split = rocking[1] - rocking[0];
+            assert!((split - ip * spin.abs() / (2.0 * PI * i)).abs() <= 1e-6 * split, "split {split} Hz");
+        }
+    }
+}
