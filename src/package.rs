@@ -231,4 +231,42 @@ mod tests {
         assert_eq!(cross_built_libraries(&target.path().join("debug/libfmu_models.so")), vec![("win64".to_string(), debug)]);
         assert!(cross_built_libraries(&target.path().join("bench/libfmu_models.so")).is_empty());
     }
+
+    fn u16_at(bytes: &[u8], at: usize) -> u16 {
+        u16::from_le_bytes([bytes[at], bytes[at + 1]])
+    }
+
+    fn u32_at(bytes: &[u8], at: usize) -> u32 {
+        u32::from_le_bytes(bytes[at..at + 4].try_into().unwrap())
+    }
+
+    /// Read from the archive's own headers (APPNOTE 4.3.7, 4.3.12, 4.3.16), not through a zip reader.
+    #[test]
+    fn the_zip_sorts_its_entries_and_fixes_every_time_stamp_and_permission() {
+        let entries = vec![("b/z.txt".to_string(), &b"zz"[..]), ("a.xml".to_string(), &b"<a/>"[..]), ("b/a.bin".to_string(), &[0u8, 1, 2][..])];
+        let bytes = deterministic_zip(entries).unwrap();
+        let end = bytes.len() - 22; // the end-of-central-directory record, no archive comment
+        assert_eq!(u32_at(&bytes, end), 0x0605_4b50);
+        let count = u16_at(&bytes, end + 10) as usize;
+        let mut at = u32_at(&bytes, end + 16) as usize;
+        let mut names = Vec::new();
+        for _ in 0..count {
+            assert_eq!(u32_at(&bytes, at), 0x0201_4b50, "a central directory header");
+            let name_len = u16_at(&bytes, at + 28) as usize;
+            let name = String::from_utf8(bytes[at + 46..at + 46 + name_len].to_vec()).unwrap();
+            // DOS time 00:00:00, date 1980-01-01: (0 << 9) | (1 << 5) | 1.
+            assert_eq!((u16_at(&bytes, at + 12), u16_at(&bytes, at + 14)), (0, 0x21), "{name}: central time stamp");
+            assert_eq!(u16_at(&bytes, at + 4) >> 8, 3, "{name}: made by a Unix system, so the mode below counts");
+            assert_eq!(u32_at(&bytes, at + 38) >> 16, 0o100_644, "{name}: a regular file, rw-r--r--");
+            let local = u32_at(&bytes, at + 42) as usize;
+            assert_eq!(u32_at(&bytes, local), 0x0403_4b50, "{name}: its local header");
+            assert_eq!((u16_at(&bytes, local + 10), u16_at(&bytes, local + 12)), (0, 0x21), "{name}: local time stamp");
+            names.push(name);
+            at += 46 + name_len + u16_at(&bytes, at + 30) as usize + u16_at(&bytes, at + 32) as usize;
+        }
+        assert_eq!(names, ["a.xml", "b/a.bin", "b/z.txt"]);
+        // Whatever order the entries come in.
+        let shuffled = vec![("b/a.bin".to_string(), &[0u8, 1, 2][..]), ("b/z.txt".to_string(), &b"zz"[..]), ("a.xml".to_string(), &b"<a/>"[..])];
+        assert_eq!(deterministic_zip(shuffled).unwrap(), bytes);
+    }
 }

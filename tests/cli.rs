@@ -676,3 +676,27 @@ fn waterfall_rejects_an_unknown_format() {
         &["jpg"],
     );
 }
+
+/// A write that fails half-way (the file-size limit of `ulimit -f` strikes after 64 KiB of a
+/// 2.5 MB CSV, with SIGXFSZ ignored so write() returns EFBIG): the old file stays whole and no
+/// temporary file is left beside it. A plain write would have truncated the old file first.
+#[cfg(target_os = "linux")]
+#[test]
+fn a_write_that_fails_half_way_leaves_the_old_file_whole_and_no_temporary() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("stroke.csv");
+    let known = "time,Fx\n0,0\n";
+    std::fs::write(&out, known).unwrap();
+    let cli = assert_cmd::cargo::cargo_bin("shutter-fmu");
+    let script = format!("trap '' XFSZ; ulimit -f 64; exec '{}' simulate --duration 1 --dt 1e-4 --out '{}'", cli.display(), out.display());
+    let run = std::process::Command::new("bash").arg("-c").arg(&script).output().unwrap();
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert!(!run.status.success(), "the write must fail under the size limit: {stderr}");
+    assert!(stderr.contains("stroke.csv") && stderr.contains("File too large"), "the error names the file and the cause: {stderr}");
+    assert_eq!(std::fs::read_to_string(&out).unwrap(), known, "the old file was damaged");
+    assert_eq!(entries(dir.path()), ["stroke.csv"], "a temporary file was left behind");
+    // Without the limit the same command replaces the file.
+    let fine = cmd().args(["simulate", "--duration", "1", "--dt", "1e-4", "--out"]).arg(&out).output().unwrap();
+    assert!(fine.status.success());
+    assert!(std::fs::metadata(&out).unwrap().len() > 64 * 1024);
+}

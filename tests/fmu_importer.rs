@@ -398,6 +398,12 @@ fn output_follows_a_new_input_before_the_step() {
     assert!((fmu.get_real("Mx") + ip * 2.0).abs() < 1e-15, "Mx = {}", fmu.get_real("Mx"));
     ok(fmu.do_step(0.01, 0.01), &fmu, "fmi2DoStep");
     assert!((fmu.get_real("shaft.speed") - 0.62).abs() < 1e-14);
+    // A new value without a derivative is held: setting omega resets its slope to 0 (README), so
+    // a master that stops sending derivatives gets a constant input, not the last slope forever.
+    ok(fmu.set_real("omega", 0.62), &fmu, "fmi2SetReal(omega) without a derivative");
+    assert_eq!(fmu.get_real("Mx"), 0.0, "no drive torque from a held input");
+    ok(fmu.do_step(0.02, 0.01), &fmu, "fmi2DoStep");
+    assert_eq!(fmu.get_real("shaft.speed"), 0.62, "the held input over the step");
 }
 
 // ---- 2. quasi-static imbalance (MODEL.md §11.2) -------------------------------------------------
