@@ -11,7 +11,7 @@ use shutter_fmu::{Simulation, TimeSeries};
 use std::f64::consts::PI;
 
 mod common;
-use common::hertz_by_hand;
+use common::{bearing_force_by_hand, hertz_by_hand, preload_deflection_by_hand};
 
 fn run(p: &Parameters, profile: SpeedProfile, t_end: f64, dt: f64) -> TimeSeries {
     let mut sim = Simulation::new(p, profile).expect("valid parameters");
@@ -204,6 +204,7 @@ fn check_1_preload_state_is_an_equilibrium() {
     let mut p = Parameters::default();
     p.solver.method = SolverMethod::Rk4;
     p.solver.max_step = 1e-4;
+    let preload_deflection = preload_deflection_by_hand(&p.bearing);
     let s = run(&p, SpeedProfile::Constant { speed_rad_s: 0.0 }, 0.5, 1e-3);
     for sample in &s.samples {
         for v in sample.force_n.iter().chain(&sample.moment_nm) {
@@ -212,7 +213,8 @@ fn check_1_preload_state_is_an_equilibrium() {
         for q in &sample.displacement {
             assert!(q.abs() < 1e-18, "the shaft moved by {q} at rest");
         }
-        assert!(relative(sample.min_deflection_m, 2.0100730831926317e-6) < 1e-12);
+        // Every ball at δ₀ = (Q₀/K_b)^(2/3) of the hand-computed constants.
+        assert!(relative(sample.min_deflection_m, preload_deflection) < 1e-12, "min δ {}", sample.min_deflection_m);
     }
     // The default adaptive solver runs at the stability limit of the 1.5 kHz radial modes, where the
     // error controller holds those components at the level of its absolute tolerance (tol · δ₀ for
@@ -485,8 +487,13 @@ fn check_7_radial_gravity_load_shows_the_varying_compliance_line() {
     let loaded = line(&p);
     let (f_peak, a_peak) = loaded.peak_in(0.05, 5.0).unwrap();
     assert!((f_peak - f_bpfo).abs() < 0.5 * loaded.resolution_hz, "peak at {f_peak} Hz, BPFO {f_bpfo} Hz");
-    // Ten orders of magnitude above the round-off of a 1e-7 m displacement (1e-23 m).
-    assert!(a_peak > 1e-15, "line amplitude {a_peak} m");
+    // Ten orders of magnitude above the round-off of a 1e-7 m displacement (1e-23 m), and the size
+    // README states: the quasi-static equilibrium of MODEL.md's ball set, solved here ball by ball
+    // for the cage positions over one ball pass (f_BPFO = 0.5 Hz is 1e-4 of the lowest mode, so the
+    // dynamic response is static to 1e-7). 1e-4 (measured 5e-6): the on-bin Hann reading, the solver.
+    let static_line = varying_compliance_line_by_hand(&p, 64);
+    assert!((a_peak - static_line).abs() <= 1e-4 * static_line, "line amplitude {a_peak} m, quasi-static {static_line} m");
+    assert!((1.45e-14..1.55e-14).contains(&a_peak), "README states 1.5e-14 m: {a_peak} m");
     let unloaded = line(&light(0.0, 5.0));
     assert!(unloaded.amplitude_at(f_bpfo) < 1e-6 * a_peak, "no line without a radial load");
     let stiff = line(&light(-9.81, 50.0));
@@ -542,4 +549,51 @@ fn check_8_start_impact_and_rocking_ring() {
     // Sampling a 120 Hz ring at 4 kHz catches its peaks to 1 − cos(π·120/4096) ≈ 0.4 %; the 98 Hz
     // mode, weakly excited by the centrifugal onset, adds a little: 5 %.
     assert!(relative(decay, expected) < 0.05, "ring decay {decay} vs e^(−ζωₙΔt) = {expected}");
+}
+
+/// The amplitude of the varying-compliance line at f_BPFO (MODEL.md §11.7) by quasi-statics: the
+/// static equilibrium Q_b(q) + m g = 0 of the ball set written out in `common` (no crate function),
+/// solved by Newton at `points` cage angles over one ball pass, and the first Fourier coefficient of
+/// the shaft's z over that period.
+fn varying_compliance_line_by_hand(p: &Parameters, points: usize) -> f64 {
+    let b = &p.bearing;
+    let weight = [p.environment.gravity_x, p.environment.gravity_y, p.environment.gravity_z].map(|g| p.rotor.mass * g);
+    let residual = |q: &[f64; 5], cage: f64| -> [f64; 5] {
+        let f = bearing_force_by_hand(b, q, &[0.0; 5], cage).force;
+        [f[0] + weight[0], f[1] + weight[1], f[2] + weight[2], f[3], f[4]]
+    };
+    let pass = 2.0 * PI / b.balls as f64;
+    let mut q = [0.0; 5];
+    let mut z = Vec::with_capacity(points);
+    for k in 0..points {
+        let cage = pass * k as f64 / points as f64;
+        for _ in 0..60 {
+            let r = residual(&q, cage);
+            // Central-difference Jacobian; steps of 1e-10 m (1e-8 rad) are far inside the contacts.
+            let mut jacobian = nalgebra::Matrix5::zeros();
+            for j in 0..5 {
+                let step = if j < 3 { 1e-10 } else { 1e-8 };
+                let (mut plus, mut minus) = (q, q);
+                plus[j] += step;
+                minus[j] -= step;
+                let (rp, rm) = (residual(&plus, cage), residual(&minus, cage));
+                for i in 0..5 {
+                    jacobian[(i, j)] = (rp[i] - rm[i]) / (2.0 * step);
+                }
+            }
+            let update = jacobian.lu().solve(&nalgebra::Vector5::from(r)).expect("the ball set carries the load");
+            for i in 0..5 {
+                q[i] -= update[i];
+            }
+            if update.iter().take(3).all(|u| u.abs() < 1e-25) {
+                break;
+            }
+        }
+        z.push(q[2]);
+    }
+    let (re, im) = z.iter().enumerate().fold((0.0, 0.0), |(re, im), (k, v)| {
+        let phase = 2.0 * PI * k as f64 / points as f64;
+        (re + v * phase.cos(), im - v * phase.sin())
+    });
+    2.0 * (re * re + im * im).sqrt() / points as f64
 }

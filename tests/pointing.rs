@@ -715,9 +715,16 @@ fn the_default_stroke_gives_milliarcsecond_jitter_within_budget() {
     let psf = m.psf();
     println!("peak LOS {peak:.3e}″, {j:?}\n{psf:?}");
     assert!((j.duration_s - 2.42).abs() < 1e-9);
-    // Milliarcsecond level: rms of 0.5–10 mas per axis, peaks under 30 mas.
+    // The jitter against the modal equations integrated here independently (RK4 at a fifth of the
+    // sample step, Simpson's rule for the window integrals): the model's exact discretisation must
+    // agree to the reference's own error, about 1e-9 (RK4 at ωh ≤ 0.04, the 300 Hz mode): 1e-8.
+    let reference = jitter_by_rk4(&p, &loads, dt);
+    for (axis, (got, want)) in [(j.rms_x_arcsec, reference[0]), (j.rms_y_arcsec, reference[1])].into_iter().enumerate() {
+        assert!((got - want).abs() <= 1e-8 * want, "axis {axis}: rms {got}″ against {want}″ integrated independently");
+    }
+    // README's word for it: milliarcsecond jitter (1–10 mas per axis), peaks under 30 mas.
     for rms in [j.rms_x_arcsec, j.rms_y_arcsec] {
-        assert!((5e-4..1e-2).contains(&rms), "rms {rms}″");
+        assert!((1e-3..1e-2).contains(&rms), "rms {rms}″");
     }
     assert!(peak > 1e-3 && peak < 3e-2, "peak {peak}″");
     // Inside the budget, and the figures are those of optics + jitter covariance.
@@ -734,4 +741,54 @@ fn the_default_stroke_gives_milliarcsecond_jitter_within_budget() {
     m2.restore(&m.snapshot()).unwrap();
     let f2 = m2.psf();
     assert!(!f2.ree80_within_budget && !f2.ellipticity_within_budget);
+}
+
+/// RMS of LOS x and y over the whole record, from the modal equations of `p` driven by `loads`
+/// (samples every `dt`, straight lines between them), integrated by classical RK4 with five steps
+/// per sample and the window integrals by Simpson's rule over those steps. Written from the model's
+/// equations only: η̈ + 2ζω η̇ + ω² η = b·u, LOS = Σ C η.
+fn jitter_by_rk4(p: &PointingParameters, loads: &[[f64; 6]], dt: f64) -> [f64; 2] {
+    const SUB: usize = 4; // even, for Simpson
+    let h = dt / SUB as f64;
+    let mut eta: Vec<[f64; 2]> = vec![[0.0; 2]; p.modes.len()];
+    let los = |eta: &[[f64; 2]]| -> [f64; 2] {
+        let mut l = [0.0; 2];
+        for (m, e) in p.modes.iter().zip(eta) {
+            l[0] += m.los_gain[0] * e[0];
+            l[1] += m.los_gain[1] * e[0];
+        }
+        l
+    };
+    let mut samples: Vec<[f64; 2]> = vec![los(&eta)];
+    for w in loads.windows(2) {
+        for s in 0..SUB {
+            let t0 = s as f64 * h;
+            let force = |t: f64, m: &PointingMode| -> f64 {
+                (0..6).map(|j| m.input_gain[j] * (w[0][j] + (w[1][j] - w[0][j]) * t / dt)).sum()
+            };
+            for (m, e) in p.modes.iter().zip(eta.iter_mut()) {
+                let omega = 2.0 * std::f64::consts::PI * m.frequency_hz;
+                let rhs = |t: f64, y: [f64; 2]| [y[1], force(t, m) - 2.0 * m.damping_ratio * omega * y[1] - omega * omega * y[0]];
+                let k1 = rhs(t0, *e);
+                let k2 = rhs(t0 + h / 2.0, [e[0] + h / 2.0 * k1[0], e[1] + h / 2.0 * k1[1]]);
+                let k3 = rhs(t0 + h / 2.0, [e[0] + h / 2.0 * k2[0], e[1] + h / 2.0 * k2[1]]);
+                let k4 = rhs(t0 + h, [e[0] + h * k3[0], e[1] + h * k3[1]]);
+                for i in 0..2 {
+                    e[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+                }
+            }
+            samples.push(los(&eta));
+        }
+    }
+    let simpson = |f: &dyn Fn(&[f64; 2]) -> f64| -> f64 {
+        let n = samples.len() - 1;
+        let mut sum = f(&samples[0]) + f(&samples[n]);
+        for (k, s) in samples.iter().enumerate().take(n).skip(1) {
+            sum += if k % 2 == 1 { 4.0 } else { 2.0 } * f(s);
+        }
+        sum * h / 3.0
+    };
+    let duration = (samples.len() - 1) as f64 * h;
+    let mean = [simpson(&|l| l[0]) / duration, simpson(&|l| l[1]) / duration];
+    [0, 1].map(|a| (simpson(&|l| (l[a] - mean[a]).powi(2)) / duration).sqrt())
 }

@@ -62,7 +62,7 @@ fn on_bin_sinusoid_reads_its_amplitude_exactly_and_dc_offset_is_removed() {
 }
 
 #[test]
-fn half_bin_offset_flat_top_within_0p1_percent_hann_within_scalloping_loss() {
+fn off_bin_flat_top_within_0p05_percent_hann_within_scalloping_loss() {
     // 200.5 Hz with 1 Hz bins: exactly between bins 200 and 201, the worst case for Hann.
     let (n, fs, f0, a) = (1000, 1000.0, 200.5, 2.5);
     let x = tone(n, fs, f0, a, 0.3);
@@ -74,11 +74,20 @@ fn half_bin_offset_flat_top_within_0p1_percent_hann_within_scalloping_loss() {
         "flat-top peak at {f_peak} Hz"
     );
     // HFT90D scalloping loss is within ±0.0039 dB (±0.045 %); the image at −200.5 Hz is 400 bins away
-    // under −90 dB side lobes. 0.1 % is the requirement and leaves margin for both.
+    // under −90 dB side lobes. README promises 0.05 % off-bin: that is the bound.
     assert!(
-        rel_err(a_peak, a) < 1e-3,
+        rel_err(a_peak, a) < 5e-4,
         "flat-top reads {a_peak}, want {a}"
     );
+    // And at every offset from on-bin to the next bin, in twentieths of a bin.
+    let worst = (0..=20)
+        .map(|k| {
+            let f = 200.0 + k as f64 / 20.0;
+            let s = amplitude_spectrum(&tone(n, fs, f, a, 0.3), fs, Window::FlatTop).unwrap();
+            rel_err(s.peak_in(190.0, 210.0).unwrap().1, a)
+        })
+        .fold(0.0, f64::max);
+    assert!(worst < 5e-4, "flat-top amplitude error up to {worst} over one bin of offsets");
 
     let hann = amplitude_spectrum(&x, fs, Window::Hann).unwrap();
     let (f_peak, a_peak) = hann.peak_in(190.0, 210.0).unwrap();
@@ -112,12 +121,13 @@ fn two_tones_of_different_amplitude_are_resolved() {
     let s = amplitude_spectrum(&x, fs, Window::FlatTop).unwrap();
     let (p1, r1) = s.peak_in(40.0, 60.0).unwrap();
     let (p2, r2) = s.peak_in(110.0, 130.0).unwrap();
-    // Peaks on the bin nearest each tone; amplitudes within 0.1 % (flat-top scalloping ≤ 0.045 %, the
-    // other tone is 70 bins away under side lobes below −90 dB, i.e. < 3e-5 of 1.0 = 0.06 % of 0.05).
+    // Peaks on the bin nearest each tone. The strong tone within the 0.05 % of a lone sinusoid; the
+    // weak one also carries the strong one's leakage, 70 bins away under side lobes below −90 dB
+    // (< 3e-5 of 1.0 = 0.06 % of 0.05): 0.05 % + 0.06 %.
     assert_eq!(p1, 50.0);
     assert_eq!(p2, 120.0);
-    assert!(rel_err(r1, a1) < 1e-3, "tone 1 reads {r1}");
-    assert!(rel_err(r2, a2) < 1e-3, "tone 2 reads {r2}");
+    assert!(rel_err(r1, a1) < 5e-4, "tone 1 reads {r1}");
+    assert!(rel_err(r2, a2) < 1.1e-3, "tone 2 reads {r2}");
     // Resolved: midway between them the spectrum is at the side-lobe floor, < 1 % of the small tone.
     let valley = s.amplitude_at(85.0);
     assert!(valley < 0.01 * a2, "valley at 85 Hz reads {valley}");
