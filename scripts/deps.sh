@@ -11,7 +11,7 @@ export DEBIAN_FRONTEND=noninteractive
 updated=
 apt_install() {
     [ -n "$updated" ] || { apt-get update -qq && updated=1; }
-    apt-get install -y -qq --no-install-recommends "$@" >/dev/null
+    apt-get install -y -qq "$@" >/dev/null
 }
 missing() {
     local pkg
@@ -27,7 +27,8 @@ fi
 windows=($(missing gcc-mingw-w64-x86-64 wine64))
 if [ ${#windows[@]} -gt 0 ]; then
     echo "installing ${windows[*]} (the Windows cross build and its Wine tests)" >&2
-    apt_install "${windows[@]}" || echo "deps: could not install ${windows[*]} from Debian" >&2
+    # Without recommends: wine64's pull in fonts and desktop integration the tests do not use.
+    apt_install --no-install-recommends "${windows[@]}" || echo "deps: could not install ${windows[*]} from Debian" >&2
 fi
 triple=x86_64-pc-windows-gnu
 if [ ! -d "$(rustc --print sysroot)/lib/rustlib/$triple/lib" ]; then

@@ -1,0 +1,32 @@
+#!/usr/bin/env bash
+# Mutation testing of the model, numerics, analysis and FMU adapters with cargo-mutants (from
+# crates.io, installed into target/tools). What it covers, the tests each mutant runs and the build
+# profile are in .cargo/mutants.toml; every other argument goes to cargo-mutants:
+#   scripts/mutants.sh                               # the whole campaign (~2,700 mutants: many hours)
+#   scripts/mutants.sh -f src/bearing.rs             # one file
+#   git diff origin/main | scripts/mutants.sh --in-diff -   # only the code a change touches
+#   scripts/mutants.sh --list                        # the mutants, without running them
+# Results go to target/mutants/mutants.out/: caught.txt, missed.txt, timeout.txt, unviable.txt and
+# outcomes.json. A missed mutant is a change to the code that no test notices: kill it with a test,
+# or add it with its reason to the table of equivalent mutants in README ("Mutation testing").
+set -euo pipefail
+cd "$(dirname "$0")/.."
+version=27.1.0
+tools=target/tools
+if ! "$tools/bin/cargo-mutants" mutants --version 2>/dev/null | grep -q " $version\$"; then
+    cargo install cargo-mutants --version "$version" --locked --root "$tools"
+fi
+mkdir -p target/mutants
+# Reads a diff from stdin when asked to (`--in-diff -`): cargo-mutants wants a file.
+args=()
+while [ $# -gt 0 ]; do
+    if [ "$1" = --in-diff ] && [ "${2:-}" = - ]; then
+        cat >target/mutants/change.diff
+        args+=(--in-diff target/mutants/change.diff)
+        shift 2
+    else
+        args+=("$1")
+        shift
+    fi
+done
+exec "$tools/bin/cargo-mutants" mutants --output target/mutants "${args[@]}"
