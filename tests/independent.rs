@@ -85,6 +85,61 @@ fn the_ball_loop_is_the_sum_of_model_md_ball_forces_at_random_states() {
     }
 }
 
+/// The tangent stiffness the static-equilibrium solver uses, against the central-difference
+/// Jacobian of the hand-written ball set; and the Hertz potential against Σ (2/5) K_b δ^(5/2).
+#[test]
+fn the_tangent_stiffness_and_hertz_potential_are_those_of_the_hand_written_ball_set() {
+    let p = Parameters::default();
+    let b = &p.bearing;
+    let set = BallSet::new(b);
+    let delta0 = preload_deflection_by_hand(b);
+    let lever = stations_by_hand(b)[0].2.abs();
+    let kb = hertz_by_hand(b).2;
+    let mut rng = SplitMix(17);
+    let mut unloaded = 0;
+    for k in 0..100 {
+        let reach = 2.0 * k as f64 / 100.0;
+        let q: [f64; 5] = std::array::from_fn(|i| rng.symmetric() * reach * if i < 3 { delta0 } else { delta0 / lever });
+        let cage = rng.symmetric() * PI;
+        let tangent = set.tangent_stiffness(&q, cage);
+        let scale = [1.0, 1.0, 1.0, lever, lever];
+        let k_ball = 1.5 * kb * delta0.sqrt();
+        for j in 0..5 {
+            // Steps of 1e-4 δ₀: the central difference's error (step² |∂³Q|) is 1e-8 of k_b there,
+            // except where a ball crosses δ = 0 inside the step, which the loop skips.
+            let step = 1e-4 * delta0 / scale[j];
+            let (mut plus, mut minus) = (q, q);
+            plus[j] += step;
+            minus[j] -= step;
+            let (fp, fm) = (bearing_force_by_hand(b, &plus, &[0.0; 5], cage), bearing_force_by_hand(b, &minus, &[0.0; 5], cage));
+            if fp.unloaded != fm.unloaded {
+                continue;
+            }
+            for i in 0..5 {
+                let fd = -(fp.force[i] - fm.force[i]) / (2.0 * step);
+                let allowed = 1e-6 * 20.0 * k_ball * scale[i] * scale[j];
+                assert!((tangent[(i, j)] - fd).abs() <= allowed, "case {k}: K[{i}][{j}] = {} against {fd} by differences", tangent[(i, j)]);
+            }
+        }
+        let hand = bearing_force_by_hand(b, &q, &[0.0; 5], cage);
+        unloaded += (hand.unloaded > 0) as usize;
+        let mut potential = 0.0;
+        for (_a, s, lambda) in stations_by_hand(b) {
+            for j in 0..b.balls as usize {
+                let phi = cage + 2.0 * PI * j as f64 / b.balls as f64;
+                let normal = [s * b.contact_angle.sin(), b.contact_angle.cos() * phi.cos(), b.contact_angle.cos() * phi.sin(), lambda * phi.sin(), -lambda * phi.cos()];
+                let delta = delta0 + (0..5).map(|i| normal[i] * q[i]).sum::<f64>();
+                if delta > 0.0 {
+                    potential += 0.4 * kb * delta.powf(2.5);
+                }
+            }
+        }
+        let energy = set.potential_energy(&q, cage);
+        assert!((energy - potential).abs() <= 1e-12 * potential, "case {k}: potential {energy} J against {potential} J");
+    }
+    assert!(unloaded > 10, "only {unloaded} states unload a ball");
+}
+
 // ---- the plate reference point ---------------------------------------------------------------------
 
 /// MODEL.md §7: moving the reference point leaves the force and changes the moment by −p × F.
