@@ -111,10 +111,6 @@ impl ShutterModel {
         self.cage_ratio
     }
 
-    pub fn mass_kg(&self) -> f64 {
-        self.mass_kg
-    }
-
     /// Selects the nominal-speed line the next integration interval runs on.
     pub fn set_segment(&mut self, segment: Segment) {
         self.segment = segment;

@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::{bearing_force_by_hand, hertz_by_hand, preload_deflection_by_hand, stations_by_hand, SplitMix};
+use common::{bearing_force_by_hand, bearing_potential_by_hand, hertz_by_hand, preload_deflection_by_hand, stations_by_hand, SplitMix};
 use shutter_fmu::bearing::BallSet;
 use shutter_fmu::drive::SpeedProfile;
 use shutter_fmu::modes;
@@ -123,21 +123,47 @@ fn the_tangent_stiffness_and_hertz_potential_are_those_of_the_hand_written_ball_
         }
         let hand = bearing_force_by_hand(b, &q, &[0.0; 5], cage);
         unloaded += (hand.unloaded > 0) as usize;
-        let mut potential = 0.0;
-        for (_a, s, lambda) in stations_by_hand(b) {
-            for j in 0..b.balls as usize {
-                let phi = cage + 2.0 * PI * j as f64 / b.balls as f64;
-                let normal = [s * b.contact_angle.sin(), b.contact_angle.cos() * phi.cos(), b.contact_angle.cos() * phi.sin(), lambda * phi.sin(), -lambda * phi.cos()];
-                let delta = delta0 + (0..5).map(|i| normal[i] * q[i]).sum::<f64>();
-                if delta > 0.0 {
-                    potential += 0.4 * kb * delta.powf(2.5);
-                }
-            }
-        }
+        let potential = bearing_potential_by_hand(b, &q, cage);
         let energy = set.potential_energy(&q, cage);
         assert!((energy - potential).abs() <= 1e-12 * potential, "case {k}: potential {energy} J against {potential} J");
     }
     assert!(unloaded > 10, "only {unloaded} states unload a ball");
+}
+
+/// MODEL.md §3, §11.5: the model's energy is ½ q̇ᵀ M(α) q̇ with J(α) = R diag(I₁, I₂) Rᵀ, plus the
+/// mounts' ½ k q² and the Hertz potential, at random states with velocities, mounts and spin angle.
+#[test]
+fn the_energy_is_kinetic_plus_mount_plus_hertz_by_hand() {
+    let mut p = Parameters::default();
+    (p.mount.axial_stiffness, p.mount.radial_stiffness, p.mount.tilt_stiffness) = (3e7, 5e7, 2e4);
+    let model = shutter_fmu::dynamics::ShutterModel::new(&p).unwrap();
+    let b = &p.bearing;
+    let delta0 = preload_deflection_by_hand(b);
+    let lever = stations_by_hand(b)[0].2.abs();
+    let kappa = 0.5 * (1.0 - b.ball_diameter * b.contact_angle.cos() / b.pitch_diameter);
+    let mut rng = SplitMix(99);
+    for k in 0..200 {
+        let q: [f64; 5] = std::array::from_fn(|i| rng.symmetric() * 1.5 * if i < 3 { delta0 } else { delta0 / lever });
+        let qd: [f64; 5] = std::array::from_fn(|i| rng.symmetric() * if i < 3 { 1e-3 } else { 0.1 });
+        let alpha = 7.0 * rng.symmetric();
+        let mut y = [0.0; 11];
+        y[..5].copy_from_slice(&q);
+        y[5..10].copy_from_slice(&qd);
+        y[10] = alpha;
+        let (c, s) = (alpha.cos(), alpha.sin());
+        let (i1, i2) = (p.rotor.inertia_radial, p.rotor.inertia_normal);
+        let j = [[i1 * c * c + i2 * s * s, (i1 - i2) * c * s], [(i1 - i2) * c * s, i1 * s * s + i2 * c * c]];
+        let kinetic = 0.5 * p.rotor.mass * (qd[0] * qd[0] + qd[1] * qd[1] + qd[2] * qd[2])
+            + 0.5 * (j[0][0] * qd[3] * qd[3] + 2.0 * j[0][1] * qd[3] * qd[4] + j[1][1] * qd[4] * qd[4]);
+        let m = &p.mount;
+        let mount = 0.5 * (m.axial_stiffness * q[0] * q[0] + m.radial_stiffness * (q[1] * q[1] + q[2] * q[2]) + m.tilt_stiffness * (q[3] * q[3] + q[4] * q[4]));
+        let hertz = bearing_potential_by_hand(b, &q, kappa * alpha);
+        let want = kinetic + mount + hertz;
+        let got = model.energy(&y);
+        assert!((got - want).abs() <= 1e-12 * want, "case {k}: energy {got} J against {want} J by hand");
+        // Each part matters at these states.
+        assert!(kinetic > 1e-6 * want && mount > 1e-6 * want, "case {k}: kinetic {kinetic}, mount {mount}, Hertz {hertz}");
+    }
 }
 
 // ---- the plate reference point ---------------------------------------------------------------------
@@ -303,4 +329,109 @@ fn the_rocking_pair_splits_into_forward_and_backward_whirl_by_the_gyroscopic_ter
             assert!((split - ip * spin.abs() / (2.0 * PI * i)).abs() <= 1e-6 * split, "split {split} Hz");
         }
     }
+}
+
+// ---- the drive -----------------------------------------------------------------------------------
+
+/// MODEL.md §5's trapezoid (Fig. 12), right-continuous in ω̇: (ω_nom, ω̇_nom) at t.
+fn trapezoid_by_hand(t: f64, w: f64, t0: f64, ta: f64, th: f64, td: f64) -> (f64, f64) {
+    let (t1, t2, t3) = (t0 + ta, t0 + ta + th, t0 + ta + th + td);
+    if t < t0 || t >= t3 {
+        (0.0, 0.0)
+    } else if t < t1 {
+        (w * (t - t0) / ta, w / ta)
+    } else if t < t2 {
+        (w, 0.0)
+    } else {
+        (w * (t3 - t) / td, -w / td)
+    }
+}
+
+#[test]
+fn the_trapezoid_is_the_closed_form_with_its_corners_and_segments() {
+    let (w, t0, ta, th, td) = (-1.7, 0.25, 0.04, 0.5, 0.08);
+    let profile = SpeedProfile::Trapezoid { speed_rad_s: w, start_s: t0, accel_s: ta, hold_s: th, decel_s: td };
+    let corners = [t0, t0 + ta, t0 + ta + th, t0 + ta + th + td];
+    assert_eq!(profile.corners(), corners);
+    assert_eq!(profile.end_time(), Some(corners[3]));
+    let mut times: Vec<f64> = (0..=1000).map(|k| k as f64 * 1e-3).collect();
+    times.extend(corners.iter().flat_map(|&c| [c, c.next_down(), c.next_up()]));
+    for &t in &times {
+        let (speed, slope) = profile.nominal(t);
+        let (want, want_slope) = trapezoid_by_hand(t, w, t0, ta, th, td);
+        assert!((speed - want).abs() <= 1e-12 && (slope - want_slope).abs() <= 1e-9, "t = {t}: ({speed}, {slope}) against ({want}, {want_slope})");
+        // The segment after t covers t, ends at the next corner, and its line is the profile's.
+        let segment = profile.segment_after(t);
+        assert!(segment.start_s <= t && t < segment.end_s, "t = {t}: segment {segment:?}");
+        let next = corners.iter().copied().find(|&c| c > t).unwrap_or(f64::INFINITY);
+        assert_eq!(segment.end_s, next, "t = {t}: the segment must end at the next corner");
+        let mid = if next.is_finite() { 0.5 * (t + next) } else { t + 1.0 };
+        let (on_line, _) = segment.nominal(mid);
+        assert!((on_line - trapezoid_by_hand(mid, w, t0, ta, th, td).0).abs() <= 1e-12, "t = {t}: the line at {mid}");
+    }
+    for open in [SpeedProfile::Constant { speed_rad_s: 0.3 }, SpeedProfile::External { segment: shutter_fmu::drive::Segment::constant(0.0, 0.3) }] {
+        assert_eq!(open.end_time(), None, "{open:?} never ends");
+        assert_eq!(open.nominal(12.0), (0.3, 0.0));
+    }
+}
+
+#[test]
+fn a_table_interpolates_linearly_holds_its_ends_and_refuses_bad_rows() {
+    let points = vec![(0.1, 0.0), (0.3, 1.2), (0.35, 1.2), (0.9, -0.4), (1.0, 0.0)];
+    let profile = SpeedProfile::table(points.clone()).unwrap();
+    assert_eq!(profile.corners(), points.iter().map(|p| p.0).collect::<Vec<_>>());
+    assert_eq!(profile.end_time(), Some(1.0));
+    let by_hand = |t: f64| -> (f64, f64) {
+        if t < points[0].0 {
+            return (points[0].1, 0.0);
+        }
+        for w in points.windows(2) {
+            let ((t0, w0), (t1, w1)) = (w[0], w[1]);
+            if t < t1 {
+                let slope = (w1 - w0) / (t1 - t0);
+                return (w0 + slope * (t - t0), slope);
+            }
+        }
+        (points[points.len() - 1].1, 0.0)
+    };
+    for k in 0..=1200 {
+        let t = -0.05 + k as f64 * 1e-3;
+        let (speed, slope) = profile.nominal(t);
+        let (want, want_slope) = by_hand(t);
+        assert!((speed - want).abs() <= 1e-12 && (slope - want_slope).abs() <= 1e-9, "t = {t}: ({speed}, {slope}) against ({want}, {want_slope})");
+        let segment = profile.segment_after(t);
+        assert!(segment.start_s <= t && t < segment.end_s, "t = {t}: segment {segment:?}");
+    }
+    // Limits are inclusive: ±50 rad/s is allowed, a row at the same time as the previous is not.
+    assert!(SpeedProfile::table(vec![(0.0, 50.0), (1.0, -50.0)]).is_ok());
+    assert!(SpeedProfile::table(vec![(0.0, 1.0)]).is_ok(), "one row: a constant speed");
+    let refused = |rows: Vec<(f64, f64)>, fragment: &str| {
+        let message = SpeedProfile::table(rows.clone()).unwrap_err().to_string();
+        assert!(message.contains(fragment), "{rows:?}: '{message}' should say '{fragment}'");
+    };
+    refused(vec![], "no (time, speed) rows");
+    refused(vec![(0.0, 0.0), (f64::NAN, 1.0)], "row 2");
+    refused(vec![(0.0, 0.0), (1.0, f64::INFINITY)], "must be finite");
+    refused(vec![(0.0, 0.0), (1.0, 50.5)], "allowed -50 ≤ speed ≤ 50");
+    refused(vec![(0.0, 0.0), (1.0, -50.5)], "row 2: speed -50.5");
+    refused(vec![(0.0, 0.0), (0.5, 1.0), (0.5, 2.0)], "row 3: time 0.5 s must be greater");
+    refused(vec![(0.0, 0.0), (0.5, 1.0), (0.4, 2.0)], "row 3");
+}
+
+/// MODEL.md §5's ripple on any nominal line: ω = ω_nom (1 + ε sin φ), ω̇ = ω̇_nom (1 + ε sin φ) +
+/// ω_nom ε n_r ω cos φ with φ = n_r α + ψ_r, at random lines and angles (ramps included).
+#[test]
+fn the_ripple_applies_model_md_on_ramps_as_on_holds() {
+    let mut rng = SplitMix(5);
+    for _ in 0..200 {
+        let ripple = shutter_fmu::drive::Ripple { amplitude: 0.5 * (rng.symmetric() + 1.0), order: 1.0 + 5.0 * (rng.symmetric() + 1.0), phase_rad: 3.0 * rng.symmetric() };
+        let (w_nom, w_nom_dot, alpha) = (2.0 * rng.symmetric(), 40.0 * rng.symmetric(), 10.0 * rng.symmetric());
+        let phi = ripple.order * alpha + ripple.phase_rad;
+        let w = w_nom * (1.0 + ripple.amplitude * phi.sin());
+        let w_dot = w_nom_dot * (1.0 + ripple.amplitude * phi.sin()) + w_nom * ripple.amplitude * ripple.order * w * phi.cos();
+        let (got, got_dot) = ripple.apply((w_nom, w_nom_dot), alpha);
+        assert!((got - w).abs() <= 1e-14 * (1.0 + w.abs()) && (got_dot - w_dot).abs() <= 1e-12 * (1.0 + w_dot.abs()), "{ripple:?} at ({w_nom}, {w_nom_dot}), α = {alpha}");
+    }
+    let none = shutter_fmu::drive::Ripple { amplitude: 0.0, order: 3.0, phase_rad: 1.0 };
+    assert_eq!(none.apply((0.7, -2.0), 1.3), (0.7, -2.0));
 }

@@ -11,7 +11,7 @@ use shutter_fmu::{Simulation, TimeSeries};
 use std::f64::consts::PI;
 
 mod common;
-use common::{bearing_force_by_hand, hertz_by_hand, preload_deflection_by_hand};
+use common::{bearing_force_by_hand, bearing_potential_by_hand, hertz_by_hand, preload_deflection_by_hand};
 
 fn run(p: &Parameters, profile: SpeedProfile, t_end: f64, dt: f64) -> TimeSeries {
     let mut sim = Simulation::new(p, profile).expect("valid parameters");
@@ -396,6 +396,10 @@ fn check_5_energy_is_conserved_without_damping_and_forcing() {
         sim.set_state(0.0, y);
         let e0 = model.energy(&y);
         let vibration = e0 - model.energy(&[0.0; 11]);
+        // The start is at rest: the vibration energy is the Hertz potential's rise, by hand.
+        let q: [f64; 5] = y[..5].try_into().unwrap();
+        let potential = |q: &[f64; 5]| bearing_potential_by_hand(&p.bearing, q, 0.0);
+        assert!((vibration - (potential(&q) - potential(&[0.0; 5]))).abs() <= 1e-9 * vibration, "{label}: vibration energy {vibration} J");
         let mut lost_contact = false;
         let mut worst: f64 = 0.0;
         for k in 1..=2000 {
@@ -409,7 +413,7 @@ fn check_5_energy_is_conserved_without_damping_and_forcing() {
         // Smooth contacts: the state tolerance 1e-11 gives a drift ~1e-8; across contact loss and
         // re-engagement the force is only C¹ (δ^1.5), costing the steps there orders of accuracy.
         let allowed = if amplitude > 1.0 { 1e-5 } else { 1e-7 };
-        assert!(worst < allowed, "{label}: energy drift {worst:e} of the vibration energy {vibration} J");
+        assert!(worst.is_finite() && worst < allowed, "{label}: energy drift {worst:e} of the vibration energy {vibration} J");
         assert_eq!(lost_contact, amplitude > 1.0, "{label}: contact loss as designed");
     }
 }

@@ -213,11 +213,13 @@ pub struct PointingSlave {
     loads: [f64; 6],
     slopes: [f64; 6],
     model: Option<PointingModel>,
+    /// Steps taken so far ([`Slave::work`]): the work of one is bounded by its quadrature panels.
+    steps: u64,
 }
 
 impl PointingSlave {
     fn new() -> Self {
-        Self { parameters: slotted_defaults(), loads: [0.0; 6], slopes: [0.0; 6], model: None }
+        Self { parameters: slotted_defaults(), loads: [0.0; 6], slopes: [0.0; 6], model: None, steps: 0 }
     }
 
     fn role(vr: u32) -> Result<Role, String> {
@@ -319,7 +321,12 @@ impl Slave for PointingSlave {
 
     fn do_step(&mut self, _t: f64, h: f64) -> Result<(), StepFailure> {
         let model = self.model.as_mut().ok_or_else(|| StepFailure::Error("not initialised".into()))?;
+        self.steps += 1;
         model.step(h, &self.loads, &self.slopes).map_err(|e| StepFailure::Discard(e.to_string()))
+    }
+
+    fn work(&self) -> u64 {
+        self.steps
     }
 
     fn reset(&mut self) {
@@ -347,7 +354,7 @@ impl Slave for PointingSlave {
             }
             None => None,
         };
-        *self = Self { parameters: saved.parameters, loads: saved.loads, slopes: saved.slopes, model };
+        *self = Self { parameters: saved.parameters, loads: saved.loads, slopes: saved.slopes, model, steps: self.steps };
         Ok(())
     }
 }

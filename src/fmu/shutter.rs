@@ -247,6 +247,8 @@ pub struct ShutterSlave {
     simulation: Option<Simulation>,
     /// The start state, built on demand for outputs read during initialisation.
     preview: Option<Simulation>,
+    /// Right-hand-side evaluations of every step so far ([`Slave::work`]).
+    evaluations: u64,
 }
 
 impl ShutterSlave {
@@ -259,6 +261,7 @@ impl ShutterSlave {
             start_time: 0.0,
             simulation: None,
             preview: None,
+            evaluations: 0,
         }
     }
 
@@ -430,7 +433,10 @@ impl Slave for ShutterSlave {
             sim.set_profile(profile);
         }
         let before = sim.snapshot();
-        match sim.advance_to(t + h) {
+        let evaluations = sim.stats().evaluations;
+        let outcome = sim.advance_to(t + h);
+        self.evaluations += sim.stats().evaluations.saturating_sub(evaluations);
+        match outcome {
             Ok(()) => Ok(()),
             Err(e) => {
                 sim.restore(&before);
@@ -441,6 +447,10 @@ impl Slave for ShutterSlave {
 
     fn reset(&mut self) {
         *self = Self::new();
+    }
+
+    fn work(&self) -> u64 {
+        self.evaluations
     }
 
     fn save_state(&self) -> Vec<u8> {
@@ -492,6 +502,8 @@ impl Slave for ShutterSlave {
             start_time: saved.start_time,
             simulation: None,
             preview: None,
+            // The work done is this instance's, not the state's.
+            evaluations: self.evaluations,
         };
         if let Some(snapshot) = saved.simulation {
             let mut sim = restored.build()?;

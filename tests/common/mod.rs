@@ -95,6 +95,25 @@ pub fn bearing_force_by_hand(b: &BearingParameters, q: &[f64; 5], qd: &[f64; 5],
     load
 }
 
+/// The Hertz potential Σ (2/5) K_b δ^(5/2) of MODEL.md §11.5 over the balls in contact [J].
+pub fn bearing_potential_by_hand(b: &BearingParameters, q: &[f64; 5], cage_angle: f64) -> f64 {
+    let kb = ball_constant_by_hand(b);
+    let delta0 = preload_deflection_by_hand(b);
+    let (sa, ca) = (b.contact_angle.sin(), b.contact_angle.cos());
+    let mut energy = 0.0;
+    for (_a, s, lambda) in stations_by_hand(b) {
+        for j in 0..b.balls as usize {
+            let phi = cage_angle + 2.0 * PI * j as f64 / b.balls as f64;
+            let normal = [s * sa, ca * phi.cos(), ca * phi.sin(), lambda * phi.sin(), -lambda * phi.cos()];
+            let delta = delta0 + (0..5).map(|i| normal[i] * q[i]).sum::<f64>();
+            if delta > 0.0 {
+                energy += 0.4 * kb * delta.powf(2.5);
+            }
+        }
+    }
+    energy
+}
+
 /// A small deterministic generator (SplitMix64), so random cases are the same on every run.
 pub struct SplitMix(pub u64);
 

@@ -434,6 +434,11 @@ impl Instance {
         }
     }
 
+    /// The model's work so far ([`Slave::work`]).
+    pub fn work(&self) -> u64 {
+        self.slave.work()
+    }
+
     pub fn time(&self) -> f64 {
         self.time
     }

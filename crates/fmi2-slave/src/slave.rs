@@ -44,6 +44,12 @@ pub trait Slave {
     fn do_step(&mut self, t: f64, h: f64) -> Result<(), StepFailure>;
     /// Back to the state right after instantiation (start values).
     fn reset(&mut self);
+    /// Units of work this instance has done so far (a model's right-hand-side evaluations, say),
+    /// never decreasing until a reset: a test or fuzzer bounds an input's cost by it, the same on
+    /// every machine, where a wall-clock limit would depend on the machine and its load.
+    fn work(&self) -> u64 {
+        0
+    }
     /// Everything needed to continue bit-identically, as bytes.
     fn save_state(&self) -> Vec<u8>;
     fn restore_state(&mut self, bytes: &[u8]) -> Result<(), String>;

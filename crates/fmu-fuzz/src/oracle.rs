@@ -148,6 +148,22 @@ pub struct Request<'a> {
     pub logging_on: bool,
 }
 
+thread_local! {
+    static WORK: std::cell::Cell<u64> = const { std::cell::Cell::new(0) };
+}
+
+/// The model work (right-hand-side evaluations, pointing steps: `fmi2_slave::Slave::work`) the
+/// steps this thread made have cost so far: what the corpus replay bounds, the same on any machine.
+pub fn work_done() -> u64 {
+    WORK.with(|w| w.get())
+}
+
+fn model_work(component: fmi2Component) -> u64 {
+    // SAFETY: the harness's instances hold a live component from fmi2Instantiate, which is the
+    // layer's `Instance` (fmi2_slave::ffi hands out Box<Instance> pointers).
+    unsafe { (*(component as *const fmi2_slave::instance::Instance)).work() }
+}
+
 /// An instance of the slave and what the harness tracks of it. Dropping it frees it.
 pub struct Instance {
     pub component: fmi2Component,
@@ -234,7 +250,11 @@ impl Instance {
     pub fn call(&mut self, f: Function, expect: Expect, body: impl FnOnce(fmi2Component) -> fmi2Status) -> fmi2Status {
         let before = self.state;
         let component = self.component;
+        let work_before = (f == Function::DoStep).then(|| model_work(component));
         let (status, messages) = capture::during(|| body(component));
+        if let Some(work_before) = work_before {
+            WORK.with(|w| w.set(w.get() + model_work(component).saturating_sub(work_before)));
+        }
         let name = f.c_name();
         if tracing() {
             eprintln!("{} {name} in {before:?} -> {} {:?}", self.name, status_name(status), texts(&messages));

@@ -4,9 +4,16 @@
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
-/// Longest an input may run before it counts as a hang (scripts/fuzz.sh gives libFuzzer 10 s; an
-/// unoptimised test build is slower). Inputs normally take milliseconds.
-const LIMIT: Duration = Duration::from_secs(30);
+/// Most model work one input may cost: right-hand-side evaluations of the shutter (about 150 ns
+/// each in a release build) plus pointing steps. The harness's step budget keeps inputs small (the
+/// heaviest of today's corpora costs 158); 100 000 is 15 ms of work, room for the corpus to grow,
+/// and far below what the step-size holes the fuzzer found would have cost (hours). Counted, not
+/// timed, so the limit is the same on any machine and under any load.
+const WORK_LIMIT: u64 = 100_000;
+
+/// Only so that an input that never returns is reported instead of stalling the test: far above
+/// what WORK_LIMIT allows on any machine.
+const BACKSTOP: Duration = Duration::from_secs(600);
 
 fn fuzz_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fuzz")
@@ -31,6 +38,7 @@ fn replay(target: &str, harness: fn(&[u8])) {
     assert!(!corpus.is_empty(), "fuzz/corpus/{target} is empty");
     let all: Vec<PathBuf> = corpus.into_iter().chain(inputs("seeds", target)).collect();
     let mut failures = Vec::new();
+    let mut heaviest = 0;
     for path in &all {
         let name = path.strip_prefix(fuzz_dir()).unwrap_or(path).display().to_string();
         let bytes = std::fs::read(path).expect("a readable input");
@@ -38,15 +46,19 @@ fn replay(target: &str, harness: fn(&[u8])) {
         let (done, outcome) = std::sync::mpsc::channel();
         std::thread::spawn(move || {
             let passed = std::panic::catch_unwind(|| harness(&bytes)).is_ok();
-            let _ = done.send(passed);
+            let _ = done.send((passed, fmu_fuzz::oracle::work_done()));
         });
-        match outcome.recv_timeout(LIMIT) {
-            Ok(true) => {}
-            Ok(false) => failures.push(format!("fuzz/{name} fails the oracle (its panic is printed above)")),
-            Err(_) => failures.push(format!("fuzz/{name} runs longer than {LIMIT:?}: a hang")),
+        match outcome.recv_timeout(BACKSTOP) {
+            Ok((true, work)) if work <= WORK_LIMIT => heaviest = heaviest.max(work),
+            Ok((true, work)) => failures.push(format!("fuzz/{name} costs {work} units of model work, more than {WORK_LIMIT}")),
+            Ok((false, _)) => failures.push(format!("fuzz/{name} fails the oracle (its panic is printed above)")),
+            Err(_) => failures.push(format!("fuzz/{name} has not returned after {BACKSTOP:?}: a hang")),
         }
     }
     assert!(failures.is_empty(), "{} of {} inputs fail:\n{}", failures.len(), all.len(), failures.join("\n"));
+    eprintln!("{target}: {} inputs, the heaviest cost {heaviest} units of model work (limit {WORK_LIMIT})", all.len());
+    // The count is live: a corpus whose inputs step the models must register work.
+    assert!(heaviest > 0, "no input of fuzz/corpus/{target} did any model work: the count is broken");
 }
 
 #[test]
