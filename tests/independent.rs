@@ -166,6 +166,54 @@ fn the_energy_is_kinetic_plus_mount_plus_hertz_by_hand() {
     }
 }
 
+// ---- the excitation ------------------------------------------------------------------------------
+
+/// MODEL.md §4 written out: the blade's F_b = m_p r (ω² e(α) − ω̇ t(α)) at axial offset d, each
+/// cage's F_c = U_b (Ω_c² e(φ_c) − Ω̇_c t(φ_c)) at its station a_n, gravity m g; at random kinematics,
+/// with stations off-centre and a cage imbalance as large as the blade's so every term shows.
+#[test]
+fn the_external_load_is_model_md_blade_cage_and_gravity() {
+    use shutter_fmu::excitation::{Excitation, Kinematics};
+    let mut rng = SplitMix(23);
+    for k in 0..200 {
+        let mut p = Parameters::default();
+        p.blade.mass = 1.0 + rng.symmetric() * 0.5;
+        p.blade.radius = 0.1 + 0.05 * rng.symmetric();
+        p.blade.axial_offset = 0.2 * rng.symmetric();
+        p.bearing.cage_imbalance = 0.05 * (1.0 + rng.symmetric());
+        (p.environment.gravity_x, p.environment.gravity_y, p.environment.gravity_z) = (9.0 * rng.symmetric(), 9.0 * rng.symmetric(), 9.0 * rng.symmetric());
+        let (kappa, stations) = (0.4 + 0.1 * rng.symmetric(), [-0.01 + 0.005 * rng.symmetric(), 0.012 + 0.005 * rng.symmetric()]);
+        let (alpha, phi_c, w, w_dot) = (7.0 * rng.symmetric(), 7.0 * rng.symmetric(), 3.0 * rng.symmetric(), 300.0 * rng.symmetric());
+        let load = Excitation::new(&p, kappa, stations).generalized_force(&Kinematics {
+            shaft_cos: alpha.cos(),
+            shaft_sin: alpha.sin(),
+            cage_cos: phi_c.cos(),
+            cage_sin: phi_c.sin(),
+            omega_rad_s: w,
+            omega_dot_rad_s2: w_dot,
+        });
+        let imbalance = |u: f64, angle: f64, speed: f64, accel: f64| {
+            let (e, t) = ([angle.cos(), angle.sin()], [-angle.sin(), angle.cos()]);
+            [u * (speed * speed * e[0] - accel * t[0]), u * (speed * speed * e[1] - accel * t[1])]
+        };
+        let blade = imbalance(p.blade.mass * p.blade.radius, alpha, w, w_dot);
+        let cage = imbalance(p.bearing.cage_imbalance, phi_c, kappa * w, kappa * w_dot);
+        let d = p.blade.axial_offset;
+        let m = p.rotor.mass;
+        let mut want = [m * p.environment.gravity_x, blade[0] + m * p.environment.gravity_y, blade[1] + m * p.environment.gravity_z, -d * blade[1], d * blade[0]];
+        for a in stations {
+            want[1] += cage[0];
+            want[2] += cage[1];
+            want[3] -= a * cage[1];
+            want[4] += a * cage[0];
+        }
+        let scale = want.iter().fold(0.0f64, |s, v| s.max(v.abs()));
+        for i in 0..5 {
+            assert!((load[i] - want[i]).abs() <= 1e-13 * scale, "case {k}: Q_ext[{i}] = {} against {} by hand", load[i], want[i]);
+        }
+    }
+}
+
 // ---- the plate reference point ---------------------------------------------------------------------
 
 /// MODEL.md §7: moving the reference point leaves the force and changes the moment by −p × F.

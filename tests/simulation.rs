@@ -95,3 +95,16 @@ fn the_adaptive_step_floor_is_reported_not_looped_on() {
     assert!(solver.stats.evaluations < 10_000, "{} evaluations", solver.stats.evaluations);
     assert!(y[0].is_finite() && t == t_s, "the state stays at the last accepted step");
 }
+
+/// A diverging integration stops with an error naming the bearings, never with NaN outputs: fixed-step
+/// RK4 at 50 ms is 250 times past the radial modes' stability limit (about 0.2 ms).
+#[test]
+fn a_diverging_integration_is_stopped_when_the_shaft_leaves_its_races() {
+    let mut p = shutter_fmu::Parameters::default();
+    p.solver.method = shutter_fmu::parameters::SolverMethod::Rk4;
+    p.solver.max_step = 0.05;
+    let mut sim = shutter_fmu::Simulation::new(&p, shutter_fmu::drive::SpeedProfile::Constant { speed_rad_s: 2.0 }).unwrap();
+    let error = sim.advance_to(1.0).expect_err("RK4 at 50 ms diverges").to_string();
+    assert!(error.contains("left its races"), "{error}");
+    assert!(sim.outputs().to_array().iter().all(|v| v.is_finite()), "the simulation keeps its last finite state");
+}
