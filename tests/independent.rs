@@ -214,6 +214,81 @@ fn the_external_load_is_model_md_blade_cage_and_gravity() {
     }
 }
 
+/// MODEL.md §6 at one instant, all by hand: M(α) q̈ + G(ω) q̇ = Q_b + Q_m + Q_ext, with the ball
+/// set, mounts (stiffness and damping), blade, cages, gravity and a rippled speed, at random
+/// states; against the model's right-hand side.
+#[test]
+fn the_equations_of_motion_are_model_md_section_6_at_random_states() {
+    use shutter_fmu::dynamics::{ShutterModel, STATE_LEN};
+    use shutter_fmu::solver::OdeSystem;
+    let mut p = Parameters::default();
+    (p.mount.axial_stiffness, p.mount.radial_stiffness, p.mount.tilt_stiffness) = (3e7, 5e7, 2e4);
+    (p.mount.axial_damping, p.mount.radial_damping, p.mount.tilt_damping) = (400.0, 700.0, 3.0);
+    p.bearing.cage_imbalance = 0.02;
+    (p.environment.gravity_y, p.environment.gravity_z) = (4.0, -7.0);
+    (p.drive.ripple_amplitude, p.drive.ripple_order, p.drive.ripple_phase) = (0.1, 2.0, 0.3);
+    let mut model = ShutterModel::new(&p).unwrap();
+    let (w_nom, slope) = (1.5, 20.0);
+    model.set_segment(shutter_fmu::drive::Segment { start_s: 0.0, end_s: f64::INFINITY, speed_rad_s: w_nom, slope_rad_s2: slope });
+    let b = &p.bearing;
+    let delta0 = preload_deflection_by_hand(b);
+    let lever = stations_by_hand(b)[0].2.abs();
+    let kappa = 0.5 * (1.0 - b.ball_diameter * b.contact_angle.cos() / b.pitch_diameter);
+    let mut rng = SplitMix(31);
+    for k in 0..200 {
+        let t = 0.5 * (1.0 + rng.symmetric());
+        let q: [f64; 5] = std::array::from_fn(|i| rng.symmetric() * if i < 3 { delta0 } else { delta0 / lever });
+        let qd: [f64; 5] = std::array::from_fn(|i| rng.symmetric() * if i < 3 { 1e-3 } else { 0.1 });
+        let alpha = 7.0 * rng.symmetric();
+        let mut y = [0.0; STATE_LEN];
+        y[..5].copy_from_slice(&q);
+        y[5..10].copy_from_slice(&qd);
+        y[10] = alpha;
+        // The speed (MODEL.md §5) on the line ω_nom + slope·t.
+        let (wn, wn_dot) = (w_nom + slope * t, slope);
+        let phi = p.drive.ripple_order * alpha + p.drive.ripple_phase;
+        let w = wn * (1.0 + p.drive.ripple_amplitude * phi.sin());
+        let w_dot = wn_dot * (1.0 + p.drive.ripple_amplitude * phi.sin()) + wn * p.drive.ripple_amplitude * p.drive.ripple_order * w * phi.cos();
+        // Q = Q_b + Q_m + Q_ext.
+        let mut total = bearing_force_by_hand(b, &q, &qd, kappa * alpha).force;
+        let m = &p.mount;
+        let (km, cm) = ([m.axial_stiffness, m.radial_stiffness, m.radial_stiffness, m.tilt_stiffness, m.tilt_stiffness], [m.axial_damping, m.radial_damping, m.radial_damping, m.tilt_damping, m.tilt_damping]);
+        for i in 0..5 {
+            total[i] -= km[i] * q[i] + cm[i] * qd[i];
+        }
+        let imbalance = |u: f64, angle: f64, speed: f64, accel: f64| [u * (speed * speed * angle.cos() + accel * angle.sin()), u * (speed * speed * angle.sin() - accel * angle.cos())];
+        let blade = imbalance(p.blade.mass * p.blade.radius, alpha, w, w_dot);
+        let cage = imbalance(b.cage_imbalance, kappa * alpha, kappa * w, kappa * w_dot);
+        let mass = p.rotor.mass;
+        total[1] += blade[0] + 2.0 * cage[0] + mass * p.environment.gravity_y;
+        total[2] += blade[1] + 2.0 * cage[1] + mass * p.environment.gravity_z;
+        total[3] -= p.blade.axial_offset * blade[1];
+        total[4] += p.blade.axial_offset * blade[0];
+        for (a, _, _) in stations_by_hand(b) {
+            total[3] -= a * cage[1];
+            total[4] += a * cage[0];
+        }
+        // Translations: m q̈ = Q. Tilts: J(α) θ̈ = Q − G θ̇, G = I_p ω [[0, 1], [−1, 0]].
+        let mut want = [total[0] / mass, total[1] / mass, total[2] / mass, 0.0, 0.0];
+        let ip = p.rotor.inertia_polar;
+        let rhs = [total[3] - ip * w * qd[4], total[4] + ip * w * qd[3]];
+        let (c, s) = (alpha.cos(), alpha.sin());
+        let (i1, i2) = (p.rotor.inertia_radial, p.rotor.inertia_normal);
+        let j = [[i1 * c * c + i2 * s * s, (i1 - i2) * c * s], [(i1 - i2) * c * s, i1 * s * s + i2 * c * c]];
+        let det = j[0][0] * j[1][1] - j[0][1] * j[1][0];
+        want[3] = (j[1][1] * rhs[0] - j[0][1] * rhs[1]) / det;
+        want[4] = (j[0][0] * rhs[1] - j[1][0] * rhs[0]) / det;
+        let mut dydt = [0.0; STATE_LEN];
+        model.derivative(t, &y, &mut dydt);
+        assert_eq!(&dydt[..5], &qd, "case {k}: q̇");
+        assert!((dydt[10] - w).abs() <= 1e-14 * w.abs().max(1.0), "case {k}: α̇ = {} against ω = {w}", dydt[10]);
+        for i in 0..5 {
+            let scale = want.iter().take(if i < 3 { 3 } else { 5 }).skip(if i < 3 { 0 } else { 3 }).fold(0.0f64, |m, v| m.max(v.abs()));
+            assert!((dydt[5 + i] - want[i]).abs() <= 1e-11 * scale, "case {k}: q̈[{i}] = {} against {} by hand", dydt[5 + i], want[i]);
+        }
+    }
+}
+
 // ---- the plate reference point ---------------------------------------------------------------------
 
 /// MODEL.md §7: moving the reference point leaves the force and changes the moment by −p × F.
