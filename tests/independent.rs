@@ -558,3 +558,24 @@ fn the_ripple_applies_model_md_on_ramps_as_on_holds() {
     let none = shutter_fmu::drive::Ripple { amplitude: 0.0, order: 3.0, phase_rad: 1.0 };
     assert_eq!(none.apply((0.7, -2.0), 1.3), (0.7, -2.0));
 }
+
+/// MODEL.md §8 with mounts: the axial mode is decoupled, K = 2 Z k_b sin² α_c + k_m and
+/// C = 2 Z c_b sin² α_c + c_m, so ωₙ = √(K/m) and ζ = C / (2 √(K m)).
+#[test]
+fn an_axial_mount_spring_and_damper_set_the_axial_mode_by_its_closed_form() {
+    let mut p = Parameters::default();
+    (p.mount.axial_stiffness, p.mount.axial_damping) = (1.2e7, 900.0);
+    let b = &p.bearing;
+    let kb = hertz_by_hand(b).2;
+    let q0 = b.preload / (b.balls as f64 * b.contact_angle.sin());
+    let k_ball = 1.5 * kb.powf(2.0 / 3.0) * q0.cbrt();
+    let sin2 = b.contact_angle.sin().powi(2);
+    let stiffness = 2.0 * b.balls as f64 * k_ball * sin2 + p.mount.axial_stiffness;
+    let damping = 2.0 * b.balls as f64 * b.contact_damping * sin2 + p.mount.axial_damping;
+    let analysis = modes::analyse(&p, 0.0, 0.0).unwrap();
+    let axial = analysis.modes.iter().find(|m| m.kind.contains("axial")).expect("an axial mode");
+    let f = (stiffness / p.rotor.mass).sqrt() / (2.0 * PI);
+    let zeta = damping / (2.0 * (stiffness * p.rotor.mass).sqrt());
+    assert!((axial.frequency_hz - f).abs() <= 1e-9 * f, "axial mode at {} Hz, closed form {f} Hz", axial.frequency_hz);
+    assert!((axial.damping_ratio - zeta).abs() <= 1e-9 * zeta, "axial damping ratio {}, closed form {zeta}", axial.damping_ratio);
+}
