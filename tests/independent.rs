@@ -517,8 +517,9 @@ fn a_table_interpolates_linearly_holds_its_ends_and_refuses_bad_rows() {
         }
         (points[points.len() - 1].1, 0.0)
     };
-    for k in 0..=1200 {
-        let t = -0.05 + k as f64 * 1e-3;
+    let mut times: Vec<f64> = (0..=1200).map(|k| -0.05 + k as f64 * 1e-3).collect();
+    times.extend(points.iter().flat_map(|&(c, _)| [c, c.next_down(), c.next_up()]));
+    for t in times {
         let (speed, slope) = profile.nominal(t);
         let (want, want_slope) = by_hand(t);
         assert!((speed - want).abs() <= 1e-12 && (slope - want_slope).abs() <= 1e-9, "t = {t}: ({speed}, {slope}) against ({want}, {want_slope})");
