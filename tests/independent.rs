@@ -5,7 +5,10 @@
 
 mod common;
 
-use common::{bearing_force_by_hand, bearing_potential_by_hand, hertz_by_hand, preload_deflection_by_hand, stations_by_hand, SplitMix};
+use common::{
+    ball_stiffness_by_hand, bearing_force_by_hand, bearing_potential_by_hand, cage_ratio_by_hand, hertz_by_hand, imbalance_force_by_hand,
+    preload_deflection_by_hand, stations_by_hand, tilt_inertia_by_hand, tilt_stiffness_by_hand, SplitMix,
+};
 use shutter_fmu::bearing::BallSet;
 use shutter_fmu::drive::SpeedProfile;
 use shutter_fmu::modes;
@@ -130,6 +133,18 @@ fn the_tangent_stiffness_and_hertz_potential_are_those_of_the_hand_written_ball_
     assert!(unloaded > 10, "only {unloaded} states unload a ball");
 }
 
+/// A state [q, q̇, α] with displacements up to `reach` δ₀ at the balls (tilts δ₀/λ), velocities of
+/// a few mm/s (0.1 rad/s for tilts) and any shaft angle.
+fn random_shaft_state(rng: &mut SplitMix, reach: f64, delta0: f64, lever: f64) -> [f64; 11] {
+    let mut y = [0.0; 11];
+    for i in 0..5 {
+        y[i] = rng.symmetric() * reach * if i < 3 { delta0 } else { delta0 / lever };
+        y[5 + i] = rng.symmetric() * if i < 3 { 1e-3 } else { 0.1 };
+    }
+    y[10] = 7.0 * rng.symmetric();
+    y
+}
+
 /// MODEL.md §3, §11.5: the model's energy is ½ q̇ᵀ M(α) q̇ with J(α) = R diag(I₁, I₂) Rᵀ, plus the
 /// mounts' ½ k q² and the Hertz potential, at random states with velocities, mounts and spin angle.
 #[test]
@@ -140,19 +155,12 @@ fn the_energy_is_kinetic_plus_mount_plus_hertz_by_hand() {
     let b = &p.bearing;
     let delta0 = preload_deflection_by_hand(b);
     let lever = stations_by_hand(b)[0].2.abs();
-    let kappa = 0.5 * (1.0 - b.ball_diameter * b.contact_angle.cos() / b.pitch_diameter);
+    let kappa = cage_ratio_by_hand(b);
     let mut rng = SplitMix(99);
     for k in 0..200 {
-        let q: [f64; 5] = std::array::from_fn(|i| rng.symmetric() * 1.5 * if i < 3 { delta0 } else { delta0 / lever });
-        let qd: [f64; 5] = std::array::from_fn(|i| rng.symmetric() * if i < 3 { 1e-3 } else { 0.1 });
-        let alpha = 7.0 * rng.symmetric();
-        let mut y = [0.0; 11];
-        y[..5].copy_from_slice(&q);
-        y[5..10].copy_from_slice(&qd);
-        y[10] = alpha;
-        let (c, s) = (alpha.cos(), alpha.sin());
-        let (i1, i2) = (p.rotor.inertia_radial, p.rotor.inertia_normal);
-        let j = [[i1 * c * c + i2 * s * s, (i1 - i2) * c * s], [(i1 - i2) * c * s, i1 * s * s + i2 * c * c]];
+        let y = random_shaft_state(&mut rng, 1.5, delta0, lever);
+        let (q, qd, alpha): ([f64; 5], [f64; 5], f64) = (y[..5].try_into().unwrap(), y[5..10].try_into().unwrap(), y[10]);
+        let j = tilt_inertia_by_hand(p.rotor.inertia_radial, p.rotor.inertia_normal, alpha);
         let kinetic = 0.5 * p.rotor.mass * (qd[0] * qd[0] + qd[1] * qd[1] + qd[2] * qd[2])
             + 0.5 * (j[0][0] * qd[3] * qd[3] + 2.0 * j[0][1] * qd[3] * qd[4] + j[1][1] * qd[4] * qd[4]);
         let m = &p.mount;
@@ -192,12 +200,8 @@ fn the_external_load_is_model_md_blade_cage_and_gravity() {
             omega_rad_s: w,
             omega_dot_rad_s2: w_dot,
         });
-        let imbalance = |u: f64, angle: f64, speed: f64, accel: f64| {
-            let (e, t) = ([angle.cos(), angle.sin()], [-angle.sin(), angle.cos()]);
-            [u * (speed * speed * e[0] - accel * t[0]), u * (speed * speed * e[1] - accel * t[1])]
-        };
-        let blade = imbalance(p.blade.mass * p.blade.radius, alpha, w, w_dot);
-        let cage = imbalance(p.bearing.cage_imbalance, phi_c, kappa * w, kappa * w_dot);
+        let blade = imbalance_force_by_hand(p.blade.mass * p.blade.radius, alpha, w, w_dot);
+        let cage = imbalance_force_by_hand(p.bearing.cage_imbalance, phi_c, kappa * w, kappa * w_dot);
         let d = p.blade.axial_offset;
         let m = p.rotor.mass;
         let mut want = [m * p.environment.gravity_x, blade[0] + m * p.environment.gravity_y, blade[1] + m * p.environment.gravity_z, -d * blade[1], d * blade[0]];
@@ -233,17 +237,12 @@ fn the_equations_of_motion_are_model_md_section_6_at_random_states() {
     let b = &p.bearing;
     let delta0 = preload_deflection_by_hand(b);
     let lever = stations_by_hand(b)[0].2.abs();
-    let kappa = 0.5 * (1.0 - b.ball_diameter * b.contact_angle.cos() / b.pitch_diameter);
+    let kappa = cage_ratio_by_hand(b);
     let mut rng = SplitMix(31);
     for k in 0..200 {
         let t = 0.5 * (1.0 + rng.symmetric());
-        let q: [f64; 5] = std::array::from_fn(|i| rng.symmetric() * if i < 3 { delta0 } else { delta0 / lever });
-        let qd: [f64; 5] = std::array::from_fn(|i| rng.symmetric() * if i < 3 { 1e-3 } else { 0.1 });
-        let alpha = 7.0 * rng.symmetric();
-        let mut y = [0.0; STATE_LEN];
-        y[..5].copy_from_slice(&q);
-        y[5..10].copy_from_slice(&qd);
-        y[10] = alpha;
+        let y = random_shaft_state(&mut rng, 1.0, delta0, lever);
+        let (q, qd, alpha): ([f64; 5], [f64; 5], f64) = (y[..5].try_into().unwrap(), y[5..10].try_into().unwrap(), y[10]);
         // The speed (MODEL.md §5) on the line ω_nom + slope·t.
         let (wn, wn_dot) = (w_nom + slope * t, slope);
         let phi = p.drive.ripple_order * alpha + p.drive.ripple_phase;
@@ -256,9 +255,8 @@ fn the_equations_of_motion_are_model_md_section_6_at_random_states() {
         for i in 0..5 {
             total[i] -= km[i] * q[i] + cm[i] * qd[i];
         }
-        let imbalance = |u: f64, angle: f64, speed: f64, accel: f64| [u * (speed * speed * angle.cos() + accel * angle.sin()), u * (speed * speed * angle.sin() - accel * angle.cos())];
-        let blade = imbalance(p.blade.mass * p.blade.radius, alpha, w, w_dot);
-        let cage = imbalance(b.cage_imbalance, kappa * alpha, kappa * w, kappa * w_dot);
+        let blade = imbalance_force_by_hand(p.blade.mass * p.blade.radius, alpha, w, w_dot);
+        let cage = imbalance_force_by_hand(b.cage_imbalance, kappa * alpha, kappa * w, kappa * w_dot);
         let mass = p.rotor.mass;
         total[1] += blade[0] + 2.0 * cage[0] + mass * p.environment.gravity_y;
         total[2] += blade[1] + 2.0 * cage[1] + mass * p.environment.gravity_z;
@@ -272,9 +270,7 @@ fn the_equations_of_motion_are_model_md_section_6_at_random_states() {
         let mut want = [total[0] / mass, total[1] / mass, total[2] / mass, 0.0, 0.0];
         let ip = p.rotor.inertia_polar;
         let rhs = [total[3] - ip * w * qd[4], total[4] + ip * w * qd[3]];
-        let (c, s) = (alpha.cos(), alpha.sin());
-        let (i1, i2) = (p.rotor.inertia_radial, p.rotor.inertia_normal);
-        let j = [[i1 * c * c + i2 * s * s, (i1 - i2) * c * s], [(i1 - i2) * c * s, i1 * s * s + i2 * c * c]];
+        let j = tilt_inertia_by_hand(p.rotor.inertia_radial, p.rotor.inertia_normal, alpha);
         let det = j[0][0] * j[1][1] - j[0][1] * j[1][0];
         want[3] = (j[1][1] * rhs[0] - j[0][1] * rhs[1]) / det;
         want[4] = (j[0][0] * rhs[1] - j[1][0] * rhs[0]) / det;
@@ -335,10 +331,7 @@ fn a_radial_mount_shares_the_static_load_and_the_shaft_stays_at_that_equilibrium
     p.environment.gravity_y = -9.81;
     p.mount.radial_stiffness = 1.0e8;
     let b = &p.bearing;
-    let kb = hertz_by_hand(b).2;
-    let q0 = b.preload / (b.balls as f64 * b.contact_angle.sin());
-    let k_ball = 1.5 * kb.powf(2.0 / 3.0) * q0.cbrt();
-    let k_radial = b.balls as f64 * k_ball * b.contact_angle.cos().powi(2);
+    let k_radial = b.balls as f64 * ball_stiffness_by_hand(b) * b.contact_angle.cos().powi(2);
     let expected = p.rotor.mass * p.environment.gravity_y / (k_radial + p.mount.radial_stiffness);
     let series = run(&p, SpeedProfile::Constant { speed_rad_s: 0.0 }, 0.05, 1e-4);
     let y = column(&series, "shaft.y");
@@ -363,11 +356,7 @@ fn a_radial_mount_shares_the_static_load_and_the_shaft_stays_at_that_equilibrium
 fn a_tilt_mount_stiffens_the_rocking_mode_the_stroke_rings() {
     let mut p = Parameters::default();
     let b = &p.bearing;
-    let kb = hertz_by_hand(b).2;
-    let q0 = b.preload / (b.balls as f64 * b.contact_angle.sin());
-    let k_ball = 1.5 * kb.powf(2.0 / 3.0) * q0.cbrt();
-    let lambda = stations_by_hand(b)[0].2;
-    let k_tilt = b.balls as f64 * k_ball * lambda * lambda;
+    let k_tilt = tilt_stiffness_by_hand(b);
     p.mount.tilt_stiffness = k_tilt;
     p.drive.hold_time = 1.0;
     let f_mounted = ((k_tilt + p.mount.tilt_stiffness) / p.rotor.inertia_radial).sqrt() / (2.0 * PI);
@@ -429,11 +418,7 @@ fn the_rocking_pair_splits_into_forward_and_backward_whirl_by_the_gyroscopic_ter
     p.rotor.inertia_normal = p.rotor.inertia_radial;
     p.bearing.contact_damping = 0.0;
     let b = &p.bearing;
-    let kb = hertz_by_hand(b).2;
-    let q0 = b.preload / (b.balls as f64 * b.contact_angle.sin());
-    let k_ball = 1.5 * kb.powf(2.0 / 3.0) * q0.cbrt();
-    let lambda = stations_by_hand(b)[0].2;
-    let k_tilt = b.balls as f64 * k_ball * lambda * lambda;
+    let k_tilt = tilt_stiffness_by_hand(b);
     let (i, ip) = (p.rotor.inertia_radial, p.rotor.inertia_polar);
     for spin in [0.0, 20.0, -50.0] {
         let analysis = modes::analyse(&p, 0.3, spin).unwrap();
@@ -567,11 +552,8 @@ fn an_axial_mount_spring_and_damper_set_the_axial_mode_by_its_closed_form() {
     let mut p = Parameters::default();
     (p.mount.axial_stiffness, p.mount.axial_damping) = (1.2e7, 900.0);
     let b = &p.bearing;
-    let kb = hertz_by_hand(b).2;
-    let q0 = b.preload / (b.balls as f64 * b.contact_angle.sin());
-    let k_ball = 1.5 * kb.powf(2.0 / 3.0) * q0.cbrt();
     let sin2 = b.contact_angle.sin().powi(2);
-    let stiffness = 2.0 * b.balls as f64 * k_ball * sin2 + p.mount.axial_stiffness;
+    let stiffness = 2.0 * b.balls as f64 * ball_stiffness_by_hand(b) * sin2 + p.mount.axial_stiffness;
     let damping = 2.0 * b.balls as f64 * b.contact_damping * sin2 + p.mount.axial_damping;
     let analysis = modes::analyse(&p, 0.0, 0.0).unwrap();
     let axial = analysis.modes.iter().find(|m| m.kind.contains("axial")).expect("an axial mode");

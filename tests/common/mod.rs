@@ -52,6 +52,35 @@ pub fn preload_deflection_by_hand(b: &BearingParameters) -> f64 {
     (q0 / ball_constant_by_hand(b)).powf(2.0 / 3.0)
 }
 
+/// k_b = 1.5 K_b^(2/3) Q₀^(1/3), the linearised ball stiffness at the preload (MODEL.md §2).
+pub fn ball_stiffness_by_hand(b: &BearingParameters) -> f64 {
+    let q0 = b.preload / (b.balls as f64 * b.contact_angle.sin());
+    1.5 * ball_constant_by_hand(b).powf(2.0 / 3.0) * q0.cbrt()
+}
+
+/// The pair's tilt stiffness Z k_b λ² (MODEL.md §8).
+pub fn tilt_stiffness_by_hand(b: &BearingParameters) -> f64 {
+    let lambda = stations_by_hand(b)[0].2;
+    b.balls as f64 * ball_stiffness_by_hand(b) * lambda * lambda
+}
+
+/// κ_c = ½(1 − (D_b/D_m) cos α_c), inner ring turning (MODEL.md §2).
+pub fn cage_ratio_by_hand(b: &BearingParameters) -> f64 {
+    0.5 * (1.0 - b.ball_diameter * b.contact_angle.cos() / b.pitch_diameter)
+}
+
+/// J(α) = R(α) diag(I₁, I₂) R(α)ᵀ (MODEL.md §3).
+pub fn tilt_inertia_by_hand(i1: f64, i2: f64, alpha: f64) -> [[f64; 2]; 2] {
+    let (c, s) = (alpha.cos(), alpha.sin());
+    [[i1 * c * c + i2 * s * s, (i1 - i2) * c * s], [(i1 - i2) * c * s, i1 * s * s + i2 * c * c]]
+}
+
+/// An imbalance U at `angle` turning at `speed` with `accel`: U (ω² e − ω̇ t), as (y, z) (MODEL.md §4).
+pub fn imbalance_force_by_hand(u: f64, angle: f64, speed: f64, accel: f64) -> [f64; 2] {
+    let (e, t) = ([angle.cos(), angle.sin()], [-angle.sin(), angle.cos()]);
+    [u * (speed * speed * e[0] - accel * t[0]), u * (speed * speed * e[1] - accel * t[1])]
+}
+
 /// What [`bearing_force_by_hand`] finds.
 pub struct HandLoad {
     /// Q_b = −Σ f N ᵀ.
