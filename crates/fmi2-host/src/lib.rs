@@ -214,6 +214,15 @@ impl<'l> Instance<'l> {
         last_message_of(&self.name).map(|m| m.text).unwrap_or_default()
     }
 
+    /// Ok for fmi2OK, else an error naming the call, the status, the instance and its last message.
+    pub fn expect_ok(&self, status: fmi2Status, what: &str) -> Result<(), String> {
+        if status == OK {
+            Ok(())
+        } else {
+            Err(format!("{what} returned {} in instance '{}': {}", status_name(status), self.name, self.last_message()))
+        }
+    }
+
     fn raw(&self) -> &Fmi2Binding {
         &self.lib.binding
     }

@@ -8,7 +8,6 @@
 //! second initialisation and step, fmi2FreeInstance.
 
 use clap::Parser;
-use fmi2_host::sys::fmi2Status;
 use fmi2_host::{status_name, Instance, Instantiation, Library, OK};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -53,53 +52,45 @@ fn resident_kib() -> Option<u64> {
     line.split_whitespace().nth(1)?.parse().ok()
 }
 
-fn check(status: fmi2Status, what: &str, instance: &Instance) -> Result<(), String> {
-    if status == OK {
-        Ok(())
-    } else {
-        Err(format!("{what} returned {} in instance '{}'", status_name(status), instance.name()))
-    }
-}
-
 fn cycle(lib: &Library, args: &Args, k: usize) -> Result<(), String> {
     let name = format!("cycle-{k}");
     let fmu = Instance::instantiate(lib, &Instantiation::co_simulation(&name, &args.guid))
         .ok_or_else(|| format!("fmi2Instantiate returned NULL for '{name}'"))?;
     for (vr, value) in &args.integers {
-        check(fmu.set_integer(&[*vr], &[*value]), "fmi2SetInteger", &fmu)?;
+        fmu.expect_ok(fmu.set_integer(&[*vr], &[*value]), "fmi2SetInteger")?;
     }
-    check(fmu.setup_experiment(None, 0.0, None), "fmi2SetupExperiment", &fmu)?;
-    check(fmu.enter_initialization_mode(), "fmi2EnterInitializationMode", &fmu)?;
-    check(fmu.exit_initialization_mode(), "fmi2ExitInitializationMode", &fmu)?;
+    fmu.expect_ok(fmu.setup_experiment(None, 0.0, None), "fmi2SetupExperiment")?;
+    fmu.expect_ok(fmu.enter_initialization_mode(), "fmi2EnterInitializationMode")?;
+    fmu.expect_ok(fmu.exit_initialization_mode(), "fmi2ExitInitializationMode")?;
     let mut t = 0.0;
     for _ in 0..3 {
-        check(fmu.do_step(t, args.step), "fmi2DoStep", &fmu)?;
+        fmu.expect_ok(fmu.do_step(t, args.step), "fmi2DoStep")?;
         t += args.step;
     }
     let (status, values) = fmu.get_real(&args.reals);
-    check(status, "fmi2GetReal", &fmu)?;
+    fmu.expect_ok(status, "fmi2GetReal")?;
     if let Some(v) = values.iter().find(|v| !v.is_finite()) {
         return Err(format!("fmi2GetReal gave {v}"));
     }
     let mut state = std::ptr::null_mut();
-    check(fmu.get_fmu_state(&mut state), "fmi2GetFMUstate", &fmu)?;
+    fmu.expect_ok(fmu.get_fmu_state(&mut state), "fmi2GetFMUstate")?;
     let bytes = fmu.serialize_fmu_state(state).map_err(|s| format!("serializing: {}", status_name(s)))?;
     let mut copy = std::ptr::null_mut();
-    check(fmu.deserialize_fmu_state(&bytes, &mut copy), "fmi2DeSerializeFMUstate", &fmu)?;
-    check(fmu.set_fmu_state(copy), "fmi2SetFMUstate", &fmu)?;
-    check(fmu.free_fmu_state(&mut copy), "fmi2FreeFMUstate", &fmu)?;
-    check(fmu.free_fmu_state(&mut state), "fmi2FreeFMUstate", &fmu)?;
+    fmu.expect_ok(fmu.deserialize_fmu_state(&bytes, &mut copy), "fmi2DeSerializeFMUstate")?;
+    fmu.expect_ok(fmu.set_fmu_state(copy), "fmi2SetFMUstate")?;
+    fmu.expect_ok(fmu.free_fmu_state(&mut copy), "fmi2FreeFMUstate")?;
+    fmu.expect_ok(fmu.free_fmu_state(&mut state), "fmi2FreeFMUstate")?;
     let mut forgotten = std::ptr::null_mut();
-    check(fmu.get_fmu_state(&mut forgotten), "fmi2GetFMUstate", &fmu)?;
+    fmu.expect_ok(fmu.get_fmu_state(&mut forgotten), "fmi2GetFMUstate")?;
     // An illegal call: the error path (message, error state) must not leak either.
     if fmu.do_step(t + 1.0, args.step) == OK {
         return Err("a step with a gap was accepted".into());
     }
-    check(fmu.reset(), "fmi2Reset", &fmu)?;
-    check(fmu.setup_experiment(None, 0.0, None), "fmi2SetupExperiment after reset", &fmu)?;
-    check(fmu.enter_initialization_mode(), "fmi2EnterInitializationMode after reset", &fmu)?;
-    check(fmu.exit_initialization_mode(), "fmi2ExitInitializationMode after reset", &fmu)?;
-    check(fmu.do_step(0.0, args.step), "fmi2DoStep after reset", &fmu)?;
+    fmu.expect_ok(fmu.reset(), "fmi2Reset")?;
+    fmu.expect_ok(fmu.setup_experiment(None, 0.0, None), "fmi2SetupExperiment after reset")?;
+    fmu.expect_ok(fmu.enter_initialization_mode(), "fmi2EnterInitializationMode after reset")?;
+    fmu.expect_ok(fmu.exit_initialization_mode(), "fmi2ExitInitializationMode after reset")?;
+    fmu.expect_ok(fmu.do_step(0.0, args.step), "fmi2DoStep after reset")?;
     Ok(())
 }
 

@@ -14,7 +14,7 @@
 use clap::Parser;
 use fmi2_host::sys::fmi2FMUstate;
 use fmi2_host::unpacked::{host_platform, Kind, UnpackedFmu};
-use fmi2_host::{record_messages, status_name, Instance, Instantiation, Library, ERROR, OK};
+use fmi2_host::{record_messages, status_name, Instance, Instantiation, Library, ERROR};
 use std::io::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -45,14 +45,6 @@ struct Args {
     out: PathBuf,
 }
 
-fn checked(status: u32, what: &str, fmu: &Instance) -> Result<(), String> {
-    if status == OK {
-        Ok(())
-    } else {
-        Err(format!("{what} returned {}: {}", status_name(status), fmu.last_message()))
-    }
-}
-
 fn set_start_value(fmu: &Instance, unpacked: &UnpackedFmu, assignment: &str) -> Result<(), String> {
     let (name, text) = assignment.split_once('=').ok_or_else(|| format!("--set {assignment}: expected NAME=VALUE"))?;
     let variable = unpacked.description.variable(name.trim())?;
@@ -64,7 +56,7 @@ fn set_start_value(fmu: &Instance, unpacked: &UnpackedFmu, assignment: &str) -> 
         Kind::Boolean => fmu.set_boolean(&vr, &[text.trim().parse::<bool>().map_err(|e| bad(&e))?]),
         Kind::String => return Err(bad(&"String start values are not supported")),
     };
-    checked(status, &format!("fmi2Set* of {name}"), fmu)
+    fmu.expect_ok(status, &format!("fmi2Set* of {name}"))
 }
 
 /// `steps` communication steps from step index `first`, returning the outputs after each.
@@ -73,9 +65,9 @@ fn run_steps(fmu: &Instance, outputs: &[u32], start: f64, step: f64, first: usiz
     for k in first..first + steps {
         // A master's time grid: t_k from the index, not a running sum.
         let t = start + k as f64 * step;
-        checked(fmu.do_step(t, step), &format!("fmi2DoStep at {t} s"), fmu)?;
+        fmu.expect_ok(fmu.do_step(t, step), &format!("fmi2DoStep at {t} s"))?;
         let (status, values) = fmu.get_real(outputs);
-        checked(status, "fmi2GetReal", fmu)?;
+        fmu.expect_ok(status, "fmi2GetReal")?;
         rows.push(values);
     }
     Ok(rows)
@@ -107,14 +99,14 @@ fn run(args: &Args) -> Result<String, String> {
     for assignment in &args.assignments {
         set_start_value(&fmu, &unpacked, assignment)?;
     }
-    checked(fmu.setup_experiment(None, start, Some(start + steps as f64 * step)), "fmi2SetupExperiment", &fmu)?;
-    checked(fmu.enter_initialization_mode(), "fmi2EnterInitializationMode", &fmu)?;
-    checked(fmu.exit_initialization_mode(), "fmi2ExitInitializationMode", &fmu)?;
+    fmu.expect_ok(fmu.setup_experiment(None, start, Some(start + steps as f64 * step)), "fmi2SetupExperiment")?;
+    fmu.expect_ok(fmu.enter_initialization_mode(), "fmi2EnterInitializationMode")?;
+    fmu.expect_ok(fmu.exit_initialization_mode(), "fmi2ExitInitializationMode")?;
 
     let outputs: Vec<_> = description.variables.iter().filter(|v| v.causality == "output" && v.kind == Kind::Real).collect();
     let vrs: Vec<u32> = outputs.iter().map(|v| v.value_reference).collect();
     let (status, first) = fmu.get_real(&vrs);
-    checked(status, "fmi2GetReal after initialisation", &fmu)?;
+    fmu.expect_ok(status, "fmi2GetReal after initialisation")?;
     let mut rows = vec![first];
 
     let middle = steps / 2;
@@ -122,21 +114,21 @@ fn run(args: &Args) -> Result<String, String> {
     rows.extend(run_steps(&fmu, &vrs, start, step, 0, middle)?);
     // The round trips: a state taken here, and its serialized copy, must replay the same steps.
     let mut state: fmi2FMUstate = std::ptr::null_mut();
-    checked(fmu.get_fmu_state(&mut state), "fmi2GetFMUstate", &fmu)?;
+    fmu.expect_ok(fmu.get_fmu_state(&mut state), "fmi2GetFMUstate")?;
     let bytes = fmu.serialize_fmu_state(state).map_err(|s| format!("fmi2SerializeFMUstate returned {}: {}", status_name(s), fmu.last_message()))?;
     let mut copy: fmi2FMUstate = std::ptr::null_mut();
-    checked(fmu.deserialize_fmu_state(&bytes, &mut copy), "fmi2DeSerializeFMUstate", &fmu)?;
+    fmu.expect_ok(fmu.deserialize_fmu_state(&bytes, &mut copy), "fmi2DeSerializeFMUstate")?;
     let ahead = run_steps(&fmu, &vrs, start, step, middle, replay)?;
-    checked(fmu.set_fmu_state(state), "fmi2SetFMUstate", &fmu)?;
+    fmu.expect_ok(fmu.set_fmu_state(state), "fmi2SetFMUstate")?;
     if !same_bits(&ahead, &run_steps(&fmu, &vrs, start, step, middle, replay)?) {
         return Err(format!("the {replay} steps replayed from fmi2SetFMUstate differ from the first run"));
     }
-    checked(fmu.set_fmu_state(copy), "fmi2SetFMUstate of the deserialized state", &fmu)?;
+    fmu.expect_ok(fmu.set_fmu_state(copy), "fmi2SetFMUstate of the deserialized state")?;
     if !same_bits(&ahead, &run_steps(&fmu, &vrs, start, step, middle, replay)?) {
         return Err(format!("the {replay} steps replayed from the deserialized FMU state differ from the first run"));
     }
-    checked(fmu.free_fmu_state(&mut state), "fmi2FreeFMUstate", &fmu)?;
-    checked(fmu.free_fmu_state(&mut copy), "fmi2FreeFMUstate of the deserialized state", &fmu)?;
+    fmu.expect_ok(fmu.free_fmu_state(&mut state), "fmi2FreeFMUstate")?;
+    fmu.expect_ok(fmu.free_fmu_state(&mut copy), "fmi2FreeFMUstate of the deserialized state")?;
     rows.extend(ahead);
     rows.extend(run_steps(&fmu, &vrs, start, step, middle + replay, steps - middle - replay)?);
 
