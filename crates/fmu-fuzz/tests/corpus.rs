@@ -4,9 +4,9 @@
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
-/// Most model work one input may cost: right-hand-side evaluations of the shutter (about 150 ns
+/// Most model work one input may cost: right-hand-side evaluations of the shutter (about 100 ns
 /// each in a release build) plus pointing steps. The harness's step budget keeps inputs small (the
-/// heaviest of today's corpora costs 158); 100 000 is 15 ms of work, room for the corpus to grow,
+/// heaviest of today's corpora costs 158); 100 000 is 10 ms of work, room for the corpus to grow,
 /// and far below what the step-size holes the fuzzer found would have cost (hours). Counted, not
 /// timed, so the limit is the same on any machine and under any load.
 const WORK_LIMIT: u64 = 100_000;
