@@ -6,7 +6,7 @@
 mod common;
 
 use common::{
-    ball_stiffness_by_hand, bearing_force_by_hand, bearing_potential_by_hand, cage_ratio_by_hand, hertz_by_hand, imbalance_force_by_hand,
+    ball_constant_by_hand, ball_stiffness_by_hand, bearing_force_by_hand, bearing_potential_by_hand, cage_ratio_by_hand, hertz_by_hand, imbalance_force_by_hand,
     preload_deflection_by_hand, stations_by_hand, tilt_inertia_by_hand, tilt_stiffness_by_hand, SplitMix,
 };
 use shutter_fmu::bearing::BallSet;
@@ -17,6 +17,7 @@ use shutter_fmu::parameters::{Arrangement, Parameters};
 use shutter_fmu::spectrum::{amplitude_spectrum, Window};
 use shutter_fmu::{Simulation, TimeSeries};
 use std::f64::consts::PI;
+
 
 fn run(p: &Parameters, profile: SpeedProfile, t_end: f64, dt: f64) -> TimeSeries {
     Simulation::new(p, profile).expect("valid parameters").run_sampled(t_end, dt).expect("integration succeeds")
@@ -316,6 +317,99 @@ fn the_plate_moment_at_p_is_the_moment_at_o_minus_p_cross_f() {
             assert!((m_p[k][i] - expected).abs() <= 1e-13 * largest_shift.max(peak(&column(&o, "My"))), "sample {k}, M[{i}]: {} against {expected}", m_p[k][i]);
         }
     }
+}
+
+// ---- the static equilibrium with gravity -----------------------------------------------------------
+
+/// Q_b(q) + m g = 0 solved by hand (MODEL.md §6, no mounts): the load applied in `increments` equal
+/// steps, each solved by plain Newton on the hand-written ball set with a central-difference
+/// Jacobian, so no step is far from its start and none needs damping.
+fn static_equilibrium_by_hand(p: &Parameters, increments: usize) -> [f64; 5] {
+    let b = &p.bearing;
+    let cage = cage_ratio_by_hand(b) * p.initial.angle;
+    let weight = [p.environment.gravity_x, p.environment.gravity_y, p.environment.gravity_z].map(|g| p.rotor.mass * g);
+    let residual = |q: &[f64; 5], share: f64| -> nalgebra::Vector5<f64> {
+        let f = bearing_force_by_hand(b, q, &[0.0; 5], cage).force;
+        nalgebra::Vector5::from_fn(|i, _| f[i] + share * if i < 3 { weight[i] } else { 0.0 })
+    };
+    // The length the contacts work at: δ₀, or the sag of one ball carrying the whole weight.
+    let weight_norm = weight.iter().map(|w| w * w).sum::<f64>().sqrt();
+    let length = preload_deflection_by_hand(b).max((weight_norm / ball_constant_by_hand(b)).powf(2.0 / 3.0));
+    let lever = stations_by_hand(b)[0].2.abs();
+    let mut q = [0.0; 5];
+    for n in 1..=increments {
+        let share = n as f64 / increments as f64;
+        for _ in 0..50 {
+            let r = residual(&q, share);
+            let mut jacobian = nalgebra::Matrix5::zeros();
+            for j in 0..5 {
+                let step = if j < 3 { 1e-6 * length } else { 1e-6 * length / lever };
+                let (mut plus, mut minus) = (q, q);
+                plus[j] += step;
+                minus[j] -= step;
+                jacobian.set_column(j, &((residual(&plus, share) - residual(&minus, share)) / (2.0 * step)));
+            }
+            let update = jacobian.lu().solve(&r).expect("the ball set carries the load");
+            for i in 0..5 {
+                q[i] -= update[i];
+            }
+            if update.iter().take(3).all(|u| u.abs() < 1e-13 * length) {
+                break;
+            }
+        }
+    }
+    q
+}
+
+/// A bearing pair whose preload is all but gone (1e-10 N), under the shaft's weight on the ground:
+/// at the centred shaft the balls are so soft that the whole Newton step would throw the shaft out
+/// of its races (the test checks that first), while the stiffening Hertz contacts hold it a few µm
+/// lower. The start must be the equilibrium the load continuation by hand finds: a Newton iteration
+/// without its step control refuses the start, and one whose control is broken never ends.
+#[test]
+fn a_shaft_on_unpreloaded_bearings_settles_where_the_hand_written_ball_set_holds_its_weight() {
+    let mut p = Parameters::default();
+    p.blade.mass = 0.0;
+    p.bearing.cage_imbalance = 0.0;
+    p.bearing.preload = 1e-10;
+    p.environment.gravity_y = -9.81;
+    p.initial.angle = 0.4;
+    let b = &p.bearing;
+    let weight = p.rotor.mass * p.environment.gravity_y;
+    let k_radial = b.balls as f64 * ball_stiffness_by_hand(b) * b.contact_angle.cos().powi(2);
+    let limit = 0.1 * b.ball_diameter;
+    assert!((weight / k_radial).abs() > limit, "the whole Newton step, {} m, stays inside the races", weight / k_radial);
+
+    let expected = static_equilibrium_by_hand(&p, 200);
+    let model = shutter_fmu::dynamics::ShutterModel::new(&p).expect("valid parameters");
+    let start = model.initial_state(p.initial.angle).expect("the bearings carry this load");
+    let delta0 = preload_deflection_by_hand(b);
+    assert!(expected[1].abs() < 0.01 * limit, "the weight sinks the shaft by {} m", expected[1]);
+    for i in 0..5 {
+        let scale = if i < 3 { expected[1].abs() } else { expected[1].abs() / stations_by_hand(b)[0].2.abs() };
+        assert!((start[i] - expected[i]).abs() <= 1e-9 * scale, "q[{i}] = {} at the start, {} by hand", start[i], expected[i]);
+    }
+    assert!(start[5..10].iter().all(|v| *v == 0.0), "the shaft starts at rest: {:?}", &start[5..10]);
+    assert_eq!(start[10], p.initial.angle);
+}
+
+/// A load the bearings cannot carry (the shaft would have to sink by more than a tenth of the ball
+/// diameter) is refused at the start, by name and with the load, not run until the integrator gives up.
+#[test]
+fn a_load_beyond_the_bearings_is_refused_with_the_load_and_the_reason() {
+    let mut p = Parameters::default();
+    p.rotor.mass = 1.0e4;
+    p.environment.gravity_z = -100.0;
+    // A single ball carrying the whole weight at the limit sag Δ = 0.1 D_b needs K_b = m g/Δ^1.5;
+    // with a tenth of that K_b every ball together cannot hold the shaft inside the limit.
+    let limit = 0.1 * p.bearing.ball_diameter;
+    p.bearing.hertz_constant = 0.1 * (p.rotor.mass * 100.0) / limit.powf(1.5);
+    let err = match shutter_fmu::dynamics::ShutterModel::new(&p).and_then(|m| m.initial_state(0.0)) {
+        Ok(q) => panic!("a start at {:?} m was accepted", &q[..3]),
+        Err(e) => e.to_string(),
+    };
+    assert!(err.contains("cannot carry the load"), "{err}");
+    assert!(err.contains("-1000000"), "the message names the load, m g = -1e6 N: {err}");
 }
 
 // ---- the mounts ----------------------------------------------------------------------------------
