@@ -383,7 +383,6 @@ fn a_shaft_on_unpreloaded_bearings_settles_where_the_hand_written_ball_set_holds
     let expected = static_equilibrium_by_hand(&p, 200);
     let model = shutter_fmu::dynamics::ShutterModel::new(&p).expect("valid parameters");
     let start = model.initial_state(p.initial.angle).expect("the bearings carry this load");
-    let delta0 = preload_deflection_by_hand(b);
     assert!(expected[1].abs() < 0.01 * limit, "the weight sinks the shaft by {} m", expected[1]);
     for i in 0..5 {
         let scale = if i < 3 { expected[1].abs() } else { expected[1].abs() / stations_by_hand(b)[0].2.abs() };
