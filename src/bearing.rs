@@ -1,4 +1,4 @@
-//! The preloaded duplex pair of angular-contact ball bearings (MODEL.md §2): Hertz constants from the
+//! The preloaded duplex pair of angular-contact ball bearings (docs/model.md §2): Hertz constants from the
 //! race geometry, preload state, the rotating ball set with loss of contact, and its linearisation.
 
 use crate::parameters::{Arrangement, BearingParameters, CageFormula};
@@ -10,7 +10,7 @@ use std::f64::consts::PI;
 pub const DOF: usize = 5;
 
 /// Hertz load–deflection constant of one elliptical contact, Q = K δ^1.5 [N/m^1.5]: Brewe–Hamrock
-/// approximations of the ellipticity and elliptic integrals (MODEL.md §2, eq. 11–12).
+/// approximations of the ellipticity and elliptic integrals (docs/model.md §2, eq. 11–12).
 pub fn contact_hertz_constant(rx_m: f64, ry_m: f64, reduced_modulus_pa: f64) -> f64 {
     let r = 1.0 / (1.0 / rx_m + 1.0 / ry_m);
     let ratio = ry_m / rx_m;
@@ -92,7 +92,7 @@ pub struct BearingDerived {
     pub preload_deflection_m: f64,
     /// Linearised ball stiffness k_b at the preload [N/m].
     pub ball_stiffness_n_per_m: f64,
-    /// Pair stiffnesses of MODEL.md §8 (closed forms).
+    /// Pair stiffnesses of docs/model.md §8 (closed forms).
     pub pair_axial_stiffness_n_per_m: f64,
     pub pair_radial_stiffness_n_per_m: f64,
     pub pair_tilt_stiffness_nm_per_rad: f64,
@@ -183,7 +183,7 @@ impl BallSet {
         self.ball_offset_cos.len()
     }
 
-    /// Contact normal row N_nj of ball j of bearing n at azimuth φ (MODEL.md §2).
+    /// Contact normal row N_nj of ball j of bearing n at azimuth φ (docs/model.md §2).
     pub fn contact_normal(&self, station: &BearingStation, azimuth: f64) -> [f64; DOF] {
         let (s, c) = azimuth.sin_cos();
         self.normal_from(station, c, s)
@@ -344,12 +344,12 @@ impl BallSet {
         })
     }
 
-    /// Linearised stiffness K_lin = Σ k_b NᵀN at the preload state (MODEL.md §8).
+    /// Linearised stiffness K_lin = Σ k_b NᵀN at the preload state (docs/model.md §8).
     pub fn linear_stiffness(&self, cage_angle: f64) -> Matrix5<f64> {
         self.sum_outer(cage_angle, |_| self.derived.ball_stiffness_n_per_m)
     }
 
-    /// Linearised damping C_lin = Σ c_b NᵀN (MODEL.md §8).
+    /// Linearised damping C_lin = Σ c_b NᵀN (docs/model.md §8).
     pub fn linear_damping(&self, cage_angle: f64) -> Matrix5<f64> {
         self.sum_outer(cage_angle, |_| self.damping_per_ball)
     }

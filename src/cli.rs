@@ -98,7 +98,7 @@ struct PackageArgs {
     chain: bool,
 }
 
-/// Where parameters come from: defaults (MODEL.md §10), a file, then `--set` assignments.
+/// Where parameters come from: defaults (docs/model.md §10), a file, then `--set` assignments.
 #[derive(Debug, Args)]
 struct ParameterArgs {
     /// Parameter file (.toml or .json) with sections like [bearing] preload = 50.
@@ -203,7 +203,7 @@ struct WaterfallArgs {
     /// Shaft speeds [rad/s], comma separated; default the paper's eight, 0.25 to 2.
     #[arg(long, value_delimiter = ',', value_name = "W,W,...", allow_hyphen_values = true)]
     speeds: Vec<f64>,
-    /// What runs at each speed: constant (MODEL.md §9, settling dropped) or stroke (one trapezoid
+    /// What runs at each speed: constant (docs/model.md §9, settling dropped) or stroke (one trapezoid
     /// stroke to that speed, impacts included, like the paper's measurements).
     #[arg(long, default_value = "constant", value_name = "RUN")]
     run: String,

@@ -1,4 +1,4 @@
-//! The speed profile (MODEL.md §5): nominal speed sources and the drive's speed ripple.
+//! The speed profile (docs/model.md §5): nominal speed sources and the drive's speed ripple.
 //!
 //! Every source is piecewise linear in time. The integrators advance one [`Segment`] at a time and
 //! evaluate the segment's own line, even at its end point, so no step ever straddles a corner.
@@ -171,7 +171,7 @@ impl Ripple {
         Self { amplitude: d.ripple_amplitude, order: d.ripple_order, phase_rad: d.ripple_phase }
     }
 
-    /// Shaft speed ω and acceleration ω̇ from the nominal line and the shaft angle α (MODEL.md §5).
+    /// Shaft speed ω and acceleration ω̇ from the nominal line and the shaft angle α (docs/model.md §5).
     #[inline]
     pub fn apply(&self, nominal: (f64, f64), angle_rad: f64) -> (f64, f64) {
         let (w_nom, w_nom_dot) = nominal;

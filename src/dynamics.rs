@@ -1,4 +1,4 @@
-//! Equations of motion (MODEL.md §3, §6, §7): M(α) q̈ + G(ω) q̇ = Q_b + Q_m + Q_ext, with the state
+//! Equations of motion (docs/model.md §3, §6, §7): M(α) q̈ + G(ω) q̇ = Q_b + Q_m + Q_ext, with the state
 //! [q, q̇, α] and the plate outputs.
 
 use crate::bearing::{BallSet, BallSetLoad, DOF};
@@ -133,7 +133,7 @@ impl ShutterModel {
         [i1 * cos_a * cos_a + i2 * sin_a * sin_a, (i1 - i2) * cos_a * sin_a, i1 * sin_a * sin_a + i2 * cos_a * cos_a]
     }
 
-    /// Mass matrix M(α) (MODEL.md §3).
+    /// Mass matrix M(α) (docs/model.md §3).
     pub fn mass_matrix(&self, angle: f64) -> Matrix5<f64> {
         let (s, c) = angle.sin_cos();
         let [jyy, jyz, jzz] = self.tilt_inertia(c, s);
@@ -156,7 +156,7 @@ impl ShutterModel {
         g
     }
 
-    /// Linearised stiffness and damping at the preload state, bearings and mounts (MODEL.md §8).
+    /// Linearised stiffness and damping at the preload state, bearings and mounts (docs/model.md §8).
     pub fn linear_stiffness_damping(&self, cage_angle: f64) -> (Matrix5<f64>, Matrix5<f64>) {
         let mut k = self.balls.linear_stiffness(cage_angle);
         let mut c = self.balls.linear_damping(cage_angle);
@@ -217,7 +217,7 @@ impl ShutterModel {
         self.evaluate_with::<true>(t, y)
     }
 
-    /// The plate outputs of MODEL.md §7 at (t, y).
+    /// The plate outputs of docs/model.md §7 at (t, y).
     pub fn outputs(&self, t: f64, y: &State) -> Outputs {
         let e = self.evaluate(t, y);
         let f = [-e.support_force[0], -e.support_force[1], -e.support_force[2]];
@@ -240,7 +240,7 @@ impl ShutterModel {
         }
     }
 
-    /// Kinetic energy of the vibration plus Hertz and mount potentials [J] (MODEL.md §11.5).
+    /// Kinetic energy of the vibration plus Hertz and mount potentials [J] (docs/model.md §11.5).
     pub fn energy(&self, y: &State) -> f64 {
         let q: [f64; DOF] = y[0..5].try_into().expect("5 displacements");
         let qd = Vector5::from_column_slice(&y[5..10]);
@@ -266,7 +266,7 @@ impl ShutterModel {
         scales
     }
 
-    /// Start state: q = q̇ = 0 at α₀, or with gravity the static equilibrium at rest (MODEL.md §6).
+    /// Start state: q = q̇ = 0 at α₀, or with gravity the static equilibrium at rest (docs/model.md §6).
     pub fn initial_state(&self, initial_angle: f64) -> Result<State, ModelError> {
         let mut y = [0.0; STATE_LEN];
         y[ANGLE] = initial_angle;

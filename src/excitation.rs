@@ -1,4 +1,4 @@
-//! External loads on the shaft (MODEL.md §4): blade static and dynamic imbalance with the tangential
+//! External loads on the shaft (docs/model.md §4): blade static and dynamic imbalance with the tangential
 //! term, bearing cage imbalance, and gravity.
 
 use crate::bearing::DOF;

@@ -1,4 +1,4 @@
-//! Micro-vibration model of the CSST survey-camera shutter (MODEL.md): a rigid 5-DOF shaft on a preloaded
+//! Micro-vibration model of the CSST survey-camera shutter (docs/model.md): a rigid 5-DOF shaft on a preloaded
 //! pair of angular-contact ball bearings with Hertzian contacts, driven by a prescribed speed profile and
 //! excited by blade and cage imbalance; solvers, linearised modes, spectra, waterfalls and plots.
 //!

@@ -1,4 +1,4 @@
-//! Linearised modes about the preload state (MODEL.md §8): undamped natural frequencies and shapes from
+//! Linearised modes about the preload state (docs/model.md §8): undamped natural frequencies and shapes from
 //! K v = ω² M v, damping ratios from the eigenvalues of the damped (and gyroscopic) first-order system.
 
 use crate::bearing::{BearingDerived, DOF};

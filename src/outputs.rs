@@ -1,4 +1,4 @@
-//! What the model reports at each instant (MODEL.md §7): the loads a force plate under the housing
+//! What the model reports at each instant (docs/model.md §7): the loads a force plate under the housing
 //! reads, the shaft's motion and the bearing contact figures. The channel table names them once for
 //! CSV headers, plots and the FMU's output variables.
 

@@ -191,7 +191,7 @@ the forces and moments a force plate under the housing reads at its reference po
 throughout. The shaft speed comes from the input <code>omega</code> (<code>drive.source</code> = 0) or
 the built-in trapezoid stroke (<code>drive.source</code> = 1, the default).</p>
 <p>Reference: the 5-DOF nonlinear shutter model of "Micro-vibration Modeling and Verification of Shutter
-Mechanism of Survey Space Telescope" (CSST), as fixed by the project's MODEL.md specification.</p>
+Mechanism of Survey Space Telescope" (CSST), as fixed by the project's specification (docs/model.md in the source repository).</p>
 <h2>Variables</h2>
 <table>
 <thead><tr><th>name</th><th>vr</th><th>causality</th><th>type</th><th>unit</th><th>start</th><th>min</th><th>max</th><th>description</th></tr></thead>

@@ -1,4 +1,4 @@
-//! The model's parameter set: typed sections whose defaults are MODEL.md §10, read from TOML or JSON
+//! The model's parameter set: typed sections whose defaults are docs/model.md §10, read from TOML or JSON
 //! (serde) and validated against one table of structured names (`bearing.preload`). That table is the
 //! single source of truth for `--set` names, units, ranges and (later) the FMU's variables.
 
@@ -7,7 +7,7 @@ use std::f64::consts::PI;
 use std::fmt;
 use std::path::Path;
 
-/// Duplex arrangement of the angular-contact pair (MODEL.md §2).
+/// Duplex arrangement of the angular-contact pair (docs/model.md §2).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 pub enum Arrangement {
     /// Back-to-back: contact lines diverge outward, large tilt stiffness.
@@ -17,7 +17,7 @@ pub enum Arrangement {
     DF,
 }
 
-/// Which cage speed ratio to use (MODEL.md §2).
+/// Which cage speed ratio to use (docs/model.md §2).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "lowercase")]
 pub enum CageFormula {
@@ -187,7 +187,7 @@ impl Default for SolverParameters {
     }
 }
 
-/// Every parameter of the model; `Default` is the embedded reference set of MODEL.md §10.
+/// Every parameter of the model; `Default` is the embedded reference set of docs/model.md §10.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 #[serde(default, deny_unknown_fields)]
 pub struct Parameters {
@@ -366,7 +366,7 @@ macro_rules! real {
     };
 }
 
-/// The parameter table, in the order of MODEL.md. Every structured name a user can set.
+/// The parameter table, in the order of docs/model.md. Every structured name a user can set.
 pub static PARAMETER_TABLE: &[ParameterSpec] = &[
     real!(drive.speed, "rad/s", In(-50.0), In(50.0), "set speed ω_set of the built-in trapezoid stroke (and of `--profile constant`)"),
     real!(drive.start_time, "s", In(0.0), In(1e6), "time t₀ at which the trapezoid stroke starts"),

@@ -1,4 +1,4 @@
-//! Pictures of the results (MODEL.md §9): stacked time histories, log-log amplitude spectra and
+//! Pictures of the results (docs/model.md §9): stacked time histories, log-log amplitude spectra and
 //! waterfall (Campbell-style) colour maps, written as PNG or SVG depending on the file extension.
 //!
 //! Text is rendered with the DejaVu Sans font embedded in the binary (registered with plotters' ab_glyph

@@ -68,7 +68,7 @@ impl TimeSeries {
 }
 
 impl Simulation {
-    /// A simulation at t = 0 from the start state of MODEL.md §6.
+    /// A simulation at t = 0 from the start state of docs/model.md §6.
     pub fn new(params: &Parameters, profile: SpeedProfile) -> Result<Self, ModelError> {
         let model = ShutterModel::new(params)?;
         let state = model.initial_state(params.initial.angle)?;

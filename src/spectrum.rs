@@ -1,4 +1,4 @@
-//! Spectra of sampled channels (MODEL.md §9): amplitude-corrected single-sided amplitude spectra, Welch
+//! Spectra of sampled channels (docs/model.md §9): amplitude-corrected single-sided amplitude spectra, Welch
 //! power spectral densities, and the characteristic frequencies of a rotor on a ball bearing.
 //!
 //! Amplitude spectra are scaled by the window's coherent gain, so a sinusoid of amplitude A on a bin
@@ -255,7 +255,7 @@ fn bin_frequencies(n: usize, sample_rate_hz: f64) -> Vec<f64> {
     (0..=n / 2).map(|k| k as f64 * df).collect()
 }
 
-/// Amplitude spectrum of `signal` sampled at `sample_rate_hz` (MODEL.md §9): mean removed, windowed,
+/// Amplitude spectrum of `signal` sampled at `sample_rate_hz` (docs/model.md §9): mean removed, windowed,
 /// single-sided and divided by the window sum, so a sinusoid of amplitude A on a bin reads A.
 /// Any length N ≥ 8 works (not only powers of two); bins are k·fs/N, k = 0..=N/2.
 pub fn amplitude_spectrum(
@@ -343,7 +343,7 @@ pub fn welch_psd(
     })
 }
 
-/// Characteristic frequencies of a rotor on a ball bearing (MODEL.md §9), all in Hz: the order lines
+/// Characteristic frequencies of a rotor on a ball bearing (docs/model.md §9), all in Hz: the order lines
 /// drawn on waterfalls and searched for in spectra.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct CharacteristicFrequencies {

@@ -1,4 +1,4 @@
-//! Waterfalls over shaft speed (MODEL.md §9, the paper's §3): one constant-speed run per speed, the
+//! Waterfalls over shaft speed (docs/model.md §9, the paper's §3): one constant-speed run per speed, the
 //! settling time dropped, the amplitude spectrum of each plate channel; with the order lines and
 //! natural frequencies that explain the ridges. Speeds run in parallel across cores.
 
@@ -20,7 +20,7 @@ pub const PAPER_SPEEDS_RAD_S: [f64; 8] = [0.25, 0.5, 0.75, 1.0, 1.25, 1.5, 1.75,
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum WaterfallRun {
-    /// Constant speed from t = 0; the first `settle_s` are dropped (MODEL.md §9).
+    /// Constant speed from t = 0; the first `settle_s` are dropped (docs/model.md §9).
     Constant,
     /// One trapezoid stroke (drive.* parameters, drive.speed set to each speed) from t = 0, the
     /// start and stop impacts included, as the paper's measurements are; `settle_s` is not dropped.
@@ -63,7 +63,7 @@ pub struct Waterfall {
     pub settings: WaterfallSettings,
 }
 
-/// Order lines of MODEL.md §9 for these parameters.
+/// Order lines of docs/model.md §9 for these parameters.
 pub fn order_lines(p: &Parameters) -> Vec<Order> {
     let b = &p.bearing;
     let cage = crate::bearing::cage_ratio(b);

@@ -193,7 +193,7 @@ fn the_input_line_sets_the_speed_and_a_new_value_drops_the_old_slope() {
     assert!((slave.get_real(angle).unwrap() - angle_after_hold).abs() <= 1e-12, "angle {} after the hold", slave.get_real(angle).unwrap());
 }
 
-/// The calculated parameters are the bearing figures of MODEL.md §2 by hand for the parameters set,
+/// The calculated parameters are the bearing figures of docs/model.md §2 by hand for the parameters set,
 /// and the natural frequencies are the modal analysis' in ascending order, the axial one at
 /// √(2 Z k_b sin²α_c / m)/2π.
 #[test]

@@ -1,4 +1,4 @@
-//! End-to-end tests of the `shutter-fmu` command line (src/cli.rs): outputs checked against MODEL.md and
+//! End-to-end tests of the `shutter-fmu` command line (src/cli.rs): outputs checked against docs/model.md and
 //! the inputs the tests give, failures checked for one clear line and no half-done output.
 
 use assert_cmd::Command;
@@ -93,7 +93,7 @@ fn simulate_constant_speed_writes_the_documented_csv() {
     }
     // At constant speed the drive exerts no reaction torque: M_x = −I_p ω̇ = 0.
     assert!(t.column("Mx").iter().all(|m| *m == 0.0));
-    // The preload state (MODEL.md §10): every ball is deflected about 2 µm, carries about 19.3 N.
+    // The preload state (docs/model.md §10): every ball is deflected about 2 µm, carries about 19.3 N.
     let d = t.column("bearing.min_deflection");
     assert!((d[0] - 2.01e-6).abs() < 0.01e-6, "{}", d[0]);
     let q = t.column("bearing.max_ball_load");
@@ -103,7 +103,7 @@ fn simulate_constant_speed_writes_the_documented_csv() {
     assert_eq!(entries(dir.path()), vec!["F.csv".to_string()]);
 }
 
-/// MODEL.md §5: at rest until t₀, ramp to ω_set in t_acc, hold t_hold, ramp to 0 in t_dec.
+/// docs/model.md §5: at rest until t₀, ramp to ω_set in t_acc, hold t_hold, ramp to 0 in t_dec.
 fn trapezoid(t: f64, w: f64, t0: f64, acc: f64, hold: f64, dec: f64) -> f64 {
     let t1 = t0 + acc;
     let t2 = t1 + hold;
@@ -126,7 +126,7 @@ fn simulate_default_profile_is_the_trapezoid_of_the_drive_parameters() {
     let dir = tempfile::tempdir().unwrap();
     let t = simulate(dir.path(), &["--duration", "0.3", "--dt", "1e-3"]);
     let (time, speed) = (t.column("time"), t.column("shaft.speed"));
-    // drive.* defaults of MODEL.md §10: ω_set 0.75, t₀ 0.1, t_acc 0.01, hold 2.0, t_dec 0.01.
+    // drive.* defaults of docs/model.md §10: ω_set 0.75, t₀ 0.1, t_acc 0.01, hold 2.0, t_dec 0.01.
     for (&ti, &w) in time.iter().zip(speed) {
         let expected = trapezoid(ti, 0.75, 0.1, 0.01, 2.0, 0.01);
         assert!((w - expected).abs() <= 1e-9, "shaft.speed {w} at {ti}, expected {expected}");
@@ -138,7 +138,7 @@ fn simulate_default_profile_is_the_trapezoid_of_the_drive_parameters() {
     assert_eq!(at(0.05), 0.0, "at rest before drive.start_time");
     assert!((at(0.105) - 0.375).abs() < 1e-9, "half way up the ramp");
     assert!((at(0.2) - 0.75).abs() < 1e-12, "hold at drive.speed");
-    // M_x = −I_p ω̇: −0.0183 · 75 rad/s² on the ramp, 0 during the hold (MODEL.md §7).
+    // M_x = −I_p ω̇: −0.0183 · 75 rad/s² on the ramp, 0 during the hold (docs/model.md §7).
     let mx = t.column("Mx");
     let k = time.iter().position(|x| (x - 0.105).abs() < 1e-9).unwrap();
     assert!((mx[k] + 0.0183 * 75.0).abs() < 1e-9, "{}", mx[k]);
@@ -391,9 +391,9 @@ fn modes_json_has_modes_and_derived_values_consistent_with_the_inertias() {
     let k_tilt = num(&d["pair_tilt_stiffness_nm_per_rad"], "pair_tilt_stiffness_nm_per_rad");
     let cage = num(&d["cage_ratio"], "cage_ratio");
 
-    // MODEL.md §10's derived values (rounded there, so loose tolerances).
+    // docs/model.md §10's derived values (rounded there, so loose tolerances).
     let near = |x: f64, reference: f64, rel: f64, what: &str| {
-        assert!((x / reference - 1.0).abs() < rel, "{what} = {x}, MODEL.md says ≈ {reference}")
+        assert!((x / reference - 1.0).abs() < rel, "{what} = {x}, docs/model.md says ≈ {reference}")
     };
     near(kii, 2.00e10, 0.01, "k_ii");
     near(kio, 1.84e10, 0.01, "k_io");
@@ -406,7 +406,7 @@ fn modes_json_has_modes_and_derived_values_consistent_with_the_inertias() {
     // κ_c = ½(1 − (D_b/D_m) cos α_c) with the defaults.
     let kappa = 0.5 * (1.0 - 4.7625e-3 / 18e-3 * (15.0 * PI / 180.0).cos());
     assert!((cage - kappa).abs() < 1e-12, "cage_ratio {cage}, expected {kappa}");
-    // MODEL.md §8's closed forms from the JSON's own k_b.
+    // docs/model.md §8's closed forms from the JSON's own k_b.
     let alpha = 15.0 * PI / 180.0;
     assert!((k_axial / (2.0 * 10.0 * kb * alpha.sin().powi(2)) - 1.0).abs() < 1e-9);
     assert!((k_radial / (10.0 * kb * alpha.cos().powi(2)) - 1.0).abs() < 1e-9);
@@ -424,7 +424,7 @@ fn modes_json_has_modes_and_derived_values_consistent_with_the_inertias() {
     near(frequencies[4], 1507.0, 0.005, "radial mode");
     // The axial mode: sqrt(k_axial / m).
     assert!((frequencies[2] / ((k_axial / 1.5).sqrt() / (2.0 * PI)) - 1.0).abs() < 1e-6);
-    // Rocking damping ratios ≈ 0.029 and 0.036 (MODEL.md §10).
+    // Rocking damping ratios ≈ 0.029 and 0.036 (docs/model.md §10).
     let z0 = modes[0]["damping_ratio"].as_f64().unwrap();
     let z1 = modes[1]["damping_ratio"].as_f64().unwrap();
     assert!((z0 - 0.029).abs() < 0.001 && (z1 - 0.036).abs() < 0.001, "{z0}, {z1}");
@@ -612,7 +612,7 @@ fn waterfall_writes_the_pictures_and_the_order_table() {
         .output()
         .unwrap();
     assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
-    // At constant speed without ripple M_x = −I_p ω̇ is identically zero (MODEL.md §7): there is no
+    // At constant speed without ripple M_x = −I_p ω̇ is identically zero (docs/model.md §7): there is no
     // colour scale for it, so no Mx picture (the run says so); the other five are drawn.
     for ch in PLATE.iter().filter(|c| **c != "Mx") {
         assert_png(&out.join(format!("waterfall_{ch}.png")));

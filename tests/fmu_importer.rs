@@ -406,7 +406,7 @@ fn output_follows_a_new_input_before_the_step() {
     assert_eq!(fmu.get_real("shaft.speed"), 0.62, "the held input over the step");
 }
 
-// ---- 2. quasi-static imbalance (MODEL.md §11.2) -------------------------------------------------
+// ---- 2. quasi-static imbalance (docs/model.md §11.2) -------------------------------------------------
 
 #[test]
 fn quasi_static_imbalance_through_the_fmu() {

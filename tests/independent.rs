@@ -1,5 +1,5 @@
-//! Features the checks of MODEL.md §11 do not reach, each against a reference that does not come
-//! from the crate: the ball loop against MODEL.md §2 written out ball by ball, the plate transfer
+//! Features the checks of docs/model.md §11 do not reach, each against a reference that does not come
+//! from the crate: the ball loop against docs/model.md §2 written out ball by ball, the plate transfer
 //! M_P = M_O − p × F, the mounts in the equations of motion, the speed ripple's ω and ω̇, and the
 //! gyroscopic split of the rocking pair. Each test names the wrong model it rules out.
 
@@ -31,7 +31,7 @@ fn peak(values: &[f64]) -> f64 {
     values.iter().fold(0.0f64, |m, v| m.max(v.abs()))
 }
 
-// ---- the ball loop against MODEL.md §2 ------------------------------------------------------------
+// ---- the ball loop against docs/model.md §2 ------------------------------------------------------------
 
 /// Random shaft states around the preload state, from well inside contact to balls unloaded on one
 /// side (translations and tilts up to 3 δ₀ at the balls), with contact velocities large enough that
@@ -146,7 +146,7 @@ fn random_shaft_state(rng: &mut SplitMix, reach: f64, delta0: f64, lever: f64) -
     y
 }
 
-/// MODEL.md §3, §11.5: the model's energy is ½ q̇ᵀ M(α) q̇ with J(α) = R diag(I₁, I₂) Rᵀ, plus the
+/// docs/model.md §3, §11.5: the model's energy is ½ q̇ᵀ M(α) q̇ with J(α) = R diag(I₁, I₂) Rᵀ, plus the
 /// mounts' ½ k q² and the Hertz potential, at random states with velocities, mounts and spin angle.
 #[test]
 fn the_energy_is_kinetic_plus_mount_plus_hertz_by_hand() {
@@ -177,7 +177,7 @@ fn the_energy_is_kinetic_plus_mount_plus_hertz_by_hand() {
 
 // ---- the excitation ------------------------------------------------------------------------------
 
-/// MODEL.md §4 written out: the blade's F_b = m_p r (ω² e(α) − ω̇ t(α)) at axial offset d, each
+/// docs/model.md §4 written out: the blade's F_b = m_p r (ω² e(α) − ω̇ t(α)) at axial offset d, each
 /// cage's F_c = U_b (Ω_c² e(φ_c) − Ω̇_c t(φ_c)) at its station a_n, gravity m g; at random kinematics,
 /// with stations off-centre and a cage imbalance as large as the blade's so every term shows.
 #[test]
@@ -219,7 +219,7 @@ fn the_external_load_is_model_md_blade_cage_and_gravity() {
     }
 }
 
-/// MODEL.md §6 at one instant, all by hand: M(α) q̈ + G(ω) q̇ = Q_b + Q_m + Q_ext, with the ball
+/// docs/model.md §6 at one instant, all by hand: M(α) q̈ + G(ω) q̇ = Q_b + Q_m + Q_ext, with the ball
 /// set, mounts (stiffness and damping), blade, cages, gravity and a rippled speed, at random
 /// states; against the model's right-hand side.
 #[test]
@@ -244,7 +244,7 @@ fn the_equations_of_motion_are_model_md_section_6_at_random_states() {
         let t = 0.5 * (1.0 + rng.symmetric());
         let y = random_shaft_state(&mut rng, 1.0, delta0, lever);
         let (q, qd, alpha): ([f64; 5], [f64; 5], f64) = (y[..5].try_into().unwrap(), y[5..10].try_into().unwrap(), y[10]);
-        // The speed (MODEL.md §5) on the line ω_nom + slope·t.
+        // The speed (docs/model.md §5) on the line ω_nom + slope·t.
         let (wn, wn_dot) = (w_nom + slope * t, slope);
         let phi = p.drive.ripple_order * alpha + p.drive.ripple_phase;
         let w = wn * (1.0 + p.drive.ripple_amplitude * phi.sin());
@@ -288,7 +288,7 @@ fn the_equations_of_motion_are_model_md_section_6_at_random_states() {
 
 // ---- the plate reference point ---------------------------------------------------------------------
 
-/// MODEL.md §7: moving the reference point leaves the force and changes the moment by −p × F.
+/// docs/model.md §7: moving the reference point leaves the force and changes the moment by −p × F.
 #[test]
 fn the_plate_moment_at_p_is_the_moment_at_o_minus_p_cross_f() {
     let mut at_o = Parameters::default();
@@ -321,7 +321,7 @@ fn the_plate_moment_at_p_is_the_moment_at_o_minus_p_cross_f() {
 
 // ---- the static equilibrium with gravity -----------------------------------------------------------
 
-/// Q_b(q) + m g = 0 solved by hand (MODEL.md §6, no mounts): the load applied in `increments` equal
+/// Q_b(q) + m g = 0 solved by hand (docs/model.md §6, no mounts): the load applied in `increments` equal
 /// steps, each solved by plain Newton on the hand-written ball set with a central-difference
 /// Jacobian, so no step is far from its start and none needs damping.
 fn static_equilibrium_by_hand(p: &Parameters, increments: usize) -> [f64; 5] {
@@ -466,7 +466,7 @@ fn a_tilt_mount_stiffens_the_rocking_mode_the_stroke_rings() {
 
 // ---- the speed ripple ----------------------------------------------------------------------------
 
-/// MODEL.md §5 at constant ω_nom: ω = ω_nom (1 + ε sin(n_r α + ψ_r)) and the drive reaction
+/// docs/model.md §5 at constant ω_nom: ω = ω_nom (1 + ε sin(n_r α + ψ_r)) and the drive reaction
 /// Mx = −I_p ω̇ with ω̇ = ω_nom ε n_r ω cos(n_r α + ψ_r), checked against the closed form at the
 /// output's own α and against the derivative of the output ω itself.
 #[test]
@@ -503,7 +503,7 @@ fn the_ripple_gives_the_speed_and_drive_torque_of_its_closed_form() {
 
 // ---- the gyroscopic split ------------------------------------------------------------------------
 
-/// MODEL.md §3, §8: with I₁ = I₂ = I, no damping and a spinning shaft, the rocking pair splits into
+/// docs/model.md §3, §8: with I₁ = I₂ = I, no damping and a spinning shaft, the rocking pair splits into
 /// forward and backward whirl, I ω² ∓ I_p Ω ω − k_tilt = 0, ω± = (√(I_p²Ω² + 4 I k_tilt) ± I_p Ω)/(2I).
 #[test]
 fn the_rocking_pair_splits_into_forward_and_backward_whirl_by_the_gyroscopic_term() {
@@ -534,7 +534,7 @@ fn the_rocking_pair_splits_into_forward_and_backward_whirl_by_the_gyroscopic_ter
 
 // ---- the drive -----------------------------------------------------------------------------------
 
-/// MODEL.md §5's trapezoid (Fig. 12), right-continuous in ω̇: (ω_nom, ω̇_nom) at t.
+/// docs/model.md §5's trapezoid (Fig. 12), right-continuous in ω̇: (ω_nom, ω̇_nom) at t.
 fn trapezoid_by_hand(t: f64, w: f64, t0: f64, ta: f64, th: f64, td: f64) -> (f64, f64) {
     let (t1, t2, t3) = (t0 + ta, t0 + ta + th, t0 + ta + th + td);
     if t < t0 || t >= t3 {
@@ -620,7 +620,7 @@ fn a_table_interpolates_linearly_holds_its_ends_and_refuses_bad_rows() {
     refused(vec![(0.0, 0.0), (0.5, 1.0), (0.4, 2.0)], "row 3");
 }
 
-/// MODEL.md §5's ripple on any nominal line: ω = ω_nom (1 + ε sin φ), ω̇ = ω̇_nom (1 + ε sin φ) +
+/// docs/model.md §5's ripple on any nominal line: ω = ω_nom (1 + ε sin φ), ω̇ = ω̇_nom (1 + ε sin φ) +
 /// ω_nom ε n_r ω cos φ with φ = n_r α + ψ_r, at random lines and angles (ramps included).
 #[test]
 fn the_ripple_applies_model_md_on_ramps_as_on_holds() {
@@ -638,7 +638,7 @@ fn the_ripple_applies_model_md_on_ramps_as_on_holds() {
     assert_eq!(none.apply((0.7, -2.0), 1.3), (0.7, -2.0));
 }
 
-/// MODEL.md §8 with mounts: the axial mode is decoupled, K = 2 Z k_b sin² α_c + k_m and
+/// docs/model.md §8 with mounts: the axial mode is decoupled, K = 2 Z k_b sin² α_c + k_m and
 /// C = 2 Z c_b sin² α_c + c_m, so ωₙ = √(K/m) and ζ = C / (2 √(K m)).
 #[test]
 fn an_axial_mount_spring_and_damper_set_the_axial_mode_by_its_closed_form() {

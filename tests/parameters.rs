@@ -1,4 +1,4 @@
-//! Tests of the parameter set (src/parameters.rs) against MODEL.md §10 and the parameter table's
+//! Tests of the parameter set (src/parameters.rs) against docs/model.md §10 and the parameter table's
 //! contract: structured names, ranges, files, `--set` assignments.
 
 use approx::assert_relative_eq;
@@ -21,13 +21,13 @@ fn spec(name: &str) -> &'static ParameterSpec {
 }
 
 // ---------------------------------------------------------------------------------------------------
-// Defaults: MODEL.md §10
+// Defaults: docs/model.md §10
 // ---------------------------------------------------------------------------------------------------
 
 #[test]
 fn defaults_are_the_reference_set_of_model_md_section_10() {
     let p = Parameters::default();
-    // (name, value typed from the table of MODEL.md §10)
+    // (name, value typed from the table of docs/model.md §10)
     let expected: &[(&str, f64)] = &[
         ("rotor.mass", 1.5),
         ("rotor.inertia_radial", 0.0365),

@@ -1,4 +1,4 @@
-//! The checks of MODEL.md §11 and the closed forms of §2, §8 and §10, each with its tolerance and why.
+//! The checks of docs/model.md §11 and the closed forms of §2, §8 and §10, each with its tolerance and why.
 
 use shutter_fmu::bearing::{cage_ratio, contact_hertz_constant, series_hertz_constant, BallSet};
 use shutter_fmu::drive::SpeedProfile;
@@ -46,7 +46,7 @@ fn hertz_constants_and_derived_values_match_closed_forms_and_model_md() {
     assert!(relative(d.hertz.inner, kii) < 1e-12 && relative(d.hertz.outer, kio) < 1e-12);
     assert!(relative(d.hertz.ball, kb) < 1e-12);
     assert!(relative(series_hertz_constant(kii, kio), kb) < 1e-12);
-    // MODEL.md §10 prints three significant digits (some truncated rather than rounded): 0.5 %.
+    // docs/model.md §10 prints three significant digits (some truncated rather than rounded): 0.5 %.
     let printed = |value: f64, quoted: f64| relative(value, quoted) < 5e-3;
     assert!(printed(d.hertz.inner, 2.00e10), "k_ii = {}", d.hertz.inner);
     assert!(printed(d.hertz.outer, 1.84e10), "k_io = {}", d.hertz.outer);
@@ -145,7 +145,7 @@ fn modes_match_the_closed_forms_and_model_md() {
     for (m, e) in a.modes.iter().zip(expected) {
         assert!(relative(m.frequency_hz, e) < 1e-9, "{} vs {e}", m.frequency_hz);
     }
-    // MODEL.md §10: 98.0 and 120.0 Hz (±0.1), 571 and 1507 Hz (±1), ζ ≈ 0.029 and 0.036 (±0.0005).
+    // docs/model.md §10: 98.0 and 120.0 Hz (±0.1), 571 and 1507 Hz (±1), ζ ≈ 0.029 and 0.036 (±0.0005).
     assert!((a.modes[0].frequency_hz - 98.0).abs() < 0.1);
     assert!((a.modes[1].frequency_hz - 120.0).abs() < 0.1);
     assert!((a.modes[2].frequency_hz - 571.0).abs() < 1.0);
@@ -257,7 +257,7 @@ fn check_2_quasi_static_imbalance_force_and_moment() {
         assert!((o.moment_nm[2] - moment * ca).abs() < 1e-5 * moment, "Mz at {t}");
         assert!(o.force_n[0].abs() < 1e-6 * force, "axial force {} at {t}", o.force_n[0]);
     }
-    // Frequency domain, as MODEL.md states it: the line at f_shaft (on bin 2 of a 2-revolution
+    // Frequency domain, as docs/model.md §9 states it: the line at f_shaft (on bin 2 of a 2-revolution
     // record, Hann exact on-bin) has the amplitude m_p r ω² and d m_p r ω².
     let f_shaft = omega / (2.0 * PI);
     for (name, expected) in [("Fy", force), ("Fz", force), ("My", moment), ("Mz", moment)] {
@@ -308,7 +308,7 @@ fn check_3_newton_invariant_at_every_sample() {
         let alpha = y[ANGLE];
         let (sa, ca) = alpha.sin_cos();
         let (sc, cc) = (kappa * alpha).sin_cos();
-        // Q_ext from MODEL.md §4, written out here.
+        // Q_ext from docs/model.md §4, written out here.
         let fby = mp * r * (omega * omega * ca + omega_dot * sa);
         let fbz = mp * r * (omega * omega * sa - omega_dot * ca);
         let wc = kappa * omega;
@@ -492,7 +492,7 @@ fn check_7_radial_gravity_load_shows_the_varying_compliance_line() {
     let (f_peak, a_peak) = loaded.peak_in(0.05, 5.0).unwrap();
     assert!((f_peak - f_bpfo).abs() < 0.5 * loaded.resolution_hz, "peak at {f_peak} Hz, BPFO {f_bpfo} Hz");
     // Ten orders of magnitude above the round-off of a 1e-7 m displacement (1e-23 m), and the size
-    // README states: the quasi-static equilibrium of MODEL.md's ball set, solved here ball by ball
+    // README states: the quasi-static equilibrium of the ball set of docs/model.md §2, solved here ball by ball
     // for the cage positions over one ball pass (f_BPFO = 0.5 Hz is 1e-4 of the lowest mode, so the
     // dynamic response is static to 1e-7). 1e-4 (measured 5e-6): the on-bin Hann reading, the solver.
     let static_line = varying_compliance_line_by_hand(&p, 64);
@@ -555,7 +555,7 @@ fn check_8_start_impact_and_rocking_ring() {
     assert!(relative(decay, expected) < 0.05, "ring decay {decay} vs e^(−ζωₙΔt) = {expected}");
 }
 
-/// The amplitude of the varying-compliance line at f_BPFO (MODEL.md §11.7) by quasi-statics: the
+/// The amplitude of the varying-compliance line at f_BPFO (docs/model.md §11.7) by quasi-statics: the
 /// static equilibrium Q_b(q) + m g = 0 of the ball set written out in `common` (no crate function),
 /// solved by Newton at `points` cage angles over one ball pass, and the first Fourier coefficient of
 /// the shaft's z over that period.

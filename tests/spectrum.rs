@@ -1,4 +1,4 @@
-//! Checks of the spectra of MODEL.md §9: amplitude correction, scalloping, Welch scaling (Parseval),
+//! Checks of the spectra of docs/model.md §9: amplitude correction, scalloping, Welch scaling (Parseval),
 //! characteristic frequencies for the §10 reference set, and input validation.
 
 use std::f64::consts::PI;
@@ -190,7 +190,7 @@ fn welch_psd_of_sinusoid_integrates_to_half_amplitude_squared() {
 
 #[test]
 fn characteristic_frequencies_of_the_reference_set() {
-    // MODEL.md §10: ω = 0.75 rad/s, Z = 10, D_b = 4.7625 mm, D_m = 18 mm, α_c = 15°; ripple order 3.
+    // docs/model.md §10: ω = 0.75 rad/s, Z = 10, D_b = 4.7625 mm, D_m = 18 mm, α_c = 15°; ripple order 3.
     let omega = 0.75;
     let z = 10;
     let gamma = 4.7625 / 18.0 * 15f64.to_radians().cos();
@@ -206,7 +206,7 @@ fn characteristic_frequencies_of_the_reference_set() {
     assert!(rel_err(c.ripple_hz, 3.0 * f_shaft) < 1e-14);
 
     // Independently computed numbers (γ = 0.255568, κ_c = 0.372216), to 1e-5 relative; f_shaft agrees
-    // with MODEL.md §10's 0.119 Hz. These catch a formula that is wrong the same way in both places.
+    // with docs/model.md §10's 0.119 Hz. These catch a formula that is wrong the same way in both places.
     assert!(rel_err(c.shaft_hz, 0.119_366_207) < 1e-5);
     assert!(rel_err(c.cage_hz, 0.044_430_020) < 1e-5);
     assert!(rel_err(c.ball_pass_outer_hz, 0.444_300_197) < 1e-5);

@@ -1,4 +1,4 @@
-//! Waterfalls (MODEL.md §9): the ridges sit on the order lines, and the order lines are where the
+//! Waterfalls (docs/model.md §9): the ridges sit on the order lines, and the order lines are where the
 //! characteristic frequencies say.
 
 use shutter_fmu::bearing::cage_ratio;

@@ -1,4 +1,4 @@
-//! Independent references written in the tests from MODEL.md's formulas, with no function of the
+//! Independent references written in the tests from the formulas of docs/model.md, with no function of the
 //! crate inside: a model that differs from the specification cannot agree with them.
 
 #![allow(dead_code)] // each test file uses a part
@@ -6,7 +6,7 @@
 use shutter_fmu::parameters::{Arrangement, BearingParameters};
 use std::f64::consts::PI;
 
-/// Brewe–Hamrock constants of MODEL.md §2: (k_ii, k_io, K_b) [N/m^1.5].
+/// Brewe–Hamrock constants of docs/model.md §2: (k_ii, k_io, K_b) [N/m^1.5].
 pub fn hertz_by_hand(b: &BearingParameters) -> (f64, f64, f64) {
     let gamma = b.ball_diameter * b.contact_angle.cos() / b.pitch_diameter;
     let e_red = b.youngs_modulus / (1.0 - b.poisson_ratio * b.poisson_ratio);
@@ -25,7 +25,7 @@ pub fn hertz_by_hand(b: &BearingParameters) -> (f64, f64, f64) {
     (kii, kio, kb)
 }
 
-/// The two stations of MODEL.md §2 as (a_n, s_n, λ_n).
+/// The two stations of docs/model.md §2 as (a_n, s_n, λ_n).
 pub fn stations_by_hand(b: &BearingParameters) -> [(f64, f64, f64); 2] {
     let rho = b.pitch_diameter / 2.0;
     [-b.span / 2.0, b.span / 2.0].map(|a: f64| {
@@ -52,30 +52,30 @@ pub fn preload_deflection_by_hand(b: &BearingParameters) -> f64 {
     (q0 / ball_constant_by_hand(b)).powf(2.0 / 3.0)
 }
 
-/// k_b = 1.5 K_b^(2/3) Q₀^(1/3), the linearised ball stiffness at the preload (MODEL.md §2).
+/// k_b = 1.5 K_b^(2/3) Q₀^(1/3), the linearised ball stiffness at the preload (docs/model.md §2).
 pub fn ball_stiffness_by_hand(b: &BearingParameters) -> f64 {
     let q0 = b.preload / (b.balls as f64 * b.contact_angle.sin());
     1.5 * ball_constant_by_hand(b).powf(2.0 / 3.0) * q0.cbrt()
 }
 
-/// The pair's tilt stiffness Z k_b λ² (MODEL.md §8).
+/// The pair's tilt stiffness Z k_b λ² (docs/model.md §8).
 pub fn tilt_stiffness_by_hand(b: &BearingParameters) -> f64 {
     let lambda = stations_by_hand(b)[0].2;
     b.balls as f64 * ball_stiffness_by_hand(b) * lambda * lambda
 }
 
-/// κ_c = ½(1 − (D_b/D_m) cos α_c), inner ring turning (MODEL.md §2).
+/// κ_c = ½(1 − (D_b/D_m) cos α_c), inner ring turning (docs/model.md §2).
 pub fn cage_ratio_by_hand(b: &BearingParameters) -> f64 {
     0.5 * (1.0 - b.ball_diameter * b.contact_angle.cos() / b.pitch_diameter)
 }
 
-/// J(α) = R(α) diag(I₁, I₂) R(α)ᵀ (MODEL.md §3).
+/// J(α) = R(α) diag(I₁, I₂) R(α)ᵀ (docs/model.md §3).
 pub fn tilt_inertia_by_hand(i1: f64, i2: f64, alpha: f64) -> [[f64; 2]; 2] {
     let (c, s) = (alpha.cos(), alpha.sin());
     [[i1 * c * c + i2 * s * s, (i1 - i2) * c * s], [(i1 - i2) * c * s, i1 * s * s + i2 * c * c]]
 }
 
-/// An imbalance U at `angle` turning at `speed` with `accel`: U (ω² e − ω̇ t), as (y, z) (MODEL.md §4).
+/// An imbalance U at `angle` turning at `speed` with `accel`: U (ω² e − ω̇ t), as (y, z) (docs/model.md §4).
 pub fn imbalance_force_by_hand(u: f64, angle: f64, speed: f64, accel: f64) -> [f64; 2] {
     let (e, t) = ([angle.cos(), angle.sin()], [-angle.sin(), angle.cos()]);
     [u * (speed * speed * e[0] - accel * t[0]), u * (speed * speed * e[1] - accel * t[1])]
@@ -93,7 +93,7 @@ pub struct HandLoad {
     pub clamped: usize,
 }
 
-/// The ball set of MODEL.md §2, ball by ball, at displacement q, velocity q̇ and cage angle φ_c.
+/// The ball set of docs/model.md §2, ball by ball, at displacement q, velocity q̇ and cage angle φ_c.
 pub fn bearing_force_by_hand(b: &BearingParameters, q: &[f64; 5], qd: &[f64; 5], cage_angle: f64) -> HandLoad {
     let kb = ball_constant_by_hand(b);
     let delta0 = preload_deflection_by_hand(b);
@@ -124,7 +124,7 @@ pub fn bearing_force_by_hand(b: &BearingParameters, q: &[f64; 5], qd: &[f64; 5],
     load
 }
 
-/// The Hertz potential Σ (2/5) K_b δ^(5/2) of MODEL.md §11.5 over the balls in contact [J].
+/// The Hertz potential Σ (2/5) K_b δ^(5/2) of docs/model.md §11.5 over the balls in contact [J].
 pub fn bearing_potential_by_hand(b: &BearingParameters, q: &[f64; 5], cage_angle: f64) -> f64 {
     let kb = ball_constant_by_hand(b);
     let delta0 = preload_deflection_by_hand(b);

@@ -1,8 +1,8 @@
 """The packaged FMU `ShutterMicrovibration` seen from an importer (fmpy 0.3.32).
 
 Checks: the FMU and its XML are valid; a co-simulation with an input equals the library's own
-simulation (the CLI); MODEL.md §11.2 (quasi-static imbalance) and §11.8 (start impact) hold through
-the FMU; the calculated parameters follow MODEL.md §8; bad start values are refused with a log line
+simulation (the CLI); docs/model.md §11.2 (quasi-static imbalance) and §11.8 (start impact) hold through
+the FMU; the calculated parameters follow docs/model.md §8; bad start values are refused with a log line
 that names the parameter and its allowed range; FMU states roll back bit-identically; an output with
 a declared direct dependency on the input follows it at once.
 """
@@ -21,7 +21,7 @@ from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave
 from fmpy.validation import validate_fmu
 
-# MODEL.md §10, the embedded defaults.
+# docs/model.md §10, the embedded defaults.
 BLADE_MASS = 1.0  # m_p [kg]
 BLADE_RADIUS = 0.117  # r [m]
 BLADE_OFFSET = 0.170  # d [m]
@@ -197,7 +197,7 @@ def test_trapezoid_matches_library(fmu, cli, tmp_path, model_description):
     assert not bad, f"FMU trapezoid differs from `shutter-fmu simulate --profile trapezoid`: {bad}"
 
 
-# --- 4: MODEL.md §11.2, quasi-static imbalance ------------------------------------------------------
+# --- 4: docs/model.md §11.2, quasi-static imbalance ------------------------------------------------------
 
 def test_quasi_static_imbalance(fmu):
     w = SET_SPEED
@@ -216,7 +216,7 @@ def test_quasi_static_imbalance(fmu):
     assert np.max(np.abs(tilt / moment - 1)) < 1e-4, (tilt.min(), tilt.max(), moment)
     assert np.max(np.abs(settled["Fx"])) < 1e-4 * force
     assert np.max(np.abs(settled["Mx"])) < 1e-4 * moment
-    # Direction (MODEL.md §4): the force points along the blade, e(α) = (cos α, sin α) in (y, z), and
+    # Direction (docs/model.md §4): the force points along the blade, e(α) = (cos α, sin α) in (y, z), and
     # the moment is (My, Mz) = (−d Fz, d Fy).
     alpha = settled["shaft.angle"]
     assert np.max(np.abs(settled["Fy"] - force * np.cos(alpha))) < 1e-4 * force
@@ -225,7 +225,7 @@ def test_quasi_static_imbalance(fmu):
     assert np.max(np.abs(settled["Mz"] - BLADE_OFFSET * settled["Fy"])) < 1e-4 * moment
 
 
-# --- 5: MODEL.md §11.8, the start impact of the built-in stroke ------------------------------------
+# --- 5: docs/model.md §11.8, the start impact of the built-in stroke ------------------------------------
 
 def test_start_impact_of_trapezoid(fmu):
     dt = 1e-4
@@ -263,7 +263,7 @@ def test_start_impact_of_trapezoid(fmu):
     assert abs(f_peak - f_rock) <= frequency[1], (f_peak, f_rock, frequency[1])
 
 
-# --- 6: start values and calculated parameters (MODEL.md §2, §8) -----------------------------------
+# --- 6: start values and calculated parameters (docs/model.md §2, §8) -----------------------------------
 
 def read_after_init(fmu_dir, model_description, reals=None, integers=None):
     """Instantiate, set start values, initialise; every Real and Integer variable's value read in
@@ -342,7 +342,7 @@ def test_calculated_parameters(fmu_dir, model_description, reals, integers):
     assert actual == pytest.approx(expected, rel=1e-9)
 
     if not reals and not integers:
-        # The numbers MODEL.md §10 quotes for the reference set.
+        # The numbers docs/model.md §10 quotes for the reference set.
         assert K_b == pytest.approx(6.78e9, rel=1e-3)
         assert Q0 == pytest.approx(19.3, rel=2e-3)
         assert p["derived.preload_deflection"] == pytest.approx(2.01e-6, rel=2e-3)
