@@ -443,7 +443,6 @@ fn check_6_results_converge_and_adaptive_agrees_with_fine_rk4() {
     let errors: Vec<f64> = [8e-5, 4e-5, 2e-5].iter().map(|h| error(&sampled(SolverMethod::Rk4, *h, 0.0))).collect();
     // Fourth order: halving the step divides the error by 16; accept ≥ 10 (not yet asymptotic).
     assert!(errors[0] / errors[1] > 10.0 && errors[1] / errors[2] > 10.0, "RK4 errors {errors:?}");
-    // The adaptive solver at its default tolerance meets the benchmark's accuracy target.
     // The adaptive solver at its default tolerance: within 1e-4 of the stroke's peak force.
     let peak = reference.samples.iter().map(|o| o.force_n.iter().fold(0.0f64, |m, f| m.max(f.abs()))).fold(0.0, f64::max);
     let adaptive = error(&sampled(SolverMethod::Adaptive, base.solver.max_step, base.solver.tolerance));
