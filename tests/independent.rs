@@ -532,6 +532,45 @@ fn the_rocking_pair_splits_into_forward_and_backward_whirl_by_the_gyroscopic_ter
     }
 }
 
+/// docs/model.md §8: every mode shape solves (K_lin − ωₙ² M(α)) v = 0 with K_lin = Σ k_b NᵀN and M
+/// written here from §2 and §3, is scaled so its largest component is +1, and is named after that
+/// coordinate; at an angle where J(α) is not diagonal, with both arrangements.
+#[test]
+fn every_mode_shape_is_an_eigenvector_of_the_hand_written_stiffness_and_mass() {
+    for arrangement in [Arrangement::DB, Arrangement::DF] {
+        let mut p = Parameters::default();
+        p.bearing.arrangement = arrangement;
+        let alpha = 0.7;
+        let b = &p.bearing;
+        let (sa, ca) = (b.contact_angle.sin(), b.contact_angle.cos());
+        let kb = ball_stiffness_by_hand(b);
+        let mut k = nalgebra::Matrix5::<f64>::zeros();
+        for (_a, s, lambda) in stations_by_hand(b) {
+            for j in 0..b.balls {
+                let phi = 2.0 * PI * j as f64 / b.balls as f64;
+                let n = nalgebra::Vector5::new(s * sa, ca * phi.cos(), ca * phi.sin(), lambda * phi.sin(), -lambda * phi.cos());
+                k += kb * n * n.transpose();
+            }
+        }
+        let j = tilt_inertia_by_hand(p.rotor.inertia_radial, p.rotor.inertia_normal, alpha);
+        let m = p.rotor.mass;
+        let mass = nalgebra::Matrix5::new(
+            m, 0.0, 0.0, 0.0, 0.0, 0.0, m, 0.0, 0.0, 0.0, 0.0, 0.0, m, 0.0, 0.0, 0.0, 0.0, 0.0, j[0][0], j[0][1], 0.0, 0.0, 0.0, j[1][0], j[1][1],
+        );
+        let names = ["x (axial)", "y (radial)", "z (radial)", "θy (rocking)", "θz (rocking)"];
+        let analysis = modes::analyse(&p, alpha, 0.0).unwrap();
+        for mode in &analysis.modes {
+            let v = nalgebra::Vector5::from(mode.shape);
+            let w2 = (2.0 * PI * mode.frequency_hz).powi(2);
+            let residual = (k * v - w2 * mass * v).norm();
+            assert!(residual <= 1e-8 * (k * v).norm(), "{arrangement:?}: the {} Hz shape {:?} leaves (K − ω²M)v = {residual}", mode.frequency_hz, mode.shape);
+            let largest = (0..5).max_by(|&a, &c| mode.shape[a].abs().total_cmp(&mode.shape[c].abs())).unwrap();
+            assert_eq!(mode.shape[largest], 1.0, "{arrangement:?}: {:?}", mode.shape);
+            assert_eq!(mode.kind, names[largest]);
+        }
+    }
+}
+
 // ---- the drive -----------------------------------------------------------------------------------
 
 /// docs/model.md §5's trapezoid (Fig. 12), right-continuous in ω̇: (ω_nom, ω̇_nom) at t.
