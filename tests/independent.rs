@@ -678,19 +678,29 @@ fn the_ripple_applies_model_md_on_ramps_as_on_holds() {
 }
 
 /// docs/model.md §8 with mounts: the axial mode is decoupled, K = 2 Z k_b sin² α_c + k_m and
-/// C = 2 Z c_b sin² α_c + c_m, so ωₙ = √(K/m) and ζ = C / (2 √(K m)).
+/// C = 2 Z c_b sin² α_c + c_m, so ωₙ = √(K/m) and ζ = C / (2 √(K m)), ω_d = ωₙ √(1 − ζ²); a damper
+/// past critical makes it overdamped (two real roots, ζ > 1, no damped frequency), and still ωₙ, ζ.
 #[test]
 fn an_axial_mount_spring_and_damper_set_the_axial_mode_by_its_closed_form() {
-    let mut p = Parameters::default();
-    (p.mount.axial_stiffness, p.mount.axial_damping) = (1.2e7, 900.0);
-    let b = &p.bearing;
-    let sin2 = b.contact_angle.sin().powi(2);
-    let stiffness = 2.0 * b.balls as f64 * ball_stiffness_by_hand(b) * sin2 + p.mount.axial_stiffness;
-    let damping = 2.0 * b.balls as f64 * b.contact_damping * sin2 + p.mount.axial_damping;
-    let analysis = modes::analyse(&p, 0.0, 0.0).unwrap();
-    let axial = analysis.modes.iter().find(|m| m.kind.contains("axial")).expect("an axial mode");
-    let f = (stiffness / p.rotor.mass).sqrt() / (2.0 * PI);
-    let zeta = damping / (2.0 * (stiffness * p.rotor.mass).sqrt());
-    assert!((axial.frequency_hz - f).abs() <= 1e-9 * f, "axial mode at {} Hz, closed form {f} Hz", axial.frequency_hz);
-    assert!((axial.damping_ratio - zeta).abs() <= 1e-9 * zeta, "axial damping ratio {}, closed form {zeta}", axial.damping_ratio);
+    for mount_damping in [900.0, 5.0e4] {
+        let mut p = Parameters::default();
+        (p.mount.axial_stiffness, p.mount.axial_damping) = (1.2e7, mount_damping);
+        let b = &p.bearing;
+        let sin2 = b.contact_angle.sin().powi(2);
+        let stiffness = 2.0 * b.balls as f64 * ball_stiffness_by_hand(b) * sin2 + p.mount.axial_stiffness;
+        let damping = 2.0 * b.balls as f64 * b.contact_damping * sin2 + p.mount.axial_damping;
+        let analysis = modes::analyse(&p, 0.0, 0.0).unwrap();
+        let axial: Vec<_> = analysis.modes.iter().filter(|m| m.kind.contains("axial")).collect();
+        assert_eq!(axial.len(), 1, "one axial mode: {:?}", analysis.modes);
+        let axial = axial[0];
+        let f = (stiffness / p.rotor.mass).sqrt() / (2.0 * PI);
+        let zeta = damping / (2.0 * (stiffness * p.rotor.mass).sqrt());
+        assert!((axial.frequency_hz - f).abs() <= 1e-9 * f, "axial mode at {} Hz, closed form {f} Hz", axial.frequency_hz);
+        assert!((axial.damping_ratio - zeta).abs() <= 1e-9 * zeta, "axial damping ratio {}, closed form {zeta}", axial.damping_ratio);
+        let damped = if zeta < 1.0 { f * (1.0 - zeta * zeta).sqrt() } else { 0.0 };
+        assert!((axial.damped_frequency_hz - damped).abs() <= 1e-9 * f, "damped frequency {} Hz, closed form {damped} Hz", axial.damped_frequency_hz);
+        assert_eq!(zeta > 1.0, mount_damping > 1e4, "the second case is overdamped: ζ = {zeta}");
+        // The other four modes stay underdamped and keep their frequencies' count.
+        assert_eq!(analysis.modes.len(), 5);
+    }
 }
