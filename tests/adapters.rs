@@ -159,6 +159,7 @@ fn the_stroke_through_the_adapter_is_the_library_simulation() {
         library.advance_to(t + STEP_S).unwrap();
         assert_eq!(shutter_outputs(&mut *slave), library.outputs().to_array().to_vec(), "at t = {} s", t + STEP_S);
     }
+    assert!(slave.work() >= 6 * 150, "at least one six-stage step per communication step: {}", slave.work());
     assert_eq!(slave.work(), library.stats().evaluations, "work is the right-hand-side evaluations of the steps");
 }
 

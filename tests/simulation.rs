@@ -4,6 +4,7 @@
 use shutter_fmu::drive::SpeedProfile;
 use shutter_fmu::parameters::{Parameters, SolverMethod};
 use shutter_fmu::solver::SolverError;
+use shutter_fmu::simulation::SimulationSnapshot;
 use shutter_fmu::Simulation;
 
 #[test]
@@ -107,4 +108,40 @@ fn a_diverging_integration_is_stopped_when_the_shaft_leaves_its_races() {
     let error = sim.advance_to(1.0).expect_err("RK4 at 50 ms diverges").to_string();
     assert!(error.contains("left its races"), "{error}");
     assert!(sim.outputs().to_array().iter().all(|v| v.is_finite()), "the simulation keeps its last finite state");
+}
+
+/// A snapshot that comes from outside (an FMU state) is checked field by field before it is used:
+/// time and state finite, the controller's proposed step finite and ≥ 0, its error finite and > 0.
+#[test]
+fn a_snapshot_from_outside_is_checked_field_by_field() {
+    let p = Parameters::default();
+    let mut sim = Simulation::new(&p, SpeedProfile::Constant { speed_rad_s: 0.75 }).unwrap();
+    sim.advance_to(0.01).unwrap();
+    let stats = sim.stats();
+    assert!(stats.steps > 0 && stats.evaluations >= 6 * stats.steps, "{stats:?}");
+    let good = sim.snapshot();
+    assert_eq!(good.validate(), Ok(()));
+    let controller = good.controller.expect("the adaptive solver has a controller state");
+    let mut at_rest = good.clone();
+    at_rest.controller = Some(shutter_fmu::solver::ControllerState { proposed_step_s: 0.0, ..controller });
+    assert_eq!(at_rest.validate(), Ok(()), "a proposed step of 0 means none yet");
+    let broken = |change: &dyn Fn(&mut SimulationSnapshot)| {
+        let mut s = good.clone();
+        change(&mut s);
+        s.validate().expect_err("accepted")
+    };
+    let with_controller = |proposed: f64, error: f64| {
+        move |s: &mut SimulationSnapshot| s.controller = Some(shutter_fmu::solver::ControllerState { proposed_step_s: proposed, previous_error: error })
+    };
+    for (message, words) in [
+        (broken(&|s| s.time_s = f64::NAN), "snapshot time NaN"),
+        (broken(&|s| s.time_s = f64::INFINITY), "snapshot time inf"),
+        (broken(&|s| s.state[3] = f64::NAN), "component 3 = NaN"),
+        (broken(&with_controller(-1e-4, 1e-3)), "proposed step -0.0001"),
+        (broken(&with_controller(f64::INFINITY, 1e-3)), "proposed step inf"),
+        (broken(&with_controller(1e-4, 0.0)), "step error 0"),
+        (broken(&with_controller(1e-4, f64::NAN)), "step error NaN"),
+    ] {
+        assert!(message.contains(words), "{message:?} should name {words:?}");
+    }
 }
