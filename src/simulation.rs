@@ -155,9 +155,6 @@ impl Simulation {
     /// (including the current time and, if it falls on the grid, `t_end`).
     pub fn run_sampled(&mut self, t_end: f64, interval_s: f64) -> Result<TimeSeries, SolverError> {
         let mut series = TimeSeries::default();
-        let expected = ((t_end - self.time_s) / interval_s).max(0.0) as usize + 2;
-        series.time_s.reserve(expected);
-        series.samples.reserve(expected);
         let mut clock = SampleClock::new(self.time_s, interval_s);
         self.run(t_end, Some(&mut clock), &mut |t, outputs| {
             series.time_s.push(t);

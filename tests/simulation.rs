@@ -58,16 +58,22 @@ fn a_diverging_integration_is_an_error_not_nan() {
     assert!(sim.outputs().to_array().iter().all(|v| v.is_finite()));
 }
 
+/// An end time before the current one, NaN or infinite is refused before any step: on the stroke,
+/// whose next corner is at 0.1 s, an end accepted by mistake would integrate up to that corner first.
 #[test]
 fn a_bad_interval_is_refused() {
     let p = Parameters::default();
-    let mut sim = Simulation::new(&p, SpeedProfile::Constant { speed_rad_s: 0.75 }).unwrap();
+    let mut sim = Simulation::new(&p, SpeedProfile::trapezoid(&p.drive)).unwrap();
     sim.advance_to(0.01).unwrap();
-    for end in [0.005, f64::NAN, f64::INFINITY] {
+    let state = *sim.state();
+    for end in [0.005, f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
         let e = sim.advance_to(end).unwrap_err();
         assert!(matches!(e, SolverError::BadInterval { .. }), "{e}");
+        assert_eq!((sim.time_s(), *sim.state()), (0.01, state), "a refused end {end} moved the simulation");
+        let e = sim.run_sampled(end, 1e-3).unwrap_err();
+        assert!(matches!(e, SolverError::BadInterval { .. }), "{e}");
+        assert_eq!((sim.time_s(), *sim.state()), (0.01, state), "a refused sampled end {end} moved the simulation");
     }
-    assert_eq!(sim.time_s(), 0.01, "a refused interval leaves the simulation where it was");
 }
 
 /// ẏ = −sign(y): once y reaches 0 it chatters about it. A step that straddles zero has a local
