@@ -132,6 +132,18 @@ fn rk4_converges_at_fourth_order_and_lands_exactly_on_the_end() {
     let ratio = error(0.03) / error(0.015);
     assert!((14.0..18.0).contains(&ratio), "RK4 global error ratio {ratio} (16 for order 4)");
     assert!(error(0.003) < 1e-9);
+    // A span that is a whole number of steps takes exactly that many, not one more for round-off.
+    error(0.5);
+    error(0.25);
+
+    // Many steps of a time-dependent problem: each starts at its own time (Simpson's rule on each
+    // step integrates a cubic p' exactly, from any start).
+    let p = Quadrature::of_degree(4);
+    let mut s = Rk4::<1>::new(0.1);
+    let (mut t, mut y) = (0.3, [p.value(0.3)]);
+    s.advance(&p, &mut t, &mut y, 1.3, None, &mut |_, _| {}).unwrap();
+    assert_eq!(s.stats.steps, 10);
+    assert!((y[0] - p.value(1.3)).abs() <= 1e-13 * p.value(1.3), "RK4 over ten steps: {} against {}", y[0], p.value(1.3));
 }
 
 /// Error per step held to the tolerance by an estimate of order 4 (error ∝ h⁵): the number of
@@ -316,7 +328,9 @@ fn failures_are_reported_and_the_state_stays_at_the_last_good_step() {
     let (mut t, mut y) = (0.0, [1.0]);
     let e = s.advance(&BlowUp, &mut t, &mut y, 2.0, None, &mut |_, _| {}).unwrap_err();
     let SolverError::NonFinite { t_s, step_s } = e else { panic!("{e}") };
-    assert!(y[0].is_finite() && t < t_s && step_s <= 0.3, "kept t = {t}, x = {}; failed at {t_s}", y[0]);
+    assert!(y[0].is_finite() && step_s <= 0.3, "kept x = {}", y[0]);
+    assert!((t + step_s - t_s).abs() <= 1e-12, "kept t = {t}: the failed step of {step_s} s from there ended at {t_s}");
+    assert_eq!(s.stats.steps, (t / step_s).round() as u64 + 1, "the steps before it, and the one that failed");
 
     // The system's own bound stops both, with its reason, at the last admissible state.
     for adaptive in [true, false] {
