@@ -204,6 +204,9 @@ fn samples_come_from_the_dense_output_and_leave_the_steps_alone() {
     let (mut t, mut y) = (0.0, [1.0, 0.0]);
     s.advance(&Oscillator, &mut t, &mut y, 1.0, Some(&mut clock), &mut |t, y| rk4_samples.push((t, *y))).unwrap();
     assert_eq!(rk4_samples.len(), 21);
+    // Twenty sample intervals of 0.05 s, each in three steps of at most 0.02 s, and no empty step
+    // for the sample at the start.
+    assert_eq!(s.stats.steps, 60);
     for (k, (t, y)) in rk4_samples.iter().enumerate() {
         assert_eq!(*t, k as f64 * 0.05);
         assert!(distance(y, &[t.cos(), -t.sin()]) < 1e-7, "RK4 sample at {t}");
