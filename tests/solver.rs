@@ -370,3 +370,30 @@ fn an_empty_interval_takes_no_step_and_emits_a_due_sample() {
     assert_eq!(emitted, vec![(0.0, [1.0, 0.0])]);
     assert_eq!((s.stats.steps, s.stats.evaluations), (0, 0));
 }
+
+/// x' = −x in every one of N components.
+struct Decay;
+
+impl<const N: usize> OdeSystem<N> for Decay {
+    fn derivative(&self, _t: f64, y: &[f64; N], dydt: &mut [f64; N]) {
+        for i in 0..N {
+            dydt[i] = -y[i];
+        }
+    }
+}
+
+/// The error norm is the root mean square over the components: the same equation written once or
+/// four times over takes the same steps to the same result.
+#[test]
+fn the_error_norm_is_a_mean_over_the_components() {
+    let tol = 1e-7;
+    let mut one = DormandPrince::<1>::new(tol, [tol], 10.0);
+    let (mut t, mut y1) = (0.0, [1.0]);
+    one.advance(&Decay, &mut t, &mut y1, 5.0, None, &mut |_, _| {}).unwrap();
+    let mut four = DormandPrince::<4>::new(tol, [tol; 4], 10.0);
+    let (mut t, mut y4) = (0.0, [1.0; 4]);
+    four.advance(&Decay, &mut t, &mut y4, 5.0, None, &mut |_, _| {}).unwrap();
+    assert_eq!(one.stats, four.stats);
+    assert_eq!(y4, [y1[0]; 4]);
+    assert!((y1[0] - (-5f64).exp()).abs() < 1e-6 * (-5f64).exp().max(tol));
+}
