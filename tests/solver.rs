@@ -397,3 +397,31 @@ fn the_error_norm_is_a_mean_over_the_components() {
     assert_eq!(y4, [y1[0]; 4]);
     assert!((y1[0] - (-5f64).exp()).abs() < 1e-6 * (-5f64).exp().max(tol));
 }
+
+/// The first step is guessed from the derivative's scale (Hairer's starting-step rule): a fresh
+/// solver costs no rejected step and at most six more steps than one started with the step a
+/// settled run proposes, on a state of order one, on one that starts at zero, and with a purely
+/// relative tolerance.
+#[test]
+fn the_first_step_is_guessed_close_to_the_settled_one() {
+    fn compare<const N: usize, S: OdeSystem<N>>(what: &str, sys: &S, y0: [f64; N], atol: f64, rtol: f64, end: f64) {
+        let run = |solver: &mut DormandPrince<N>| {
+            let (mut t, mut y) = (0.0, y0);
+            solver.advance(sys, &mut t, &mut y, end, None, &mut |_, _| {}).unwrap();
+            solver.stats
+        };
+        let mut fresh = DormandPrince::<N>::new(rtol, [atol; N], 10.0);
+        let cold = run(&mut fresh);
+        let mut warm = DormandPrince::<N>::new(rtol, [atol; N], 10.0);
+        warm.set_controller_state(fresh.controller_state());
+        let settled = run(&mut warm);
+
+        assert_eq!(cold.rejected, 0, "{what}: a fresh start rejected steps: {cold:?}");
+        // The guess errs on the small side by design; growing from it (at most 5× a step) costs
+        // five steps on all three (measured); a guess 100× smaller would cost three more.
+        assert!(cold.steps <= settled.steps + 6, "{what}: {} steps from a fresh start, {} from a settled one", cold.steps, settled.steps);
+    }
+    compare("oscillator", &Oscillator, [1.0, 0.0], 1e-8, 1e-8, 2.0 * std::f64::consts::PI);
+    compare("from zero", &Oscillator, [0.0, 1.0], 1e-8, 1e-8, 2.0 * std::f64::consts::PI);
+    compare("relative tolerance", &Decay, [1.0; 3], 1e-30, 1e-8, 1.0);
+}
