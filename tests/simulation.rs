@@ -101,6 +101,13 @@ fn the_adaptive_step_floor_is_reported_not_looped_on() {
     // from 1 ms to the 1e-13 s floor takes about 15 rejections: a prompt report, not an endless loop.
     assert!(solver.stats.evaluations < 10_000, "{} evaluations", solver.stats.evaluations);
     assert!(y[0].is_finite() && t == t_s, "the state stays at the last accepted step");
+
+    // The floor is relative to the end time beyond 1 s: 1e-13 of 100 s.
+    let mut solver = shutter_fmu::solver::DormandPrince::<1>::new(1e-9, [1e-30], 1e-3);
+    let (mut t, mut y) = (99.0, [1e-3]);
+    let error = solver.advance(&Chattering, &mut t, &mut y, 100.0, None, &mut |_, _| {}).unwrap_err();
+    let SolverError::StepTooSmall { floor_s, .. } = error else { panic!("{error}") };
+    assert_eq!(floor_s, 1e-13 * 100.0);
 }
 
 /// A diverging integration stops with an error naming the bearings, never with NaN outputs: fixed-step

@@ -368,6 +368,7 @@ fn an_empty_interval_takes_no_step_and_emits_a_due_sample() {
     let (mut t, mut y) = (0.0, [1.0, 0.0]);
     s.advance(&Oscillator, &mut t, &mut y, 0.0, Some(&mut clock), &mut |t, y| emitted.push((t, *y))).unwrap();
     assert_eq!(emitted, vec![(0.0, [1.0, 0.0])]);
+    assert_eq!(clock.index, 1, "the emitted sample is counted: the next is 0.1 s");
     assert_eq!((s.stats.steps, s.stats.evaluations), (0, 0));
 }
 
