@@ -4,6 +4,7 @@
 # profile are in .cargo/mutants.toml; every other argument goes to cargo-mutants:
 #   scripts/mutants.sh                               # the whole campaign (~2,700 mutants: many hours)
 #   scripts/mutants.sh -f src/bearing.rs             # one file
+#   scripts/mutants.sh --iterate -f src/solver.rs    # again, skipping what was caught before
 #   git diff origin/main | scripts/mutants.sh --in-diff -   # only the code a change touches
 #   scripts/mutants.sh --list                        # the mutants, without running them
 # Results go to target/mutants/mutants.out/: caught.txt, missed.txt, timeout.txt, unviable.txt and
@@ -29,4 +30,10 @@ while [ $# -gt 0 ]; do
         shift
     fi
 done
+# The tests take about a second: a mutant that makes a loop endless is a timeout after 10 s, not
+# after the multiple of a baseline run (unless the caller says otherwise).
+case " ${args[*]} " in
+    *" --timeout "*) ;;
+    *) args+=(--timeout 10) ;;
+esac
 exec "$tools/bin/cargo-mutants" mutants --output target/mutants "${args[@]}"
