@@ -52,6 +52,29 @@ fn step(slave: &mut dyn Slave, t: f64, h: f64) {
     }
 }
 
+/// One communication step `k` of a test's own: inputs, fmi2DoStep, the outputs read after it.
+type CommunicationStep<'a> = dyn Fn(&mut dyn Slave, usize) -> Vec<f64> + 'a;
+
+fn drive(slave: &mut dyn Slave, steps: std::ops::Range<usize>, one: &CommunicationStep) -> Vec<Vec<f64>> {
+    steps.map(|k| one(slave, k)).collect()
+}
+
+/// Drives `warm_up`, saves the state, drives `continuation`, restores and drives it again: the
+/// outputs must be the same bit for bit. Returns the state and the continuation's outputs.
+fn save_run_restore_run(
+    slave: &mut dyn Slave,
+    warm_up: std::ops::Range<usize>,
+    continuation: std::ops::Range<usize>,
+    one: &CommunicationStep,
+) -> (Vec<u8>, Vec<Vec<f64>>) {
+    drive(slave, warm_up, one);
+    let saved = slave.save_state();
+    let first = drive(slave, continuation.clone(), one);
+    slave.restore_state(&saved).unwrap();
+    assert_eq!(drive(slave, continuation, one), first, "after a restore in the same instance");
+    (saved, first)
+}
+
 /// The parameters inside a saved shutter state: what the adapter will simulate with.
 fn saved_shutter_parameters(slave: &dyn Slave) -> Parameters {
     let state: serde_json::Value = serde_json::from_slice(&slave.save_state()).expect("the state is JSON");
@@ -311,25 +334,17 @@ fn a_shutter_state_restores_bit_identically_and_bad_states_are_refused() {
     let mut slave = instantiate(shutter::guid());
     slave.set_integer(vr(info, "drive.source"), shutter::SOURCE_INPUT).unwrap();
     initialise(&mut *slave);
-    let drive = |slave: &mut dyn Slave, from: usize, to: usize| -> Vec<Vec<f64>> {
-        (from..to)
-            .map(|k| {
-                let t = k as f64 * STEP_S;
-                slave.set_real(omega, 3.0 * (t * 20.0).sin()).unwrap();
-                slave.set_real_input_derivative(omega, 1, 60.0 * (t * 20.0).cos()).unwrap();
-                step(slave, t, STEP_S);
-                shutter_outputs(slave)
-            })
-            .collect()
+    let one = |slave: &mut dyn Slave, k: usize| {
+        let t = k as f64 * STEP_S;
+        slave.set_real(omega, 3.0 * (t * 20.0).sin()).unwrap();
+        slave.set_real_input_derivative(omega, 1, 60.0 * (t * 20.0).cos()).unwrap();
+        step(slave, t, STEP_S);
+        shutter_outputs(slave)
     };
-    drive(&mut *slave, 0, 40);
-    let saved = slave.save_state();
-    let first = drive(&mut *slave, 40, 80);
-    slave.restore_state(&saved).unwrap();
-    assert_eq!(drive(&mut *slave, 40, 80), first, "after a restore in the same instance");
+    let (saved, first) = save_run_restore_run(&mut *slave, 0..40, 40..80, &one);
     let mut other = instantiate(shutter::guid());
     other.restore_state(&saved).unwrap();
-    assert_eq!(drive(&mut *other, 40, 80), first, "after a restore in a fresh instance");
+    assert_eq!(drive(&mut *other, 40..80, &one), first, "after a restore in a fresh instance");
 
     let mut state: serde_json::Value = serde_json::from_slice(&saved).unwrap();
     let now = slave.save_state();
@@ -550,20 +565,12 @@ fn a_pointing_state_restores_and_reset_starts_over() {
     let fx = vr(info, "Fx");
     let mut slave = instantiate(pointing::guid());
     initialise(&mut *slave);
-    let drive = |slave: &mut dyn Slave, from: usize, to: usize| -> Vec<Vec<f64>> {
-        (from..to)
-            .map(|k| {
-                slave.set_real(fx, (k as f64 * 0.3).cos()).unwrap();
-                step(slave, k as f64 * 1e-3, 1e-3);
-                pointing_outputs(slave)
-            })
-            .collect()
+    let one = |slave: &mut dyn Slave, k: usize| {
+        slave.set_real(fx, (k as f64 * 0.3).cos()).unwrap();
+        step(slave, k as f64 * 1e-3, 1e-3);
+        pointing_outputs(slave)
     };
-    drive(&mut *slave, 0, 30);
-    let saved = slave.save_state();
-    let first = drive(&mut *slave, 30, 60);
-    slave.restore_state(&saved).unwrap();
-    assert_eq!(drive(&mut *slave, 30, 60), first);
+    let (saved, _) = save_run_restore_run(&mut *slave, 0..30, 30..60, &one);
     let mut wrong: serde_json::Value = serde_json::from_slice(&saved).unwrap();
     wrong["parameters"]["modes"][0]["damping_ratio"] = serde_json::json!(2.0);
     assert!(slave.restore_state(&serde_json::to_vec(&wrong).unwrap()).is_err(), "an overdamped mode in a state");

@@ -57,10 +57,10 @@ fn the_samples_are_on_the_output_grid_with_the_shutters_plate_loads() {
     let alone = Simulation::new(&shutter, SpeedProfile::trapezoid(&shutter.drive)).unwrap().run_sampled(stop, output).unwrap();
     let names = ["Fx", "Fy", "Fz", "Mx", "My", "Mz"];
     let channels: Vec<Vec<f64>> = names.iter().map(|n| alone.channel(channel_index(n).unwrap())).collect();
+    let peaks: Vec<f64> = channels.iter().map(|c| c.iter().fold(0.0f64, |m, v| m.max(v.abs()))).collect();
     for (k, s) in samples.iter().enumerate() {
         assert!((s.time_s - k as f64 * output).abs() <= 1e-12, "sample {k} at {} s", s.time_s);
-        for (j, channel) in channels.iter().enumerate() {
-            let peak = channel.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        for (j, (channel, peak)) in channels.iter().zip(&peaks).enumerate() {
             assert!((s.loads[j] - channel[k]).abs() <= 1e-5 * peak, "{} at {} s: {} in the chain, {} alone", names[j], s.time_s, s.loads[j], channel[k]);
         }
     }

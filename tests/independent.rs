@@ -13,7 +13,7 @@ use shutter_fmu::bearing::BallSet;
 use shutter_fmu::drive::SpeedProfile;
 use shutter_fmu::modes;
 use shutter_fmu::outputs::channel_index;
-use shutter_fmu::parameters::{Arrangement, Parameters};
+use shutter_fmu::parameters::{Arrangement, BearingParameters, Parameters};
 use shutter_fmu::spectrum::{amplitude_spectrum, Window};
 use shutter_fmu::{Simulation, TimeSeries};
 use std::f64::consts::PI;
@@ -134,16 +134,19 @@ fn the_tangent_stiffness_and_hertz_potential_are_those_of_the_hand_written_ball_
     assert!(unloaded > 10, "only {unloaded} states unload a ball");
 }
 
-/// A state [q, q̇, α] with displacements up to `reach` δ₀ at the balls (tilts δ₀/λ), velocities of
-/// a few mm/s (0.1 rad/s for tilts) and any shaft angle.
-fn random_shaft_state(rng: &mut SplitMix, reach: f64, delta0: f64, lever: f64) -> [f64; 11] {
+/// A state [q, q̇, α] of the shaft on bearing `b` with displacements up to `reach` δ₀ at the balls
+/// (tilts δ₀/λ), velocities of a few mm/s (0.1 rad/s for tilts) and any shaft angle; also split
+/// into q, q̇ and α.
+fn random_shaft_state(rng: &mut SplitMix, reach: f64, b: &BearingParameters) -> ([f64; 11], [f64; 5], [f64; 5], f64) {
+    let delta0 = preload_deflection_by_hand(b);
+    let lever = stations_by_hand(b)[0].2.abs();
     let mut y = [0.0; 11];
     for i in 0..5 {
         y[i] = rng.symmetric() * reach * if i < 3 { delta0 } else { delta0 / lever };
         y[5 + i] = rng.symmetric() * if i < 3 { 1e-3 } else { 0.1 };
     }
     y[10] = 7.0 * rng.symmetric();
-    y
+    (y, y[..5].try_into().unwrap(), y[5..10].try_into().unwrap(), y[10])
 }
 
 /// docs/model.md §3, §11.5: the model's energy is ½ q̇ᵀ M(α) q̇ with J(α) = R diag(I₁, I₂) Rᵀ, plus the
@@ -154,13 +157,10 @@ fn the_energy_is_kinetic_plus_mount_plus_hertz_by_hand() {
     (p.mount.axial_stiffness, p.mount.radial_stiffness, p.mount.tilt_stiffness) = (3e7, 5e7, 2e4);
     let model = shutter_fmu::dynamics::ShutterModel::new(&p).unwrap();
     let b = &p.bearing;
-    let delta0 = preload_deflection_by_hand(b);
-    let lever = stations_by_hand(b)[0].2.abs();
     let kappa = cage_ratio_by_hand(b);
     let mut rng = SplitMix(99);
     for k in 0..200 {
-        let y = random_shaft_state(&mut rng, 1.5, delta0, lever);
-        let (q, qd, alpha): ([f64; 5], [f64; 5], f64) = (y[..5].try_into().unwrap(), y[5..10].try_into().unwrap(), y[10]);
+        let (y, q, qd, alpha) = random_shaft_state(&mut rng, 1.5, b);
         let j = tilt_inertia_by_hand(p.rotor.inertia_radial, p.rotor.inertia_normal, alpha);
         let kinetic = 0.5 * p.rotor.mass * (qd[0] * qd[0] + qd[1] * qd[1] + qd[2] * qd[2])
             + 0.5 * (j[0][0] * qd[3] * qd[3] + 2.0 * j[0][1] * qd[3] * qd[4] + j[1][1] * qd[4] * qd[4]);
@@ -236,14 +236,11 @@ fn the_equations_of_motion_are_model_md_section_6_at_random_states() {
     let (w_nom, slope) = (1.5, 20.0);
     model.set_segment(shutter_fmu::drive::Segment { start_s: 0.0, end_s: f64::INFINITY, speed_rad_s: w_nom, slope_rad_s2: slope });
     let b = &p.bearing;
-    let delta0 = preload_deflection_by_hand(b);
-    let lever = stations_by_hand(b)[0].2.abs();
     let kappa = cage_ratio_by_hand(b);
     let mut rng = SplitMix(31);
     for k in 0..200 {
         let t = 0.5 * (1.0 + rng.symmetric());
-        let y = random_shaft_state(&mut rng, 1.0, delta0, lever);
-        let (q, qd, alpha): ([f64; 5], [f64; 5], f64) = (y[..5].try_into().unwrap(), y[5..10].try_into().unwrap(), y[10]);
+        let (y, q, qd, alpha) = random_shaft_state(&mut rng, 1.0, b);
         // The speed (docs/model.md §5) on the line ω_nom + slope·t.
         let (wn, wn_dot) = (w_nom + slope * t, slope);
         let phi = p.drive.ripple_order * alpha + p.drive.ripple_phase;

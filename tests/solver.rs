@@ -3,7 +3,7 @@
 //! errors, the error control's scaling with the tolerance, sampling, landing on requested times,
 //! the controller state, and the failures it must report.
 
-use shutter_fmu::solver::{ControllerState, DormandPrince, OdeSystem, Rk4, SampleClock, SolverError};
+use shutter_fmu::solver::{ControllerState, DormandPrince, OdeSystem, Rk4, SampleClock, SolverError, SolverStats};
 
 /// y' = p'(t) for a polynomial p: the solution is p itself, so a step is a quadrature rule.
 struct Quadrature {
@@ -68,13 +68,19 @@ fn one_step<const N: usize, S: OdeSystem<N>>(sys: &S, t0: f64, y0: [f64; N], h: 
     y
 }
 
+/// RK4 with steps of at most `max_step` from (t0, y0) to `t_end`, where it must land exactly.
+fn rk4<const N: usize, S: OdeSystem<N>>(sys: &S, t0: f64, y0: [f64; N], t_end: f64, max_step: f64) -> ([f64; N], SolverStats) {
+    let mut solver = Rk4::<N>::new(max_step);
+    let (mut t, mut y) = (t0, y0);
+    solver.advance(sys, &mut t, &mut y, t_end, None, &mut |_, _| {}).unwrap();
+    assert_eq!(t, t_end, "RK4 lands on the end");
+    (y, solver.stats)
+}
+
 /// The Duffing solution from (t0, y0) over h, by RK4 with 20 000 substeps: its error, h⁵·(h/20000)⁴,
 /// is far below what the tests compare.
 fn duffing_reference(t0: f64, y0: [f64; 2], h: f64) -> [f64; 2] {
-    let mut solver = Rk4::<2>::new(h / 20_000.0);
-    let (mut t, mut y) = (t0, y0);
-    solver.advance(&Duffing, &mut t, &mut y, t0 + h, None, &mut no_samples).unwrap();
-    y
+    rk4(&Duffing, t0, y0, t0 + h, h / 20_000.0).0
 }
 
 fn distance(a: &[f64; 2], b: &[f64; 2]) -> f64 {
@@ -91,9 +97,7 @@ fn dormand_prince_integrates_quartics_exactly_and_rk4_cubics() {
         let exact = p.value(t0 + h);
         let dp = one_step(&p, t0, [p.value(t0)], h)[0];
         assert_eq!((dp - exact).abs() <= 1e-14 * exact.abs(), exact_for_dp, "p of degree {degree}: DP gives {dp}, exact {exact}");
-        let mut rk4 = Rk4::<1>::new(h);
-        let (mut t, mut y) = (t0, [p.value(t0)]);
-        rk4.advance(&p, &mut t, &mut y, t0 + h, None, &mut |_, _| {}).unwrap();
+        let (y, _) = rk4(&p, t0, [p.value(t0)], t0 + h, h);
         assert_eq!((y[0] - exact).abs() <= 1e-14 * exact.abs(), exact_for_rk4, "p of degree {degree}: RK4 gives {}, exact {exact}", y[0]);
     }
 }
@@ -107,12 +111,7 @@ fn the_local_errors_have_the_orders_of_the_methods() {
     let ratio = coarse / fine;
     assert!((48.0..84.0).contains(&ratio), "DP local errors {coarse:e}, {fine:e}: ratio {ratio} (64 for order 5)");
 
-    let rk4_local = |h: f64| {
-        let mut s = Rk4::<2>::new(h);
-        let (mut t, mut y) = (t0, y0);
-        s.advance(&Duffing, &mut t, &mut y, t0 + h, None, &mut no_samples).unwrap();
-        distance(&y, &duffing_reference(t0, y0, h))
-    };
+    let rk4_local = |h: f64| distance(&rk4(&Duffing, t0, y0, t0 + h, h).0, &duffing_reference(t0, y0, h));
     let ratio = rk4_local(0.2) / rk4_local(0.1);
     assert!((24.0..42.0).contains(&ratio), "RK4 local error ratio {ratio} (32 for order 4)");
 }
@@ -120,13 +119,10 @@ fn the_local_errors_have_the_orders_of_the_methods() {
 #[test]
 fn rk4_converges_at_fourth_order_and_lands_exactly_on_the_end() {
     let error = |h: f64| {
-        let mut s = Rk4::<2>::new(h);
-        let (mut t, mut y) = (0.0, [1.0, 0.0]);
-        s.advance(&Oscillator, &mut t, &mut y, 10.0, None, &mut no_samples).unwrap();
-        assert_eq!(t, 10.0);
+        let (y, stats) = rk4(&Oscillator, 0.0, [1.0, 0.0], 10.0, h);
         // 10/h steps, rounded up so that none is longer than h, four evaluations each.
         let steps = (10.0 / h - 1e-9).ceil() as u64;
-        assert_eq!((s.stats.steps, s.stats.evaluations), (steps, 4 * steps), "h = {h}");
+        assert_eq!((stats.steps, stats.evaluations), (steps, 4 * steps), "h = {h}");
         distance(&y, &[10f64.cos(), -10f64.sin()])
     };
     let ratio = error(0.03) / error(0.015);
@@ -139,10 +135,8 @@ fn rk4_converges_at_fourth_order_and_lands_exactly_on_the_end() {
     // Many steps of a time-dependent problem: each starts at its own time (Simpson's rule on each
     // step integrates a cubic p' exactly, from any start).
     let p = Quadrature::of_degree(4);
-    let mut s = Rk4::<1>::new(0.1);
-    let (mut t, mut y) = (0.3, [p.value(0.3)]);
-    s.advance(&p, &mut t, &mut y, 1.3, None, &mut |_, _| {}).unwrap();
-    assert_eq!(s.stats.steps, 10);
+    let (y, stats) = rk4(&p, 0.3, [p.value(0.3)], 1.3, 0.1);
+    assert_eq!(stats.steps, 10);
     assert!((y[0] - p.value(1.3)).abs() <= 1e-13 * p.value(1.3), "RK4 over ten steps: {} against {}", y[0], p.value(1.3));
 }
 
