@@ -12,11 +12,11 @@
 //! simulated second).
 
 use criterion::{black_box, BenchmarkId, Criterion, Throughput};
-use shutter_fmu::drive::SpeedProfile;
-use shutter_fmu::dynamics::{ShutterModel, STATE_LEN};
-use shutter_fmu::parameters::SolverMethod;
-use shutter_fmu::solver::{OdeSystem, SolverStats};
-use shutter_fmu::{Parameters, Simulation, TimeSeries};
+use shutter_model::rotor::drive::SpeedProfile;
+use shutter_model::rotor::dynamics::{ShutterModel, STATE_LEN};
+use shutter_model::rotor::parameters::SolverMethod;
+use shutter_model::numerics::solver::{OdeSystem, SolverStats};
+use shutter_model::{Parameters, Simulation, TimeSeries};
 use std::time::{Duration, Instant};
 
 /// Constant shaft speed of the benchmark [rad/s].

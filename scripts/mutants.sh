@@ -3,10 +3,14 @@
 # crates.io, installed into target/tools). What it covers, the tests each mutant runs and the build
 # profile are in .cargo/mutants.toml; every other argument goes to cargo-mutants:
 #   scripts/mutants.sh                               # the whole campaign (~2,700 mutants: many hours)
-#   scripts/mutants.sh -f src/bearing.rs             # one file
-#   scripts/mutants.sh --iterate -f src/solver.rs    # again, skipping what was caught before
+#   scripts/mutants.sh -f crates/shutter-model/src/rotor/bearing.rs   # one file
+#   scripts/mutants.sh --iterate -f solver.rs        # again, skipping what was caught before
 #   git diff origin/main | scripts/mutants.sh --in-diff -   # only the code a change touches
 #   scripts/mutants.sh --list                        # the mutants, without running them
+#   scripts/mutants.sh --tests lib,pointing,chain,adapters \
+#       -f 'crates/shutter-model/src/pointing/*.rs'
+#                                                    # only the suites that reach the files: each
+#                                                    # mutant then links 5 test binaries, not 12
 # Results go to target/mutants/mutants.out/: caught.txt, missed.txt, timeout.txt, unviable.txt and
 # outcomes.json. A missed mutant is a change to the code that no test notices: kill it with a test,
 # or add it with its reason to the table of equivalent mutants in README ("Mutation testing").
@@ -25,6 +29,17 @@ while [ $# -gt 0 ]; do
         cat >target/mutants/change.diff
         args+=(--in-diff target/mutants/change.diff)
         shift 2
+    elif [ "$1" = --tests ]; then
+        # The same configuration with a narrower test selection ("lib" is the unit tests).
+        python3 - "${2:?--tests wants a comma-separated list of suites}" >target/mutants/narrow.toml <<'PY'
+import sys
+suites = [s for s in sys.argv[1].split(",") if s]
+selection = [a for s in suites for a in (["--lib"] if s == "lib" else ["--test", s])]
+print(open(".cargo/mutants.toml").read())
+print("additional_cargo_args = [" + ", ".join(f'"{a}"' for a in selection) + "]")
+PY
+        args+=(--config target/mutants/narrow.toml)
+        shift 2
     else
         args+=("$1")
         shift
@@ -36,4 +51,6 @@ case " ${args[*]} " in
     *" --timeout "*) ;;
     *) args+=(--timeout 10) ;;
 esac
-exec "$tools/bin/cargo-mutants" mutants --output target/mutants "${args[@]}"
+# The mutated code is in the workspace's crates (.cargo/mutants.toml's examine_globs say which), not
+# in the root package cargo-mutants would pick by default.
+exec "$tools/bin/cargo-mutants" mutants --workspace --output target/mutants "${args[@]}"

@@ -1,25 +1,18 @@
-//! The crate's error: every failure a user can cause, each with a message that names the value.
+//! The command's error: the library's, or one of a picture or a file, each with a message that names
+//! the value or the path.
 
-use crate::drive::ProfileError;
-use crate::dynamics::ModelError;
 use crate::io::FileError;
-use crate::parameters::ParameterError;
 use crate::plot::PlotError;
-use crate::solver::SolverError;
-use crate::spectrum::SpectrumError;
+use shutter_model::analysis::spectrum::SpectrumError;
+use shutter_model::numerics::solver::SolverError;
+use shutter_model::rotor::drive::ProfileError;
+use shutter_model::rotor::dynamics::ModelError;
+use shutter_model::rotor::parameters::ParameterError;
 
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
     #[error(transparent)]
-    Parameter(#[from] ParameterError),
-    #[error(transparent)]
-    Model(#[from] ModelError),
-    #[error(transparent)]
-    Solver(#[from] SolverError),
-    #[error(transparent)]
-    Profile(#[from] ProfileError),
-    #[error(transparent)]
-    Spectrum(#[from] SpectrumError),
+    Model(#[from] shutter_model::Error),
     #[error(transparent)]
     Plot(#[from] PlotError),
     #[error(transparent)]
@@ -27,5 +20,17 @@ pub enum Error {
     #[error("{0}")]
     Input(String),
 }
+
+/// The library's own errors convert through its `Error`, so `?` works on them here too.
+macro_rules! through_model_error {
+    ($($error:ty),*) => {$(
+        impl From<$error> for Error {
+            fn from(e: $error) -> Self {
+                Error::Model(e.into())
+            }
+        }
+    )*};
+}
+through_model_error!(ParameterError, ModelError, SolverError, ProfileError, SpectrumError);
 
 pub type Result<T, E = Error> = std::result::Result<T, E>;

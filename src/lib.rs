@@ -1,30 +1,11 @@
-//! Micro-vibration model of the CSST survey-camera shutter (docs/model.md): a rigid 5-DOF shaft on a preloaded
-//! pair of angular-contact ball bearings with Hertzian contacts, driven by a prescribed speed profile and
-//! excited by blade and cage imbalance; solvers, linearised modes, spectra, waterfalls and plots.
-//!
-//! Nothing in this library knows about FMI: the FMU layer wraps it from outside.
+//! The `shutter-fmu` command's library: its subcommands, plots, the files it exports (FMUs, SSP and
+//! OSP systems) and the atomic writing of every output. The model itself is the `shutter-model`
+//! crate and its FMI face the `shutter-fmi` crate; this crate only runs, draws and packages them.
 
-pub mod bearing;
-pub mod chain;
 pub mod cli;
-pub mod drive;
-pub mod dynamics;
 pub mod error;
-pub mod excitation;
-pub mod fmu;
+pub mod export;
 pub mod io;
-pub mod modes;
-pub mod outputs;
-pub mod package;
-pub mod parameters;
 pub mod plot;
-pub mod pointing;
-pub mod simulation;
-pub mod solver;
-pub mod spectrum;
-pub mod system;
-pub mod waterfall;
 
 pub use error::{Error, Result};
-pub use parameters::Parameters;
-pub use simulation::{Simulation, TimeSeries};

@@ -1,8 +1,8 @@
-//! End-to-end tests of the `shutter-fmu` command line (src/cli.rs): outputs checked against docs/model.md and
+//! End-to-end tests of the `shutter-fmu` command line (src/cli/): outputs checked against docs/model.md and
 //! the inputs the tests give, failures checked for one clear line and no half-done output.
 
 use assert_cmd::Command;
-use shutter_fmu::parameters::PARAMETER_TABLE;
+use shutter_model::rotor::parameters::PARAMETER_TABLE;
 use std::f64::consts::PI;
 use std::path::{Path, PathBuf};
 

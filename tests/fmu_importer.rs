@@ -9,10 +9,10 @@
 
 use fmi2_host::sys::*;
 use fmi2_host::{Instance, Instantiation, Library};
-use shutter_fmu::drive::SpeedProfile;
-use shutter_fmu::fmu::shutter::{guid, value_reference};
-use shutter_fmu::outputs::{channel_index, CHANNELS, CHANNEL_COUNT};
-use shutter_fmu::{Parameters, Simulation};
+use shutter_model::rotor::drive::SpeedProfile;
+use shutter_fmi::shutter::{guid, value_reference};
+use shutter_model::rotor::outputs::{channel_index, CHANNELS, CHANNEL_COUNT};
+use shutter_model::{Parameters, Simulation};
 use std::ffi::c_char;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -467,7 +467,7 @@ fn reset_gives_a_fresh_instance() {
     assert_eq!(fmu.get_real("blade.mass"), Parameters::default().blade.mass);
     assert_eq!(fmu.get_real("initial.angle"), 0.0);
     assert_eq!(fmu.get_integer("bearing.balls"), 10);
-    assert_eq!(fmu.get_integer("drive.source"), shutter_fmu::fmu::shutter::DEFAULT_SOURCE);
+    assert_eq!(fmu.get_integer("drive.source"), shutter_fmi::shutter::DEFAULT_SOURCE);
     assert_eq!(fmu.get_real("omega"), 0.0);
     ok(fmu.reset(), &fmu, "fmi2Reset from initialisation mode");
 
@@ -874,7 +874,7 @@ fn exports_exactly_the_fmi2_co_simulation_functions() {
 
 #[test]
 fn packaging_is_deterministic_and_complete() {
-    let Some(platform) = shutter_fmu::package::host_platform() else {
+    let Some(platform) = shutter_fmu::export::fmu::host_platform() else {
         eprintln!("skipped: no FMI platform folder for this host");
         return;
     };

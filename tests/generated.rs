@@ -1,9 +1,10 @@
 //! Files generated from the variable tables are committed so that reviews see every interface change;
 //! these tests keep them current. `SHUTTER_FMU_BLESS=1 cargo test --test generated` rewrites them.
 
-use shutter_fmu::fmu::shutter as fmu;
-use shutter_fmu::{cli, package};
-use shutter_fmu::fmu::pointing;
+use shutter_fmi::shutter as fmu;
+use shutter_fmu::cli;
+use shutter_fmu::export;
+use shutter_fmi::pointing;
 use std::path::Path;
 
 fn root() -> &'static Path {
@@ -54,8 +55,8 @@ fn check_file(file: &str, generated: &str) {
 
 #[test]
 fn readme_tables_are_current() {
-    check_section("README.md", "fmu-variables", &package::variable_table_markdown(fmu::model_info()));
-    check_section("README.md", "pointing-variables", &package::variable_table_markdown(pointing::model_info()));
+    check_section("README.md", "fmu-variables", &export::fmu::variable_table_markdown(fmu::model_info()));
+    check_section("README.md", "pointing-variables", &export::fmu::variable_table_markdown(pointing::model_info()));
     check_section("README.md", "parameters", &cli::parameter_listing(true));
 }
 

@@ -1,4 +1,4 @@
-//! Pictures: time histories, spectra and waterfalls written as PNG and SVG (src/plot.rs).
+//! Pictures: time histories, spectra and waterfalls written as PNG and SVG (src/plot/).
 //!
 //! Set `SHUTTER_PLOT_DIR=/some/dir` to keep the example pictures of `gallery` for inspection.
 

@@ -403,7 +403,7 @@ def run_steps(slave, vrs, t, n, h):
 @pytest.mark.parametrize("source", [0, 1], ids=["input", "trapezoid"])
 def test_fmu_state_rollback(fmu_dir, model_description, source):
     """canGetAndSetFMUstate / canSerializeFMUstate: a run rolled back to a saved state (in the same
-    instance, and deserialised into another) continues bit-identically, as src/solver.rs
+    instance, and deserialised into another) continues bit-identically, as crates/shutter-model/src/numerics/solver.rs
     ControllerState promises. (Both once failed: with drive.source = 0 the saved input line ended at
     +inf, which JSON cannot hold, so fmi2SetFMUstate refused every state; and serde_json's default
     float parser read some state values back one ulp off.)"""

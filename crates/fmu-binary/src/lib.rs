@@ -2,4 +2,4 @@
 //! by the GUID in the FMU's modelDescription.xml, and each FMU ships this file under its own
 //! modelIdentifier.
 
-fmi2_slave::export_fmi2!(shutter_fmu::fmu::MODELS);
+fmi2_slave::export_fmi2!(shutter_fmi::MODELS);

@@ -6,7 +6,7 @@
 pub mod panic_sites;
 
 use fmi2_slave::{Causality, Initial, InstantiateContext, ModelFactory, ModelInfo, Slave, StepFailure, Variability, Variable, VariableType};
-use shutter_fmu::fmu::shutter;
+use shutter_fmi::shutter;
 use std::sync::OnceLock;
 
 /// Where the model misbehaves once `fault.site` names it.

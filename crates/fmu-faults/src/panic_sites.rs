@@ -30,7 +30,7 @@ pub fn function_of(site: Site) -> &'static str {
 }
 
 fn vr(name: &str) -> u32 {
-    shutter_fmu::fmu::shutter::value_reference(name).unwrap_or_else(|| panic!("the shutter model has no variable '{name}'"))
+    shutter_fmi::shutter::value_reference(name).unwrap_or_else(|| panic!("the shutter model has no variable '{name}'"))
 }
 
 fn ok(status: fmi2Status, fmu: &Instance, what: &str) -> Result<(), String> {

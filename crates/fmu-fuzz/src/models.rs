@@ -32,11 +32,11 @@ impl Model {
     }
 }
 
-/// Every model of `shutter_fmu::fmu::MODELS`, in its order.
+/// Every model of `shutter_fmi::MODELS`, in its order.
 pub fn models() -> &'static [Model] {
     static MODELS: OnceLock<Vec<Model>> = OnceLock::new();
     MODELS.get_or_init(|| {
-        shutter_fmu::fmu::MODELS
+        shutter_fmi::MODELS
             .iter()
             .map(|factory| {
                 let info = (factory.info)();

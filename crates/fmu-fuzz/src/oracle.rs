@@ -201,7 +201,7 @@ impl Instance {
             // struct for the duration of the call (the slave copies what it keeps).
             unsafe {
                 ffi::instantiate(
-                    shutter_fmu::fmu::MODELS,
+                    shutter_fmi::MODELS,
                     ptr_or_null(request.name),
                     request.kind,
                     ptr_or_null(request.guid),
@@ -441,7 +441,7 @@ mod tests {
     #[test]
     fn values_must_be_finite_and_within_their_bounds() {
         let model = &models()[0];
-        let omega = model.variable(shutter_fmu::fmu::shutter::value_reference("omega").expect("the input"), fmi2_slave::BaseType::Real).expect("a Real");
+        let omega = model.variable(shutter_fmi::shutter::value_reference("omega").expect("the input"), fmi2_slave::BaseType::Real).expect("a Real");
         check_value(Function::GetReal, omega, 1.0);
         assert!(finding(|| check_value(Function::GetReal, omega, f64::NAN)).contains("= NaN"));
         assert!(finding(|| check_value(Function::GetReal, omega, 1e3)).contains("outside its declared"));

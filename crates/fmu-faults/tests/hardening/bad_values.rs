@@ -9,7 +9,7 @@ use fmi2_host::standard::State;
 use fmi2_host::sys::*;
 use fmi2_host::{callbacks, status_name, Instance, ERROR, OK};
 use fmi2_slave::{Causality, ModelInfo, VariableType};
-use shutter_fmu::parameters::{Bound, ValueKind, PARAMETER_TABLE};
+use shutter_model::rotor::parameters::{Bound, ValueKind, PARAMETER_TABLE};
 use std::ffi::CString;
 
 /// One call of a check, made on the instance it is given.
@@ -310,7 +310,7 @@ fn settable_variables(info: &ModelInfo) -> Vec<Settable> {
 #[test]
 fn every_settable_variable_of_both_models_refuses_values_outside_the_declared_min_max() {
     let mut cases = 0;
-    for (target, info) in [(shutter(), shutter_fmu::fmu::shutter::model_info()), (pointing(), shutter_fmu::fmu::pointing::model_info())] {
+    for (target, info) in [(shutter(), shutter_fmi::shutter::model_info()), (pointing(), shutter_fmi::pointing::model_info())] {
         for Settable { name, vr, real, min, max } in settable_variables(info) {
             // Just outside: a millionth of the bound away (found by the fuzzer: a mode frequency
             // a millionth below its declared minimum used to be accepted).
@@ -330,7 +330,7 @@ fn every_settable_variable_of_both_models_refuses_values_outside_the_declared_mi
 #[test]
 fn nan_and_infinities_are_refused_for_every_real_of_both_models() {
     let mut cases = 0;
-    for (target, info) in [(shutter(), shutter_fmu::fmu::shutter::model_info()), (pointing(), shutter_fmu::fmu::pointing::model_info())] {
+    for (target, info) in [(shutter(), shutter_fmi::shutter::model_info()), (pointing(), shutter_fmi::pointing::model_info())] {
         for Settable { name, vr, .. } in settable_variables(info).into_iter().filter(|v| v.real) {
             for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
                 let fmu = instantiate(target, "non-finite");
@@ -353,7 +353,7 @@ fn nan_and_infinities_are_refused_for_every_real_of_both_models() {
 
 #[test]
 fn fixed_parameters_cannot_change_after_initialisation() {
-    let info = shutter_fmu::fmu::shutter::model_info();
+    let info = shutter_fmi::shutter::model_info();
     let mut cases = 0;
     for v in info.variables.iter().filter(|v| v.causality == Causality::Parameter) {
         let fmu = in_state(shutter(), State::StepComplete, "fixed");
@@ -389,7 +389,7 @@ fn bad_communication_steps_are_refused_and_the_instance_stays_where_it_was() {
     for (what, t, h_bad, word) in cases {
         let fmu = in_state(shutter(), State::StepComplete, "bad-step");
         expect(fmu.do_step(0.0, h), OK, &fmu, "a good first step");
-        let outputs = || fmu.get_real(&shutter_fmu::outputs::CHANNELS.map(|c| vr(c.name)));
+        let outputs = || fmu.get_real(&shutter_model::rotor::outputs::CHANNELS.map(|c| vr(c.name)));
         let before = outputs();
         let status = fmu.do_step(t, h_bad);
         refused(&fmu, status, what, &[word]);
@@ -436,7 +436,7 @@ fn a_wild_input_derivative_is_refused_or_discarded_with_finite_outputs() {
 #[test]
 fn a_huge_step_of_the_pointing_model_is_finite_or_refused() {
     // Exact discretisation takes any step; what it hands out afterwards must still be finite.
-    let info = shutter_fmu::fmu::pointing::model_info();
+    let info = shutter_fmi::pointing::model_info();
     let first_input = info.variables.iter().find(|v| v.causality == Causality::Input).expect("the model has load inputs");
     let fmu = instantiate(pointing(), "pointing-huge-step");
     expect(fmu.set_real(&[first_input.value_reference], &[1.0]), OK, &fmu, &first_input.name);
@@ -444,7 +444,7 @@ fn a_huge_step_of_the_pointing_model_is_finite_or_refused() {
     expect(fmu.enter_initialization_mode(), OK, &fmu, "enter");
     expect(fmu.exit_initialization_mode(), OK, &fmu, "exit");
     let status = fmu.do_step(0.0, 1e300);
-    let outputs: Vec<u32> = shutter_fmu::fmu::pointing::model_info()
+    let outputs: Vec<u32> = shutter_fmi::pointing::model_info()
         .variables
         .iter()
         .filter(|v| v.causality == Causality::Output && matches!(v.var_type, VariableType::Real { .. }))

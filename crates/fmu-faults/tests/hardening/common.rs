@@ -38,11 +38,11 @@ pub struct Target {
 }
 
 pub fn shutter() -> Target {
-    Target { lib: binaries().product, guid: shutter_fmu::fmu::shutter::guid() }
+    Target { lib: binaries().product, guid: shutter_fmi::shutter::guid() }
 }
 
 pub fn pointing() -> Target {
-    Target { lib: binaries().product, guid: shutter_fmu::fmu::pointing::guid() }
+    Target { lib: binaries().product, guid: shutter_fmi::pointing::guid() }
 }
 
 pub fn faulty() -> Target {
@@ -63,7 +63,7 @@ pub fn instantiate(target: Target, prefix: &str) -> Instance<'static> {
 
 /// The value reference of a ShutterMicrovibration variable.
 pub fn vr(name: &str) -> u32 {
-    shutter_fmu::fmu::shutter::value_reference(name).unwrap_or_else(|| panic!("no variable '{name}'"))
+    shutter_fmi::shutter::value_reference(name).unwrap_or_else(|| panic!("no variable '{name}'"))
 }
 
 pub fn expect(status: fmi2Status, wanted: fmi2Status, fmu: &Instance, what: &str) {

@@ -77,7 +77,7 @@ fn every_truncation_and_every_bit_flip_is_refused() {
 #[test]
 fn well_sealed_but_wrong_states_are_refused_by_what_is_wrong() {
     let bytes = serialized(shutter());
-    let guid = shutter_fmu::fmu::shutter::guid();
+    let guid = shutter_fmi::shutter::guid();
     let guid_len = u32::from_le_bytes(bytes[12..16].try_into().unwrap()) as usize;
     assert_eq!(&bytes[16..16 + guid_len], guid.as_bytes(), "the layout above");
     let machine = 16 + guid_len;

@@ -22,7 +22,7 @@ enum Arguments {
 /// call these, and gets fmi2Error if it does); it never runs asynchronously, so the status queries
 /// other than fmi2LastSuccessfulTime and fmi2Terminated have nothing to report (fmi2Discard).
 fn allowed_answer(function: Function) -> fmi2Status {
-    let capabilities = &shutter_fmu::fmu::shutter::model_info().capabilities;
+    let capabilities = &shutter_fmi::shutter::model_info().capabilities;
     match function {
         Function::GetDirectionalDerivative => ERROR,
         Function::GetRealOutputDerivatives if capabilities.max_output_derivative_order == 0 => ERROR,

@@ -36,7 +36,7 @@ const CASES: [Case; 3] = [
 ];
 
 fn outputs_are_finite(fmu: &Instance) -> bool {
-    let (status, values) = fmu.get_real(&shutter_fmu::outputs::CHANNELS.map(|c| vr(c.name)));
+    let (status, values) = fmu.get_real(&shutter_model::rotor::outputs::CHANNELS.map(|c| vr(c.name)));
     status == OK && values.iter().all(|v| v.is_finite())
 }
 
@@ -91,7 +91,7 @@ fn extreme_but_valid_inertias_give_an_error_from_the_modal_analysis_not_a_hang()
 fn a_pointing_step_too_long_for_its_quadrature_is_discarded_with_the_longest_allowed() {
     // Found by a review of the fuzzer's budget: at the 10⁵ Hz frequency limit a 100 s step inside a
     // long exposure asked for 64 GB of quadrature nodes and aborted the process.
-    let info = shutter_fmu::fmu::pointing::model_info();
+    let info = shutter_fmi::pointing::model_info();
     let vr_of = |name: &str| info.variable_by_name(name).unwrap_or_else(|| panic!("{name}")).value_reference;
     let fmu = instantiate(pointing(), "pointing-long-step");
     expect(fmu.set_real(&[vr_of("mode[1].frequency")], &[1e5]), OK, &fmu, "a 100 kHz mode");

@@ -48,9 +48,9 @@ fn leak_site() -> Vec<String> {
 fn ten_thousand_cycles_do_not_grow_the_resident_set() {
     let product = binaries().product.path();
     let mut limits = vec!["--max-growth-kib".to_string(), "1024".into(), "--reals".into(), output_vrs()];
-    let run = cycles(&[], product, shutter_fmu::fmu::shutter::guid(), CYCLES, &limits);
+    let run = cycles(&[], product, shutter_fmi::shutter::guid(), CYCLES, &limits);
     assert!(run.status.success(), "ShutterMicrovibration: {}", text(&run));
-    let run = cycles(&[], product, shutter_fmu::fmu::pointing::guid(), CYCLES, &limits[..2]);
+    let run = cycles(&[], product, shutter_fmi::pointing::guid(), CYCLES, &limits[..2]);
     assert!(run.status.success(), "TelescopePointing: {}", text(&run));
     // 1 KiB per step, 4 steps per cycle: 36 MiB over the measured 9 000 cycles.
     limits.extend(leak_site());
@@ -65,10 +65,10 @@ fn ten_thousand_cycles_under_memcheck_lose_no_block() {
         version.is_ok_and(|v| v.status.success()),
         "valgrind is needed (scripts/deps.sh installs it from Debian)"
     );
-    let run = cycles(&MEMCHECK, binaries().product.path(), shutter_fmu::fmu::shutter::guid(), CYCLES, &["--reals".into(), output_vrs()]);
+    let run = cycles(&MEMCHECK, binaries().product.path(), shutter_fmi::shutter::guid(), CYCLES, &["--reals".into(), output_vrs()]);
     assert!(run.status.success(), "memcheck over {CYCLES} ShutterMicrovibration cycles:\n{}", text(&run));
     assert!(text(&run).contains(&format!("cycles: {CYCLES}")), "{}", text(&run));
-    let run = cycles(&MEMCHECK, binaries().product.path(), shutter_fmu::fmu::pointing::guid(), CYCLES / 5, &[]);
+    let run = cycles(&MEMCHECK, binaries().product.path(), shutter_fmi::pointing::guid(), CYCLES / 5, &[]);
     assert!(run.status.success(), "memcheck over TelescopePointing cycles:\n{}", text(&run));
     let run = cycles(&MEMCHECK, binaries().faulty.path(), fmu_faults::guid(), 20, &leak_site());
     assert_eq!(run.status.code(), Some(97), "memcheck sees a leak of 1 KiB per step: {}", text(&run));

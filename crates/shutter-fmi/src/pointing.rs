@@ -1,0 +1,360 @@
+//! The telescope pointing model as an FMI 2.0 Co-Simulation slave (`TelescopePointing`): the six mount
+//! loads in, line of sight, exposure jitter and PSF figures out. Its variable table is built from
+//! [`PointingParameters`]: four mode slots of structured parameters (`mode[1].frequency` …).
+
+use super::{project_model_info, real};
+use shutter_model::pointing::{PointingModel, PointingParameters, PointingSnapshot, LOAD_NAMES, MAX_FREQUENCY_HZ, MIN_FREQUENCY_HZ};
+use fmi2_slave::{
+    Causality, Initial, InstantiateContext, ModelFactory, ModelInfo, Slave, StepFailure,
+    Variability, Variable, VariableType,
+};
+use serde::{Deserialize, Serialize};
+use std::sync::OnceLock;
+
+pub const MODEL_IDENTIFIER: &str = "TelescopePointing";
+
+/// Mode slots in the interface (FMI 2.0 variable tables are fixed; unused modes get zero gains).
+pub const MODE_SLOTS: usize = 4;
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum ModeField {
+    Frequency,
+    DampingRatio,
+    InputGain(usize),
+    LosGain(usize),
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Scalar {
+    ExposureStart,
+    ExposureDuration,
+    OpticsRee80,
+    BudgetRee80,
+    BudgetEllipticity,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Output {
+    LosX,
+    LosY,
+    RmsX,
+    RmsY,
+    Ree80,
+    Ellipticity,
+    Ree80Ok,
+    EllipticityOk,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Role {
+    Load(usize),
+    Output(Output),
+    Mode(usize, ModeField),
+    Scalar(Scalar),
+}
+
+struct Entry {
+    role: Role,
+    variable: Variable,
+}
+
+fn mode_value(p: &PointingParameters, k: usize, f: ModeField) -> f64 {
+    match p.modes.get(k) {
+        None => 0.0,
+        Some(m) => match f {
+            ModeField::Frequency => m.frequency_hz,
+            ModeField::DampingRatio => m.damping_ratio,
+            ModeField::InputGain(j) => m.input_gain[j],
+            ModeField::LosGain(j) => m.los_gain[j],
+        },
+    }
+}
+
+fn scalar_value(p: &PointingParameters, s: Scalar) -> f64 {
+    match s {
+        Scalar::ExposureStart => p.exposure_start_s,
+        Scalar::ExposureDuration => p.exposure_duration_s,
+        Scalar::OpticsRee80 => p.optics_ree80_arcsec,
+        Scalar::BudgetRee80 => p.budget_ree80_arcsec,
+        Scalar::BudgetEllipticity => p.budget_ellipticity,
+    }
+}
+
+/// The default parameters in the interface's shape: exactly MODE_SLOTS modes.
+fn slotted_defaults() -> PointingParameters {
+    let mut p = PointingParameters::default();
+    p.modes.truncate(MODE_SLOTS);
+    while p.modes.len() < MODE_SLOTS {
+        let mut unused = p.modes[0].clone();
+        unused.input_gain = [0.0; 6];
+        unused.los_gain = [0.0; 2];
+        p.modes.push(unused);
+    }
+    p
+}
+
+fn entries() -> &'static [Entry] {
+    static ENTRIES: OnceLock<Vec<Entry>> = OnceLock::new();
+    ENTRIES.get_or_init(|| {
+        let d = slotted_defaults();
+        let mut list: Vec<(Role, String, String, Causality, Variability, Option<Initial>, VariableType)> = Vec::new();
+        for (j, name) in LOAD_NAMES.iter().enumerate() {
+            let unit = if j < 3 { "N" } else { "N.m" };
+            list.push((
+                Role::Load(j),
+                name.to_string(),
+                format!("shutter mount load {name} (connect the shutter FMU's output {name})"),
+                Causality::Input,
+                Variability::Continuous,
+                None,
+                real(unit, None, None, None, Some(0.0)),
+            ));
+        }
+        let outputs = [
+            (Output::LosX, "los.x", "arcsec", "line-of-sight error about x"),
+            (Output::LosY, "los.y", "arcsec", "line-of-sight error about y"),
+            (Output::RmsX, "jitter.rms_x", "arcsec", "RMS of los.x about its mean over the exposure so far"),
+            (Output::RmsY, "jitter.rms_y", "arcsec", "RMS of los.y about its mean over the exposure so far"),
+            (Output::Ree80, "psf.ree80", "arcsec", "80 % encircled-energy radius of the optical PSF blurred by the jitter (elliptical Gaussian, exact)"),
+            (Output::Ellipticity, "psf.ellipticity", "1", "(a² − b²)/(a² + b²) of the combined PSF second moments"),
+        ];
+        for (o, name, unit, description) in outputs {
+            list.push((Role::Output(o), name.into(), description.into(), Causality::Output, Variability::Continuous, None, real(unit, None, None, None, None)));
+        }
+        for (o, name, description) in [
+            (Output::Ree80Ok, "psf.ree80_ok", "psf.ree80 ≤ budget.ree80"),
+            (Output::EllipticityOk, "psf.ellipticity_ok", "psf.ellipticity ≤ budget.ellipticity"),
+        ] {
+            list.push((Role::Output(o), name.into(), description.into(), Causality::Output, Variability::Discrete, None, VariableType::Boolean { start: None }));
+        }
+        for k in 0..MODE_SLOTS {
+            let mut fields = vec![
+                (ModeField::Frequency, "frequency".to_string(), "Hz", "natural frequency", Some(MIN_FREQUENCY_HZ), Some(MAX_FREQUENCY_HZ)),
+                (ModeField::DampingRatio, "damping_ratio".to_string(), "1", "modal damping ratio (underdamped)", Some(0.0), Some(1.0)),
+            ];
+            for (j, load) in LOAD_NAMES.iter().enumerate() {
+                fields.push((ModeField::InputGain(j), format!("input_gain_{load}"), "", "modal force per unit load (b)", None, None));
+            }
+            fields.push((ModeField::LosGain(0), "los_gain_x".into(), "", "LOS x per unit modal coordinate (C) [arcsec]", None, None));
+            fields.push((ModeField::LosGain(1), "los_gain_y".into(), "", "LOS y per unit modal coordinate (C) [arcsec]", None, None));
+            for (field, suffix, unit, description, min, max) in fields {
+                list.push((
+                    Role::Mode(k, field),
+                    format!("mode[{}].{suffix}", k + 1),
+                    format!("mode {}: {description}", k + 1),
+                    Causality::Parameter,
+                    Variability::Fixed,
+                    Some(Initial::Exact),
+                    real(unit, None, min, max, Some(mode_value(&d, k, field))),
+                ));
+            }
+        }
+        let scalars = [
+            (Scalar::ExposureStart, "exposure.start", "s", "start of the exposure window"),
+            (Scalar::ExposureDuration, "exposure.duration", "s", "length of the exposure window"),
+            (Scalar::OpticsRee80, "optics.ree80", "arcsec", "R_EE80 of the optical PSF alone (circular Gaussian)"),
+            (Scalar::BudgetRee80, "budget.ree80", "arcsec", "R_EE80 budget (the survey camera's 0.17 arcsec)"),
+            (Scalar::BudgetEllipticity, "budget.ellipticity", "1", "PSF ellipticity budget (0.15)"),
+        ];
+        for (s, name, unit, description) in scalars {
+            list.push((Role::Scalar(s), name.into(), description.into(), Causality::Parameter, Variability::Fixed, Some(Initial::Exact), real(unit, None, Some(0.0), None, Some(scalar_value(&d, s)))));
+        }
+        list.into_iter()
+            .enumerate()
+            .map(|(vr, (role, name, description, causality, variability, initial, var_type))| Entry {
+                role,
+                variable: Variable { name, value_reference: vr as u32, description, causality, variability, initial, var_type, output_dependencies: vec![] },
+            })
+            .collect()
+    })
+}
+
+pub fn model_info() -> &'static ModelInfo {
+    static INFO: OnceLock<ModelInfo> = OnceLock::new();
+    INFO.get_or_init(|| {
+        let variables: Vec<Variable> = entries().iter().map(|e| e.variable.clone()).collect();
+        let d = PointingParameters::default();
+        project_model_info(
+            MODEL_IDENTIFIER,
+            "Modal line-of-sight model of a telescope driven by the shutter's mount loads: LOS jitter over an \
+             exposure and the resulting PSF R_EE80 and ellipticity against their budgets. Default modes are \
+             illustrative; replace them with modal data from a finite-element model",
+            variables,
+            d.exposure_start_s + d.exposure_duration_s,
+        )
+    })
+}
+
+pub fn guid() -> &'static str {
+    static GUID: OnceLock<String> = OnceLock::new();
+    GUID.get_or_init(|| model_info().guid())
+}
+
+pub const FACTORY: ModelFactory = ModelFactory { info: model_info, guid, create };
+
+fn create(_context: &InstantiateContext) -> Result<Box<dyn Slave>, String> {
+    Ok(Box::new(PointingSlave::new()))
+}
+
+pub fn value_reference(name: &str) -> Option<u32> {
+    entries().iter().position(|e| e.variable.name == name).map(|i| i as u32)
+}
+
+#[derive(Serialize, Deserialize)]
+struct SavedState {
+    parameters: PointingParameters,
+    loads: [f64; 6],
+    slopes: [f64; 6],
+    model: Option<PointingSnapshot>,
+}
+
+pub struct PointingSlave {
+    parameters: PointingParameters,
+    loads: [f64; 6],
+    slopes: [f64; 6],
+    model: Option<PointingModel>,
+    /// Steps taken so far ([`Slave::work`]): the work of one is bounded by its quadrature panels.
+    steps: u64,
+}
+
+impl PointingSlave {
+    fn new() -> Self {
+        Self { parameters: slotted_defaults(), loads: [0.0; 6], slopes: [0.0; 6], model: None, steps: 0 }
+    }
+
+    fn role(vr: u32) -> Result<Role, String> {
+        entries().get(vr as usize).map(|e| e.role).ok_or_else(|| format!("unknown value reference {vr}"))
+    }
+
+    fn output(&self, o: Output) -> Result<f64, String> {
+        let fresh;
+        let model = match &self.model {
+            Some(m) => m,
+            None => {
+                fresh = PointingModel::new(&self.parameters).map_err(|e| e.to_string())?;
+                &fresh
+            }
+        };
+        let psf = model.psf();
+        let jitter = model.jitter();
+        Ok(match o {
+            Output::LosX => model.los_arcsec()[0],
+            Output::LosY => model.los_arcsec()[1],
+            Output::RmsX => jitter.rms_x_arcsec,
+            Output::RmsY => jitter.rms_y_arcsec,
+            Output::Ree80 => psf.ree80_arcsec,
+            Output::Ellipticity => psf.ellipticity,
+            Output::Ree80Ok => psf.ree80_within_budget as u8 as f64,
+            Output::EllipticityOk => psf.ellipticity_within_budget as u8 as f64,
+        })
+    }
+}
+
+impl Slave for PointingSlave {
+    fn get_real(&mut self, vr: u32) -> Result<f64, String> {
+        match Self::role(vr)? {
+            Role::Load(j) => Ok(self.loads[j]),
+            Role::Output(o) => self.output(o),
+            Role::Mode(k, f) => Ok(mode_value(&self.parameters, k, f)),
+            Role::Scalar(s) => Ok(scalar_value(&self.parameters, s)),
+        }
+    }
+
+    fn set_real(&mut self, vr: u32, value: f64) -> Result<(), String> {
+        let before = self.parameters.clone();
+        let p = &mut self.parameters;
+        match Self::role(vr)? {
+            Role::Load(j) => {
+                self.loads[j] = value;
+                self.slopes[j] = 0.0;
+                return Ok(());
+            }
+            Role::Output(_) => return Err(format!("value reference {vr} is an output")),
+            Role::Mode(k, f) => {
+                let m = &mut p.modes[k];
+                match f {
+                    ModeField::Frequency => m.frequency_hz = value,
+                    ModeField::DampingRatio => m.damping_ratio = value,
+                    ModeField::InputGain(j) => m.input_gain[j] = value,
+                    ModeField::LosGain(j) => m.los_gain[j] = value,
+                }
+            }
+            Role::Scalar(s) => match s {
+                Scalar::ExposureStart => p.exposure_start_s = value,
+                Scalar::ExposureDuration => p.exposure_duration_s = value,
+                Scalar::OpticsRee80 => p.optics_ree80_arcsec = value,
+                Scalar::BudgetRee80 => p.budget_ree80_arcsec = value,
+                Scalar::BudgetEllipticity => p.budget_ellipticity = value,
+            },
+        }
+        // Ranges are the model's: a violation is reported at once, naming the parameter, and the
+        // value is not kept.
+        if let Err(e) = self.parameters.validate() {
+            self.parameters = before;
+            return Err(e.to_string());
+        }
+        Ok(())
+    }
+
+    fn get_boolean(&mut self, vr: u32) -> Result<bool, String> {
+        match Self::role(vr)? {
+            Role::Output(o @ (Output::Ree80Ok | Output::EllipticityOk)) => Ok(self.output(o)? != 0.0),
+            _ => Err(format!("value reference {vr} is not a Boolean")),
+        }
+    }
+
+    fn set_real_input_derivative(&mut self, vr: u32, order: i32, value: f64) -> Result<(), String> {
+        match (Self::role(vr)?, order) {
+            (Role::Load(j), 1) => {
+                self.slopes[j] = value;
+                Ok(())
+            }
+            (Role::Load(_), _) => Err(format!("derivative order {order}: only order 1 is used (loads linear over a step)")),
+            _ => Err(format!("value reference {vr} is not an input")),
+        }
+    }
+
+    fn exit_initialization_mode(&mut self) -> Result<(), String> {
+        self.model = Some(PointingModel::new(&self.parameters).map_err(|e| e.to_string())?);
+        Ok(())
+    }
+
+    fn do_step(&mut self, _t: f64, h: f64) -> Result<(), StepFailure> {
+        let model = self.model.as_mut().ok_or_else(|| StepFailure::Error("not initialised".into()))?;
+        self.steps += 1;
+        model.step(h, &self.loads, &self.slopes).map_err(|e| StepFailure::Discard(e.to_string()))
+    }
+
+    fn work(&self) -> u64 {
+        self.steps
+    }
+
+    fn reset(&mut self) {
+        *self = Self::new();
+    }
+
+    fn save_state(&self) -> Vec<u8> {
+        let saved = SavedState {
+            parameters: self.parameters.clone(),
+            loads: self.loads,
+            slopes: self.slopes,
+            model: self.model.as_ref().map(|m| m.snapshot()),
+        };
+        serde_json::to_vec(&saved).expect("the state serialises (every float in it is finite)")
+    }
+
+    fn restore_state(&mut self, bytes: &[u8]) -> Result<(), String> {
+        let saved: SavedState = serde_json::from_slice(bytes).map_err(|e| format!("malformed model state: {e}"))?;
+        saved.parameters.validate().map_err(|e| e.to_string())?;
+        let model = match &saved.model {
+            Some(s) => {
+                let mut m = PointingModel::new(&saved.parameters).map_err(|e| e.to_string())?;
+                m.restore(s).map_err(|e| e.to_string())?;
+                Some(m)
+            }
+            None => None,
+        };
+        *self = Self { parameters: saved.parameters, loads: saved.loads, slopes: saved.slopes, model, steps: self.steps };
+        Ok(())
+    }
+}

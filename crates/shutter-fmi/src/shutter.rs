@@ -1,0 +1,517 @@
+//! The shutter model as an FMI 2.0 Co-Simulation slave (`ShutterMicrovibration`): its variable table,
+//! built from the parameter and output tables, and a [`Slave`] that drives a [`Simulation`].
+//!
+//! This adapter is the only place that knows both the model and FMI: the physics modules know
+//! nothing of FMI, and the `fmi2-slave` layer nothing of bearings.
+
+use shutter_model::rotor::bearing::BallSet;
+use shutter_model::rotor::drive::{Segment, SpeedProfile};
+use shutter_model::analysis::modes;
+use shutter_model::rotor::outputs::CHANNELS;
+use shutter_model::rotor::parameters::{ParameterSpec, Parameters, ValueKind, PARAMETER_TABLE};
+use shutter_model::rotor::simulation::{Simulation, SimulationSnapshot};
+use super::{bound, project_model_info, real};
+use fmi2_slave::{
+    Causality, Initial, InstantiateContext, ModelFactory, ModelInfo, Slave, StepFailure,
+    Variability, Variable, VariableType,
+};
+use serde::{Deserialize, Serialize};
+use std::sync::OnceLock;
+
+pub const MODEL_IDENTIFIER: &str = "ShutterMicrovibration";
+
+/// Speed sources of the FMU (`drive.source`).
+pub const SOURCE_INPUT: i32 = 0;
+pub const SOURCE_TRAPEZOID: i32 = 1;
+/// The default: the built-in stroke, so the FMU shows the paper's case with nothing connected.
+pub const DEFAULT_SOURCE: i32 = SOURCE_TRAPEZOID;
+
+/// Largest |ω| accepted on the input, as for `drive.speed`.
+const MAX_SPEED_RAD_S: f64 = 50.0;
+/// At most this many solver steps of `solver.max_step` in one fmi2DoStep (about half a minute of
+/// computing at the default settings): a longer communication step is refused, not run for hours.
+const MAX_SOLVER_STEPS_PER_CALL: f64 = 1e7;
+
+/// Quantities derived from the parameters, published as calculated parameters.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Derived {
+    HertzConstant,
+    PreloadBallLoad,
+    PreloadDeflection,
+    BallStiffness,
+    CageRatio,
+    NaturalFrequency(usize),
+}
+
+/// What a value reference stands for.
+#[derive(Debug, Clone, Copy)]
+enum Role {
+    Input,
+    Output(usize),
+    Parameter(&'static ParameterSpec),
+    DriveSource,
+    Derived(Derived),
+}
+
+struct Entry {
+    role: Role,
+    variable: Variable,
+}
+
+/// The variable table: value reference = position. Order: input, outputs, parameters, calculated
+/// parameters.
+fn entries() -> &'static [Entry] {
+    static ENTRIES: OnceLock<Vec<Entry>> = OnceLock::new();
+    ENTRIES.get_or_init(|| {
+        let defaults = Parameters::default();
+        let mut list: Vec<(Role, String, String, Causality, Variability, Option<Initial>, VariableType)> = Vec::new();
+        list.push((
+            Role::Input,
+            "omega".into(),
+            "nominal shaft speed ω_nom (used when drive.source = 0); held over a step, or linear with fmi2SetRealInputDerivatives".into(),
+            Causality::Input,
+            Variability::Continuous,
+            None,
+            real("rad/s", None, Some(-MAX_SPEED_RAD_S), Some(MAX_SPEED_RAD_S), Some(0.0)),
+        ));
+        for (i, c) in CHANNELS.iter().enumerate() {
+            list.push((
+                Role::Output(i),
+                c.name.into(),
+                c.description.into(),
+                Causality::Output,
+                Variability::Continuous,
+                None,
+                real(c.unit, None, None, None, None),
+            ));
+        }
+        for spec in PARAMETER_TABLE {
+            let start = (spec.get)(&defaults);
+            let var_type = match spec.kind {
+                ValueKind::Real => real(
+                    spec.unit,
+                    (spec.unit == "rad" && spec.name.ends_with("angle")).then_some("deg"),
+                    bound(spec.min),
+                    bound(spec.max),
+                    Some(start),
+                ),
+                ValueKind::Integer => VariableType::Integer {
+                    min: bound(spec.min).map(|v| v as i32),
+                    max: bound(spec.max).map(|v| v as i32),
+                    start: Some(start as i32),
+                },
+                ValueKind::Choice(labels) => {
+                    VariableType::Integer { min: Some(0), max: Some(labels.len() as i32 - 1), start: Some(start as i32) }
+                }
+            };
+            let description = match spec.kind {
+                ValueKind::Choice(labels) => {
+                    let options: Vec<String> = labels.iter().enumerate().map(|(i, l)| format!("{i} = {l}")).collect();
+                    format!("{} ({})", spec.description, options.join(", "))
+                }
+                _ => spec.description.to_string(),
+            };
+            list.push((
+                Role::Parameter(spec),
+                spec.name.into(),
+                description,
+                Causality::Parameter,
+                Variability::Fixed,
+                Some(Initial::Exact),
+                var_type,
+            ));
+        }
+        list.push((
+            Role::DriveSource,
+            "drive.source".into(),
+            "source of ω_nom: 0 = the input omega, 1 = the built-in trapezoid stroke (drive.* parameters)".into(),
+            Causality::Parameter,
+            Variability::Fixed,
+            Some(Initial::Exact),
+            VariableType::Integer { min: Some(0), max: Some(1), start: Some(DEFAULT_SOURCE) },
+        ));
+        let derived = [
+            (Derived::HertzConstant, "derived.hertz_constant", "N/m1.5", "ball Hertz constant K_b in use"),
+            (Derived::PreloadBallLoad, "derived.preload_ball_load", "N", "ball load Q₀ at the preload"),
+            (Derived::PreloadDeflection, "derived.preload_deflection", "m", "ball deflection δ₀ at the preload"),
+            (Derived::BallStiffness, "derived.ball_stiffness", "N/m", "linearised ball stiffness k_b at the preload"),
+            (Derived::CageRatio, "derived.cage_ratio", "1", "cage speed over shaft speed κ_c"),
+        ];
+        for (d, name, unit, description) in derived {
+            list.push((
+                Role::Derived(d),
+                name.into(),
+                description.into(),
+                Causality::CalculatedParameter,
+                Variability::Fixed,
+                Some(Initial::Calculated),
+                real(unit, None, None, None, None),
+            ));
+        }
+        for k in 0..5 {
+            list.push((
+                Role::Derived(Derived::NaturalFrequency(k)),
+                format!("derived.natural_frequency[{}]", k + 1),
+                format!("undamped natural frequency of linearised mode {} (ascending)", k + 1),
+                Causality::CalculatedParameter,
+                Variability::Fixed,
+                Some(Initial::Calculated),
+                real("Hz", None, None, None, None),
+            ));
+        }
+        let input_vr = 0;
+        list.into_iter()
+            .enumerate()
+            .map(|(vr, (role, name, description, causality, variability, initial, var_type))| {
+                let output_dependencies = match role {
+                    // ω = ω_nom (1 + ripple): the speed output follows the input at once; the plate
+                    // loads follow the state (Mx follows the input's derivative, not its value).
+                    Role::Output(i) if CHANNELS[i].name == "shaft.speed" => vec![input_vr],
+                    _ => vec![],
+                };
+                Entry {
+                    role,
+                    variable: Variable {
+                        name,
+                        value_reference: vr as u32,
+                        description,
+                        causality,
+                        variability,
+                        initial,
+                        var_type,
+                        output_dependencies,
+                    },
+                }
+            })
+            .collect()
+    })
+}
+
+/// The model's interface, from which modelDescription.xml, the GUID and the documentation come.
+pub fn model_info() -> &'static ModelInfo {
+    static INFO: OnceLock<ModelInfo> = OnceLock::new();
+    INFO.get_or_init(|| {
+        let variables: Vec<Variable> = entries().iter().map(|e| e.variable.clone()).collect();
+        let d = Parameters::default().drive;
+        // The stroke and 0.3 s of ring-down.
+        project_model_info(
+            MODEL_IDENTIFIER,
+            "Micro-vibration of the CSST survey-camera shutter: a rigid 5-DOF shaft on a preloaded pair of \
+             angular-contact ball bearings with Hertzian contacts, blade and cage imbalance; outputs the \
+             loads a force plate under the housing reads",
+            variables,
+            d.start_time + d.accel_time + d.hold_time + d.decel_time + 0.3,
+        )
+    })
+}
+
+pub fn guid() -> &'static str {
+    static GUID: OnceLock<String> = OnceLock::new();
+    GUID.get_or_init(|| model_info().guid())
+}
+
+/// The binary's entry for this model.
+pub const FACTORY: ModelFactory = ModelFactory { info: model_info, guid, create };
+
+fn create(_context: &InstantiateContext) -> Result<Box<dyn Slave>, String> {
+    Ok(Box::new(ShutterSlave::new()))
+}
+
+/// Value reference of a variable by name (tests, the packager's documentation).
+pub fn value_reference(name: &str) -> Option<u32> {
+    entries().iter().position(|e| e.variable.name == name).map(|i| i as u32)
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct SavedState {
+    parameters: Parameters,
+    source: i32,
+    omega: f64,
+    omega_slope: f64,
+    start_time: f64,
+    /// Start of the input's speed line in use (drive.source = 0), so outputs read right after a
+    /// restore are the same. The line itself is (omega, omega_slope); only its start is needed, and
+    /// the profile is not stored as such because its open end (t = ∞) has no JSON form.
+    line_start: Option<f64>,
+    simulation: Option<SimulationSnapshot>,
+}
+
+/// One instance of the shutter FMU.
+pub struct ShutterSlave {
+    parameters: Parameters,
+    source: i32,
+    omega: f64,
+    omega_slope: f64,
+    start_time: f64,
+    /// Built at fmi2ExitInitializationMode.
+    simulation: Option<Simulation>,
+    /// The start state, built on demand for outputs read during initialisation.
+    preview: Option<Simulation>,
+    /// Right-hand-side evaluations of every step so far ([`Slave::work`]).
+    evaluations: u64,
+}
+
+impl ShutterSlave {
+    fn new() -> Self {
+        Self {
+            parameters: Parameters::default(),
+            source: DEFAULT_SOURCE,
+            omega: 0.0,
+            omega_slope: 0.0,
+            start_time: 0.0,
+            simulation: None,
+            preview: None,
+            evaluations: 0,
+        }
+    }
+
+    fn entry(vr: u32) -> Result<&'static Entry, String> {
+        entries().get(vr as usize).ok_or_else(|| format!("unknown value reference {vr}"))
+    }
+
+    fn profile(&self, from: f64) -> SpeedProfile {
+        if self.source == SOURCE_TRAPEZOID {
+            SpeedProfile::trapezoid(&self.parameters.drive)
+        } else {
+            SpeedProfile::External {
+                segment: Segment { start_s: from, end_s: f64::INFINITY, speed_rad_s: self.omega, slope_rad_s2: self.omega_slope },
+            }
+        }
+    }
+
+    fn build(&self) -> Result<Simulation, String> {
+        let mut sim = Simulation::new(&self.parameters, self.profile(self.start_time)).map_err(|e| e.to_string())?;
+        let start_state = *sim.state();
+        sim.set_state(self.start_time, start_state);
+        Ok(sim)
+    }
+
+    /// The simulation outputs are read from: the running one, or the start state during init.
+    fn current(&mut self) -> Result<&Simulation, String> {
+        if self.simulation.is_none() && self.preview.is_none() {
+            self.preview = Some(self.build()?);
+        }
+        Ok(self.simulation.as_ref().or(self.preview.as_ref()).expect("one of them was just built"))
+    }
+
+    fn derived(&self, d: Derived) -> Result<f64, String> {
+        self.parameters.validate().map_err(|e| e.to_string())?;
+        let set = BallSet::new(&self.parameters.bearing);
+        let values = set.derived();
+        Ok(match d {
+            Derived::HertzConstant => values.hertz.ball,
+            Derived::PreloadBallLoad => values.ball_preload_n,
+            Derived::PreloadDeflection => values.preload_deflection_m,
+            Derived::BallStiffness => values.ball_stiffness_n_per_m,
+            Derived::CageRatio => values.cage_ratio,
+            Derived::NaturalFrequency(k) => {
+                let analysis = modes::analyse(&self.parameters, self.parameters.initial.angle, 0.0).map_err(|e| e.to_string())?;
+                analysis.modes[k].frequency_hz
+            }
+        })
+    }
+
+    /// A new input line applies from now on: outputs read before the next step (shaft.speed depends
+    /// on omega in the ModelStructure, Mx on its derivative) follow it at once.
+    fn input_changed(&mut self) {
+        self.preview = None;
+        if self.source != SOURCE_INPUT {
+            return;
+        }
+        if let Some(now) = self.simulation.as_ref().map(|s| s.time_s()) {
+            let line = self.profile(now);
+            if let Some(sim) = self.simulation.as_mut() {
+                sim.set_profile(line);
+            }
+        }
+    }
+
+    fn set_parameter(&mut self, spec: &ParameterSpec, value: f64) -> Result<(), String> {
+        self.parameters.set(spec.name, value).map_err(|e| e.to_string())?;
+        self.preview = None;
+        Ok(())
+    }
+}
+
+impl Slave for ShutterSlave {
+    fn get_real(&mut self, vr: u32) -> Result<f64, String> {
+        match Self::entry(vr)?.role {
+            Role::Input => Ok(self.omega),
+            Role::Output(i) => Ok(self.current()?.outputs().to_array()[i]),
+            Role::Parameter(spec) => Ok((spec.get)(&self.parameters)),
+            Role::Derived(d) => self.derived(d),
+            Role::DriveSource => Err("drive.source is an Integer".into()),
+        }
+    }
+
+    fn set_real(&mut self, vr: u32, value: f64) -> Result<(), String> {
+        match Self::entry(vr)?.role {
+            Role::Input => {
+                if value.abs() > MAX_SPEED_RAD_S {
+                    return Err(format!("omega = {value} rad/s is out of range: allowed -{MAX_SPEED_RAD_S} ≤ value ≤ {MAX_SPEED_RAD_S}"));
+                }
+                // A new value without a new derivative is held over the step.
+                self.omega = value;
+                self.omega_slope = 0.0;
+                self.input_changed();
+                Ok(())
+            }
+            Role::Parameter(spec) => self.set_parameter(spec, value),
+            _ => Err(format!("value reference {vr} cannot be set")),
+        }
+    }
+
+    fn get_integer(&mut self, vr: u32) -> Result<i32, String> {
+        match Self::entry(vr)?.role {
+            Role::Parameter(spec) => Ok((spec.get)(&self.parameters) as i32),
+            Role::DriveSource => Ok(self.source),
+            _ => Err(format!("value reference {vr} is not an Integer")),
+        }
+    }
+
+    fn set_integer(&mut self, vr: u32, value: i32) -> Result<(), String> {
+        match Self::entry(vr)?.role {
+            Role::Parameter(spec) => self.set_parameter(spec, value as f64),
+            Role::DriveSource => {
+                if value != SOURCE_INPUT && value != SOURCE_TRAPEZOID {
+                    return Err(format!("drive.source = {value} is out of range: allowed 0 (input) or 1 (trapezoid)"));
+                }
+                self.source = value;
+                self.preview = None;
+                Ok(())
+            }
+            _ => Err(format!("value reference {vr} is not an Integer")),
+        }
+    }
+
+    fn set_real_input_derivative(&mut self, vr: u32, order: i32, value: f64) -> Result<(), String> {
+        match (Self::entry(vr)?.role, order) {
+            (Role::Input, 1) => {
+                self.omega_slope = value;
+                self.input_changed();
+                Ok(())
+            }
+            (Role::Input, _) => Err(format!("derivative order {order} of omega: only order 1 is used (ω_nom linear over a step)")),
+            _ => Err(format!("value reference {vr} is not an input")),
+        }
+    }
+
+    fn setup_experiment(&mut self, start_time: f64, _stop: Option<f64>, _tolerance: Option<f64>) -> Result<(), String> {
+        self.start_time = start_time;
+        self.preview = None;
+        Ok(())
+    }
+
+    fn exit_initialization_mode(&mut self) -> Result<(), String> {
+        self.parameters.validate().map_err(|e| e.to_string())?;
+        self.simulation = Some(self.build()?);
+        self.preview = None;
+        Ok(())
+    }
+
+    fn do_step(&mut self, t: f64, h: f64) -> Result<(), StepFailure> {
+        // A bound on the work of one call, so that no step size makes fmi2DoStep run for hours.
+        let longest = MAX_SOLVER_STEPS_PER_CALL * self.parameters.solver.max_step;
+        if h > longest {
+            return Err(StepFailure::Error(format!(
+                "communicationStepSize = {h:e} s would take more than {MAX_SOLVER_STEPS_PER_CALL:e} solver steps of \
+                 solver.max_step = {} s: allowed ≤ {longest:e} s",
+                self.parameters.solver.max_step
+            )));
+        }
+        let profile = (self.source == SOURCE_INPUT).then(|| self.profile(t));
+        let sim = self.simulation.as_mut().ok_or_else(|| StepFailure::Error("not initialised".into()))?;
+        // The layer's time and the model's agree unless an FMU state from outside said otherwise;
+        // integrating the gap would be unbounded work for a step of any size.
+        if (sim.time_s() - t).abs() > 1e-9 * t.abs().max(1.0) {
+            return Err(StepFailure::Error(format!(
+                "the model is at t = {} s but the communication point is {t} s: the FMU state restored last was inconsistent",
+                sim.time_s()
+            )));
+        }
+        if let Some(profile) = profile {
+            sim.set_profile(profile);
+        }
+        let before = sim.snapshot();
+        let evaluations = sim.stats().evaluations;
+        let outcome = sim.advance_to(t + h);
+        self.evaluations += sim.stats().evaluations.saturating_sub(evaluations);
+        match outcome {
+            Ok(()) => Ok(()),
+            Err(e) => {
+                sim.restore(&before);
+                Err(StepFailure::Discard(e.to_string()))
+            }
+        }
+    }
+
+    fn reset(&mut self) {
+        *self = Self::new();
+    }
+
+    fn work(&self) -> u64 {
+        self.evaluations
+    }
+
+    fn save_state(&self) -> Vec<u8> {
+        let saved = SavedState {
+            parameters: self.parameters.clone(),
+            source: self.source,
+            omega: self.omega,
+            omega_slope: self.omega_slope,
+            start_time: self.start_time,
+            line_start: self.simulation.as_ref().and_then(|s| match s.profile() {
+                SpeedProfile::External { segment } => Some(segment.start_s),
+                _ => None,
+            }),
+            simulation: self.simulation.as_ref().map(|s| s.snapshot()),
+        };
+        // serde_json writes the shortest round-trip form of every float and, with its
+        // `float_roundtrip` feature, reads it back to the same bits: states restore bit-identically.
+        serde_json::to_vec(&saved).expect("the state serialises (every float in it is finite)")
+    }
+
+    fn restore_state(&mut self, bytes: &[u8]) -> Result<(), String> {
+        let saved: SavedState = serde_json::from_slice(bytes).map_err(|e| format!("malformed model state: {e}"))?;
+        // Before initialisation ends the importer may hold a set whose relations do not hold yet
+        // (the ball diameter set before the pitch diameter): its state must restore all the same.
+        match saved.simulation {
+            Some(_) => saved.parameters.validate(),
+            None => saved.parameters.check_ranges(),
+        }
+        .map_err(|e| e.to_string())?;
+        // The rest is held to what fmi2Set* would accept: a state is bytes from outside.
+        if saved.source != SOURCE_INPUT && saved.source != SOURCE_TRAPEZOID {
+            return Err(format!("drive.source = {} in the state: allowed 0 or 1", saved.source));
+        }
+        if !(saved.omega.is_finite() && saved.omega.abs() <= MAX_SPEED_RAD_S) {
+            return Err(format!("omega = {} rad/s in the state: allowed |value| ≤ {MAX_SPEED_RAD_S}", saved.omega));
+        }
+        let times = [saved.omega_slope, saved.start_time, saved.line_start.unwrap_or(0.0)];
+        if times.iter().any(|v| !v.is_finite()) {
+            return Err(format!("the input slope and times in the state must be finite: {times:?}"));
+        }
+        if let Some(snapshot) = &saved.simulation {
+            snapshot.validate()?;
+        }
+        let mut restored = Self {
+            parameters: saved.parameters,
+            source: saved.source,
+            omega: saved.omega,
+            omega_slope: saved.omega_slope,
+            start_time: saved.start_time,
+            simulation: None,
+            preview: None,
+            // The work done is this instance's, not the state's.
+            evaluations: self.evaluations,
+        };
+        if let Some(snapshot) = saved.simulation {
+            let mut sim = restored.build()?;
+            sim.set_profile(restored.profile(saved.line_start.unwrap_or(snapshot.time_s)));
+            sim.restore(&snapshot);
+            restored.simulation = Some(sim);
+        }
+        *self = restored;
+        Ok(())
+    }
+}

@@ -1,0 +1,586 @@
+//! The FMU adapters (`shutter_fmi`) driven in-process through the `Slave` trait, the way the
+//! `fmi2-slave` layer drives them behind the C API: instantiated from `MODELS` by GUID, parameters
+//! set by value reference, experiment set up, initialised, stepped. Each test holds an adapter to
+//! something outside it: the variable rows to the parameter table (the value written lands in that
+//! parameter and no other, read back from the adapter's own saved state), the outputs to the
+//! library's simulation and pointing model run alone, the input line and calculated parameters to
+//! closed forms. The root crate's `tests/fmu_importer.rs` checks the same FMU through the built binary; these run in
+//! a second and are what the mutation campaign's mutants of this crate meet.
+
+#[path = "../../shutter-model/tests/common/mod.rs"]
+mod common;
+
+use common::{ball_constant_by_hand, ball_stiffness_by_hand, cage_ratio_by_hand, preload_deflection_by_hand};
+use fmi2_slave::{Causality, InstantiateContext, ModelFactory, ModelInfo, Slave, StepFailure, Variable, VariableType};
+use shutter_model::rotor::drive::SpeedProfile;
+use shutter_fmi::{pointing, shutter, MODELS};
+use shutter_model::analysis::modes;
+use shutter_model::rotor::outputs::CHANNELS;
+use shutter_model::rotor::parameters::{ParameterSpec, Parameters, ValueKind, PARAMETER_TABLE};
+use shutter_model::pointing::{PointingModel, PointingParameters, LOAD_NAMES};
+use shutter_model::Simulation;
+use std::f64::consts::PI;
+
+const STEP_S: f64 = 1e-3;
+
+fn factory(guid: &str) -> &'static ModelFactory {
+    MODELS.iter().find(|m| (m.guid)() == guid).unwrap_or_else(|| panic!("no model has GUID {guid}"))
+}
+
+fn instantiate(guid: &str) -> Box<dyn Slave> {
+    let context = InstantiateContext { instance_name: "adapter test".into(), resource_dir: None };
+    (factory(guid).create)(&context).unwrap_or_else(|e| panic!("instantiate: {e}"))
+}
+
+fn variable<'a>(info: &'a ModelInfo, name: &str) -> &'a Variable {
+    info.variables.iter().find(|v| v.name == name).unwrap_or_else(|| panic!("no variable {name}"))
+}
+
+fn vr(info: &ModelInfo, name: &str) -> u32 {
+    variable(info, name).value_reference
+}
+
+/// Setup, initialisation and its end, as every importer calls them.
+fn initialise(slave: &mut dyn Slave) {
+    slave.setup_experiment(0.0, None, None).expect("fmi2SetupExperiment");
+    slave.enter_initialization_mode().expect("fmi2EnterInitializationMode");
+    slave.exit_initialization_mode().expect("fmi2ExitInitializationMode");
+}
+
+fn step(slave: &mut dyn Slave, t: f64, h: f64) {
+    if let Err(e) = slave.do_step(t, h) {
+        panic!("fmi2DoStep at t = {t} s: {e:?}");
+    }
+}
+
+/// One communication step `k` of a test's own: inputs, fmi2DoStep, the outputs read after it.
+type CommunicationStep<'a> = dyn Fn(&mut dyn Slave, usize) -> Vec<f64> + 'a;
+
+fn drive(slave: &mut dyn Slave, steps: std::ops::Range<usize>, one: &CommunicationStep) -> Vec<Vec<f64>> {
+    steps.map(|k| one(slave, k)).collect()
+}
+
+/// Drives `warm_up`, saves the state, drives `continuation`, restores and drives it again: the
+/// outputs must be the same bit for bit. Returns the state and the continuation's outputs.
+fn save_run_restore_run(
+    slave: &mut dyn Slave,
+    warm_up: std::ops::Range<usize>,
+    continuation: std::ops::Range<usize>,
+    one: &CommunicationStep,
+) -> (Vec<u8>, Vec<Vec<f64>>) {
+    drive(slave, warm_up, one);
+    let saved = slave.save_state();
+    let first = drive(slave, continuation.clone(), one);
+    slave.restore_state(&saved).unwrap();
+    assert_eq!(drive(slave, continuation, one), first, "after a restore in the same instance");
+    (saved, first)
+}
+
+/// The parameters inside a saved shutter state: what the adapter will simulate with.
+fn saved_shutter_parameters(slave: &dyn Slave) -> Parameters {
+    let state: serde_json::Value = serde_json::from_slice(&slave.save_state()).expect("the state is JSON");
+    serde_json::from_value(state["parameters"].clone()).expect("the state holds the parameters")
+}
+
+// ---- ShutterMicrovibration ------------------------------------------------------------------------
+
+fn shutter_info() -> &'static ModelInfo {
+    shutter::model_info()
+}
+
+fn shutter_outputs(slave: &mut dyn Slave) -> Vec<f64> {
+    CHANNELS.iter().map(|c| slave.get_real(vr(shutter_info(), c.name)).unwrap_or_else(|e| panic!("{}: {e}", c.name))).collect()
+}
+
+/// A value for `spec` that is allowed and differs from `current`.
+fn another_allowed_value(spec: &ParameterSpec, current: f64) -> f64 {
+    let candidates: Vec<f64> = match spec.kind {
+        ValueKind::Choice(labels) => vec![(current + 1.0) % labels.len() as f64],
+        ValueKind::Integer => vec![current + 1.0, current - 1.0],
+        ValueKind::Real => vec![current * 1.25, current * 0.8, current + 0.01, current - 0.01, 0.5],
+    };
+    candidates
+        .into_iter()
+        .find(|v| *v != current && Parameters::default().set(spec.name, *v).is_ok())
+        .unwrap_or_else(|| panic!("no second allowed value for {}", spec.name))
+}
+
+/// Every parameter row writes the parameter it names and only that one, reads it back in its FMI
+/// type, and starts at the library's default.
+#[test]
+fn every_parameter_row_writes_and_reads_its_own_parameter() {
+    let info = shutter_info();
+    let defaults = Parameters::default();
+    for spec in PARAMETER_TABLE {
+        let v = variable(info, spec.name);
+        assert_eq!(v.causality, Causality::Parameter, "{}", spec.name);
+        assert_eq!(shutter::value_reference(spec.name), Some(v.value_reference));
+        let default = (spec.get)(&defaults);
+        let value = another_allowed_value(spec, default);
+        let mut slave = instantiate(shutter::guid());
+        match v.var_type {
+            VariableType::Real { start, .. } => {
+                assert_eq!(start, Some(default), "{}", spec.name);
+                assert_eq!(slave.get_real(v.value_reference).unwrap(), default, "{}", spec.name);
+                slave.set_real(v.value_reference, value).unwrap_or_else(|e| panic!("{}: {e}", spec.name));
+                assert_eq!(slave.get_real(v.value_reference).unwrap(), value, "{}", spec.name);
+            }
+            VariableType::Integer { start, min, max } => {
+                assert_eq!(start, Some(default as i32), "{}", spec.name);
+                if let ValueKind::Choice(labels) = spec.kind {
+                    assert_eq!((min, max), (Some(0), Some(labels.len() as i32 - 1)), "{}: one integer per choice", spec.name);
+                }
+                assert_eq!(slave.get_integer(v.value_reference).unwrap(), default as i32, "{}", spec.name);
+                slave.set_integer(v.value_reference, value as i32).unwrap_or_else(|e| panic!("{}: {e}", spec.name));
+                assert_eq!(slave.get_integer(v.value_reference).unwrap(), value as i32, "{}", spec.name);
+            }
+            VariableType::Boolean { .. } => panic!("{} is a Boolean; the table has none", spec.name),
+        }
+        let mut expected = defaults.clone();
+        expected.set(spec.name, value).unwrap();
+        assert_eq!(saved_shutter_parameters(&*slave), expected, "setting {} changed what the adapter simulates with", spec.name);
+    }
+}
+
+/// The rows an importer sees: value reference = position, one row per name, the input first, every
+/// output channel in the library's order, the speed output depending on the input.
+#[test]
+fn the_shutter_table_is_the_input_the_channels_and_the_parameters() {
+    let info = shutter_info();
+    for (i, v) in info.variables.iter().enumerate() {
+        assert_eq!(v.value_reference, i as u32, "{}", v.name);
+        assert_eq!(shutter::value_reference(&v.name), Some(i as u32), "{} is not the first row of its name", v.name);
+    }
+    let omega = variable(info, "omega");
+    assert_eq!(omega.causality, Causality::Input);
+    let outputs: Vec<&str> = info.variables.iter().filter(|v| v.causality == Causality::Output).map(|v| v.name.as_str()).collect();
+    assert_eq!(outputs, CHANNELS.iter().map(|c| c.name).collect::<Vec<_>>());
+    for c in CHANNELS {
+        let expected = if c.name == "shaft.speed" { vec![omega.value_reference] } else { vec![] };
+        assert_eq!(variable(info, c.name).output_dependencies, expected, "{}", c.name);
+    }
+    let calculated = info.variables.iter().filter(|v| v.causality == Causality::CalculatedParameter).count();
+    assert_eq!(calculated, 10, "five bearing figures and five natural frequencies");
+}
+
+/// With the built-in stroke (the default source) the adapter's outputs at every communication point
+/// are the library simulation's, bit for bit, with the parameters set through the table.
+#[test]
+fn the_stroke_through_the_adapter_is_the_library_simulation() {
+    let info = shutter_info();
+    let mut p = Parameters::default();
+    p.bearing.preload = 80.0;
+    p.blade.mass = 1.2;
+    let mut slave = instantiate(shutter::guid());
+    slave.set_real(vr(info, "bearing.preload"), p.bearing.preload).unwrap();
+    slave.set_real(vr(info, "blade.mass"), p.blade.mass).unwrap();
+    initialise(&mut *slave);
+    let mut library = Simulation::new(&p, SpeedProfile::trapezoid(&p.drive)).unwrap();
+    assert_eq!(shutter_outputs(&mut *slave), library.outputs().to_array().to_vec(), "at t = 0");
+    for k in 0..150 {
+        let t = k as f64 * STEP_S;
+        step(&mut *slave, t, STEP_S);
+        library.advance_to(t + STEP_S).unwrap();
+        assert_eq!(shutter_outputs(&mut *slave), library.outputs().to_array().to_vec(), "at t = {} s", t + STEP_S);
+    }
+    assert!(slave.work() >= 6 * 150, "at least one six-stage step per communication step: {}", slave.work());
+    assert_eq!(slave.work(), library.stats().evaluations, "work is the right-hand-side evaluations of the steps");
+}
+
+/// The input line (drive.source = 0): a value and its derivative make ω_nom linear over the step, so
+/// the speed reads the value at once and value + slope·h after the step, and the drive reaction is
+/// Mx = −I_p ω̇. A new value without a new derivative is held: the slope goes back to 0.
+#[test]
+fn the_input_line_sets_the_speed_and_a_new_value_drops_the_old_slope() {
+    let info = shutter_info();
+    let p = Parameters::default();
+    let (speed, mx, angle, omega) =
+        (vr(info, "shaft.speed"), vr(info, "Mx"), vr(info, "shaft.angle"), vr(info, "omega"));
+    let mut slave = instantiate(shutter::guid());
+    slave.set_integer(vr(info, "drive.source"), shutter::SOURCE_INPUT).unwrap();
+    initialise(&mut *slave);
+    let (w0, slope, h) = (2.0, 40.0, 2e-3);
+    slave.set_real(omega, w0).unwrap();
+    slave.set_real_input_derivative(omega, 1, slope).unwrap();
+    assert_eq!(slave.get_real(speed).unwrap(), w0, "the speed follows the input before the step");
+    assert_eq!(slave.get_real(mx).unwrap(), -p.rotor.inertia_polar * slope, "Mx follows the input's derivative before the step");
+    step(&mut *slave, 0.0, h);
+    let w1 = w0 + slope * h;
+    assert!((slave.get_real(speed).unwrap() - w1).abs() <= 1e-12 * w1, "speed {} after the ramp, {w1} by hand", slave.get_real(speed).unwrap());
+    let angle_after_ramp = w0 * h + 0.5 * slope * h * h;
+    assert!((slave.get_real(angle).unwrap() - angle_after_ramp).abs() <= 1e-12, "angle {} after the ramp", slave.get_real(angle).unwrap());
+
+    slave.set_real(omega, w1).unwrap();
+    assert_eq!(slave.get_real(mx).unwrap(), 0.0, "a new value alone holds the speed: Mx = 0");
+    step(&mut *slave, h, h);
+    assert!((slave.get_real(speed).unwrap() - w1).abs() <= 1e-12 * w1, "the speed was held: {}", slave.get_real(speed).unwrap());
+    let angle_after_hold = angle_after_ramp + w1 * h;
+    assert!((slave.get_real(angle).unwrap() - angle_after_hold).abs() <= 1e-12, "angle {} after the hold", slave.get_real(angle).unwrap());
+}
+
+/// The calculated parameters are the bearing figures of docs/model.md §2 by hand for the parameters set,
+/// and the natural frequencies are the modal analysis' in ascending order, the axial one at
+/// √(2 Z k_b sin²α_c / m)/2π.
+#[test]
+fn calculated_parameters_are_the_bearing_figures_by_hand() {
+    let info = shutter_info();
+    let mut p = Parameters::default();
+    p.bearing.preload = 120.0;
+    p.bearing.balls = 11;
+    p.bearing.contact_angle = 20f64.to_radians();
+    let mut slave = instantiate(shutter::guid());
+    slave.set_real(vr(info, "bearing.preload"), p.bearing.preload).unwrap();
+    slave.set_integer(vr(info, "bearing.balls"), p.bearing.balls as i32).unwrap();
+    slave.set_real(vr(info, "bearing.contact_angle"), p.bearing.contact_angle).unwrap();
+    let b = &p.bearing;
+    let mut close = |name: &str, expected: f64| {
+        let got = read(&mut *slave, info, name);
+        assert!((got - expected).abs() <= 1e-12 * expected.abs(), "{name} = {got}, by hand {expected}");
+    };
+    close("derived.hertz_constant", ball_constant_by_hand(b));
+    close("derived.preload_ball_load", b.preload / (b.balls as f64 * b.contact_angle.sin()));
+    close("derived.preload_deflection", preload_deflection_by_hand(b));
+    close("derived.ball_stiffness", ball_stiffness_by_hand(b));
+    close("derived.cage_ratio", cage_ratio_by_hand(b));
+
+    let analysis = modes::analyse(&p, p.initial.angle, 0.0).unwrap();
+    let frequencies: Vec<f64> = (1..=5).map(|k| read(&mut *slave, info, &format!("derived.natural_frequency[{k}]"))).collect();
+    assert!(frequencies.windows(2).all(|w| w[0] <= w[1]), "ascending: {frequencies:?}");
+    let mut expected: Vec<f64> = analysis.modes.iter().map(|m| m.frequency_hz).collect();
+    expected.sort_by(f64::total_cmp);
+    assert_eq!(frequencies, expected);
+    let axial = (2.0 * b.balls as f64 * ball_stiffness_by_hand(b) * b.contact_angle.sin().powi(2) / p.rotor.mass).sqrt() / (2.0 * PI);
+    assert!(frequencies.iter().any(|f| (f - axial).abs() <= 1e-9 * axial), "no mode at the axial {axial} Hz: {frequencies:?}");
+}
+
+fn read(slave: &mut dyn Slave, info: &ModelInfo, name: &str) -> f64 {
+    slave.get_real(vr(info, name)).unwrap_or_else(|e| panic!("{name}: {e}"))
+}
+
+/// Everything an importer may get wrong is refused with a message that names the value and what is
+/// allowed, and the instance is unchanged by it.
+#[test]
+fn the_shutter_adapter_refuses_bad_calls_by_name() {
+    let info = shutter_info();
+    let mut slave = instantiate(shutter::guid());
+    let refused = |result: Result<(), String>, words: &[&str]| {
+        let message = result.expect_err("accepted");
+        assert!(words.iter().all(|w| message.contains(w)), "{message:?} lacks one of {words:?}");
+    };
+    refused(slave.set_real(vr(info, "omega"), 60.0), &["omega = 60", "50"]);
+    assert_eq!(slave.get_real(vr(info, "omega")).unwrap(), 0.0, "a refused input is not kept");
+    refused(slave.set_integer(vr(info, "drive.source"), 2), &["drive.source = 2", "0", "1"]);
+    assert_eq!(slave.get_integer(vr(info, "drive.source")).unwrap(), shutter::DEFAULT_SOURCE);
+    refused(slave.set_real(vr(info, "bearing.preload"), -1.0), &["bearing.preload", "-1"]);
+    refused(slave.set_real(vr(info, "Fx"), 1.0), &["cannot be set"]);
+    refused(slave.set_real(vr(info, "derived.cage_ratio"), 1.0), &["cannot be set"]);
+    refused(slave.set_real(10_000, 1.0), &["unknown value reference 10000"]);
+    refused(slave.get_real(vr(info, "drive.source")).map(|_| ()), &["Integer"]);
+    refused(slave.get_integer(vr(info, "Fx")).map(|_| ()), &["not an Integer"]);
+    refused(slave.set_integer(vr(info, "Fx"), 1), &["not an Integer"]);
+    refused(slave.set_real_input_derivative(vr(info, "omega"), 2, 1.0), &["order 2"]);
+    refused(slave.set_real_input_derivative(vr(info, "Fx"), 1, 1.0), &["not an input"]);
+    assert!(matches!(slave.do_step(0.0, STEP_S), Err(StepFailure::Error(_))), "a step before initialisation");
+
+    initialise(&mut *slave);
+    let max_step = slave.get_real(vr(info, "solver.max_step")).unwrap();
+    match slave.do_step(0.0, 2e7 * max_step) {
+        Err(StepFailure::Error(m)) => assert!(m.contains("communicationStepSize") && m.contains("solver.max_step"), "{m}"),
+        other => panic!("a step of 2e7 solver steps: {other:?}"),
+    }
+    match slave.do_step(0.5, STEP_S) {
+        Err(StepFailure::Error(m)) => assert!(m.contains("t = 0 s") && m.contains("0.5 s"), "{m}"),
+        other => panic!("a step from the wrong time: {other:?}"),
+    }
+    // None of it moved the instance: it steps as a fresh one does.
+    let mut fresh = instantiate(shutter::guid());
+    initialise(&mut *fresh);
+    step(&mut *slave, 0.0, STEP_S);
+    step(&mut *fresh, 0.0, STEP_S);
+    assert_eq!(shutter_outputs(&mut *slave), shutter_outputs(&mut *fresh));
+}
+
+/// A step the solver cannot take is discarded and leaves the instance where it was: RK4 at 5 ms is
+/// far beyond the radial modes' stability limit.
+#[test]
+fn a_diverging_step_is_discarded_and_the_instance_stays_at_its_start() {
+    let info = shutter_info();
+    let mut slave = instantiate(shutter::guid());
+    slave.set_integer(vr(info, "solver.method"), 1).unwrap();
+    slave.set_real(vr(info, "solver.max_step"), 5e-3).unwrap();
+    initialise(&mut *slave);
+    let mut t = 0.0;
+    loop {
+        let before = (shutter_outputs(&mut *slave), slave.save_state());
+        match slave.do_step(t, 0.01) {
+            Ok(()) => t += 0.01,
+            Err(StepFailure::Discard(message)) => {
+                assert!(message.contains("diverged"), "{message}");
+                assert_eq!(shutter_outputs(&mut *slave), before.0, "outputs after the discarded step at t = {t} s");
+                assert_eq!(slave.save_state(), before.1, "the state after the discarded step at t = {t} s");
+                return;
+            }
+            Err(e) => panic!("{e:?}"),
+        }
+        assert!(t < 1.0, "RK4 at 5 ms did not diverge in a second");
+    }
+}
+
+/// A saved state continues bit-identically, in the same instance or another; a state that says
+/// what fmi2Set* would refuse is refused, and the instance keeps what it had.
+#[test]
+fn a_shutter_state_restores_bit_identically_and_bad_states_are_refused() {
+    let info = shutter_info();
+    let omega = vr(info, "omega");
+    let mut slave = instantiate(shutter::guid());
+    slave.set_integer(vr(info, "drive.source"), shutter::SOURCE_INPUT).unwrap();
+    initialise(&mut *slave);
+    let one = |slave: &mut dyn Slave, k: usize| {
+        let t = k as f64 * STEP_S;
+        slave.set_real(omega, 3.0 * (t * 20.0).sin()).unwrap();
+        slave.set_real_input_derivative(omega, 1, 60.0 * (t * 20.0).cos()).unwrap();
+        step(slave, t, STEP_S);
+        shutter_outputs(slave)
+    };
+    let (saved, first) = save_run_restore_run(&mut *slave, 0..40, 40..80, &one);
+    let mut other = instantiate(shutter::guid());
+    other.restore_state(&saved).unwrap();
+    assert_eq!(drive(&mut *other, 40..80, &one), first, "after a restore in a fresh instance");
+
+    let mut state: serde_json::Value = serde_json::from_slice(&saved).unwrap();
+    let now = slave.save_state();
+    for (field, value, words) in [
+        ("omega", serde_json::json!(1e3), "omega = 1000"),
+        ("source", serde_json::json!(7), "drive.source = 7"),
+        ("omega_slope", serde_json::json!(null), "malformed"),
+    ] {
+        let original = state[field].clone();
+        state[field] = value;
+        let message = slave.restore_state(&serde_json::to_vec(&state).unwrap()).expect_err(field);
+        assert!(message.contains(words), "{message}");
+        state[field] = original;
+        assert_eq!(slave.save_state(), now, "a refused state ({field}) changed the instance");
+    }
+    let mut wrong = state.clone();
+    wrong["parameters"]["bearing"]["preload"] = serde_json::json!(-5.0);
+    assert!(slave.restore_state(&serde_json::to_vec(&wrong).unwrap()).unwrap_err().contains("bearing.preload"));
+    assert!(slave.restore_state(b"not a state").unwrap_err().contains("malformed"));
+}
+
+/// fmi2Reset returns the instance to its start values: a run after it is a fresh instance's run.
+#[test]
+fn reset_returns_the_shutter_to_its_start_values() {
+    let info = shutter_info();
+    let mut slave = instantiate(shutter::guid());
+    slave.set_real(vr(info, "bearing.preload"), 90.0).unwrap();
+    slave.set_integer(vr(info, "drive.source"), shutter::SOURCE_INPUT).unwrap();
+    initialise(&mut *slave);
+    slave.set_real(vr(info, "omega"), 4.0).unwrap();
+    step(&mut *slave, 0.0, STEP_S);
+    slave.reset();
+    assert_eq!(saved_shutter_parameters(&*slave), Parameters::default());
+    assert_eq!(slave.get_integer(vr(info, "drive.source")).unwrap(), shutter::DEFAULT_SOURCE);
+    assert_eq!(slave.get_real(vr(info, "omega")).unwrap(), 0.0);
+    let mut fresh = instantiate(shutter::guid());
+    for s in [&mut slave, &mut fresh] {
+        initialise(&mut **s);
+        step(&mut **s, 0.0, STEP_S);
+    }
+    assert_eq!(shutter_outputs(&mut *slave), shutter_outputs(&mut *fresh));
+}
+
+// ---- TelescopePointing ----------------------------------------------------------------------------
+
+fn pointing_info() -> &'static ModelInfo {
+    pointing::model_info()
+}
+
+fn saved_pointing(slave: &dyn Slave) -> serde_json::Value {
+    serde_json::from_slice(&slave.save_state()).expect("the state is JSON")
+}
+
+/// The pointing parameters in the interface's shape: the library's first modes in the slots, unused
+/// slots with zero gains.
+fn slotted(p: &PointingParameters) -> PointingParameters {
+    let mut q = p.clone();
+    q.modes.truncate(pointing::MODE_SLOTS);
+    while q.modes.len() < pointing::MODE_SLOTS {
+        let mut unused = q.modes[0].clone();
+        unused.input_gain = [0.0; 6];
+        unused.los_gain = [0.0; 2];
+        q.modes.push(unused);
+    }
+    q
+}
+
+/// What one pointing parameter row names, in the library's parameters.
+fn pointing_field<'a>(p: &'a mut PointingParameters, name: &str) -> &'a mut f64 {
+    match name {
+        "exposure.start" => &mut p.exposure_start_s,
+        "exposure.duration" => &mut p.exposure_duration_s,
+        "optics.ree80" => &mut p.optics_ree80_arcsec,
+        "budget.ree80" => &mut p.budget_ree80_arcsec,
+        "budget.ellipticity" => &mut p.budget_ellipticity,
+        _ => {
+            let (slot, field) = name.strip_prefix("mode[").and_then(|r| r.split_once("].")).unwrap_or_else(|| panic!("row {name}"));
+            let m = &mut p.modes[slot.parse::<usize>().unwrap() - 1];
+            match field {
+                "frequency" => &mut m.frequency_hz,
+                "damping_ratio" => &mut m.damping_ratio,
+                "los_gain_x" => &mut m.los_gain[0],
+                "los_gain_y" => &mut m.los_gain[1],
+                _ => {
+                    let load = field.strip_prefix("input_gain_").unwrap_or_else(|| panic!("row {name}"));
+                    &mut m.input_gain[LOAD_NAMES.iter().position(|l| *l == load).unwrap_or_else(|| panic!("row {name}"))]
+                }
+            }
+        }
+    }
+}
+
+/// Every pointing parameter row writes the field it names and no other, and starts at the default.
+#[test]
+fn every_pointing_row_writes_and_reads_its_own_field() {
+    let info = pointing_info();
+    let defaults = slotted(&PointingParameters::default());
+    let rows: Vec<&Variable> = info.variables.iter().filter(|v| v.causality == Causality::Parameter).collect();
+    assert_eq!(rows.len(), pointing::MODE_SLOTS * 10 + 5, "ten fields per mode slot and five scalars");
+    for v in rows {
+        let mut expected = defaults.clone();
+        let default = *pointing_field(&mut expected, &v.name);
+        let VariableType::Real { start, .. } = v.var_type else { panic!("{} is not Real", v.name) };
+        assert_eq!(start, Some(default), "{}", v.name);
+        // Well inside every range (frequencies, damping ratios below 1, positive times and budgets).
+        let value = if default == 0.0 { 0.25 } else { default * 0.75 };
+        *pointing_field(&mut expected, &v.name) = value;
+        let mut slave = instantiate(pointing::guid());
+        assert_eq!(slave.get_real(v.value_reference).unwrap(), default, "{}", v.name);
+        slave.set_real(v.value_reference, value).unwrap_or_else(|e| panic!("{}: {e}", v.name));
+        assert_eq!(slave.get_real(v.value_reference).unwrap(), value, "{}", v.name);
+        let kept: PointingParameters = serde_json::from_value(saved_pointing(&*slave)["parameters"].clone()).unwrap();
+        assert_eq!(kept, expected, "setting {} changed what the adapter computes with", v.name);
+    }
+}
+
+fn pointing_outputs(slave: &mut dyn Slave) -> Vec<f64> {
+    let info = pointing_info();
+    let reals = ["los.x", "los.y", "jitter.rms_x", "jitter.rms_y", "psf.ree80", "psf.ellipticity"];
+    let mut values: Vec<f64> = reals.iter().map(|n| slave.get_real(vr(info, n)).unwrap()).collect();
+    for n in ["psf.ree80_ok", "psf.ellipticity_ok"] {
+        values.push(slave.get_boolean(vr(info, n)).unwrap() as u8 as f64);
+    }
+    values
+}
+
+fn library_outputs(model: &PointingModel) -> Vec<f64> {
+    let (los, jitter, psf) = (model.los_arcsec(), model.jitter(), model.psf());
+    vec![
+        los[0],
+        los[1],
+        jitter.rms_x_arcsec,
+        jitter.rms_y_arcsec,
+        psf.ree80_arcsec,
+        psf.ellipticity,
+        psf.ree80_within_budget as u8 as f64,
+        psf.ellipticity_within_budget as u8 as f64,
+    ]
+}
+
+/// Loads set on the six inputs, each with a derivative, give the library's pointing model's outputs
+/// bit for bit; a new load value without a derivative holds that load over the step.
+#[test]
+fn the_loads_through_the_adapter_drive_the_library_pointing_model() {
+    let info = pointing_info();
+    let mut p = slotted(&PointingParameters::default());
+    p.exposure_start_s = 0.01;
+    p.exposure_duration_s = 0.05;
+    p.budget_ree80_arcsec = 0.17;
+    let mut slave = instantiate(pointing::guid());
+    slave.set_real(vr(info, "exposure.start"), p.exposure_start_s).unwrap();
+    slave.set_real(vr(info, "exposure.duration"), p.exposure_duration_s).unwrap();
+    initialise(&mut *slave);
+    let mut library = PointingModel::new(&p).unwrap();
+    assert_eq!(pointing_outputs(&mut *slave), library_outputs(&library), "at t = 0");
+    let h = 1e-3;
+    for k in 0..80 {
+        let t = k as f64 * h;
+        let loads: [f64; 6] = std::array::from_fn(|j| (j as f64 + 1.0) * (2.0 * PI * (30.0 + 7.0 * j as f64) * t).sin());
+        let mut slopes: [f64; 6] = std::array::from_fn(|j| (j as f64 + 1.0) * 2.0 * PI * (30.0 + 7.0 * j as f64) * (2.0 * PI * (30.0 + 7.0 * j as f64) * t).cos());
+        for (j, name) in LOAD_NAMES.iter().enumerate() {
+            slave.set_real_input_derivative(vr(info, name), 1, slopes[j]).unwrap();
+            slave.set_real(vr(info, name), loads[j]).unwrap();
+            // Every third step the value comes after its derivative: the derivative stands.
+            if k % 3 == 0 {
+                slave.set_real_input_derivative(vr(info, name), 1, slopes[j]).unwrap();
+            } else {
+                slopes[j] = 0.0;
+            }
+        }
+        step(&mut *slave, t, h);
+        library.step(h, &loads, &slopes).unwrap();
+        assert_eq!(pointing_outputs(&mut *slave), library_outputs(&library), "at t = {} s", t + h);
+    }
+    assert_eq!(slave.work(), 80, "one unit of work per step");
+}
+
+/// A pointing parameter out of its range is refused by name and not kept; outputs cannot be set;
+/// only first derivatives of the loads are taken; Booleans are only the two verdicts.
+#[test]
+fn the_pointing_adapter_refuses_bad_calls_by_name() {
+    let info = pointing_info();
+    let mut slave = instantiate(pointing::guid());
+    let frequency = vr(info, "mode[1].frequency");
+    let before = slave.get_real(frequency).unwrap();
+    let message = slave.set_real(frequency, -3.0).expect_err("a negative frequency");
+    assert!(message.contains("-3"), "{message}");
+    assert_eq!(slave.get_real(frequency).unwrap(), before, "a refused value is not kept");
+    assert!(slave.set_real(vr(info, "los.x"), 1.0).unwrap_err().contains("output"));
+    assert!(slave.set_real_input_derivative(vr(info, "Fx"), 2, 1.0).unwrap_err().contains("order 2"));
+    assert!(slave.set_real_input_derivative(vr(info, "los.x"), 1, 1.0).unwrap_err().contains("not an input"));
+    assert!(slave.get_boolean(vr(info, "los.x")).unwrap_err().contains("not a Boolean"));
+    assert!(slave.get_real(10_000).unwrap_err().contains("unknown value reference 10000"));
+    assert!(matches!(slave.do_step(0.0, 1e-3), Err(StepFailure::Error(_))), "a step before initialisation");
+}
+
+/// The pointing verdicts are R_EE80 and ellipticity against their budgets, read on either side.
+#[test]
+fn the_pointing_verdicts_compare_the_figures_with_their_budgets() {
+    let info = pointing_info();
+    for (budget, within) in [(10.0, true), (1e-6, false)] {
+        let mut slave = instantiate(pointing::guid());
+        slave.set_real(vr(info, "budget.ree80"), budget).unwrap();
+        slave.set_real(vr(info, "budget.ellipticity"), budget).unwrap();
+        initialise(&mut *slave);
+        let ree80 = slave.get_real(vr(info, "psf.ree80")).unwrap();
+        assert_eq!(ree80 <= budget, within, "R_EE80 {ree80} against {budget}");
+        assert_eq!(slave.get_boolean(vr(info, "psf.ree80_ok")).unwrap(), within);
+        let e = slave.get_real(vr(info, "psf.ellipticity")).unwrap();
+        assert_eq!(slave.get_boolean(vr(info, "psf.ellipticity_ok")).unwrap(), e <= budget, "ellipticity {e} against {budget}");
+    }
+}
+
+/// A pointing state restores bit-identically; reset gives the start values back.
+#[test]
+fn a_pointing_state_restores_and_reset_starts_over() {
+    let info = pointing_info();
+    let fx = vr(info, "Fx");
+    let mut slave = instantiate(pointing::guid());
+    initialise(&mut *slave);
+    let one = |slave: &mut dyn Slave, k: usize| {
+        slave.set_real(fx, (k as f64 * 0.3).cos()).unwrap();
+        step(slave, k as f64 * 1e-3, 1e-3);
+        pointing_outputs(slave)
+    };
+    let (saved, _) = save_run_restore_run(&mut *slave, 0..30, 30..60, &one);
+    let mut wrong: serde_json::Value = serde_json::from_slice(&saved).unwrap();
+    wrong["parameters"]["modes"][0]["damping_ratio"] = serde_json::json!(2.0);
+    assert!(slave.restore_state(&serde_json::to_vec(&wrong).unwrap()).is_err(), "an overdamped mode in a state");
+
+    slave.set_real(vr(info, "budget.ree80"), 0.5).unwrap();
+    slave.reset();
+    let state = saved_pointing(&*slave);
+    let kept: PointingParameters = serde_json::from_value(state["parameters"].clone()).unwrap();
+    assert_eq!(kept, slotted(&PointingParameters::default()));
+    assert_eq!(state["loads"], serde_json::json!([0.0, 0.0, 0.0, 0.0, 0.0, 0.0]));
+    assert!(state["model"].is_null(), "reset leaves initialisation to be done again");
+}

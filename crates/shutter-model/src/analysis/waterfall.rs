@@ -1,0 +1,160 @@
+//! Waterfalls over shaft speed (docs/model.md §9, the paper's §3): one constant-speed run per speed, the
+//! settling time dropped, the amplitude spectrum of each plate channel; with the order lines and
+//! natural frequencies that explain the ridges. Speeds run in parallel across cores
+//! (feature `parallel`, on by default).
+
+use crate::rotor::drive::SpeedProfile;
+use crate::error::{Error, Result};
+use crate::analysis::modes;
+use crate::rotor::outputs::PLATE_CHANNELS;
+use crate::rotor::parameters::Parameters;
+use crate::rotor::simulation::Simulation;
+use crate::analysis::spectrum::{amplitude_spectrum, Window};
+#[cfg(feature = "parallel")]
+use rayon::prelude::*;
+use serde::Serialize;
+use std::f64::consts::PI;
+
+/// The paper's eight speeds, 0.25 to 2 rad/s.
+pub const PAPER_SPEEDS_RAD_S: [f64; 8] = [0.25, 0.5, 0.75, 1.0, 1.25, 1.5, 1.75, 2.0];
+
+/// What is run at each speed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum WaterfallRun {
+    /// Constant speed from t = 0; the first `settle_s` are dropped (docs/model.md §9).
+    Constant,
+    /// One trapezoid stroke (drive.* parameters, drive.speed set to each speed) from t = 0, the
+    /// start and stop impacts included, as the paper's measurements are; `settle_s` is not dropped.
+    Stroke,
+}
+
+/// How each run is made and analysed.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct WaterfallSettings {
+    pub run: WaterfallRun,
+    /// Time dropped at the start of each run so the start transient has died out [s].
+    pub settle_s: f64,
+    /// Length of the analysed record [s]; the frequency resolution is its inverse.
+    pub record_s: f64,
+    pub sample_rate_hz: f64,
+    pub window: Window,
+}
+
+impl Default for WaterfallSettings {
+    fn default() -> Self {
+        Self { run: WaterfallRun::Constant, settle_s: 1.0, record_s: 40.0, sample_rate_hz: 4096.0, window: Window::Hann }
+    }
+}
+
+/// A line f = hz_per_rad_s · ω on the waterfall.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Order {
+    pub label: String,
+    pub hz_per_rad_s: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Waterfall {
+    pub speeds_rad_s: Vec<f64>,
+    pub frequency_hz: Vec<f64>,
+    /// amplitude[channel][speed][bin] for the six plate channels Fx..Mz.
+    pub amplitude: Vec<Vec<Vec<f64>>>,
+    pub orders: Vec<Order>,
+    pub natural_frequencies_hz: Vec<f64>,
+    pub settings: WaterfallSettings,
+}
+
+/// Order lines of docs/model.md §9 for these parameters.
+pub fn order_lines(p: &Parameters) -> Vec<Order> {
+    let b = &p.bearing;
+    let cage = crate::rotor::bearing::cage_ratio(b);
+    let z = b.balls as f64;
+    let per = 1.0 / (2.0 * PI);
+    let mut orders = vec![
+        Order { label: "1× shaft".into(), hz_per_rad_s: per },
+        Order { label: "2× shaft".into(), hz_per_rad_s: 2.0 * per },
+        Order { label: format!("cage {cage:.3}×"), hz_per_rad_s: cage * per },
+        Order { label: format!("BPFO {:.2}×", z * cage), hz_per_rad_s: z * cage * per },
+    ];
+    if p.drive.ripple_amplitude > 0.0 {
+        orders.push(Order { label: format!("ripple {}×", p.drive.ripple_order), hz_per_rad_s: p.drive.ripple_order * per });
+    }
+    orders
+}
+
+/// Runs the waterfall: `progress` is called once per finished speed (from worker threads).
+pub fn compute(
+    params: &Parameters,
+    speeds_rad_s: &[f64],
+    settings: &WaterfallSettings,
+    progress: &(dyn Fn() + Sync),
+) -> Result<Waterfall> {
+    if speeds_rad_s.is_empty() {
+        return Err(Error::Input("waterfall: no speeds given".into()));
+    }
+    let check = |name: &str, v: f64, lo: f64, hi: f64| {
+        if v.is_finite() && v > lo && v <= hi {
+            Ok(())
+        } else {
+            Err(Error::Input(format!("waterfall: {name} = {v} is out of range: allowed {lo} < value ≤ {hi}")))
+        }
+    };
+    check("settle time [s]", settings.settle_s + f64::MIN_POSITIVE, 0.0, 1e4)?;
+    check("record length [s]", settings.record_s, 0.0, 1e4)?;
+    check("sample rate [Hz]", settings.sample_rate_hz, 0.0, 1e6)?;
+    for &w in speeds_rad_s {
+        check("speed [rad/s]", w.abs(), 0.0, 50.0)?;
+    }
+    // Samples are taken every 1/fs from the settle time on: exactly `count` of them.
+    let count = (settings.record_s * settings.sample_rate_hz).round() as usize;
+    if count < 16 {
+        return Err(Error::Input(format!(
+            "waterfall: record length × sample rate = {count} samples is too few: need at least 16"
+        )));
+    }
+    let dt = 1.0 / settings.sample_rate_hz;
+    let run_at = |&w: &f64| -> Result<(Vec<f64>, Vec<Vec<f64>>)> {
+            let (mut sim, start) = match settings.run {
+                WaterfallRun::Constant => (Simulation::new(params, SpeedProfile::Constant { speed_rad_s: w })?, settings.settle_s),
+                WaterfallRun::Stroke => {
+                    let mut stroke = params.clone();
+                    stroke.set("drive.speed", w)?;
+                    (Simulation::new(&stroke, SpeedProfile::trapezoid(&stroke.drive))?, 0.0)
+                }
+            };
+            sim.advance_to(start)?;
+            let series = sim.run_sampled(start + (count as f64 - 0.5) * dt, dt)?;
+            let mut freq = Vec::new();
+            let mut spectra = Vec::with_capacity(PLATE_CHANNELS);
+            for ch in 0..PLATE_CHANNELS {
+                let s = amplitude_spectrum(&series.channel(ch), settings.sample_rate_hz, settings.window)?;
+                freq = s.frequency_hz;
+                spectra.push(s.amplitude);
+            }
+            progress();
+            Ok((freq, spectra))
+    };
+    #[cfg(feature = "parallel")]
+    let runs: Vec<_> = speeds_rad_s.par_iter().map(run_at).collect();
+    #[cfg(not(feature = "parallel"))]
+    let runs: Vec<_> = speeds_rad_s.iter().map(run_at).collect();
+    let mut frequency_hz = Vec::new();
+    let mut amplitude = vec![Vec::with_capacity(speeds_rad_s.len()); PLATE_CHANNELS];
+    for run in runs {
+        let (freq, spectra) = run?;
+        frequency_hz = freq;
+        for (ch, s) in spectra.into_iter().enumerate() {
+            amplitude[ch].push(s);
+        }
+    }
+    let modal = modes::analyse(params, params.initial.angle, 0.0)?;
+    Ok(Waterfall {
+        speeds_rad_s: speeds_rad_s.to_vec(),
+        frequency_hz,
+        amplitude,
+        orders: order_lines(params),
+        natural_frequencies_hz: modal.modes.iter().map(|m| m.frequency_hz).collect(),
+        settings: *settings,
+    })
+}

@@ -1,0 +1,381 @@
+//! The pointing model itself: modes advanced exactly step by step, the LOS and its jitter
+//! statistics over the exposure window, and the PSF figures they give.
+
+use super::parameters::{PointingError, PointingParameters, LOAD_NAMES, MAX_QUADRATURE_PANELS};
+use super::psf::{ellipticity, EE80, encircled_energy_radius, optical_covariance};
+use super::quadrature::quadrature_nodes;
+use super::response::{eta_coefficients, Propagator};
+use serde::{Deserialize, Serialize};
+
+#[derive(Debug, Clone, Copy)]
+struct Mode {
+    omega: f64,
+    zeta: f64,
+    b: [f64; 6],
+    c: [f64; 2],
+}
+
+/// Quadrature of a whole step of one size: weights and, node-major, each mode's η coefficients.
+#[derive(Debug, Clone)]
+struct StepQuadrature {
+    weights: Vec<f64>,
+    coefficients: Vec<[f64; 4]>,
+}
+
+#[derive(Debug, Clone)]
+struct StepCache {
+    h_bits: u64,
+    propagators: Vec<Propagator>,
+    quadrature: Option<StepQuadrature>,
+}
+
+/// Entries of the step cache (co-simulation uses one or a few step sizes).
+const CACHE_ENTRIES: usize = 8;
+/// Whole-step quadratures with more nodes than this are not cached (recomputed when used).
+const CACHE_MAX_NODES: usize = 4096;
+
+/// Running time-integral statistics of the LOS over the exposure window.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+struct Moments {
+    duration_s: f64,
+    mean: [f64; 2],
+    /// ∫ (LOS − mean)(LOS − mean)ᵀ dt.
+    m2: [[f64; 2]; 2],
+}
+
+/// Jitter statistics over the part of the exposure window simulated so far (time averages).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct JitterStatistics {
+    /// (1/T) ∫ LOS dt [arcsec].
+    pub mean_arcsec: [f64; 2],
+    /// (1/T) ∫ (LOS − mean)(LOS − mean)ᵀ dt [arcsec²].
+    pub covariance_arcsec2: [[f64; 2]; 2],
+    /// Standard deviation of LOS x about its mean [arcsec].
+    pub rms_x_arcsec: f64,
+    /// Standard deviation of LOS y about its mean [arcsec].
+    pub rms_y_arcsec: f64,
+    /// T: the length of the exposure window covered so far [s] (0 before the window).
+    pub duration_s: f64,
+}
+
+/// PSF figures of the exposed image: the optical Gaussian blurred by the jitter.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct PsfFigures {
+    pub ree80_arcsec: f64,
+    pub ellipticity: f64,
+    pub ree80_within_budget: bool,
+    pub ellipticity_within_budget: bool,
+}
+
+/// Everything that evolves: enough to continue bit-identically (FMU get/set state).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PointingSnapshot {
+    pub time_s: f64,
+    /// (ηₖ, η̇ₖ) per mode.
+    pub modal_state: Vec<[f64; 2]>,
+    pub window_duration_s: f64,
+    pub window_mean_arcsec: [f64; 2],
+    /// ∫ (LOS − mean)(LOS − mean)ᵀ dt over the window so far [arcsec²·s].
+    pub window_m2: [[f64; 2]; 2],
+}
+
+/// The modal LOS model, advanced exactly over steps with inputs linear in time.
+#[derive(Debug, Clone)]
+pub struct PointingModel {
+    params: PointingParameters,
+    modes: Vec<Mode>,
+    omega_max: f64,
+    window: (f64, f64),
+    time_s: f64,
+    state: Vec<[f64; 2]>,
+    moments: Moments,
+    cache: Vec<StepCache>,
+}
+
+impl PointingModel {
+    /// A model at t = 0, at rest (η = η̇ = 0), nothing of the window seen yet.
+    pub fn new(p: &PointingParameters) -> Result<Self, PointingError> {
+        p.validate()?;
+        let modes: Vec<Mode> = p
+            .modes
+            .iter()
+            .map(|m| Mode {
+                omega: 2.0 * std::f64::consts::PI * m.frequency_hz,
+                zeta: m.damping_ratio,
+                b: m.input_gain,
+                c: m.los_gain,
+            })
+            .collect();
+        let omega_max = modes.iter().map(|m| m.omega).fold(0.0, f64::max);
+        Ok(Self {
+            params: p.clone(),
+            state: vec![[0.0; 2]; modes.len()],
+            modes,
+            omega_max,
+            window: (p.exposure_start_s, p.exposure_start_s + p.exposure_duration_s),
+            time_s: 0.0,
+            moments: Moments::default(),
+            cache: Vec::new(),
+        })
+    }
+
+    pub fn parameters(&self) -> &PointingParameters {
+        &self.params
+    }
+
+    pub fn time_s(&self) -> f64 {
+        self.time_s
+    }
+
+    /// (ηₖ, η̇ₖ) of every mode.
+    pub fn modal_state(&self) -> &[[f64; 2]] {
+        &self.state
+    }
+
+    /// LOS = Σₖ Cₖ ηₖ [arcsec], x and y.
+    pub fn los_arcsec(&self) -> [f64; 2] {
+        let mut los = [0.0; 2];
+        for (m, x) in self.modes.iter().zip(&self.state) {
+            los[0] += m.c[0] * x[0];
+            los[1] += m.c[1] * x[0];
+        }
+        los
+    }
+
+    fn cache_index(&mut self, h: f64) -> usize {
+        let bits = h.to_bits();
+        if let Some(i) = self.cache.iter().position(|c| c.h_bits == bits) {
+            return i;
+        }
+        if self.cache.len() == CACHE_ENTRIES {
+            self.cache.remove(0);
+        }
+        let propagators = self.modes.iter().map(|m| Propagator::new(m.omega, m.zeta, h)).collect();
+        self.cache.push(StepCache { h_bits: bits, propagators, quadrature: None });
+        self.cache.len() - 1
+    }
+
+    fn quadrature(&self, a: f64, b: f64) -> StepQuadrature {
+        let (taus, weights) = quadrature_nodes(a, b, self.omega_max);
+        let mut coefficients = Vec::with_capacity(taus.len() * self.modes.len());
+        for &tau in &taus {
+            for m in &self.modes {
+                coefficients.push(eta_coefficients(m.omega, m.zeta, tau));
+            }
+        }
+        StepQuadrature { weights, coefficients }
+    }
+
+    /// Advance from the current time by h with loads u(t) = u0 + (t − t_now)·u1 over the step
+    /// (u1: the loads' time derivative, 0 for loads held over the step). On error nothing changes.
+    pub fn step(&mut self, h: f64, u0: &[f64; 6], u1: &[f64; 6]) -> Result<(), PointingError> {
+        if !(h.is_finite() && h > 0.0) {
+            return Err(PointingError::BadStep { h_s: h });
+        }
+        for (j, &v) in u0.iter().enumerate() {
+            if !v.is_finite() {
+                return Err(PointingError::NonFiniteInput { name: LOAD_NAMES[j].into(), value: v });
+            }
+        }
+        for (j, &v) in u1.iter().enumerate() {
+            if !v.is_finite() {
+                return Err(PointingError::NonFiniteInput { name: format!("der({})", LOAD_NAMES[j]), value: v });
+            }
+        }
+        let t0 = self.time_s;
+        let t1 = t0 + h;
+        let forces: Vec<(f64, f64)> = self.modes.iter().map(|m| (dot6(&m.b, u0), dot6(&m.b, u1))).collect();
+
+        // Jitter over [t0, t1] ∩ window.
+        let lo = t0.max(self.window.0);
+        let hi = t1.min(self.window.1);
+        let mut moments = self.moments;
+        if hi > lo {
+            let panels = ((hi - lo) * self.omega_max).ceil();
+            if panels > MAX_QUADRATURE_PANELS {
+                let max_step_s = MAX_QUADRATURE_PANELS / self.omega_max;
+                return Err(PointingError::StepTooLong { window_s: hi - lo, panels, max_step_s });
+            }
+            let whole = lo == t0 && hi == t1;
+            let idx = self.cache_index(h);
+            let local;
+            let quad: &StepQuadrature = if whole {
+                if self.cache[idx].quadrature.is_none() {
+                    let q = self.quadrature(0.0, h);
+                    if q.weights.len() <= CACHE_MAX_NODES {
+                        self.cache[idx].quadrature = Some(q);
+                        self.cache[idx].quadrature.as_ref().unwrap()
+                    } else {
+                        local = q;
+                        &local
+                    }
+                } else {
+                    self.cache[idx].quadrature.as_ref().unwrap()
+                }
+            } else {
+                local = self.quadrature(lo - t0, hi - t0);
+                &local
+            };
+            moments = accumulate(&self.moments, quad, &self.modes, &self.state, &forces, self.los_arcsec(), hi - lo);
+        }
+
+        // State at t1.
+        let idx = self.cache_index(h);
+        let props = &self.cache[idx].propagators;
+        let new_state: Vec<[f64; 2]> = self
+            .state
+            .iter()
+            .zip(props)
+            .zip(&forces)
+            .map(|((x, p), &(f0, f1))| p.advance(*x, f0, f1))
+            .collect();
+        let finite = new_state.iter().all(|x| x[0].is_finite() && x[1].is_finite())
+            && moments.mean.iter().all(|v| v.is_finite())
+            && moments.m2.iter().flatten().all(|v| v.is_finite());
+        if !finite {
+            return Err(PointingError::NonFiniteState { time_s: t0, h_s: h });
+        }
+        self.state = new_state;
+        self.moments = moments;
+        self.time_s = t1;
+        Ok(())
+    }
+
+    /// Jitter statistics over the part of the exposure window seen so far (time averages; all zero
+    /// before the window).
+    pub fn jitter(&self) -> JitterStatistics {
+        let m = &self.moments;
+        if m.duration_s <= 0.0 {
+            return JitterStatistics {
+                mean_arcsec: [0.0; 2],
+                covariance_arcsec2: [[0.0; 2]; 2],
+                rms_x_arcsec: 0.0,
+                rms_y_arcsec: 0.0,
+                duration_s: 0.0,
+            };
+        }
+        let t = m.duration_s;
+        let off = 0.5 * (m.m2[0][1] + m.m2[1][0]) / t;
+        let cov = [[m.m2[0][0] / t, off], [off, m.m2[1][1] / t]];
+        JitterStatistics {
+            mean_arcsec: m.mean,
+            covariance_arcsec2: cov,
+            rms_x_arcsec: cov[0][0].max(0.0).sqrt(),
+            rms_y_arcsec: cov[1][1].max(0.0).sqrt(),
+            duration_s: t,
+        }
+    }
+
+    /// PSF figures from the optics and the jitter covariance so far: the Gaussian optical PSF blurred
+    /// by the jitter treated as Gaussian with that covariance, Σ = Σ_optics + Σ_jitter.
+    pub fn psf(&self) -> PsfFigures {
+        let o = optical_covariance(self.params.optics_ree80_arcsec);
+        let j = self.jitter().covariance_arcsec2;
+        let cov = [[o[0][0] + j[0][0], o[0][1] + j[0][1]], [o[1][0] + j[1][0], o[1][1] + j[1][1]]];
+        let ree80 = encircled_energy_radius(cov, EE80);
+        let e = ellipticity(cov);
+        PsfFigures {
+            ree80_arcsec: ree80,
+            ellipticity: e,
+            ree80_within_budget: ree80 <= self.params.budget_ree80_arcsec,
+            ellipticity_within_budget: e <= self.params.budget_ellipticity,
+        }
+    }
+
+    /// The evolving state (serde; for FMU get/set state).
+    pub fn snapshot(&self) -> PointingSnapshot {
+        PointingSnapshot {
+            time_s: self.time_s,
+            modal_state: self.state.clone(),
+            window_duration_s: self.moments.duration_s,
+            window_mean_arcsec: self.moments.mean,
+            window_m2: self.moments.m2,
+        }
+    }
+
+    /// Continues from a snapshot of a model with the same parameters (same number of modes).
+    pub fn restore(&mut self, s: &PointingSnapshot) -> Result<(), PointingError> {
+        if s.modal_state.len() != self.modes.len() {
+            return Err(PointingError::Snapshot(format!(
+                "it has {} modes, the model has {}",
+                s.modal_state.len(),
+                self.modes.len()
+            )));
+        }
+        let finite = s.time_s.is_finite()
+            && s.modal_state.iter().flatten().all(|v| v.is_finite())
+            && s.window_duration_s.is_finite()
+            && s.window_mean_arcsec.iter().all(|v| v.is_finite())
+            && s.window_m2.iter().flatten().all(|v| v.is_finite());
+        if !finite {
+            return Err(PointingError::Snapshot("it holds a non-finite value".into()));
+        }
+        if s.time_s < 0.0 || s.window_duration_s < 0.0 {
+            return Err(PointingError::Snapshot(format!(
+                "time {} s and window duration {} s must not be negative",
+                s.time_s, s.window_duration_s
+            )));
+        }
+        self.time_s = s.time_s;
+        self.state = s.modal_state.clone();
+        self.moments = Moments { duration_s: s.window_duration_s, mean: s.window_mean_arcsec, m2: s.window_m2 };
+        Ok(())
+    }
+}
+
+fn dot6(a: &[f64; 6], b: &[f64; 6]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// Adds the quadrature of one step's covered part to the running moments.
+fn accumulate(
+    old: &Moments,
+    quad: &StepQuadrature,
+    modes: &[Mode],
+    state: &[[f64; 2]],
+    forces: &[(f64, f64)],
+    los_start: [f64; 2],
+    duration: f64,
+) -> Moments {
+    let n = modes.len();
+    // Shift: the running mean, or the LOS at the step start for the first piece.
+    let k = if old.duration_s > 0.0 { old.mean } else { los_start };
+    let mut s1 = [0.0; 2];
+    let mut s2 = [[0.0; 2]; 2];
+    for (node, &w) in quad.weights.iter().enumerate() {
+        let coeffs = &quad.coefficients[node * n..(node + 1) * n];
+        let mut los = [0.0; 2];
+        for ((m, x), (c, &(f0, f1))) in modes.iter().zip(state).zip(coeffs.iter().zip(forces)) {
+            let eta = c[0] * x[0] + c[1] * x[1] + c[2] * f0 + c[3] * f1;
+            los[0] += m.c[0] * eta;
+            los[1] += m.c[1] * eta;
+        }
+        let d = [los[0] - k[0], los[1] - k[1]];
+        s1[0] += w * d[0];
+        s1[1] += w * d[1];
+        s2[0][0] += w * d[0] * d[0];
+        s2[0][1] += w * d[0] * d[1];
+        s2[1][1] += w * d[1] * d[1];
+    }
+    s2[1][0] = s2[0][1];
+    // Step mean relative to k, centred step moment, then Chan's merge.
+    let m = [s1[0] / duration, s1[1] / duration];
+    let mut m2s = [[0.0; 2]; 2];
+    for i in 0..2 {
+        for j in 0..2 {
+            m2s[i][j] = s2[i][j] - duration * m[i] * m[j];
+        }
+    }
+    let delta = [k[0] + m[0] - old.mean[0], k[1] + m[1] - old.mean[1]];
+    let total = old.duration_s + duration;
+    let mut out = Moments { duration_s: total, mean: old.mean, m2: old.m2 };
+    let f = duration / total;
+    let g = old.duration_s * duration / total;
+    for i in 0..2 {
+        out.mean[i] += f * delta[i];
+        for j in 0..2 {
+            out.m2[i][j] += m2s[i][j] + g * delta[i] * delta[j];
+        }
+    }
+    out
+}

@@ -1,0 +1,117 @@
+//! One mode's exact response to a load linear over a step (the module documentation of `pointing`
+//! derives it): the functions g, g', G₁, G₂ and the one-step propagator built from them.
+
+/// g, g', G₁, G₂ of one mode at τ ≥ 0 (see the module documentation): the Taylor series for ωτ ≤ 1,
+/// the closed forms above.
+fn response_functions(omega: f64, zeta: f64, tau: f64) -> [f64; 4] {
+    if omega * tau <= 1.0 {
+        response_series(omega, zeta, tau)
+    } else {
+        response_closed_form(omega, zeta, tau)
+    }
+}
+
+/// Taylor series in x = ωτ with dimensionless αₙ = g⁽ⁿ⁾(0)/ωⁿ⁻¹:
+/// g = τ Σₙ≥₁ αₙ xⁿ⁻¹/n!, g' = Σₙ≥₀ αₙ₊₁ xⁿ/n!, G₁ = τ² Σ αₙ xⁿ⁻¹/(n+1)!, G₂ = τ³ Σ αₙ xⁿ⁻¹/(n+2)!.
+/// With |αₙ| ≤ n the truncation after 30 terms is below 30·x²⁹/30! < 1e-30 for x ≤ 1.
+fn response_series(omega: f64, zeta: f64, tau: f64) -> [f64; 4] {
+    const TERMS: usize = 30;
+    let x = omega * tau;
+    let (mut a_prev, mut a) = (0.0_f64, 1.0_f64); // α₀, α₁
+    let mut pow = 1.0_f64; // xⁿ⁻¹
+    let mut fact = 1.0_f64; // n!
+    let (mut sg, mut sgp, mut s1, mut s2) = (0.0, 1.0, 0.0, 0.0); // g' starts with α₁ x⁰/0! = 1
+    for n in 1..TERMS {
+        let nf = n as f64;
+        // Index n of g, G₁, G₂: αₙ xⁿ⁻¹ / n!, / (n+1)!, / (n+2)!
+        let t = a * pow / fact;
+        sg += t;
+        s1 += t / (nf + 1.0);
+        s2 += t / ((nf + 1.0) * (nf + 2.0));
+        // Index n of g': αₙ₊₁ xⁿ / n!
+        let a_next = -2.0 * zeta * a - a_prev;
+        sgp += a_next * pow * x / fact;
+        a_prev = a;
+        a = a_next;
+        pow *= x;
+        fact *= nf + 1.0;
+    }
+    [tau * sg, sgp, tau * tau * s1, tau * tau * tau * s2]
+}
+
+/// The closed forms: g = e^{−στ} sin(ω_d τ)/ω_d, g' = e^{−στ}(cos ω_d τ − (σ/ω_d) sin ω_d τ),
+/// ω²G₁ = 1 − g' − 2σg, ω²G₂ = τ − g − 2σG₁.
+fn response_closed_form(omega: f64, zeta: f64, tau: f64) -> [f64; 4] {
+    let sigma = zeta * omega;
+    let omega_d = omega * (1.0 - zeta * zeta).sqrt();
+    let e = (-sigma * tau).exp();
+    let (s, c) = (omega_d * tau).sin_cos();
+    let g = e * s / omega_d;
+    let gp = e * (c - sigma * s / omega_d);
+    let w2 = omega * omega;
+    let g1 = (1.0 - gp - 2.0 * sigma * g) / w2;
+    let g2 = (tau - g - 2.0 * sigma * g1) / w2;
+    [g, gp, g1, g2]
+}
+
+/// The exact one-step map of one mode: x(τ) = Φ x(0) + Γ₀ f₀ + Γ₁ f₁.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct Propagator {
+    phi: [[f64; 2]; 2],
+    gamma0: [f64; 2],
+    gamma1: [f64; 2],
+}
+
+impl Propagator {
+    pub(super) fn new(omega: f64, zeta: f64, tau: f64) -> Self {
+        let [g, gp, g1, g2] = response_functions(omega, zeta, tau);
+        let sigma = zeta * omega;
+        Self {
+            phi: [[gp + 2.0 * sigma * g, g], [-omega * omega * g, gp]],
+            gamma0: [g1, g],
+            gamma1: [g2, g1],
+        }
+    }
+
+    pub(super) fn advance(&self, x: [f64; 2], f0: f64, f1: f64) -> [f64; 2] {
+        [
+            self.phi[0][0] * x[0] + self.phi[0][1] * x[1] + self.gamma0[0] * f0 + self.gamma1[0] * f1,
+            self.phi[1][0] * x[0] + self.phi[1][1] * x[1] + self.gamma0[1] * f0 + self.gamma1[1] * f1,
+        ]
+    }
+}
+
+/// η(τ) = c·(η₀, η̇₀, f₀, f₁): the first row of the propagator.
+pub(super) fn eta_coefficients(omega: f64, zeta: f64, tau: f64) -> [f64; 4] {
+    let [g, gp, g1, g2] = response_functions(omega, zeta, tau);
+    [gp + 2.0 * zeta * omega * g, g, g1, g2]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn series_and_closed_form_agree_near_the_switch() {
+        // Around ωτ = 1 both forms are accurate: the series converges fast, the closed form cancels
+        // by at most a factor 6/x² (G₂) ≈ 12 at x = 0.7. Compare each function relative to its scale
+        // τ, 1, τ²/2, τ³/6.
+        for &zeta in &[0.0, 0.02, 0.7, 0.999_999] {
+            for &x in &[0.7, 1.0, 1.5] {
+                let omega = 10.0;
+                let tau = x / omega;
+                let s = response_series(omega, zeta, tau);
+                let c = response_closed_form(omega, zeta, tau);
+                let scales = [tau, 1.0, tau * tau / 2.0, tau * tau * tau / 6.0];
+                for i in 0..4 {
+                    assert!(
+                        (s[i] - c[i]).abs() <= 1e-13 * scales[i],
+                        "ζ {zeta}, x {x}, function {i}: series {} vs closed form {}",
+                        s[i],
+                        c[i]
+                    );
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,582 @@
+//! The preloaded duplex pair of angular-contact ball bearings (docs/model.md §2): Hertz constants from the
+//! race geometry, preload state, the rotating ball set with loss of contact, and its linearisation.
+
+use crate::rotor::parameters::{Arrangement, BearingParameters, CageFormula};
+use nalgebra::Matrix5;
+use serde::Serialize;
+use std::f64::consts::PI;
+
+/// Number of generalised coordinates q = [x, y, z, θy, θz].
+pub const DOF: usize = 5;
+
+/// Hertz load–deflection constant of one elliptical contact, Q = K δ^1.5 [N/m^1.5]: Brewe–Hamrock
+/// approximations of the ellipticity and elliptic integrals (docs/model.md §2, eq. 11–12).
+pub fn contact_hertz_constant(rx_m: f64, ry_m: f64, reduced_modulus_pa: f64) -> f64 {
+    let r = 1.0 / (1.0 / rx_m + 1.0 / ry_m);
+    let ratio = ry_m / rx_m;
+    let kappa = 1.0339 * ratio.powf(0.636);
+    let e_integral = 1.0003 + 0.5968 / ratio;
+    let f_integral = 1.5277 + 0.6023 * ratio.ln();
+    PI * kappa * reduced_modulus_pa * (2.0 * e_integral * r / (9.0 * f_integral.powi(3))).sqrt()
+}
+
+/// Hertz constants of a ball between its two races.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct HertzConstants {
+    /// Ball–inner race, k_ii [N/m^1.5].
+    pub inner: f64,
+    /// Ball–outer race, k_io [N/m^1.5].
+    pub outer: f64,
+    /// Both contacts in series, K_b [N/m^1.5].
+    pub ball: f64,
+}
+
+impl HertzConstants {
+    pub fn from_geometry(b: &BearingParameters) -> Self {
+        let gamma = b.ball_diameter * b.contact_angle.cos() / b.pitch_diameter;
+        let reduced_modulus = b.youngs_modulus / (1.0 - b.poisson_ratio.powi(2));
+        let groove = |f: f64| f * b.ball_diameter / (2.0 * f - 1.0);
+        let inner = contact_hertz_constant(
+            b.ball_diameter * (1.0 - gamma) / 2.0,
+            groove(b.inner_conformity),
+            reduced_modulus,
+        );
+        let outer = contact_hertz_constant(
+            b.ball_diameter * (1.0 + gamma) / 2.0,
+            groove(b.outer_conformity),
+            reduced_modulus,
+        );
+        Self { inner, outer, ball: series_hertz_constant(inner, outer) }
+    }
+
+    /// The constants in force: derived from geometry, or the user's K_b when `hertz_constant` > 0.
+    pub fn for_bearing(b: &BearingParameters) -> Self {
+        let derived = Self::from_geometry(b);
+        if b.hertz_constant > 0.0 {
+            Self { ball: b.hertz_constant, ..derived }
+        } else {
+            derived
+        }
+    }
+}
+
+/// Two Hertz contacts in series carry the same load, deflections add: K = [K₁^(−2/3) + K₂^(−2/3)]^(−3/2).
+pub fn series_hertz_constant(k1: f64, k2: f64) -> f64 {
+    ((1.0 / k1).powf(2.0 / 3.0) + (1.0 / k2).powf(2.0 / 3.0)).powf(-1.5)
+}
+
+/// Cage speed over shaft speed κ_c.
+pub fn cage_ratio(b: &BearingParameters) -> f64 {
+    let gamma = b.ball_diameter * b.contact_angle.cos() / b.pitch_diameter;
+    match b.cage_formula {
+        CageFormula::Standard => 0.5 * (1.0 - gamma),
+        CageFormula::Paper => 0.5 * (1.0 + gamma),
+    }
+}
+
+/// One bearing of the pair: its axial station a_n, arrangement sign s_n and tilt lever λ_n.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct BearingStation {
+    pub axial_position_m: f64,
+    pub arrangement_sign: f64,
+    pub tilt_lever_m: f64,
+}
+
+/// Values derived from the bearing parameters, reported by `shutter-fmu modes` and the FMU.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct BearingDerived {
+    pub hertz: HertzConstants,
+    /// Preload ball load Q₀ [N].
+    pub ball_preload_n: f64,
+    /// Preload deflection δ₀ [m].
+    pub preload_deflection_m: f64,
+    /// Linearised ball stiffness k_b at the preload [N/m].
+    pub ball_stiffness_n_per_m: f64,
+    /// Pair stiffnesses of docs/model.md §8 (closed forms).
+    pub pair_axial_stiffness_n_per_m: f64,
+    pub pair_radial_stiffness_n_per_m: f64,
+    pub pair_tilt_stiffness_nm_per_rad: f64,
+    pub cage_ratio: f64,
+    pub stations: [BearingStation; 2],
+}
+
+/// The evaluated ball set: generalised force on the shaft and contact figures.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BallSetLoad {
+    /// Q_b = −Σ f N ᵀ [N, N, N, N·m, N·m].
+    pub force: [f64; DOF],
+    /// Smallest ball deflection δ of all balls [m]; ≤ 0 means a ball has lost contact.
+    pub min_deflection_m: f64,
+    /// Largest ball contact load [N].
+    pub max_ball_load_n: f64,
+}
+
+/// The ball set of both bearings, prepared for fast repeated evaluation.
+#[derive(Debug, Clone)]
+pub struct BallSet {
+    sin_contact: f64,
+    cos_contact: f64,
+    hertz_ball: f64,
+    damping_per_ball: f64,
+    preload_deflection: f64,
+    stations: [BearingStation; 2],
+    /// cos and sin of 2πj/Z: ball azimuths follow from the cage angle by one rotation each, so the hot
+    /// loop needs no trigonometry per ball.
+    ball_offset_cos: Vec<f64>,
+    ball_offset_sin: Vec<f64>,
+    derived: BearingDerived,
+}
+
+impl BallSet {
+    pub fn new(b: &BearingParameters) -> Self {
+        let hertz = HertzConstants::for_bearing(b);
+        let z = b.balls as usize;
+        let (sin_contact, cos_contact) = b.contact_angle.sin_cos();
+        let pitch_radius = b.pitch_diameter / 2.0;
+        let station = |axial: f64| {
+            let sign = match b.arrangement {
+                Arrangement::DB => -axial.signum(),
+                Arrangement::DF => axial.signum(),
+            };
+            BearingStation {
+                axial_position_m: axial,
+                arrangement_sign: sign,
+                tilt_lever_m: sign * pitch_radius * sin_contact - axial * cos_contact,
+            }
+        };
+        let stations = [station(-b.span / 2.0), station(b.span / 2.0)];
+        let ball_preload = b.preload / (z as f64 * sin_contact);
+        let preload_deflection = (ball_preload / hertz.ball).powf(2.0 / 3.0);
+        let ball_stiffness = 1.5 * hertz.ball.powf(2.0 / 3.0) * ball_preload.cbrt();
+        let lever = stations[0].tilt_lever_m;
+        let derived = BearingDerived {
+            hertz,
+            ball_preload_n: ball_preload,
+            preload_deflection_m: preload_deflection,
+            ball_stiffness_n_per_m: ball_stiffness,
+            pair_axial_stiffness_n_per_m: 2.0 * z as f64 * ball_stiffness * sin_contact.powi(2),
+            pair_radial_stiffness_n_per_m: z as f64 * ball_stiffness * cos_contact.powi(2),
+            pair_tilt_stiffness_nm_per_rad: z as f64 * ball_stiffness * lever * lever,
+            cage_ratio: cage_ratio(b),
+            stations,
+        };
+        let (ball_offset_cos, ball_offset_sin) =
+            (0..z).map(|j| (2.0 * PI * j as f64 / z as f64).cos_sin()).unzip();
+        Self {
+            sin_contact,
+            cos_contact,
+            hertz_ball: hertz.ball,
+            damping_per_ball: b.contact_damping,
+            preload_deflection,
+            stations,
+            ball_offset_cos,
+            ball_offset_sin,
+            derived,
+        }
+    }
+
+    pub fn derived(&self) -> &BearingDerived {
+        &self.derived
+    }
+
+    pub fn balls(&self) -> usize {
+        self.ball_offset_cos.len()
+    }
+
+    /// Contact normal row N_nj of ball j of bearing n at azimuth φ (docs/model.md §2).
+    pub fn contact_normal(&self, station: &BearingStation, azimuth: f64) -> [f64; DOF] {
+        let (s, c) = azimuth.sin_cos();
+        self.normal_from(station, c, s)
+    }
+
+    fn normal_from(&self, station: &BearingStation, cos_phi: f64, sin_phi: f64) -> [f64; DOF] {
+        let lever = station.tilt_lever_m;
+        [
+            station.arrangement_sign * self.sin_contact,
+            self.cos_contact * cos_phi,
+            self.cos_contact * sin_phi,
+            lever * sin_phi,
+            -lever * cos_phi,
+        ]
+    }
+
+    /// Ball azimuths (cos, sin) for the cage angle given by its cos and sin.
+    #[inline]
+    fn azimuths(&self, cage_cos: f64, cage_sin: f64) -> impl Iterator<Item = (f64, f64)> + '_ {
+        self.ball_offset_cos
+            .iter()
+            .zip(&self.ball_offset_sin)
+            .map(move |(&c, &s)| (cage_cos * c - cage_sin * s, cage_sin * c + cage_cos * s))
+    }
+
+    /// Generalised bearing force and contact figures at displacement q, velocity q̇ and cage angle φ_c
+    /// given by its cos and sin.
+    pub fn load(&self, q: &[f64; DOF], qd: &[f64; DOF], cage_cos: f64, cage_sin: f64) -> BallSetLoad {
+        self.evaluate::<true>(q, qd, cage_cos, cage_sin)
+    }
+
+    /// Generalised bearing force only: the inner loop of every simulation, which needs no figures.
+    #[inline]
+    pub fn force(&self, q: &[f64; DOF], qd: &[f64; DOF], cage_cos: f64, cage_sin: f64) -> [f64; DOF] {
+        self.evaluate::<false>(q, qd, cage_cos, cage_sin).force
+    }
+
+    #[inline(always)]
+    fn evaluate<const FIGURES: bool>(
+        &self,
+        q: &[f64; DOF],
+        qd: &[f64; DOF],
+        cage_cos: f64,
+        cage_sin: f64,
+    ) -> BallSetLoad {
+        // Balls are taken two at a time as the two lanes of a `Pair` (one SSE2 register on x86-64):
+        // their azimuths come from the offset table by one packed rotation, which both bearings
+        // share. The loop is branch-free: the force is computed for every ball and masked to zero
+        // where δ ≤ 0 (loss of contact) or where the damping term pulls it below zero.
+        let (sin_c, cos_c) = (self.sin_contact, self.cos_contact);
+        let [st0, st1] = &self.stations;
+        let axial_n = [st0.arrangement_sign * sin_c, st1.arrangement_sign * sin_c];
+        let lever = [st0.tilt_lever_m, st1.tilt_lever_m];
+        // δ = δ₀ + N·q splits into a constant part and the parts along cos φ and sin φ; so does the
+        // contact velocity N·q̇.
+        let station = |n: usize| StationTerms {
+            d_const: Pair::splat(self.preload_deflection + axial_n[n] * q[0]),
+            d_cos: Pair::splat(cos_c * q[1] - lever[n] * q[4]),
+            d_sin: Pair::splat(cos_c * q[2] + lever[n] * q[3]),
+            v_const: Pair::splat(axial_n[n] * qd[0]),
+            v_cos: Pair::splat(cos_c * qd[1] - lever[n] * qd[4]),
+            v_sin: Pair::splat(cos_c * qd[2] + lever[n] * qd[3]),
+        };
+        let terms = [station(0), station(1)];
+        let hertz = Pair::splat(self.hertz_ball);
+        let damping = Pair::splat(self.damping_per_ball);
+        let (cc, cs) = (Pair::splat(cage_cos), Pair::splat(cage_sin));
+        let mut sums = [BallSums::new(), BallSums::new()];
+        // Force of the balls at azimuths (c, s) on one station, accumulated; `lanes` masks unused
+        // lanes (the odd ball out) to zero force and +∞ deflection.
+        let mut balls = |c: Pair, s: Pair, lanes: Option<Pair>| {
+            for (t, acc) in terms.iter().zip(sums.iter_mut()) {
+                let delta = t.d_const.add(c.mul(t.d_cos)).add(s.mul(t.d_sin));
+                let rate = t.v_const.add(c.mul(t.v_cos)).add(s.mul(t.v_sin));
+                // δ^(3/2) as δ·√δ: one square root instead of a power; δ clamped to 0 where out of
+                // contact so the root stays finite, then the force is masked.
+                let d = delta.where_positive(delta);
+                let f = hertz.mul(d).mul(d.sqrt()).add(damping.mul(rate));
+                let mut f = f.where_positive(f).where_positive(delta);
+                if let Some(mask) = lanes {
+                    f = f.where_positive(mask);
+                }
+                if FIGURES {
+                    let delta = match lanes {
+                        Some(mask) => delta.where_positive_else(mask, f64::INFINITY),
+                        None => delta,
+                    };
+                    acc.min_deflection = delta.min_into(acc.min_deflection);
+                    acc.max_load = f.max_into(acc.max_load);
+                }
+                acc.f = acc.f.add(f);
+                acc.f_cos = acc.f_cos.add(f.mul(c));
+                acc.f_sin = acc.f_sin.add(f.mul(s));
+            }
+        };
+        let (oc, os) = (&self.ball_offset_cos[..], &self.ball_offset_sin[..]);
+        let pairs = oc.len().min(os.len()) / 2;
+        for (oc2, os2) in oc.chunks_exact(2).zip(os.chunks_exact(2)) {
+            let (oc2, os2) = (Pair::new(oc2[0], oc2[1]), Pair::new(os2[0], os2[1]));
+            balls(cc.mul(oc2).sub(cs.mul(os2)), cs.mul(oc2).add(cc.mul(os2)), None);
+        }
+        if let (Some(&o_c), Some(&o_s)) = (oc.get(2 * pairs), os.get(2 * pairs)) {
+            let (o_c, o_s) = (Pair::new(o_c, 0.0), Pair::new(o_s, 0.0));
+            balls(cc.mul(o_c).sub(cs.mul(o_s)), cs.mul(o_c).add(cc.mul(o_s)), Some(Pair::new(1.0, 0.0)));
+        }
+        let mut force = [0.0; DOF];
+        let mut min_deflection = f64::INFINITY;
+        let mut max_load: f64 = 0.0;
+        for n in 0..2 {
+            let acc = &sums[n];
+            let (sum_f, sum_f_cos, sum_f_sin) = (acc.f.sum(), acc.f_cos.sum(), acc.f_sin.sum());
+            force[0] -= axial_n[n] * sum_f;
+            force[1] -= cos_c * sum_f_cos;
+            force[2] -= cos_c * sum_f_sin;
+            force[3] -= lever[n] * sum_f_sin;
+            force[4] += lever[n] * sum_f_cos;
+            if FIGURES {
+                for v in acc.min_deflection.lanes() {
+                    if v < min_deflection {
+                        min_deflection = v;
+                    }
+                }
+                for v in acc.max_load.lanes() {
+                    if v > max_load {
+                        max_load = v;
+                    }
+                }
+            }
+        }
+        BallSetLoad { force, min_deflection_m: min_deflection, max_ball_load_n: max_load }
+    }
+
+    /// Hertz potential Σ (2/5) K_b δ^(5/2) over the balls in contact [J].
+    pub fn potential_energy(&self, q: &[f64; DOF], cage_angle: f64) -> f64 {
+        let (cage_sin, cage_cos) = cage_angle.sin_cos();
+        let mut energy = 0.0;
+        for st in &self.stations {
+            for (c, s) in self.azimuths(cage_cos, cage_sin) {
+                let n = self.normal_from(st, c, s);
+                let delta = self.preload_deflection + dot(&n, q);
+                if delta > 0.0 {
+                    energy += 0.4 * self.hertz_ball * delta.powf(2.5);
+                }
+            }
+        }
+        energy
+    }
+
+    /// Tangent stiffness ∂(−Q_b)/∂q = Σ 1.5 K_b √δ N ᵀN over the balls in contact at q.
+    pub fn tangent_stiffness(&self, q: &[f64; DOF], cage_angle: f64) -> Matrix5<f64> {
+        self.sum_outer(cage_angle, |n| {
+            let delta = self.preload_deflection + dot(n, q);
+            if delta > 0.0 {
+                1.5 * self.hertz_ball * delta.sqrt()
+            } else {
+                0.0
+            }
+        })
+    }
+
+    /// Linearised stiffness K_lin = Σ k_b NᵀN at the preload state (docs/model.md §8).
+    pub fn linear_stiffness(&self, cage_angle: f64) -> Matrix5<f64> {
+        self.sum_outer(cage_angle, |_| self.derived.ball_stiffness_n_per_m)
+    }
+
+    /// Linearised damping C_lin = Σ c_b NᵀN (docs/model.md §8).
+    pub fn linear_damping(&self, cage_angle: f64) -> Matrix5<f64> {
+        self.sum_outer(cage_angle, |_| self.damping_per_ball)
+    }
+
+    fn sum_outer(&self, cage_angle: f64, weight: impl Fn(&[f64; DOF]) -> f64) -> Matrix5<f64> {
+        let (cage_sin, cage_cos) = cage_angle.sin_cos();
+        let mut m = Matrix5::zeros();
+        for st in &self.stations {
+            for (c, s) in self.azimuths(cage_cos, cage_sin) {
+                let n = self.normal_from(st, c, s);
+                let w = weight(&n);
+                for i in 0..DOF {
+                    for k in 0..DOF {
+                        m[(i, k)] += w * n[i] * n[k];
+                    }
+                }
+            }
+        }
+        m
+    }
+}
+
+trait CosSin {
+    fn cos_sin(self) -> (f64, f64);
+}
+
+impl CosSin for f64 {
+    fn cos_sin(self) -> (f64, f64) {
+        let (s, c) = self.sin_cos();
+        (c, s)
+    }
+}
+
+pub(crate) fn dot(a: &[f64; DOF], b: &[f64; DOF]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// Per-station parts of the ball deflection and contact velocity, as splats.
+#[derive(Clone, Copy)]
+struct StationTerms {
+    d_const: Pair,
+    d_cos: Pair,
+    d_sin: Pair,
+    v_const: Pair,
+    v_cos: Pair,
+    v_sin: Pair,
+}
+
+/// Running sums of one station over its balls, one partial sum per lane.
+#[derive(Clone, Copy)]
+struct BallSums {
+    f: Pair,
+    f_cos: Pair,
+    f_sin: Pair,
+    min_deflection: Pair,
+    max_load: Pair,
+}
+
+impl BallSums {
+    #[inline(always)]
+    fn new() -> Self {
+        let zero = Pair::zero();
+        Self { f: zero, f_cos: zero, f_sin: zero, min_deflection: Pair::splat(f64::INFINITY), max_load: zero }
+    }
+}
+
+/// Two f64 lanes for the ball loop (two balls at a time): `wide`'s portable SIMD pair (one SSE2
+/// register on x86-64), with the few operations the loop needs. Every operation is the IEEE-754
+/// operation of each lane.
+#[derive(Clone, Copy)]
+pub(crate) struct Pair(wide::f64x2);
+
+use wide::{CmpGt, CmpLt};
+
+impl Pair {
+    #[inline(always)]
+    pub(crate) fn new(a: f64, b: f64) -> Self {
+        Pair(wide::f64x2::new([a, b]))
+    }
+    #[inline(always)]
+    pub(crate) fn splat(a: f64) -> Self {
+        Pair(wide::f64x2::splat(a))
+    }
+    #[inline(always)]
+    pub(crate) fn zero() -> Self {
+        Pair(wide::f64x2::ZERO)
+    }
+    #[inline(always)]
+    pub(crate) fn add(self, o: Self) -> Self {
+        Pair(self.0 + o.0)
+    }
+    #[inline(always)]
+    pub(crate) fn sub(self, o: Self) -> Self {
+        Pair(self.0 - o.0)
+    }
+    #[inline(always)]
+    pub(crate) fn mul(self, o: Self) -> Self {
+        Pair(self.0 * o.0)
+    }
+    #[inline(always)]
+    pub(crate) fn sqrt(self) -> Self {
+        Pair(self.0.sqrt())
+    }
+    /// Each lane of `self` where that lane of `test` is > 0 (false for NaN), else 0.
+    #[inline(always)]
+    pub(crate) fn where_positive(self, test: Self) -> Self {
+        Pair(test.0.cmp_gt(wide::f64x2::ZERO).blend(self.0, wide::f64x2::ZERO))
+    }
+    /// Each lane of `self` where that lane of `test` is > 0, else `other`.
+    #[inline(always)]
+    pub(crate) fn where_positive_else(self, test: Self, other: f64) -> Self {
+        Pair(test.0.cmp_gt(wide::f64x2::ZERO).blend(self.0, wide::f64x2::splat(other)))
+    }
+    /// Lane 0 + lane 1.
+    #[inline(always)]
+    pub(crate) fn sum(self) -> f64 {
+        let [a, b] = self.lanes();
+        a + b
+    }
+    /// `if self < acc { self } else { acc }` per lane.
+    #[inline(always)]
+    pub(crate) fn min_into(self, acc: Self) -> Self {
+        Pair(self.0.cmp_lt(acc.0).blend(self.0, acc.0))
+    }
+    /// `if self > acc { self } else { acc }` per lane.
+    #[inline(always)]
+    pub(crate) fn max_into(self, acc: Self) -> Self {
+        Pair(self.0.cmp_gt(acc.0).blend(self.0, acc.0))
+    }
+    #[inline(always)]
+    pub(crate) fn lanes(self) -> [f64; 2] {
+        self.0.to_array()
+    }
+}
+
+// Operator forms, for code written once for f64 and Pair (the right-hand side's sin/cos).
+impl std::ops::Add for Pair {
+    type Output = Pair;
+    #[inline(always)]
+    fn add(self, o: Pair) -> Pair {
+        Pair::add(self, o)
+    }
+}
+
+impl std::ops::Sub for Pair {
+    type Output = Pair;
+    #[inline(always)]
+    fn sub(self, o: Pair) -> Pair {
+        Pair::sub(self, o)
+    }
+}
+
+impl std::ops::Mul for Pair {
+    type Output = Pair;
+    #[inline(always)]
+    fn mul(self, o: Pair) -> Pair {
+        Pair::mul(self, o)
+    }
+}
+
+#[cfg(test)]
+mod ball_loop_tests {
+    use super::*;
+    use crate::rotor::parameters::BearingParameters;
+
+    /// The ball set evaluated the plain way: every ball of every station on its own, in order.
+    fn reference(set: &BallSet, q: &[f64; DOF], qd: &[f64; DOF], cage_angle: f64) -> BallSetLoad {
+        let z = set.balls();
+        let mut force = [0.0; DOF];
+        let mut min_deflection = f64::INFINITY;
+        let mut max_load: f64 = 0.0;
+        for st in &set.stations {
+            for j in 0..z {
+                let n = set.contact_normal(st, cage_angle + 2.0 * PI * j as f64 / z as f64);
+                let delta = set.preload_deflection + dot(&n, q);
+                min_deflection = min_deflection.min(delta);
+                if delta > 0.0 {
+                    let f = set.hertz_ball * delta.powf(1.5) + set.damping_per_ball * dot(&n, qd);
+                    if f > 0.0 {
+                        max_load = max_load.max(f);
+                        for i in 0..DOF {
+                            force[i] -= f * n[i];
+                        }
+                    }
+                }
+            }
+        }
+        BallSetLoad { force, min_deflection_m: min_deflection, max_ball_load_n: max_load }
+    }
+
+    #[test]
+    fn vectorised_ball_loop_matches_the_plain_sum() {
+        // Odd and even ball counts (the odd ball out takes the masked tail), light and heavy loads
+        // (balls losing contact), velocities large enough for the damping term to cut forces to 0.
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut uniform = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        for balls in [3u32, 4, 7, 9, 10, 13] {
+            let set = BallSet::new(&BearingParameters { balls, ..BearingParameters::default() });
+            let delta0 = set.preload_deflection;
+            let lever = set.stations[0].tilt_lever_m.abs();
+            for case in 0..200 {
+                let amplitude = [0.1, 1.0, 3.0][case % 3] * delta0;
+                let q: [f64; DOF] = std::array::from_fn(|i| uniform() * if i < 3 { amplitude } else { amplitude / lever });
+                let qd: [f64; DOF] = std::array::from_fn(|i| uniform() * if i < 3 { 1e-2 } else { 1e-2 / lever });
+                let cage_angle = uniform() * 10.0;
+                let (s, c) = cage_angle.sin_cos();
+                let fast = set.load(&q, &qd, c, s);
+                let plain = reference(&set, &q, &qd, cage_angle);
+                let scale = set.hertz_ball * (4.0 * delta0).powf(1.5) * balls as f64;
+                for i in 0..DOF {
+                    let lever_i = if i < 3 { 1.0 } else { lever };
+                    assert!(
+                        (fast.force[i] - plain.force[i]).abs() <= 1e-12 * scale * lever_i,
+                        "Z = {balls}, case {case}, component {i}: {} vs {}",
+                        fast.force[i],
+                        plain.force[i]
+                    );
+                }
+                assert!((fast.min_deflection_m - plain.min_deflection_m).abs() <= 1e-12 * delta0);
+                assert!((fast.max_ball_load_n - plain.max_ball_load_n).abs() <= 1e-12 * scale);
+                assert_eq!(set.force(&q, &qd, c, s), fast.force, "force() and load() agree");
+            }
+        }
+    }
+}

@@ -1,0 +1,345 @@
+//! Equations of motion (docs/model.md §3, §6, §7): M(α) q̈ + G(ω) q̇ = Q_b + Q_m + Q_ext, with the state
+//! [q, q̇, α] and the plate outputs.
+
+use crate::rotor::bearing::{BallSet, BallSetLoad, DOF};
+use crate::rotor::drive::{Ripple, Segment};
+use crate::rotor::excitation::{Excitation, Kinematics};
+use crate::rotor::outputs::Outputs;
+use crate::rotor::parameters::{ParameterError, Parameters};
+use crate::numerics::solver::OdeSystem;
+use nalgebra::{Matrix5, Vector5};
+
+/// State length: q (5), q̇ (5), α.
+pub const STATE_LEN: usize = 11;
+/// [x, y, z, θy, θz, ẋ, ẏ, ż, θ̇y, θ̇z, α].
+pub type State = [f64; STATE_LEN];
+/// Index of the shaft angle in the state.
+pub const ANGLE: usize = 10;
+
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ModelError {
+    #[error(transparent)]
+    Parameter(#[from] ParameterError),
+    #[error("the shaft has no support in {direction}: {why}")]
+    Unsupported { direction: &'static str, why: String },
+    #[error("no static equilibrium under gravity ({gravity_n:?} N): {why}")]
+    NoEquilibrium { gravity_n: [f64; 3], why: String },
+    #[error("no modal analysis: {why}")]
+    Modal { why: String },
+}
+
+/// The shutter's rotor-bearing model, evaluated on one nominal-speed segment at a time.
+#[derive(Debug, Clone)]
+pub struct ShutterModel {
+    balls: BallSet,
+    excitation: Excitation,
+    mass_kg: f64,
+    inertia_radial: f64,
+    inertia_normal: f64,
+    inertia_polar: f64,
+    mount_stiffness: [f64; DOF],
+    mount_damping: [f64; DOF],
+    cage_ratio: f64,
+    ripple: Ripple,
+    segment: Segment,
+    plate_offset_m: [f64; 3],
+    /// Displacement beyond which the shaft has left its bearings: the integration has diverged.
+    divergence_limit_m: f64,
+    /// Largest lever from O to a ball, converting tilt into displacement at the balls.
+    ball_lever_m: f64,
+}
+
+/// Everything computed in one evaluation of the right-hand side.
+#[derive(Debug, Clone, Copy)]
+pub struct Evaluation {
+    pub acceleration: [f64; DOF],
+    pub bearing: BallSetLoad,
+    /// Q_b + Q_m: what the supports exert on the shaft.
+    pub support_force: [f64; DOF],
+    pub omega_rad_s: f64,
+    pub omega_dot_rad_s2: f64,
+}
+
+impl ShutterModel {
+    pub fn new(p: &Parameters) -> Result<Self, ModelError> {
+        p.validate()?;
+        let balls = BallSet::new(&p.bearing);
+        let derived = balls.derived().clone();
+        let m = &p.mount;
+        let mount_stiffness =
+            [m.axial_stiffness, m.radial_stiffness, m.radial_stiffness, m.tilt_stiffness, m.tilt_stiffness];
+        let tilt = derived.pair_tilt_stiffness_nm_per_rad + m.tilt_stiffness;
+        if tilt <= 1e-12 * derived.pair_radial_stiffness_n_per_m * p.bearing.pitch_diameter.powi(2) {
+            return Err(ModelError::Unsupported {
+                direction: "tilt",
+                why: format!(
+                    "with bearing.arrangement = {:?} the contact lines meet on the axis (λ = {:.3e} m) and \
+                     mount.tilt_stiffness = 0; change bearing.span, bearing.contact_angle or the arrangement",
+                    p.bearing.arrangement, derived.stations[0].tilt_lever_m
+                ),
+            });
+        }
+        let stations = derived.stations;
+        let excitation = Excitation::new(
+            p,
+            derived.cage_ratio,
+            [stations[0].axial_position_m, stations[1].axial_position_m],
+        );
+        Ok(Self {
+            balls,
+            excitation,
+            mass_kg: p.rotor.mass,
+            inertia_radial: p.rotor.inertia_radial,
+            inertia_normal: p.rotor.inertia_normal,
+            inertia_polar: p.rotor.inertia_polar,
+            mount_stiffness,
+            mount_damping: [m.axial_damping, m.radial_damping, m.radial_damping, m.tilt_damping, m.tilt_damping],
+            cage_ratio: derived.cage_ratio,
+            ripple: Ripple::from_parameters(&p.drive),
+            segment: Segment::constant(0.0, 0.0),
+            plate_offset_m: [p.plate.offset_x, p.plate.offset_y, p.plate.offset_z],
+            divergence_limit_m: 0.1 * p.bearing.ball_diameter,
+            ball_lever_m: p.bearing.span / 2.0 + p.bearing.pitch_diameter / 2.0,
+        })
+    }
+
+    pub fn balls(&self) -> &BallSet {
+        &self.balls
+    }
+
+    pub fn cage_ratio(&self) -> f64 {
+        self.cage_ratio
+    }
+
+    /// Selects the nominal-speed line the next integration interval runs on.
+    pub fn set_segment(&mut self, segment: Segment) {
+        self.segment = segment;
+    }
+
+    pub fn segment(&self) -> Segment {
+        self.segment
+    }
+
+    /// Shaft speed and acceleration at (t, α).
+    #[inline]
+    pub fn speed(&self, t: f64, angle: f64) -> (f64, f64) {
+        self.ripple.apply(self.segment.nominal(t), angle)
+    }
+
+    /// Tilt inertia J(α) = R(α) diag(I₁, I₂) R(α)ᵀ as [[j_yy, j_yz], [j_yz, j_zz]].
+    #[inline]
+    fn tilt_inertia(&self, cos_a: f64, sin_a: f64) -> [f64; 3] {
+        let (i1, i2) = (self.inertia_radial, self.inertia_normal);
+        [i1 * cos_a * cos_a + i2 * sin_a * sin_a, (i1 - i2) * cos_a * sin_a, i1 * sin_a * sin_a + i2 * cos_a * cos_a]
+    }
+
+    /// Mass matrix M(α) (docs/model.md §3).
+    pub fn mass_matrix(&self, angle: f64) -> Matrix5<f64> {
+        let (s, c) = angle.sin_cos();
+        let [jyy, jyz, jzz] = self.tilt_inertia(c, s);
+        let mut m = Matrix5::zeros();
+        for i in 0..3 {
+            m[(i, i)] = self.mass_kg;
+        }
+        m[(3, 3)] = jyy;
+        m[(3, 4)] = jyz;
+        m[(4, 3)] = jyz;
+        m[(4, 4)] = jzz;
+        m
+    }
+
+    /// Gyroscopic matrix G(ω) on (θ̇y, θ̇z), embedded in 5×5.
+    pub fn gyroscopic_matrix(&self, omega: f64) -> Matrix5<f64> {
+        let mut g = Matrix5::zeros();
+        g[(3, 4)] = self.inertia_polar * omega;
+        g[(4, 3)] = -self.inertia_polar * omega;
+        g
+    }
+
+    /// Linearised stiffness and damping at the preload state, bearings and mounts (docs/model.md §8).
+    pub fn linear_stiffness_damping(&self, cage_angle: f64) -> (Matrix5<f64>, Matrix5<f64>) {
+        let mut k = self.balls.linear_stiffness(cage_angle);
+        let mut c = self.balls.linear_damping(cage_angle);
+        for i in 0..DOF {
+            k[(i, i)] += self.mount_stiffness[i];
+            c[(i, i)] += self.mount_damping[i];
+        }
+        (k, c)
+    }
+
+    /// The right-hand side and the loads behind it; contact figures only when `FIGURES` (outputs).
+    #[inline(always)]
+    fn evaluate_with<const FIGURES: bool>(&self, t: f64, y: &State) -> Evaluation {
+        let q: &[f64; DOF] = y[0..5].try_into().expect("state has 5 displacements");
+        let qd: &[f64; DOF] = y[5..10].try_into().expect("state has 5 velocities");
+        let angle = y[ANGLE];
+        let (omega, omega_dot) = self.speed(t, angle);
+        let (sin_a, cos_a) = angle.sin_cos();
+        let (cage_sin, cage_cos) = (self.cage_ratio * angle).sin_cos();
+        let bearing = if FIGURES {
+            self.balls.load(q, qd, cage_cos, cage_sin)
+        } else {
+            BallSetLoad {
+                force: self.balls.force(q, qd, cage_cos, cage_sin),
+                min_deflection_m: f64::NAN,
+                max_ball_load_n: f64::NAN,
+            }
+        };
+        let external = self.excitation.generalized_force(&Kinematics {
+            shaft_cos: cos_a,
+            shaft_sin: sin_a,
+            cage_cos,
+            cage_sin,
+            omega_rad_s: omega,
+            omega_dot_rad_s2: omega_dot,
+        });
+        let mut support = bearing.force;
+        for i in 0..DOF {
+            support[i] -= self.mount_stiffness[i] * q[i] + self.mount_damping[i] * qd[i];
+        }
+        let mut acceleration = [0.0; DOF];
+        for i in 0..3 {
+            acceleration[i] = (support[i] + external[i]) / self.mass_kg;
+        }
+        // J θ̈ = Q_tilt − G θ̇, with J⁻¹ = R diag(1/I₁, 1/I₂) Rᵀ (no matrix inverse in the hot loop).
+        let gyro = self.inertia_polar * omega;
+        let my = support[3] + external[3] - gyro * qd[4];
+        let mz = support[4] + external[4] + gyro * qd[3];
+        let along_radial = (cos_a * my + sin_a * mz) / self.inertia_radial;
+        let along_normal = (-sin_a * my + cos_a * mz) / self.inertia_normal;
+        acceleration[3] = cos_a * along_radial - sin_a * along_normal;
+        acceleration[4] = sin_a * along_radial + cos_a * along_normal;
+        Evaluation { acceleration, bearing, support_force: support, omega_rad_s: omega, omega_dot_rad_s2: omega_dot }
+    }
+
+    /// Everything computed in one evaluation, with the contact figures.
+    pub fn evaluate(&self, t: f64, y: &State) -> Evaluation {
+        self.evaluate_with::<true>(t, y)
+    }
+
+    /// The plate outputs of docs/model.md §7 at (t, y).
+    pub fn outputs(&self, t: f64, y: &State) -> Outputs {
+        let e = self.evaluate(t, y);
+        let f = [-e.support_force[0], -e.support_force[1], -e.support_force[2]];
+        let m_o = [-self.inertia_polar * e.omega_dot_rad_s2, -e.support_force[3], -e.support_force[4]];
+        let p = self.plate_offset_m;
+        // M_P = M_O − p × F.
+        let moment = [
+            m_o[0] - (p[1] * f[2] - p[2] * f[1]),
+            m_o[1] - (p[2] * f[0] - p[0] * f[2]),
+            m_o[2] - (p[0] * f[1] - p[1] * f[0]),
+        ];
+        Outputs {
+            force_n: f,
+            moment_nm: moment,
+            displacement: [y[0], y[1], y[2], y[3], y[4]],
+            angle_rad: y[ANGLE],
+            speed_rad_s: e.omega_rad_s,
+            min_deflection_m: e.bearing.min_deflection_m,
+            max_ball_load_n: e.bearing.max_ball_load_n,
+        }
+    }
+
+    /// Kinetic energy of the vibration plus Hertz and mount potentials [J] (docs/model.md §11.5).
+    pub fn energy(&self, y: &State) -> f64 {
+        let q: [f64; DOF] = y[0..5].try_into().expect("5 displacements");
+        let qd = Vector5::from_column_slice(&y[5..10]);
+        let kinetic = 0.5 * (qd.transpose() * self.mass_matrix(y[ANGLE]) * qd)[(0, 0)];
+        let mount: f64 = (0..DOF).map(|i| 0.5 * self.mount_stiffness[i] * q[i] * q[i]).sum();
+        kinetic + mount + self.balls.potential_energy(&q, self.cage_ratio * y[ANGLE])
+    }
+
+    /// Natural scale of each state component, for the adaptive solver's absolute tolerances: the
+    /// preload deflection at the balls for displacements, that times the DOF's natural angular
+    /// frequency for velocities, one radian for the angle.
+    pub fn state_scales(&self) -> State {
+        let delta0 = self.balls.derived().preload_deflection_m;
+        let lever = self.balls.derived().stations[0].tilt_lever_m.abs().max(1e-6);
+        let (k, _) = self.linear_stiffness_damping(0.0);
+        let inertia = [self.mass_kg, self.mass_kg, self.mass_kg, self.inertia_radial.min(self.inertia_normal), self.inertia_radial.min(self.inertia_normal)];
+        let mut scales = [1.0; STATE_LEN];
+        for i in 0..DOF {
+            let position = if i < 3 { delta0 } else { delta0 / lever };
+            scales[i] = position;
+            scales[i + 5] = position * (k[(i, i)] / inertia[i]).sqrt();
+        }
+        scales
+    }
+
+    /// Start state: q = q̇ = 0 at α₀, or with gravity the static equilibrium at rest (docs/model.md §6).
+    pub fn initial_state(&self, initial_angle: f64) -> Result<State, ModelError> {
+        let mut y = [0.0; STATE_LEN];
+        y[ANGLE] = initial_angle;
+        let gravity = self.excitation.gravity_force_n();
+        if gravity.iter().all(|g| *g == 0.0) {
+            return Ok(y);
+        }
+        let cage_angle = self.cage_ratio * initial_angle;
+        let (cage_sin, cage_cos) = cage_angle.sin_cos();
+        let load = Vector5::new(gravity[0], gravity[1], gravity[2], 0.0, 0.0);
+        let zero = [0.0; DOF];
+        let mut q = [0.0; DOF];
+        let residual = |q: &[f64; DOF]| {
+            let b = self.balls.load(q, &zero, cage_cos, cage_sin).force;
+            Vector5::from_fn(|i, _| b[i] - self.mount_stiffness[i] * q[i]) + load
+        };
+        let scale = load.norm();
+        for _ in 0..200 {
+            let r = residual(&q);
+            if r.norm() <= 1e-11 * scale {
+                y[..DOF].copy_from_slice(&q);
+                return Ok(y);
+            }
+            let mut k = self.balls.tangent_stiffness(&q, cage_angle);
+            for i in 0..DOF {
+                k[(i, i)] += self.mount_stiffness[i];
+            }
+            let step = k.lu().solve(&r).ok_or_else(|| ModelError::NoEquilibrium {
+                gravity_n: gravity,
+                why: "the supports carry no load in some direction".into(),
+            })?;
+            // Damped Newton: halve the step until the residual falls (contact loss makes K jump).
+            let mut t = 1.0;
+            loop {
+                let trial: [f64; DOF] = std::array::from_fn(|i| q[i] + t * step[i]);
+                if residual(&trial).norm() < r.norm() || t < 1e-6 {
+                    q = trial;
+                    break;
+                }
+                t *= 0.5;
+            }
+            if q.iter().take(3).any(|v| v.abs() > self.divergence_limit_m) {
+                return Err(ModelError::NoEquilibrium {
+                    gravity_n: gravity,
+                    why: "the bearings cannot carry the load (the shaft would leave its races)".into(),
+                });
+            }
+        }
+        Err(ModelError::NoEquilibrium { gravity_n: gravity, why: "Newton iteration did not converge".into() })
+    }
+}
+
+impl OdeSystem<STATE_LEN> for ShutterModel {
+    #[inline]
+    fn derivative(&self, t: f64, y: &State, dydt: &mut State) {
+        let e = self.evaluate_with::<false>(t, y);
+        dydt[..5].copy_from_slice(&y[5..10]);
+        dydt[5..10].copy_from_slice(&e.acceleration);
+        dydt[ANGLE] = e.omega_rad_s;
+    }
+
+    fn admissible(&self, y: &State) -> Result<(), String> {
+        let translation = y[0].abs().max(y[1].abs()).max(y[2].abs());
+        let tilt = y[3].abs().max(y[4].abs()) * self.ball_lever_m;
+        if translation.max(tilt) > self.divergence_limit_m {
+            return Err(format!(
+                "the shaft moved {:.3e} m at the bearings, more than {:.3e} m (a tenth of the ball \
+                 diameter): it has left its races",
+                translation.max(tilt),
+                self.divergence_limit_m
+            ));
+        }
+        Ok(())
+    }
+}
+

@@ -1,0 +1,86 @@
+//! External loads on the shaft (docs/model.md §4): blade static and dynamic imbalance with the tangential
+//! term, bearing cage imbalance, and gravity.
+
+use crate::rotor::bearing::DOF;
+use crate::rotor::parameters::Parameters;
+
+/// Forces and moments about O acting on the shaft from everything but the bearings and mounts.
+#[derive(Debug, Clone)]
+pub struct Excitation {
+    /// Blade imbalance m_p r [kg·m].
+    blade_imbalance_kg_m: f64,
+    /// Blade axial offset d [m].
+    blade_axial_offset_m: f64,
+    /// Cage imbalance U_b per bearing [kg·m].
+    cage_imbalance_kg_m: f64,
+    /// Sum of the bearing stations Σ a_n: the net lever of the two equal cage forces [m].
+    cage_lever_sum_m: f64,
+    cage_ratio: f64,
+    /// m g [N].
+    gravity_force_n: [f64; 3],
+}
+
+/// Shaft angle, cage angle and speeds at one instant, as the excitation needs them.
+#[derive(Debug, Clone, Copy)]
+pub struct Kinematics {
+    pub shaft_cos: f64,
+    pub shaft_sin: f64,
+    pub cage_cos: f64,
+    pub cage_sin: f64,
+    pub omega_rad_s: f64,
+    pub omega_dot_rad_s2: f64,
+}
+
+/// Force of a rotating imbalance u = m·r at angle φ turning at Ω with Ω̇: u(Ω² e(φ) − Ω̇ t(φ)), (y, z).
+#[inline]
+fn imbalance_force(u: f64, cos: f64, sin: f64, speed: f64, accel: f64) -> (f64, f64) {
+    let radial = u * speed * speed;
+    let tangential = -u * accel;
+    (radial * cos - tangential * sin, radial * sin + tangential * cos)
+}
+
+impl Excitation {
+    pub fn new(p: &Parameters, cage_ratio: f64, station_positions_m: [f64; 2]) -> Self {
+        let g = &p.environment;
+        Self {
+            blade_imbalance_kg_m: p.blade.mass * p.blade.radius,
+            blade_axial_offset_m: p.blade.axial_offset,
+            cage_imbalance_kg_m: p.bearing.cage_imbalance,
+            cage_lever_sum_m: station_positions_m[0] + station_positions_m[1],
+            cage_ratio,
+            gravity_force_n: [p.rotor.mass * g.gravity_x, p.rotor.mass * g.gravity_y, p.rotor.mass * g.gravity_z],
+        }
+    }
+
+    pub fn gravity_force_n(&self) -> [f64; 3] {
+        self.gravity_force_n
+    }
+
+    /// Q_ext = [F_b + ΣF_c + F_g ; M_b + ΣM_c] in generalised coordinates.
+    #[inline]
+    pub fn generalized_force(&self, k: &Kinematics) -> [f64; DOF] {
+        let (fby, fbz) = imbalance_force(
+            self.blade_imbalance_kg_m,
+            k.shaft_cos,
+            k.shaft_sin,
+            k.omega_rad_s,
+            k.omega_dot_rad_s2,
+        );
+        let (fcy, fcz) = imbalance_force(
+            self.cage_imbalance_kg_m,
+            k.cage_cos,
+            k.cage_sin,
+            self.cage_ratio * k.omega_rad_s,
+            self.cage_ratio * k.omega_dot_rad_s2,
+        );
+        let d = self.blade_axial_offset_m;
+        let a = self.cage_lever_sum_m;
+        [
+            self.gravity_force_n[0],
+            fby + 2.0 * fcy + self.gravity_force_n[1],
+            fbz + 2.0 * fcz + self.gravity_force_n[2],
+            -d * fbz - a * fcz,
+            d * fby + a * fcy,
+        ]
+    }
+}

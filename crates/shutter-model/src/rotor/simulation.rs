@@ -1,0 +1,196 @@
+//! A running simulation: the model, its speed profile, an integrator, and the current (t, state).
+//! It advances exactly to any requested time, one profile segment at a time, which is what both the
+//! command line and a co-simulation step need.
+
+use crate::rotor::drive::SpeedProfile;
+use crate::rotor::dynamics::{ModelError, ShutterModel, State, STATE_LEN};
+use crate::rotor::outputs::Outputs;
+use crate::rotor::parameters::{Parameters, SolverMethod};
+use crate::numerics::solver::{ControllerState, DormandPrince, Rk4, SampleClock, SolverError, SolverStats};
+
+#[derive(Debug, Clone)]
+enum Integrator {
+    Rk4(Rk4<STATE_LEN>),
+    Adaptive(DormandPrince<STATE_LEN>),
+}
+
+#[derive(Debug, Clone)]
+pub struct Simulation {
+    model: ShutterModel,
+    profile: SpeedProfile,
+    integrator: Integrator,
+    time_s: f64,
+    state: State,
+}
+
+/// Everything that evolves during a run besides the profile: enough to continue bit-identically.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct SimulationSnapshot {
+    pub time_s: f64,
+    pub state: State,
+    pub controller: Option<ControllerState>,
+}
+
+impl SimulationSnapshot {
+    /// Checks a snapshot that came from outside (a deserialized FMU state): finite time and state,
+    /// and a step controller that can go on (a positive, finite proposed step and error).
+    pub fn validate(&self) -> Result<(), String> {
+        if !self.time_s.is_finite() {
+            return Err(format!("snapshot time {} s is not finite", self.time_s));
+        }
+        if let Some(i) = self.state.iter().position(|v| !v.is_finite()) {
+            return Err(format!("snapshot state component {i} = {} is not finite", self.state[i]));
+        }
+        if let Some(c) = self.controller {
+            if !(c.proposed_step_s.is_finite() && c.proposed_step_s >= 0.0) {
+                return Err(format!("snapshot proposed step {} s: allowed finite, ≥ 0", c.proposed_step_s));
+            }
+            if !(c.previous_error.is_finite() && c.previous_error > 0.0) {
+                return Err(format!("snapshot step error {}: allowed finite, > 0", c.previous_error));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A sampled run: time and every output channel at each sample.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct TimeSeries {
+    pub time_s: Vec<f64>,
+    pub samples: Vec<Outputs>,
+}
+
+impl TimeSeries {
+    /// One channel (index into [`crate::rotor::outputs::CHANNELS`]) as a vector.
+    pub fn channel(&self, index: usize) -> Vec<f64> {
+        self.samples.iter().map(|s| s.to_array()[index]).collect()
+    }
+}
+
+impl Simulation {
+    /// A simulation at t = 0 from the start state of docs/model.md §6.
+    pub fn new(params: &Parameters, profile: SpeedProfile) -> Result<Self, ModelError> {
+        let model = ShutterModel::new(params)?;
+        let state = model.initial_state(params.initial.angle)?;
+        let integrator = match params.solver.method {
+            SolverMethod::Rk4 => Integrator::Rk4(Rk4::new(params.solver.max_step)),
+            SolverMethod::Adaptive => {
+                let tol = params.solver.tolerance;
+                let atol = model.state_scales().map(|s| s * tol);
+                Integrator::Adaptive(DormandPrince::new(tol, atol, params.solver.max_step))
+            }
+        };
+        let mut sim = Self { model, profile, integrator, time_s: 0.0, state };
+        sim.select_segment();
+        Ok(sim)
+    }
+
+    pub fn time_s(&self) -> f64 {
+        self.time_s
+    }
+
+    pub fn state(&self) -> &State {
+        &self.state
+    }
+
+    pub fn model(&self) -> &ShutterModel {
+        &self.model
+    }
+
+    pub fn profile(&self) -> &SpeedProfile {
+        &self.profile
+    }
+
+    /// Replaces the speed profile from now on (e.g. a new co-simulation input line).
+    pub fn set_profile(&mut self, profile: SpeedProfile) {
+        self.profile = profile;
+        self.select_segment();
+    }
+
+    /// Overrides the state (tests, initial displacements).
+    pub fn set_state(&mut self, time_s: f64, state: State) {
+        self.time_s = time_s;
+        self.state = state;
+        self.select_segment();
+    }
+
+    pub fn snapshot(&self) -> SimulationSnapshot {
+        let controller = match &self.integrator {
+            Integrator::Rk4(_) => None,
+            Integrator::Adaptive(s) => Some(s.controller_state()),
+        };
+        SimulationSnapshot { time_s: self.time_s, state: self.state, controller }
+    }
+
+    /// Continues from a snapshot of a simulation with the same parameters.
+    pub fn restore(&mut self, snapshot: &SimulationSnapshot) {
+        if let (Integrator::Adaptive(s), Some(c)) = (&mut self.integrator, snapshot.controller) {
+            s.set_controller_state(c);
+        }
+        self.set_state(snapshot.time_s, snapshot.state);
+    }
+
+    pub fn stats(&self) -> SolverStats {
+        match &self.integrator {
+            Integrator::Rk4(s) => s.stats,
+            Integrator::Adaptive(s) => s.stats,
+        }
+    }
+
+    /// Outputs at the current time.
+    pub fn outputs(&self) -> Outputs {
+        self.model.outputs(self.time_s, &self.state)
+    }
+
+    fn select_segment(&mut self) {
+        self.model.set_segment(self.profile.segment_after(self.time_s));
+    }
+
+    /// Advances to exactly `t_end`, never stepping across a corner of the speed profile.
+    pub fn advance_to(&mut self, t_end: f64) -> Result<(), SolverError> {
+        self.run(t_end, None, &mut |_, _| {})
+    }
+
+    /// Advances to `t_end`, emitting the outputs every `interval_s` from the current time on
+    /// (including the current time and, if it falls on the grid, `t_end`).
+    pub fn run_sampled(&mut self, t_end: f64, interval_s: f64) -> Result<TimeSeries, SolverError> {
+        let mut series = TimeSeries::default();
+        let mut clock = SampleClock::new(self.time_s, interval_s);
+        self.run(t_end, Some(&mut clock), &mut |t, outputs| {
+            series.time_s.push(t);
+            series.samples.push(outputs);
+        })?;
+        Ok(series)
+    }
+
+    fn run(
+        &mut self,
+        t_end: f64,
+        mut clock: Option<&mut SampleClock>,
+        sink: &mut dyn FnMut(f64, Outputs),
+    ) -> Result<(), SolverError> {
+        if !(t_end.is_finite() && t_end >= self.time_s) {
+            return Err(SolverError::BadInterval { from_s: self.time_s, to_s: t_end });
+        }
+        loop {
+            self.select_segment();
+            let segment_end = self.model.segment().end_s;
+            let stop = if segment_end > self.time_s { segment_end.min(t_end) } else { t_end };
+            if let Some(c) = clock.as_deref_mut() {
+                c.limit_s = if stop < t_end { stop } else { f64::INFINITY };
+            }
+            let model = &self.model;
+            let mut emit = |t: f64, y: &State| sink(t, model.outputs(t, y));
+            let (t, y) = (&mut self.time_s, &mut self.state);
+            match &mut self.integrator {
+                Integrator::Rk4(s) => s.advance(model, t, y, stop, clock.as_deref_mut(), &mut emit)?,
+                Integrator::Adaptive(s) => s.advance(model, t, y, stop, clock.as_deref_mut(), &mut emit)?,
+            }
+            if self.time_s >= t_end {
+                // Outputs read between calls belong to the interval that starts now.
+                self.select_segment();
+                return Ok(());
+            }
+        }
+    }
+}

@@ -1,0 +1,160 @@
+//! The simulation driver as a co-simulation uses it: many short advances, exact landings, failures
+//! reported as errors and never as NaN outputs.
+
+use shutter_model::rotor::drive::SpeedProfile;
+use shutter_model::rotor::parameters::{Parameters, SolverMethod};
+use shutter_model::numerics::solver::SolverError;
+use shutter_model::rotor::simulation::SimulationSnapshot;
+use shutter_model::Simulation;
+
+#[test]
+fn short_steps_across_the_stroke_corners_agree_with_one_run() {
+    // fmpy-like stepping: t accumulates 4 ms steps, so the step ends miss the drive corners (0.1,
+    // 0.11, 2.11, 2.12 s) by a few ulps and the solver must cope with sliver intervals.
+    let p = Parameters::default();
+    let mut stepped = Simulation::new(&p, SpeedProfile::trapezoid(&p.drive)).unwrap();
+    let mut reference = Simulation::new(&p, SpeedProfile::trapezoid(&p.drive)).unwrap();
+    let mut t = 0.0;
+    let mut worst: f64 = 0.0;
+    let mut peak: f64 = 0.0;
+    for _ in 0..605 {
+        t += 0.004;
+        stepped.advance_to(t).expect("every step completes");
+        assert_eq!(stepped.time_s(), t, "lands exactly on the communication point");
+        reference.advance_to(t).unwrap();
+        let (a, b) = (stepped.outputs(), reference.outputs());
+        for i in 0..3 {
+            worst = worst.max((a.force_n[i] - b.force_n[i]).abs());
+            peak = peak.max(b.force_n[i].abs());
+        }
+    }
+    // Same solver and tolerance on the same intervals: identical to round-off.
+    assert!(worst <= 1e-12 * peak, "{worst} N of {peak} N");
+    let single = {
+        let mut s = Simulation::new(&p, SpeedProfile::trapezoid(&p.drive)).unwrap();
+        s.advance_to(t).unwrap();
+        s.outputs()
+    };
+    // One long advance takes other steps: agreement within the solver tolerance's effect (1e-5 of peak).
+    let end = stepped.outputs();
+    for i in 0..3 {
+        assert!((end.force_n[i] - single.force_n[i]).abs() < 1e-5 * peak);
+    }
+}
+
+#[test]
+fn a_diverging_integration_is_an_error_not_nan() {
+    // RK4 with a 5 ms step is far beyond its stability limit for the 1.5 kHz radial modes.
+    let mut p = Parameters::default();
+    p.solver.method = SolverMethod::Rk4;
+    p.solver.max_step = 5e-3;
+    let mut sim = Simulation::new(&p, SpeedProfile::trapezoid(&p.drive)).unwrap();
+    let error = sim.run_sampled(1.0, 1e-3).unwrap_err();
+    assert!(matches!(error, SolverError::Diverged { .. } | SolverError::NonFinite { .. }), "{error}");
+    assert!(error.to_string().contains("diverged"), "{error}");
+    // The simulation stays at its last good step: finite, readable outputs, no NaN.
+    assert!(sim.state().iter().all(|v| v.is_finite()));
+    assert!(sim.time_s() > 0.0 && sim.time_s() < 1.0);
+    assert!(sim.outputs().to_array().iter().all(|v| v.is_finite()));
+}
+
+/// An end time before the current one, NaN or infinite is refused before any step: on the stroke,
+/// whose next corner is at 0.1 s, an end accepted by mistake would integrate up to that corner first.
+#[test]
+fn a_bad_interval_is_refused() {
+    let p = Parameters::default();
+    let mut sim = Simulation::new(&p, SpeedProfile::trapezoid(&p.drive)).unwrap();
+    sim.advance_to(0.01).unwrap();
+    let state = *sim.state();
+    for end in [0.005, f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+        let e = sim.advance_to(end).unwrap_err();
+        assert!(matches!(e, SolverError::BadInterval { .. }), "{e}");
+        assert_eq!((sim.time_s(), *sim.state()), (0.01, state), "a refused end {end} moved the simulation");
+        let e = sim.run_sampled(end, 1e-3).unwrap_err();
+        assert!(matches!(e, SolverError::BadInterval { .. }), "{e}");
+        assert_eq!((sim.time_s(), *sim.state()), (0.01, state), "a refused sampled end {end} moved the simulation");
+    }
+}
+
+/// ẏ = −sign(y): once y reaches 0 it chatters about it. A step that straddles zero has a local
+/// error of order h, and so does the state it would accept (|y| ≲ h), so the error over the
+/// tolerance, ≈ 2h/(rtol·h), never falls below 1 however small h becomes.
+struct Chattering;
+
+impl shutter_model::numerics::solver::OdeSystem<1> for Chattering {
+    fn derivative(&self, _t: f64, y: &[f64; 1], dydt: &mut [f64; 1]) {
+        dydt[0] = -y[0].signum();
+    }
+}
+
+#[test]
+fn the_adaptive_step_floor_is_reported_not_looped_on() {
+    let mut solver = shutter_model::numerics::solver::DormandPrince::<1>::new(1e-9, [1e-30], 1e-3);
+    let (mut t, mut y) = (0.0, [1e-3]);
+    let error = solver.advance(&Chattering, &mut t, &mut y, 1.0, None, &mut |_, _| {}).unwrap_err();
+    let SolverError::StepTooSmall { t_s, step_s, floor_s, .. } = error else { panic!("{error}") };
+    // It gives up where y reaches 0 (t = 1 ms), with the step below the floor 1e-13·max(t_end, 1).
+    assert!((t_s - 1e-3).abs() < 1e-6, "t = {t_s}");
+    assert!(step_s < floor_s && floor_s == 1e-13, "step {step_s}, floor {floor_s}");
+    assert!(error.to_string().contains("below the floor"), "{error}");
+    // At an error ratio of ~1e9 each rejection shrinks the step by the controller's clamp, 5×, so
+    // from 1 ms to the 1e-13 s floor takes about 15 rejections: a prompt report, not an endless loop.
+    assert!(solver.stats.evaluations < 10_000, "{} evaluations", solver.stats.evaluations);
+    assert!(y[0].is_finite() && t == t_s, "the state stays at the last accepted step");
+
+    // The floor is relative to the end time beyond 1 s: 1e-13 of 100 s.
+    let mut solver = shutter_model::numerics::solver::DormandPrince::<1>::new(1e-9, [1e-30], 1e-3);
+    let (mut t, mut y) = (99.0, [1e-3]);
+    let error = solver.advance(&Chattering, &mut t, &mut y, 100.0, None, &mut |_, _| {}).unwrap_err();
+    let SolverError::StepTooSmall { floor_s, .. } = error else { panic!("{error}") };
+    assert_eq!(floor_s, 1e-13 * 100.0);
+}
+
+/// A diverging integration stops with an error naming the bearings, never with NaN outputs: fixed-step
+/// RK4 at 50 ms is 250 times past the radial modes' stability limit (about 0.2 ms).
+#[test]
+fn a_diverging_integration_is_stopped_when_the_shaft_leaves_its_races() {
+    let mut p = shutter_model::Parameters::default();
+    p.solver.method = shutter_model::rotor::parameters::SolverMethod::Rk4;
+    p.solver.max_step = 0.05;
+    let mut sim = shutter_model::Simulation::new(&p, shutter_model::rotor::drive::SpeedProfile::Constant { speed_rad_s: 2.0 }).unwrap();
+    let error = sim.advance_to(1.0).expect_err("RK4 at 50 ms diverges").to_string();
+    assert!(error.contains("left its races"), "{error}");
+    assert!(sim.outputs().to_array().iter().all(|v| v.is_finite()), "the simulation keeps its last finite state");
+}
+
+/// A snapshot that comes from outside (an FMU state) is checked field by field before it is used:
+/// time and state finite, the controller's proposed step finite and ≥ 0, its error finite and > 0.
+#[test]
+fn a_snapshot_from_outside_is_checked_field_by_field() {
+    let p = Parameters::default();
+    let mut sim = Simulation::new(&p, SpeedProfile::Constant { speed_rad_s: 0.75 }).unwrap();
+    sim.advance_to(0.01).unwrap();
+    let stats = sim.stats();
+    assert!(stats.steps > 0 && stats.evaluations >= 6 * stats.steps, "{stats:?}");
+    let good = sim.snapshot();
+    assert_eq!(good.validate(), Ok(()));
+    let controller = good.controller.expect("the adaptive solver has a controller state");
+    let mut at_rest = good.clone();
+    at_rest.controller = Some(shutter_model::numerics::solver::ControllerState { proposed_step_s: 0.0, ..controller });
+    assert_eq!(at_rest.validate(), Ok(()), "a proposed step of 0 means none yet");
+    let broken = |change: &dyn Fn(&mut SimulationSnapshot)| {
+        let mut s = good.clone();
+        change(&mut s);
+        s.validate().expect_err("accepted")
+    };
+    let with_controller = |proposed: f64, error: f64| {
+        move |s: &mut SimulationSnapshot| s.controller = Some(shutter_model::numerics::solver::ControllerState { proposed_step_s: proposed, previous_error: error })
+    };
+    for (message, words) in [
+        (broken(&|s| s.time_s = f64::NAN), "snapshot time NaN"),
+        (broken(&|s| s.time_s = f64::INFINITY), "snapshot time inf"),
+        (broken(&|s| s.state[3] = f64::NAN), "component 3 = NaN"),
+        (broken(&with_controller(-1e-4, 1e-3)), "proposed step -0.0001"),
+        (broken(&with_controller(f64::INFINITY, 1e-3)), "proposed step inf"),
+        (broken(&with_controller(1e-4, 0.0)), "step error 0"),
+        (broken(&with_controller(1e-4, f64::NAN)), "step error NaN"),
+    ] {
+        assert!(message.contains(words), "{message:?} should name {words:?}");
+    }
+}

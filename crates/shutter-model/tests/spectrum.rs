@@ -1,0 +1,322 @@
+//! Checks of the spectra of docs/model.md §9: amplitude correction, scalloping, Welch scaling (Parseval),
+//! characteristic frequencies for the §10 reference set, and input validation.
+
+use std::f64::consts::PI;
+
+use shutter_model::analysis::spectrum::*;
+
+fn tone(n: usize, fs: f64, f: f64, amplitude: f64, phase: f64) -> Vec<f64> {
+    (0..n)
+        .map(|i| amplitude * (2.0 * PI * f * i as f64 / fs + phase).sin())
+        .collect()
+}
+
+fn rel_err(got: f64, want: f64) -> f64 {
+    ((got - want) / want).abs()
+}
+
+/// Deterministic pseudo-random samples uniform in [−1, 1) (Numerical Recipes 32-bit LCG, top bits).
+fn lcg_noise(n: usize, seed: u32) -> Vec<f64> {
+    let mut state = seed;
+    (0..n)
+        .map(|_| {
+            state = state.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            (state >> 8) as f64 / (1u32 << 24) as f64 * 2.0 - 1.0
+        })
+        .collect()
+}
+
+fn variance(x: &[f64]) -> f64 {
+    let m = x.iter().sum::<f64>() / x.len() as f64;
+    x.iter().map(|v| (v - m).powi(2)).sum::<f64>() / x.len() as f64
+}
+
+#[test]
+fn on_bin_sinusoid_reads_its_amplitude_exactly_and_dc_offset_is_removed() {
+    // fs = N = 1024 gives 1 Hz bins; 100 Hz is bin 100, far from DC (the flat-top main lobe is ±5 bins).
+    let (n, fs, f0, a) = (1024, 1024.0, 100.0, 0.37);
+    let x: Vec<f64> = tone(n, fs, f0, a, 0.7).iter().map(|v| v + 5.0).collect();
+    for window in Window::ALL {
+        let s = amplitude_spectrum(&x, fs, window).unwrap();
+        assert_eq!(s.window, window);
+        assert_eq!(s.frequency_hz.len(), n / 2 + 1);
+        assert_eq!(s.amplitude.len(), n / 2 + 1);
+        assert!((s.resolution_hz - 1.0).abs() < 1e-15);
+        // Periodic cosine-sum windows have a DFT nonzero on only ±1 (Hann) or ±4 (flat-top) bins, so an
+        // on-bin tone is read without scalloping or leakage: only rounding remains, far below 1e-9.
+        let (f_peak, a_peak) = s.peak_in(0.0, fs / 2.0).unwrap();
+        assert_eq!(f_peak, f0, "{window}: peak at {f_peak} Hz");
+        assert!(
+            rel_err(a_peak, a) < 1e-9,
+            "{window}: peak {a_peak}, want {a}"
+        );
+        assert!(rel_err(s.amplitude_at(100.2), a) < 1e-9);
+        // The 5.0 offset must be gone: without mean removal bin 0 would read 5.0. What remains is
+        // rounding (the tone has an integer number of periods and does not reach bin 0).
+        assert!(
+            s.amplitude_at(0.0) < 1e-9 * a,
+            "{window}: DC reads {}",
+            s.amplitude_at(0.0)
+        );
+    }
+}
+
+#[test]
+fn off_bin_flat_top_within_0p05_percent_hann_within_scalloping_loss() {
+    // 200.5 Hz with 1 Hz bins: exactly between bins 200 and 201, the worst case for Hann.
+    let (n, fs, f0, a) = (1000, 1000.0, 200.5, 2.5);
+    let x = tone(n, fs, f0, a, 0.3);
+
+    let flat = amplitude_spectrum(&x, fs, Window::FlatTop).unwrap();
+    let (f_peak, a_peak) = flat.peak_in(190.0, 210.0).unwrap();
+    assert!(
+        f_peak == 200.0 || f_peak == 201.0,
+        "flat-top peak at {f_peak} Hz"
+    );
+    // HFT90D scalloping loss is within ±0.0039 dB (±0.045 %); the image at −200.5 Hz is 400 bins away
+    // under −90 dB side lobes. README promises 0.05 % off-bin: that is the bound.
+    assert!(
+        rel_err(a_peak, a) < 5e-4,
+        "flat-top reads {a_peak}, want {a}"
+    );
+    // And at every offset from on-bin to the next bin, in twentieths of a bin.
+    let worst = (0..=20)
+        .map(|k| {
+            let f = 200.0 + k as f64 / 20.0;
+            let s = amplitude_spectrum(&tone(n, fs, f, a, 0.3), fs, Window::FlatTop).unwrap();
+            rel_err(s.peak_in(190.0, 210.0).unwrap().1, a)
+        })
+        .fold(0.0, f64::max);
+    assert!(worst < 5e-4, "flat-top amplitude error up to {worst} over one bin of offsets");
+
+    let hann = amplitude_spectrum(&x, fs, Window::Hann).unwrap();
+    let (f_peak, a_peak) = hann.peak_in(190.0, 210.0).unwrap();
+    assert!(
+        f_peak == 200.0 || f_peak == 201.0,
+        "Hann peak at {f_peak} Hz"
+    );
+    // Hann's worst-case scalloping loss is −1.42 dB (factor 8/(3π) = 0.8488 at half a bin): the reading
+    // must lie between 0.84·A and A, and indeed near 0.8488·A (0.5 % allows for leakage of the image).
+    assert!(
+        a_peak >= 0.84 * a && a_peak < a,
+        "Hann reads {a_peak}, want in [0.84, 1)·{a}"
+    );
+    assert!(
+        rel_err(a_peak / a, 8.0 / (3.0 * PI)) < 5e-3,
+        "Hann reads {}·A",
+        a_peak / a
+    );
+}
+
+#[test]
+fn two_tones_of_different_amplitude_are_resolved() {
+    // 1.0 at 50.25 Hz and 0.05 at 120.4 Hz (26 dB apart, both off-bin), 1 Hz bins, 2000 samples.
+    let (n, fs) = (2000, 2000.0);
+    let (f1, a1, f2, a2) = (50.25, 1.0, 120.4, 0.05);
+    let x: Vec<f64> = tone(n, fs, f1, a1, 0.1)
+        .iter()
+        .zip(tone(n, fs, f2, a2, 1.9))
+        .map(|(u, v)| u + v)
+        .collect();
+    let s = amplitude_spectrum(&x, fs, Window::FlatTop).unwrap();
+    let (p1, r1) = s.peak_in(40.0, 60.0).unwrap();
+    let (p2, r2) = s.peak_in(110.0, 130.0).unwrap();
+    // Peaks on the bin nearest each tone. The strong tone within the 0.05 % of a lone sinusoid; the
+    // weak one also carries the strong one's leakage, 70 bins away under side lobes below −90 dB
+    // (< 3e-5 of 1.0 = 0.06 % of 0.05): 0.05 % + 0.06 %.
+    assert_eq!(p1, 50.0);
+    assert_eq!(p2, 120.0);
+    assert!(rel_err(r1, a1) < 5e-4, "tone 1 reads {r1}");
+    assert!(rel_err(r2, a2) < 1.1e-3, "tone 2 reads {r2}");
+    // Resolved: midway between them the spectrum is at the side-lobe floor, < 1 % of the small tone.
+    let valley = s.amplitude_at(85.0);
+    assert!(valley < 0.01 * a2, "valley at 85 Hz reads {valley}");
+}
+
+#[test]
+fn welch_psd_satisfies_parseval_for_pseudo_random_noise() {
+    let (n, fs, l) = (16384, 100.0, 256);
+    let x = lcg_noise(n, 12345);
+    let var = variance(&x);
+    // Uniform on [−1, 1): variance 1/3; a sanity check of the generator (2 % ≫ its sampling scatter of
+    // sqrt(0.8/16384) ≈ 0.7 %).
+    assert!(rel_err(var, 1.0 / 3.0) < 0.02, "noise variance {var}");
+    for window in Window::ALL {
+        let p = welch_psd(&x, fs, l, window).unwrap();
+        assert_eq!(p.segment_length, l);
+        assert_eq!(p.segments, (n - l) / (l / 2) + 1);
+        assert_eq!(p.frequency_hz.len(), l / 2 + 1);
+        assert_eq!(p.psd.len(), l / 2 + 1);
+        assert!((p.resolution_hz() - fs / l as f64).abs() < 1e-15);
+        let power: f64 = p.psd.iter().sum::<f64>() * p.resolution_hz();
+        // For white noise the window-normalised Welch sum is an unbiased variance estimate apart from
+        // the 1/L lost to per-segment mean removal (0.4 %); its scatter with ~127 half-overlapping
+        // segments is ~1 %. 3 % fails any scaling error (e.g. a missing doubling, fs or Σw² factor).
+        assert!(
+            rel_err(power, var) < 0.03,
+            "{window}: Σpsd·Δf = {power}, variance {var}"
+        );
+    }
+}
+
+#[test]
+fn welch_psd_of_sinusoid_integrates_to_half_amplitude_squared() {
+    // 13.1 Hz with Δf = 100/256 = 0.39 Hz: bin 33.5, off-bin, so the power is spread over the lobe.
+    let (n, fs, l, f0, a) = (8192, 100.0, 256, 13.1, 2.0);
+    let x = tone(n, fs, f0, a, 0.4);
+    for window in Window::ALL {
+        let p = welch_psd(&x, fs, l, window).unwrap();
+        let df = p.resolution_hz();
+        let k0 = (f0 / df).round() as usize;
+        // ±8 bins covers the main lobe (±2 Hann, ±5 flat-top); the power outside is side-lobe leakage
+        // below 1e-4 of the total. Mean removal of a segment holding 33.5 periods takes < 1e-4 too.
+        let power: f64 = p.psd[k0 - 8..=k0 + 8].iter().sum::<f64>() * df;
+        assert!(
+            rel_err(power, a * a / 2.0) < 0.01,
+            "{window}: integrated {power}, want {}",
+            a * a / 2.0
+        );
+        let (i_max, _) = p
+            .psd
+            .iter()
+            .enumerate()
+            .fold((0, 0.0), |b, (i, &v)| if v > b.1 { (i, v) } else { b });
+        assert!(
+            i_max == 33 || i_max == 34,
+            "{window}: PSD peak at bin {i_max}"
+        );
+    }
+}
+
+#[test]
+fn characteristic_frequencies_of_the_reference_set() {
+    // docs/model.md §10: ω = 0.75 rad/s, Z = 10, D_b = 4.7625 mm, D_m = 18 mm, α_c = 15°; ripple order 3.
+    let omega = 0.75;
+    let z = 10;
+    let gamma = 4.7625 / 18.0 * 15f64.to_radians().cos();
+    let kappa_c = 0.5 * (1.0 - gamma);
+    let c = CharacteristicFrequencies::new(omega, kappa_c, z, gamma, 3.0);
+
+    // Hand formulas, same inputs: must agree to rounding.
+    let f_shaft = omega / (2.0 * PI);
+    assert!(rel_err(c.shaft_hz, f_shaft) < 1e-14);
+    assert!(rel_err(c.cage_hz, kappa_c * f_shaft) < 1e-14);
+    assert!(rel_err(c.ball_pass_outer_hz, 10.0 * kappa_c * f_shaft) < 1e-14);
+    assert!(rel_err(c.ball_pass_inner_hz, 5.0 * (1.0 + gamma) * f_shaft) < 1e-14);
+    assert!(rel_err(c.ripple_hz, 3.0 * f_shaft) < 1e-14);
+
+    // Independently computed numbers (γ = 0.255568, κ_c = 0.372216), to 1e-5 relative; f_shaft agrees
+    // with docs/model.md §10's 0.119 Hz. These catch a formula that is wrong the same way in both places.
+    assert!(rel_err(c.shaft_hz, 0.119_366_207) < 1e-5);
+    assert!(rel_err(c.cage_hz, 0.044_430_020) < 1e-5);
+    assert!(rel_err(c.ball_pass_outer_hz, 0.444_300_197) < 1e-5);
+    assert!(rel_err(c.ball_pass_inner_hz, 0.749_361_876) < 1e-5);
+    assert!(rel_err(c.ripple_hz, 0.358_098_622) < 1e-5);
+    // BPFO + BPFI = Z f_shaft for inner-ring rotation with this κ_c.
+    assert!(rel_err(c.ball_pass_outer_hz + c.ball_pass_inner_hz, 10.0 * f_shaft) < 1e-14);
+}
+
+#[test]
+fn window_names_parse_display_and_serialise() {
+    assert_eq!("hann".parse::<Window>().unwrap(), Window::Hann);
+    assert_eq!(" Hann ".parse::<Window>().unwrap(), Window::Hann);
+    assert_eq!("flat-top".parse::<Window>().unwrap(), Window::FlatTop);
+    assert_eq!("FlatTop".parse::<Window>().unwrap(), Window::FlatTop);
+    for w in Window::ALL {
+        assert_eq!(w.to_string().parse::<Window>().unwrap(), w);
+        assert_eq!(serde_json::to_string(&w).unwrap(), format!("\"{w}\""));
+        assert_eq!(
+            serde_json::from_str::<Window>(&format!("\"{w}\"")).unwrap(),
+            w
+        );
+    }
+    assert_eq!(Window::Hann.label(), "Hann");
+    assert!(Window::FlatTop.label().starts_with("flat-top"));
+}
+
+#[test]
+fn window_coefficients_are_periodic_and_peak_at_one() {
+    for w in Window::ALL {
+        let c = w.coefficients(16);
+        assert_eq!(c.len(), 16);
+        // Periodic form: symmetric about n/2 with w[i] = w[n−i], maximum 1 at i = n/2.
+        for i in 1..16 {
+            assert!(
+                (c[i] - c[16 - i]).abs() < 1e-15,
+                "{w}: w[{i}] ≠ w[{}]",
+                16 - i
+            );
+        }
+        assert!((c[8] - 1.0).abs() < 1e-15);
+        assert!(c.iter().all(|&v| v <= 1.0 + 1e-15));
+        assert!(w.coefficients(0).is_empty());
+        assert_eq!(w.coefficients(1), vec![1.0]);
+    }
+    assert!(Window::Hann.coefficients(16)[0].abs() < 1e-15);
+}
+
+#[test]
+fn odd_length_signals_work() {
+    // N = 999 (odd, not a power of two): no Nyquist bin, bins 1..=499 all doubled. fs = 999 → 1 Hz bins.
+    let (n, fs, a) = (999, 999.0, 0.8);
+    let x = tone(n, fs, 123.0, a, 0.2);
+    let s = amplitude_spectrum(&x, fs, Window::Hann).unwrap();
+    assert_eq!(s.amplitude.len(), 500);
+    assert!(rel_err(s.amplitude_at(123.0), a) < 1e-9);
+    let p = welch_psd(&x, fs, 333, Window::Hann).unwrap();
+    assert_eq!(p.psd.len(), 167);
+    assert_eq!(p.segments, (999 - 333) / 167 + 1);
+}
+
+#[test]
+fn lookups_do_not_panic_on_odd_queries() {
+    let s = amplitude_spectrum(&tone(64, 64.0, 10.0, 1.0, 0.0), 64.0, Window::Hann).unwrap();
+    assert_eq!(s.peak_in(f64::NAN, 10.0), None);
+    assert_eq!(s.peak_in(20.0, 10.0), None);
+    assert_eq!(s.peak_in(10.1, 10.9), None);
+    assert!(s.amplitude_at(f64::NAN).is_nan());
+    assert_eq!(s.amplitude_at(-5.0), s.amplitude[0]);
+    assert_eq!(s.amplitude_at(1e9), *s.amplitude.last().unwrap());
+}
+
+fn err_text<T: std::fmt::Debug>(r: Result<T, SpectrumError>) -> String {
+    r.expect_err("expected an error").to_string()
+}
+
+#[test]
+fn invalid_inputs_return_errors_naming_the_value() {
+    let ok = tone(64, 64.0, 10.0, 1.0, 0.0);
+
+    let m = err_text(amplitude_spectrum(&ok[..7], 64.0, Window::Hann));
+    assert!(m.contains('7') && m.contains('8'), "{m}");
+    let m = err_text(welch_psd(&ok[..5], 64.0, 8, Window::Hann));
+    assert!(m.contains('5') && m.contains('8'), "{m}");
+
+    let mut bad = ok.clone();
+    bad[13] = f64::NAN;
+    let m = err_text(amplitude_spectrum(&bad, 64.0, Window::Hann));
+    assert!(m.contains("13") && m.contains("NaN"), "{m}");
+    bad[13] = f64::INFINITY;
+    let m = err_text(welch_psd(&bad, 64.0, 16, Window::FlatTop));
+    assert!(m.contains("13") && m.contains("inf"), "{m}");
+
+    for fs in [0.0, -3.5, f64::NAN, f64::INFINITY] {
+        let m = err_text(amplitude_spectrum(&ok, fs, Window::Hann));
+        assert!(m.contains(&fs.to_string()), "{m}");
+        let m = err_text(welch_psd(&ok, fs, 16, Window::Hann));
+        assert!(m.contains(&fs.to_string()), "{m}");
+    }
+
+    for l in [0, 4, 65, usize::MAX] {
+        let m = err_text(welch_psd(&ok, 64.0, l, Window::Hann));
+        assert!(m.contains(&l.to_string()) && m.contains("64"), "{m}");
+    }
+    assert!(welch_psd(&ok, 64.0, 64, Window::Hann).is_ok());
+    assert!(welch_psd(&ok, 64.0, 8, Window::Hann).is_ok());
+
+    let m = err_text("blackman".parse::<Window>());
+    assert!(
+        m.contains("blackman") && m.contains("hann") && m.contains("flat-top"),
+        "{m}"
+    );
+}

@@ -1,0 +1,272 @@
+//! Packaging: the shared library and the generated `modelDescription.xml`, documentation and static
+//! template files zipped into a `.fmu` (FMI 2.0 §2.3 layout). The archive is deterministic: sorted
+//! entries, fixed timestamps and permissions, so the same inputs give the same bytes.
+
+use crate::error::{Error, Result};
+use crate::io::{write_atomically, FileError};
+use fmi2_slave::{Causality, ModelInfo, VariableType};
+use quick_xml::escape::escape;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// Static files every FMU carries (from `fmu-template/`), as (path in the archive, bytes).
+const TEMPLATE_FILES: &[(&str, &[u8])] = &[("documentation/style.css", include_bytes!("../../fmu-template/documentation/style.css"))];
+
+/// FMI platform folders and their shared-library extensions.
+pub const PLATFORMS: &[(&str, &str)] = &[("linux64", "so"), ("win64", "dll"), ("darwin64", "dylib")];
+
+/// The FMI platform folder of this machine.
+pub fn host_platform() -> Option<&'static str> {
+    match (std::env::consts::OS, std::env::consts::ARCH) {
+        ("linux", "x86_64") => Some("linux64"),
+        ("windows", "x86_64") => Some("win64"),
+        ("macos", "x86_64") | ("macos", "aarch64") => Some("darwin64"),
+        _ => None,
+    }
+}
+
+fn extension_of(platform: &str) -> Result<&'static str> {
+    PLATFORMS.iter().find(|(p, _)| *p == platform).map(|(_, e)| *e).ok_or_else(|| {
+        let known: Vec<&str> = PLATFORMS.iter().map(|(p, _)| *p).collect();
+        Error::Input(format!("platform '{platform}' is not an FMI 2.0 platform folder: allowed {}", known.join(", ")))
+    })
+}
+
+/// File name of the host's shared library built by `cargo build -p fmu-binary`.
+pub fn host_library_file_name() -> String {
+    format!("{}fmu_models{}", std::env::consts::DLL_PREFIX, std::env::consts::DLL_SUFFIX)
+}
+
+/// The built library next to the running executable (both land in `target/<profile>/`).
+pub fn default_library_path() -> Option<PathBuf> {
+    let exe = std::env::current_exe().ok()?;
+    Some(exe.parent()?.join(host_library_file_name()))
+}
+
+/// Cross builds `package` takes beside the host's library: (rustc target triple, FMI platform folder).
+/// `scripts/cross-win64.sh` makes the first; the others are what a cross build elsewhere would use.
+pub const CROSS_TARGETS: &[(&str, &str)] =
+    &[("x86_64-pc-windows-gnu", "win64"), ("x86_64-pc-windows-msvc", "win64"), ("x86_64-unknown-linux-gnu", "linux64")];
+
+fn library_file_name(platform: &str) -> &'static str {
+    match platform {
+        "win64" => "fmu_models.dll",
+        "darwin64" => "libfmu_models.dylib",
+        _ => "libfmu_models.so",
+    }
+}
+
+/// The libraries cross-built into the same target folder as `host_library` (`target/<profile>/…`
+/// → `target/<triple>/<profile>/…`), one per platform, except the host's own: (platform, path).
+pub fn cross_built_libraries(host_library: &Path) -> Vec<(String, PathBuf)> {
+    let (Some(profile_dir), Some(host)) = (host_library.parent(), host_platform()) else { return Vec::new() };
+    let (Some(profile), Some(target_dir)) = (profile_dir.file_name(), profile_dir.parent()) else { return Vec::new() };
+    let mut found: Vec<(String, PathBuf)> = Vec::new();
+    for (triple, platform) in CROSS_TARGETS {
+        let path = target_dir.join(triple).join(profile).join(library_file_name(platform));
+        if *platform != host && path.is_file() && !found.iter().any(|(p, _)| p == platform) {
+            found.push((platform.to_string(), path));
+        }
+    }
+    found
+}
+
+/// Builds the `.fmu` archive in memory: `binaries` are (platform, library path) pairs.
+pub fn fmu_archive(info: &ModelInfo, binaries: &[(String, PathBuf)]) -> Result<Vec<u8>> {
+    if binaries.is_empty() {
+        return Err(Error::Input("no binary to package".into()));
+    }
+    let mut entries: Vec<(String, Vec<u8>)> = vec![
+        ("modelDescription.xml".into(), info.model_description_xml().into_bytes()),
+        ("documentation/index.html".into(), documentation_html(info).into_bytes()),
+    ];
+    entries.extend(TEMPLATE_FILES.iter().map(|(p, b)| (p.to_string(), b.to_vec())));
+    for (platform, path) in binaries {
+        let ext = extension_of(platform)?;
+        let bytes = std::fs::read(path).map_err(|e| FileError::new(path, e))?;
+        let name = format!("binaries/{platform}/{}.{ext}", info.model_identifier);
+        if entries.iter().any(|(n, _)| *n == name) {
+            return Err(Error::Input(format!("two binaries given for platform {platform}")));
+        }
+        entries.push((name, bytes));
+    }
+    deterministic_zip(entries.iter().map(|(n, b)| (n.clone(), b.as_slice())).collect())
+}
+
+/// A zip whose bytes depend only on its entries: sorted names, fixed timestamps and permissions.
+pub fn deterministic_zip(mut entries: Vec<(String, &[u8])>) -> Result<Vec<u8>> {
+    entries.sort_by(|a, b| a.0.cmp(&b.0));
+    let mut zip = zip::ZipWriter::new(std::io::Cursor::new(Vec::new()));
+    let options = zip::write::SimpleFileOptions::default()
+        .compression_method(zip::CompressionMethod::Deflated)
+        .last_modified_time(zip::DateTime::default())
+        .unix_permissions(0o644);
+    let zip_error = |e: zip::result::ZipError| Error::Input(format!("writing the archive: {e}"));
+    for (name, bytes) in entries {
+        zip.start_file(name.as_str(), options).map_err(zip_error)?;
+        zip.write_all(bytes).map_err(|e| Error::Input(format!("writing the archive: {e}")))?;
+    }
+    Ok(zip.finish().map_err(zip_error)?.into_inner())
+}
+
+/// Writes `<out_dir>/<modelIdentifier>.fmu` atomically and returns its path.
+pub fn write_fmu(info: &ModelInfo, binaries: &[(String, PathBuf)], out_dir: &Path) -> Result<PathBuf> {
+    let bytes = fmu_archive(info, binaries)?;
+    let path = out_dir.join(format!("{}.fmu", info.model_identifier));
+    write_atomically(&path, &bytes)?;
+    Ok(path)
+}
+
+fn format_real(v: Option<f64>) -> String {
+    v.map(|v| format!("{v}")).unwrap_or_default()
+}
+
+/// Markdown table of the variables (README and documentation share the same rows).
+pub fn variable_table_markdown(info: &ModelInfo) -> String {
+    let mut s = String::from("| name | vr | causality | type | unit | start | min | max | description |\n|---|---|---|---|---|---|---|---|---|\n");
+    for v in &info.variables {
+        let (kind, unit, start, min, max) = type_columns(&v.var_type);
+        s += &format!(
+            "| `{}` | {} | {:?} | {kind} | {unit} | {start} | {min} | {max} | {} |\n",
+            v.name, v.value_reference, v.causality, v.description.replace('|', "\\|")
+        );
+    }
+    s
+}
+
+fn type_columns(t: &VariableType) -> (&'static str, String, String, String, String) {
+    match t {
+        VariableType::Real { unit, min, max, start, .. } => {
+            ("Real", unit.clone().unwrap_or_default(), format_real(*start), format_real(*min), format_real(*max))
+        }
+        VariableType::Integer { min, max, start } => (
+            "Integer",
+            String::new(),
+            start.map(|v| v.to_string()).unwrap_or_default(),
+            min.map(|v| v.to_string()).unwrap_or_default(),
+            max.map(|v| v.to_string()).unwrap_or_default(),
+        ),
+        VariableType::Boolean { start } => ("Boolean", String::new(), start.map(|v| v.to_string()).unwrap_or_default(), String::new(), String::new()),
+    }
+}
+
+/// `documentation/index.html`: what the model is, its variables with units, defaults and ranges.
+pub fn documentation_html(info: &ModelInfo) -> String {
+    let mut rows = String::new();
+    for group in [Causality::Input, Causality::Output, Causality::Parameter, Causality::CalculatedParameter] {
+        for v in info.variables.iter().filter(|v| v.causality == group) {
+            let (kind, unit, start, min, max) = type_columns(&v.var_type);
+            rows += &format!(
+                "<tr><td><code>{}</code></td><td>{}</td><td>{:?}</td><td>{kind}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
+                escape(&v.name),
+                v.value_reference,
+                v.causality,
+                escape(&unit),
+                escape(&start),
+                escape(&min),
+                escape(&max),
+                escape(&v.description)
+            );
+        }
+    }
+    let experiment = info
+        .default_experiment
+        .map(|d| format!("start {} s, stop {} s, step {} s", d.start_time, d.stop_time, d.step_size))
+        .unwrap_or_else(|| "none".into());
+    format!(
+        r#"<!DOCTYPE html>
+<html lang="en">
+<head><meta charset="utf-8"><title>{name}</title><link rel="stylesheet" href="style.css"></head>
+<body>
+<h1>{name} {version}</h1>
+<p>{description}.</p>
+<p>FMI 2.0 Co-Simulation, GUID <code>{guid}</code>, generated by {tool}. Default experiment: {experiment}.</p>
+<h2>Model</h2>
+<p>A rigid shaft (5 degrees of freedom: axial x, radial y and z, tilts θy and θz about O, the point
+midway between the bearings) on a preloaded duplex pair of angular-contact ball bearings. Each ball is a
+Hertzian contact K<sub>b</sub>δ<sup>3/2</sup> plus damping along its contact normal, at an azimuth that
+turns with the cage; balls lose contact when δ ≤ 0. The blade's static and dynamic imbalance (with the
+tangential term during ramps), the bearing cages' imbalance and gravity load the shaft. The outputs are
+the forces and moments a force plate under the housing reads at its reference point; SI units
+throughout. The shaft speed comes from the input <code>omega</code> (<code>drive.source</code> = 0) or
+the built-in trapezoid stroke (<code>drive.source</code> = 1, the default).</p>
+<p>Reference: the 5-DOF nonlinear shutter model of "Micro-vibration Modeling and Verification of Shutter
+Mechanism of Survey Space Telescope" (CSST), as fixed by the project's specification (docs/model.md in the source repository).</p>
+<h2>Variables</h2>
+<table>
+<thead><tr><th>name</th><th>vr</th><th>causality</th><th>type</th><th>unit</th><th>start</th><th>min</th><th>max</th><th>description</th></tr></thead>
+<tbody>
+{rows}</tbody>
+</table>
+</body>
+</html>
+"#,
+        name = escape(&info.model_name),
+        version = escape(&info.version),
+        description = escape(&info.description),
+        guid = escape(&info.guid()),
+        tool = escape(&info.generation_tool),
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cross_builds_are_found_beside_the_host_library_in_the_same_profile() {
+        let target = tempfile::tempdir().unwrap();
+        let touch = |relative: &str| {
+            let path = target.path().join(relative);
+            std::fs::create_dir_all(path.parent().unwrap()).unwrap();
+            std::fs::write(&path, b"").unwrap();
+            path
+        };
+        let host = touch("release/libfmu_models.so");
+        let gnu = touch("x86_64-pc-windows-gnu/release/fmu_models.dll");
+        touch("x86_64-pc-windows-msvc/release/fmu_models.dll"); // the same platform: the first one wins
+        let debug = touch("x86_64-pc-windows-gnu/debug/fmu_models.dll"); // another profile
+        touch("x86_64-unknown-linux-gnu/release/libfmu_models.so"); // the host's platform
+        assert_eq!(cross_built_libraries(&host), vec![("win64".to_string(), gnu)]);
+        assert_eq!(cross_built_libraries(&target.path().join("debug/libfmu_models.so")), vec![("win64".to_string(), debug)]);
+        assert!(cross_built_libraries(&target.path().join("bench/libfmu_models.so")).is_empty());
+    }
+
+    fn u16_at(bytes: &[u8], at: usize) -> u16 {
+        u16::from_le_bytes([bytes[at], bytes[at + 1]])
+    }
+
+    fn u32_at(bytes: &[u8], at: usize) -> u32 {
+        u32::from_le_bytes(bytes[at..at + 4].try_into().unwrap())
+    }
+
+    /// Read from the archive's own headers (APPNOTE 4.3.7, 4.3.12, 4.3.16), not through a zip reader.
+    #[test]
+    fn the_zip_sorts_its_entries_and_fixes_every_time_stamp_and_permission() {
+        let entries = vec![("b/z.txt".to_string(), &b"zz"[..]), ("a.xml".to_string(), &b"<a/>"[..]), ("b/a.bin".to_string(), &[0u8, 1, 2][..])];
+        let bytes = deterministic_zip(entries).unwrap();
+        let end = bytes.len() - 22; // the end-of-central-directory record, no archive comment
+        assert_eq!(u32_at(&bytes, end), 0x0605_4b50);
+        let count = u16_at(&bytes, end + 10) as usize;
+        let mut at = u32_at(&bytes, end + 16) as usize;
+        let mut names = Vec::new();
+        for _ in 0..count {
+            assert_eq!(u32_at(&bytes, at), 0x0201_4b50, "a central directory header");
+            let name_len = u16_at(&bytes, at + 28) as usize;
+            let name = String::from_utf8(bytes[at + 46..at + 46 + name_len].to_vec()).unwrap();
+            // DOS time 00:00:00, date 1980-01-01: (0 << 9) | (1 << 5) | 1.
+            assert_eq!((u16_at(&bytes, at + 12), u16_at(&bytes, at + 14)), (0, 0x21), "{name}: central time stamp");
+            assert_eq!(u16_at(&bytes, at + 4) >> 8, 3, "{name}: made by a Unix system, so the mode below counts");
+            assert_eq!(u32_at(&bytes, at + 38) >> 16, 0o100_644, "{name}: a regular file, rw-r--r--");
+            let local = u32_at(&bytes, at + 42) as usize;
+            assert_eq!(u32_at(&bytes, local), 0x0403_4b50, "{name}: its local header");
+            assert_eq!((u16_at(&bytes, local + 10), u16_at(&bytes, local + 12)), (0, 0x21), "{name}: local time stamp");
+            names.push(name);
+            at += 46 + name_len + u16_at(&bytes, at + 30) as usize + u16_at(&bytes, at + 32) as usize;
+        }
+        assert_eq!(names, ["a.xml", "b/a.bin", "b/z.txt"]);
+        // Whatever order the entries come in.
+        let shuffled = vec![("b/a.bin".to_string(), &[0u8, 1, 2][..]), ("b/z.txt".to_string(), &b"zz"[..]), ("a.xml".to_string(), &b"<a/>"[..])];
+        assert_eq!(deterministic_zip(shuffled).unwrap(), bytes);
+    }
+}
