@@ -1,3 +1,4 @@
+use clap::error::{ContextKind, ContextValue};
 use clap::Parser;
 use std::process::ExitCode;
 
@@ -13,7 +14,12 @@ fn main() -> ExitCode {
             // One line naming the problem, like every other error of the command.
             let text = e.to_string();
             let first = text.lines().next().unwrap_or("invalid command line").trim_start_matches("error: ");
-            eprintln!("shutter-fmu: error: {first} (see --help)");
+            // clap lists a choice's values on a line of their own: they belong in the one line.
+            let allowed = match e.get(ContextKind::ValidValue) {
+                Some(ContextValue::Strings(values)) if !first.contains("possible values") => format!(": allowed {}", values.join(", ")),
+                _ => String::new(),
+            };
+            eprintln!("shutter-fmu: error: {first}{allowed} (see --help)");
             return ExitCode::from(2);
         }
     };

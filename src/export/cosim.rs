@@ -4,8 +4,10 @@
 //! variable cannot be written.
 
 use crate::error::{Error, Result};
+use crate::io::write_atomically;
 use fmi2_slave::{Causality, ModelInfo, VariableType};
 use serde::Serialize;
+use std::path::{Path, PathBuf};
 
 /// One FMU in the system, under an instance name.
 pub struct Component<'a> {
@@ -33,6 +35,20 @@ pub struct Experiment {
     pub start_s: f64,
     pub stop_s: f64,
     pub step_s: f64,
+}
+
+impl Connection {
+    /// Every input of `to` that `from` has an output of the same name for, in `to`'s variable order:
+    /// how two FMUs built to fit (the shutter's plate loads, the pointing model's load inputs) wire up.
+    pub fn by_name(from: &Component, to: &Component) -> Vec<Connection> {
+        to.info
+            .variables
+            .iter()
+            .filter(|v| v.causality == Causality::Input)
+            .filter(|v| from.info.variable_by_name(&v.name).is_some_and(|o| o.causality == Causality::Output))
+            .map(|v| Connection { from: (from.name.to_string(), v.name.clone()), to: (to.name.to_string(), v.name.clone()) })
+            .collect()
+    }
 }
 
 fn check(components: &[Component], connections: &[Connection]) -> Result<()> {
@@ -306,6 +322,25 @@ pub fn osp_xml(components: &[Component], connections: &[Connection], experiment:
         },
     };
     Ok(to_xml("OspSystemStructure", &structure))
+}
+
+/// The system's two files in `out_dir`, one for each kind of importer: `<name>.ssp` (SSP 1.0, the
+/// FMUs inside; `fmus` are their file names and bytes) and `OspSystemStructure.xml` (libcosim,
+/// referencing the FMUs beside it). Returns their paths.
+pub fn write_system(
+    out_dir: &Path,
+    name: &str,
+    components: &[Component],
+    connections: &[Connection],
+    experiment: Experiment,
+    fmus: &[(String, Vec<u8>)],
+) -> Result<(PathBuf, PathBuf)> {
+    let ssd = ssd_xml(name, components, connections, experiment)?;
+    let ssp = out_dir.join(format!("{name}.ssp"));
+    write_atomically(&ssp, &ssp_archive(&ssd, fmus)?)?;
+    let osp = out_dir.join("OspSystemStructure.xml");
+    write_atomically(&osp, osp_xml(components, connections, experiment)?.as_bytes())?;
+    Ok((ssp, osp))
 }
 
 /// The `.ssp` archive: `SystemStructure.ssd` and the FMUs under `resources/`, deterministic like the FMUs.

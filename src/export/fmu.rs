@@ -109,12 +109,21 @@ pub fn deterministic_zip(mut entries: Vec<(String, &[u8])>) -> Result<Vec<u8>> {
     Ok(zip.finish().map_err(zip_error)?.into_inner())
 }
 
-/// Writes `<out_dir>/<modelIdentifier>.fmu` atomically and returns its path.
-pub fn write_fmu(info: &ModelInfo, binaries: &[(String, PathBuf)], out_dir: &Path) -> Result<PathBuf> {
-    let bytes = fmu_archive(info, binaries)?;
-    let path = out_dir.join(format!("{}.fmu", info.model_identifier));
-    write_atomically(&path, &bytes)?;
-    Ok(path)
+/// A `.fmu` written to disk, and its bytes (a system archive carries them again).
+pub struct WrittenFmu {
+    pub path: PathBuf,
+    /// `<modelIdentifier>.fmu`.
+    pub file_name: String,
+    pub archive: Vec<u8>,
+}
+
+/// Writes `<out_dir>/<modelIdentifier>.fmu` atomically.
+pub fn write_fmu(info: &ModelInfo, binaries: &[(String, PathBuf)], out_dir: &Path) -> Result<WrittenFmu> {
+    let archive = fmu_archive(info, binaries)?;
+    let file_name = format!("{}.fmu", info.model_identifier);
+    let path = out_dir.join(&file_name);
+    write_atomically(&path, &archive)?;
+    Ok(WrittenFmu { path, file_name, archive })
 }
 
 fn format_real(v: Option<f64>) -> String {

@@ -320,3 +320,31 @@ fn invalid_inputs_return_errors_naming_the_value() {
         "{m}"
     );
 }
+
+#[test]
+fn the_sample_rate_of_a_uniform_time_column_and_what_is_refused() {
+    let uniform: Vec<f64> = (0..1001).map(|i| 0.25 + i as f64 * 1e-3).collect();
+    assert!(rel_err(sample_rate_of(&uniform).unwrap(), 1000.0) < 1e-12);
+    // Moving one time by δ changes two intervals by ±δ: 5e-7 of the step is within the tolerance
+    // of 1e-6, 2e-6 is not, and the error names the first interval off the grid.
+    let mut jittered = uniform.clone();
+    jittered[500] += 0.5e-9;
+    assert!(rel_err(sample_rate_of(&jittered).unwrap(), 1000.0) < 1e-12);
+    jittered[500] += 1.5e-9;
+    match sample_rate_of(&jittered) {
+        Err(SpectrumError::NonUniformTime { index, step_s, mean_step_s }) => {
+            assert_eq!(index, 499);
+            assert!((step_s - 1.000002e-3).abs() < 1e-15 && (mean_step_s - 1e-3).abs() < 1e-15, "{step_s} {mean_step_s}");
+        }
+        other => panic!("2e-6 of a step off the grid was accepted: {other:?}"),
+    }
+    let decreasing: Vec<f64> = uniform.iter().rev().copied().collect();
+    assert!(matches!(sample_rate_of(&decreasing), Err(SpectrumError::NonUniformTime { .. })));
+    assert!(matches!(sample_rate_of(&[1.0, 1.0, 1.0]), Err(SpectrumError::NonUniformTime { index: 0, .. })));
+    let mut gap = uniform.clone();
+    gap[10] = f64::NAN;
+    assert!(matches!(sample_rate_of(&gap), Err(SpectrumError::NonUniformTime { index: 9, .. })));
+    assert!(matches!(sample_rate_of(&[0.0]), Err(SpectrumError::TooFewSamples { got: 1, min: 2 })));
+    let message = sample_rate_of(&jittered).unwrap_err().to_string();
+    assert!(message.contains("uniformly spaced") && message.contains("step 499"), "{message}");
+}

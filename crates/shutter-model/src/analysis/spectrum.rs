@@ -12,6 +12,9 @@ use std::str::FromStr;
 use rustfft::num_complex::Complex;
 use rustfft::FftPlanner;
 
+use crate::rotor::bearing::cage_ratio;
+use crate::rotor::parameters::Parameters;
+
 /// Fewest samples a spectrum (or a Welch segment) may have: below this the windows are meaningless.
 pub const MIN_SAMPLES: usize = 8;
 
@@ -124,6 +127,29 @@ pub enum SpectrumError {
     },
     #[error("unknown window {name:?}; allowed: \"hann\", \"flat-top\" (or \"flattop\")")]
     UnknownWindow { name: String },
+    #[error("the sample times must be uniformly spaced and increasing: step {index} is {step_s} s against a mean of {mean_step_s} s (allowed within 1e-6 of it)")]
+    NonUniformTime { index: usize, step_s: f64, mean_step_s: f64 },
+}
+
+/// Relative deviation of one sample interval from the mean that still counts as a uniform grid:
+/// far above the round-off of times printed to 17 digits, far below any real jitter of a clock.
+const UNIFORM_TIME_TOLERANCE: f64 = 1e-6;
+
+/// The sample rate of uniformly spaced, increasing sample times (the time column of a simulation's
+/// CSV): 1 / the mean interval, each interval within 1e-6 of the mean.
+pub fn sample_rate_of(time_s: &[f64]) -> Result<f64, SpectrumError> {
+    if time_s.len() < 2 {
+        return Err(SpectrumError::TooFewSamples { got: time_s.len(), min: 2 });
+    }
+    let mean_step_s = (time_s[time_s.len() - 1] - time_s[0]) / (time_s.len() - 1) as f64;
+    let bad = time_s.windows(2).position(|w| !(((w[1] - w[0]) - mean_step_s).abs() <= UNIFORM_TIME_TOLERANCE * mean_step_s));
+    match bad {
+        None if mean_step_s > 0.0 => Ok(1.0 / mean_step_s),
+        _ => {
+            let index = bad.unwrap_or(0);
+            Err(SpectrumError::NonUniformTime { index, step_s: time_s[index + 1] - time_s[index], mean_step_s })
+        }
+    }
 }
 
 /// Single-sided, amplitude-corrected spectrum: a sinusoid of amplitude A on bin k reads A at
@@ -375,5 +401,11 @@ impl CharacteristicFrequencies {
             ball_pass_inner_hz: 0.5 * z * (1.0 + diameter_ratio_cos) * shaft_hz,
             ripple_hz: ripple_order * shaft_hz,
         }
+    }
+
+    /// The frequencies of the shutter's bearings and drive at shaft speed ω.
+    pub fn of_shutter(p: &Parameters, shaft_speed_rad_s: f64) -> Self {
+        let b = &p.bearing;
+        Self::new(shaft_speed_rad_s, cage_ratio(b), b.balls, b.gamma(), p.drive.ripple_order)
     }
 }

@@ -65,6 +65,73 @@ pub struct Waterfall {
     pub settings: WaterfallSettings,
 }
 
+/// The amplitudes along one order line at one speed: the bin nearest the order's frequency.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct OrderAmplitude {
+    pub speed_rad_s: f64,
+    pub order: String,
+    /// Frequency of the bin read [Hz] (the order's frequency rounded to the grid).
+    pub frequency_hz: f64,
+    /// Fx … Mz [N, N·m].
+    pub amplitude: [f64; PLATE_CHANNELS],
+}
+
+/// Below this fraction of the largest peak among a channel's siblings (forces, or moments), a
+/// channel's spectrum is round-off.
+const ROUND_OFF_FRACTION: f64 = 1e-9;
+
+impl Waterfall {
+    /// The natural frequencies, each repeated one (the two radial modes of a symmetric rotor) once.
+    pub fn distinct_natural_frequencies_hz(&self) -> Vec<f64> {
+        let mut distinct: Vec<f64> = Vec::new();
+        for &f in &self.natural_frequencies_hz {
+            if !distinct.iter().any(|d| (d - f).abs() <= 1e-6 * f.abs()) {
+                distinct.push(f);
+            }
+        }
+        distinct
+    }
+
+    /// Whether a plate channel has nothing to show at any speed: zero, or at round-off beside its
+    /// siblings (Fx next to Fy and Fz, Mx next to My and Mz). M_x = −I_p ω̇ vanishes at constant speed
+    /// without ripple, and Fx of a symmetric pair is ~1e-15 N: a colour map of that would mislead.
+    pub fn is_round_off(&self, channel: usize) -> bool {
+        let peak = |ch: usize| {
+            self.amplitude[ch]
+                .iter()
+                .flat_map(|row| row.iter().zip(&self.frequency_hz).filter(|(_, f)| **f > 0.0).map(|(a, _)| *a))
+                .fold(0.0, f64::max)
+        };
+        let siblings = if channel < 3 { 0..3 } else { 3..PLATE_CHANNELS };
+        let largest = siblings.map(peak).fold(0.0, f64::max);
+        let own = peak(channel);
+        own == 0.0 || own < ROUND_OFF_FRACTION * largest
+    }
+
+    /// The amplitudes along every order line at every speed (speed-major): the waterfall's numbers.
+    pub fn order_amplitudes(&self) -> Vec<OrderAmplitude> {
+        let mut rows = Vec::with_capacity(self.speeds_rad_s.len() * self.orders.len());
+        for (i, &speed) in self.speeds_rad_s.iter().enumerate() {
+            for order in &self.orders {
+                let k = self.nearest_bin(order.hz_per_rad_s * speed.abs());
+                rows.push(OrderAmplitude {
+                    speed_rad_s: speed,
+                    order: order.label.clone(),
+                    frequency_hz: self.frequency_hz[k],
+                    amplitude: std::array::from_fn(|ch| self.amplitude[ch][i][k]),
+                });
+            }
+        }
+        rows
+    }
+
+    /// The bin nearest `f_hz` on the uniform frequency grid (clamped to its end).
+    fn nearest_bin(&self, f_hz: f64) -> usize {
+        let df = if self.frequency_hz.len() > 1 { self.frequency_hz[1] - self.frequency_hz[0] } else { 1.0 };
+        ((f_hz / df).round() as usize).min(self.frequency_hz.len().saturating_sub(1))
+    }
+}
+
 /// Order lines of docs/model.md §9 for these parameters.
 pub fn order_lines(p: &Parameters) -> Vec<Order> {
     let b = &p.bearing;

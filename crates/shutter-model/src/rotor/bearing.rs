@@ -33,7 +33,7 @@ pub struct HertzConstants {
 
 impl HertzConstants {
     pub fn from_geometry(b: &BearingParameters) -> Self {
-        let gamma = b.ball_diameter * b.contact_angle.cos() / b.pitch_diameter;
+        let gamma = b.gamma();
         let reduced_modulus = b.youngs_modulus / (1.0 - b.poisson_ratio.powi(2));
         let groove = |f: f64| f * b.ball_diameter / (2.0 * f - 1.0);
         let inner = contact_hertz_constant(
@@ -67,7 +67,7 @@ pub fn series_hertz_constant(k1: f64, k2: f64) -> f64 {
 
 /// Cage speed over shaft speed κ_c.
 pub fn cage_ratio(b: &BearingParameters) -> f64 {
-    let gamma = b.ball_diameter * b.contact_angle.cos() / b.pitch_diameter;
+    let gamma = b.gamma();
     match b.cage_formula {
         CageFormula::Standard => 0.5 * (1.0 - gamma),
         CageFormula::Paper => 0.5 * (1.0 + gamma),

@@ -116,6 +116,14 @@ pub struct BearingParameters {
     pub cage_formula: CageFormula,
 }
 
+impl BearingParameters {
+    /// γ = (D_b/D_m)·cos α_c: the ball diameter over the pitch diameter, seen along the contact line
+    /// (docs/model.md §2). The race radii, the cage ratio and the ball-pass frequencies all use it.
+    pub fn gamma(&self) -> f64 {
+        self.ball_diameter * self.contact_angle.cos() / self.pitch_diameter
+    }
+}
+
 impl Default for BearingParameters {
     fn default() -> Self {
         Self {

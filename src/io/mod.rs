@@ -1,5 +1,8 @@
-//! Output files are written atomically: into a temporary file beside the target, then renamed over it,
-//! so an interrupted or failed run never leaves a half-written CSV, JSON or picture behind.
+//! Files in and out. Output files are written atomically: into a temporary file beside the target,
+//! then renamed over it, so an interrupted or failed run never leaves a half-written CSV, JSON or
+//! picture behind. The CSV tables the command reads and writes are in [`tables`].
+
+pub mod tables;
 
 use std::io::Write;
 use std::path::{Path, PathBuf};

@@ -1,0 +1,163 @@
+//! `spectrum`: the amplitude spectrum (or Welch PSD) of channels of a time-series CSV, written as CSV
+//! and drawn with the characteristic and natural frequencies marked.
+
+use super::{check_picture_path, display_unit, input_error, ParameterArgs, WindowChoice};
+use crate::error::Result;
+use crate::io::tables::{write_table, TimeTable};
+use crate::plot::{self, Marker, Series};
+use clap::Args;
+use shutter_model::analysis::modes;
+use shutter_model::analysis::spectrum::{amplitude_spectrum, sample_rate_of, welch_psd, CharacteristicFrequencies, Window};
+use shutter_model::rotor::outputs::{channel_index, CHANNELS, PLATE_CHANNELS};
+use shutter_model::rotor::parameters::Parameters;
+use std::path::PathBuf;
+
+#[derive(Debug, Args)]
+pub(super) struct SpectrumArgs {
+    #[command(flatten)]
+    parameters: ParameterArgs,
+    /// CSV written by `simulate`.
+    #[arg(long = "in", value_name = "FILE")]
+    input: PathBuf,
+    /// Channels to analyse (comma separated); default the six plate channels.
+    #[arg(long, value_delimiter = ',', value_name = "NAMES")]
+    channels: Vec<String>,
+    /// Analyse from this time on [s] (drop the start transient).
+    #[arg(long, value_name = "T", allow_hyphen_values = true)]
+    from: Option<f64>,
+    /// Analyse up to this time [s].
+    #[arg(long, value_name = "T", allow_hyphen_values = true)]
+    to: Option<f64>,
+    /// Window (flat-top reads amplitudes of off-bin tones correctly).
+    #[arg(long, value_enum, default_value = "hann", ignore_case = true)]
+    window: WindowChoice,
+    /// Welch power spectral density with segments of this many samples instead of an amplitude spectrum.
+    #[arg(long, value_name = "SAMPLES")]
+    psd: Option<usize>,
+    /// Shaft speed for the order markers [rad/s]; default the mean of shaft.speed in the window.
+    #[arg(long, value_name = "W", allow_hyphen_values = true)]
+    speed: Option<f64>,
+    /// CSV output: frequency_hz, then one column per channel.
+    #[arg(long, value_name = "FILE")]
+    out: Option<PathBuf>,
+    /// Picture (.png or .svg).
+    #[arg(long, value_name = "FILE")]
+    plot: Option<PathBuf>,
+}
+
+/// The channels named, or the six plate channels.
+pub(super) fn channels_or_plate(named: &[String]) -> Vec<String> {
+    if named.is_empty() {
+        CHANNELS[..PLATE_CHANNELS].iter().map(|c| c.name.to_string()).collect()
+    } else {
+        named.to_vec()
+    }
+}
+
+pub(super) fn run(a: SpectrumArgs) -> Result<()> {
+    if let Some(plot_path) = &a.plot {
+        check_picture_path(plot_path)?;
+    }
+    let p = a.parameters.load()?;
+    let window = Window::from(a.window);
+    let table = TimeTable::read(&a.input)?;
+    let time = table.time_s();
+    let fs = sample_rate_of(time).map_err(|e| input_error(format!("{}: {e}", a.input.display())))?;
+    let from = a.from.unwrap_or(time[0]);
+    let to = a.to.unwrap_or(time[time.len() - 1]);
+    let selected: Vec<usize> = (0..time.len()).filter(|&i| time[i] >= from && time[i] <= to).collect();
+    let (first, last) = match (selected.first(), selected.last()) {
+        (Some(f), Some(l)) => (*f, *l + 1),
+        _ => return Err(input_error(format!("--from {from} --to {to}: no samples in that window of {}", a.input.display()))),
+    };
+    let names = channels_or_plate(&a.channels);
+    let mut frequency = Vec::new();
+    let mut values = Vec::new();
+    let mut resolution = 0.0;
+    for name in &names {
+        let signal = &table.column(name, &a.input, "--channels")?[first..last];
+        match a.psd {
+            Some(segment) => {
+                let psd = welch_psd(signal, fs, segment, window)?;
+                resolution = fs / segment as f64;
+                frequency = psd.frequency_hz;
+                values.push(psd.psd);
+            }
+            None => {
+                let s = amplitude_spectrum(signal, fs, window)?;
+                resolution = s.resolution_hz;
+                frequency = s.frequency_hz;
+                values.push(s.amplitude);
+            }
+        }
+    }
+    let speed = match (a.speed, table.find("shaft.speed")) {
+        (Some(w), _) => w,
+        (None, Some(column)) => column[first..last].iter().sum::<f64>() / (last - first) as f64,
+        (None, None) => p.drive.speed,
+    };
+    if let Some(out) = &a.out {
+        let header: Vec<&str> = std::iter::once("frequency_hz").chain(names.iter().map(String::as_str)).collect();
+        let rows = frequency.iter().enumerate().map(|(k, f)| std::iter::once(*f).chain(values.iter().map(|v| v[k])).collect::<Vec<f64>>());
+        write_table(out, &header, rows)?;
+    }
+    if let Some(plot_path) = &a.plot {
+        let units: Vec<String> = names
+            .iter()
+            .map(|n| {
+                let unit = channel_index(n).map(|i| display_unit(CHANNELS[i].unit)).unwrap_or("");
+                if a.psd.is_some() {
+                    format!("{unit}²/Hz")
+                } else {
+                    unit.to_string()
+                }
+            })
+            .collect();
+        let series: Vec<Series> =
+            names.iter().zip(&units).zip(&values).map(|((n, u), v)| Series { name: n, unit: u, values: v }).collect();
+        let (labels, ats) = frequency_markers(&p, speed)?;
+        let markers: Vec<Marker> = ats.iter().zip(&labels).map(|(f, l)| Marker { at: *f, label: l }).collect();
+        let subtitle = match a.psd {
+            Some(n) => format!(
+                "{} window, Welch PSD (single-sided, 50 % overlap, {n}-sample segments), Δf = {} Hz",
+                window.label(),
+                short(resolution)
+            ),
+            None => format!("{} window, single-sided amplitude (peak) spectrum, mean removed, Δf = {} Hz", window.label(), short(resolution)),
+        };
+        let title = format!("Spectrum of {} from {from:.3} s to {to:.3} s at ω ≈ {speed:.3} rad/s", a.input.display());
+        plot::plot_spectra(plot_path, &title, &subtitle, &frequency, &series, &markers)?;
+    }
+    println!(
+        "{} channel(s), {} samples from {from} s to {to} s, Δf = {resolution:.4e} Hz{}",
+        names.len(),
+        last - first,
+        a.out.as_ref().map(|o| format!("; wrote {}", o.display())).unwrap_or_default()
+    );
+    Ok(())
+}
+
+/// A number for a caption: 4 significant digits, plain where that reads well.
+fn short(v: f64) -> String {
+    if (1e-3..1e4).contains(&v.abs()) {
+        format!("{}", (v * 1e4).round() / 1e4)
+    } else {
+        format!("{v:.3e}")
+    }
+}
+
+/// Characteristic and natural frequencies as labelled markers.
+fn frequency_markers(p: &Parameters, speed: f64) -> Result<(Vec<String>, Vec<f64>)> {
+    let cf = CharacteristicFrequencies::of_shutter(p, speed.abs());
+    let mut labels = vec!["1× shaft".to_string(), "cage".to_string(), "BPFO".to_string(), "BPFI".to_string()];
+    let mut ats = vec![cf.shaft_hz, cf.cage_hz, cf.ball_pass_outer_hz, cf.ball_pass_inner_hz];
+    if p.drive.ripple_amplitude > 0.0 {
+        labels.push("ripple".into());
+        ats.push(cf.ripple_hz);
+    }
+    for m in modes::analyse(p, p.initial.angle, 0.0)?.modes {
+        labels.push(format!("{:.0} Hz {}", m.frequency_hz, m.kind.split(' ').next().unwrap_or("")));
+        ats.push(m.frequency_hz);
+    }
+    Ok((labels, ats))
+}

@@ -1,0 +1,154 @@
+//! `waterfall`: constant-speed runs (or strokes) over a list of shaft speeds, a colour map per plate
+//! channel with the order lines and natural frequencies, and the amplitudes along the order lines as
+//! `orders.csv`.
+
+use super::{display_unit, ParameterArgs, WindowChoice};
+use crate::error::Result;
+use crate::io::tables::write_table;
+use crate::io::FileError;
+use crate::plot::{self, Marker, OrderLine, Series};
+use clap::{Args, ValueEnum};
+use shutter_model::analysis::spectrum::Window;
+use shutter_model::analysis::waterfall::{self, WaterfallRun, WaterfallSettings, PAPER_SPEEDS_RAD_S};
+use shutter_model::rotor::outputs::{CHANNELS, PLATE_CHANNELS};
+use std::path::PathBuf;
+use std::time::Instant;
+
+#[derive(Debug, Args)]
+pub(super) struct WaterfallArgs {
+    #[command(flatten)]
+    parameters: ParameterArgs,
+    /// Shaft speeds [rad/s], comma separated; default the paper's eight, 0.25 to 2.
+    #[arg(long, value_delimiter = ',', value_name = "W,W,...", allow_hyphen_values = true)]
+    speeds: Vec<f64>,
+    /// What runs at each speed.
+    #[arg(long, value_enum, default_value = "constant", value_name = "RUN")]
+    run: RunChoice,
+    /// Settling time dropped from each constant-speed run [s].
+    #[arg(long, default_value_t = WaterfallSettings::default().settle_s, value_name = "T", allow_hyphen_values = true)]
+    settle: f64,
+    /// Record length analysed at each speed [s] (frequency resolution = 1/record).
+    #[arg(long, default_value_t = WaterfallSettings::default().record_s, value_name = "T", allow_hyphen_values = true)]
+    record: f64,
+    /// Sample rate of the analysed record [Hz].
+    #[arg(long, default_value_t = WaterfallSettings::default().sample_rate_hz, value_name = "HZ", allow_hyphen_values = true)]
+    sample_rate: f64,
+    /// Window.
+    #[arg(long, value_enum, default_value = "hann", ignore_case = true)]
+    window: WindowChoice,
+    /// Picture format.
+    #[arg(long, value_enum, default_value = "png")]
+    format: PictureFormat,
+    /// Output folder: waterfall_<channel>.<format> and orders.csv.
+    #[arg(long, value_name = "DIR")]
+    out: PathBuf,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+enum RunChoice {
+    /// Constant speed, the settling time dropped (docs/model.md §9).
+    Constant,
+    /// One trapezoid stroke to that speed, impacts included, like the paper's measurements.
+    Stroke,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+enum PictureFormat {
+    Png,
+    Svg,
+}
+
+impl PictureFormat {
+    fn extension(self) -> &'static str {
+        match self {
+            Self::Png => "png",
+            Self::Svg => "svg",
+        }
+    }
+}
+
+pub(super) fn run(a: WaterfallArgs) -> Result<()> {
+    let p = a.parameters.load()?;
+    let window = Window::from(a.window);
+    let speeds = if a.speeds.is_empty() { PAPER_SPEEDS_RAD_S.to_vec() } else { a.speeds.clone() };
+    let run = match a.run {
+        RunChoice::Constant => WaterfallRun::Constant,
+        RunChoice::Stroke => WaterfallRun::Stroke,
+    };
+    let settings = WaterfallSettings { run, settle_s: a.settle, record_s: a.record, sample_rate_hz: a.sample_rate, window };
+    let bar = if a.quiet {
+        indicatif::ProgressBar::hidden()
+    } else {
+        indicatif::ProgressBar::new(speeds.len() as u64).with_style(
+            indicatif::ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} speeds, {elapsed} elapsed, eta {eta}")
+                .expect("valid progress template")
+                .progress_chars("=> "),
+        )
+    };
+    bar.set_message("waterfall");
+    let started = Instant::now();
+    let result = waterfall::compute(&p, &speeds, &settings, &|| bar.inc(1))?;
+    bar.finish_and_clear();
+    std::fs::create_dir_all(&a.out).map_err(|e| FileError::new(&a.out, e))?;
+    let orders: Vec<OrderLine> = result.orders.iter().map(|o| OrderLine { label: &o.label, hz_per_rad_s: o.hz_per_rad_s }).collect();
+    let distinct = result.distinct_natural_frequencies_hz();
+    let mode_labels: Vec<String> = distinct.iter().map(|f| format!("{f:.0} Hz")).collect();
+    let naturals: Vec<Marker> = distinct.iter().zip(&mode_labels).map(|(f, l)| Marker { at: *f, label: l }).collect();
+    let mut written = Vec::new();
+    let mut skipped = Vec::new();
+    for (ch, spec) in CHANNELS[..PLATE_CHANNELS].iter().enumerate() {
+        // No colour map of round-off (its numbers are still in orders.csv).
+        if result.is_round_off(ch) {
+            skipped.push(spec.name);
+            continue;
+        }
+        let path = a.out.join(format!("waterfall_{}.{}", spec.name, a.format.extension()));
+        let title = match settings.run {
+            WaterfallRun::Constant => format!(
+                "Waterfall of {} at constant speeds ({} window, {} s records after {} s settling)",
+                spec.name,
+                window.label(),
+                settings.record_s,
+                settings.settle_s
+            ),
+            WaterfallRun::Stroke => format!(
+                "Waterfall of {} over trapezoid strokes ({} window, first {} s of each stroke)",
+                spec.name,
+                window.label(),
+                settings.record_s
+            ),
+        };
+        plot::plot_waterfall(
+            &path,
+            &title,
+            &Series { name: spec.name, unit: display_unit(spec.unit), values: &[] },
+            &result.speeds_rad_s,
+            &result.frequency_hz,
+            &result.amplitude[ch],
+            &orders,
+            &naturals,
+        )?;
+        written.push(path);
+    }
+    let header: Vec<&str> = ["speed_rad_s", "order", "frequency_hz"].into_iter().chain(CHANNELS[..PLATE_CHANNELS].iter().map(|c| c.name)).collect();
+    let rows = result.order_amplitudes().into_iter().map(|r| {
+        let mut row = vec![format!("{}", r.speed_rad_s), r.order, format!("{}", r.frequency_hz)];
+        row.extend(r.amplitude.iter().map(|v| format!("{v}")));
+        row
+    });
+    let orders_path = a.out.join("orders.csv");
+    write_table(&orders_path, &header, rows)?;
+    println!(
+        "waterfall over {} speeds in {:.1} s; wrote {} pictures and {} in {}{}",
+        speeds.len(),
+        started.elapsed().as_secs_f64(),
+        written.len(),
+        orders_path.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default(),
+        a.out.display(),
+        if skipped.is_empty() { String::new() } else { format!("; no picture of {} (zero or at round-off at every speed)", skipped.join(", ")) }
+    );
+    Ok(())
+}
