@@ -1,6 +1,7 @@
-//! The project's models as FMI 2.0 Co-Simulation slaves: each module adapts one model of the library
-//! to the `fmi2-slave` layer (its variable table and a `Slave`). These adapters are the only code that
-//! knows both a model and FMI.
+//! The project's models as FMI 2.0 Co-Simulation slaves: each module adapts one model of
+//! `shutter-model` to the `fmi2-slave` layer, with a variable table (built from the rows of `table.rs`, so
+//! both models follow one convention) and a `Slave`. These adapters are the only code that knows both
+//! a model and FMI.
 
 use shutter_model::rotor::parameters::Bound;
 use fmi2_slave::{
@@ -10,6 +11,7 @@ use fmi2_slave::{
 
 pub mod pointing;
 pub mod shutter;
+mod table;
 
 /// Every model the FMU binary hosts, selected by the GUID passed to fmi2Instantiate.
 pub const MODELS: &[ModelFactory] = &[shutter::FACTORY, pointing::FACTORY];

@@ -2,14 +2,11 @@
 //! loads in, line of sight, exposure jitter and PSF figures out. Its variable table is built from
 //! [`PointingParameters`]: four mode slots of structured parameters (`mode[1].frequency` …).
 
-use super::{project_model_info, real};
+use crate::real;
+use crate::table::{Definition, Interface, Row};
 use shutter_model::pointing::{PointingModel, PointingParameters, PointingSnapshot, LOAD_NAMES, MAX_FREQUENCY_HZ, MIN_FREQUENCY_HZ};
-use fmi2_slave::{
-    Causality, Initial, InstantiateContext, ModelFactory, ModelInfo, Slave, StepFailure,
-    Variability, Variable, VariableType,
-};
+use fmi2_slave::{InstantiateContext, ModelFactory, ModelInfo, Slave, StepFailure, VariableType};
 use serde::{Deserialize, Serialize};
-use std::sync::OnceLock;
 
 pub const MODEL_IDENTIFIER: &str = "TelescopePointing";
 
@@ -53,11 +50,6 @@ enum Role {
     Scalar(Scalar),
 }
 
-struct Entry {
-    role: Role,
-    variable: Variable,
-}
-
 fn mode_value(p: &PointingParameters, k: usize, f: ModeField) -> f64 {
     match p.modes.get(k) {
         None => 0.0,
@@ -93,101 +85,88 @@ fn slotted_defaults() -> PointingParameters {
     p
 }
 
-fn entries() -> &'static [Entry] {
-    static ENTRIES: OnceLock<Vec<Entry>> = OnceLock::new();
-    ENTRIES.get_or_init(|| {
-        let d = slotted_defaults();
-        let mut list: Vec<(Role, String, String, Causality, Variability, Option<Initial>, VariableType)> = Vec::new();
-        for (j, name) in LOAD_NAMES.iter().enumerate() {
-            let unit = if j < 3 { "N" } else { "N.m" };
-            list.push((
-                Role::Load(j),
-                name.to_string(),
-                format!("shutter mount load {name} (connect the shutter FMU's output {name})"),
-                Causality::Input,
-                Variability::Continuous,
-                None,
-                real(unit, None, None, None, Some(0.0)),
+/// The pointing model's interface: the six loads in, the LOS, jitter and PSF outputs, the mode slots
+/// and the exposure, optics and budget parameters, in that value-reference order.
+static INTERFACE: Interface<Role> = Interface::new(definition);
+
+fn definition() -> Definition<Role> {
+    let d = slotted_defaults();
+    let mut rows = Vec::new();
+    for (j, name) in LOAD_NAMES.iter().enumerate() {
+        let unit = if j < 3 { "N" } else { "N.m" };
+        rows.push(Row::input(
+            Role::Load(j),
+            *name,
+            format!("shutter mount load {name} (connect the shutter FMU's output {name})"),
+            real(unit, None, None, None, Some(0.0)),
+        ));
+    }
+    let outputs = [
+        (Output::LosX, "los.x", "arcsec", "line-of-sight error about x"),
+        (Output::LosY, "los.y", "arcsec", "line-of-sight error about y"),
+        (Output::RmsX, "jitter.rms_x", "arcsec", "RMS of los.x about its mean over the exposure so far"),
+        (Output::RmsY, "jitter.rms_y", "arcsec", "RMS of los.y about its mean over the exposure so far"),
+        (Output::Ree80, "psf.ree80", "arcsec", "80 % encircled-energy radius of the optical PSF blurred by the jitter (elliptical Gaussian, exact)"),
+        (Output::Ellipticity, "psf.ellipticity", "1", "(a² − b²)/(a² + b²) of the combined PSF second moments"),
+    ];
+    for (o, name, unit, description) in outputs {
+        rows.push(Row::output(Role::Output(o), name, description, real(unit, None, None, None, None), vec![]));
+    }
+    for (o, name, description) in [
+        (Output::Ree80Ok, "psf.ree80_ok", "psf.ree80 ≤ budget.ree80"),
+        (Output::EllipticityOk, "psf.ellipticity_ok", "psf.ellipticity ≤ budget.ellipticity"),
+    ] {
+        rows.push(Row::output(Role::Output(o), name, description, VariableType::Boolean { start: None }, vec![]));
+    }
+    for k in 0..MODE_SLOTS {
+        let mut fields = vec![
+            (ModeField::Frequency, "frequency".to_string(), "Hz", "natural frequency", Some(MIN_FREQUENCY_HZ), Some(MAX_FREQUENCY_HZ)),
+            (ModeField::DampingRatio, "damping_ratio".to_string(), "1", "modal damping ratio (underdamped)", Some(0.0), Some(1.0)),
+        ];
+        for (j, load) in LOAD_NAMES.iter().enumerate() {
+            fields.push((ModeField::InputGain(j), format!("input_gain_{load}"), "", "modal force per unit load (b)", None, None));
+        }
+        fields.push((ModeField::LosGain(0), "los_gain_x".into(), "", "LOS x per unit modal coordinate (C) [arcsec]", None, None));
+        fields.push((ModeField::LosGain(1), "los_gain_y".into(), "", "LOS y per unit modal coordinate (C) [arcsec]", None, None));
+        for (field, suffix, unit, description, min, max) in fields {
+            rows.push(Row::parameter(
+                Role::Mode(k, field),
+                format!("mode[{}].{suffix}", k + 1),
+                format!("mode {}: {description}", k + 1),
+                real(unit, None, min, max, Some(mode_value(&d, k, field))),
             ));
         }
-        let outputs = [
-            (Output::LosX, "los.x", "arcsec", "line-of-sight error about x"),
-            (Output::LosY, "los.y", "arcsec", "line-of-sight error about y"),
-            (Output::RmsX, "jitter.rms_x", "arcsec", "RMS of los.x about its mean over the exposure so far"),
-            (Output::RmsY, "jitter.rms_y", "arcsec", "RMS of los.y about its mean over the exposure so far"),
-            (Output::Ree80, "psf.ree80", "arcsec", "80 % encircled-energy radius of the optical PSF blurred by the jitter (elliptical Gaussian, exact)"),
-            (Output::Ellipticity, "psf.ellipticity", "1", "(a² − b²)/(a² + b²) of the combined PSF second moments"),
-        ];
-        for (o, name, unit, description) in outputs {
-            list.push((Role::Output(o), name.into(), description.into(), Causality::Output, Variability::Continuous, None, real(unit, None, None, None, None)));
-        }
-        for (o, name, description) in [
-            (Output::Ree80Ok, "psf.ree80_ok", "psf.ree80 ≤ budget.ree80"),
-            (Output::EllipticityOk, "psf.ellipticity_ok", "psf.ellipticity ≤ budget.ellipticity"),
-        ] {
-            list.push((Role::Output(o), name.into(), description.into(), Causality::Output, Variability::Discrete, None, VariableType::Boolean { start: None }));
-        }
-        for k in 0..MODE_SLOTS {
-            let mut fields = vec![
-                (ModeField::Frequency, "frequency".to_string(), "Hz", "natural frequency", Some(MIN_FREQUENCY_HZ), Some(MAX_FREQUENCY_HZ)),
-                (ModeField::DampingRatio, "damping_ratio".to_string(), "1", "modal damping ratio (underdamped)", Some(0.0), Some(1.0)),
-            ];
-            for (j, load) in LOAD_NAMES.iter().enumerate() {
-                fields.push((ModeField::InputGain(j), format!("input_gain_{load}"), "", "modal force per unit load (b)", None, None));
-            }
-            fields.push((ModeField::LosGain(0), "los_gain_x".into(), "", "LOS x per unit modal coordinate (C) [arcsec]", None, None));
-            fields.push((ModeField::LosGain(1), "los_gain_y".into(), "", "LOS y per unit modal coordinate (C) [arcsec]", None, None));
-            for (field, suffix, unit, description, min, max) in fields {
-                list.push((
-                    Role::Mode(k, field),
-                    format!("mode[{}].{suffix}", k + 1),
-                    format!("mode {}: {description}", k + 1),
-                    Causality::Parameter,
-                    Variability::Fixed,
-                    Some(Initial::Exact),
-                    real(unit, None, min, max, Some(mode_value(&d, k, field))),
-                ));
-            }
-        }
-        let scalars = [
-            (Scalar::ExposureStart, "exposure.start", "s", "start of the exposure window"),
-            (Scalar::ExposureDuration, "exposure.duration", "s", "length of the exposure window"),
-            (Scalar::OpticsRee80, "optics.ree80", "arcsec", "R_EE80 of the optical PSF alone (circular Gaussian)"),
-            (Scalar::BudgetRee80, "budget.ree80", "arcsec", "R_EE80 budget (the survey camera's 0.17 arcsec)"),
-            (Scalar::BudgetEllipticity, "budget.ellipticity", "1", "PSF ellipticity budget (0.15)"),
-        ];
-        for (s, name, unit, description) in scalars {
-            list.push((Role::Scalar(s), name.into(), description.into(), Causality::Parameter, Variability::Fixed, Some(Initial::Exact), real(unit, None, Some(0.0), None, Some(scalar_value(&d, s)))));
-        }
-        list.into_iter()
-            .enumerate()
-            .map(|(vr, (role, name, description, causality, variability, initial, var_type))| Entry {
-                role,
-                variable: Variable { name, value_reference: vr as u32, description, causality, variability, initial, var_type, output_dependencies: vec![] },
-            })
-            .collect()
-    })
+    }
+    let scalars = [
+        (Scalar::ExposureStart, "exposure.start", "s", "start of the exposure window"),
+        (Scalar::ExposureDuration, "exposure.duration", "s", "length of the exposure window"),
+        (Scalar::OpticsRee80, "optics.ree80", "arcsec", "R_EE80 of the optical PSF alone (circular Gaussian)"),
+        (Scalar::BudgetRee80, "budget.ree80", "arcsec", "R_EE80 budget (the survey camera's 0.17 arcsec)"),
+        (Scalar::BudgetEllipticity, "budget.ellipticity", "1", "PSF ellipticity budget (0.15)"),
+    ];
+    for (s, name, unit, description) in scalars {
+        rows.push(Row::parameter(Role::Scalar(s), name, description, real(unit, None, Some(0.0), None, Some(scalar_value(&d, s)))));
+    }
+    Definition {
+        identifier: MODEL_IDENTIFIER,
+        description: "Modal line-of-sight model of a telescope driven by the shutter's mount loads: LOS jitter over an \
+             exposure and the resulting PSF R_EE80 and ellipticity against their budgets. Default modes are \
+             illustrative; replace them with modal data from a finite-element model",
+        rows,
+        stop_time_s: d.exposure_start_s + d.exposure_duration_s,
+    }
 }
 
 pub fn model_info() -> &'static ModelInfo {
-    static INFO: OnceLock<ModelInfo> = OnceLock::new();
-    INFO.get_or_init(|| {
-        let variables: Vec<Variable> = entries().iter().map(|e| e.variable.clone()).collect();
-        let d = PointingParameters::default();
-        project_model_info(
-            MODEL_IDENTIFIER,
-            "Modal line-of-sight model of a telescope driven by the shutter's mount loads: LOS jitter over an \
-             exposure and the resulting PSF R_EE80 and ellipticity against their budgets. Default modes are \
-             illustrative; replace them with modal data from a finite-element model",
-            variables,
-            d.exposure_start_s + d.exposure_duration_s,
-        )
-    })
+    INTERFACE.info()
 }
 
 pub fn guid() -> &'static str {
-    static GUID: OnceLock<String> = OnceLock::new();
-    GUID.get_or_init(|| model_info().guid())
+    INTERFACE.guid()
+}
+
+pub fn value_reference(name: &str) -> Option<u32> {
+    INTERFACE.table().value_reference(name)
 }
 
 pub const FACTORY: ModelFactory = ModelFactory { info: model_info, guid, create };
@@ -196,9 +175,6 @@ fn create(_context: &InstantiateContext) -> Result<Box<dyn Slave>, String> {
     Ok(Box::new(PointingSlave::new()))
 }
 
-pub fn value_reference(name: &str) -> Option<u32> {
-    entries().iter().position(|e| e.variable.name == name).map(|i| i as u32)
-}
 
 #[derive(Serialize, Deserialize)]
 struct SavedState {
@@ -223,7 +199,7 @@ impl PointingSlave {
     }
 
     fn role(vr: u32) -> Result<Role, String> {
-        entries().get(vr as usize).map(|e| e.role).ok_or_else(|| format!("unknown value reference {vr}"))
+        INTERFACE.table().role(vr).copied().ok_or_else(|| format!("unknown value reference {vr}"))
     }
 
     fn output(&self, o: Output) -> Result<f64, String> {

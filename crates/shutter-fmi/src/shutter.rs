@@ -10,13 +10,10 @@ use shutter_model::analysis::modes;
 use shutter_model::rotor::outputs::CHANNELS;
 use shutter_model::rotor::parameters::{ParameterSpec, Parameters, ValueKind, PARAMETER_TABLE};
 use shutter_model::rotor::simulation::{Simulation, SimulationSnapshot};
-use super::{bound, project_model_info, real};
-use fmi2_slave::{
-    Causality, Initial, InstantiateContext, ModelFactory, ModelInfo, Slave, StepFailure,
-    Variability, Variable, VariableType,
-};
+use crate::table::{check_choice, Definition, Interface, Row};
+use crate::{bound, real};
+use fmi2_slave::{InstantiateContext, ModelFactory, ModelInfo, Slave, StepFailure, VariableType};
 use serde::{Deserialize, Serialize};
-use std::sync::OnceLock;
 
 pub const MODEL_IDENTIFIER: &str = "ShutterMicrovibration";
 
@@ -53,161 +50,98 @@ enum Role {
     Derived(Derived),
 }
 
-struct Entry {
-    role: Role,
-    variable: Variable,
-}
+/// Labels of `drive.source`, by value.
+const SOURCE_LABELS: [&str; 2] = ["input", "trapezoid"];
 
-/// The variable table: value reference = position. Order: input, outputs, parameters, calculated
-/// parameters.
-fn entries() -> &'static [Entry] {
-    static ENTRIES: OnceLock<Vec<Entry>> = OnceLock::new();
-    ENTRIES.get_or_init(|| {
-        let defaults = Parameters::default();
-        let mut list: Vec<(Role, String, String, Causality, Variability, Option<Initial>, VariableType)> = Vec::new();
-        list.push((
-            Role::Input,
-            "omega".into(),
-            "nominal shaft speed ω_nom (used when drive.source = 0); held over a step, or linear with fmi2SetRealInputDerivatives".into(),
-            Causality::Input,
-            Variability::Continuous,
-            None,
-            real("rad/s", None, Some(-MAX_SPEED_RAD_S), Some(MAX_SPEED_RAD_S), Some(0.0)),
-        ));
-        for (i, c) in CHANNELS.iter().enumerate() {
-            list.push((
-                Role::Output(i),
-                c.name.into(),
-                c.description.into(),
-                Causality::Output,
-                Variability::Continuous,
-                None,
-                real(c.unit, None, None, None, None),
-            ));
-        }
-        for spec in PARAMETER_TABLE {
-            let start = (spec.get)(&defaults);
-            let var_type = match spec.kind {
-                ValueKind::Real => real(
-                    spec.unit,
-                    (spec.unit == "rad" && spec.name.ends_with("angle")).then_some("deg"),
-                    bound(spec.min),
-                    bound(spec.max),
-                    Some(start),
-                ),
-                ValueKind::Integer => VariableType::Integer {
-                    min: bound(spec.min).map(|v| v as i32),
-                    max: bound(spec.max).map(|v| v as i32),
-                    start: Some(start as i32),
-                },
-                ValueKind::Choice(labels) => {
-                    VariableType::Integer { min: Some(0), max: Some(labels.len() as i32 - 1), start: Some(start as i32) }
-                }
-            };
-            let description = match spec.kind {
-                ValueKind::Choice(labels) => {
-                    let options: Vec<String> = labels.iter().enumerate().map(|(i, l)| format!("{i} = {l}")).collect();
-                    format!("{} ({})", spec.description, options.join(", "))
-                }
-                _ => spec.description.to_string(),
-            };
-            list.push((
+/// The shutter's interface: the input, the outputs, the parameter table, the speed source and the
+/// calculated parameters, in that value-reference order.
+static INTERFACE: Interface<Role> = Interface::new(definition);
+
+fn definition() -> Definition<Role> {
+    let defaults = Parameters::default();
+    let input_vr = 0;
+    let mut rows = vec![Row::input(
+        Role::Input,
+        "omega",
+        "nominal shaft speed ω_nom (used when drive.source = 0); held over a step, or linear with fmi2SetRealInputDerivatives",
+        real("rad/s", None, Some(-MAX_SPEED_RAD_S), Some(MAX_SPEED_RAD_S), Some(0.0)),
+    )];
+    for (i, c) in CHANNELS.iter().enumerate() {
+        // ω = ω_nom (1 + ripple): the speed output follows the input at once; the plate loads follow
+        // the state (Mx follows the input's derivative, not its value).
+        let depends_on = if c.name == "shaft.speed" { vec![input_vr] } else { vec![] };
+        rows.push(Row::output(Role::Output(i), c.name, c.description, real(c.unit, None, None, None, None), depends_on));
+    }
+    for spec in PARAMETER_TABLE {
+        let start = (spec.get)(&defaults);
+        rows.push(match spec.kind {
+            ValueKind::Real => Row::parameter(
                 Role::Parameter(spec),
-                spec.name.into(),
-                description,
-                Causality::Parameter,
-                Variability::Fixed,
-                Some(Initial::Exact),
-                var_type,
-            ));
-        }
-        list.push((
-            Role::DriveSource,
-            "drive.source".into(),
-            "source of ω_nom: 0 = the input omega, 1 = the built-in trapezoid stroke (drive.* parameters)".into(),
-            Causality::Parameter,
-            Variability::Fixed,
-            Some(Initial::Exact),
-            VariableType::Integer { min: Some(0), max: Some(1), start: Some(DEFAULT_SOURCE) },
+                spec.name,
+                spec.description,
+                real(spec.unit, (spec.unit == "rad" && spec.name.ends_with("angle")).then_some("deg"), bound(spec.min), bound(spec.max), Some(start)),
+            ),
+            ValueKind::Integer => Row::parameter(
+                Role::Parameter(spec),
+                spec.name,
+                spec.description,
+                VariableType::Integer { min: bound(spec.min).map(|v| v as i32), max: bound(spec.max).map(|v| v as i32), start: Some(start as i32) },
+            ),
+            ValueKind::Choice(labels) => {
+                let options: Vec<String> = labels.iter().enumerate().map(|(i, l)| format!("{i} = {l}")).collect();
+                Row::choice(Role::Parameter(spec), spec.name, format!("{} ({})", spec.description, options.join(", ")), labels, start as i32)
+            }
+        });
+    }
+    rows.push(Row::choice(
+        Role::DriveSource,
+        "drive.source",
+        "source of ω_nom: 0 = the input omega, 1 = the built-in trapezoid stroke (drive.* parameters)",
+        &SOURCE_LABELS,
+        DEFAULT_SOURCE,
+    ));
+    let derived = [
+        (Derived::HertzConstant, "derived.hertz_constant", "N/m1.5", "ball Hertz constant K_b in use"),
+        (Derived::PreloadBallLoad, "derived.preload_ball_load", "N", "ball load Q₀ at the preload"),
+        (Derived::PreloadDeflection, "derived.preload_deflection", "m", "ball deflection δ₀ at the preload"),
+        (Derived::BallStiffness, "derived.ball_stiffness", "N/m", "linearised ball stiffness k_b at the preload"),
+        (Derived::CageRatio, "derived.cage_ratio", "1", "cage speed over shaft speed κ_c"),
+    ];
+    for (d, name, unit, description) in derived {
+        rows.push(Row::calculated(Role::Derived(d), name, description, real(unit, None, None, None, None)));
+    }
+    for k in 0..5 {
+        rows.push(Row::calculated(
+            Role::Derived(Derived::NaturalFrequency(k)),
+            format!("derived.natural_frequency[{}]", k + 1),
+            format!("undamped natural frequency of linearised mode {} (ascending)", k + 1),
+            real("Hz", None, None, None, None),
         ));
-        let derived = [
-            (Derived::HertzConstant, "derived.hertz_constant", "N/m1.5", "ball Hertz constant K_b in use"),
-            (Derived::PreloadBallLoad, "derived.preload_ball_load", "N", "ball load Q₀ at the preload"),
-            (Derived::PreloadDeflection, "derived.preload_deflection", "m", "ball deflection δ₀ at the preload"),
-            (Derived::BallStiffness, "derived.ball_stiffness", "N/m", "linearised ball stiffness k_b at the preload"),
-            (Derived::CageRatio, "derived.cage_ratio", "1", "cage speed over shaft speed κ_c"),
-        ];
-        for (d, name, unit, description) in derived {
-            list.push((
-                Role::Derived(d),
-                name.into(),
-                description.into(),
-                Causality::CalculatedParameter,
-                Variability::Fixed,
-                Some(Initial::Calculated),
-                real(unit, None, None, None, None),
-            ));
-        }
-        for k in 0..5 {
-            list.push((
-                Role::Derived(Derived::NaturalFrequency(k)),
-                format!("derived.natural_frequency[{}]", k + 1),
-                format!("undamped natural frequency of linearised mode {} (ascending)", k + 1),
-                Causality::CalculatedParameter,
-                Variability::Fixed,
-                Some(Initial::Calculated),
-                real("Hz", None, None, None, None),
-            ));
-        }
-        let input_vr = 0;
-        list.into_iter()
-            .enumerate()
-            .map(|(vr, (role, name, description, causality, variability, initial, var_type))| {
-                let output_dependencies = match role {
-                    // ω = ω_nom (1 + ripple): the speed output follows the input at once; the plate
-                    // loads follow the state (Mx follows the input's derivative, not its value).
-                    Role::Output(i) if CHANNELS[i].name == "shaft.speed" => vec![input_vr],
-                    _ => vec![],
-                };
-                Entry {
-                    role,
-                    variable: Variable {
-                        name,
-                        value_reference: vr as u32,
-                        description,
-                        causality,
-                        variability,
-                        initial,
-                        var_type,
-                        output_dependencies,
-                    },
-                }
-            })
-            .collect()
-    })
+    }
+    let d = defaults.drive;
+    Definition {
+        identifier: MODEL_IDENTIFIER,
+        description: "Micro-vibration of the CSST survey-camera shutter: a rigid 5-DOF shaft on a preloaded pair of \
+             angular-contact ball bearings with Hertzian contacts, blade and cage imbalance; outputs the \
+             loads a force plate under the housing reads",
+        rows,
+        // The stroke and 0.3 s of ring-down.
+        stop_time_s: d.start_time + d.accel_time + d.hold_time + d.decel_time + 0.3,
+    }
 }
 
 /// The model's interface, from which modelDescription.xml, the GUID and the documentation come.
 pub fn model_info() -> &'static ModelInfo {
-    static INFO: OnceLock<ModelInfo> = OnceLock::new();
-    INFO.get_or_init(|| {
-        let variables: Vec<Variable> = entries().iter().map(|e| e.variable.clone()).collect();
-        let d = Parameters::default().drive;
-        // The stroke and 0.3 s of ring-down.
-        project_model_info(
-            MODEL_IDENTIFIER,
-            "Micro-vibration of the CSST survey-camera shutter: a rigid 5-DOF shaft on a preloaded pair of \
-             angular-contact ball bearings with Hertzian contacts, blade and cage imbalance; outputs the \
-             loads a force plate under the housing reads",
-            variables,
-            d.start_time + d.accel_time + d.hold_time + d.decel_time + 0.3,
-        )
-    })
+    INTERFACE.info()
 }
 
 pub fn guid() -> &'static str {
-    static GUID: OnceLock<String> = OnceLock::new();
-    GUID.get_or_init(|| model_info().guid())
+    INTERFACE.guid()
+}
+
+/// Value reference of a variable by name (tests, the packager's documentation).
+pub fn value_reference(name: &str) -> Option<u32> {
+    INTERFACE.table().value_reference(name)
 }
 
 /// The binary's entry for this model.
@@ -217,10 +151,6 @@ fn create(_context: &InstantiateContext) -> Result<Box<dyn Slave>, String> {
     Ok(Box::new(ShutterSlave::new()))
 }
 
-/// Value reference of a variable by name (tests, the packager's documentation).
-pub fn value_reference(name: &str) -> Option<u32> {
-    entries().iter().position(|e| e.variable.name == name).map(|i| i as u32)
-}
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
 struct SavedState {
@@ -265,8 +195,8 @@ impl ShutterSlave {
         }
     }
 
-    fn entry(vr: u32) -> Result<&'static Entry, String> {
-        entries().get(vr as usize).ok_or_else(|| format!("unknown value reference {vr}"))
+    fn role(vr: u32) -> Result<Role, String> {
+        INTERFACE.table().role(vr).copied().ok_or_else(|| format!("unknown value reference {vr}"))
     }
 
     fn profile(&self, from: f64) -> SpeedProfile {
@@ -335,7 +265,7 @@ impl ShutterSlave {
 
 impl Slave for ShutterSlave {
     fn get_real(&mut self, vr: u32) -> Result<f64, String> {
-        match Self::entry(vr)?.role {
+        match Self::role(vr)? {
             Role::Input => Ok(self.omega),
             Role::Output(i) => Ok(self.current()?.outputs().to_array()[i]),
             Role::Parameter(spec) => Ok((spec.get)(&self.parameters)),
@@ -345,7 +275,7 @@ impl Slave for ShutterSlave {
     }
 
     fn set_real(&mut self, vr: u32, value: f64) -> Result<(), String> {
-        match Self::entry(vr)?.role {
+        match Self::role(vr)? {
             Role::Input => {
                 if value.abs() > MAX_SPEED_RAD_S {
                     return Err(format!("omega = {value} rad/s is out of range: allowed -{MAX_SPEED_RAD_S} ≤ value ≤ {MAX_SPEED_RAD_S}"));
@@ -362,7 +292,7 @@ impl Slave for ShutterSlave {
     }
 
     fn get_integer(&mut self, vr: u32) -> Result<i32, String> {
-        match Self::entry(vr)?.role {
+        match Self::role(vr)? {
             Role::Parameter(spec) => Ok((spec.get)(&self.parameters) as i32),
             Role::DriveSource => Ok(self.source),
             _ => Err(format!("value reference {vr} is not an Integer")),
@@ -370,12 +300,10 @@ impl Slave for ShutterSlave {
     }
 
     fn set_integer(&mut self, vr: u32, value: i32) -> Result<(), String> {
-        match Self::entry(vr)?.role {
+        match Self::role(vr)? {
             Role::Parameter(spec) => self.set_parameter(spec, value as f64),
             Role::DriveSource => {
-                if value != SOURCE_INPUT && value != SOURCE_TRAPEZOID {
-                    return Err(format!("drive.source = {value} is out of range: allowed 0 (input) or 1 (trapezoid)"));
-                }
+                check_choice("drive.source", value, &SOURCE_LABELS)?;
                 self.source = value;
                 self.preview = None;
                 Ok(())
@@ -385,7 +313,7 @@ impl Slave for ShutterSlave {
     }
 
     fn set_real_input_derivative(&mut self, vr: u32, order: i32, value: f64) -> Result<(), String> {
-        match (Self::entry(vr)?.role, order) {
+        match (Self::role(vr)?, order) {
             (Role::Input, 1) => {
                 self.omega_slope = value;
                 self.input_changed();
