@@ -1,5 +1,6 @@
 //! The repository's own cross-references: every `docs/model.md §n` (or `§n.m`) the code and tests cite
-//! names a section of docs/model.md that exists (`## n.` heading; `m`, item m of its numbered list).
+//! names a section of docs/model.md that exists (`## n.` heading; `m`, item m of its numbered list),
+//! and README's "Repository structure" names the folders and crates there are, and only those.
 
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -62,4 +63,60 @@ fn every_model_section_the_code_cites_exists() {
         }
     }
     assert!(cited > 50, "only {cited} citations found: is the search looking in the right place?");
+}
+
+/// The paths README's "Repository structure" tree names: the first column of each line of its first
+/// `text` block; a path indented by two is inside the last unindented one, deeper indents carry a
+/// description on, and "a/, b/" names two.
+fn structure_paths(readme: &str) -> Vec<String> {
+    let section = readme.split("\n## Repository structure\n").nth(1).expect("README has a 'Repository structure' section");
+    let block = section.split("```text\n").nth(1).and_then(|b| b.split("```").next()).expect("the section has a text block");
+    let mut paths = Vec::new();
+    let mut parent = String::new();
+    for line in block.lines() {
+        let indent = line.len() - line.trim_start().len();
+        if indent > 2 {
+            continue; // a description carried over to the next line
+        }
+        let indented = indent == 2;
+        let column = line.trim_start().split("  ").next().unwrap_or("").trim();
+        for name in column.split(", ") {
+            let name = name.trim_end_matches(',');
+            if indented {
+                paths.push(format!("{parent}{name}"));
+            } else {
+                parent = name.to_string();
+                paths.push(name.to_string());
+            }
+        }
+    }
+    paths
+}
+
+#[test]
+fn the_readme_structure_matches_the_tree() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let readme = fs::read_to_string(root.join("README.md")).unwrap();
+    let named = structure_paths(&readme);
+    assert!(named.len() >= 15, "the tree names too little: {named:?}");
+    for path in &named {
+        assert!(root.join(path).exists(), "README's structure names {path}, which does not exist");
+    }
+    // Every crate, and every folder of the crates' and the command's sources, has its line.
+    let folders_of = |dir: &str| -> Vec<String> {
+        let mut found: Vec<String> = fs::read_dir(root.join(dir))
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .filter(|p| p.is_dir())
+            .map(|p| format!("{dir}/{}/", p.file_name().unwrap().to_string_lossy()))
+            .collect();
+        found.sort();
+        found
+    };
+    let mut expected = folders_of("crates");
+    expected.extend(folders_of("src"));
+    expected.extend(folders_of("crates/shutter-model/src"));
+    for folder in expected {
+        assert!(named.iter().any(|n| *n == folder), "{folder} has no line in README's structure: {named:?}");
+    }
 }
