@@ -3,7 +3,7 @@
 //! One FMI 2.0 Co-Simulation instance: the state machine of FMI 2.0 §4.2.4, value-reference dispatch,
 //! logging through the importer's callback, and FMU states.
 
-use crate::description::{BaseType, Causality, ModelInfo, Phase, VariableType};
+use crate::description::{BaseType, Causality, ModelInfo, Phase};
 use crate::slave::{Slave, StepFailure};
 use crate::state::{self, LayerState};
 use fmi_sys::fmi2::*;
@@ -559,10 +559,6 @@ impl Instance {
             *slot = pointer;
         }
         Ok(fmi2Status_fmi2OK)
-    }
-
-    pub fn variable_type(&self, vr: u32) -> Option<&VariableType> {
-        self.info.variables.iter().find(|v| v.value_reference == vr).map(|v| &v.var_type)
     }
 }
 

@@ -31,7 +31,7 @@ const MAX_SOLVER_STEPS_PER_CALL: f64 = 1e7;
 
 /// Quantities derived from the parameters, published as calculated parameters.
 #[derive(Debug, Clone, Copy, PartialEq)]
-enum Derived {
+enum Calculated {
     HertzConstant,
     PreloadBallLoad,
     PreloadDeflection,
@@ -47,7 +47,7 @@ enum Role {
     Output(usize),
     Parameter(&'static ParameterSpec),
     DriveSource,
-    Derived(Derived),
+    Calculated(Calculated),
 }
 
 /// Labels of `drive.source`, by value.
@@ -101,18 +101,18 @@ fn definition() -> Definition<Role> {
         DEFAULT_SOURCE,
     ));
     let derived = [
-        (Derived::HertzConstant, "derived.hertz_constant", "N/m1.5", "ball Hertz constant K_b in use"),
-        (Derived::PreloadBallLoad, "derived.preload_ball_load", "N", "ball load Q₀ at the preload"),
-        (Derived::PreloadDeflection, "derived.preload_deflection", "m", "ball deflection δ₀ at the preload"),
-        (Derived::BallStiffness, "derived.ball_stiffness", "N/m", "linearised ball stiffness k_b at the preload"),
-        (Derived::CageRatio, "derived.cage_ratio", "1", "cage speed over shaft speed κ_c"),
+        (Calculated::HertzConstant, "derived.hertz_constant", "N/m1.5", "ball Hertz constant K_b in use"),
+        (Calculated::PreloadBallLoad, "derived.preload_ball_load", "N", "ball load Q₀ at the preload"),
+        (Calculated::PreloadDeflection, "derived.preload_deflection", "m", "ball deflection δ₀ at the preload"),
+        (Calculated::BallStiffness, "derived.ball_stiffness", "N/m", "linearised ball stiffness k_b at the preload"),
+        (Calculated::CageRatio, "derived.cage_ratio", "1", "cage speed over shaft speed κ_c"),
     ];
     for (d, name, unit, description) in derived {
-        rows.push(Row::calculated(Role::Derived(d), name, description, real(unit, None, None, None, None)));
+        rows.push(Row::calculated(Role::Calculated(d), name, description, real(unit, None, None, None, None)));
     }
     for k in 0..5 {
         rows.push(Row::calculated(
-            Role::Derived(Derived::NaturalFrequency(k)),
+            Role::Calculated(Calculated::NaturalFrequency(k)),
             format!("derived.natural_frequency[{}]", k + 1),
             format!("undamped natural frequency of linearised mode {} (ascending)", k + 1),
             real("Hz", None, None, None, None),
@@ -224,17 +224,17 @@ impl ShutterSlave {
         Ok(self.simulation.as_ref().or(self.preview.as_ref()).expect("one of them was just built"))
     }
 
-    fn derived(&self, d: Derived) -> Result<f64, String> {
+    fn derived(&self, d: Calculated) -> Result<f64, String> {
         self.parameters.validate().map_err(|e| e.to_string())?;
         let set = BallSet::new(&self.parameters.bearing);
-        let values = set.derived();
+        let values = set.properties();
         Ok(match d {
-            Derived::HertzConstant => values.hertz.ball,
-            Derived::PreloadBallLoad => values.ball_preload_n,
-            Derived::PreloadDeflection => values.preload_deflection_m,
-            Derived::BallStiffness => values.ball_stiffness_n_per_m,
-            Derived::CageRatio => values.cage_ratio,
-            Derived::NaturalFrequency(k) => {
+            Calculated::HertzConstant => values.hertz.ball,
+            Calculated::PreloadBallLoad => values.ball_preload_n,
+            Calculated::PreloadDeflection => values.preload_deflection_m,
+            Calculated::BallStiffness => values.ball_stiffness_n_per_m,
+            Calculated::CageRatio => values.cage_ratio,
+            Calculated::NaturalFrequency(k) => {
                 let analysis = modes::analyse(&self.parameters, self.parameters.initial.angle, 0.0).map_err(|e| e.to_string())?;
                 analysis.modes[k].frequency_hz
             }
@@ -269,7 +269,7 @@ impl Slave for ShutterSlave {
             Role::Input => Ok(self.omega),
             Role::Output(i) => Ok(self.current()?.outputs().to_array()[i]),
             Role::Parameter(spec) => Ok((spec.get)(&self.parameters)),
-            Role::Derived(d) => self.derived(d),
+            Role::Calculated(d) => self.derived(d),
             Role::DriveSource => Err("drive.source is an Integer".into()),
         }
     }

@@ -40,7 +40,7 @@ fn unforced() -> Parameters {
 fn hertz_constants_and_derived_values_match_closed_forms_and_model_md() {
     let p = Parameters::default();
     let set = BallSet::new(&p.bearing);
-    let d = set.derived();
+    let d = set.properties();
     let (kii, kio, kb) = hertz_by_hand(&p.bearing);
     // Same formulas, different code: agreement to round-off.
     assert!(relative(d.hertz.inner, kii) < 1e-12 && relative(d.hertz.outer, kio) < 1e-12);
@@ -73,7 +73,7 @@ fn hertz_constants_and_derived_values_match_closed_forms_and_model_md() {
     // A user-given K_b replaces the derived one.
     let mut given = p.bearing.clone();
     given.hertz_constant = 5e9;
-    assert_eq!(BallSet::new(&given).derived().hertz.ball, 5e9);
+    assert_eq!(BallSet::new(&given).properties().hertz.ball, 5e9);
     // The contact formula with equal radii (a sphere on a plane of radius ∞ ≈ huge) stays finite.
     assert!(contact_hertz_constant(1e-3, 1e-3, 2e11).is_finite());
 }
@@ -82,7 +82,7 @@ fn hertz_constants_and_derived_values_match_closed_forms_and_model_md() {
 fn linear_stiffness_matrix_has_the_pair_closed_forms() {
     let p = Parameters::default();
     let model = ShutterModel::new(&p).unwrap();
-    let d = model.balls().derived().clone();
+    let d = model.balls().properties().clone();
     let alpha = p.bearing.contact_angle;
     let z = p.bearing.balls as f64;
     let kb = d.ball_stiffness_n_per_m;
@@ -114,8 +114,8 @@ fn face_to_face_pair_is_softer_in_tilt_by_the_lever_ratio() {
     let (a, rho, half) = (db.bearing.contact_angle, db.bearing.pitch_diameter / 2.0, db.bearing.span / 2.0);
     let lambda_db = rho * a.sin() + half * a.cos();
     let lambda_df = rho * a.sin() - half * a.cos();
-    let kt_db = BallSet::new(&db.bearing).derived().pair_tilt_stiffness_nm_per_rad;
-    let kt_df = BallSet::new(&df.bearing).derived().pair_tilt_stiffness_nm_per_rad;
+    let kt_db = BallSet::new(&db.bearing).properties().pair_tilt_stiffness_nm_per_rad;
+    let kt_df = BallSet::new(&df.bearing).properties().pair_tilt_stiffness_nm_per_rad;
     assert!(relative(kt_df / kt_db, (lambda_df / lambda_db).powi(2)) < 1e-12);
     assert!(kt_df < 0.5 * kt_db, "DF is much softer in tilt: {kt_df} vs {kt_db}");
     // The arrangement leaves axial and radial stiffness alone and lowers the rocking modes by √ratio.
@@ -220,8 +220,8 @@ fn check_1_preload_state_is_an_equilibrium() {
     // error controller holds those components at the level of its absolute tolerance (tol · δ₀ for
     // displacements): the rest state is kept to that level, ≲ 1e-6 of the imbalance force.
     let p = Parameters::default();
-    let delta0 = BallSet::new(&p.bearing).derived().preload_deflection_m;
-    let k_radial = BallSet::new(&p.bearing).derived().pair_radial_stiffness_n_per_m;
+    let delta0 = BallSet::new(&p.bearing).properties().preload_deflection_m;
+    let k_radial = BallSet::new(&p.bearing).properties().pair_radial_stiffness_n_per_m;
     let s = run(&p, SpeedProfile::Constant { speed_rad_s: 0.0 }, 0.5, 1e-3);
     let floor = 10.0 * p.solver.tolerance * delta0;
     for sample in &s.samples {
@@ -385,7 +385,7 @@ fn check_5_energy_is_conserved_without_damping_and_forcing() {
     p.bearing.contact_damping = 0.0;
     p.solver.tolerance = 1e-11;
     let model = ShutterModel::new(&p).unwrap();
-    let delta0 = model.balls().derived().preload_deflection_m;
+    let delta0 = model.balls().properties().preload_deflection_m;
     // A moderate case and one where the balls on one side lose contact (|y| > δ₀ / cos α).
     for (amplitude, label) in [(0.3, "linear-ish"), (1.6, "contact loss")] {
         let mut y: State = [0.0; 11];

@@ -1,7 +1,7 @@
 //! Linearised modes about the preload state (docs/model.md §8): undamped natural frequencies and shapes from
 //! K v = ω² M v, damping ratios from the eigenvalues of the damped (and gyroscopic) first-order system.
 
-use crate::rotor::bearing::{BearingDerived, DOF};
+use crate::rotor::bearing::{BearingProperties, DOF};
 use crate::rotor::dynamics::{ModelError, ShutterModel};
 use crate::rotor::parameters::Parameters;
 use nalgebra::{Schur, SMatrix, SymmetricEigen};
@@ -27,7 +27,7 @@ pub struct Mode {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ModalAnalysis {
     pub modes: Vec<Mode>,
-    pub derived: BearingDerived,
+    pub derived: BearingProperties,
     /// Shaft angle α at which M(α) was taken [rad].
     pub shaft_angle_rad: f64,
     /// Shaft speed for the gyroscopic term [rad/s].
@@ -90,7 +90,7 @@ pub fn analyse(params: &Parameters, angle_rad: f64, omega_rad_s: f64) -> Result<
             }
         })
         .collect();
-    Ok(ModalAnalysis { modes, derived: model.balls().derived().clone(), shaft_angle_rad: angle_rad, shaft_speed_rad_s: omega_rad_s })
+    Ok(ModalAnalysis { modes, derived: model.balls().properties().clone(), shaft_angle_rad: angle_rad, shaft_speed_rad_s: omega_rad_s })
 }
 
 /// (ωₙ, ζ, ω_d) of each mode of ẋ = [[0, I], [−M⁻¹K, −M⁻¹C]] x, in increasing ωₙ. An underdamped

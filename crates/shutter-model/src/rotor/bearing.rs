@@ -84,7 +84,7 @@ pub struct BearingStation {
 
 /// Values derived from the bearing parameters, reported by `shutter-fmu modes` and the FMU.
 #[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct BearingDerived {
+pub struct BearingProperties {
     pub hertz: HertzConstants,
     /// Preload ball load Q₀ [N].
     pub ball_preload_n: f64,
@@ -124,7 +124,7 @@ pub struct BallSet {
     /// loop needs no trigonometry per ball.
     ball_offset_cos: Vec<f64>,
     ball_offset_sin: Vec<f64>,
-    derived: BearingDerived,
+    properties: BearingProperties,
 }
 
 impl BallSet {
@@ -149,7 +149,7 @@ impl BallSet {
         let preload_deflection = (ball_preload / hertz.ball).powf(2.0 / 3.0);
         let ball_stiffness = 1.5 * hertz.ball.powf(2.0 / 3.0) * ball_preload.cbrt();
         let lever = stations[0].tilt_lever_m;
-        let derived = BearingDerived {
+        let properties = BearingProperties {
             hertz,
             ball_preload_n: ball_preload,
             preload_deflection_m: preload_deflection,
@@ -160,8 +160,12 @@ impl BallSet {
             cage_ratio: cage_ratio(b),
             stations,
         };
-        let (ball_offset_cos, ball_offset_sin) =
-            (0..z).map(|j| (2.0 * PI * j as f64 / z as f64).cos_sin()).unzip();
+        let (ball_offset_cos, ball_offset_sin) = (0..z)
+            .map(|j| {
+                let (sin, cos) = (2.0 * PI * j as f64 / z as f64).sin_cos();
+                (cos, sin)
+            })
+            .unzip();
         Self {
             sin_contact,
             cos_contact,
@@ -171,20 +175,22 @@ impl BallSet {
             stations,
             ball_offset_cos,
             ball_offset_sin,
-            derived,
+            properties,
         }
     }
 
-    pub fn derived(&self) -> &BearingDerived {
-        &self.derived
+    pub fn properties(&self) -> &BearingProperties {
+        &self.properties
     }
 
     pub fn balls(&self) -> usize {
         self.ball_offset_cos.len()
     }
 
-    /// Contact normal row N_nj of ball j of bearing n at azimuth φ (docs/model.md §2).
-    pub fn contact_normal(&self, station: &BearingStation, azimuth: f64) -> [f64; DOF] {
+    /// Contact normal row N_nj of ball j of bearing n at azimuth φ (docs/model.md §2); the loop
+    /// builds its normals from the rotated azimuths, the unit tests from this.
+    #[cfg(test)]
+    fn contact_normal(&self, station: &BearingStation, azimuth: f64) -> [f64; DOF] {
         let (s, c) = azimuth.sin_cos();
         self.normal_from(station, c, s)
     }
@@ -222,14 +228,14 @@ impl BallSet {
     }
 
     #[inline(always)]
-    fn evaluate<const FIGURES: bool>(
+    fn evaluate<const WITH_CONTACT_FIGURES: bool>(
         &self,
         q: &[f64; DOF],
         qd: &[f64; DOF],
         cage_cos: f64,
         cage_sin: f64,
     ) -> BallSetLoad {
-        // Balls are taken two at a time as the two lanes of a `Pair` (one SSE2 register on x86-64):
+        // Balls are taken two at a time as the two lanes of a `BallLanes` (one SSE2 register on x86-64):
         // their azimuths come from the offset table by one packed rotation, which both bearings
         // share. The loop is branch-free: the force is computed for every ball and masked to zero
         // where δ ≤ 0 (loss of contact) or where the damping term pulls it below zero.
@@ -240,21 +246,21 @@ impl BallSet {
         // δ = δ₀ + N·q splits into a constant part and the parts along cos φ and sin φ; so does the
         // contact velocity N·q̇.
         let station = |n: usize| StationTerms {
-            d_const: Pair::splat(self.preload_deflection + axial_n[n] * q[0]),
-            d_cos: Pair::splat(cos_c * q[1] - lever[n] * q[4]),
-            d_sin: Pair::splat(cos_c * q[2] + lever[n] * q[3]),
-            v_const: Pair::splat(axial_n[n] * qd[0]),
-            v_cos: Pair::splat(cos_c * qd[1] - lever[n] * qd[4]),
-            v_sin: Pair::splat(cos_c * qd[2] + lever[n] * qd[3]),
+            d_const: BallLanes::splat(self.preload_deflection + axial_n[n] * q[0]),
+            d_cos: BallLanes::splat(cos_c * q[1] - lever[n] * q[4]),
+            d_sin: BallLanes::splat(cos_c * q[2] + lever[n] * q[3]),
+            v_const: BallLanes::splat(axial_n[n] * qd[0]),
+            v_cos: BallLanes::splat(cos_c * qd[1] - lever[n] * qd[4]),
+            v_sin: BallLanes::splat(cos_c * qd[2] + lever[n] * qd[3]),
         };
         let terms = [station(0), station(1)];
-        let hertz = Pair::splat(self.hertz_ball);
-        let damping = Pair::splat(self.damping_per_ball);
-        let (cc, cs) = (Pair::splat(cage_cos), Pair::splat(cage_sin));
+        let hertz = BallLanes::splat(self.hertz_ball);
+        let damping = BallLanes::splat(self.damping_per_ball);
+        let (cc, cs) = (BallLanes::splat(cage_cos), BallLanes::splat(cage_sin));
         let mut sums = [BallSums::new(), BallSums::new()];
         // Force of the balls at azimuths (c, s) on one station, accumulated; `lanes` masks unused
         // lanes (the odd ball out) to zero force and +∞ deflection.
-        let mut balls = |c: Pair, s: Pair, lanes: Option<Pair>| {
+        let mut balls = |c: BallLanes, s: BallLanes, lanes: Option<BallLanes>| {
             for (t, acc) in terms.iter().zip(sums.iter_mut()) {
                 let delta = t.d_const.add(c.mul(t.d_cos)).add(s.mul(t.d_sin));
                 let rate = t.v_const.add(c.mul(t.v_cos)).add(s.mul(t.v_sin));
@@ -266,7 +272,7 @@ impl BallSet {
                 if let Some(mask) = lanes {
                     f = f.where_positive(mask);
                 }
-                if FIGURES {
+                if WITH_CONTACT_FIGURES {
                     let delta = match lanes {
                         Some(mask) => delta.where_positive_else(mask, f64::INFINITY),
                         None => delta,
@@ -282,12 +288,12 @@ impl BallSet {
         let (oc, os) = (&self.ball_offset_cos[..], &self.ball_offset_sin[..]);
         let pairs = oc.len().min(os.len()) / 2;
         for (oc2, os2) in oc.chunks_exact(2).zip(os.chunks_exact(2)) {
-            let (oc2, os2) = (Pair::new(oc2[0], oc2[1]), Pair::new(os2[0], os2[1]));
+            let (oc2, os2) = (BallLanes::new(oc2[0], oc2[1]), BallLanes::new(os2[0], os2[1]));
             balls(cc.mul(oc2).sub(cs.mul(os2)), cs.mul(oc2).add(cc.mul(os2)), None);
         }
         if let (Some(&o_c), Some(&o_s)) = (oc.get(2 * pairs), os.get(2 * pairs)) {
-            let (o_c, o_s) = (Pair::new(o_c, 0.0), Pair::new(o_s, 0.0));
-            balls(cc.mul(o_c).sub(cs.mul(o_s)), cs.mul(o_c).add(cc.mul(o_s)), Some(Pair::new(1.0, 0.0)));
+            let (o_c, o_s) = (BallLanes::new(o_c, 0.0), BallLanes::new(o_s, 0.0));
+            balls(cc.mul(o_c).sub(cs.mul(o_s)), cs.mul(o_c).add(cc.mul(o_s)), Some(BallLanes::new(1.0, 0.0)));
         }
         let mut force = [0.0; DOF];
         let mut min_deflection = f64::INFINITY;
@@ -300,7 +306,7 @@ impl BallSet {
             force[2] -= cos_c * sum_f_sin;
             force[3] -= lever[n] * sum_f_sin;
             force[4] += lever[n] * sum_f_cos;
-            if FIGURES {
+            if WITH_CONTACT_FIGURES {
                 for v in acc.min_deflection.lanes() {
                     if v < min_deflection {
                         min_deflection = v;
@@ -346,7 +352,7 @@ impl BallSet {
 
     /// Linearised stiffness K_lin = Σ k_b NᵀN at the preload state (docs/model.md §8).
     pub fn linear_stiffness(&self, cage_angle: f64) -> Matrix5<f64> {
-        self.sum_outer(cage_angle, |_| self.derived.ball_stiffness_n_per_m)
+        self.sum_outer(cage_angle, |_| self.properties.ball_stiffness_n_per_m)
     }
 
     /// Linearised damping C_lin = Σ c_b NᵀN (docs/model.md §8).
@@ -372,17 +378,6 @@ impl BallSet {
     }
 }
 
-trait CosSin {
-    fn cos_sin(self) -> (f64, f64);
-}
-
-impl CosSin for f64 {
-    fn cos_sin(self) -> (f64, f64) {
-        let (s, c) = self.sin_cos();
-        (c, s)
-    }
-}
-
 pub(crate) fn dot(a: &[f64; DOF], b: &[f64; DOF]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
@@ -390,78 +385,78 @@ pub(crate) fn dot(a: &[f64; DOF], b: &[f64; DOF]) -> f64 {
 /// Per-station parts of the ball deflection and contact velocity, as splats.
 #[derive(Clone, Copy)]
 struct StationTerms {
-    d_const: Pair,
-    d_cos: Pair,
-    d_sin: Pair,
-    v_const: Pair,
-    v_cos: Pair,
-    v_sin: Pair,
+    d_const: BallLanes,
+    d_cos: BallLanes,
+    d_sin: BallLanes,
+    v_const: BallLanes,
+    v_cos: BallLanes,
+    v_sin: BallLanes,
 }
 
 /// Running sums of one station over its balls, one partial sum per lane.
 #[derive(Clone, Copy)]
 struct BallSums {
-    f: Pair,
-    f_cos: Pair,
-    f_sin: Pair,
-    min_deflection: Pair,
-    max_load: Pair,
+    f: BallLanes,
+    f_cos: BallLanes,
+    f_sin: BallLanes,
+    min_deflection: BallLanes,
+    max_load: BallLanes,
 }
 
 impl BallSums {
     #[inline(always)]
     fn new() -> Self {
-        let zero = Pair::zero();
-        Self { f: zero, f_cos: zero, f_sin: zero, min_deflection: Pair::splat(f64::INFINITY), max_load: zero }
+        let zero = BallLanes::zero();
+        Self { f: zero, f_cos: zero, f_sin: zero, min_deflection: BallLanes::splat(f64::INFINITY), max_load: zero }
     }
 }
 
-/// Two f64 lanes for the ball loop (two balls at a time): `wide`'s portable SIMD pair (one SSE2
+/// Two f64 lanes for the ball loop (one ball in each: two balls at a time): `wide`'s portable SIMD pair (one SSE2
 /// register on x86-64), with the few operations the loop needs. Every operation is the IEEE-754
 /// operation of each lane.
 #[derive(Clone, Copy)]
-pub(crate) struct Pair(wide::f64x2);
+pub(crate) struct BallLanes(wide::f64x2);
 
 use wide::{CmpGt, CmpLt};
 
-impl Pair {
+impl BallLanes {
     #[inline(always)]
     pub(crate) fn new(a: f64, b: f64) -> Self {
-        Pair(wide::f64x2::new([a, b]))
+        BallLanes(wide::f64x2::new([a, b]))
     }
     #[inline(always)]
     pub(crate) fn splat(a: f64) -> Self {
-        Pair(wide::f64x2::splat(a))
+        BallLanes(wide::f64x2::splat(a))
     }
     #[inline(always)]
     pub(crate) fn zero() -> Self {
-        Pair(wide::f64x2::ZERO)
+        BallLanes(wide::f64x2::ZERO)
     }
     #[inline(always)]
     pub(crate) fn add(self, o: Self) -> Self {
-        Pair(self.0 + o.0)
+        BallLanes(self.0 + o.0)
     }
     #[inline(always)]
     pub(crate) fn sub(self, o: Self) -> Self {
-        Pair(self.0 - o.0)
+        BallLanes(self.0 - o.0)
     }
     #[inline(always)]
     pub(crate) fn mul(self, o: Self) -> Self {
-        Pair(self.0 * o.0)
+        BallLanes(self.0 * o.0)
     }
     #[inline(always)]
     pub(crate) fn sqrt(self) -> Self {
-        Pair(self.0.sqrt())
+        BallLanes(self.0.sqrt())
     }
     /// Each lane of `self` where that lane of `test` is > 0 (false for NaN), else 0.
     #[inline(always)]
     pub(crate) fn where_positive(self, test: Self) -> Self {
-        Pair(test.0.cmp_gt(wide::f64x2::ZERO).blend(self.0, wide::f64x2::ZERO))
+        BallLanes(test.0.cmp_gt(wide::f64x2::ZERO).blend(self.0, wide::f64x2::ZERO))
     }
     /// Each lane of `self` where that lane of `test` is > 0, else `other`.
     #[inline(always)]
     pub(crate) fn where_positive_else(self, test: Self, other: f64) -> Self {
-        Pair(test.0.cmp_gt(wide::f64x2::ZERO).blend(self.0, wide::f64x2::splat(other)))
+        BallLanes(test.0.cmp_gt(wide::f64x2::ZERO).blend(self.0, wide::f64x2::splat(other)))
     }
     /// Lane 0 + lane 1.
     #[inline(always)]
@@ -472,12 +467,12 @@ impl Pair {
     /// `if self < acc { self } else { acc }` per lane.
     #[inline(always)]
     pub(crate) fn min_into(self, acc: Self) -> Self {
-        Pair(self.0.cmp_lt(acc.0).blend(self.0, acc.0))
+        BallLanes(self.0.cmp_lt(acc.0).blend(self.0, acc.0))
     }
     /// `if self > acc { self } else { acc }` per lane.
     #[inline(always)]
     pub(crate) fn max_into(self, acc: Self) -> Self {
-        Pair(self.0.cmp_gt(acc.0).blend(self.0, acc.0))
+        BallLanes(self.0.cmp_gt(acc.0).blend(self.0, acc.0))
     }
     #[inline(always)]
     pub(crate) fn lanes(self) -> [f64; 2] {
@@ -485,28 +480,28 @@ impl Pair {
     }
 }
 
-// Operator forms, for code written once for f64 and Pair (the right-hand side's sin/cos).
-impl std::ops::Add for Pair {
-    type Output = Pair;
+// Operator forms, for code written once for f64 and BallLanes (the right-hand side's sin/cos).
+impl std::ops::Add for BallLanes {
+    type Output = BallLanes;
     #[inline(always)]
-    fn add(self, o: Pair) -> Pair {
-        Pair::add(self, o)
+    fn add(self, o: BallLanes) -> BallLanes {
+        BallLanes::add(self, o)
     }
 }
 
-impl std::ops::Sub for Pair {
-    type Output = Pair;
+impl std::ops::Sub for BallLanes {
+    type Output = BallLanes;
     #[inline(always)]
-    fn sub(self, o: Pair) -> Pair {
-        Pair::sub(self, o)
+    fn sub(self, o: BallLanes) -> BallLanes {
+        BallLanes::sub(self, o)
     }
 }
 
-impl std::ops::Mul for Pair {
-    type Output = Pair;
+impl std::ops::Mul for BallLanes {
+    type Output = BallLanes;
     #[inline(always)]
-    fn mul(self, o: Pair) -> Pair {
-        Pair::mul(self, o)
+    fn mul(self, o: BallLanes) -> BallLanes {
+        BallLanes::mul(self, o)
     }
 }
 

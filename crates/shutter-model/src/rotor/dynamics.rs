@@ -64,7 +64,7 @@ impl ShutterModel {
     pub fn new(p: &Parameters) -> Result<Self, ModelError> {
         p.validate()?;
         let balls = BallSet::new(&p.bearing);
-        let derived = balls.derived().clone();
+        let derived = balls.properties().clone();
         let m = &p.mount;
         let mount_stiffness =
             [m.axial_stiffness, m.radial_stiffness, m.radial_stiffness, m.tilt_stiffness, m.tilt_stiffness];
@@ -167,16 +167,16 @@ impl ShutterModel {
         (k, c)
     }
 
-    /// The right-hand side and the loads behind it; contact figures only when `FIGURES` (outputs).
+    /// The right-hand side and the loads behind it; contact figures only when `WITH_CONTACT_FIGURES` (outputs).
     #[inline(always)]
-    fn evaluate_with<const FIGURES: bool>(&self, t: f64, y: &State) -> Evaluation {
+    fn evaluate_with<const WITH_CONTACT_FIGURES: bool>(&self, t: f64, y: &State) -> Evaluation {
         let q: &[f64; DOF] = y[0..5].try_into().expect("state has 5 displacements");
         let qd: &[f64; DOF] = y[5..10].try_into().expect("state has 5 velocities");
         let angle = y[ANGLE];
         let (omega, omega_dot) = self.speed(t, angle);
         let (sin_a, cos_a) = angle.sin_cos();
         let (cage_sin, cage_cos) = (self.cage_ratio * angle).sin_cos();
-        let bearing = if FIGURES {
+        let bearing = if WITH_CONTACT_FIGURES {
             self.balls.load(q, qd, cage_cos, cage_sin)
         } else {
             BallSetLoad {
@@ -253,8 +253,8 @@ impl ShutterModel {
     /// preload deflection at the balls for displacements, that times the DOF's natural angular
     /// frequency for velocities, one radian for the angle.
     pub fn state_scales(&self) -> State {
-        let delta0 = self.balls.derived().preload_deflection_m;
-        let lever = self.balls.derived().stations[0].tilt_lever_m.abs().max(1e-6);
+        let delta0 = self.balls.properties().preload_deflection_m;
+        let lever = self.balls.properties().stations[0].tilt_lever_m.abs().max(1e-6);
         let (k, _) = self.linear_stiffness_damping(0.0);
         let inertia = [self.mass_kg, self.mass_kg, self.mass_kg, self.inertia_radial.min(self.inertia_normal), self.inertia_radial.min(self.inertia_normal)];
         let mut scales = [1.0; STATE_LEN];
