@@ -12,10 +12,10 @@
 //! simulated second).
 
 use criterion::{black_box, BenchmarkId, Criterion, Throughput};
+use shutter_model::numerics::solver::{OdeSystem, SolverStats};
 use shutter_model::rotor::drive::SpeedProfile;
 use shutter_model::rotor::dynamics::{ShutterModel, STATE_LEN};
 use shutter_model::rotor::parameters::SolverMethod;
-use shutter_model::numerics::solver::{OdeSystem, SolverStats};
 use shutter_model::{Parameters, Simulation, TimeSeries};
 use std::time::{Duration, Instant};
 

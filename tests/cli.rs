@@ -71,8 +71,22 @@ fn simulate_constant_speed_writes_the_documented_csv() {
     assert!(header.starts_with("time,Fx,Fy,Fz,Mx,My,Mz,"), "{header}");
     let t = Table::read(&out);
     let expected_columns = [
-        "time", "Fx", "Fy", "Fz", "Mx", "My", "Mz", "shaft.x", "shaft.y", "shaft.z", "shaft.theta_y",
-        "shaft.theta_z", "shaft.angle", "shaft.speed", "bearing.min_deflection", "bearing.max_ball_load",
+        "time",
+        "Fx",
+        "Fy",
+        "Fz",
+        "Mx",
+        "My",
+        "Mz",
+        "shaft.x",
+        "shaft.y",
+        "shaft.z",
+        "shaft.theta_y",
+        "shaft.theta_z",
+        "shaft.angle",
+        "shaft.speed",
+        "bearing.min_deflection",
+        "bearing.max_ball_load",
     ];
     assert_eq!(t.headers, expected_columns);
 
@@ -152,9 +166,22 @@ fn simulate_trapezoid_follows_set_drive_parameters_including_the_ramp_down() {
     let t = simulate(
         dir.path(),
         &[
-            "--profile", "trapezoid", "--speed", "-1.2", "--set", "drive.start_time=0.02", "--set",
-            "drive.accel_time=0.04", "--set", "drive.hold_time=0.05", "--set", "drive.decel_time=0.02",
-            "--duration", "0.15", "--dt", "1e-3",
+            "--profile",
+            "trapezoid",
+            "--speed",
+            "-1.2",
+            "--set",
+            "drive.start_time=0.02",
+            "--set",
+            "drive.accel_time=0.04",
+            "--set",
+            "drive.hold_time=0.05",
+            "--set",
+            "drive.decel_time=0.02",
+            "--duration",
+            "0.15",
+            "--dt",
+            "1e-3",
         ],
     );
     let (time, speed) = (t.column("time"), t.column("shaft.speed"));
@@ -218,8 +245,7 @@ fn simulate_accepts_a_config_file_and_writes_an_svg_plot() {
 // ---------------------------------------------------------------------------------------------------
 
 fn entries(dir: &Path) -> Vec<String> {
-    let mut names: Vec<String> =
-        std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().to_string()).collect();
+    let mut names: Vec<String> = std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().to_string()).collect();
     names.sort();
     names
 }
@@ -508,12 +534,7 @@ fn spectrum_rejects_unknown_channels_and_non_uniform_time() {
     let sine = |t: f64| (2.0 * PI * 10.0 * t).sin();
     write_signal(&input, 256.0, 256, &[("Fy", &sine)]);
     let input_s = input.display().to_string();
-    fails_cleanly(
-        dir.path(),
-        "S.csv",
-        &["spectrum", "--in", &input_s, "--channels", "Fq", "--out", "{OUT}"],
-        &["Fq"],
-    );
+    fails_cleanly(dir.path(), "S.csv", &["spectrum", "--in", &input_s, "--channels", "Fq", "--out", "{OUT}"], &["Fq"]);
     fails_cleanly(
         dir.path(),
         "S.csv",
@@ -639,8 +660,7 @@ fn waterfall_writes_the_pictures_and_the_order_table() {
     }
     assert!(speeds.contains(&0.5) && speeds.contains(&1.0), "{speeds:?}");
     assert_eq!(speeds.iter().filter(|w| **w == 0.5).count(), rows.len() / 2, "same orders at each speed");
-    let mut expected: Vec<String> =
-        PLATE.iter().filter(|c| **c != "Mx").map(|c| format!("waterfall_{c}.png")).collect();
+    let mut expected: Vec<String> = PLATE.iter().filter(|c| **c != "Mx").map(|c| format!("waterfall_{c}.png")).collect();
     expected.push("orders.csv".into());
     expected.sort();
     assert_eq!(entries(&out), expected, "nothing else in the folder");

@@ -9,8 +9,8 @@
 
 use fmi2_host::sys::*;
 use fmi2_host::{Instance, Instantiation, Library};
-use shutter_model::rotor::drive::SpeedProfile;
 use shutter_fmi::shutter::{guid, value_reference};
+use shutter_model::rotor::drive::SpeedProfile;
 use shutter_model::rotor::outputs::{channel_index, CHANNELS, CHANNEL_COUNT};
 use shutter_model::{Parameters, Simulation};
 use std::ffi::c_char;
@@ -326,13 +326,7 @@ fn assert_bit_identical(a: &[Sample], b: &[Sample], what: &str) {
     assert_eq!(a.len(), b.len(), "{what}: sample counts");
     for (k, (x, y)) in a.iter().zip(b).enumerate() {
         for c in 0..CHANNEL_COUNT {
-            assert!(
-                x[c].to_bits() == y[c].to_bits(),
-                "{what}: sample {k}, {}: {:e} != {:e}",
-                CHANNELS[c].name,
-                x[c],
-                y[c]
-            );
+            assert!(x[c].to_bits() == y[c].to_bits(), "{what}: sample {k}, {}: {:e} != {:e}", CHANNELS[c].name, x[c], y[c]);
         }
     }
 }
@@ -362,11 +356,7 @@ fn lifecycle_matches_the_library_simulation() {
     for c in 0..CHANNEL_COUNT {
         let peak = reference.iter().map(|s| s[c].abs()).fold(0.0, f64::max);
         let worst = samples.iter().zip(&reference).map(|(a, b)| (a[c] - b[c]).abs()).fold(0.0, f64::max);
-        assert!(
-            worst <= 1e-9 * peak.max(f64::MIN_POSITIVE),
-            "{}: FMU and library differ by {worst:e} (peak {peak:e})",
-            CHANNELS[c].name
-        );
+        assert!(worst <= 1e-9 * peak.max(f64::MIN_POSITIVE), "{}: FMU and library differ by {worst:e} (peak {peak:e})", CHANNELS[c].name);
     }
     // The run is not trivial: the blade force is there, and the ramps show in Mx = −I_p ω̇.
     let fy = channel_index("Fy").unwrap();
@@ -602,7 +592,6 @@ fn fmu_state_round_trips_bit_identically() {
     error(a.set_state(early), &a, "fmi2SetFMUstate of a freed state");
 }
 
-
 // ---- 5. independence of instances ---------------------------------------------------------------
 
 #[test]
@@ -740,22 +729,34 @@ fn illegal_calls_are_refused() {
     ok(status, &fmu, "fmi2GetRealStatus(fmi2LastSuccessfulTime)");
     assert_eq!(t, 0.01 + 0.015);
     let mut value: fmi2Status = 99;
-    let status = { let (raw, c) = fmu.raw(); unsafe { raw.fmi2GetStatus(c, fmi2StatusKind_fmi2DoStepStatus, &mut value) } };
+    let status = {
+        let (raw, c) = fmu.raw();
+        unsafe { raw.fmi2GetStatus(c, fmi2StatusKind_fmi2DoStepStatus, &mut value) }
+    };
     assert_eq!(status, DISCARD, "fmi2GetStatus(fmi2DoStepStatus)");
     let mut terminated: fmi2Boolean = 7;
-    let status = { let (raw, c) = fmu.raw(); unsafe { raw.fmi2GetBooleanStatus(c, fmi2StatusKind_fmi2Terminated, &mut terminated) } };
+    let status = {
+        let (raw, c) = fmu.raw();
+        unsafe { raw.fmi2GetBooleanStatus(c, fmi2StatusKind_fmi2Terminated, &mut terminated) }
+    };
     ok(status, &fmu, "fmi2GetBooleanStatus(fmi2Terminated)");
     assert_eq!(terminated, fmi2False as fmi2Boolean);
     // Discard does not spoil the instance: it still steps.
     ok(fmu.do_step(0.025, 0.01), &fmu, "step after fmi2GetStatus");
-    let status = { let (raw, c) = fmu.raw(); unsafe { raw.fmi2CancelStep(c) } };
+    let status = {
+        let (raw, c) = fmu.raw();
+        unsafe { raw.fmi2CancelStep(c) }
+    };
     error(status, &fmu, "fmi2CancelStep");
     assert!(fmu.last_log().contains("fmi2CancelStep"), "log: {}", fmu.last_log());
 
     // Not provided by this FMU.
     let fmu = stepping("sm-output-derivatives", None);
     let (vrs, order, mut v) = ([vr("Fy")], [1], [0.0]);
-    let status = { let (raw, c) = fmu.raw(); unsafe { raw.fmi2GetRealOutputDerivatives(c, vrs.as_ptr(), 1, order.as_ptr(), v.as_mut_ptr()) } };
+    let status = {
+        let (raw, c) = fmu.raw();
+        unsafe { raw.fmi2GetRealOutputDerivatives(c, vrs.as_ptr(), 1, order.as_ptr(), v.as_mut_ptr()) }
+    };
     error(status, &fmu, "fmi2GetRealOutputDerivatives");
 
     // After an error only reset/free (and getters) are useful; the instance refuses to step.
@@ -803,10 +804,7 @@ fn wrong_guid_is_refused_and_logged() {
     let name = unique("wrong-guid");
     assert!(Fmu::instantiate(&name, "{00000000-0000-0000-0000-000000000000}").is_none());
     let lines = log_of(&name);
-    assert!(
-        lines.iter().any(|(level, m)| *level == log::Level::Error && m.contains("fmuGUID") && m.contains(guid())),
-        "log: {lines:?}"
-    );
+    assert!(lines.iter().any(|(level, m)| *level == log::Level::Error && m.contains("fmuGUID") && m.contains(guid())), "log: {lines:?}");
     // Model Exchange is not offered.
     let lib = lib().raw();
     let name = unique("model-exchange");
@@ -944,7 +942,11 @@ fn debug_logging_follows_fmi2_set_debug_logging() {
     assert!(fmu.last_log().contains("nonsense"), "{}", fmu.last_log());
     let fresh = Fmu::new("debug-logging-3");
     assert_eq!(fresh.set_real("Fx", 1.0), ERROR);
-    assert!(fresh.log().iter().any(|(level, m)| *level == log::Level::Error && m.contains("Fx")), "errors are logged by default: {:?}", fresh.log());
+    assert!(
+        fresh.log().iter().any(|(level, m)| *level == log::Level::Error && m.contains("Fx")),
+        "errors are logged by default: {:?}",
+        fresh.log()
+    );
 }
 
 #[test]

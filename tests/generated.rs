@@ -1,10 +1,10 @@
 //! Files generated from the variable tables are committed so that reviews see every interface change;
 //! these tests keep them current. `SHUTTER_FMU_BLESS=1 cargo test --test generated` rewrites them.
 
+use shutter_fmi::pointing;
 use shutter_fmi::shutter as fmu;
 use shutter_fmu::cli;
 use shutter_fmu::export;
-use shutter_fmi::pointing;
 use std::path::Path;
 
 fn root() -> &'static Path {

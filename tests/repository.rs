@@ -50,10 +50,7 @@ fn every_model_section_the_code_cites_exists() {
     for file in files {
         let text = fs::read_to_string(&file).unwrap();
         for (at, _) in text.match_indices("docs/model.md §") {
-            let number: String = text[at + "docs/model.md §".len()..]
-                .chars()
-                .take_while(|c| c.is_ascii_digit() || *c == '.')
-                .collect();
+            let number: String = text[at + "docs/model.md §".len()..].chars().take_while(|c| c.is_ascii_digit() || *c == '.').collect();
             let number = number.trim_end_matches('.');
             if number.is_empty() {
                 continue; // this file's own search string

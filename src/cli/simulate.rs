@@ -118,12 +118,8 @@ pub(super) fn run(a: SimulateArgs) -> Result<()> {
             4 => vec!["start", "", "stop", ""],
             n => vec![""; n],
         };
-        let markers: Vec<Marker> = corners
-            .iter()
-            .zip(labels)
-            .filter(|(t, _)| **t >= 0.0 && **t <= duration)
-            .map(|(t, l)| Marker { at: *t, label: l })
-            .collect();
+        let markers: Vec<Marker> =
+            corners.iter().zip(labels).filter(|(t, _)| **t >= 0.0 && **t <= duration).map(|(t, l)| Marker { at: *t, label: l }).collect();
         let title = format!("Plate loads, {} profile, ω_set = {} rad/s", a.profile, p.drive.speed);
         plot_plate_channels(plot_path, &title, &series, &markers)?;
     }
@@ -153,9 +149,8 @@ pub(super) fn run(a: SimulateArgs) -> Result<()> {
 
 fn plot_plate_channels(path: &Path, title: &str, series: &TimeSeries, markers: &[Marker]) -> Result<()> {
     let columns: Vec<Vec<f64>> = (0..PLATE_CHANNELS).map(|i| series.channel(i)).collect();
-    let plotted: Vec<Series> = (0..PLATE_CHANNELS)
-        .map(|i| Series { name: CHANNELS[i].name, unit: display_unit(CHANNELS[i].unit), values: &columns[i] })
-        .collect();
+    let plotted: Vec<Series> =
+        (0..PLATE_CHANNELS).map(|i| Series { name: CHANNELS[i].name, unit: display_unit(CHANNELS[i].unit), values: &columns[i] }).collect();
     plot::plot_time_histories(path, title, &series.time_s, &plotted, markers)?;
     Ok(())
 }

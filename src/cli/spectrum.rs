@@ -113,8 +113,7 @@ pub(super) fn run(a: SpectrumArgs) -> Result<()> {
                 }
             })
             .collect();
-        let series: Vec<Series> =
-            names.iter().zip(&units).zip(&values).map(|((n, u), v)| Series { name: n, unit: u, values: v }).collect();
+        let series: Vec<Series> = names.iter().zip(&units).zip(&values).map(|((n, u), v)| Series { name: n, unit: u, values: v }).collect();
         let (labels, ats) = frequency_markers(&p, speed)?;
         let markers: Vec<Marker> = ats.iter().zip(&labels).map(|(f, l)| Marker { at: *f, label: l }).collect();
         let subtitle = match a.psd {
@@ -123,7 +122,9 @@ pub(super) fn run(a: SpectrumArgs) -> Result<()> {
                 window.label(),
                 short(resolution)
             ),
-            None => format!("{} window, single-sided amplitude (peak) spectrum, mean removed, Δf = {} Hz", window.label(), short(resolution)),
+            None => {
+                format!("{} window, single-sided amplitude (peak) spectrum, mean removed, Δf = {} Hz", window.label(), short(resolution))
+            }
         };
         let title = format!("Spectrum of {} from {from:.3} s to {to:.3} s at ω ≈ {speed:.3} rad/s", a.input.display());
         plot::plot_spectra(plot_path, &title, &subtitle, &frequency, &series, &markers)?;

@@ -133,7 +133,8 @@ pub(super) fn run(a: WaterfallArgs) -> Result<()> {
         )?;
         written.push(path);
     }
-    let header: Vec<&str> = ["speed_rad_s", "order", "frequency_hz"].into_iter().chain(CHANNELS[..PLATE_CHANNELS].iter().map(|c| c.name)).collect();
+    let header: Vec<&str> =
+        ["speed_rad_s", "order", "frequency_hz"].into_iter().chain(CHANNELS[..PLATE_CHANNELS].iter().map(|c| c.name)).collect();
     let rows = result.order_amplitudes().into_iter().map(|r| {
         let mut row = vec![format!("{}", r.speed_rad_s), r.order, format!("{}", r.frequency_hz)];
         row.extend(r.amplitude.iter().map(|v| format!("{v}")));
@@ -148,7 +149,11 @@ pub(super) fn run(a: WaterfallArgs) -> Result<()> {
         written.len(),
         orders_path.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default(),
         a.out.display(),
-        if skipped.is_empty() { String::new() } else { format!("; no picture of {} (zero or at round-off at every speed)", skipped.join(", ")) }
+        if skipped.is_empty() {
+            String::new()
+        } else {
+            format!("; no picture of {} (zero or at round-off at every speed)", skipped.join(", "))
+        }
     );
     Ok(())
 }

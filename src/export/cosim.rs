@@ -53,10 +53,8 @@ impl Connection {
 
 fn check(components: &[Component], connections: &[Connection]) -> Result<()> {
     let find = |(c, v): &(String, String), causality: Causality| {
-        let component = components
-            .iter()
-            .find(|k| k.name == c)
-            .ok_or_else(|| Error::Input(format!("connection names unknown component '{c}'")))?;
+        let component =
+            components.iter().find(|k| k.name == c).ok_or_else(|| Error::Input(format!("connection names unknown component '{c}'")))?;
         let variable = component
             .info
             .variable_by_name(v)

@@ -132,12 +132,16 @@ fn format_real(v: Option<f64>) -> String {
 
 /// Markdown table of the variables (README and documentation share the same rows).
 pub fn variable_table_markdown(info: &ModelInfo) -> String {
-    let mut s = String::from("| name | vr | causality | type | unit | start | min | max | description |\n|---|---|---|---|---|---|---|---|---|\n");
+    let mut s =
+        String::from("| name | vr | causality | type | unit | start | min | max | description |\n|---|---|---|---|---|---|---|---|---|\n");
     for v in &info.variables {
         let (kind, unit, start, min, max) = type_columns(&v.var_type);
         s += &format!(
             "| `{}` | {} | {:?} | {kind} | {unit} | {start} | {min} | {max} | {} |\n",
-            v.name, v.value_reference, v.causality, v.description.replace('|', "\\|")
+            v.name,
+            v.value_reference,
+            v.causality,
+            v.description.replace('|', "\\|")
         );
     }
     s
@@ -155,7 +159,9 @@ fn type_columns(t: &VariableType) -> (&'static str, String, String, String, Stri
             min.map(|v| v.to_string()).unwrap_or_default(),
             max.map(|v| v.to_string()).unwrap_or_default(),
         ),
-        VariableType::Boolean { start } => ("Boolean", String::new(), start.map(|v| v.to_string()).unwrap_or_default(), String::new(), String::new()),
+        VariableType::Boolean { start } => {
+            ("Boolean", String::new(), start.map(|v| v.to_string()).unwrap_or_default(), String::new(), String::new())
+        }
     }
 }
 
@@ -252,7 +258,8 @@ mod tests {
     /// Read from the archive's own headers (APPNOTE 4.3.7, 4.3.12, 4.3.16), not through a zip reader.
     #[test]
     fn the_zip_sorts_its_entries_and_fixes_every_time_stamp_and_permission() {
-        let entries = vec![("b/z.txt".to_string(), &b"zz"[..]), ("a.xml".to_string(), &b"<a/>"[..]), ("b/a.bin".to_string(), &[0u8, 1, 2][..])];
+        let entries =
+            vec![("b/z.txt".to_string(), &b"zz"[..]), ("a.xml".to_string(), &b"<a/>"[..]), ("b/a.bin".to_string(), &[0u8, 1, 2][..])];
         let bytes = deterministic_zip(entries).unwrap();
         let end = bytes.len() - 22; // the end-of-central-directory record, no archive comment
         assert_eq!(u32_at(&bytes, end), 0x0605_4b50);
@@ -275,7 +282,8 @@ mod tests {
         }
         assert_eq!(names, ["a.xml", "b/a.bin", "b/z.txt"]);
         // Whatever order the entries come in.
-        let shuffled = vec![("b/a.bin".to_string(), &[0u8, 1, 2][..]), ("b/z.txt".to_string(), &b"zz"[..]), ("a.xml".to_string(), &b"<a/>"[..])];
+        let shuffled =
+            vec![("b/a.bin".to_string(), &[0u8, 1, 2][..]), ("b/z.txt".to_string(), &b"zz"[..]), ("a.xml".to_string(), &b"<a/>"[..])];
         assert_eq!(deterministic_zip(shuffled).unwrap(), bytes);
     }
 }

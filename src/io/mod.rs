@@ -32,19 +32,13 @@ fn parent_dir(path: &Path) -> PathBuf {
 /// Runs `produce` on a temporary path in the target's directory that ends like `path` does (so tools
 /// that pick a format from the extension behave), then moves the result onto `path`. On any error the
 /// temporary file is removed and `path` is left as it was.
-pub fn write_via_temp_path<E>(
-    path: &Path,
-    produce: impl FnOnce(&Path) -> Result<(), E>,
-) -> Result<(), E>
+pub fn write_via_temp_path<E>(path: &Path, produce: impl FnOnce(&Path) -> Result<(), E>) -> Result<(), E>
 where
     E: From<FileError>,
 {
     let dir = parent_dir(path);
     std::fs::create_dir_all(&dir).map_err(|e| FileError::new(path, e))?;
-    let suffix = path
-        .extension()
-        .map(|e| format!(".{}", e.to_string_lossy()))
-        .unwrap_or_default();
+    let suffix = path.extension().map(|e| format!(".{}", e.to_string_lossy())).unwrap_or_default();
     let mut builder = tempfile::Builder::new();
     builder.prefix(".shutter-fmu-").suffix(&suffix);
     // Outputs are ordinary files: readable by others like any file the user writes (tempfile's 0600
@@ -54,9 +48,7 @@ where
         use std::os::unix::fs::PermissionsExt;
         builder.permissions(std::fs::Permissions::from_mode(0o644));
     }
-    let temp = builder
-        .tempfile_in(&dir)
-        .map_err(|e| FileError::new(path, e))?;
+    let temp = builder.tempfile_in(&dir).map_err(|e| FileError::new(path, e))?;
     produce(temp.path())?;
     temp.persist(path).map_err(|e| FileError::new(path, e.error))?;
     Ok(())

@@ -44,8 +44,7 @@ impl TimeTable {
     pub fn read(path: &Path) -> Result<Self> {
         let text = std::fs::read_to_string(path).map_err(|e| FileError::new(path, e))?;
         let mut reader = csv::Reader::from_reader(text.as_bytes());
-        let headers: Vec<String> =
-            reader.headers().map_err(|e| csv_error(path, e))?.iter().map(|h| h.trim().to_string()).collect();
+        let headers: Vec<String> = reader.headers().map_err(|e| csv_error(path, e))?.iter().map(|h| h.trim().to_string()).collect();
         if headers.first().map(String::as_str) != Some("time") {
             return Err(csv_error(path, "the first column must be 'time' (a CSV written by simulate)"));
         }
@@ -53,9 +52,10 @@ impl TimeTable {
         for (row, record) in reader.records().enumerate() {
             let record = record.map_err(|e| csv_error(path, e))?;
             for (k, cell) in record.iter().enumerate() {
-                let v: f64 = cell.trim().parse().map_err(|_| {
-                    csv_error(path, format!("row {}, column '{}': '{cell}' is not a number", row + 2, headers[k]))
-                })?;
+                let v: f64 = cell
+                    .trim()
+                    .parse()
+                    .map_err(|_| csv_error(path, format!("row {}, column '{}': '{cell}' is not a number", row + 2, headers[k])))?;
                 columns[k].push(v);
             }
         }
@@ -70,11 +70,7 @@ impl TimeTable {
     pub fn column(&self, name: &str, path: &Path, what: &str) -> Result<&[f64]> {
         match self.headers.iter().position(|h| h == name) {
             Some(k) => Ok(&self.columns[k]),
-            None => Err(Error::Input(format!(
-                "{what}: no column '{name}' in {}; it has {}",
-                path.display(),
-                self.headers[1..].join(", ")
-            ))),
+            None => Err(Error::Input(format!("{what}: no column '{name}' in {}; it has {}", path.display(), self.headers[1..].join(", ")))),
         }
     }
 
@@ -89,8 +85,7 @@ impl TimeTable {
 pub fn read_speed_table(path: &Path) -> Result<SpeedProfile> {
     let text = std::fs::read_to_string(path).map_err(|e| FileError::new(path, e))?;
     let mut points = Vec::new();
-    let mut reader =
-        csv::ReaderBuilder::new().has_headers(false).comment(Some(b'#')).trim(csv::Trim::All).from_reader(text.as_bytes());
+    let mut reader = csv::ReaderBuilder::new().has_headers(false).comment(Some(b'#')).trim(csv::Trim::All).from_reader(text.as_bytes());
     for (i, record) in reader.records().enumerate() {
         let record = record.map_err(|e| csv_error(path, e))?;
         let cell = |k: usize| record.get(k).and_then(|s| s.parse::<f64>().ok());
@@ -101,7 +96,11 @@ pub fn read_speed_table(path: &Path) -> Result<SpeedProfile> {
             _ => {
                 return Err(csv_error(
                     path,
-                    format!("row {}: expected two numbers 'time_s,speed_rad_s', found '{}'", i + 1, record.iter().collect::<Vec<_>>().join(",")),
+                    format!(
+                        "row {}: expected two numbers 'time_s,speed_rad_s', found '{}'",
+                        i + 1,
+                        record.iter().collect::<Vec<_>>().join(",")
+                    ),
                 ))
             }
         }

@@ -45,20 +45,14 @@ use time::*;
 #[derive(Debug, thiserror::Error)]
 pub enum PlotError {
     /// The target's extension does not select a supported picture format.
-    #[error(
-        "cannot plot to {path}: unsupported file extension {extension:?}; use one of .png, .svg"
-    )]
+    #[error("cannot plot to {path}: unsupported file extension {extension:?}; use one of .png, .svg")]
     UnsupportedExtension { path: PathBuf, extension: String },
     /// Something required is empty (no samples, no series, no speeds...).
     #[error("nothing to plot: {0}")]
     Empty(String),
     /// Two pieces of data that must have the same length do not.
     #[error("length mismatch: {what} has {found} values but {expected} were expected")]
-    LengthMismatch {
-        what: String,
-        expected: usize,
-        found: usize,
-    },
+    LengthMismatch { what: String, expected: usize, found: usize },
     /// The data cannot be drawn (e.g. no finite or no positive values where a log axis needs them).
     #[error("invalid plot data: {0}")]
     InvalidData(String),
@@ -102,17 +96,11 @@ pub(super) enum Format {
 }
 
 pub(super) fn format_of(path: &Path) -> Result<Format, PlotError> {
-    let ext = path
-        .extension()
-        .map(|e| e.to_string_lossy().to_string())
-        .unwrap_or_default();
+    let ext = path.extension().map(|e| e.to_string_lossy().to_string()).unwrap_or_default();
     match ext.to_ascii_lowercase().as_str() {
         "png" => Ok(Format::Png),
         "svg" => Ok(Format::Svg),
-        _ => Err(PlotError::UnsupportedExtension {
-            path: path.to_path_buf(),
-            extension: ext,
-        }),
+        _ => Err(PlotError::UnsupportedExtension { path: path.to_path_buf(), extension: ext }),
     }
 }
 
@@ -120,11 +108,7 @@ pub(super) fn format_of(path: &Path) -> Result<Format, PlotError> {
 pub(super) trait Painter {
     fn size(&self) -> (u32, u32);
     /// `svg`: the backend draws thick lines natively (SVG); otherwise they are built from 1 px lines.
-    fn paint<DB: DrawingBackend>(
-        &self,
-        root: &DrawingArea<DB, Shift>,
-        svg: bool,
-    ) -> Result<(), PlotError>;
+    fn paint<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>, svg: bool) -> Result<(), PlotError>;
 }
 
 pub(super) fn render<P: Painter>(path: &Path, format: Format, painter: &P) -> Result<(), PlotError> {

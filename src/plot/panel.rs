@@ -20,25 +20,13 @@ pub(super) struct HeaderLabel {
 
 impl HeaderLabel {
     pub(super) fn new(key: f64, x: i32, text: &str, colour: RGBColor) -> Self {
-        Self {
-            key,
-            x,
-            text: text.to_string(),
-            colour,
-            width: text_width(text, LABEL_SIZE),
-            row: 0,
-            left: 0,
-        }
+        Self { key, x, text: text.to_string(), colour, width: text_width(text, LABEL_SIZE), row: 0, left: 0 }
     }
 }
 
 /// Width in pixels of `text` in the plot font (the embedded font must be registered).
 pub(super) fn text_width(text: &str, size: f64) -> i32 {
-    (FONT, size)
-        .into_font()
-        .box_size(text)
-        .map(|(w, _)| w as i32)
-        .unwrap_or((text.chars().count() as f64 * size * 0.62) as i32)
+    (FONT, size).into_font().box_size(text).map(|(w, _)| w as i32).unwrap_or((text.chars().count() as f64 * size * 0.62) as i32)
 }
 
 /// Places labels in rows above a plot (row 0 lowest) so that no two labels overlap and no leader line
@@ -65,12 +53,7 @@ pub(super) fn layout_labels(labels: &mut [HeaderLabel], min_x: i32, max_x: i32, 
     };
     // Cost of label i at (row, left) against the others in `placed` (row, left, right, leader column):
     // overlapping labels are much worse than a leader line crossing a label.
-    let cost = |placed: &[Option<(usize, i32, i32, i32)>],
-                i: usize,
-                row: usize,
-                left: i32,
-                w: i32,
-                x: i32| {
+    let cost = |placed: &[Option<(usize, i32, i32, i32)>], i: usize, row: usize, left: i32, w: i32, x: i32| {
         let right = left + w;
         let mut c = row as f64 * 10.0;
         for (j, p) in placed.iter().enumerate() {
@@ -90,12 +73,7 @@ pub(super) fn layout_labels(labels: &mut [HeaderLabel], min_x: i32, max_x: i32, 
         }
         c
     };
-    let penalty_of = |labels: &[HeaderLabel], i: usize, left: i32| {
-        candidates(labels, i)
-            .iter()
-            .find(|c| c.0 == left)
-            .map_or(0.0, |c| c.1)
-    };
+    let penalty_of = |labels: &[HeaderLabel], i: usize, left: i32| candidates(labels, i).iter().find(|c| c.0 == left).map_or(0.0, |c| c.1);
     let mut placed: Vec<Option<(usize, i32, i32, i32)>> = vec![None; n];
     let best_for = |placed: &[Option<(usize, i32, i32, i32)>], labels: &[HeaderLabel], i: usize| {
         let (x, w) = (labels[i].x, labels[i].width);
@@ -115,12 +93,8 @@ pub(super) fn layout_labels(labels: &mut [HeaderLabel], min_x: i32, max_x: i32, 
         let (_, row, left) = best_for(&placed, labels, i);
         placed[i] = Some((row, left, left + labels[i].width, labels[i].x));
     }
-    let current_cost = |placed: &[Option<(usize, i32, i32, i32)>],
-                        labels: &[HeaderLabel],
-                        i: usize| match placed[i] {
-        Some((r, l, _, _)) => {
-            cost(placed, i, r, l, labels[i].width, labels[i].x) + penalty_of(labels, i, l)
-        }
+    let current_cost = |placed: &[Option<(usize, i32, i32, i32)>], labels: &[HeaderLabel], i: usize| match placed[i] {
+        Some((r, l, _, _)) => cost(placed, i, r, l, labels[i].width, labels[i].x) + penalty_of(labels, i, l),
         None => f64::INFINITY,
     };
     for _ in 0..8 {
@@ -143,8 +117,7 @@ pub(super) fn layout_labels(labels: &mut [HeaderLabel], min_x: i32, max_x: i32, 
                                 let mut trial = placed.clone();
                                 trial[j] = Some((rj, lj, lj + labels[j].width, labels[j].x));
                                 trial[i] = Some((ri, li, li + labels[i].width, labels[i].x));
-                                let c = current_cost(&trial, labels, i)
-                                    + current_cost(&trial, labels, j);
+                                let c = current_cost(&trial, labels, i) + current_cost(&trial, labels, j);
                                 if c + 1e-9 < best_pair.0 {
                                     best_pair = (c, trial[j], trial[i]);
                                 }
@@ -193,54 +166,27 @@ pub(super) fn draw_header_labels<DB: DrawingBackend>(
     for l in labels {
         let base = strip_bottom - 6 - l.row as i32 * LABEL_ROW_H;
         let style = anchored(font(LABEL_SIZE).color(&l.colour), HPos::Left, VPos::Bottom);
-        root.draw(&Text::new(l.text.clone(), (l.left, base - 4), style))
-            .map_err(draw_err)?;
+        root.draw(&Text::new(l.text.clone(), (l.left, base - 4), style)).map_err(draw_err)?;
         let x = exact_x(l.key);
-        root.draw(&PathElement::new(
-            vec![(x, base - 2), (x, plot_top)],
-            l.colour.mix(0.6).stroke_width(1),
-        ))
-        .map_err(draw_err)?;
+        root.draw(&PathElement::new(vec![(x, base - 2), (x, plot_top)], l.colour.mix(0.6).stroke_width(1))).map_err(draw_err)?;
     }
     Ok(())
 }
 
 /// The column a header label points at: where its marker line was drawn (`drawn`: key and pixel
 /// column), else where the axis puts its key.
-pub(super) fn marker_column<'a>(
-    drawn: &'a [(f64, i32)],
-    axis_x: impl Fn(f64) -> i32 + 'a,
-) -> impl Fn(f64) -> i32 + 'a {
-    move |key| {
-        drawn
-            .iter()
-            .find(|(k, _)| *k == key)
-            .map_or_else(|| axis_x(key), |(_, x)| *x)
-    }
+pub(super) fn marker_column<'a>(drawn: &'a [(f64, i32)], axis_x: impl Fn(f64) -> i32 + 'a) -> impl Fn(f64) -> i32 + 'a {
+    move |key| drawn.iter().find(|(k, _)| *k == key).map_or_else(|| axis_x(key), |(_, x)| *x)
 }
 
-pub(super) fn draw_title<DB: DrawingBackend>(
-    root: &DrawingArea<DB, Shift>,
-    title: &str,
-    subtitle: Option<&str>,
-) -> Result<(), PlotError> {
+pub(super) fn draw_title<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, title: &str, subtitle: Option<&str>) -> Result<(), PlotError> {
     let (w, _) = root.dim_in_pixel();
     let cx = (w / 2) as i32;
-    root.draw(&Text::new(
-        title.to_string(),
-        (cx, 16),
-        anchored(bold(TITLE_SIZE), HPos::Center, VPos::Top),
-    ))
-    .map_err(draw_err)?;
+    root.draw(&Text::new(title.to_string(), (cx, 16), anchored(bold(TITLE_SIZE), HPos::Center, VPos::Top))).map_err(draw_err)?;
     if let Some(s) = subtitle {
         if !s.is_empty() {
-            let style = anchored(
-                font(SUBTITLE_SIZE).color(&GREY_TEXT),
-                HPos::Center,
-                VPos::Top,
-            );
-            root.draw(&Text::new(s.to_string(), (cx, 62), style))
-                .map_err(draw_err)?;
+            let style = anchored(font(SUBTITLE_SIZE).color(&GREY_TEXT), HPos::Center, VPos::Top);
+            root.draw(&Text::new(s.to_string(), (cx, 62), style)).map_err(draw_err)?;
         }
     }
     Ok(())
@@ -259,16 +205,10 @@ pub(super) fn draw_y_desc<DB: DrawingBackend>(
     max_len: i32,
 ) -> Result<(), PlotError> {
     let len = text_width(text, DESC_SIZE).max(1);
-    let size = if len > max_len {
-        (DESC_SIZE * max_len.max(1) as f64 / len as f64).max(11.0)
-    } else {
-        DESC_SIZE
-    };
-    let style = TextStyle::from((FONT, size).into_font().transform(FontTransform::Rotate270))
-        .color(&INK)
-        .pos(Pos::new(HPos::Center, VPos::Center));
-    area.draw(&Text::new(text.to_string(), (x, y), style))
-        .map_err(draw_err)
+    let size = if len > max_len { (DESC_SIZE * max_len.max(1) as f64 / len as f64).max(11.0) } else { DESC_SIZE };
+    let style =
+        TextStyle::from((FONT, size).into_font().transform(FontTransform::Rotate270)).color(&INK).pos(Pos::new(HPos::Center, VPos::Center));
+    area.draw(&Text::new(text.to_string(), (x, y), style)).map_err(draw_err)
 }
 
 /// Draws an x-axis title centred below the tick labels of a plot whose bottom edge is at `plot_bottom`.
@@ -279,8 +219,7 @@ pub(super) fn draw_x_desc<DB: DrawingBackend>(
     plot_bottom: i32,
 ) -> Result<(), PlotError> {
     let style = anchored(font(DESC_SIZE), HPos::Center, VPos::Center);
-    area.draw(&Text::new(text.to_string(), (x, plot_bottom + 48), style))
-        .map_err(draw_err)
+    area.draw(&Text::new(text.to_string(), (x, plot_bottom + 48), style)).map_err(draw_err)
 }
 
 /// Draws a polyline given in backend pixels, `width` px wide. plotters' bitmap backend builds thick
@@ -301,33 +240,22 @@ pub(super) fn draw_polyline<DB: DrawingBackend>(
         pts.push(pts[0]);
     }
     if svg || width <= 1 {
-        return root
-            .draw(&PathElement::new(pts, colour.stroke_width(width.max(1))))
-            .map_err(draw_err);
+        return root.draw(&PathElement::new(pts, colour.stroke_width(width.max(1)))).map_err(draw_err);
     }
     let w = width.min(8) as i32;
     let (from, to) = (-(w - 1) / 2, w / 2);
     for dx in from..=to {
         for dy in from..=to {
             let shifted: Vec<(i32, i32)> = pts.iter().map(|&(x, y)| (x + dx, y + dy)).collect();
-            root.draw(&PathElement::new(shifted, colour.stroke_width(1)))
-                .map_err(draw_err)?;
+            root.draw(&PathElement::new(shifted, colour.stroke_width(1))).map_err(draw_err)?;
         }
     }
     Ok(())
 }
 
 pub(super) fn x_to_px(v: f64, lo: f64, hi: f64, x0: i32, x1: i32, log: bool) -> i32 {
-    let t = if log {
-        (v.ln() - lo.ln()) / (hi.ln() - lo.ln())
-    } else {
-        (v - lo) / (hi - lo)
-    };
-    let t = if t.is_finite() {
-        t.clamp(-1.0, 2.0)
-    } else {
-        0.0
-    };
+    let t = if log { (v.ln() - lo.ln()) / (hi.ln() - lo.ln()) } else { (v - lo) / (hi - lo) };
+    let t = if t.is_finite() { t.clamp(-1.0, 2.0) } else { 0.0 };
     x0 + (t * (x1 - x0) as f64).round() as i32
 }
 
@@ -389,21 +317,11 @@ mod tests {
             assert!(a.width > 10);
             for b in &l[i + 1..] {
                 let overlap = a.left < b.left + b.width && b.left < a.left + a.width;
-                assert!(
-                    a.row != b.row || !overlap,
-                    "{} and {} overlap",
-                    a.text,
-                    b.text
-                );
+                assert!(a.row != b.row || !overlap, "{} and {} overlap", a.text, b.text);
                 // No leader crosses a label below it.
                 let (hi, lo) = if a.row > b.row { (a, b) } else { (b, a) };
                 if hi.row != lo.row {
-                    assert!(
-                        !(hi.x > lo.left && hi.x < lo.left + lo.width),
-                        "{} crosses {}",
-                        hi.text,
-                        lo.text
-                    );
+                    assert!(!(hi.x > lo.left && hi.x < lo.left + lo.width), "{} crosses {}", hi.text, lo.text);
                 }
             }
         }
@@ -416,4 +334,3 @@ mod tests {
         assert_eq!(viridis(f64::NAN), RGBColor(0x44, 0x01, 0x54));
     }
 }
-

@@ -16,25 +16,10 @@ pub fn plot_spectra(
 ) -> Result<(), PlotError> {
     let format = format_of(path)?;
     check_panels(frequency_hz, "the frequency axis", series)?;
-    let (f_lo, f_hi) = positive_min_max(frequency_hz.iter().copied()).ok_or_else(|| {
-        PlotError::InvalidData(
-            "the frequency axis has no positive finite value (needed on a log axis)".into(),
-        )
-    })?;
-    let (f_lo, f_hi) = if f_hi > f_lo {
-        (f_lo, f_hi)
-    } else {
-        (f_lo / 2.0, f_hi * 2.0)
-    };
-    let painter = SpectraPainter {
-        title,
-        subtitle,
-        frequency_hz,
-        series,
-        markers,
-        f_lo,
-        f_hi,
-    };
+    let (f_lo, f_hi) = positive_min_max(frequency_hz.iter().copied())
+        .ok_or_else(|| PlotError::InvalidData("the frequency axis has no positive finite value (needed on a log axis)".into()))?;
+    let (f_lo, f_hi) = if f_hi > f_lo { (f_lo, f_hi) } else { (f_lo / 2.0, f_hi * 2.0) };
+    let painter = SpectraPainter { title, subtitle, frequency_hz, series, markers, f_lo, f_hi };
     render(path, format, &painter)
 }
 
@@ -74,11 +59,7 @@ impl SpectraPainter<'_> {
         }
     }
     pub(super) fn visible_markers(&self) -> Vec<(usize, &Marker<'_>)> {
-        self.markers
-            .iter()
-            .enumerate()
-            .filter(|(_, m)| m.at.is_finite() && m.at >= self.f_lo && m.at <= self.f_hi)
-            .collect()
+        self.markers.iter().enumerate().filter(|(_, m)| m.at.is_finite() && m.at >= self.f_lo && m.at <= self.f_hi).collect()
     }
     /// Marker labels, laid out, and the rows they use.
     pub(super) fn header_labels(&self) -> (Vec<HeaderLabel>, usize) {
@@ -87,14 +68,7 @@ impl SpectraPainter<'_> {
             .into_iter()
             .filter(|(_, m)| !m.label.is_empty())
             .map(|(i, m)| {
-                let x = x_to_px(
-                    m.at,
-                    self.f_lo,
-                    self.f_hi,
-                    SP_LEFT,
-                    WIDTH as i32 - SP_RIGHT,
-                    true,
-                );
+                let x = x_to_px(m.at, self.f_lo, self.f_hi, SP_LEFT, WIDTH as i32 - SP_RIGHT, true);
                 HeaderLabel::new(m.at, x, m.label, MARKER_COLOURS[i % MARKER_COLOURS.len()])
             })
             .collect();
@@ -113,11 +87,7 @@ impl Painter for SpectraPainter<'_> {
         (WIDTH, h.clamp(200, 30_000) as u32)
     }
 
-    fn paint<DB: DrawingBackend>(
-        &self,
-        root: &DrawingArea<DB, Shift>,
-        svg: bool,
-    ) -> Result<(), PlotError> {
+    fn paint<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>, svg: bool) -> Result<(), PlotError> {
         draw_title(root, self.title, Some(self.subtitle))?;
         let header_h = self.header_h();
         let (_, mut rest) = root.split_vertically(self.title_h() + header_h);
@@ -136,13 +106,7 @@ impl Painter for SpectraPainter<'_> {
             let (panel, r) = rest.split_vertically(h);
             rest = r;
             let drawable = |f: f64, a: f64| f.is_finite() && a.is_finite() && f > 0.0 && a > 0.0;
-            let range = positive_min_max(
-                self.frequency_hz
-                    .iter()
-                    .zip(s.values)
-                    .filter(|(f, a)| drawable(**f, **a))
-                    .map(|(_, a)| *a),
-            );
+            let range = positive_min_max(self.frequency_hz.iter().zip(s.values).filter(|(f, a)| drawable(**f, **a)).map(|(_, a)| *a));
             let (a_lo, a_hi) = match range {
                 Some((lo, hi)) if hi > lo => {
                     let lo = lo.max(hi * DYNAMIC_RANGE);
@@ -161,14 +125,8 @@ impl Painter for SpectraPainter<'_> {
                 .x_label_area_size(if last { SP_X_AXIS_H } else { 0 })
                 .y_label_area_size(SP_LEFT)
                 .build_cartesian_2d(
-                    (f_lo..f_hi)
-                        .log_scale()
-                        .with_key_points(fx_major.clone())
-                        .with_light_points(fx_minor.clone()),
-                    (a_lo..a_hi)
-                        .log_scale()
-                        .with_key_points(ay_major.clone())
-                        .with_light_points(ay_minor.clone()),
+                    (f_lo..f_hi).log_scale().with_key_points(fx_major.clone()).with_light_points(fx_minor.clone()),
+                    (a_lo..a_hi).log_scale().with_key_points(ay_major.clone()).with_light_points(ay_minor.clone()),
                 )
                 .map_err(draw_err)?;
             {
@@ -194,12 +152,7 @@ impl Painter for SpectraPainter<'_> {
             for (k, m) in &markers {
                 let colour = MARKER_COLOURS[k % MARKER_COLOURS.len()];
                 chart
-                    .draw_series(DashedLineSeries::new(
-                        vec![(m.at, a_lo), (m.at, a_hi)],
-                        9,
-                        6,
-                        colour.mix(0.85).stroke_width(2),
-                    ))
+                    .draw_series(DashedLineSeries::new(vec![(m.at, a_lo), (m.at, a_hi)], 9, 6, colour.mix(0.85).stroke_width(2)))
                     .map_err(draw_err)?;
                 if i == 0 {
                     marker_xs.push((m.at, chart.backend_coord(&(m.at, a_lo)).0));
@@ -208,9 +161,12 @@ impl Painter for SpectraPainter<'_> {
             let width = (px.end - px.start).max(1) as f64;
             let (ln_lo, ln_span) = (f_lo.ln(), (f_hi.ln() - f_lo.ln()).max(f64::MIN_POSITIVE));
             let column = move |f: f64| ((f.ln() - ln_lo) / ln_span * width).floor() as i64;
-            let segs = segments(self.frequency_hz.iter().zip(s.values).map(|(&f, &a)| {
-                (drawable(f, a) && f >= f_lo && f <= f_hi).then_some((f, a.clamp(a_lo, a_hi)))
-            }));
+            let segs = segments(
+                self.frequency_hz
+                    .iter()
+                    .zip(s.values)
+                    .map(|(&f, &a)| (drawable(f, a) && f >= f_lo && f <= f_hi).then_some((f, a.clamp(a_lo, a_hi)))),
+            );
             for seg in segs {
                 let seg = decimate(seg, column, width as usize);
                 let pts = seg.iter().map(|p| chart.backend_coord(p)).collect();
@@ -227,43 +183,16 @@ impl Painter for SpectraPainter<'_> {
                 draw_x_desc(root, "Frequency f [Hz]", (px.start + px.end) / 2, py.end)?;
             }
             if range.is_none() {
-                let style = anchored(
-                    font(DESC_SIZE).color(&GREY_TEXT),
-                    HPos::Center,
-                    VPos::Center,
-                );
-                root.draw(&Text::new(
-                    "no positive finite amplitudes",
-                    ((px.start + px.end) / 2, (py.start + py.end) / 2),
-                    style,
-                ))
-                .map_err(draw_err)?;
+                let style = anchored(font(DESC_SIZE).color(&GREY_TEXT), HPos::Center, VPos::Center);
+                root.draw(&Text::new("no positive finite amplitudes", ((px.start + px.end) / 2, (py.start + py.end) / 2), style))
+                    .map_err(draw_err)?;
             }
-            root.draw(&Rectangle::new(
-                [(px.start, py.start), (px.end - 1, py.end - 1)],
-                INK.stroke_width(1),
-            ))
-            .map_err(draw_err)?;
+            root.draw(&Rectangle::new([(px.start, py.start), (px.end - 1, py.end - 1)], INK.stroke_width(1))).map_err(draw_err)?;
         }
         if let Some(top) = first_plot_top {
             let (labels, _) = self.header_labels();
-            let axis_x = |f: f64| {
-                x_to_px(
-                    f,
-                    self.f_lo,
-                    self.f_hi,
-                    SP_LEFT,
-                    WIDTH as i32 - SP_RIGHT,
-                    true,
-                )
-            };
-            draw_header_labels(
-                root,
-                &labels,
-                self.title_h() + header_h,
-                top,
-                marker_column(&marker_xs, axis_x),
-            )?;
+            let axis_x = |f: f64| x_to_px(f, self.f_lo, self.f_hi, SP_LEFT, WIDTH as i32 - SP_RIGHT, true);
+            draw_header_labels(root, &labels, self.title_h() + header_h, top, marker_column(&marker_xs, axis_x))?;
         }
         Ok(())
     }

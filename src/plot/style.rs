@@ -71,11 +71,7 @@ pub fn viridis(t: f64) -> RGBColor {
     let i = (x.floor() as usize).min(VIRIDIS.len() - 2);
     let f = x - i as f64;
     let (a, b) = (VIRIDIS[i], VIRIDIS[i + 1]);
-    let lerp = |p: u8, q: u8| {
-        (p as f64 + (q as f64 - p as f64) * f)
-            .round()
-            .clamp(0.0, 255.0) as u8
-    };
+    let lerp = |p: u8, q: u8| (p as f64 + (q as f64 - p as f64) * f).round().clamp(0.0, 255.0) as u8;
     RGBColor(lerp(a.0, b.0), lerp(a.1, b.1), lerp(a.2, b.2))
 }
 

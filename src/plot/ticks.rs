@@ -57,18 +57,10 @@ pub(super) fn positive_min_max(values: impl IntoIterator<Item = f64>) -> Option<
 
 /// A non-degenerate, finite linear range around [lo, hi], padded by `pad` of its span.
 pub(super) fn padded_range(lo: f64, hi: f64, pad: f64) -> (f64, f64) {
-    let (lo, hi) = if lo.is_finite() && hi.is_finite() && lo <= hi {
-        (lo, hi)
-    } else {
-        (-1.0, 1.0)
-    };
+    let (lo, hi) = if lo.is_finite() && hi.is_finite() && lo <= hi { (lo, hi) } else { (-1.0, 1.0) };
     let span = hi - lo;
     if !(span > 0.0) || !span.is_finite() {
-        let half = if lo == 0.0 {
-            1.0
-        } else {
-            (lo.abs() * 0.1).min(f64::MAX / 4.0)
-        };
+        let half = if lo == 0.0 { 1.0 } else { (lo.abs() * 0.1).min(f64::MAX / 4.0) };
         return (lo - half, hi + half);
     }
     let p = span * pad;
@@ -129,11 +121,8 @@ pub(super) fn linear_label_format(ticks: &[f64], step: f64, allow_exponent: bool
         e3 = ((max_abs.log10() / 3.0).floor() as i32 * 3).clamp(-300, 300);
     }
     let scaled_step = step / 10f64.powi(e3);
-    let decimals = if scaled_step > 0.0 && scaled_step.is_finite() {
-        (-(scaled_step.log10() + 1e-9).floor()).clamp(0.0, 10.0) as usize
-    } else {
-        3
-    };
+    let decimals =
+        if scaled_step > 0.0 && scaled_step.is_finite() { (-(scaled_step.log10() + 1e-9).floor()).clamp(0.0, 10.0) as usize } else { 3 };
     (decimals, e3)
 }
 
@@ -170,11 +159,7 @@ pub(super) fn superscript(n: i32) -> String {
 /// Short decimal without trailing zeros: 0.05, 2, 1500.
 pub(super) fn fmt_trim(v: f64) -> String {
     let s = format!("{:.6}", v);
-    let s = if s.contains('.') {
-        s.trim_end_matches('0').trim_end_matches('.').to_string()
-    } else {
-        s
-    };
+    let s = if s.contains('.') { s.trim_end_matches('0').trim_end_matches('.').to_string() } else { s };
     if s == "-0" {
         "0".into()
     } else {
@@ -200,9 +185,7 @@ pub(super) fn fmt_log_tick(v: f64, plain: bool) -> String {
 }
 
 pub(super) fn log_plain(ticks: &[f64]) -> bool {
-    ticks
-        .iter()
-        .all(|&t| (1e-3 * (1.0 - 1e-9)..1e5).contains(&t))
+    ticks.iter().all(|&t| (1e-3 * (1.0 - 1e-9)..1e5).contains(&t))
 }
 
 /// Major (labelled) and minor ticks of a log axis over [lo, hi] (0 < lo < hi), at most `max_major`
@@ -219,15 +202,8 @@ pub(super) fn log_ticks(lo: f64, hi: f64, max_major: usize) -> (Vec<f64>, Vec<f6
     let max_major = max_major.max(2);
     if n_dec >= 2 {
         let stride = n_dec.div_ceil(max_major).max(1) as i32;
-        let majors: Vec<f64> = (k0..=k1)
-            .filter(|k| k.rem_euclid(stride) == 0)
-            .map(|k| 10f64.powi(k))
-            .collect();
-        let majors = if majors.len() >= 2 {
-            majors
-        } else {
-            (k0..=k1).map(|k| 10f64.powi(k)).collect()
-        };
+        let majors: Vec<f64> = (k0..=k1).filter(|k| k.rem_euclid(stride) == 0).map(|k| 10f64.powi(k)).collect();
+        let majors = if majors.len() >= 2 { majors } else { (k0..=k1).map(|k| 10f64.powi(k)).collect() };
         let mut minors = Vec::new();
         if stride == 1 {
             for k in (a.floor() as i32)..=k1 {
@@ -239,10 +215,7 @@ pub(super) fn log_ticks(lo: f64, hi: f64, max_major: usize) -> (Vec<f64>, Vec<f6
                 }
             }
         } else {
-            minors = (k0..=k1)
-                .map(|k| 10f64.powi(k))
-                .filter(|v| !majors.contains(v))
-                .collect();
+            minors = (k0..=k1).map(|k| 10f64.powi(k)).filter(|v| !majors.contains(v)).collect();
         }
         return (majors, minors);
     }
@@ -271,10 +244,7 @@ pub(super) fn log_ticks(lo: f64, hi: f64, max_major: usize) -> (Vec<f64>, Vec<f6
     }
     // Less than a factor ~2: linear ticks.
     let (t, _) = linear_ticks(lo, hi, 4);
-    (
-        t.into_iter().filter(|v| *v > 0.0 && inside(*v)).collect(),
-        vec![],
-    )
+    (t.into_iter().filter(|v| *v > 0.0 && inside(*v)).collect(), vec![])
 }
 
 /// Contiguous runs of drawable points; a point that is not drawable breaks the line.
@@ -299,11 +269,7 @@ pub(super) fn segments(points: impl Iterator<Item = Option<(f64, f64)>>) -> Vec<
 
 /// Thins a polyline to at most ~4 points per pixel column (first, min, max, last of each column), which
 /// keeps the drawn envelope identical while keeping SVG files small.
-pub(super) fn decimate(
-    points: Vec<(f64, f64)>,
-    column: impl Fn(f64) -> i64,
-    columns: usize,
-) -> Vec<(f64, f64)> {
+pub(super) fn decimate(points: Vec<(f64, f64)>, column: impl Fn(f64) -> i64, columns: usize) -> Vec<(f64, f64)> {
     if points.len() <= 4 * columns.max(1) {
         return points;
     }

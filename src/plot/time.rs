@@ -13,48 +13,24 @@ pub(super) fn check_panels(axis: &[f64], axis_name: &str, series: &[Series]) -> 
         return Err(PlotError::Empty("no series given".into()));
     }
     if series.len() > MAX_PANELS {
-        return Err(PlotError::InvalidData(format!(
-            "{} series given, but one picture holds at most {MAX_PANELS} panels",
-            series.len()
-        )));
+        return Err(PlotError::InvalidData(format!("{} series given, but one picture holds at most {MAX_PANELS} panels", series.len())));
     }
     for s in series {
         if s.values.len() != axis.len() {
-            return Err(PlotError::LengthMismatch {
-                what: format!("series {:?}", s.name),
-                expected: axis.len(),
-                found: s.values.len(),
-            });
+            return Err(PlotError::LengthMismatch { what: format!("series {:?}", s.name), expected: axis.len(), found: s.values.len() });
         }
     }
     Ok(())
 }
 
 /// Stacked time histories (one panel per series, shared time axis in s, y axis "name [unit]"), e.g. the six plate channels Fx Fy Fz Mx My Mz; markers drawn as dashed vertical lines (e.g. drive ramp corners).
-pub fn plot_time_histories(
-    path: &Path,
-    title: &str,
-    time_s: &[f64],
-    series: &[Series],
-    markers: &[Marker],
-) -> Result<(), PlotError> {
+pub fn plot_time_histories(path: &Path, title: &str, time_s: &[f64], series: &[Series], markers: &[Marker]) -> Result<(), PlotError> {
     let format = format_of(path)?;
     check_panels(time_s, "the time axis", series)?;
-    let (t_min, t_max) = finite_min_max(time_s.iter().copied())
-        .ok_or_else(|| PlotError::InvalidData("the time axis has no finite values".into()))?;
-    let (t0, t1) = if t_max > t_min {
-        (t_min, t_max)
-    } else {
-        padded_range(t_min, t_max, 0.0)
-    };
-    let painter = TimePainter {
-        title,
-        time_s,
-        series,
-        markers,
-        t0,
-        t1,
-    };
+    let (t_min, t_max) =
+        finite_min_max(time_s.iter().copied()).ok_or_else(|| PlotError::InvalidData("the time axis has no finite values".into()))?;
+    let (t0, t1) = if t_max > t_min { (t_min, t_max) } else { padded_range(t_min, t_max, 0.0) };
+    let painter = TimePainter { title, time_s, series, markers, t0, t1 };
     render(path, format, &painter)
 }
 
@@ -85,10 +61,7 @@ impl TimePainter<'_> {
         }
     }
     pub(super) fn visible_markers(&self) -> Vec<&Marker<'_>> {
-        self.markers
-            .iter()
-            .filter(|m| m.at.is_finite() && m.at >= self.t0 && m.at <= self.t1)
-            .collect()
+        self.markers.iter().filter(|m| m.at.is_finite() && m.at >= self.t0 && m.at <= self.t1).collect()
     }
     /// Marker labels, laid out (deterministic, so `size` and `paint` agree), and the rows they use.
     pub(super) fn header_labels(&self) -> (Vec<HeaderLabel>, usize) {
@@ -97,14 +70,7 @@ impl TimePainter<'_> {
             .into_iter()
             .filter(|m| !m.label.is_empty())
             .map(|m| {
-                let x = x_to_px(
-                    m.at,
-                    self.t0,
-                    self.t1,
-                    TH_LEFT,
-                    WIDTH as i32 - TH_RIGHT,
-                    false,
-                );
+                let x = x_to_px(m.at, self.t0, self.t1, TH_LEFT, WIDTH as i32 - TH_RIGHT, false);
                 HeaderLabel::new(m.at, x, m.label, MARKER_TIME)
             })
             .collect();
@@ -123,11 +89,7 @@ impl Painter for TimePainter<'_> {
         (WIDTH, h.clamp(200, 30_000) as u32)
     }
 
-    fn paint<DB: DrawingBackend>(
-        &self,
-        root: &DrawingArea<DB, Shift>,
-        svg: bool,
-    ) -> Result<(), PlotError> {
+    fn paint<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>, svg: bool) -> Result<(), PlotError> {
         draw_title(root, self.title, None)?;
         let header_h = self.header_h();
         let (_, mut rest) = root.split_vertically(TH_TITLE_H + header_h);
@@ -144,13 +106,7 @@ impl Painter for TimePainter<'_> {
             let h = TH_GAP + self.plot_h() + if last { TH_X_AXIS_H } else { 0 };
             let (panel, r) = rest.split_vertically(h);
             rest = r;
-            let range = finite_min_max(
-                self.time_s
-                    .iter()
-                    .zip(s.values)
-                    .filter(|(t, _)| t.is_finite())
-                    .map(|(_, v)| *v),
-            );
+            let range = finite_min_max(self.time_s.iter().zip(s.values).filter(|(t, _)| t.is_finite()).map(|(_, v)| *v));
             let (y0, y1) = match range {
                 Some((a, b)) => padded_range(a, b, 0.06),
                 None => (-1.0, 1.0),
@@ -164,18 +120,7 @@ impl Painter for TimePainter<'_> {
                 .margin_right(TH_RIGHT)
                 .x_label_area_size(if last { TH_X_AXIS_H } else { 0 })
                 .y_label_area_size(TH_LEFT)
-                .build_cartesian_2d(
-                    Ticked {
-                        lo: self.t0,
-                        hi: self.t1,
-                        ticks: tt.clone(),
-                    },
-                    Ticked {
-                        lo: y0,
-                        hi: y1,
-                        ticks: yt.clone(),
-                    },
-                )
+                .build_cartesian_2d(Ticked { lo: self.t0, hi: self.t1, ticks: tt.clone() }, Ticked { lo: y0, hi: y1, ticks: yt.clone() })
                 .map_err(draw_err)?;
             {
                 let mut mesh = chart.configure_mesh();
@@ -210,78 +155,42 @@ impl Painter for TimePainter<'_> {
             let (t0, t1) = (self.t0, self.t1);
             let width = (px.end - px.start).max(1) as f64;
             let column = move |t: f64| ((t - t0) / (t1 - t0) * width).floor() as i64;
-            let segs = segments(self.time_s.iter().zip(s.values).map(|(&t, &v)| {
-                (t.is_finite() && v.is_finite() && t >= t0 && t <= t1).then_some((t, v))
-            }));
+            let segs = segments(
+                self.time_s.iter().zip(s.values).map(|(&t, &v)| (t.is_finite() && v.is_finite() && t >= t0 && t <= t1).then_some((t, v))),
+            );
             for seg in segs {
                 let seg = decimate(seg, column, width as usize);
                 let pts = seg.iter().map(|p| chart.backend_coord(p)).collect();
                 draw_polyline(root, pts, colour.to_rgba(), 2, svg)?;
             }
-            draw_y_desc(
-                root,
-                &axis_label(s.name, s.unit),
-                Y_DESC_X,
-                (py.start + py.end) / 2,
-                py.end - py.start + TH_GAP - 12,
-            )?;
+            draw_y_desc(root, &axis_label(s.name, s.unit), Y_DESC_X, (py.start + py.end) / 2, py.end - py.start + TH_GAP - 12)?;
             if last {
                 draw_x_desc(root, "Time t [s]", (px.start + px.end) / 2, py.end)?;
             }
             if range.is_none() {
-                let style = anchored(
-                    font(DESC_SIZE).color(&GREY_TEXT),
-                    HPos::Center,
-                    VPos::Center,
-                );
-                root.draw(&Text::new(
-                    "no finite samples",
-                    ((px.start + px.end) / 2, (py.start + py.end) / 2),
-                    style,
-                ))
-                .map_err(draw_err)?;
+                let style = anchored(font(DESC_SIZE).color(&GREY_TEXT), HPos::Center, VPos::Center);
+                root.draw(&Text::new("no finite samples", ((px.start + px.end) / 2, (py.start + py.end) / 2), style)).map_err(draw_err)?;
             }
             for m in &markers {
                 chart
-                    .draw_series(DashedLineSeries::new(
-                        vec![(m.at, y0), (m.at, y1)],
-                        10,
-                        7,
-                        MARKER_TIME.mix(0.8).stroke_width(2),
-                    ))
+                    .draw_series(DashedLineSeries::new(vec![(m.at, y0), (m.at, y1)], 10, 7, MARKER_TIME.mix(0.8).stroke_width(2)))
                     .map_err(draw_err)?;
                 if i == 0 {
                     marker_xs.push((m.at, chart.backend_coord(&(m.at, y0)).0));
                 }
             }
             // Frame.
-            root.draw(&Rectangle::new(
-                [(px.start, py.start), (px.end - 1, py.end - 1)],
-                INK.stroke_width(1),
-            ))
-            .map_err(draw_err)?;
+            root.draw(&Rectangle::new([(px.start, py.start), (px.end - 1, py.end - 1)], INK.stroke_width(1))).map_err(draw_err)?;
             if y_exp != 0 {
                 let style = anchored(font(TICK_SIZE), HPos::Left, VPos::Bottom);
-                root.draw(&Text::new(
-                    format!("×10{}", superscript(y_exp)),
-                    (px.start, py.start - 6),
-                    style,
-                ))
-                .map_err(draw_err)?;
+                root.draw(&Text::new(format!("×10{}", superscript(y_exp)), (px.start, py.start - 6), style)).map_err(draw_err)?;
             }
         }
         // Marker labels above the first panel.
         if let Some(top) = first_plot_top {
             let (labels, _) = self.header_labels();
-            let axis_x =
-                |t: f64| x_to_px(t, self.t0, self.t1, TH_LEFT, WIDTH as i32 - TH_RIGHT, false);
-            draw_header_labels(
-                root,
-                &labels,
-                TH_TITLE_H + header_h,
-                top,
-                marker_column(&marker_xs, axis_x),
-            )?;
+            let axis_x = |t: f64| x_to_px(t, self.t0, self.t1, TH_LEFT, WIDTH as i32 - TH_RIGHT, false);
+            draw_header_labels(root, &labels, TH_TITLE_H + header_h, top, marker_column(&marker_xs, axis_x))?;
         }
         Ok(())
     }

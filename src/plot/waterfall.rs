@@ -40,26 +40,15 @@ pub fn plot_waterfall(
         }
     }
     // Frequency bins usable on a log axis, sorted.
-    let mut bins: Vec<(f64, usize)> = frequency_hz
-        .iter()
-        .enumerate()
-        .filter(|(_, f)| f.is_finite() && **f > 0.0)
-        .map(|(k, f)| (*f, k))
-        .collect();
+    let mut bins: Vec<(f64, usize)> =
+        frequency_hz.iter().enumerate().filter(|(_, f)| f.is_finite() && **f > 0.0).map(|(k, f)| (*f, k)).collect();
     if bins.is_empty() {
-        return Err(PlotError::InvalidData(
-            "the frequency axis has no positive finite value (needed on a log axis)".into(),
-        ));
+        return Err(PlotError::InvalidData("the frequency axis has no positive finite value (needed on a log axis)".into()));
     }
     bins.sort_by(|a, b| a.0.total_cmp(&b.0));
     bins.dedup_by(|a, b| a.0 == b.0);
     // Speeds: finite, sorted, unique.
-    let mut rows: Vec<(f64, usize)> = speeds_rad_s
-        .iter()
-        .enumerate()
-        .filter(|(_, w)| w.is_finite())
-        .map(|(i, w)| (*w, i))
-        .collect();
+    let mut rows: Vec<(f64, usize)> = speeds_rad_s.iter().enumerate().filter(|(_, w)| w.is_finite()).map(|(i, w)| (*w, i)).collect();
     if rows.is_empty() {
         return Err(PlotError::InvalidData("no finite shaft speed".into()));
     }
@@ -71,9 +60,7 @@ pub fn plot_waterfall(
         .filter(|a| a.is_finite() && *a > 0.0)
         .fold(f64::NEG_INFINITY, f64::max);
     if !(a_max > 0.0) {
-        return Err(PlotError::InvalidData(
-            "every amplitude is zero, negative or not finite".into(),
-        ));
+        return Err(PlotError::InvalidData("every amplitude is zero, negative or not finite".into()));
     }
     let a_min = rows
         .iter()
@@ -81,19 +68,12 @@ pub fn plot_waterfall(
         .filter(|a| a.is_finite() && *a > 0.0)
         .fold(f64::INFINITY, f64::min);
     let hi_dec = a_max.log10();
-    let mut lo_dec = (a_max * DYNAMIC_RANGE)
-        .max(a_min)
-        .max(f64::MIN_POSITIVE)
-        .log10();
+    let mut lo_dec = (a_max * DYNAMIC_RANGE).max(a_min).max(f64::MIN_POSITIVE).log10();
     if !(hi_dec - lo_dec > 1e-9) {
         lo_dec = hi_dec - 1.0;
     }
     let (f_lo, f_hi) = (bins[0].0, bins[bins.len() - 1].0);
-    let (f_lo, f_hi) = if f_hi > f_lo {
-        (f_lo, f_hi)
-    } else {
-        (f_lo / 2.0, f_hi * 2.0)
-    };
+    let (f_lo, f_hi) = if f_hi > f_lo { (f_lo, f_hi) } else { (f_lo / 2.0, f_hi * 2.0) };
     // Band edges half-way between neighbouring speeds.
     let n = rows.len();
     let mut edges = Vec::with_capacity(n + 1);
@@ -110,24 +90,10 @@ pub fn plot_waterfall(
         edges.push(rows[n - 1].0 + (rows[n - 1].0 - rows[n - 2].0) / 2.0);
     }
     if edges.iter().any(|e| !e.is_finite()) {
-        return Err(PlotError::InvalidData(
-            "shaft speeds are too large to plot".into(),
-        ));
+        return Err(PlotError::InvalidData("shaft speeds are too large to plot".into()));
     }
-    let painter = WaterfallPainter {
-        title,
-        channel,
-        amplitude,
-        orders,
-        natural_frequencies,
-        bins,
-        rows,
-        edges,
-        f_lo,
-        f_hi,
-        lo_dec,
-        hi_dec,
-    };
+    let painter =
+        WaterfallPainter { title, channel, amplitude, orders, natural_frequencies, bins, rows, edges, f_lo, f_hi, lo_dec, hi_dec };
     render(path, format, &painter)
 }
 
@@ -164,17 +130,11 @@ pub(super) fn order_branches(k: f64, f_lo: f64, f_hi: f64, w_lo: f64, w_hi: f64)
     }
     let ok = |a: f64, b: f64| a.is_finite() && b.is_finite() && b > a;
     let mut out = Vec::new();
-    let (a, b) = (
-        w_lo.max(f_lo / k).max(f64::MIN_POSITIVE),
-        w_hi.min(f_hi / k),
-    );
+    let (a, b) = (w_lo.max(f_lo / k).max(f64::MIN_POSITIVE), w_hi.min(f_hi / k));
     if ok(a, b) {
         out.push((a, b));
     }
-    let (a, b) = (
-        w_lo.max(-f_hi / k),
-        w_hi.min(-f_lo / k).min(-f64::MIN_POSITIVE),
-    );
+    let (a, b) = (w_lo.max(-f_hi / k), w_hi.min(-f_lo / k).min(-f64::MIN_POSITIVE));
     if ok(a, b) {
         out.push((a, b));
     }
@@ -192,11 +152,7 @@ pub(super) fn order_label_at(k: f64, f_lo: f64, f_hi: f64, w_lo: f64, w_hi: f64)
     let branches = order_branches(k, f_lo, f_hi, w_lo, w_hi);
     let &(a, b) = branches.first()?;
     if b > 0.0 {
-        Some(if b >= w_hi {
-            OrderLabelAt::Header(k * b)
-        } else {
-            OrderLabelAt::Inside(k * b, b)
-        })
+        Some(if b >= w_hi { OrderLabelAt::Header(k * b) } else { OrderLabelAt::Inside(k * b, b) })
     } else {
         Some(OrderLabelAt::Inside(-k * a, a))
     }
@@ -210,10 +166,7 @@ impl WaterfallPainter<'_> {
         (self.edges[0], self.edges[self.edges.len() - 1])
     }
     pub(super) fn visible_naturals(&self) -> Vec<&Marker<'_>> {
-        self.natural_frequencies
-            .iter()
-            .filter(|m| m.at.is_finite() && m.at >= self.f_lo && m.at <= self.f_hi)
-            .collect()
+        self.natural_frequencies.iter().filter(|m| m.at.is_finite() && m.at >= self.f_lo && m.at <= self.f_hi).collect()
     }
     /// Labels in the strip above the plot: order lines that leave through the top, natural frequencies.
     /// Labels in the strip above the plot (order lines that leave through the top, natural
@@ -224,9 +177,7 @@ impl WaterfallPainter<'_> {
         let x_of = |f: f64| x_to_px(f, self.f_lo, self.f_hi, x0, x1, true);
         let mut out = Vec::new();
         for o in self.orders {
-            if let Some(OrderLabelAt::Header(f)) =
-                order_label_at(o.hz_per_rad_s, self.f_lo, self.f_hi, w_lo, w_hi)
-            {
+            if let Some(OrderLabelAt::Header(f)) = order_label_at(o.hz_per_rad_s, self.f_lo, self.f_hi, w_lo, w_hi) {
                 if !o.label.is_empty() {
                     out.push(HeaderLabel::new(f, x_of(f), o.label, INK));
                 }
@@ -234,12 +185,7 @@ impl WaterfallPainter<'_> {
         }
         for m in self.visible_naturals() {
             if !m.label.is_empty() {
-                out.push(HeaderLabel::new(
-                    m.at,
-                    x_of(m.at),
-                    m.label,
-                    NATURAL_FREQ_TEXT,
-                ));
+                out.push(HeaderLabel::new(m.at, x_of(m.at), m.label, NATURAL_FREQ_TEXT));
             }
         }
         let rows = layout_labels(&mut out, x0 - 40, WIDTH as i32 - WF_BAR_W + 30, 5);
@@ -261,27 +207,14 @@ impl Painter for WaterfallPainter<'_> {
         (WIDTH, (WF_HEIGHT + self.header_h()) as u32)
     }
 
-    fn paint<DB: DrawingBackend>(
-        &self,
-        root: &DrawingArea<DB, Shift>,
-        svg: bool,
-    ) -> Result<(), PlotError> {
+    fn paint<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>, svg: bool) -> Result<(), PlotError> {
         let n_speeds = self.rows.len();
         let (w_lo, w_hi) = self.w_range();
         let mut parts = vec![
-            format!(
-                "{} at {} shaft speed{}",
-                self.channel.name,
-                n_speeds,
-                if n_speeds == 1 { "" } else { "s" }
-            ),
+            format!("{} at {} shaft speed{}", self.channel.name, n_speeds, if n_speeds == 1 { "" } else { "s" }),
             "colour: log₁₀ amplitude".to_string(),
         ];
-        if self
-            .orders
-            .iter()
-            .any(|o| !order_branches(o.hz_per_rad_s, self.f_lo, self.f_hi, w_lo, w_hi).is_empty())
-        {
+        if self.orders.iter().any(|o| !order_branches(o.hz_per_rad_s, self.f_lo, self.f_hi, w_lo, w_hi).is_empty()) {
             parts.push("white lines: orders f = k·ω".into());
         }
         if !self.visible_naturals().is_empty() {
@@ -313,15 +246,8 @@ impl Painter for WaterfallPainter<'_> {
             .x_label_area_size(WF_X_AXIS_H)
             .y_label_area_size(WF_LEFT)
             .build_cartesian_2d(
-                (f_lo..f_hi)
-                    .log_scale()
-                    .with_key_points(fx_major.clone())
-                    .with_light_points(fx_minor.clone()),
-                Ticked {
-                    lo: w_lo,
-                    hi: w_hi,
-                    ticks: w_ticks.clone(),
-                },
+                (f_lo..f_hi).log_scale().with_key_points(fx_major.clone()).with_light_points(fx_minor.clone()),
+                Ticked { lo: w_lo, hi: w_hi, ticks: w_ticks.clone() },
             )
             .map_err(draw_err)?;
         let (px, py) = chart.plotting_area().get_pixel_range();
@@ -385,20 +311,13 @@ impl Painter for WaterfallPainter<'_> {
                 cells.push((start, f_hi, run_colour));
             }
             chart
-                .draw_series(
-                    cells
-                        .into_iter()
-                        .map(|(a, b, col)| Rectangle::new([(a, b_lo), (b, b_hi)], col.filled())),
-                )
+                .draw_series(cells.into_iter().map(|(a, b, col)| Rectangle::new([(a, b_lo), (b, b_hi)], col.filled())))
                 .map_err(draw_err)?;
         }
         // Thin separators between bands.
         for e in &self.edges[1..self.edges.len() - 1] {
             chart
-                .draw_series(std::iter::once(PathElement::new(
-                    vec![(f_lo, *e), (f_hi, *e)],
-                    WHITE.mix(0.55).stroke_width(1),
-                )))
+                .draw_series(std::iter::once(PathElement::new(vec![(f_lo, *e), (f_hi, *e)], WHITE.mix(0.55).stroke_width(1))))
                 .map_err(draw_err)?;
         }
         chart
@@ -417,10 +336,8 @@ impl Painter for WaterfallPainter<'_> {
         for o in self.orders {
             let k = o.hz_per_rad_s;
             for (a, b) in order_branches(k, f_lo, f_hi, w_lo, w_hi) {
-                let pts: Vec<(i32, i32)> = (0..=120)
-                    .map(|i| a + (b - a) * i as f64 / 120.0)
-                    .map(|w| chart.backend_coord(&(k * w.abs(), w)))
-                    .collect();
+                let pts: Vec<(i32, i32)> =
+                    (0..=120).map(|i| a + (b - a) * i as f64 / 120.0).map(|w| chart.backend_coord(&(k * w.abs(), w))).collect();
                 draw_polyline(root, pts.clone(), BLACK.mix(0.35), 4, svg)?;
                 draw_polyline(root, pts, WHITE.to_rgba(), 2, svg)?;
             }
@@ -433,12 +350,7 @@ impl Painter for WaterfallPainter<'_> {
         // Natural frequencies.
         for m in self.visible_naturals() {
             chart
-                .draw_series(DashedLineSeries::new(
-                    vec![(m.at, w_lo), (m.at, w_hi)],
-                    12,
-                    8,
-                    NATURAL_FREQ.stroke_width(3),
-                ))
+                .draw_series(DashedLineSeries::new(vec![(m.at, w_lo), (m.at, w_hi)], 12, 8, NATURAL_FREQ.stroke_width(3)))
                 .map_err(draw_err)?;
         }
         // Labels of order lines that leave through the right edge: inside the plot, boxed.
@@ -447,32 +359,15 @@ impl Painter for WaterfallPainter<'_> {
             let style = anchored(font(LABEL_SIZE), HPos::Right, VPos::Center);
             let tw = text_width(label, LABEL_SIZE);
             let (x1, y0) = (x - 8, y.clamp(py.start + 14, py.end - 14));
-            root.draw(&Rectangle::new(
-                [(x1 - tw - 6, y0 - 12), (x1 + 4, y0 + 12)],
-                WHITE.mix(0.85).filled(),
-            ))
-            .map_err(draw_err)?;
-            root.draw(&Text::new(label.to_string(), (x1, y0), style))
-                .map_err(draw_err)?;
+            root.draw(&Rectangle::new([(x1 - tw - 6, y0 - 12), (x1 + 4, y0 + 12)], WHITE.mix(0.85).filled())).map_err(draw_err)?;
+            root.draw(&Text::new(label.to_string(), (x1, y0), style)).map_err(draw_err)?;
         }
-        root.draw(&Rectangle::new(
-            [(px.start, py.start), (px.end - 1, py.end - 1)],
-            INK.stroke_width(1),
-        ))
-        .map_err(draw_err)?;
-        draw_y_desc(
-            root,
-            "Shaft speed ω [rad/s]",
-            Y_DESC_X,
-            (py.start + py.end) / 2,
-            py.end - py.start,
-        )?;
+        root.draw(&Rectangle::new([(px.start, py.start), (px.end - 1, py.end - 1)], INK.stroke_width(1))).map_err(draw_err)?;
+        draw_y_desc(root, "Shaft speed ω [rad/s]", Y_DESC_X, (py.start + py.end) / 2, py.end - py.start)?;
         draw_x_desc(root, "Frequency f [Hz]", (px.start + px.end) / 2, py.end)?;
         // Header labels.
         let (labels, _) = self.header_labels();
-        draw_header_labels(root, &labels, py.start, py.start, |f| {
-            chart.backend_coord(&(f, w_hi)).0
-        })?;
+        draw_header_labels(root, &labels, py.start, py.start, |f| chart.backend_coord(&(f, w_hi)).0)?;
         self.paint_colour_bar(root, &bar)
     }
 }
@@ -484,11 +379,7 @@ impl WaterfallPainter<'_> {
         bar: &DrawingArea<DB, Shift>,
     ) -> Result<(), PlotError> {
         let (lo, hi) = (10f64.powf(self.lo_dec), 10f64.powf(self.hi_dec));
-        let (lo, hi) = if hi > lo && lo > 0.0 {
-            (lo, hi)
-        } else {
-            (hi / 10.0, hi)
-        };
+        let (lo, hi) = if hi > lo && lo > 0.0 { (lo, hi) } else { (hi / 10.0, hi) };
         let (major, minor) = log_ticks(lo, hi, 12);
         let plain = log_plain(&major);
         let fmt = move |v: &f64| fmt_log_tick(*v, plain);
@@ -498,13 +389,7 @@ impl WaterfallPainter<'_> {
             .margin_right(10)
             .x_label_area_size(WF_X_AXIS_H)
             .right_y_label_area_size(WF_BAR_W - 20 - 10 - 40)
-            .build_cartesian_2d(
-                0.0..1.0,
-                (lo..hi)
-                    .log_scale()
-                    .with_key_points(major)
-                    .with_light_points(minor),
-            )
+            .build_cartesian_2d(0.0..1.0, (lo..hi).log_scale().with_key_points(major).with_light_points(minor))
             .map_err(draw_err)?;
         let steps = 256;
         let (l0, l1) = (lo.ln(), hi.ln());
@@ -512,10 +397,7 @@ impl WaterfallPainter<'_> {
             .draw_series((0..steps).map(|i| {
                 let a = (l0 + (l1 - l0) * i as f64 / steps as f64).exp();
                 let b = (l0 + (l1 - l0) * (i + 1) as f64 / steps as f64).exp();
-                Rectangle::new(
-                    [(0.0, a), (1.0, b)],
-                    viridis((i as f64 + 0.5) / steps as f64).filled(),
-                )
+                Rectangle::new([(0.0, a), (1.0, b)], viridis((i as f64 + 0.5) / steps as f64).filled())
             }))
             .map_err(draw_err)?;
         chart
@@ -530,22 +412,9 @@ impl WaterfallPainter<'_> {
             .draw()
             .map_err(draw_err)?;
         let (px, py) = chart.plotting_area().get_pixel_range();
-        root.draw(&Rectangle::new(
-            [(px.start, py.start), (px.end - 1, py.end - 1)],
-            INK.stroke_width(1),
-        ))
-        .map_err(draw_err)?;
-        let label = axis_label(
-            &format!("{} amplitude", self.channel.name),
-            self.channel.unit,
-        );
-        draw_y_desc(
-            root,
-            &label,
-            px.end + 125,
-            (py.start + py.end) / 2,
-            py.end - py.start,
-        )?;
+        root.draw(&Rectangle::new([(px.start, py.start), (px.end - 1, py.end - 1)], INK.stroke_width(1))).map_err(draw_err)?;
+        let label = axis_label(&format!("{} amplitude", self.channel.name), self.channel.unit);
+        draw_y_desc(root, &label, px.end + 125, (py.start + py.end) / 2, py.end - py.start)?;
         Ok(())
     }
 }

@@ -108,7 +108,11 @@ impl UnpackedFmu {
                 .map(|e| e.file_name().to_string_lossy().into_owned())
                 .collect();
             carried.sort();
-            Err(format!("the FMU has no binaries/{platform}/{identifier}.{} (it carries: {})", library_extension(platform), carried.join(", ")))
+            Err(format!(
+                "the FMU has no binaries/{platform}/{identifier}.{} (it carries: {})",
+                library_extension(platform),
+                carried.join(", ")
+            ))
         }
     }
 
@@ -187,7 +191,8 @@ pub fn parse_model_description(xml: &str) -> Result<ModelDescription, String> {
             }
             b"ScalarVariable" if !empty => {
                 let name = attribute(element, "name")?.ok_or("modelDescription.xml: a ScalarVariable without a name")?;
-                let vr = attribute(element, "valueReference")?.ok_or_else(|| format!("modelDescription.xml: '{name}' has no valueReference"))?;
+                let vr =
+                    attribute(element, "valueReference")?.ok_or_else(|| format!("modelDescription.xml: '{name}' has no valueReference"))?;
                 let vr = vr.trim().parse().map_err(|e| format!("modelDescription.xml: valueReference of '{name}': {e}"))?;
                 let causality = attribute(element, "causality")?.unwrap_or_else(|| "local".into());
                 open_variable = Some((name, vr, causality));
@@ -240,14 +245,21 @@ mod tests {
             d.variables.iter().map(|v| (v.name.as_str(), v.value_reference, v.causality.as_str(), v.kind)).collect();
         assert_eq!(
             summary,
-            [("u", 0, "input", Kind::Real), ("y & z", 7, "output", Kind::Real), ("n", 3, "parameter", Kind::Integer), ("x", 9, "local", Kind::Real)]
+            [
+                ("u", 0, "input", Kind::Real),
+                ("y & z", 7, "output", Kind::Real),
+                ("n", 3, "parameter", Kind::Integer),
+                ("x", 9, "local", Kind::Real)
+            ]
         );
     }
 
     #[test]
     fn a_description_without_guid_or_identifier_is_refused() {
         assert!(parse_model_description(&XML.replace(r#" guid="{g-1}""#, "")).unwrap_err().contains("no guid"));
-        assert!(parse_model_description(&XML.replace("<CoSimulation modelIdentifier=\"Mid\"/>", "")).unwrap_err().contains("modelIdentifier"));
+        assert!(parse_model_description(&XML.replace("<CoSimulation modelIdentifier=\"Mid\"/>", ""))
+            .unwrap_err()
+            .contains("modelIdentifier"));
     }
 
     #[test]

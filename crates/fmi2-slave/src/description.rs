@@ -88,8 +88,7 @@ impl Variable {
                         || (self.initial.is_none() && self.causality == Causality::Parameter))
             }
             Phase::Stepping => {
-                self.causality == Causality::Input
-                    || (self.causality == Causality::Parameter && self.variability == Variability::Tunable)
+                self.causality == Causality::Input || (self.causality == Causality::Parameter && self.variability == Variability::Tunable)
             }
         }
     }
@@ -461,9 +460,7 @@ mod xml {
                 .filter(|(_, v)| v.causality == Causality::Output)
                 .map(|(i, v)| Unknown {
                     index: i + 1,
-                    dependencies: Some(
-                        v.output_dependencies.iter().map(|vr| index_of(*vr).to_string()).collect::<Vec<_>>().join(" "),
-                    ),
+                    dependencies: Some(v.output_dependencies.iter().map(|vr| index_of(*vr).to_string()).collect::<Vec<_>>().join(" ")),
                 })
                 .collect();
             // Outputs and calculated parameters are computed at initialisation from (potentially) every
@@ -473,8 +470,7 @@ mod xml {
                 .iter()
                 .enumerate()
                 .filter(|(_, v)| {
-                    v.causality == Causality::CalculatedParameter
-                        || (v.causality == Causality::Output && v.initial != Some(Initial::Exact))
+                    v.causality == Causality::CalculatedParameter || (v.causality == Causality::Output && v.initial != Some(Initial::Exact))
                 })
                 .map(|(i, _)| Unknown { index: i + 1, dependencies: None })
                 .collect();
@@ -508,34 +504,19 @@ mod xml {
                         .iter()
                         .map(|u| Unit {
                             name: u.name.clone(),
-                            base: u.base_unit.map(|b| Base {
-                                kg: b.kg,
-                                m: b.m,
-                                s: b.s,
-                                a: b.a,
-                                k: b.k,
-                                mol: b.mol,
-                                cd: b.cd,
-                                rad: b.rad,
-                            }),
-                            display: u
-                                .display_units
-                                .iter()
-                                .map(|d| Display { name: d.name.clone(), factor: d.factor })
-                                .collect(),
+                            base: u.base_unit.map(|b| Base { kg: b.kg, m: b.m, s: b.s, a: b.a, k: b.k, mol: b.mol, cd: b.cd, rad: b.rad }),
+                            display: u.display_units.iter().map(|d| Display { name: d.name.clone(), factor: d.factor }).collect(),
                         })
                         .collect(),
                 },
                 log_categories: Categories {
-                    categories: info
-                        .log_categories
-                        .iter()
-                        .map(|c| Category { name: &c.name, description: &c.description })
-                        .collect(),
+                    categories: info.log_categories.iter().map(|c| Category { name: &c.name, description: &c.description }).collect(),
                 },
-                default_experiment: info
-                    .default_experiment
-                    .map(|d| Experiment { start: d.start_time, stop: d.stop_time, step: d.step_size }),
+                default_experiment: info.default_experiment.map(|d| Experiment {
+                    start: d.start_time,
+                    stop: d.stop_time,
+                    step: d.step_size,
+                }),
                 variables: Variables {
                     variables: info
                         .variables
@@ -555,9 +536,7 @@ mod xml {
                                     max: *max,
                                     start: *start,
                                 },
-                                VariableType::Integer { min, max, start } => {
-                                    TypeElement::Integer { min: *min, max: *max, start: *start }
-                                }
+                                VariableType::Integer { min, max, start } => TypeElement::Integer { min: *min, max: *max, start: *start },
                                 VariableType::Boolean { start } => TypeElement::Boolean { start: *start },
                             },
                         })

@@ -83,7 +83,13 @@ pub struct Logger {
 pub const LOG_CALLS: &str = "logCalls";
 
 impl Logger {
-    pub fn new(callback: fmi2CallbackLogger, environment: fmi2ComponentEnvironment, instance_name: &str, categories: Vec<String>, debug: bool) -> Self {
+    pub fn new(
+        callback: fmi2CallbackLogger,
+        environment: fmi2ComponentEnvironment,
+        instance_name: &str,
+        categories: Vec<String>,
+        debug: bool,
+    ) -> Self {
         let enabled = categories.iter().map(|c| debug || c != LOG_CALLS).collect();
         Self {
             callback,
@@ -117,14 +123,7 @@ impl Logger {
             let text = CString::new(message.replace('\0', "?")).unwrap_or_default();
             // SAFETY: the importer gave this function pointer for exactly this call signature.
             unsafe {
-                callback(
-                    self.environment,
-                    self.instance_name.as_ptr(),
-                    status,
-                    category.as_ptr(),
-                    c"%s".as_ptr(),
-                    text.as_ptr(),
-                );
+                callback(self.environment, self.instance_name.as_ptr(), status, category.as_ptr(), c"%s".as_ptr(), text.as_ptr());
             }
         }
     }
@@ -138,12 +137,7 @@ impl Logger {
         for name in names {
             match self.categories.iter().position(|c| c == name) {
                 Some(i) => self.enabled[i] = on,
-                None => {
-                    return Err(format!(
-                        "unknown log category '{name}'; the model declares {}",
-                        self.categories.join(", ")
-                    ))
-                }
+                None => return Err(format!("unknown log category '{name}'; the model declares {}", self.categories.join(", "))),
             }
         }
         Ok(())
@@ -175,12 +169,7 @@ pub type Outcome = Result<fmi2Status, (fmi2Status, String)>;
 
 impl Instance {
     pub fn new(info: &'static ModelInfo, guid: &'static str, logger: Logger, slave: Box<dyn Slave>) -> Self {
-        let index = info
-            .variables
-            .iter()
-            .enumerate()
-            .map(|(i, v)| ((v.value_reference, type_key(v.var_type.kind())), i))
-            .collect();
+        let index = info.variables.iter().enumerate().map(|(i, v)| ((v.value_reference, type_key(v.var_type.kind())), i)).collect();
         Self {
             info,
             guid,
@@ -417,7 +406,10 @@ impl Instance {
         }
         if let Some(stop) = self.stop_time {
             if t + h > stop + 1e-9 * stop.abs().max(1.0) {
-                return Err((fmi2Status_fmi2Error, format!("a step from {t} s by {h} s ends past the stop time {stop} s set in fmi2SetupExperiment")));
+                return Err((
+                    fmi2Status_fmi2Error,
+                    format!("a step from {t} s by {h} s ends past the stop time {stop} s set in fmi2SetupExperiment"),
+                ));
             }
         }
         match self.slave.do_step(self.time, h) {
@@ -530,7 +522,10 @@ impl Instance {
     pub fn serialize(&self, pointer: fmi2FMUstate, buffer: &mut [u8]) -> Outcome {
         let size = self.serialized_size(pointer)?;
         if buffer.len() != size {
-            return Err((fmi2Status_fmi2Error, format!("buffer of {} bytes for a state of {size} bytes (ask fmi2SerializedFMUstateSize)", buffer.len())));
+            return Err((
+                fmi2Status_fmi2Error,
+                format!("buffer of {} bytes for a state of {size} bytes (ask fmi2SerializedFMUstateSize)", buffer.len()),
+            ));
         }
         // SAFETY: one of ours, alive (checked by serialized_size).
         buffer.copy_from_slice(unsafe { &*(pointer as *const Vec<u8>) });

@@ -94,10 +94,7 @@ pub fn decode<'a>(guid: &str, bytes: &'a [u8]) -> Result<(LayerState, &'a [u8]),
     let n = r.u32("the GUID length")? as usize;
     let origin = r.take(n, "the GUID")?;
     if origin != guid.as_bytes() {
-        return Err(format!(
-            "FMU state belongs to the model with GUID {}, not {guid}",
-            String::from_utf8_lossy(origin)
-        ));
+        return Err(format!("FMU state belongs to the model with GUID {}, not {guid}", String::from_utf8_lossy(origin)));
     }
     let fsm_state = r.take(1, "the machine state")?[0];
     let time = r.f64("the time")?;

@@ -5,7 +5,9 @@
 
 pub mod panic_sites;
 
-use fmi2_slave::{Causality, Initial, InstantiateContext, ModelFactory, ModelInfo, Slave, StepFailure, Variability, Variable, VariableType};
+use fmi2_slave::{
+    Causality, Initial, InstantiateContext, ModelFactory, ModelInfo, Slave, StepFailure, Variability, Variable, VariableType,
+};
 use shutter_fmi::shutter;
 use std::sync::OnceLock;
 

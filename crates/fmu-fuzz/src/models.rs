@@ -1,8 +1,8 @@
 //! What the harness knows of the models the FMU binary hosts: only their interfaces (as an importer
 //! reads them from modelDescription.xml), nothing of their physics.
 
-use fmi2_slave::{BaseType, Causality, Initial, ModelInfo, Variability, Variable};
 use fmi2_host::standard::State;
+use fmi2_slave::{BaseType, Causality, Initial, ModelInfo, Variability, Variable};
 use std::sync::OnceLock;
 
 pub struct Model {

@@ -310,14 +310,7 @@ impl Instance {
 
     /// What an FMU state taken now holds.
     pub fn record(&self) -> Record {
-        Record {
-            state: Some(self.state),
-            time: self.time,
-            last_ok: self.last_ok,
-            stop: self.stop,
-            dirty: self.dirty,
-            trusted: true,
-        }
+        Record { state: Some(self.state), time: self.time, last_ok: self.last_ok, stop: self.stop, dirty: self.dirty, trusted: true }
     }
 
     /// Takes over what a successfully set FMU state holds.
@@ -441,7 +434,8 @@ mod tests {
     #[test]
     fn values_must_be_finite_and_within_their_bounds() {
         let model = &models()[0];
-        let omega = model.variable(shutter_fmi::shutter::value_reference("omega").expect("the input"), fmi2_slave::BaseType::Real).expect("a Real");
+        let omega =
+            model.variable(shutter_fmi::shutter::value_reference("omega").expect("the input"), fmi2_slave::BaseType::Real).expect("a Real");
         check_value(Function::GetReal, omega, 1.0);
         assert!(finding(|| check_value(Function::GetReal, omega, f64::NAN)).contains("= NaN"));
         assert!(finding(|| check_value(Function::GetReal, omega, 1e3)).contains("outside its declared"));

@@ -4,9 +4,9 @@
 //! the files are what this module makes.
 
 use crate::models::models;
-use fmi2_slave::Causality;
 use crate::sequence::Op;
 use crate::state_bytes::{drive, instance, serialized, Stage};
+use fmi2_slave::Causality;
 
 /// A `call_sequence` input under construction; every method appends one operation.
 #[derive(Default)]
@@ -28,9 +28,11 @@ impl Calls {
     /// fmi2SetupExperiment from 0 without stop time, fmi2EnterInitializationMode and
     /// fmi2ExitInitializationMode.
     pub fn initialize(self, slot: u8) -> Self {
-        self.op(Op::SetupExperiment, slot, &[0, 0, 0, 0])
-            .op(Op::EnterInitializationMode, slot, &[])
-            .op(Op::ExitInitializationMode, slot, &[])
+        self.op(Op::SetupExperiment, slot, &[0, 0, 0, 0]).op(Op::EnterInitializationMode, slot, &[]).op(
+            Op::ExitInitializationMode,
+            slot,
+            &[],
+        )
     }
 
     /// fmi2DoStep from the communication point by 1 ms.

@@ -325,9 +325,15 @@ impl World {
             // Bounds [0, 1] make fmi2True and fmi2False the only Booleans that pass.
             Op::GetBoolean => self.get(target, input, BaseType::Boolean, Function::GetBoolean, -1, ffi::get_boolean, f64::from),
             Op::GetString => self.get_string(target, input),
-            Op::SetReal => self.set(target, input, BaseType::Real, Function::SetReal, input::real_for, |x: f64| !x.is_finite(), ffi::set_real),
-            Op::SetInteger => self.set(target, input, BaseType::Integer, Function::SetInteger, input::integer_for, |_| false, ffi::set_integer),
-            Op::SetBoolean => self.set(target, input, BaseType::Boolean, Function::SetBoolean, |_, i| input::boolean(i), |_| false, ffi::set_boolean),
+            Op::SetReal => {
+                self.set(target, input, BaseType::Real, Function::SetReal, input::real_for, |x: f64| !x.is_finite(), ffi::set_real)
+            }
+            Op::SetInteger => {
+                self.set(target, input, BaseType::Integer, Function::SetInteger, input::integer_for, |_| false, ffi::set_integer)
+            }
+            Op::SetBoolean => {
+                self.set(target, input, BaseType::Boolean, Function::SetBoolean, |_, i| input::boolean(i), |_| false, ffi::set_boolean)
+            }
             Op::SetString => self.set_string(target, input),
             Op::GetFMUstate => self.get_fmu_state(target, input),
             Op::SetFMUstate => self.set_fmu_state(target, input),
@@ -675,9 +681,9 @@ impl World {
         let mut size = 0usize;
         let size_ptr: *mut usize = if size_null { std::ptr::null_mut() } else { &mut size };
         let expect = if owned.is_some() && !size_null { Expect::Succeed } else { Expect::Fail };
-        let known = self.call(target, Function::SerializedFMUstateSize, expect, |c| unsafe {
-            ffi::serialized_fmu_state_size(c, pointer, size_ptr)
-        }) == Some(OK);
+        let known = self
+            .call(target, Function::SerializedFMUstateSize, expect, |c| unsafe { ffi::serialized_fmu_state_size(c, pointer, size_ptr) })
+            == Some(OK);
         if known {
             assert!(size > 0, "fmi2SerializedFMUstateSize: a state of 0 bytes");
         } else {
@@ -692,9 +698,8 @@ impl World {
         let mut buffer = vec![0u8; length];
         let buffer_ptr: *mut fmi2Byte = if buffer_kind == 5 { std::ptr::null_mut() } else { buffer.as_mut_ptr().cast() };
         let expect = if known && buffer_kind < 3 { Expect::Succeed } else { Expect::Fail };
-        let status = self.call(target, Function::SerializeFMUstate, expect, |c| unsafe {
-            ffi::serialize_fmu_state(c, pointer, buffer_ptr, length)
-        });
+        let status =
+            self.call(target, Function::SerializeFMUstate, expect, |c| unsafe { ffi::serialize_fmu_state(c, pointer, buffer_ptr, length) });
         if status == Some(OK) {
             let handed = &self.handed[owned.expect("only own states serialize")];
             let model = self.model(target);
@@ -729,8 +734,8 @@ impl World {
             Some(_) => Expect::Fail,
             None => Expect::Either,
         };
-        let status =
-            self.call(target, Function::DeSerializeFMUstate, expect, |c| unsafe { ffi::deserialize_fmu_state(c, buffer, bytes.len(), slot) });
+        let status = self
+            .call(target, Function::DeSerializeFMUstate, expect, |c| unsafe { ffi::deserialize_fmu_state(c, buffer, bytes.len(), slot) });
         if status == Some(OK) {
             let mut record = decoded_record(model, &bytes).expect("fmi2DeSerializeFMUstate accepted bytes that are no state of its model");
             if let Some((_, before)) = origin {
@@ -851,11 +856,15 @@ impl World {
             }
             1 => {
                 let mut v = f64::NAN;
-                let status = self.call(target, Function::GetRealStatus, expect, |c| unsafe { ffi::get_real_status(c, kind, out(null, &mut v)) });
+                let status =
+                    self.call(target, Function::GetRealStatus, expect, |c| unsafe { ffi::get_real_status(c, kind, out(null, &mut v)) });
                 if status == Some(OK) && kind == fmi2StatusKind_fmi2LastSuccessfulTime {
                     let expected = self.instance(target.expect("a status came back")).last_ok;
                     assert!(v.is_finite(), "fmi2GetRealStatus: fmi2LastSuccessfulTime = {v}");
-                    assert!(expected.is_none_or(|e| e == v), "fmi2GetRealStatus: fmi2LastSuccessfulTime = {v}, the last step ended at {expected:?}");
+                    assert!(
+                        expected.is_none_or(|e| e == v),
+                        "fmi2GetRealStatus: fmi2LastSuccessfulTime = {v}, the last step ended at {expected:?}"
+                    );
                 }
             }
             2 => {
@@ -864,8 +873,8 @@ impl World {
             }
             3 => {
                 let mut v = -1;
-                let status =
-                    self.call(target, Function::GetBooleanStatus, expect, |c| unsafe { ffi::get_boolean_status(c, kind, out(null, &mut v)) });
+                let status = self
+                    .call(target, Function::GetBooleanStatus, expect, |c| unsafe { ffi::get_boolean_status(c, kind, out(null, &mut v)) });
                 if status == Some(OK) {
                     assert!(v == 0 || v == 1, "fmi2GetBooleanStatus: {v}, neither fmi2True nor fmi2False");
                 }

@@ -154,9 +154,10 @@ fn read_all(instance: &mut Instance, base: BaseType) {
     let mut reals = vec![f64::NAN; n];
     let mut others: Vec<i32> = vec![i32::MIN; n];
     let (f, status) = match base {
-        BaseType::Real => {
-            (Function::GetReal, instance.call(Function::GetReal, expect, |c| unsafe { ffi::get_real(c, vrs.as_ptr(), n, reals.as_mut_ptr()) }))
-        }
+        BaseType::Real => (
+            Function::GetReal,
+            instance.call(Function::GetReal, expect, |c| unsafe { ffi::get_real(c, vrs.as_ptr(), n, reals.as_mut_ptr()) }),
+        ),
         BaseType::Integer => (
             Function::GetInteger,
             instance.call(Function::GetInteger, expect, |c| unsafe { ffi::get_integer(c, vrs.as_ptr(), n, others.as_mut_ptr()) }),

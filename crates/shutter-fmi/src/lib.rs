@@ -3,11 +3,10 @@
 //! both models follow one convention) and a `Slave`. These adapters are the only code that knows both
 //! a model and FMI.
 
-use shutter_model::rotor::parameters::Bound;
 use fmi2_slave::{
-    BaseUnit, Capabilities, DefaultExperiment, DisplayUnit, LogCategory, ModelFactory, ModelInfo, UnitDefinition, Variable,
-    VariableType,
+    BaseUnit, Capabilities, DefaultExperiment, DisplayUnit, LogCategory, ModelFactory, ModelInfo, UnitDefinition, Variable, VariableType,
 };
+use shutter_model::rotor::parameters::Bound;
 
 pub mod pointing;
 pub mod shutter;
@@ -17,13 +16,7 @@ mod table;
 pub const MODELS: &[ModelFactory] = &[shutter::FACTORY, pointing::FACTORY];
 
 pub(crate) fn real(unit: &str, display: Option<&str>, min: Option<f64>, max: Option<f64>, start: Option<f64>) -> VariableType {
-    VariableType::Real {
-        unit: (!unit.is_empty()).then(|| unit.to_string()),
-        display_unit: display.map(str::to_string),
-        min,
-        max,
-        start,
-    }
+    VariableType::Real { unit: (!unit.is_empty()).then(|| unit.to_string()), display_unit: display.map(str::to_string), min, max, start }
 }
 
 pub(crate) fn bound(b: Bound) -> Option<f64> {

@@ -4,9 +4,9 @@
 
 use crate::real;
 use crate::table::{Definition, Interface, Row};
-use shutter_model::pointing::{PointingModel, PointingParameters, PointingSnapshot, LOAD_NAMES, MAX_FREQUENCY_HZ, MIN_FREQUENCY_HZ};
 use fmi2_slave::{InstantiateContext, ModelFactory, ModelInfo, Slave, StepFailure, VariableType};
 use serde::{Deserialize, Serialize};
+use shutter_model::pointing::{PointingModel, PointingParameters, PointingSnapshot, LOAD_NAMES, MAX_FREQUENCY_HZ, MIN_FREQUENCY_HZ};
 
 pub const MODEL_IDENTIFIER: &str = "TelescopePointing";
 
@@ -106,7 +106,12 @@ fn definition() -> Definition<Role> {
         (Output::LosY, "los.y", "arcsec", "line-of-sight error about y"),
         (Output::RmsX, "jitter.rms_x", "arcsec", "RMS of los.x about its mean over the exposure so far"),
         (Output::RmsY, "jitter.rms_y", "arcsec", "RMS of los.y about its mean over the exposure so far"),
-        (Output::Ree80, "psf.ree80", "arcsec", "80 % encircled-energy radius of the optical PSF blurred by the jitter (elliptical Gaussian, exact)"),
+        (
+            Output::Ree80,
+            "psf.ree80",
+            "arcsec",
+            "80 % encircled-energy radius of the optical PSF blurred by the jitter (elliptical Gaussian, exact)",
+        ),
         (Output::Ellipticity, "psf.ellipticity", "1", "(a² − b²)/(a² + b²) of the combined PSF second moments"),
     ];
     for (o, name, unit, description) in outputs {
@@ -174,7 +179,6 @@ pub const FACTORY: ModelFactory = ModelFactory { info: model_info, guid, create 
 fn create(_context: &InstantiateContext) -> Result<Box<dyn Slave>, String> {
     Ok(Box::new(PointingSlave::new()))
 }
-
 
 #[derive(Serialize, Deserialize)]
 struct SavedState {

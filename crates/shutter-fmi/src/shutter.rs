@@ -4,16 +4,16 @@
 //! This adapter is the only place that knows both the model and FMI: the physics modules know
 //! nothing of FMI, and the `fmi2-slave` layer nothing of bearings.
 
-use shutter_model::rotor::bearing::BallSet;
-use shutter_model::rotor::drive::{Segment, SpeedProfile};
-use shutter_model::analysis::modes;
-use shutter_model::rotor::outputs::CHANNELS;
-use shutter_model::rotor::parameters::{ParameterSpec, Parameters, ValueKind, PARAMETER_TABLE};
-use shutter_model::rotor::simulation::{Simulation, SimulationSnapshot};
 use crate::table::{check_choice, Definition, Interface, Row};
 use crate::{bound, real};
 use fmi2_slave::{InstantiateContext, ModelFactory, ModelInfo, Slave, StepFailure, VariableType};
 use serde::{Deserialize, Serialize};
+use shutter_model::analysis::modes;
+use shutter_model::rotor::bearing::BallSet;
+use shutter_model::rotor::drive::{Segment, SpeedProfile};
+use shutter_model::rotor::outputs::CHANNELS;
+use shutter_model::rotor::parameters::{ParameterSpec, Parameters, ValueKind, PARAMETER_TABLE};
+use shutter_model::rotor::simulation::{Simulation, SimulationSnapshot};
 
 pub const MODEL_IDENTIFIER: &str = "ShutterMicrovibration";
 
@@ -79,17 +79,33 @@ fn definition() -> Definition<Role> {
                 Role::Parameter(spec),
                 spec.name,
                 spec.description,
-                real(spec.unit, (spec.unit == "rad" && spec.name.ends_with("angle")).then_some("deg"), bound(spec.min), bound(spec.max), Some(start)),
+                real(
+                    spec.unit,
+                    (spec.unit == "rad" && spec.name.ends_with("angle")).then_some("deg"),
+                    bound(spec.min),
+                    bound(spec.max),
+                    Some(start),
+                ),
             ),
             ValueKind::Integer => Row::parameter(
                 Role::Parameter(spec),
                 spec.name,
                 spec.description,
-                VariableType::Integer { min: bound(spec.min).map(|v| v as i32), max: bound(spec.max).map(|v| v as i32), start: Some(start as i32) },
+                VariableType::Integer {
+                    min: bound(spec.min).map(|v| v as i32),
+                    max: bound(spec.max).map(|v| v as i32),
+                    start: Some(start as i32),
+                },
             ),
             ValueKind::Choice(labels) => {
                 let options: Vec<String> = labels.iter().enumerate().map(|(i, l)| format!("{i} = {l}")).collect();
-                Row::choice(Role::Parameter(spec), spec.name, format!("{} ({})", spec.description, options.join(", ")), labels, start as i32)
+                Row::choice(
+                    Role::Parameter(spec),
+                    spec.name,
+                    format!("{} ({})", spec.description, options.join(", ")),
+                    labels,
+                    start as i32,
+                )
             }
         });
     }
@@ -150,7 +166,6 @@ pub const FACTORY: ModelFactory = ModelFactory { info: model_info, guid, create 
 fn create(_context: &InstantiateContext) -> Result<Box<dyn Slave>, String> {
     Ok(Box::new(ShutterSlave::new()))
 }
-
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
 struct SavedState {

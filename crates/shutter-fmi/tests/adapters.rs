@@ -12,12 +12,12 @@ mod common;
 
 use common::{ball_constant_by_hand, ball_stiffness_by_hand, cage_ratio_by_hand, preload_deflection_by_hand};
 use fmi2_slave::{Causality, InstantiateContext, ModelFactory, ModelInfo, Slave, StepFailure, Variable, VariableType};
-use shutter_model::rotor::drive::SpeedProfile;
 use shutter_fmi::{pointing, shutter, MODELS};
 use shutter_model::analysis::modes;
+use shutter_model::pointing::{PointingModel, PointingParameters, LOAD_NAMES};
+use shutter_model::rotor::drive::SpeedProfile;
 use shutter_model::rotor::outputs::CHANNELS;
 use shutter_model::rotor::parameters::{ParameterSpec, Parameters, ValueKind, PARAMETER_TABLE};
-use shutter_model::pointing::{PointingModel, PointingParameters, LOAD_NAMES};
 use shutter_model::Simulation;
 use std::f64::consts::PI;
 
@@ -194,8 +194,7 @@ fn the_stroke_through_the_adapter_is_the_library_simulation() {
 fn the_input_line_sets_the_speed_and_a_new_value_drops_the_old_slope() {
     let info = shutter_info();
     let p = Parameters::default();
-    let (speed, mx, angle, omega) =
-        (vr(info, "shaft.speed"), vr(info, "Mx"), vr(info, "shaft.angle"), vr(info, "omega"));
+    let (speed, mx, angle, omega) = (vr(info, "shaft.speed"), vr(info, "Mx"), vr(info, "shaft.angle"), vr(info, "omega"));
     let mut slave = instantiate(shutter::guid());
     slave.set_integer(vr(info, "drive.source"), shutter::SOURCE_INPUT).unwrap();
     initialise(&mut *slave);
@@ -206,7 +205,11 @@ fn the_input_line_sets_the_speed_and_a_new_value_drops_the_old_slope() {
     assert_eq!(slave.get_real(mx).unwrap(), -p.rotor.inertia_polar * slope, "Mx follows the input's derivative before the step");
     step(&mut *slave, 0.0, h);
     let w1 = w0 + slope * h;
-    assert!((slave.get_real(speed).unwrap() - w1).abs() <= 1e-12 * w1, "speed {} after the ramp, {w1} by hand", slave.get_real(speed).unwrap());
+    assert!(
+        (slave.get_real(speed).unwrap() - w1).abs() <= 1e-12 * w1,
+        "speed {} after the ramp, {w1} by hand",
+        slave.get_real(speed).unwrap()
+    );
     let angle_after_ramp = w0 * h + 0.5 * slope * h * h;
     assert!((slave.get_real(angle).unwrap() - angle_after_ramp).abs() <= 1e-12, "angle {} after the ramp", slave.get_real(angle).unwrap());
 
@@ -505,7 +508,8 @@ fn the_loads_through_the_adapter_drive_the_library_pointing_model() {
     for k in 0..80 {
         let t = k as f64 * h;
         let loads: [f64; 6] = std::array::from_fn(|j| (j as f64 + 1.0) * (2.0 * PI * (30.0 + 7.0 * j as f64) * t).sin());
-        let mut slopes: [f64; 6] = std::array::from_fn(|j| (j as f64 + 1.0) * 2.0 * PI * (30.0 + 7.0 * j as f64) * (2.0 * PI * (30.0 + 7.0 * j as f64) * t).cos());
+        let mut slopes: [f64; 6] =
+            std::array::from_fn(|j| (j as f64 + 1.0) * 2.0 * PI * (30.0 + 7.0 * j as f64) * (2.0 * PI * (30.0 + 7.0 * j as f64) * t).cos());
         for (j, name) in LOAD_NAMES.iter().enumerate() {
             slave.set_real_input_derivative(vr(info, name), 1, slopes[j]).unwrap();
             slave.set_real(vr(info, name), loads[j]).unwrap();

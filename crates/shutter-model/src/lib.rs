@@ -21,5 +21,5 @@ pub mod pointing;
 pub mod rotor;
 
 pub use error::{Error, Result};
-pub use rotor::simulation::{Simulation, TimeSeries};
 pub use rotor::parameters::Parameters;
+pub use rotor::simulation::{Simulation, TimeSeries};

@@ -1,9 +1,9 @@
 //! The chain without FMI (`shutter_model::pointing::chain`): what the co-simulation engines are checked against.
 
 use shutter_model::pointing::chain::{run, CHAIN_COLUMNS};
+use shutter_model::pointing::{encircled_energy_radius, optical_covariance, PointingParameters};
 use shutter_model::rotor::drive::SpeedProfile;
 use shutter_model::rotor::outputs::channel_index;
-use shutter_model::pointing::{encircled_energy_radius, optical_covariance, PointingParameters};
 use shutter_model::{Parameters, Simulation};
 
 #[test]
@@ -61,7 +61,14 @@ fn the_samples_are_on_the_output_grid_with_the_shutters_plate_loads() {
     for (k, s) in samples.iter().enumerate() {
         assert!((s.time_s - k as f64 * output).abs() <= 1e-12, "sample {k} at {} s", s.time_s);
         for (j, (channel, peak)) in channels.iter().zip(&peaks).enumerate() {
-            assert!((s.loads[j] - channel[k]).abs() <= 1e-5 * peak, "{} at {} s: {} in the chain, {} alone", names[j], s.time_s, s.loads[j], channel[k]);
+            assert!(
+                (s.loads[j] - channel[k]).abs() <= 1e-5 * peak,
+                "{} at {} s: {} in the chain, {} alone",
+                names[j],
+                s.time_s,
+                s.loads[j],
+                channel[k]
+            );
         }
     }
 }
@@ -74,7 +81,8 @@ fn the_line_of_sight_converges_as_the_square_of_the_inner_step() {
     let shutter = Parameters::default();
     let pointing = PointingParameters::default();
     let (stop, output) = (0.12, 4e-3);
-    let los = |inner: f64| -> Vec<f64> { run(&shutter, &pointing, stop, output, inner).unwrap().iter().flat_map(|s| s.los_arcsec).collect() };
+    let los =
+        |inner: f64| -> Vec<f64> { run(&shutter, &pointing, stop, output, inner).unwrap().iter().flat_map(|s| s.los_arcsec).collect() };
     let reference = los(2.5e-5);
     let error = |inner: f64| los(inner).iter().zip(&reference).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
     let (coarse, fine) = (error(4e-4), error(2e-4));

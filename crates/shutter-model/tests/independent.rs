@@ -6,18 +6,17 @@
 mod common;
 
 use common::{
-    ball_constant_by_hand, ball_stiffness_by_hand, bearing_force_by_hand, bearing_potential_by_hand, cage_ratio_by_hand, hertz_by_hand, imbalance_force_by_hand,
-    preload_deflection_by_hand, stations_by_hand, tilt_inertia_by_hand, tilt_stiffness_by_hand, SplitMix,
+    ball_constant_by_hand, ball_stiffness_by_hand, bearing_force_by_hand, bearing_potential_by_hand, cage_ratio_by_hand, hertz_by_hand,
+    imbalance_force_by_hand, preload_deflection_by_hand, stations_by_hand, tilt_inertia_by_hand, tilt_stiffness_by_hand, SplitMix,
 };
+use shutter_model::analysis::modes;
+use shutter_model::analysis::spectrum::{amplitude_spectrum, Window};
 use shutter_model::rotor::bearing::BallSet;
 use shutter_model::rotor::drive::SpeedProfile;
-use shutter_model::analysis::modes;
 use shutter_model::rotor::outputs::channel_index;
 use shutter_model::rotor::parameters::{Arrangement, BearingParameters, Parameters};
-use shutter_model::analysis::spectrum::{amplitude_spectrum, Window};
 use shutter_model::{Simulation, TimeSeries};
 use std::f64::consts::PI;
-
 
 fn run(p: &Parameters, profile: SpeedProfile, t_end: f64, dt: f64) -> TimeSeries {
     Simulation::new(p, profile).expect("valid parameters").run_sampled(t_end, dt).expect("integration succeeds")
@@ -75,7 +74,12 @@ fn the_ball_loop_is_the_sum_of_model_md_ball_forces_at_random_states() {
                     );
                 }
                 let min_error = (got.min_deflection_m - reference.min_deflection).abs();
-                assert!(min_error <= 1e-12 * delta0 * (1.0 + reach), "case {k}: min δ {} against {}", got.min_deflection_m, reference.min_deflection);
+                assert!(
+                    min_error <= 1e-12 * delta0 * (1.0 + reach),
+                    "case {k}: min δ {} against {}",
+                    got.min_deflection_m,
+                    reference.min_deflection
+                );
                 let load_error = (got.max_ball_load_n - reference.max_load).abs();
                 assert!(load_error <= 1e-12 * 10.0 * q0, "case {k}: max load {} against {}", got.max_ball_load_n, reference.max_load);
                 unloaded += (reference.unloaded > 0) as usize;
@@ -165,7 +169,10 @@ fn the_energy_is_kinetic_plus_mount_plus_hertz_by_hand() {
         let kinetic = 0.5 * p.rotor.mass * (qd[0] * qd[0] + qd[1] * qd[1] + qd[2] * qd[2])
             + 0.5 * (j[0][0] * qd[3] * qd[3] + 2.0 * j[0][1] * qd[3] * qd[4] + j[1][1] * qd[4] * qd[4]);
         let m = &p.mount;
-        let mount = 0.5 * (m.axial_stiffness * q[0] * q[0] + m.radial_stiffness * (q[1] * q[1] + q[2] * q[2]) + m.tilt_stiffness * (q[3] * q[3] + q[4] * q[4]));
+        let mount = 0.5
+            * (m.axial_stiffness * q[0] * q[0]
+                + m.radial_stiffness * (q[1] * q[1] + q[2] * q[2])
+                + m.tilt_stiffness * (q[3] * q[3] + q[4] * q[4]));
         let hertz = bearing_potential_by_hand(b, &q, kappa * alpha);
         let want = kinetic + mount + hertz;
         let got = model.energy(&y);
@@ -190,7 +197,8 @@ fn the_external_load_is_model_md_blade_cage_and_gravity() {
         p.blade.radius = 0.1 + 0.05 * rng.symmetric();
         p.blade.axial_offset = 0.2 * rng.symmetric();
         p.bearing.cage_imbalance = 0.05 * (1.0 + rng.symmetric());
-        (p.environment.gravity_x, p.environment.gravity_y, p.environment.gravity_z) = (9.0 * rng.symmetric(), 9.0 * rng.symmetric(), 9.0 * rng.symmetric());
+        (p.environment.gravity_x, p.environment.gravity_y, p.environment.gravity_z) =
+            (9.0 * rng.symmetric(), 9.0 * rng.symmetric(), 9.0 * rng.symmetric());
         let (kappa, stations) = (0.4 + 0.1 * rng.symmetric(), [-0.01 + 0.005 * rng.symmetric(), 0.012 + 0.005 * rng.symmetric()]);
         let (alpha, phi_c, w, w_dot) = (7.0 * rng.symmetric(), 7.0 * rng.symmetric(), 3.0 * rng.symmetric(), 300.0 * rng.symmetric());
         let load = Excitation::new(&p, kappa, stations).generalized_force(&Kinematics {
@@ -205,7 +213,13 @@ fn the_external_load_is_model_md_blade_cage_and_gravity() {
         let cage = imbalance_force_by_hand(p.bearing.cage_imbalance, phi_c, kappa * w, kappa * w_dot);
         let d = p.blade.axial_offset;
         let m = p.rotor.mass;
-        let mut want = [m * p.environment.gravity_x, blade[0] + m * p.environment.gravity_y, blade[1] + m * p.environment.gravity_z, -d * blade[1], d * blade[0]];
+        let mut want = [
+            m * p.environment.gravity_x,
+            blade[0] + m * p.environment.gravity_y,
+            blade[1] + m * p.environment.gravity_z,
+            -d * blade[1],
+            d * blade[0],
+        ];
         for a in stations {
             want[1] += cage[0];
             want[2] += cage[1];
@@ -224,8 +238,8 @@ fn the_external_load_is_model_md_blade_cage_and_gravity() {
 /// states; against the model's right-hand side.
 #[test]
 fn the_equations_of_motion_are_model_md_section_6_at_random_states() {
-    use shutter_model::rotor::dynamics::{ShutterModel, STATE_LEN};
     use shutter_model::numerics::solver::OdeSystem;
+    use shutter_model::rotor::dynamics::{ShutterModel, STATE_LEN};
     let mut p = Parameters::default();
     (p.mount.axial_stiffness, p.mount.radial_stiffness, p.mount.tilt_stiffness) = (3e7, 5e7, 2e4);
     (p.mount.axial_damping, p.mount.radial_damping, p.mount.tilt_damping) = (400.0, 700.0, 3.0);
@@ -245,11 +259,15 @@ fn the_equations_of_motion_are_model_md_section_6_at_random_states() {
         let (wn, wn_dot) = (w_nom + slope * t, slope);
         let phi = p.drive.ripple_order * alpha + p.drive.ripple_phase;
         let w = wn * (1.0 + p.drive.ripple_amplitude * phi.sin());
-        let w_dot = wn_dot * (1.0 + p.drive.ripple_amplitude * phi.sin()) + wn * p.drive.ripple_amplitude * p.drive.ripple_order * w * phi.cos();
+        let w_dot =
+            wn_dot * (1.0 + p.drive.ripple_amplitude * phi.sin()) + wn * p.drive.ripple_amplitude * p.drive.ripple_order * w * phi.cos();
         // Q = Q_b + Q_m + Q_ext.
         let mut total = bearing_force_by_hand(b, &q, &qd, kappa * alpha).force;
         let m = &p.mount;
-        let (km, cm) = ([m.axial_stiffness, m.radial_stiffness, m.radial_stiffness, m.tilt_stiffness, m.tilt_stiffness], [m.axial_damping, m.radial_damping, m.radial_damping, m.tilt_damping, m.tilt_damping]);
+        let (km, cm) = (
+            [m.axial_stiffness, m.radial_stiffness, m.radial_stiffness, m.tilt_stiffness, m.tilt_stiffness],
+            [m.axial_damping, m.radial_damping, m.radial_damping, m.tilt_damping, m.tilt_damping],
+        );
         for i in 0..5 {
             total[i] -= km[i] * q[i] + cm[i] * qd[i];
         }
@@ -311,7 +329,11 @@ fn the_plate_moment_at_p_is_the_moment_at_o_minus_p_cross_f() {
         let pxf = transfer(&f[k]);
         for i in 0..3 {
             let expected = m_o[k][i] - pxf[i];
-            assert!((m_p[k][i] - expected).abs() <= 1e-13 * largest_shift.max(peak(&column(&o, "My"))), "sample {k}, M[{i}]: {} against {expected}", m_p[k][i]);
+            assert!(
+                (m_p[k][i] - expected).abs() <= 1e-13 * largest_shift.max(peak(&column(&o, "My"))),
+                "sample {k}, M[{i}]: {} against {expected}",
+                m_p[k][i]
+            );
         }
     }
 }
@@ -437,7 +459,11 @@ fn a_radial_mount_shares_the_static_load_and_the_shaft_stays_at_that_equilibrium
     let fy = column(&series, "Fy");
     let weight = p.rotor.mass * p.environment.gravity_y;
     let allowed = 1e-7 * preload_deflection_by_hand(b) * (k_radial + p.mount.radial_stiffness);
-    assert!(fy.iter().all(|f| (f - weight).abs() <= allowed), "Fy from {:?} N, the weight {weight} N", fy.iter().fold((f64::MAX, f64::MIN), |(a, z), f| (a.min(*f), z.max(*f))));
+    assert!(
+        fy.iter().all(|f| (f - weight).abs() <= allowed),
+        "Fy from {:?} N, the weight {weight} N",
+        fy.iter().fold((f64::MAX, f64::MIN), |(a, z), f| (a.min(*f), z.max(*f)))
+    );
 }
 
 /// A tilt mount as stiff as the bearing pair moves the rocking mode the start impact rings from
@@ -458,7 +484,10 @@ fn a_tilt_mount_stiffens_the_rocking_mode_the_stroke_rings() {
     let my: Vec<f64> = column(&series, "My")[from..from + 5000].to_vec();
     let spectrum = amplitude_spectrum(&my, 1.0 / dt, Window::Hann).unwrap();
     let (f_peak, _) = spectrum.peak_in(0.7 * f_bare, 1.5 * f_mounted).unwrap();
-    assert!((f_peak - f_mounted).abs() <= spectrum.resolution_hz, "peak at {f_peak} Hz; mounted mode {f_mounted} Hz, without the mount {f_bare} Hz");
+    assert!(
+        (f_peak - f_mounted).abs() <= spectrum.resolution_hz,
+        "peak at {f_peak} Hz; mounted mode {f_mounted} Hz, without the mount {f_bare} Hz"
+    );
 }
 
 // ---- the speed ripple ----------------------------------------------------------------------------
@@ -552,7 +581,8 @@ fn every_mode_shape_is_an_eigenvector_of_the_hand_written_stiffness_and_mass() {
         let j = tilt_inertia_by_hand(p.rotor.inertia_radial, p.rotor.inertia_normal, alpha);
         let m = p.rotor.mass;
         let mass = nalgebra::Matrix5::new(
-            m, 0.0, 0.0, 0.0, 0.0, 0.0, m, 0.0, 0.0, 0.0, 0.0, 0.0, m, 0.0, 0.0, 0.0, 0.0, 0.0, j[0][0], j[0][1], 0.0, 0.0, 0.0, j[1][0], j[1][1],
+            m, 0.0, 0.0, 0.0, 0.0, 0.0, m, 0.0, 0.0, 0.0, 0.0, 0.0, m, 0.0, 0.0, 0.0, 0.0, 0.0, j[0][0], j[0][1], 0.0, 0.0, 0.0, j[1][0],
+            j[1][1],
         );
         let names = ["x (axial)", "y (radial)", "z (radial)", "θy (rocking)", "θz (rocking)"];
         let analysis = modes::analyse(&p, alpha, 0.0).unwrap();
@@ -560,7 +590,12 @@ fn every_mode_shape_is_an_eigenvector_of_the_hand_written_stiffness_and_mass() {
             let v = nalgebra::Vector5::from(mode.shape);
             let w2 = (2.0 * PI * mode.frequency_hz).powi(2);
             let residual = (k * v - w2 * mass * v).norm();
-            assert!(residual <= 1e-8 * (k * v).norm(), "{arrangement:?}: the {} Hz shape {:?} leaves (K − ω²M)v = {residual}", mode.frequency_hz, mode.shape);
+            assert!(
+                residual <= 1e-8 * (k * v).norm(),
+                "{arrangement:?}: the {} Hz shape {:?} leaves (K − ω²M)v = {residual}",
+                mode.frequency_hz,
+                mode.shape
+            );
             let largest = (0..5).max_by(|&a, &c| mode.shape[a].abs().total_cmp(&mode.shape[c].abs())).unwrap();
             assert_eq!(mode.shape[largest], 1.0, "{arrangement:?}: {:?}", mode.shape);
             assert_eq!(mode.kind, names[largest]);
@@ -596,7 +631,10 @@ fn the_trapezoid_is_the_closed_form_with_its_corners_and_segments() {
     for &t in &times {
         let (speed, slope) = profile.nominal(t);
         let (want, want_slope) = trapezoid_by_hand(t, w, t0, ta, th, td);
-        assert!((speed - want).abs() <= 1e-12 && (slope - want_slope).abs() <= 1e-9, "t = {t}: ({speed}, {slope}) against ({want}, {want_slope})");
+        assert!(
+            (speed - want).abs() <= 1e-12 && (slope - want_slope).abs() <= 1e-9,
+            "t = {t}: ({speed}, {slope}) against ({want}, {want_slope})"
+        );
         // The segment after t covers t, ends at the next corner, and its line is the profile's.
         let segment = profile.segment_after(t);
         assert!(segment.start_s <= t && t < segment.end_s, "t = {t}: segment {segment:?}");
@@ -606,7 +644,10 @@ fn the_trapezoid_is_the_closed_form_with_its_corners_and_segments() {
         let (on_line, _) = segment.nominal(mid);
         assert!((on_line - trapezoid_by_hand(mid, w, t0, ta, th, td).0).abs() <= 1e-12, "t = {t}: the line at {mid}");
     }
-    for open in [SpeedProfile::Constant { speed_rad_s: 0.3 }, SpeedProfile::External { segment: shutter_model::rotor::drive::Segment::constant(0.0, 0.3) }] {
+    for open in [
+        SpeedProfile::Constant { speed_rad_s: 0.3 },
+        SpeedProfile::External { segment: shutter_model::rotor::drive::Segment::constant(0.0, 0.3) },
+    ] {
         assert_eq!(open.end_time(), None, "{open:?} never ends");
         assert_eq!(open.nominal(12.0), (0.3, 0.0));
     }
@@ -636,7 +677,10 @@ fn a_table_interpolates_linearly_holds_its_ends_and_refuses_bad_rows() {
     for t in times {
         let (speed, slope) = profile.nominal(t);
         let (want, want_slope) = by_hand(t);
-        assert!((speed - want).abs() <= 1e-12 && (slope - want_slope).abs() <= 1e-9, "t = {t}: ({speed}, {slope}) against ({want}, {want_slope})");
+        assert!(
+            (speed - want).abs() <= 1e-12 && (slope - want_slope).abs() <= 1e-9,
+            "t = {t}: ({speed}, {slope}) against ({want}, {want_slope})"
+        );
         let segment = profile.segment_after(t);
         assert!(segment.start_s <= t && t < segment.end_s, "t = {t}: segment {segment:?}");
     }
@@ -662,13 +706,20 @@ fn a_table_interpolates_linearly_holds_its_ends_and_refuses_bad_rows() {
 fn the_ripple_applies_model_md_on_ramps_as_on_holds() {
     let mut rng = SplitMix(5);
     for _ in 0..200 {
-        let ripple = shutter_model::rotor::drive::Ripple { amplitude: 0.5 * (rng.symmetric() + 1.0), order: 1.0 + 5.0 * (rng.symmetric() + 1.0), phase_rad: 3.0 * rng.symmetric() };
+        let ripple = shutter_model::rotor::drive::Ripple {
+            amplitude: 0.5 * (rng.symmetric() + 1.0),
+            order: 1.0 + 5.0 * (rng.symmetric() + 1.0),
+            phase_rad: 3.0 * rng.symmetric(),
+        };
         let (w_nom, w_nom_dot, alpha) = (2.0 * rng.symmetric(), 40.0 * rng.symmetric(), 10.0 * rng.symmetric());
         let phi = ripple.order * alpha + ripple.phase_rad;
         let w = w_nom * (1.0 + ripple.amplitude * phi.sin());
         let w_dot = w_nom_dot * (1.0 + ripple.amplitude * phi.sin()) + w_nom * ripple.amplitude * ripple.order * w * phi.cos();
         let (got, got_dot) = ripple.apply((w_nom, w_nom_dot), alpha);
-        assert!((got - w).abs() <= 1e-14 * (1.0 + w.abs()) && (got_dot - w_dot).abs() <= 1e-12 * (1.0 + w_dot.abs()), "{ripple:?} at ({w_nom}, {w_nom_dot}), α = {alpha}");
+        assert!(
+            (got - w).abs() <= 1e-14 * (1.0 + w.abs()) && (got_dot - w_dot).abs() <= 1e-12 * (1.0 + w_dot.abs()),
+            "{ripple:?} at ({w_nom}, {w_nom_dot}), α = {alpha}"
+        );
     }
     let none = shutter_model::rotor::drive::Ripple { amplitude: 0.0, order: 3.0, phase_rad: 1.0 };
     assert_eq!(none.apply((0.7, -2.0), 1.3), (0.7, -2.0));
@@ -695,7 +746,11 @@ fn an_axial_mount_spring_and_damper_set_the_axial_mode_by_its_closed_form() {
         assert!((axial.frequency_hz - f).abs() <= 1e-9 * f, "axial mode at {} Hz, closed form {f} Hz", axial.frequency_hz);
         assert!((axial.damping_ratio - zeta).abs() <= 1e-9 * zeta, "axial damping ratio {}, closed form {zeta}", axial.damping_ratio);
         let damped = if zeta < 1.0 { f * (1.0 - zeta * zeta).sqrt() } else { 0.0 };
-        assert!((axial.damped_frequency_hz - damped).abs() <= 1e-9 * f, "damped frequency {} Hz, closed form {damped} Hz", axial.damped_frequency_hz);
+        assert!(
+            (axial.damped_frequency_hz - damped).abs() <= 1e-9 * f,
+            "damped frequency {} Hz, closed form {damped} Hz",
+            axial.damped_frequency_hz
+        );
         assert_eq!(zeta > 1.0, mount_damping > 1e4, "the second case is overdamped: ζ = {zeta}");
         // The other four modes stay underdamped and keep their frequencies' count.
         assert_eq!(analysis.modes.len(), 5);

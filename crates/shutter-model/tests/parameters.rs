@@ -3,8 +3,7 @@
 
 use approx::assert_relative_eq;
 use shutter_model::rotor::parameters::{
-    find_parameter, Arrangement, Bound, CageFormula, ParameterError, ParameterSpec, Parameters, SolverMethod,
-    ValueKind, PARAMETER_TABLE,
+    find_parameter, Arrangement, Bound, CageFormula, ParameterError, ParameterSpec, Parameters, SolverMethod, ValueKind, PARAMETER_TABLE,
 };
 use std::collections::BTreeSet;
 use std::f64::consts::PI;
@@ -224,13 +223,7 @@ fn every_name_round_trips_get_and_set_without_touching_the_others() {
         assert_eq!(p.get(s.name).unwrap(), v, "{}", s.name);
         assert_ne!(p, defaults, "{}: set changed nothing", s.name);
         for other in PARAMETER_TABLE.iter().filter(|o| o.name != s.name) {
-            assert_eq!(
-                p.get(other.name).unwrap(),
-                defaults.get(other.name).unwrap(),
-                "setting {} changed {}",
-                s.name,
-                other.name
-            );
+            assert_eq!(p.get(other.name).unwrap(), defaults.get(other.name).unwrap(), "setting {} changed {}", s.name, other.name);
         }
         // Setting the default back restores the struct exactly.
         p.set(s.name, defaults.get(s.name).unwrap()).unwrap();

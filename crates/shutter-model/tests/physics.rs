@@ -1,12 +1,12 @@
 //! The checks of docs/model.md §11 and the closed forms of §2, §8 and §10, each with its tolerance and why.
 
+use shutter_model::analysis::modes;
+use shutter_model::analysis::spectrum::{amplitude_spectrum, Window};
 use shutter_model::rotor::bearing::{cage_ratio, contact_hertz_constant, series_hertz_constant, BallSet};
 use shutter_model::rotor::drive::SpeedProfile;
 use shutter_model::rotor::dynamics::{ShutterModel, State, ANGLE};
-use shutter_model::analysis::modes;
 use shutter_model::rotor::outputs::channel_index;
 use shutter_model::rotor::parameters::{Arrangement, CageFormula, Parameters, SolverMethod};
-use shutter_model::analysis::spectrum::{amplitude_spectrum, Window};
 use shutter_model::{Simulation, TimeSeries};
 use std::f64::consts::PI;
 
@@ -526,23 +526,21 @@ fn check_8_start_impact_and_rocking_ring() {
     // (1 s ring-down after the ramp, Δf = 1 Hz) sits at that mode's damped frequency.
     let analysis = modes::analyse(&p, 0.0, 0.0).unwrap();
     let rocking = &analysis.modes[1];
-    let after: Vec<f64> = s
-        .time_s
-        .iter()
-        .zip(column(&s, "My"))
-        .filter(|(t, _)| **t >= d.start_time + d.accel_time)
-        .map(|(_, m)| m)
-        .collect();
+    let after: Vec<f64> =
+        s.time_s.iter().zip(column(&s, "My")).filter(|(t, _)| **t >= d.start_time + d.accel_time).map(|(_, m)| m).collect();
     let spec = amplitude_spectrum(&after, 4096.0, Window::Hann).unwrap();
     let (f_peak, _) = spec.peak_in(50.0, 200.0).unwrap();
-    assert!((f_peak - rocking.damped_frequency_hz).abs() <= spec.resolution_hz, "ring at {f_peak} Hz, mode {} Hz", rocking.damped_frequency_hz);
+    assert!(
+        (f_peak - rocking.damped_frequency_hz).abs() <= spec.resolution_hz,
+        "ring at {f_peak} Hz, mode {} Hz",
+        rocking.damped_frequency_hz
+    );
     // Once the ring is small (linear contacts) it decays at the mode's rate ζωₙ. Measured about the
     // blade's radial axis e(α), which turns with the shaft, where the centrifugal moment
     // d m_p r ω² t(α) has no component: M_e = My cos α + Mz sin α is the ring alone.
     let (angle, mz) = (column(&s, "shaft.angle"), column(&s, "Mz"));
     let k_after = s.time_s.iter().position(|t| *t >= d.start_time + d.accel_time).unwrap();
-    let ring: Vec<f64> =
-        (k_after..s.time_s.len()).map(|k| after[k - k_after] * angle[k].cos() + mz[k] * angle[k].sin()).collect();
+    let ring: Vec<f64> = (k_after..s.time_s.len()).map(|k| after[k - k_after] * angle[k].cos() + mz[k] * angle[k].sin()).collect();
     let envelope = |from: f64| {
         let k0 = (from * 4096.0) as usize;
         ring[k0..k0 + 205].iter().fold(0.0f64, |m, v| m.max(v.abs()))

@@ -2,8 +2,8 @@
 //! jitter time integrals over the exposure window, PSF figures of the blurred Gaussian, validation and
 //! state snapshots. Every tolerance says where it comes from.
 
-use shutter_model::rotor::drive::SpeedProfile;
 use shutter_model::pointing::*;
+use shutter_model::rotor::drive::SpeedProfile;
 use shutter_model::{Parameters, Simulation};
 use std::f64::consts::PI;
 
@@ -205,8 +205,8 @@ fn ramp_load_follows_the_closed_form_ramp_response_over_varied_steps() {
         steps += 1;
         let t = m.time_s();
         let e = (-sigma * t).exp();
-        let eta = a * (t - 2.0 * zeta / omega
-            + e * (2.0 * zeta / omega * (wd * t).cos() + (2.0 * zeta * zeta - 1.0) / wd * (wd * t).sin()));
+        let eta =
+            a * (t - 2.0 * zeta / omega + e * (2.0 * zeta / omega * (wd * t).cos() + (2.0 * zeta * zeta - 1.0) / wd * (wd * t).sin()));
         // The response grows like a·t: compare relative to a(t + 1/ω).
         let scale = a * (t + 1.0 / omega);
         let x = m.modal_state()[0];
@@ -232,8 +232,7 @@ fn short_steps_of_a_slow_mode_are_accurate_relative_to_the_response_itself() {
         let mut e = [0.0_f64; 42];
         for n in 0..40 {
             let forcing = [f0, f1].get(n).copied().unwrap_or(0.0);
-            e[n + 2] = (forcing - 2.0 * sigma * (n + 1) as f64 * e[n + 1] - omega * omega * e[n])
-                / ((n + 2) as f64 * (n + 1) as f64);
+            e[n + 2] = (forcing - 2.0 * sigma * (n + 1) as f64 * e[n + 1] - omega * omega * e[n]) / ((n + 2) as f64 * (n + 1) as f64);
         }
         for _ in 0..10 {
             let t0 = m.time_s();
@@ -254,11 +253,7 @@ fn short_steps_of_a_slow_mode_are_accurate_relative_to_the_response_itself() {
 
 #[test]
 fn one_step_of_a_second_equals_a_thousand_steps_of_a_millisecond() {
-    let p = PointingParameters {
-        exposure_start_s: 0.25,
-        exposure_duration_s: 0.6,
-        ..PointingParameters::default()
-    };
+    let p = PointingParameters { exposure_start_s: 0.25, exposure_duration_s: 0.6, ..PointingParameters::default() };
     let u0 = [0.3, -2.0, 1.5, 0.4, 2.0, -1.0];
     let u1 = [0.5, 3.0, -1.0, -0.2, -4.0, 1.5];
     let mut fine = PointingModel::new(&p).unwrap();
@@ -360,12 +355,7 @@ fn jitter_time_integrals_match_a_dense_evaluation_of_the_exact_solution() {
     let p = PointingParameters {
         modes: modes
             .iter()
-            .map(|&(f, z, b, c)| PointingMode {
-                frequency_hz: f,
-                damping_ratio: z,
-                input_gain: [0.0, b, 0.0, 0.0, 0.0, 0.0],
-                los_gain: c,
-            })
+            .map(|&(f, z, b, c)| PointingMode { frequency_hz: f, damping_ratio: z, input_gain: [0.0, b, 0.0, 0.0, 0.0, 0.0], los_gain: c })
             .collect(),
         exposure_start_s: 0.0123,
         exposure_duration_s: 0.8765 - 0.0123,
@@ -420,10 +410,7 @@ fn jitter_time_integrals_match_a_dense_evaluation_of_the_exact_solution() {
     let dur = w1 - w0;
     let mean = [integral(&|l| l[0]) / dur, integral(&|l| l[1]) / dur];
     let cov = [
-        [
-            integral(&|l| (l[0] - mean[0]) * (l[0] - mean[0])) / dur,
-            integral(&|l| (l[0] - mean[0]) * (l[1] - mean[1])) / dur,
-        ],
+        [integral(&|l| (l[0] - mean[0]) * (l[0] - mean[0])) / dur, integral(&|l| (l[0] - mean[0]) * (l[1] - mean[1])) / dur],
         [0.0, integral(&|l| (l[1] - mean[1]) * (l[1] - mean[1])) / dur],
     ];
     let cov = [[cov[0][0], cov[0][1]], [cov[0][1], cov[1][1]]];
@@ -606,10 +593,7 @@ fn validation_errors_name_the_parameter_and_the_range() {
         assert_eq!(PointingModel::new(&p).unwrap_err(), e);
         e.to_string()
     };
-    assert_eq!(
-        msg(&|p| p.modes[0].frequency_hz = 0.0),
-        "mode[1].frequency = 0 is out of range: allowed 1e-6 ≤ value ≤ 100000 (Hz)"
-    );
+    assert_eq!(msg(&|p| p.modes[0].frequency_hz = 0.0), "mode[1].frequency = 0 is out of range: allowed 1e-6 ≤ value ≤ 100000 (Hz)");
     assert!(msg(&|p| p.modes[2].frequency_hz = 2e5).starts_with("mode[3].frequency = 200000 is out of range"));
     assert!(msg(&|p| p.modes[0].frequency_hz = f64::NAN).starts_with("mode[1].frequency = NaN"));
     assert_eq!(
@@ -696,11 +680,8 @@ fn the_default_stroke_gives_milliarcsecond_jitter_within_budget() {
     let mut sim = Simulation::new(&sp, SpeedProfile::trapezoid(&sp.drive)).unwrap();
     let dt = 1e-4;
     let series = sim.run_sampled(2.42, dt).unwrap();
-    let loads: Vec<[f64; 6]> = series
-        .samples
-        .iter()
-        .map(|o| [o.force_n[0], o.force_n[1], o.force_n[2], o.moment_nm[0], o.moment_nm[1], o.moment_nm[2]])
-        .collect();
+    let loads: Vec<[f64; 6]> =
+        series.samples.iter().map(|o| [o.force_n[0], o.force_n[1], o.force_n[2], o.moment_nm[0], o.moment_nm[1], o.moment_nm[2]]).collect();
     let p = PointingParameters::default();
     let mut m = PointingModel::new(&p).unwrap();
     let mut peak = 0.0_f64;
@@ -736,7 +717,8 @@ fn the_default_stroke_gives_milliarcsecond_jitter_within_budget() {
     assert_eq!(psf.ree80_arcsec, encircled_energy_radius(total, 0.8));
     assert_eq!(psf.ellipticity, ellipticity(total));
     // A budget tighter than the result fails.
-    let strict = PointingParameters { budget_ree80_arcsec: psf.ree80_arcsec * (1.0 - 1e-9), budget_ellipticity: psf.ellipticity * 0.5, ..p };
+    let strict =
+        PointingParameters { budget_ree80_arcsec: psf.ree80_arcsec * (1.0 - 1e-9), budget_ellipticity: psf.ellipticity * 0.5, ..p };
     let mut m2 = PointingModel::new(&strict).unwrap();
     m2.restore(&m.snapshot()).unwrap();
     let f2 = m2.psf();
@@ -763,9 +745,8 @@ fn jitter_by_rk4(p: &PointingParameters, loads: &[[f64; 6]], dt: f64) -> [f64; 2
     for w in loads.windows(2) {
         for s in 0..SUB {
             let t0 = s as f64 * h;
-            let force = |t: f64, m: &PointingMode| -> f64 {
-                (0..6).map(|j| m.input_gain[j] * (w[0][j] + (w[1][j] - w[0][j]) * t / dt)).sum()
-            };
+            let force =
+                |t: f64, m: &PointingMode| -> f64 { (0..6).map(|j| m.input_gain[j] * (w[0][j] + (w[1][j] - w[0][j]) * t / dt)).sum() };
             for (m, e) in p.modes.iter().zip(eta.iter_mut()) {
                 let omega = 2.0 * std::f64::consts::PI * m.frequency_hz;
                 let rhs = |t: f64, y: [f64; 2]| [y[1], force(t, m) - 2.0 * m.damping_ratio * omega * y[1] - omega * omega * y[0]];

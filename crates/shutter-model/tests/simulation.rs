@@ -1,9 +1,9 @@
 //! The simulation driver as a co-simulation uses it: many short advances, exact landings, failures
 //! reported as errors and never as NaN outputs.
 
+use shutter_model::numerics::solver::SolverError;
 use shutter_model::rotor::drive::SpeedProfile;
 use shutter_model::rotor::parameters::{Parameters, SolverMethod};
-use shutter_model::numerics::solver::SolverError;
 use shutter_model::rotor::simulation::SimulationSnapshot;
 use shutter_model::Simulation;
 
@@ -144,7 +144,9 @@ fn a_snapshot_from_outside_is_checked_field_by_field() {
         s.validate().expect_err("accepted")
     };
     let with_controller = |proposed: f64, error: f64| {
-        move |s: &mut SimulationSnapshot| s.controller = Some(shutter_model::numerics::solver::ControllerState { proposed_step_s: proposed, previous_error: error })
+        move |s: &mut SimulationSnapshot| {
+            s.controller = Some(shutter_model::numerics::solver::ControllerState { proposed_step_s: proposed, previous_error: error })
+        }
     };
     for (message, words) in [
         (broken(&|s| s.time_s = f64::NAN), "snapshot time NaN"),

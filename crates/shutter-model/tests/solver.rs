@@ -339,7 +339,11 @@ fn failures_are_reported_and_the_state_stays_at_the_last_good_step() {
         }
         .unwrap_err();
         let SolverError::Diverged { t_s, reason } = e else { panic!("{e}") };
-        assert!(reason.contains("beyond 100") && y[0] <= 100.0 && t < t_s && t_s < 1.0, "adaptive {adaptive}: kept x = {} at {t}, failed at {t_s}", y[0]);
+        assert!(
+            reason.contains("beyond 100") && y[0] <= 100.0 && t < t_s && t_s < 1.0,
+            "adaptive {adaptive}: kept x = {} at {t}, failed at {t_s}",
+            y[0]
+        );
     }
 
     // An end before the start, or not finite, is refused and changes nothing.

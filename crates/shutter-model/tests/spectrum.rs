@@ -6,9 +6,7 @@ use std::f64::consts::PI;
 use shutter_model::analysis::spectrum::*;
 
 fn tone(n: usize, fs: f64, f: f64, amplitude: f64, phase: f64) -> Vec<f64> {
-    (0..n)
-        .map(|i| amplitude * (2.0 * PI * f * i as f64 / fs + phase).sin())
-        .collect()
+    (0..n).map(|i| amplitude * (2.0 * PI * f * i as f64 / fs + phase).sin()).collect()
 }
 
 fn rel_err(got: f64, want: f64) -> f64 {
@@ -46,18 +44,11 @@ fn on_bin_sinusoid_reads_its_amplitude_exactly_and_dc_offset_is_removed() {
         // on-bin tone is read without scalloping or leakage: only rounding remains, far below 1e-9.
         let (f_peak, a_peak) = s.peak_in(0.0, fs / 2.0).unwrap();
         assert_eq!(f_peak, f0, "{window}: peak at {f_peak} Hz");
-        assert!(
-            rel_err(a_peak, a) < 1e-9,
-            "{window}: peak {a_peak}, want {a}"
-        );
+        assert!(rel_err(a_peak, a) < 1e-9, "{window}: peak {a_peak}, want {a}");
         assert!(rel_err(s.amplitude_at(100.2), a) < 1e-9);
         // The 5.0 offset must be gone: without mean removal bin 0 would read 5.0. What remains is
         // rounding (the tone has an integer number of periods and does not reach bin 0).
-        assert!(
-            s.amplitude_at(0.0) < 1e-9 * a,
-            "{window}: DC reads {}",
-            s.amplitude_at(0.0)
-        );
+        assert!(s.amplitude_at(0.0) < 1e-9 * a, "{window}: DC reads {}", s.amplitude_at(0.0));
     }
 }
 
@@ -69,16 +60,10 @@ fn off_bin_flat_top_within_0p05_percent_hann_within_scalloping_loss() {
 
     let flat = amplitude_spectrum(&x, fs, Window::FlatTop).unwrap();
     let (f_peak, a_peak) = flat.peak_in(190.0, 210.0).unwrap();
-    assert!(
-        f_peak == 200.0 || f_peak == 201.0,
-        "flat-top peak at {f_peak} Hz"
-    );
+    assert!(f_peak == 200.0 || f_peak == 201.0, "flat-top peak at {f_peak} Hz");
     // HFT90D scalloping loss is within ±0.0039 dB (±0.045 %); the image at −200.5 Hz is 400 bins away
     // under −90 dB side lobes. README promises 0.05 % off-bin: that is the bound.
-    assert!(
-        rel_err(a_peak, a) < 5e-4,
-        "flat-top reads {a_peak}, want {a}"
-    );
+    assert!(rel_err(a_peak, a) < 5e-4, "flat-top reads {a_peak}, want {a}");
     // And at every offset from on-bin to the next bin, in twentieths of a bin.
     let worst = (0..=20)
         .map(|k| {
@@ -91,21 +76,11 @@ fn off_bin_flat_top_within_0p05_percent_hann_within_scalloping_loss() {
 
     let hann = amplitude_spectrum(&x, fs, Window::Hann).unwrap();
     let (f_peak, a_peak) = hann.peak_in(190.0, 210.0).unwrap();
-    assert!(
-        f_peak == 200.0 || f_peak == 201.0,
-        "Hann peak at {f_peak} Hz"
-    );
+    assert!(f_peak == 200.0 || f_peak == 201.0, "Hann peak at {f_peak} Hz");
     // Hann's worst-case scalloping loss is −1.42 dB (factor 8/(3π) = 0.8488 at half a bin): the reading
     // must lie between 0.84·A and A, and indeed near 0.8488·A (0.5 % allows for leakage of the image).
-    assert!(
-        a_peak >= 0.84 * a && a_peak < a,
-        "Hann reads {a_peak}, want in [0.84, 1)·{a}"
-    );
-    assert!(
-        rel_err(a_peak / a, 8.0 / (3.0 * PI)) < 5e-3,
-        "Hann reads {}·A",
-        a_peak / a
-    );
+    assert!(a_peak >= 0.84 * a && a_peak < a, "Hann reads {a_peak}, want in [0.84, 1)·{a}");
+    assert!(rel_err(a_peak / a, 8.0 / (3.0 * PI)) < 5e-3, "Hann reads {}·A", a_peak / a);
 }
 
 #[test]
@@ -113,11 +88,7 @@ fn two_tones_of_different_amplitude_are_resolved() {
     // 1.0 at 50.25 Hz and 0.05 at 120.4 Hz (26 dB apart, both off-bin), 1 Hz bins, 2000 samples.
     let (n, fs) = (2000, 2000.0);
     let (f1, a1, f2, a2) = (50.25, 1.0, 120.4, 0.05);
-    let x: Vec<f64> = tone(n, fs, f1, a1, 0.1)
-        .iter()
-        .zip(tone(n, fs, f2, a2, 1.9))
-        .map(|(u, v)| u + v)
-        .collect();
+    let x: Vec<f64> = tone(n, fs, f1, a1, 0.1).iter().zip(tone(n, fs, f2, a2, 1.9)).map(|(u, v)| u + v).collect();
     let s = amplitude_spectrum(&x, fs, Window::FlatTop).unwrap();
     let (p1, r1) = s.peak_in(40.0, 60.0).unwrap();
     let (p2, r2) = s.peak_in(110.0, 130.0).unwrap();
@@ -152,10 +123,7 @@ fn welch_psd_satisfies_parseval_for_pseudo_random_noise() {
         // For white noise the window-normalised Welch sum is an unbiased variance estimate apart from
         // the 1/L lost to per-segment mean removal (0.4 %); its scatter with ~127 half-overlapping
         // segments is ~1 %. 3 % fails any scaling error (e.g. a missing doubling, fs or Σw² factor).
-        assert!(
-            rel_err(power, var) < 0.03,
-            "{window}: Σpsd·Δf = {power}, variance {var}"
-        );
+        assert!(rel_err(power, var) < 0.03, "{window}: Σpsd·Δf = {power}, variance {var}");
     }
 }
 
@@ -171,20 +139,9 @@ fn welch_psd_of_sinusoid_integrates_to_half_amplitude_squared() {
         // ±8 bins covers the main lobe (±2 Hann, ±5 flat-top); the power outside is side-lobe leakage
         // below 1e-4 of the total. Mean removal of a segment holding 33.5 periods takes < 1e-4 too.
         let power: f64 = p.psd[k0 - 8..=k0 + 8].iter().sum::<f64>() * df;
-        assert!(
-            rel_err(power, a * a / 2.0) < 0.01,
-            "{window}: integrated {power}, want {}",
-            a * a / 2.0
-        );
-        let (i_max, _) = p
-            .psd
-            .iter()
-            .enumerate()
-            .fold((0, 0.0), |b, (i, &v)| if v > b.1 { (i, v) } else { b });
-        assert!(
-            i_max == 33 || i_max == 34,
-            "{window}: PSD peak at bin {i_max}"
-        );
+        assert!(rel_err(power, a * a / 2.0) < 0.01, "{window}: integrated {power}, want {}", a * a / 2.0);
+        let (i_max, _) = p.psd.iter().enumerate().fold((0, 0.0), |b, (i, &v)| if v > b.1 { (i, v) } else { b });
+        assert!(i_max == 33 || i_max == 34, "{window}: PSD peak at bin {i_max}");
     }
 }
 
@@ -225,10 +182,7 @@ fn window_names_parse_display_and_serialise() {
     for w in Window::ALL {
         assert_eq!(w.to_string().parse::<Window>().unwrap(), w);
         assert_eq!(serde_json::to_string(&w).unwrap(), format!("\"{w}\""));
-        assert_eq!(
-            serde_json::from_str::<Window>(&format!("\"{w}\"")).unwrap(),
-            w
-        );
+        assert_eq!(serde_json::from_str::<Window>(&format!("\"{w}\"")).unwrap(), w);
     }
     assert_eq!(Window::Hann.label(), "Hann");
     assert!(Window::FlatTop.label().starts_with("flat-top"));
@@ -241,11 +195,7 @@ fn window_coefficients_are_periodic_and_peak_at_one() {
         assert_eq!(c.len(), 16);
         // Periodic form: symmetric about n/2 with w[i] = w[n−i], maximum 1 at i = n/2.
         for i in 1..16 {
-            assert!(
-                (c[i] - c[16 - i]).abs() < 1e-15,
-                "{w}: w[{i}] ≠ w[{}]",
-                16 - i
-            );
+            assert!((c[i] - c[16 - i]).abs() < 1e-15, "{w}: w[{i}] ≠ w[{}]", 16 - i);
         }
         assert!((c[8] - 1.0).abs() < 1e-15);
         assert!(c.iter().all(|&v| v <= 1.0 + 1e-15));
@@ -315,10 +265,7 @@ fn invalid_inputs_return_errors_naming_the_value() {
     assert!(welch_psd(&ok, 64.0, 8, Window::Hann).is_ok());
 
     let m = err_text("blackman".parse::<Window>());
-    assert!(
-        m.contains("blackman") && m.contains("hann") && m.contains("flat-top"),
-        "{m}"
-    );
+    assert!(m.contains("blackman") && m.contains("hann") && m.contains("flat-top"), "{m}");
 }
 
 #[test]

@@ -1,10 +1,10 @@
 //! Waterfalls (docs/model.md §9): the ridges sit on the order lines, and the order lines are where the
 //! characteristic frequencies say.
 
-use shutter_model::rotor::bearing::cage_ratio;
-use shutter_model::rotor::parameters::Parameters;
 use shutter_model::analysis::spectrum::{CharacteristicFrequencies, Window};
 use shutter_model::analysis::waterfall::{compute, order_lines, Order, Waterfall, WaterfallRun, WaterfallSettings, PAPER_SPEEDS_RAD_S};
+use shutter_model::rotor::bearing::cage_ratio;
+use shutter_model::rotor::parameters::Parameters;
 use std::f64::consts::PI;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -33,7 +33,8 @@ fn the_imbalance_ridge_lies_on_the_one_times_order_line() {
     // falls on bin 1 and bin 2, where a Hann window reads the amplitude m_p r ω² exactly.
     let p = Parameters::default();
     let speeds = [1.0, 2.0];
-    let settings = WaterfallSettings { run: WaterfallRun::Constant, settle_s: 1.0, record_s: 2.0 * PI, sample_rate_hz: 64.0, window: Window::Hann };
+    let settings =
+        WaterfallSettings { run: WaterfallRun::Constant, settle_s: 1.0, record_s: 2.0 * PI, sample_rate_hz: 64.0, window: Window::Hann };
     let finished = AtomicUsize::new(0);
     let wf = compute(&p, &speeds, &settings, &|| {
         finished.fetch_add(1, Ordering::Relaxed);
@@ -81,7 +82,9 @@ fn synthetic(amplitude_of: impl Fn(usize, usize, usize) -> f64) -> Waterfall {
     let speeds_rad_s = vec![2.0 * PI, 4.0 * PI];
     let bins = 8;
     Waterfall {
-        amplitude: (0..6).map(|ch| (0..speeds_rad_s.len()).map(|i| (0..bins).map(|k| amplitude_of(ch, i, k)).collect()).collect()).collect(),
+        amplitude: (0..6)
+            .map(|ch| (0..speeds_rad_s.len()).map(|i| (0..bins).map(|k| amplitude_of(ch, i, k)).collect()).collect())
+            .collect(),
         speeds_rad_s,
         frequency_hz: (0..bins).map(|k| k as f64).collect(),
         orders: [("1×", 1.0), ("2.6×", 2.6), ("10×", 10.0)]

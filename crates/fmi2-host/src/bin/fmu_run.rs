@@ -20,7 +20,9 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(about = "Run an FMI 2.0 Co-Simulation FMU as a master does, with FMU-state and illegal-call checks; write its Real outputs as CSV")]
+#[command(
+    about = "Run an FMI 2.0 Co-Simulation FMU as a master does, with FMU-state and illegal-call checks; write its Real outputs as CSV"
+)]
 struct Args {
     /// The .fmu file.
     #[arg(long)]
@@ -94,8 +96,9 @@ fn run(args: &Args) -> Result<String, String> {
     record_messages();
     let resources = unpacked.resource_uri();
     let how = Instantiation { resource_uri: Some(&resources), ..Instantiation::co_simulation("run", &description.guid) };
-    let fmu = Instance::instantiate(library, &how)
-        .ok_or_else(|| format!("fmi2Instantiate returned NULL: {}", fmi2_host::last_message_of("run").map(|m| m.text).unwrap_or_default()))?;
+    let fmu = Instance::instantiate(library, &how).ok_or_else(|| {
+        format!("fmi2Instantiate returned NULL: {}", fmi2_host::last_message_of("run").map(|m| m.text).unwrap_or_default())
+    })?;
     for assignment in &args.assignments {
         set_start_value(&fmu, &unpacked, assignment)?;
     }
@@ -115,7 +118,8 @@ fn run(args: &Args) -> Result<String, String> {
     // The round trips: a state taken here, and its serialized copy, must replay the same steps.
     let mut state: fmi2FMUstate = std::ptr::null_mut();
     fmu.expect_ok(fmu.get_fmu_state(&mut state), "fmi2GetFMUstate")?;
-    let bytes = fmu.serialize_fmu_state(state).map_err(|s| format!("fmi2SerializeFMUstate returned {}: {}", status_name(s), fmu.last_message()))?;
+    let bytes =
+        fmu.serialize_fmu_state(state).map_err(|s| format!("fmi2SerializeFMUstate returned {}: {}", status_name(s), fmu.last_message()))?;
     let mut copy: fmi2FMUstate = std::ptr::null_mut();
     fmu.expect_ok(fmu.deserialize_fmu_state(&bytes, &mut copy), "fmi2DeSerializeFMUstate")?;
     let ahead = run_steps(&fmu, &vrs, start, step, middle, replay)?;

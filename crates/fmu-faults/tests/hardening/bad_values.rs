@@ -33,20 +33,21 @@ fn bad_instantiate_arguments_give_null_with_a_message() {
     let raw = lib.raw();
     let good = callbacks();
     let mut cases = 0;
-    let mut instantiate = |name: Option<&str>, kind: fmi2Type, guid: Option<&str>, uri: Option<&str>, functions: Option<&fmi2CallbackFunctions>| {
-        cases += 1;
-        let name = name.map(|n| CString::new(n).unwrap());
-        let guid = guid.map(|g| CString::new(g).unwrap());
-        let uri = uri.map(|u| CString::new(u).unwrap());
-        let p = |s: &Option<CString>| s.as_ref().map_or(std::ptr::null(), |s| s.as_ptr());
-        let functions = functions.map_or(std::ptr::null(), |f| f as *const _);
-        // SAFETY: every pointer is NULL or valid for the call.
-        let c = unsafe { raw.fmi2Instantiate(p(&name), kind, p(&guid), p(&uri), functions, 0, 0) };
-        if !c.is_null() {
-            unsafe { raw.fmi2FreeInstance(c) };
-        }
-        !c.is_null()
-    };
+    let mut instantiate =
+        |name: Option<&str>, kind: fmi2Type, guid: Option<&str>, uri: Option<&str>, functions: Option<&fmi2CallbackFunctions>| {
+            cases += 1;
+            let name = name.map(|n| CString::new(n).unwrap());
+            let guid = guid.map(|g| CString::new(g).unwrap());
+            let uri = uri.map(|u| CString::new(u).unwrap());
+            let p = |s: &Option<CString>| s.as_ref().map_or(std::ptr::null(), |s| s.as_ptr());
+            let functions = functions.map_or(std::ptr::null(), |f| f as *const _);
+            // SAFETY: every pointer is NULL or valid for the call.
+            let c = unsafe { raw.fmi2Instantiate(p(&name), kind, p(&guid), p(&uri), functions, 0, 0) };
+            if !c.is_null() {
+                unsafe { raw.fmi2FreeInstance(c) };
+            }
+            !c.is_null()
+        };
     let cs = fmi2Type_fmi2CoSimulation;
     let refusals: [(&str, Option<&str>, fmi2Type, Option<&str>, &str); 6] = [
         ("wrong GUID", Some("wrong-guid"), cs, Some("{00000000-0000-0000-0000-000000000000}"), "does not match"),
@@ -142,32 +143,156 @@ fn null_arrays_and_implausible_lengths_are_refused_by_name() {
     // (what, the call, the word the message must contain); each on a fresh stepping instance.
     let huge = usize::MAX;
     let calls: Vec<(&str, Call, &str)> = vec![
-        ("GetReal vr = NULL", Box::new(move |f: &Instance| unsafe { f.lib().raw().fmi2GetReal(f.component(), null_u32, 1, [0.0].as_mut_ptr()) }), "vr is NULL"),
-        ("GetReal value = NULL", Box::new(move |f: &Instance| unsafe { f.lib().raw().fmi2GetReal(f.component(), [fy].as_ptr(), 1, std::ptr::null_mut()) }), "value is NULL"),
-        ("SetReal vr = NULL", Box::new(move |f: &Instance| unsafe { f.lib().raw().fmi2SetReal(f.component(), null_u32, 1, [0.0].as_ptr()) }), "vr is NULL"),
-        ("SetReal value = NULL", Box::new(move |f: &Instance| unsafe { f.lib().raw().fmi2SetReal(f.component(), [omega].as_ptr(), 1, std::ptr::null()) }), "value is NULL"),
-        ("GetInteger vr = NULL", Box::new(move |f: &Instance| unsafe { f.lib().raw().fmi2GetInteger(f.component(), null_u32, 1, [0].as_mut_ptr()) }), "vr is NULL"),
-        ("SetInteger value = NULL", Box::new(move |f: &Instance| unsafe { f.lib().raw().fmi2SetInteger(f.component(), [omega].as_ptr(), 1, std::ptr::null()) }), "value is NULL"),
-        ("GetBoolean value = NULL", Box::new(move |f: &Instance| unsafe { f.lib().raw().fmi2GetBoolean(f.component(), [0].as_ptr(), 1, std::ptr::null_mut()) }), "value is NULL"),
-        ("SetBoolean vr = NULL", Box::new(move |f: &Instance| unsafe { f.lib().raw().fmi2SetBoolean(f.component(), null_u32, 1, [0].as_ptr()) }), "vr is NULL"),
-        ("GetString value = NULL", Box::new(move |f: &Instance| unsafe { f.lib().raw().fmi2GetString(f.component(), [0].as_ptr(), 1, std::ptr::null_mut()) }), "value is NULL"),
-        ("SetString vr = NULL", Box::new(move |f: &Instance| unsafe { f.lib().raw().fmi2SetString(f.component(), null_u32, 1, [c"x".as_ptr()].as_ptr()) }), "vr is NULL"),
-        ("SetRealInputDerivatives order = NULL", Box::new(move |f: &Instance| unsafe { f.lib().raw().fmi2SetRealInputDerivatives(f.component(), [omega].as_ptr(), 1, std::ptr::null(), [0.0].as_ptr()) }), "order is NULL"),
-        ("SetRealInputDerivatives value = NULL", Box::new(move |f: &Instance| unsafe { f.lib().raw().fmi2SetRealInputDerivatives(f.component(), [omega].as_ptr(), 1, [1].as_ptr(), std::ptr::null()) }), "value is NULL"),
-        ("SetDebugLogging categories = NULL", Box::new(|f: &Instance| unsafe { f.lib().raw().fmi2SetDebugLogging(f.component(), 1, 2, std::ptr::null()) }), "categories is NULL"),
-        ("SetDebugLogging a NULL category", Box::new(|f: &Instance| unsafe { f.lib().raw().fmi2SetDebugLogging(f.component(), 1, 1, [std::ptr::null()].as_ptr()) }), "category name is NULL"),
-        ("GetFMUstate FMUstate = NULL", Box::new(|f: &Instance| unsafe { f.lib().raw().fmi2GetFMUstate(f.component(), std::ptr::null_mut()) }), "FMUstate is NULL"),
-        ("FreeFMUstate FMUstate = NULL", Box::new(|f: &Instance| unsafe { f.lib().raw().fmi2FreeFMUstate(f.component(), std::ptr::null_mut()) }), "FMUstate is NULL"),
-        ("SerializedFMUstateSize size = NULL", Box::new(|f: &Instance| unsafe { f.lib().raw().fmi2SerializedFMUstateSize(f.component(), std::ptr::null_mut(), std::ptr::null_mut()) }), "size is NULL"),
-        ("SerializeFMUstate buffer = NULL", Box::new(|f: &Instance| unsafe { f.lib().raw().fmi2SerializeFMUstate(f.component(), std::ptr::null_mut(), std::ptr::null_mut(), 10) }), "serializedState is NULL"),
-        ("DeSerializeFMUstate buffer = NULL", Box::new(|f: &Instance| unsafe { f.lib().raw().fmi2DeSerializeFMUstate(f.component(), std::ptr::null(), 10, &mut std::ptr::null_mut()) }), "serializedState is NULL"),
-        ("DeSerializeFMUstate FMUstate = NULL", Box::new(|f: &Instance| unsafe { f.lib().raw().fmi2DeSerializeFMUstate(f.component(), [0i8; 4].as_ptr(), 4, std::ptr::null_mut()) }), "FMUstate is NULL"),
-        ("GetRealStatus value = NULL", Box::new(|f: &Instance| unsafe { f.lib().raw().fmi2GetRealStatus(f.component(), fmi2StatusKind_fmi2LastSuccessfulTime, std::ptr::null_mut()) }), "value is NULL"),
-        ("GetBooleanStatus value = NULL", Box::new(|f: &Instance| unsafe { f.lib().raw().fmi2GetBooleanStatus(f.component(), fmi2StatusKind_fmi2Terminated, std::ptr::null_mut()) }), "value is NULL"),
-        ("GetReal nvr = usize::MAX", Box::new(move |f: &Instance| unsafe { f.lib().raw().fmi2GetReal(f.component(), [fy].as_ptr(), huge, [0.0].as_mut_ptr()) }), "implausible"),
-        ("SetReal nvr = 2^40", Box::new(move |f: &Instance| unsafe { f.lib().raw().fmi2SetReal(f.component(), [omega].as_ptr(), 1 << 40, [0.0].as_ptr()) }), "implausible"),
-        ("SetDebugLogging n = usize::MAX", Box::new(move |f: &Instance| unsafe { f.lib().raw().fmi2SetDebugLogging(f.component(), 1, huge, [c"logCalls".as_ptr()].as_ptr()) }), "implausible"),
-        ("DeSerializeFMUstate size = usize::MAX", Box::new(move |f: &Instance| unsafe { f.lib().raw().fmi2DeSerializeFMUstate(f.component(), [0i8; 4].as_ptr(), huge, &mut std::ptr::null_mut()) }), "implausible"),
+        (
+            "GetReal vr = NULL",
+            Box::new(move |f: &Instance| unsafe { f.lib().raw().fmi2GetReal(f.component(), null_u32, 1, [0.0].as_mut_ptr()) }),
+            "vr is NULL",
+        ),
+        (
+            "GetReal value = NULL",
+            Box::new(move |f: &Instance| unsafe { f.lib().raw().fmi2GetReal(f.component(), [fy].as_ptr(), 1, std::ptr::null_mut()) }),
+            "value is NULL",
+        ),
+        (
+            "SetReal vr = NULL",
+            Box::new(move |f: &Instance| unsafe { f.lib().raw().fmi2SetReal(f.component(), null_u32, 1, [0.0].as_ptr()) }),
+            "vr is NULL",
+        ),
+        (
+            "SetReal value = NULL",
+            Box::new(move |f: &Instance| unsafe { f.lib().raw().fmi2SetReal(f.component(), [omega].as_ptr(), 1, std::ptr::null()) }),
+            "value is NULL",
+        ),
+        (
+            "GetInteger vr = NULL",
+            Box::new(move |f: &Instance| unsafe { f.lib().raw().fmi2GetInteger(f.component(), null_u32, 1, [0].as_mut_ptr()) }),
+            "vr is NULL",
+        ),
+        (
+            "SetInteger value = NULL",
+            Box::new(move |f: &Instance| unsafe { f.lib().raw().fmi2SetInteger(f.component(), [omega].as_ptr(), 1, std::ptr::null()) }),
+            "value is NULL",
+        ),
+        (
+            "GetBoolean value = NULL",
+            Box::new(move |f: &Instance| unsafe { f.lib().raw().fmi2GetBoolean(f.component(), [0].as_ptr(), 1, std::ptr::null_mut()) }),
+            "value is NULL",
+        ),
+        (
+            "SetBoolean vr = NULL",
+            Box::new(move |f: &Instance| unsafe { f.lib().raw().fmi2SetBoolean(f.component(), null_u32, 1, [0].as_ptr()) }),
+            "vr is NULL",
+        ),
+        (
+            "GetString value = NULL",
+            Box::new(move |f: &Instance| unsafe { f.lib().raw().fmi2GetString(f.component(), [0].as_ptr(), 1, std::ptr::null_mut()) }),
+            "value is NULL",
+        ),
+        (
+            "SetString vr = NULL",
+            Box::new(move |f: &Instance| unsafe { f.lib().raw().fmi2SetString(f.component(), null_u32, 1, [c"x".as_ptr()].as_ptr()) }),
+            "vr is NULL",
+        ),
+        (
+            "SetRealInputDerivatives order = NULL",
+            Box::new(move |f: &Instance| unsafe {
+                f.lib().raw().fmi2SetRealInputDerivatives(f.component(), [omega].as_ptr(), 1, std::ptr::null(), [0.0].as_ptr())
+            }),
+            "order is NULL",
+        ),
+        (
+            "SetRealInputDerivatives value = NULL",
+            Box::new(move |f: &Instance| unsafe {
+                f.lib().raw().fmi2SetRealInputDerivatives(f.component(), [omega].as_ptr(), 1, [1].as_ptr(), std::ptr::null())
+            }),
+            "value is NULL",
+        ),
+        (
+            "SetDebugLogging categories = NULL",
+            Box::new(|f: &Instance| unsafe { f.lib().raw().fmi2SetDebugLogging(f.component(), 1, 2, std::ptr::null()) }),
+            "categories is NULL",
+        ),
+        (
+            "SetDebugLogging a NULL category",
+            Box::new(|f: &Instance| unsafe { f.lib().raw().fmi2SetDebugLogging(f.component(), 1, 1, [std::ptr::null()].as_ptr()) }),
+            "category name is NULL",
+        ),
+        (
+            "GetFMUstate FMUstate = NULL",
+            Box::new(|f: &Instance| unsafe { f.lib().raw().fmi2GetFMUstate(f.component(), std::ptr::null_mut()) }),
+            "FMUstate is NULL",
+        ),
+        (
+            "FreeFMUstate FMUstate = NULL",
+            Box::new(|f: &Instance| unsafe { f.lib().raw().fmi2FreeFMUstate(f.component(), std::ptr::null_mut()) }),
+            "FMUstate is NULL",
+        ),
+        (
+            "SerializedFMUstateSize size = NULL",
+            Box::new(|f: &Instance| unsafe {
+                f.lib().raw().fmi2SerializedFMUstateSize(f.component(), std::ptr::null_mut(), std::ptr::null_mut())
+            }),
+            "size is NULL",
+        ),
+        (
+            "SerializeFMUstate buffer = NULL",
+            Box::new(|f: &Instance| unsafe {
+                f.lib().raw().fmi2SerializeFMUstate(f.component(), std::ptr::null_mut(), std::ptr::null_mut(), 10)
+            }),
+            "serializedState is NULL",
+        ),
+        (
+            "DeSerializeFMUstate buffer = NULL",
+            Box::new(|f: &Instance| unsafe {
+                f.lib().raw().fmi2DeSerializeFMUstate(f.component(), std::ptr::null(), 10, &mut std::ptr::null_mut())
+            }),
+            "serializedState is NULL",
+        ),
+        (
+            "DeSerializeFMUstate FMUstate = NULL",
+            Box::new(|f: &Instance| unsafe {
+                f.lib().raw().fmi2DeSerializeFMUstate(f.component(), [0i8; 4].as_ptr(), 4, std::ptr::null_mut())
+            }),
+            "FMUstate is NULL",
+        ),
+        (
+            "GetRealStatus value = NULL",
+            Box::new(|f: &Instance| unsafe {
+                f.lib().raw().fmi2GetRealStatus(f.component(), fmi2StatusKind_fmi2LastSuccessfulTime, std::ptr::null_mut())
+            }),
+            "value is NULL",
+        ),
+        (
+            "GetBooleanStatus value = NULL",
+            Box::new(|f: &Instance| unsafe {
+                f.lib().raw().fmi2GetBooleanStatus(f.component(), fmi2StatusKind_fmi2Terminated, std::ptr::null_mut())
+            }),
+            "value is NULL",
+        ),
+        (
+            "GetReal nvr = usize::MAX",
+            Box::new(move |f: &Instance| unsafe { f.lib().raw().fmi2GetReal(f.component(), [fy].as_ptr(), huge, [0.0].as_mut_ptr()) }),
+            "implausible",
+        ),
+        (
+            "SetReal nvr = 2^40",
+            Box::new(move |f: &Instance| unsafe { f.lib().raw().fmi2SetReal(f.component(), [omega].as_ptr(), 1 << 40, [0.0].as_ptr()) }),
+            "implausible",
+        ),
+        (
+            "SetDebugLogging n = usize::MAX",
+            Box::new(move |f: &Instance| unsafe {
+                f.lib().raw().fmi2SetDebugLogging(f.component(), 1, huge, [c"logCalls".as_ptr()].as_ptr())
+            }),
+            "implausible",
+        ),
+        (
+            "DeSerializeFMUstate size = usize::MAX",
+            Box::new(move |f: &Instance| unsafe {
+                f.lib().raw().fmi2DeSerializeFMUstate(f.component(), [0i8; 4].as_ptr(), huge, &mut std::ptr::null_mut())
+            }),
+            "implausible",
+        ),
     ];
     for (what, call, word) in &calls {
         let fmu = in_state(shutter(), State::StepComplete, "null-args");
@@ -193,7 +318,11 @@ fn unknown_and_wrong_type_value_references_are_refused_by_name() {
         ("SetInteger unknown", Box::new(move |f: &Instance| f.set_integer(&[unknown], &[1])), vec![unknown.to_string()]),
         ("GetBoolean unknown", Box::new(move |f: &Instance| f.get_boolean(&[unknown]).0), vec![unknown.to_string()]),
         ("SetBoolean unknown", Box::new(move |f: &Instance| f.set_boolean(&[unknown], &[true])), vec![unknown.to_string()]),
-        ("GetReal of an Integer", Box::new(move |f: &Instance| f.get_real(&[integer_vr]).0), vec!["bearing.balls".into(), "Integer".into()]),
+        (
+            "GetReal of an Integer",
+            Box::new(move |f: &Instance| f.get_real(&[integer_vr]).0),
+            vec!["bearing.balls".into(), "Integer".into()],
+        ),
         ("SetReal of an Integer", Box::new(move |f: &Instance| f.set_real(&[integer_vr], &[12.0])), vec!["bearing.balls".into()]),
         ("GetInteger of a Real", Box::new(move |f: &Instance| f.get_integer(&[real_vr]).0), vec!["blade.mass".into(), "Real".into()]),
         ("SetInteger of a Real", Box::new(move |f: &Instance| f.set_integer(&[real_vr], &[1])), vec!["blade.mass".into()]),
@@ -314,7 +443,15 @@ fn every_settable_variable_of_both_models_refuses_values_outside_the_declared_mi
         for Settable { name, vr, real, min, max } in settable_variables(info) {
             // Just outside: a millionth of the bound away (found by the fuzzer: a mode frequency
             // a millionth below its declared minimum used to be accepted).
-            let step = |v: f64| if !real { 1.0 } else if v == 0.0 { 1e-6 } else { v.abs() * 1e-6 };
+            let step = |v: f64| {
+                if !real {
+                    1.0
+                } else if v == 0.0 {
+                    1e-6
+                } else {
+                    v.abs() * 1e-6
+                }
+            };
             for bad in [min.map(|m| m - step(m)), max.map(|m| m + step(m))].into_iter().flatten() {
                 let fmu = instantiate(target, "declared-range");
                 let status = set_value(&fmu, vr, !real, bad);

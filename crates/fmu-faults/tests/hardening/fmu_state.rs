@@ -100,7 +100,11 @@ fn well_sealed_but_wrong_states_are_refused_by_what_is_wrong() {
         ("time NaN", edit(times, &f64::NAN.to_le_bytes()), "non-finite"),
         ("last successful time +Inf", edit(times + 24, &f64::INFINITY.to_le_bytes()), "non-finite"),
         ("payload length beyond the end", edit(payload_len_at, &u64::MAX.to_le_bytes()), "truncated"),
-        ("payload shorter than its length", edit(payload_len_at, &((bytes.len() - payload_len_at - 12) as u64 - 1).to_le_bytes()), "trailing"),
+        (
+            "payload shorter than its length",
+            edit(payload_len_at, &((bytes.len() - payload_len_at - 12) as u64 - 1).to_le_bytes()),
+            "trailing",
+        ),
         ("garbage payload", sealed(garbage_payload), "rejected by the model"),
         ("a TelescopePointing state", pointing, "belongs to the model"),
     ];

@@ -5,10 +5,10 @@
 
 #![allow(non_upper_case_globals)]
 
-mod common;
-mod matrix;
 mod bad_values;
+mod common;
 mod fmu_state;
-mod panics;
+mod matrix;
 mod numerics;
+mod panics;
 mod resources;

@@ -240,7 +240,9 @@ fn the_standard_table_is_not_the_slave_masks_read_back() {
     assert!(Function::Terminate.allowed(State::StepFailed) && !Function::Terminate.allowed(State::Error));
     assert!(Function::Reset.allowed(State::Error) && !Function::Reset.allowed(State::Fatal));
     assert!(Function::GetRealStatus.allowed(State::StepFailed) && !Function::GetRealStatus.allowed(State::Error));
-    assert!(Function::GetRealOutputDerivatives.allowed(State::Error) && !Function::GetRealOutputDerivatives.allowed(State::InitializationMode));
+    assert!(
+        Function::GetRealOutputDerivatives.allowed(State::Error) && !Function::GetRealOutputDerivatives.allowed(State::InitializationMode)
+    );
     assert!(Function::CancelStep.allowed_in().is_empty(), "only in stepInProgress, which a synchronous slave never enters");
     assert_eq!(Function::ExitInitializationMode.next_state(State::InitializationMode), State::StepComplete);
 }

@@ -61,10 +61,7 @@ fn ten_thousand_cycles_do_not_grow_the_resident_set() {
 #[test]
 fn ten_thousand_cycles_under_memcheck_lose_no_block() {
     let version = Command::new("valgrind").arg("--version").output();
-    assert!(
-        version.is_ok_and(|v| v.status.success()),
-        "valgrind is needed (scripts/deps.sh installs it from Debian)"
-    );
+    assert!(version.is_ok_and(|v| v.status.success()), "valgrind is needed (scripts/deps.sh installs it from Debian)");
     let run = cycles(&MEMCHECK, binaries().product.path(), shutter_fmi::shutter::guid(), CYCLES, &["--reals".into(), output_vrs()]);
     assert!(run.status.success(), "memcheck over {CYCLES} ShutterMicrovibration cycles:\n{}", text(&run));
     assert!(text(&run).contains(&format!("cycles: {CYCLES}")), "{}", text(&run));

@@ -4,7 +4,7 @@
 use crate::rotor::bearing::{BearingProperties, DOF};
 use crate::rotor::dynamics::{ModelError, ShutterModel};
 use crate::rotor::parameters::Parameters;
-use nalgebra::{Schur, SMatrix, SymmetricEigen};
+use nalgebra::{SMatrix, Schur, SymmetricEigen};
 use serde::Serialize;
 use std::f64::consts::PI;
 
@@ -50,7 +50,9 @@ pub fn analyse(params: &Parameters, angle_rad: f64, omega_rad_s: f64) -> Result<
     // Symmetric form: with M = L Lᵀ, A = L⁻¹ K L⁻ᵀ has eigenvalues ω² and eigenvectors Lᵀ v.
     // Masses and inertias that are valid but extreme (5e-324 kg·m² is > 0) can still make these
     // matrices singular or non-finite in floating point: that is an error, never a panic or a hang.
-    let modal = |why: &str| ModelError::Modal { why: format!("{why} (rotor.mass, rotor.inertia_* and the bearing stiffness differ by too many orders of magnitude)") };
+    let modal = |why: &str| ModelError::Modal {
+        why: format!("{why} (rotor.mass, rotor.inertia_* and the bearing stiffness differ by too many orders of magnitude)"),
+    };
     let chol = mass.cholesky().ok_or_else(|| modal("the mass matrix is not positive definite in floating point"))?;
     let l_inv = chol.l().try_inverse().ok_or_else(|| modal("the mass matrix's Cholesky factor is singular"))?;
     let a = &l_inv * stiffness * l_inv.transpose();
@@ -70,9 +72,8 @@ pub fn analyse(params: &Parameters, angle_rad: f64, omega_rad_s: f64) -> Result<
         .collect();
     undamped.sort_by(|p, q| p.0.total_cmp(&q.0));
 
-    let damped = damped_modes(&mass, &stiffness, &(damping + model.gyroscopic_matrix(omega_rad_s))).ok_or_else(|| {
-        modal("the damped first-order system's eigenvalues are not finite or did not converge")
-    })?;
+    let damped = damped_modes(&mass, &stiffness, &(damping + model.gyroscopic_matrix(omega_rad_s)))
+        .ok_or_else(|| modal("the damped first-order system's eigenvalues are not finite or did not converge"))?;
     let modes = undamped
         .into_iter()
         .enumerate()
@@ -117,11 +118,7 @@ fn damped_modes(
         return None;
     }
     let eigenvalues = Schur::try_new(a, f64::EPSILON, MAX_EIGEN_ITERATIONS)?.complex_eigenvalues();
-    let mut modes: Vec<(f64, f64, f64)> = eigenvalues
-        .iter()
-        .filter(|l| l.im > 0.0)
-        .map(|l| (l.norm(), -l.re / l.norm(), l.im))
-        .collect();
+    let mut modes: Vec<(f64, f64, f64)> = eigenvalues.iter().filter(|l| l.im > 0.0).map(|l| (l.norm(), -l.re / l.norm(), l.im)).collect();
     let mut real: Vec<f64> = eigenvalues.iter().filter(|l| l.im == 0.0).map(|l| l.re).collect();
     real.sort_by(|p, q| q.total_cmp(p));
     for pair in real.chunks(2) {

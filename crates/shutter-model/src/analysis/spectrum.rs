@@ -103,9 +103,7 @@ impl FromStr for Window {
         match s.trim().to_ascii_lowercase().as_str() {
             "hann" => Ok(Window::Hann),
             "flat-top" | "flattop" | "flat_top" => Ok(Window::FlatTop),
-            _ => Err(SpectrumError::UnknownWindow {
-                name: s.to_string(),
-            }),
+            _ => Err(SpectrumError::UnknownWindow { name: s.to_string() }),
         }
     }
 }
@@ -120,11 +118,7 @@ pub enum SpectrumError {
     #[error("sample rate {value} Hz is invalid; it must be finite and > 0")]
     InvalidSampleRate { value: f64 },
     #[error("segment length {value} is outside the allowed range {min}..={max} (at least {min}, at most the signal length)")]
-    InvalidSegmentLength {
-        value: usize,
-        min: usize,
-        max: usize,
-    },
+    InvalidSegmentLength { value: usize, min: usize, max: usize },
     #[error("unknown window {name:?}; allowed: \"hann\", \"flat-top\" (or \"flattop\")")]
     UnknownWindow { name: String },
     #[error("the sample times must be uniformly spaced and increasing: step {index} is {step_s} s against a mean of {mean_step_s} s (allowed within 1e-6 of it)")]
@@ -169,22 +163,19 @@ impl AmplitudeSpectrum {
     /// (frequency, amplitude) of the largest bin with lo_hz ≤ f ≤ hi_hz; `None` if no bin lies there
     /// (including NaN bounds). NaN amplitudes are skipped; on a tie the lower frequency wins.
     pub fn peak_in(&self, lo_hz: f64, hi_hz: f64) -> Option<(f64, f64)> {
-        self.frequency_hz
-            .iter()
-            .zip(&self.amplitude)
-            .filter(|(&f, a)| f >= lo_hz && f <= hi_hz && !a.is_nan())
-            .fold(None, |best: Option<(f64, f64)>, (&f, &a)| match best {
+        self.frequency_hz.iter().zip(&self.amplitude).filter(|(&f, a)| f >= lo_hz && f <= hi_hz && !a.is_nan()).fold(
+            None,
+            |best: Option<(f64, f64)>, (&f, &a)| match best {
                 Some((_, ba)) if ba >= a => best,
                 _ => Some((f, a)),
-            })
+            },
+        )
     }
 
     /// Amplitude of the bin nearest `f_hz` (frequencies beyond the ends read the end bins);
     /// NaN if `f_hz` is NaN or the spectrum is empty.
     pub fn amplitude_at(&self, f_hz: f64) -> f64 {
-        nearest_index(&self.frequency_hz, f_hz)
-            .and_then(|i| self.amplitude.get(i).copied())
-            .unwrap_or(f64::NAN)
+        nearest_index(&self.frequency_hz, f_hz).and_then(|i| self.amplitude.get(i).copied()).unwrap_or(f64::NAN)
     }
 }
 
@@ -232,24 +223,16 @@ fn check_sample_rate(sample_rate_hz: f64) -> Result<(), SpectrumError> {
     if sample_rate_hz.is_finite() && sample_rate_hz > 0.0 {
         Ok(())
     } else {
-        Err(SpectrumError::InvalidSampleRate {
-            value: sample_rate_hz,
-        })
+        Err(SpectrumError::InvalidSampleRate { value: sample_rate_hz })
     }
 }
 
 fn check_signal(signal: &[f64]) -> Result<(), SpectrumError> {
     if signal.len() < MIN_SAMPLES {
-        return Err(SpectrumError::TooFewSamples {
-            got: signal.len(),
-            min: MIN_SAMPLES,
-        });
+        return Err(SpectrumError::TooFewSamples { got: signal.len(), min: MIN_SAMPLES });
     }
     match signal.iter().position(|x| !x.is_finite()) {
-        Some(index) => Err(SpectrumError::NonFiniteSample {
-            index,
-            value: signal[index],
-        }),
+        Some(index) => Err(SpectrumError::NonFiniteSample { index, value: signal[index] }),
         None => Ok(()),
     }
 }
@@ -284,11 +267,7 @@ fn bin_frequencies(n: usize, sample_rate_hz: f64) -> Vec<f64> {
 /// Amplitude spectrum of `signal` sampled at `sample_rate_hz` (docs/model.md §9): mean removed, windowed,
 /// single-sided and divided by the window sum, so a sinusoid of amplitude A on a bin reads A.
 /// Any length N ≥ 8 works (not only powers of two); bins are k·fs/N, k = 0..=N/2.
-pub fn amplitude_spectrum(
-    signal: &[f64],
-    sample_rate_hz: f64,
-    window: Window,
-) -> Result<AmplitudeSpectrum, SpectrumError> {
+pub fn amplitude_spectrum(signal: &[f64], sample_rate_hz: f64, window: Window) -> Result<AmplitudeSpectrum, SpectrumError> {
     check_sample_rate(sample_rate_hz)?;
     check_signal(signal)?;
     let n = signal.len();
@@ -299,11 +278,7 @@ pub fn amplitude_spectrum(
     load_windowed(&mut buf, signal, &w);
     FftPlanner::new().plan_fft_forward(n).process(&mut buf);
 
-    let amplitude = buf[..=n / 2]
-        .iter()
-        .enumerate()
-        .map(|(k, x)| one_sided_factor(k, n) * x.norm() / w_sum)
-        .collect();
+    let amplitude = buf[..=n / 2].iter().enumerate().map(|(k, x)| one_sided_factor(k, n) * x.norm() / w_sum).collect();
     Ok(AmplitudeSpectrum {
         frequency_hz: bin_frequencies(n, sample_rate_hz),
         amplitude,
@@ -327,11 +302,7 @@ pub fn welch_psd(
     let n = signal.len();
     let l = segment_length;
     if !(MIN_SAMPLES..=n).contains(&l) {
-        return Err(SpectrumError::InvalidSegmentLength {
-            value: l,
-            min: MIN_SAMPLES,
-            max: n,
-        });
+        return Err(SpectrumError::InvalidSegmentLength { value: l, min: MIN_SAMPLES, max: n });
     }
     // 50 % overlap: advance by ceil(L/2), so consecutive segments share floor(L/2) samples.
     let step = l - l / 2;
@@ -354,19 +325,8 @@ pub fn welch_psd(
     }
 
     let scale = 1.0 / (sample_rate_hz * w_sq_sum * segments as f64);
-    let psd = acc
-        .iter()
-        .enumerate()
-        .map(|(k, a)| one_sided_factor(k, l) * a * scale)
-        .collect();
-    Ok(PowerSpectralDensity {
-        frequency_hz: bin_frequencies(l, sample_rate_hz),
-        psd,
-        segment_length: l,
-        segments,
-        window,
-        sample_rate_hz,
-    })
+    let psd = acc.iter().enumerate().map(|(k, a)| one_sided_factor(k, l) * a * scale).collect();
+    Ok(PowerSpectralDensity { frequency_hz: bin_frequencies(l, sample_rate_hz), psd, segment_length: l, segments, window, sample_rate_hz })
 }
 
 /// Characteristic frequencies of a rotor on a ball bearing (docs/model.md §9), all in Hz: the order lines
@@ -385,13 +345,7 @@ impl CharacteristicFrequencies {
     /// `ripple_order` n_r. f_shaft = ω/2π, f_cage = κ_c f_shaft, BPFO = Z κ_c f_shaft,
     /// BPFI = (Z/2)(1 + (D_b/D_m) cos α_c) f_shaft, ripple = n_r f_shaft. Plain arithmetic: a negative
     /// speed gives negative frequencies, non-finite input non-finite output.
-    pub fn new(
-        shaft_speed_rad_s: f64,
-        cage_ratio: f64,
-        balls: u32,
-        diameter_ratio_cos: f64,
-        ripple_order: f64,
-    ) -> Self {
+    pub fn new(shaft_speed_rad_s: f64, cage_ratio: f64, balls: u32, diameter_ratio_cos: f64, ripple_order: f64) -> Self {
         let shaft_hz = shaft_speed_rad_s / (2.0 * PI);
         let z = f64::from(balls);
         Self {

@@ -3,13 +3,13 @@
 //! natural frequencies that explain the ridges. Speeds run in parallel across cores
 //! (feature `parallel`, on by default).
 
-use crate::rotor::drive::SpeedProfile;
-use crate::error::{Error, Result};
 use crate::analysis::modes;
+use crate::analysis::spectrum::{amplitude_spectrum, Window};
+use crate::error::{Error, Result};
+use crate::rotor::drive::SpeedProfile;
 use crate::rotor::outputs::PLATE_CHANNELS;
 use crate::rotor::parameters::Parameters;
 use crate::rotor::simulation::Simulation;
-use crate::analysis::spectrum::{amplitude_spectrum, Window};
 #[cfg(feature = "parallel")]
 use rayon::prelude::*;
 use serde::Serialize;
@@ -151,12 +151,7 @@ pub fn order_lines(p: &Parameters) -> Vec<Order> {
 }
 
 /// Runs the waterfall: `progress` is called once per finished speed (from worker threads).
-pub fn compute(
-    params: &Parameters,
-    speeds_rad_s: &[f64],
-    settings: &WaterfallSettings,
-    progress: &(dyn Fn() + Sync),
-) -> Result<Waterfall> {
+pub fn compute(params: &Parameters, speeds_rad_s: &[f64], settings: &WaterfallSettings, progress: &(dyn Fn() + Sync)) -> Result<Waterfall> {
     if speeds_rad_s.is_empty() {
         return Err(Error::Input("waterfall: no speeds given".into()));
     }
@@ -176,31 +171,29 @@ pub fn compute(
     // Samples are taken every 1/fs from the settle time on: exactly `count` of them.
     let count = (settings.record_s * settings.sample_rate_hz).round() as usize;
     if count < 16 {
-        return Err(Error::Input(format!(
-            "waterfall: record length × sample rate = {count} samples is too few: need at least 16"
-        )));
+        return Err(Error::Input(format!("waterfall: record length × sample rate = {count} samples is too few: need at least 16")));
     }
     let dt = 1.0 / settings.sample_rate_hz;
     let run_at = |&w: &f64| -> Result<(Vec<f64>, Vec<Vec<f64>>)> {
-            let (mut sim, start) = match settings.run {
-                WaterfallRun::Constant => (Simulation::new(params, SpeedProfile::Constant { speed_rad_s: w })?, settings.settle_s),
-                WaterfallRun::Stroke => {
-                    let mut stroke = params.clone();
-                    stroke.set("drive.speed", w)?;
-                    (Simulation::new(&stroke, SpeedProfile::trapezoid(&stroke.drive))?, 0.0)
-                }
-            };
-            sim.advance_to(start)?;
-            let series = sim.run_sampled(start + (count as f64 - 0.5) * dt, dt)?;
-            let mut freq = Vec::new();
-            let mut spectra = Vec::with_capacity(PLATE_CHANNELS);
-            for ch in 0..PLATE_CHANNELS {
-                let s = amplitude_spectrum(&series.channel(ch), settings.sample_rate_hz, settings.window)?;
-                freq = s.frequency_hz;
-                spectra.push(s.amplitude);
+        let (mut sim, start) = match settings.run {
+            WaterfallRun::Constant => (Simulation::new(params, SpeedProfile::Constant { speed_rad_s: w })?, settings.settle_s),
+            WaterfallRun::Stroke => {
+                let mut stroke = params.clone();
+                stroke.set("drive.speed", w)?;
+                (Simulation::new(&stroke, SpeedProfile::trapezoid(&stroke.drive))?, 0.0)
             }
-            progress();
-            Ok((freq, spectra))
+        };
+        sim.advance_to(start)?;
+        let series = sim.run_sampled(start + (count as f64 - 0.5) * dt, dt)?;
+        let mut freq = Vec::new();
+        let mut spectra = Vec::with_capacity(PLATE_CHANNELS);
+        for ch in 0..PLATE_CHANNELS {
+            let s = amplitude_spectrum(&series.channel(ch), settings.sample_rate_hz, settings.window)?;
+            freq = s.frequency_hz;
+            spectra.push(s.amplitude);
+        }
+        progress();
+        Ok((freq, spectra))
     };
     #[cfg(feature = "parallel")]
     let runs: Vec<_> = speeds_rad_s.par_iter().map(run_at).collect();

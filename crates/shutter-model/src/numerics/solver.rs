@@ -328,20 +328,17 @@ impl<const N: usize> DormandPrince<N> {
             }
             sys.derivative(*t + C5 * h, &stage, &mut k[4]);
             for i in 0..N {
-                stage[i] = y[i]
-                    + h * (A61 * k[0][i] + A62 * k[1][i] + A63 * k[2][i] + A64 * k[3][i] + A65 * k[4][i]);
+                stage[i] = y[i] + h * (A61 * k[0][i] + A62 * k[1][i] + A63 * k[2][i] + A64 * k[3][i] + A65 * k[4][i]);
             }
             let t_new = if last { t_end } else { *t + h };
             sys.derivative(t_new, &stage, &mut k[5]);
             for i in 0..N {
-                y_new[i] = y[i]
-                    + h * (A71 * k[0][i] + A73 * k[2][i] + A74 * k[3][i] + A75 * k[4][i] + A76 * k[5][i]);
+                y_new[i] = y[i] + h * (A71 * k[0][i] + A73 * k[2][i] + A74 * k[3][i] + A75 * k[4][i] + A76 * k[5][i]);
             }
             sys.derivative(t_new, &y_new, &mut k[6]);
             self.stats.evaluations += 6;
             for i in 0..N {
-                err[i] = h
-                    * (E1 * k[0][i] + E3 * k[2][i] + E4 * k[3][i] + E5 * k[4][i] + E6 * k[5][i] + E7 * k[6][i]);
+                err[i] = h * (E1 * k[0][i] + E3 * k[2][i] + E4 * k[3][i] + E5 * k[4][i] + E6 * k[5][i] + E7 * k[6][i]);
             }
             let error = self.error_norm(y, &y_new, &err);
             if !error.is_finite() {
@@ -406,8 +403,7 @@ impl<const N: usize> DormandPrince<N> {
             self.dense[1][i] = dy;
             self.dense[2][i] = bspl;
             self.dense[3][i] = dy - h * k[6][i] - bspl;
-            self.dense[4][i] = h
-                * (D1 * k[0][i] + D3 * k[2][i] + D4 * k[3][i] + D5 * k[4][i] + D6 * k[5][i] + D7 * k[6][i]);
+            self.dense[4][i] = h * (D1 * k[0][i] + D3 * k[2][i] + D4 * k[3][i] + D5 * k[4][i] + D6 * k[5][i] + D7 * k[6][i]);
         }
     }
 

@@ -3,10 +3,10 @@
 //! pointing model as straight lines between samples (which it integrates exactly), so the only
 //! approximation is that interpolation, O(h²) with h the inner step, against the engines' one-step lag.
 
-use crate::rotor::drive::SpeedProfile;
 use crate::error::{Error, Result};
-use crate::rotor::parameters::Parameters;
 use crate::pointing::{PointingModel, PointingParameters};
+use crate::rotor::drive::SpeedProfile;
+use crate::rotor::parameters::Parameters;
 use crate::rotor::simulation::Simulation;
 
 /// One output sample of the chain.
@@ -25,16 +25,42 @@ pub struct ChainSample {
 
 /// Column names of [`ChainSample`] in CSV order (the FMUs' variable names).
 pub const CHAIN_COLUMNS: [&str; 15] = [
-    "time", "Fx", "Fy", "Fz", "Mx", "My", "Mz", "los.x", "los.y", "jitter.rms_x", "jitter.rms_y", "psf.ree80",
-    "psf.ellipticity", "psf.ree80_ok", "psf.ellipticity_ok",
+    "time",
+    "Fx",
+    "Fy",
+    "Fz",
+    "Mx",
+    "My",
+    "Mz",
+    "los.x",
+    "los.y",
+    "jitter.rms_x",
+    "jitter.rms_y",
+    "psf.ree80",
+    "psf.ellipticity",
+    "psf.ree80_ok",
+    "psf.ellipticity_ok",
 ];
 
 impl ChainSample {
     pub fn to_row(&self) -> [f64; 15] {
         let l = self.loads;
         [
-            self.time_s, l[0], l[1], l[2], l[3], l[4], l[5], self.los_arcsec[0], self.los_arcsec[1], self.rms_arcsec[0],
-            self.rms_arcsec[1], self.ree80_arcsec, self.ellipticity, self.ree80_ok as u8 as f64, self.ellipticity_ok as u8 as f64,
+            self.time_s,
+            l[0],
+            l[1],
+            l[2],
+            l[3],
+            l[4],
+            l[5],
+            self.los_arcsec[0],
+            self.los_arcsec[1],
+            self.rms_arcsec[0],
+            self.rms_arcsec[1],
+            self.ree80_arcsec,
+            self.ellipticity,
+            self.ree80_ok as u8 as f64,
+            self.ellipticity_ok as u8 as f64,
         ]
     }
 }
@@ -43,7 +69,10 @@ impl ChainSample {
 /// `output_s`, with the coupling refined to `inner_s` (a divisor of `output_s`).
 pub fn run(shutter: &Parameters, pointing: &PointingParameters, stop_s: f64, output_s: f64, inner_s: f64) -> Result<Vec<ChainSample>> {
     let per_output = (output_s / inner_s).round();
-    if !(stop_s.is_finite() && stop_s > 0.0) || !(output_s > 0.0 && inner_s > 0.0) || (per_output * inner_s - output_s).abs() > 1e-9 * output_s {
+    if !(stop_s.is_finite() && stop_s > 0.0)
+        || !(output_s > 0.0 && inner_s > 0.0)
+        || (per_output * inner_s - output_s).abs() > 1e-9 * output_s
+    {
         return Err(Error::Input(format!(
             "chain: stop {stop_s} s, output step {output_s} s and inner step {inner_s} s: all must be > 0 and the output step a multiple of the inner step"
         )));

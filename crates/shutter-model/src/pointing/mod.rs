@@ -71,6 +71,6 @@ mod psf;
 mod quadrature;
 mod response;
 
-pub use model::{JitterStatistics, PointingModel, PsfFigures, PointingSnapshot};
+pub use model::{JitterStatistics, PointingModel, PointingSnapshot, PsfFigures};
 pub use parameters::*;
 pub use psf::{ellipticity, encircled_energy, encircled_energy_radius, optical_covariance, EE80};

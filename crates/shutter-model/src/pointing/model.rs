@@ -2,7 +2,7 @@
 //! statistics over the exposure window, and the PSF figures they give.
 
 use super::parameters::{PointingError, PointingParameters, LOAD_NAMES, MAX_QUADRATURE_PANELS};
-use super::psf::{ellipticity, EE80, encircled_energy_radius, optical_covariance};
+use super::psf::{ellipticity, encircled_energy_radius, optical_covariance, EE80};
 use super::quadrature::quadrature_nodes;
 use super::response::{eta_coefficients, Propagator};
 use serde::{Deserialize, Serialize};
@@ -99,12 +99,7 @@ impl PointingModel {
         let modes: Vec<Mode> = p
             .modes
             .iter()
-            .map(|m| Mode {
-                omega: 2.0 * std::f64::consts::PI * m.frequency_hz,
-                zeta: m.damping_ratio,
-                b: m.input_gain,
-                c: m.los_gain,
-            })
+            .map(|m| Mode { omega: 2.0 * std::f64::consts::PI * m.frequency_hz, zeta: m.damping_ratio, b: m.input_gain, c: m.los_gain })
             .collect();
         let omega_max = modes.iter().map(|m| m.omega).fold(0.0, f64::max);
         Ok(Self {
@@ -222,13 +217,7 @@ impl PointingModel {
         // State at t1.
         let idx = self.cache_index(h);
         let props = &self.cache[idx].propagators;
-        let new_state: Vec<[f64; 2]> = self
-            .state
-            .iter()
-            .zip(props)
-            .zip(&forces)
-            .map(|((x, p), &(f0, f1))| p.advance(*x, f0, f1))
-            .collect();
+        let new_state: Vec<[f64; 2]> = self.state.iter().zip(props).zip(&forces).map(|((x, p), &(f0, f1))| p.advance(*x, f0, f1)).collect();
         let finite = new_state.iter().all(|x| x[0].is_finite() && x[1].is_finite())
             && moments.mean.iter().all(|v| v.is_finite())
             && moments.m2.iter().flatten().all(|v| v.is_finite());
@@ -296,11 +285,7 @@ impl PointingModel {
     /// Continues from a snapshot of a model with the same parameters (same number of modes).
     pub fn restore(&mut self, s: &PointingSnapshot) -> Result<(), PointingError> {
         if s.modal_state.len() != self.modes.len() {
-            return Err(PointingError::Snapshot(format!(
-                "it has {} modes, the model has {}",
-                s.modal_state.len(),
-                self.modes.len()
-            )));
+            return Err(PointingError::Snapshot(format!("it has {} modes, the model has {}", s.modal_state.len(), self.modes.len())));
         }
         let finite = s.time_s.is_finite()
             && s.modal_state.iter().flatten().all(|v| v.is_finite())

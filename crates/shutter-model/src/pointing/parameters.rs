@@ -83,12 +83,7 @@ impl Default for PointingParameters {
         let structural = |frequency_hz: f64, damping_ratio: f64, direction: [f64; 2], sensitivity: [f64; 6]| {
             let w = 2.0 * std::f64::consts::PI * frequency_hz;
             let norm = direction[0].hypot(direction[1]);
-            PointingMode {
-                frequency_hz,
-                damping_ratio,
-                input_gain: sensitivity.map(|s| w * w * s),
-                los_gain: direction.map(|c| c / norm),
-            }
+            PointingMode { frequency_hz, damping_ratio, input_gain: sensitivity.map(|s| w * w * s), los_gain: direction.map(|c| c / norm) }
         };
         let modes = vec![
             PointingMode {
@@ -160,11 +155,7 @@ impl PointingParameters {
             }
             let z = m.damping_ratio;
             if !(z.is_finite() && (0.0..1.0).contains(&z)) {
-                return Err(out_of_range(
-                    format!("mode[{k}].damping_ratio"),
-                    z,
-                    "0 ≤ value < 1 (underdamped modes only)",
-                ));
+                return Err(out_of_range(format!("mode[{k}].damping_ratio"), z, "0 ≤ value < 1 (underdamped modes only)"));
             }
             for (j, &b) in m.input_gain.iter().enumerate() {
                 if !b.is_finite() {

@@ -1,18 +1,8 @@
 //! Composite 8-point Gauss–Legendre quadrature, for the exposure window's time integrals.
 
 /// 8-point Gauss–Legendre nodes (positive half) and weights on [−1, 1].
-const GL8_NODES: [f64; 4] = [
-    0.183_434_642_495_649_8,
-    0.525_532_409_916_329,
-    0.796_666_477_413_626_7,
-    0.960_289_856_497_536_3,
-];
-const GL8_WEIGHTS: [f64; 4] = [
-    0.362_683_783_378_362,
-    0.313_706_645_877_887_27,
-    0.222_381_034_453_374_48,
-    0.101_228_536_290_376_26,
-];
+const GL8_NODES: [f64; 4] = [0.183_434_642_495_649_8, 0.525_532_409_916_329, 0.796_666_477_413_626_7, 0.960_289_856_497_536_3];
+const GL8_WEIGHTS: [f64; 4] = [0.362_683_783_378_362, 0.313_706_645_877_887_27, 0.222_381_034_453_374_48, 0.101_228_536_290_376_26];
 
 /// Composite 8-point Gauss–Legendre nodes and weights on [a, b] with ⌈(b − a)·ω_max⌉ panels
 /// (2ω_max·L ≤ 2 per panel).

@@ -66,11 +66,7 @@ impl Propagator {
     pub(super) fn new(omega: f64, zeta: f64, tau: f64) -> Self {
         let [g, gp, g1, g2] = response_functions(omega, zeta, tau);
         let sigma = zeta * omega;
-        Self {
-            phi: [[gp + 2.0 * sigma * g, g], [-omega * omega * g, gp]],
-            gamma0: [g1, g],
-            gamma1: [g2, g1],
-        }
+        Self { phi: [[gp + 2.0 * sigma * g, g], [-omega * omega * g, gp]], gamma0: [g1, g], gamma1: [g2, g1] }
     }
 
     pub(super) fn advance(&self, x: [f64; 2], f0: f64, f1: f64) -> [f64; 2] {

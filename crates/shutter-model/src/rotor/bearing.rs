@@ -36,16 +36,8 @@ impl HertzConstants {
         let gamma = b.gamma();
         let reduced_modulus = b.youngs_modulus / (1.0 - b.poisson_ratio.powi(2));
         let groove = |f: f64| f * b.ball_diameter / (2.0 * f - 1.0);
-        let inner = contact_hertz_constant(
-            b.ball_diameter * (1.0 - gamma) / 2.0,
-            groove(b.inner_conformity),
-            reduced_modulus,
-        );
-        let outer = contact_hertz_constant(
-            b.ball_diameter * (1.0 + gamma) / 2.0,
-            groove(b.outer_conformity),
-            reduced_modulus,
-        );
+        let inner = contact_hertz_constant(b.ball_diameter * (1.0 - gamma) / 2.0, groove(b.inner_conformity), reduced_modulus);
+        let outer = contact_hertz_constant(b.ball_diameter * (1.0 + gamma) / 2.0, groove(b.outer_conformity), reduced_modulus);
         Self { inner, outer, ball: series_hertz_constant(inner, outer) }
     }
 
@@ -228,13 +220,7 @@ impl BallSet {
     }
 
     #[inline(always)]
-    fn evaluate<const WITH_CONTACT_FIGURES: bool>(
-        &self,
-        q: &[f64; DOF],
-        qd: &[f64; DOF],
-        cage_cos: f64,
-        cage_sin: f64,
-    ) -> BallSetLoad {
+    fn evaluate<const WITH_CONTACT_FIGURES: bool>(&self, q: &[f64; DOF], qd: &[f64; DOF], cage_cos: f64, cage_sin: f64) -> BallSetLoad {
         // Balls are taken two at a time as the two lanes of a `BallLanes` (one SSE2 register on x86-64):
         // their azimuths come from the offset table by one packed rotation, which both bearings
         // share. The loop is branch-free: the force is computed for every ball and masked to zero

@@ -73,10 +73,7 @@ impl SpeedProfile {
                 return Err(ProfileError::Table(format!("row {}: time {t}, speed {w} must be finite", i + 1)));
             }
             if w.abs() > 50.0 {
-                return Err(ProfileError::Table(format!(
-                    "row {}: speed {w} rad/s is out of range: allowed -50 ≤ speed ≤ 50",
-                    i + 1
-                )));
+                return Err(ProfileError::Table(format!("row {}: speed {w} rad/s is out of range: allowed -50 ≤ speed ≤ 50", i + 1)));
             }
             if i > 0 && t <= points[i - 1].0 {
                 return Err(ProfileError::Table(format!(

@@ -1,12 +1,12 @@
 //! Equations of motion (docs/model.md §3, §6, §7): M(α) q̈ + G(ω) q̇ = Q_b + Q_m + Q_ext, with the state
 //! [q, q̇, α] and the plate outputs.
 
+use crate::numerics::solver::OdeSystem;
 use crate::rotor::bearing::{BallSet, BallSetLoad, DOF};
 use crate::rotor::drive::{Ripple, Segment};
 use crate::rotor::excitation::{Excitation, Kinematics};
 use crate::rotor::outputs::Outputs;
 use crate::rotor::parameters::{ParameterError, Parameters};
-use crate::numerics::solver::OdeSystem;
 use nalgebra::{Matrix5, Vector5};
 
 /// State length: q (5), q̇ (5), α.
@@ -66,8 +66,7 @@ impl ShutterModel {
         let balls = BallSet::new(&p.bearing);
         let derived = balls.properties().clone();
         let m = &p.mount;
-        let mount_stiffness =
-            [m.axial_stiffness, m.radial_stiffness, m.radial_stiffness, m.tilt_stiffness, m.tilt_stiffness];
+        let mount_stiffness = [m.axial_stiffness, m.radial_stiffness, m.radial_stiffness, m.tilt_stiffness, m.tilt_stiffness];
         let tilt = derived.pair_tilt_stiffness_nm_per_rad + m.tilt_stiffness;
         if tilt <= 1e-12 * derived.pair_radial_stiffness_n_per_m * p.bearing.pitch_diameter.powi(2) {
             return Err(ModelError::Unsupported {
@@ -80,11 +79,7 @@ impl ShutterModel {
             });
         }
         let stations = derived.stations;
-        let excitation = Excitation::new(
-            p,
-            derived.cage_ratio,
-            [stations[0].axial_position_m, stations[1].axial_position_m],
-        );
+        let excitation = Excitation::new(p, derived.cage_ratio, [stations[0].axial_position_m, stations[1].axial_position_m]);
         Ok(Self {
             balls,
             excitation,
@@ -179,11 +174,7 @@ impl ShutterModel {
         let bearing = if WITH_CONTACT_FIGURES {
             self.balls.load(q, qd, cage_cos, cage_sin)
         } else {
-            BallSetLoad {
-                force: self.balls.force(q, qd, cage_cos, cage_sin),
-                min_deflection_m: f64::NAN,
-                max_ball_load_n: f64::NAN,
-            }
+            BallSetLoad { force: self.balls.force(q, qd, cage_cos, cage_sin), min_deflection_m: f64::NAN, max_ball_load_n: f64::NAN }
         };
         let external = self.excitation.generalized_force(&Kinematics {
             shaft_cos: cos_a,
@@ -224,11 +215,7 @@ impl ShutterModel {
         let m_o = [-self.inertia_polar * e.omega_dot_rad_s2, -e.support_force[3], -e.support_force[4]];
         let p = self.plate_offset_m;
         // M_P = M_O − p × F.
-        let moment = [
-            m_o[0] - (p[1] * f[2] - p[2] * f[1]),
-            m_o[1] - (p[2] * f[0] - p[0] * f[2]),
-            m_o[2] - (p[0] * f[1] - p[1] * f[0]),
-        ];
+        let moment = [m_o[0] - (p[1] * f[2] - p[2] * f[1]), m_o[1] - (p[2] * f[0] - p[0] * f[2]), m_o[2] - (p[0] * f[1] - p[1] * f[0])];
         Outputs {
             force_n: f,
             moment_nm: moment,
@@ -256,7 +243,13 @@ impl ShutterModel {
         let delta0 = self.balls.properties().preload_deflection_m;
         let lever = self.balls.properties().stations[0].tilt_lever_m.abs().max(1e-6);
         let (k, _) = self.linear_stiffness_damping(0.0);
-        let inertia = [self.mass_kg, self.mass_kg, self.mass_kg, self.inertia_radial.min(self.inertia_normal), self.inertia_radial.min(self.inertia_normal)];
+        let inertia = [
+            self.mass_kg,
+            self.mass_kg,
+            self.mass_kg,
+            self.inertia_radial.min(self.inertia_normal),
+            self.inertia_radial.min(self.inertia_normal),
+        ];
         let mut scales = [1.0; STATE_LEN];
         for i in 0..DOF {
             let position = if i < 3 { delta0 } else { delta0 / lever };
@@ -342,4 +335,3 @@ impl OdeSystem<STATE_LEN> for ShutterModel {
         Ok(())
     }
 }
-

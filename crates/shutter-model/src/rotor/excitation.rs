@@ -59,13 +59,7 @@ impl Excitation {
     /// Q_ext = [F_b + ΣF_c + F_g ; M_b + ΣM_c] in generalised coordinates.
     #[inline]
     pub fn generalized_force(&self, k: &Kinematics) -> [f64; DOF] {
-        let (fby, fbz) = imbalance_force(
-            self.blade_imbalance_kg_m,
-            k.shaft_cos,
-            k.shaft_sin,
-            k.omega_rad_s,
-            k.omega_dot_rad_s2,
-        );
+        let (fby, fbz) = imbalance_force(self.blade_imbalance_kg_m, k.shaft_cos, k.shaft_sin, k.omega_rad_s, k.omega_dot_rad_s2);
         let (fcy, fcz) = imbalance_force(
             self.cage_imbalance_kg_m,
             k.cage_cos,

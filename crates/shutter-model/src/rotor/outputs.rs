@@ -30,7 +30,11 @@ pub static CHANNELS: [ChannelSpec; CHANNEL_COUNT] = [
     ChannelSpec { name: "shaft.theta_z", unit: "rad", description: "tilt of the shaft about z" },
     ChannelSpec { name: "shaft.angle", unit: "rad", description: "shaft spin angle α" },
     ChannelSpec { name: "shaft.speed", unit: "rad/s", description: "shaft spin speed ω (with ripple)" },
-    ChannelSpec { name: "bearing.min_deflection", unit: "m", description: "smallest ball contact deflection δ; ≤ 0 means a ball lost contact" },
+    ChannelSpec {
+        name: "bearing.min_deflection",
+        unit: "m",
+        description: "smallest ball contact deflection δ; ≤ 0 means a ball lost contact",
+    },
     ChannelSpec { name: "bearing.max_ball_load", unit: "N", description: "largest ball contact load" },
 ];
 
@@ -59,8 +63,21 @@ impl Outputs {
         let m = self.moment_nm;
         let q = self.displacement;
         [
-            f[0], f[1], f[2], m[0], m[1], m[2], q[0], q[1], q[2], q[3], q[4],
-            self.angle_rad, self.speed_rad_s, self.min_deflection_m, self.max_ball_load_n,
+            f[0],
+            f[1],
+            f[2],
+            m[0],
+            m[1],
+            m[2],
+            q[0],
+            q[1],
+            q[2],
+            q[3],
+            q[4],
+            self.angle_rad,
+            self.speed_rad_s,
+            self.min_deflection_m,
+            self.max_ball_load_n,
         ]
     }
 }

@@ -265,8 +265,7 @@ impl ParameterSpec {
     /// Human-readable allowed range, e.g. "0 < value < 1.5708".
     pub fn allowed(&self) -> String {
         if let ValueKind::Choice(labels) = self.kind {
-            let options: Vec<String> =
-                labels.iter().enumerate().map(|(i, l)| format!("{l} ({i})")).collect();
+            let options: Vec<String> = labels.iter().enumerate().map(|(i, l)| format!("{l} ({i})")).collect();
             return format!("one of {}", options.join(", "));
         }
         let lower = match self.min {
@@ -293,9 +292,7 @@ impl ParameterSpec {
             return false;
         }
         match self.kind {
-            ValueKind::Choice(labels) => {
-                return value >= 0.0 && value.fract() == 0.0 && (value as usize) < labels.len()
-            }
+            ValueKind::Choice(labels) => return value >= 0.0 && value.fract() == 0.0 && (value as usize) < labels.len(),
             ValueKind::Integer if value.fract() != 0.0 => return false,
             _ => {}
         }
@@ -344,11 +341,7 @@ impl ParameterSpec {
         if self.admits(value) {
             Ok(())
         } else {
-            Err(ParameterError::OutOfRange {
-                name: self.name,
-                value: format!("{value}"),
-                allowed: self.allowed(),
-            })
+            Err(ParameterError::OutOfRange { name: self.name, value: format!("{value}"), allowed: self.allowed() })
         }
     }
 }
@@ -431,9 +424,7 @@ pub static PARAMETER_TABLE: &[ParameterSpec] = &[
         min: Any,
         max: Any,
         get: |p| p.bearing.cage_formula as u8 as f64,
-        set: |p, v| {
-            p.bearing.cage_formula = if v == 1.0 { CageFormula::Paper } else { CageFormula::Standard }
-        },
+        set: |p, v| p.bearing.cage_formula = if v == 1.0 { CageFormula::Paper } else { CageFormula::Standard },
     },
     real!(mount.axial_stiffness, "N/m", In(0.0), In(1e13), "optional linear axial mount stiffness, parallel to the bearings"),
     real!(mount.radial_stiffness, "N/m", In(0.0), In(1e13), "optional linear radial mount stiffness (each of y, z)"),
@@ -458,16 +449,19 @@ pub static PARAMETER_TABLE: &[ParameterSpec] = &[
         get: |p| p.solver.method as u8 as f64,
         set: |p, v| p.solver.method = if v == 1.0 { SolverMethod::Rk4 } else { SolverMethod::Adaptive },
     },
-    real!(solver.tolerance, "1", In(1e-13), In(1e-2), "relative error tolerance of the adaptive solver (on states scaled by the preload deflection)"),
+    real!(
+        solver.tolerance,
+        "1",
+        In(1e-13),
+        In(1e-2),
+        "relative error tolerance of the adaptive solver (on states scaled by the preload deflection)"
+    ),
     real!(solver.max_step, "s", In(1e-8), In(1.0), "largest step of the adaptive solver; the fixed step of RK4"),
 ];
 
 /// Looks a parameter up by its structured name.
 pub fn find_parameter(name: &str) -> Result<&'static ParameterSpec, ParameterError> {
-    PARAMETER_TABLE
-        .iter()
-        .find(|s| s.name == name)
-        .ok_or_else(|| ParameterError::Unknown { name: name.to_string() })
+    PARAMETER_TABLE.iter().find(|s| s.name == name).ok_or_else(|| ParameterError::Unknown { name: name.to_string() })
 }
 
 impl Parameters {
@@ -528,18 +522,13 @@ impl Parameters {
 
     /// Reads a TOML (`.toml`) or JSON (`.json`) parameter file; absent entries keep their defaults.
     pub fn from_file(path: &Path) -> Result<Self, ParameterError> {
-        let file_error =
-            |message: String| ParameterError::File { path: path.display().to_string(), message };
+        let file_error = |message: String| ParameterError::File { path: path.display().to_string(), message };
         let text = std::fs::read_to_string(path).map_err(|e| file_error(e.to_string()))?;
         let extension = path.extension().and_then(|e| e.to_str()).unwrap_or("");
         let params: Parameters = match extension {
             "toml" => toml::from_str(&text).map_err(|e| file_error(one_line(&e.to_string())))?,
             "json" => serde_json::from_str(&text).map_err(|e| file_error(e.to_string()))?,
-            other => {
-                return Err(file_error(format!(
-                    "unsupported extension '{other}': allowed .toml or .json"
-                )))
-            }
+            other => return Err(file_error(format!("unsupported extension '{other}': allowed .toml or .json"))),
         };
         params.validate().map_err(|e| file_error(e.to_string()))?;
         Ok(params)

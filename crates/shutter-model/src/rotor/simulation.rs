@@ -2,11 +2,11 @@
 //! It advances exactly to any requested time, one profile segment at a time, which is what both the
 //! command line and a co-simulation step need.
 
+use crate::numerics::solver::{ControllerState, DormandPrince, Rk4, SampleClock, SolverError, SolverStats};
 use crate::rotor::drive::SpeedProfile;
 use crate::rotor::dynamics::{ModelError, ShutterModel, State, STATE_LEN};
 use crate::rotor::outputs::Outputs;
 use crate::rotor::parameters::{Parameters, SolverMethod};
-use crate::numerics::solver::{ControllerState, DormandPrince, Rk4, SampleClock, SolverError, SolverStats};
 
 #[derive(Debug, Clone)]
 enum Integrator {
@@ -163,12 +163,7 @@ impl Simulation {
         Ok(series)
     }
 
-    fn run(
-        &mut self,
-        t_end: f64,
-        mut clock: Option<&mut SampleClock>,
-        sink: &mut dyn FnMut(f64, Outputs),
-    ) -> Result<(), SolverError> {
+    fn run(&mut self, t_end: f64, mut clock: Option<&mut SampleClock>, sink: &mut dyn FnMut(f64, Outputs)) -> Result<(), SolverError> {
         if !(t_end.is_finite() && t_end >= self.time_s) {
             return Err(SolverError::BadInterval { from_s: self.time_s, to_s: t_end });
         }
