@@ -2,6 +2,7 @@
 # Installs what the build and the tests need, where it is missing (idempotent):
 # - from Debian: libclang-dev (bindgen in fmi-sys), libxml2-utils (xmllint for the XSD check),
 #   python3-venv, valgrind (memcheck over the FMU's instantiate/step/free cycles);
+# - rustfmt and clippy (test.sh checks the formatting and the lints), with rustup;
 # - for the Windows binary: the Rust target x86_64-pc-windows-gnu (rustup), mingw-w64's C toolchain
 #   (the linker) and wine64 (the tests run the win64 binary under it), from Debian.
 # The Windows part is not fatal here: main.sh then packages linux64 only and says so, and test.sh
@@ -35,3 +36,9 @@ if [ ! -d "$(rustc --print sysroot)/lib/rustlib/$triple/lib" ]; then
     echo "installing the Rust target $triple" >&2
     rustup target add "$triple" >/dev/null || echo "deps: could not install the Rust target $triple" >&2
 fi
+for component in rustfmt clippy; do
+    if ! cargo "${component/rustfmt/fmt}" --version >/dev/null 2>&1; then
+        echo "installing the Rust component $component" >&2
+        rustup component add "$component" >/dev/null
+    fi
+done

@@ -4,6 +4,10 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 scripts/deps.sh
+# The formatting (rustfmt.toml) and every lint, before the long builds: quick, and a failure here
+# names the line.
+cargo fmt --all --check
+cargo clippy --locked --workspace --all-targets -- -D warnings
 # The FMU's shared libraries and the CLI first: the importer and Python tests load what this builds,
 # and every FMU they package carries the win64 DLL (a release without it is a failed release, so a
 # missing cross toolchain stops here with the line saying what is missing).

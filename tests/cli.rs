@@ -653,7 +653,7 @@ fn waterfall_writes_the_pictures_and_the_order_table() {
         let f: f64 = row[2].parse().unwrap();
         let amplitudes: Vec<f64> = row[3..].iter().map(|a| a.parse().unwrap()).collect();
         assert!(w == 0.5 || w == 1.0, "speed {w}");
-        assert!(f >= 0.0 && f <= 512.0, "frequency {f}");
+        assert!((0.0..=512.0).contains(&f), "frequency {f}");
         assert!(amplitudes.iter().all(|a| a.is_finite() && *a >= 0.0), "{row:?}");
         assert_eq!(amplitudes[3], 0.0, "Mx must be zero at constant speed: {row:?}");
         speeds.push(w);

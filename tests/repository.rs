@@ -114,6 +114,6 @@ fn the_readme_structure_matches_the_tree() {
     expected.extend(folders_of("src"));
     expected.extend(folders_of("crates/shutter-model/src"));
     for folder in expected {
-        assert!(named.iter().any(|n| *n == folder), "{folder} has no line in README's structure: {named:?}");
+        assert!(named.contains(&folder), "{folder} has no line in README's structure: {named:?}");
     }
 }

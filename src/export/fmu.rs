@@ -219,7 +219,7 @@ Mechanism of Survey Space Telescope" (CSST), as fixed by the project's specifica
         name = escape(&info.model_name),
         version = escape(&info.version),
         description = escape(&info.description),
-        guid = escape(&info.guid()),
+        guid = escape(info.guid()),
         tool = escape(&info.generation_tool),
     )
 }

@@ -1,4 +1,9 @@
-#![allow(non_upper_case_globals)] // bindgen names the fmi2Status constants fmi2Status_fmi2OK etc.
+#![allow(non_upper_case_globals)]
+// bindgen names the fmi2Status constants fmi2Status_fmi2OK etc.
+// Each unsafe fn here is the body of the fmi2* function of its name: its safety contract is the FMI
+// 2.0 standard's for that call (valid component, arrays of the given lengths), stated there once;
+// the argument lists are the C signatures.
+#![allow(clippy::missing_safety_doc, clippy::too_many_arguments)]
 
 //! The C side: every fmi2* function of a Co-Simulation slave, as safe-as-possible wrappers that check
 //! pointers, catch panics, log, and dispatch to an [`Instance`]. [`export_fmi2!`](crate::export_fmi2)

@@ -14,6 +14,10 @@
 //! Nothing here knows of FMI (the `shutter-fmi` crate adapts these models to it), of pictures or of
 //! terminals (the `shutter-fmu` command).
 
+// Comparisons like `!(x > 0.0)` are deliberate: unlike `x <= 0.0` they reject NaN too, so clippy's
+// simplifications would change what is refused.
+#![allow(clippy::neg_cmp_op_on_partial_ord, clippy::nonminimal_bool)]
+
 pub mod analysis;
 pub mod error;
 pub mod numerics;

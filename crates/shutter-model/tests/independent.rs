@@ -3,6 +3,9 @@
 //! M_P = M_O − p × F, the mounts in the equations of motion, the speed ripple's ω and ω̇, and the
 //! gyroscopic split of the rocking pair. Each test names the wrong model it rules out.
 
+// Component loops index the crate's vector, the reference and the scale by the same DOF.
+#![allow(clippy::needless_range_loop)]
+
 mod common;
 
 use common::{

@@ -49,6 +49,7 @@ fn bad_instantiate_arguments_give_null_with_a_message() {
             !c.is_null()
         };
     let cs = fmi2Type_fmi2CoSimulation;
+    #[allow(clippy::type_complexity)] // a table of cases reads best as rows of tuples
     let refusals: [(&str, Option<&str>, fmi2Type, Option<&str>, &str); 6] = [
         ("wrong GUID", Some("wrong-guid"), cs, Some("{00000000-0000-0000-0000-000000000000}"), "does not match"),
         ("empty GUID", Some("empty-guid"), cs, Some(""), "does not match"),
@@ -539,6 +540,7 @@ fn bad_communication_steps_are_refused_and_the_instance_stays_where_it_was() {
 
 #[test]
 fn bad_experiment_setups_are_refused() {
+    #[allow(clippy::type_complexity)] // a table of cases reads best as rows of tuples
     let cases: [(&str, Option<f64>, f64, Option<f64>, &str); 6] = [
         ("start NaN", None, f64::NAN, None, "startTime"),
         ("start +Inf", None, f64::INFINITY, None, "startTime"),

@@ -55,7 +55,7 @@ pub fn analyse(params: &Parameters, angle_rad: f64, omega_rad_s: f64) -> Result<
     };
     let chol = mass.cholesky().ok_or_else(|| modal("the mass matrix is not positive definite in floating point"))?;
     let l_inv = chol.l().try_inverse().ok_or_else(|| modal("the mass matrix's Cholesky factor is singular"))?;
-    let a = &l_inv * stiffness * l_inv.transpose();
+    let a = l_inv * stiffness * l_inv.transpose();
     let a = (a + a.transpose()) * 0.5;
     if !a.iter().all(|v| v.is_finite()) {
         return Err(modal("the mass-normalised stiffness is not finite"));

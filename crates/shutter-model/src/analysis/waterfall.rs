@@ -200,7 +200,7 @@ pub fn compute(params: &Parameters, speeds_rad_s: &[f64], settings: &WaterfallSe
     #[cfg(not(feature = "parallel"))]
     let runs: Vec<_> = speeds_rad_s.iter().map(run_at).collect();
     let mut frequency_hz = Vec::new();
-    let mut amplitude = vec![Vec::with_capacity(speeds_rad_s.len()); PLATE_CHANNELS];
+    let mut amplitude: Vec<Vec<Vec<f64>>> = (0..PLATE_CHANNELS).map(|_| Vec::with_capacity(speeds_rad_s.len())).collect();
     for run in runs {
         let (freq, spectra) = run?;
         frequency_hz = freq;

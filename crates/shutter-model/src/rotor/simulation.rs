@@ -8,6 +8,8 @@ use crate::rotor::dynamics::{ModelError, ShutterModel, State, STATE_LEN};
 use crate::rotor::outputs::Outputs;
 use crate::rotor::parameters::{Parameters, SolverMethod};
 
+// One per simulation, matched once per advance: a box would only add an indirection.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone)]
 enum Integrator {
     Rk4(Rk4<STATE_LEN>),

@@ -114,8 +114,8 @@ pub fn bearing_force_by_hand(b: &BearingParameters, q: &[f64; 5], qd: &[f64; 5],
                 load.unloaded += 1;
                 0.0
             };
-            for i in 0..5 {
-                load.force[i] -= f * normal[i];
+            for (force, n) in load.force.iter_mut().zip(normal) {
+                *force -= f * n;
             }
             load.min_deflection = load.min_deflection.min(delta);
             load.max_load = load.max_load.max(f);
