@@ -259,6 +259,33 @@ pub(super) fn x_to_px(v: f64, lo: f64, hi: f64, x0: i32, x1: i32, log: bool) -> 
     x0 + (t * (x1 - x0) as f64).round() as i32
 }
 
+/// A panel's grid, axes and tick labels in the pictures' one style: major and minor grid lines,
+/// ticks of 6 px, the tick labels the formatters write (a blank x formatter for a panel above the
+/// last one, which shares its time or frequency axis).
+pub(super) fn draw_grid<DB, X, Y>(
+    chart: &mut ChartContext<'_, DB, Cartesian2d<X, Y>>,
+    x_labels: &dyn Fn(&X::ValueType) -> String,
+    y_labels: &dyn Fn(&Y::ValueType) -> String,
+) -> Result<(), PlotError>
+where
+    DB: DrawingBackend,
+    X: Ranged<FormatOption = plotters::coord::ranged1d::DefaultFormatting> + plotters::coord::ranged1d::ValueFormatter<X::ValueType>,
+    Y: Ranged<FormatOption = plotters::coord::ranged1d::DefaultFormatting> + plotters::coord::ranged1d::ValueFormatter<Y::ValueType>,
+{
+    chart
+        .configure_mesh()
+        .bold_line_style(GRID_MAJOR.stroke_width(1))
+        .light_line_style(GRID_MINOR.stroke_width(1))
+        .axis_style(INK.stroke_width(1))
+        .label_style(font(TICK_SIZE))
+        .axis_desc_style(font(DESC_SIZE))
+        .set_all_tick_mark_size(6)
+        .x_label_formatter(x_labels)
+        .y_label_formatter(y_labels)
+        .draw()
+        .map_err(draw_err)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -129,22 +129,7 @@ impl Painter for SpectraPainter<'_> {
                     (a_lo..a_hi).log_scale().with_key_points(ay_major.clone()).with_light_points(ay_minor.clone()),
                 )
                 .map_err(draw_err)?;
-            {
-                let mut mesh = chart.configure_mesh();
-                mesh.bold_line_style(GRID_MAJOR.stroke_width(1))
-                    .light_line_style(GRID_MINOR.stroke_width(1))
-                    .axis_style(INK.stroke_width(1))
-                    .label_style(font(TICK_SIZE))
-                    .axis_desc_style(font(DESC_SIZE))
-                    .set_all_tick_mark_size(6)
-                    .y_label_formatter(&a_fmt);
-                if last {
-                    mesh.x_label_formatter(&f_fmt);
-                } else {
-                    mesh.x_label_formatter(&blank);
-                }
-                mesh.draw().map_err(draw_err)?;
-            }
+            draw_grid(&mut chart, if last { &f_fmt } else { &blank }, &a_fmt)?;
             let (px, py) = chart.plotting_area().get_pixel_range();
             if first_plot_top.is_none() {
                 first_plot_top = Some(py.start);

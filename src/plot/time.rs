@@ -122,22 +122,7 @@ impl Painter for TimePainter<'_> {
                 .y_label_area_size(TH_LEFT)
                 .build_cartesian_2d(Ticked { lo: self.t0, hi: self.t1, ticks: tt.clone() }, Ticked { lo: y0, hi: y1, ticks: yt.clone() })
                 .map_err(draw_err)?;
-            {
-                let mut mesh = chart.configure_mesh();
-                mesh.bold_line_style(GRID_MAJOR.stroke_width(1))
-                    .light_line_style(GRID_MINOR.stroke_width(1))
-                    .axis_style(INK.stroke_width(1))
-                    .label_style(font(TICK_SIZE))
-                    .axis_desc_style(font(DESC_SIZE))
-                    .set_all_tick_mark_size(6)
-                    .y_label_formatter(&y_fmt);
-                if last {
-                    mesh.x_label_formatter(&t_fmt);
-                } else {
-                    mesh.x_label_formatter(&blank);
-                }
-                mesh.draw().map_err(draw_err)?;
-            }
+            draw_grid(&mut chart, if last { &t_fmt } else { &blank }, &y_fmt)?;
             let colour = SERIES_COLOURS[i % SERIES_COLOURS.len()];
             let (px, py) = chart.plotting_area().get_pixel_range();
             if first_plot_top.is_none() {

@@ -3,8 +3,8 @@
 //! [`PointingParameters`]: four mode slots of structured parameters (`mode[1].frequency` …).
 
 use crate::real;
-use crate::table::{Definition, Interface, Row};
-use fmi2_slave::{InstantiateContext, ModelFactory, ModelInfo, Slave, StepFailure, VariableType};
+use crate::table::{model_entry_points, Definition, Interface, Row};
+use fmi2_slave::{Slave, StepFailure, VariableType};
 use serde::{Deserialize, Serialize};
 use shutter_model::pointing::{PointingModel, PointingParameters, PointingSnapshot, LOAD_NAMES, MAX_FREQUENCY_HZ, MIN_FREQUENCY_HZ};
 
@@ -162,23 +162,7 @@ fn definition() -> Definition<Role> {
     }
 }
 
-pub fn model_info() -> &'static ModelInfo {
-    INTERFACE.info()
-}
-
-pub fn guid() -> &'static str {
-    INTERFACE.guid()
-}
-
-pub fn value_reference(name: &str) -> Option<u32> {
-    INTERFACE.table().value_reference(name)
-}
-
-pub const FACTORY: ModelFactory = ModelFactory { info: model_info, guid, create };
-
-fn create(_context: &InstantiateContext) -> Result<Box<dyn Slave>, String> {
-    Ok(Box::new(PointingSlave::new()))
-}
+model_entry_points!(INTERFACE, PointingSlave::new());
 
 #[derive(Serialize, Deserialize)]
 struct SavedState {

@@ -4,9 +4,9 @@
 //! This adapter is the only place that knows both the model and FMI: the physics modules know
 //! nothing of FMI, and the `fmi2-slave` layer nothing of bearings.
 
-use crate::table::{check_choice, Definition, Interface, Row};
+use crate::table::{check_choice, model_entry_points, Definition, Interface, Row};
 use crate::{bound, real};
-use fmi2_slave::{InstantiateContext, ModelFactory, ModelInfo, Slave, StepFailure, VariableType};
+use fmi2_slave::{Slave, StepFailure, VariableType};
 use serde::{Deserialize, Serialize};
 use shutter_model::analysis::modes;
 use shutter_model::rotor::bearing::BallSet;
@@ -146,26 +146,7 @@ fn definition() -> Definition<Role> {
     }
 }
 
-/// The model's interface, from which modelDescription.xml, the GUID and the documentation come.
-pub fn model_info() -> &'static ModelInfo {
-    INTERFACE.info()
-}
-
-pub fn guid() -> &'static str {
-    INTERFACE.guid()
-}
-
-/// Value reference of a variable by name (tests, the packager's documentation).
-pub fn value_reference(name: &str) -> Option<u32> {
-    INTERFACE.table().value_reference(name)
-}
-
-/// The binary's entry for this model.
-pub const FACTORY: ModelFactory = ModelFactory { info: model_info, guid, create };
-
-fn create(_context: &InstantiateContext) -> Result<Box<dyn Slave>, String> {
-    Ok(Box::new(ShutterSlave::new()))
-}
+model_entry_points!(INTERFACE, ShutterSlave::new());
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
 struct SavedState {

@@ -109,6 +109,35 @@ impl<R> VariableTable<R> {
     }
 }
 
+/// The public face of a model's adapter, the same for every model: `model_info`, `guid`,
+/// `value_reference` and the binary's `FACTORY`, from its [`Interface`] and the expression that makes
+/// a fresh slave.
+macro_rules! model_entry_points {
+    ($interface:ident, $new_slave:expr) => {
+        /// The model's interface, from which modelDescription.xml, the GUID and the documentation come.
+        pub fn model_info() -> &'static fmi2_slave::ModelInfo {
+            $interface.info()
+        }
+
+        pub fn guid() -> &'static str {
+            $interface.guid()
+        }
+
+        /// Value reference of a variable by name (tests, the packager's documentation).
+        pub fn value_reference(name: &str) -> Option<u32> {
+            $interface.table().value_reference(name)
+        }
+
+        /// The binary's entry for this model.
+        pub const FACTORY: fmi2_slave::ModelFactory = fmi2_slave::ModelFactory { info: model_info, guid, create };
+
+        fn create(_context: &fmi2_slave::InstantiateContext) -> Result<Box<dyn fmi2_slave::Slave>, String> {
+            Ok(Box::new($new_slave))
+        }
+    };
+}
+pub(crate) use model_entry_points;
+
 /// What makes a model's interface: its identifier, description, rows and default stop time.
 pub(crate) struct Definition<R> {
     pub identifier: &'static str,
