@@ -414,7 +414,7 @@ fn modes_json_has_modes_and_derived_values_consistent_with_the_inertias() {
     let kb = num(&d["ball_stiffness_n_per_m"], "ball_stiffness_n_per_m");
     let k_axial = num(&d["pair_axial_stiffness_n_per_m"], "pair_axial_stiffness_n_per_m");
     let k_radial = num(&d["pair_radial_stiffness_n_per_m"], "pair_radial_stiffness_n_per_m");
-    let k_tilt = num(&d["pair_tilt_stiffness_nm_per_rad"], "pair_tilt_stiffness_nm_per_rad");
+    let k_tilt = num(&d["pair_tilt_stiffness_n_m_per_rad"], "pair_tilt_stiffness_n_m_per_rad");
     let cage = num(&d["cage_ratio"], "cage_ratio");
 
     // docs/model.md §10's derived values (rounded there, so loose tolerances).
@@ -462,7 +462,7 @@ fn modes_follow_set_parameters() {
     let output = cmd().args(["modes", "--json", "--set", "rotor.inertia_normal=0.1094"]).output().unwrap();
     assert!(output.status.success());
     let v: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
-    let k_tilt = v["derived"]["pair_tilt_stiffness_nm_per_rad"].as_f64().unwrap();
+    let k_tilt = v["derived"]["pair_tilt_stiffness_n_m_per_rad"].as_f64().unwrap();
     let f = v["modes"][0]["frequency_hz"].as_f64().unwrap();
     assert!((f / ((k_tilt / 0.1094).sqrt() / (2.0 * PI)) - 1.0).abs() < 1e-6, "{f}");
 

@@ -41,7 +41,7 @@ fn modes_table(a: &ModalAnalysis) -> String {
     );
     s += &format!(
         "pair stiffness: axial {:.4e} N/m, radial {:.4e} N/m, tilt {:.4e} N·m/rad\n\n",
-        d.pair_axial_stiffness_n_per_m, d.pair_radial_stiffness_n_per_m, d.pair_tilt_stiffness_nm_per_rad
+        d.pair_axial_stiffness_n_per_m, d.pair_radial_stiffness_n_per_m, d.pair_tilt_stiffness_n_m_per_rad
     );
     s += "mode  frequency [Hz]  damping ratio  kind           shape [x, y, z, θy, θz]\n";
     for (i, m) in a.modes.iter().enumerate() {

@@ -56,7 +56,7 @@ fn hertz_constants_and_derived_values_match_closed_forms_and_model_md() {
     assert!(printed(d.ball_stiffness_n_per_m, 1.44e7), "k_b = {}", d.ball_stiffness_n_per_m);
     assert!(printed(d.pair_axial_stiffness_n_per_m, 1.93e7));
     assert!(printed(d.pair_radial_stiffness_n_per_m, 1.34e8));
-    assert!(printed(d.pair_tilt_stiffness_nm_per_rad, 2.07e4));
+    assert!(printed(d.pair_tilt_stiffness_n_m_per_rad, 2.07e4));
 
     // Preload closed forms (§2) from the hand-computed K_b.
     let alpha = p.bearing.contact_angle;
@@ -114,8 +114,8 @@ fn face_to_face_pair_is_softer_in_tilt_by_the_lever_ratio() {
     let (a, rho, half) = (db.bearing.contact_angle, db.bearing.pitch_diameter / 2.0, db.bearing.span / 2.0);
     let lambda_db = rho * a.sin() + half * a.cos();
     let lambda_df = rho * a.sin() - half * a.cos();
-    let kt_db = BallSet::new(&db.bearing).properties().pair_tilt_stiffness_nm_per_rad;
-    let kt_df = BallSet::new(&df.bearing).properties().pair_tilt_stiffness_nm_per_rad;
+    let kt_db = BallSet::new(&db.bearing).properties().pair_tilt_stiffness_n_m_per_rad;
+    let kt_df = BallSet::new(&df.bearing).properties().pair_tilt_stiffness_n_m_per_rad;
     assert!(relative(kt_df / kt_db, (lambda_df / lambda_db).powi(2)) < 1e-12);
     assert!(kt_df < 0.5 * kt_db, "DF is much softer in tilt: {kt_df} vs {kt_db}");
     // The arrangement leaves axial and radial stiffness alone and lowers the rocking modes by √ratio.
@@ -136,8 +136,8 @@ fn modes_match_the_closed_forms_and_model_md() {
     let d = &a.derived;
     let f = |k: f64, m: f64| (k / m).sqrt() / (2.0 * PI);
     let expected = [
-        f(d.pair_tilt_stiffness_nm_per_rad, p.rotor.inertia_normal),
-        f(d.pair_tilt_stiffness_nm_per_rad, p.rotor.inertia_radial),
+        f(d.pair_tilt_stiffness_n_m_per_rad, p.rotor.inertia_normal),
+        f(d.pair_tilt_stiffness_n_m_per_rad, p.rotor.inertia_radial),
         f(d.pair_axial_stiffness_n_per_m, p.rotor.mass),
         f(d.pair_radial_stiffness_n_per_m, p.rotor.mass),
         f(d.pair_radial_stiffness_n_per_m, p.rotor.mass),
@@ -207,7 +207,7 @@ fn check_1_preload_state_is_an_equilibrium() {
     let preload_deflection = preload_deflection_by_hand(&p.bearing);
     let s = run(&p, SpeedProfile::Constant { speed_rad_s: 0.0 }, 0.5, 1e-3);
     for sample in &s.samples {
-        for v in sample.force_n.iter().chain(&sample.moment_nm) {
+        for v in sample.force_n.iter().chain(&sample.moment_n_m) {
             assert!(v.abs() < 1e-12, "plate load {v} at rest");
         }
         for q in &sample.displacement {
@@ -253,8 +253,8 @@ fn check_2_quasi_static_imbalance_force_and_moment() {
         let (sa, ca) = o.angle_rad.sin_cos();
         assert!((o.force_n[1] - force * ca).abs() < 1e-5 * force, "Fy at {t}");
         assert!((o.force_n[2] - force * sa).abs() < 1e-5 * force, "Fz at {t}");
-        assert!((o.moment_nm[1] + moment * sa).abs() < 1e-5 * moment, "My at {t}");
-        assert!((o.moment_nm[2] - moment * ca).abs() < 1e-5 * moment, "Mz at {t}");
+        assert!((o.moment_n_m[1] + moment * sa).abs() < 1e-5 * moment, "My at {t}");
+        assert!((o.moment_n_m[2] - moment * ca).abs() < 1e-5 * moment, "Mz at {t}");
         assert!(o.force_n[0].abs() < 1e-6 * force, "axial force {} at {t}", o.force_n[0]);
     }
     // Frequency domain, as docs/model.md §9 states it: the line at f_shaft (on bin 2 of a 2-revolution
@@ -326,9 +326,9 @@ fn check_3_newton_invariant_at_every_sample() {
         let jzz = i1 * sa * sa + i2 * ca * ca;
         let my = ext[3] - (jyy * acc[3] + jyz * acc[4]) - ip * omega * y[9];
         let mz = ext[4] - (jyz * acc[3] + jzz * acc[4]) + ip * omega * y[8];
-        worst_moment = worst_moment.max((o.moment_nm[1] - my).abs()).max((o.moment_nm[2] - mz).abs());
-        peak_moment = peak_moment.max(o.moment_nm[1].abs()).max(o.moment_nm[2].abs());
-        assert!((o.moment_nm[0] + ip * omega_dot).abs() < 1e-12, "Mx = −I_p ω̇");
+        worst_moment = worst_moment.max((o.moment_n_m[1] - my).abs()).max((o.moment_n_m[2] - mz).abs());
+        peak_moment = peak_moment.max(o.moment_n_m[1].abs()).max(o.moment_n_m[2].abs());
+        assert!((o.moment_n_m[0] + ip * omega_dot).abs() < 1e-12, "Mx = −I_p ω̇");
     }
     assert!(peak_force > 5.0 && peak_moment > 1.0, "the window holds the start impact");
     // Difference-quotient error bound above, on loads that peak at ~10 N and ~3 N·m: 1e-4 of peak.

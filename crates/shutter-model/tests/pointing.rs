@@ -680,8 +680,11 @@ fn the_default_stroke_gives_milliarcsecond_jitter_within_budget() {
     let mut sim = Simulation::new(&sp, SpeedProfile::trapezoid(&sp.drive)).unwrap();
     let dt = 1e-4;
     let series = sim.run_sampled(2.42, dt).unwrap();
-    let loads: Vec<[f64; 6]> =
-        series.samples.iter().map(|o| [o.force_n[0], o.force_n[1], o.force_n[2], o.moment_nm[0], o.moment_nm[1], o.moment_nm[2]]).collect();
+    let loads: Vec<[f64; 6]> = series
+        .samples
+        .iter()
+        .map(|o| [o.force_n[0], o.force_n[1], o.force_n[2], o.moment_n_m[0], o.moment_n_m[1], o.moment_n_m[2]])
+        .collect();
     let p = PointingParameters::default();
     let mut m = PointingModel::new(&p).unwrap();
     let mut peak = 0.0_f64;

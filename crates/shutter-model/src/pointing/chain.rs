@@ -82,7 +82,7 @@ pub fn run(shutter: &Parameters, pointing: &PointingParameters, stop_s: f64, out
     let mut model = PointingModel::new(pointing).map_err(|e| Error::Input(e.to_string()))?;
     let loads_of = |sim: &Simulation| {
         let o = sim.outputs();
-        [o.force_n[0], o.force_n[1], o.force_n[2], o.moment_nm[0], o.moment_nm[1], o.moment_nm[2]]
+        [o.force_n[0], o.force_n[1], o.force_n[2], o.moment_n_m[0], o.moment_n_m[1], o.moment_n_m[2]]
     };
     let sample = |t: f64, loads: [f64; 6], model: &PointingModel| {
         let jitter = model.jitter();

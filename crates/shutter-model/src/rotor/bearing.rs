@@ -87,7 +87,7 @@ pub struct BearingProperties {
     /// Pair stiffnesses of docs/model.md §8 (closed forms).
     pub pair_axial_stiffness_n_per_m: f64,
     pub pair_radial_stiffness_n_per_m: f64,
-    pub pair_tilt_stiffness_nm_per_rad: f64,
+    pub pair_tilt_stiffness_n_m_per_rad: f64,
     pub cage_ratio: f64,
     pub stations: [BearingStation; 2],
 }
@@ -148,7 +148,7 @@ impl BallSet {
             ball_stiffness_n_per_m: ball_stiffness,
             pair_axial_stiffness_n_per_m: 2.0 * z as f64 * ball_stiffness * sin_contact.powi(2),
             pair_radial_stiffness_n_per_m: z as f64 * ball_stiffness * cos_contact.powi(2),
-            pair_tilt_stiffness_nm_per_rad: z as f64 * ball_stiffness * lever * lever,
+            pair_tilt_stiffness_n_m_per_rad: z as f64 * ball_stiffness * lever * lever,
             cage_ratio: cage_ratio(b),
             stations,
         };

@@ -67,7 +67,7 @@ impl ShutterModel {
         let derived = balls.properties().clone();
         let m = &p.mount;
         let mount_stiffness = [m.axial_stiffness, m.radial_stiffness, m.radial_stiffness, m.tilt_stiffness, m.tilt_stiffness];
-        let tilt = derived.pair_tilt_stiffness_nm_per_rad + m.tilt_stiffness;
+        let tilt = derived.pair_tilt_stiffness_n_m_per_rad + m.tilt_stiffness;
         if tilt <= 1e-12 * derived.pair_radial_stiffness_n_per_m * p.bearing.pitch_diameter.powi(2) {
             return Err(ModelError::Unsupported {
                 direction: "tilt",
@@ -218,7 +218,7 @@ impl ShutterModel {
         let moment = [m_o[0] - (p[1] * f[2] - p[2] * f[1]), m_o[1] - (p[2] * f[0] - p[0] * f[2]), m_o[2] - (p[0] * f[1] - p[1] * f[0])];
         Outputs {
             force_n: f,
-            moment_nm: moment,
+            moment_n_m: moment,
             displacement: [y[0], y[1], y[2], y[3], y[4]],
             angle_rad: y[ANGLE],
             speed_rad_s: e.omega_rad_s,

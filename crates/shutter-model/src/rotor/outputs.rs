@@ -47,7 +47,7 @@ pub struct Outputs {
     /// Plate force (Fx, Fy, Fz) [N].
     pub force_n: [f64; 3],
     /// Plate moment (Mx, My, Mz) at the reference point [N·m].
-    pub moment_nm: [f64; 3],
+    pub moment_n_m: [f64; 3],
     /// q = [x, y, z, θy, θz] [m, m, m, rad, rad].
     pub displacement: [f64; 5],
     pub angle_rad: f64,
@@ -60,7 +60,7 @@ impl Outputs {
     /// Values in the order of [`CHANNELS`].
     pub fn to_array(&self) -> [f64; CHANNEL_COUNT] {
         let f = self.force_n;
-        let m = self.moment_nm;
+        let m = self.moment_n_m;
         let q = self.displacement;
         [
             f[0],
