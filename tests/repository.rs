@@ -117,3 +117,23 @@ fn the_readme_structure_matches_the_tree() {
         assert!(named.contains(&folder), "{folder} has no line in README's structure: {named:?}");
     }
 }
+
+/// The FMU binary's dependencies are the model, the adapters, the FMI layer and their numeric crates:
+/// none of the command's (argument parsing, pictures, progress bars, the thread pool, zip). An FMU
+/// that carried them would build slower and ship code no importer runs.
+#[test]
+fn the_fmu_binary_depends_on_nothing_of_the_command() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let tree = std::process::Command::new(env!("CARGO"))
+        .args(["tree", "--locked", "--offline", "-p", "fmu-binary", "-e", "normal", "--prefix", "none"])
+        .current_dir(root)
+        .output()
+        .expect("cargo runs");
+    assert!(tree.status.success(), "cargo tree failed: {}", String::from_utf8_lossy(&tree.stderr));
+    let crates: Vec<String> =
+        String::from_utf8_lossy(&tree.stdout).lines().filter_map(|l| l.split_whitespace().next()).map(str::to_string).collect();
+    assert!(crates.iter().any(|c| c == "shutter-model") && crates.iter().any(|c| c == "fmi2-slave"), "{crates:?}");
+    for banned in ["shutter-fmu", "clap", "plotters", "indicatif", "image", "rayon", "zip", "csv", "tempfile"] {
+        assert!(!crates.iter().any(|c| c == banned), "the FMU binary depends on {banned}: {crates:?}");
+    }
+}
