@@ -776,3 +776,119 @@ fn jitter_by_rk4(p: &PointingParameters, loads: &[[f64; 6]], dt: f64) -> [f64; 2
     let mean = [simpson(&|l| l[0]) / duration, simpson(&|l| l[1]) / duration];
     [0, 1].map(|a| (simpson(&|l| (l[a] - mean[a]).powi(2)) / duration).sqrt())
 }
+
+// ---------------------------------------------------------------------------------------------
+// Edges the campaign found unguarded
+// ---------------------------------------------------------------------------------------------
+
+/// A snapshot that puts a model's modes at `state` at t = `time_s`, nothing integrated yet.
+fn at_state(time_s: f64, state: Vec<[f64; 2]>) -> PointingSnapshot {
+    PointingSnapshot { time_s, modal_state: state, window_duration_s: 0.0, window_mean_arcsec: [0.0; 2], window_m2: [[0.0; 2]; 2] }
+}
+
+#[test]
+fn the_limits_of_the_parameters_are_where_the_messages_say() {
+    let base = PointingParameters::default();
+    let with = |f: &dyn Fn(&mut PointingParameters)| {
+        let mut p = base.clone();
+        f(&mut p);
+        p.validate()
+    };
+    assert!(with(&|p| p.modes = vec![base.modes[0].clone(); MAX_MODES]).is_ok(), "64 modes are allowed");
+    // The window's end must be finite: 1e308 + 1e308 overflows; 1e200 + 1e200 does not.
+    let e = with(&|p| (p.exposure_start_s, p.exposure_duration_s) = (1e308, 1e308)).unwrap_err().to_string();
+    assert!(e.starts_with("exposure.duration = 1e308 is out of range: allowed exposure.start + value finite"), "{e}");
+    assert!(with(&|p| (p.exposure_start_s, p.exposure_duration_s) = (1e200, 1e200)).is_ok());
+    let p = one_mode(7.0, 0.2, 3, 2.0, [0.5, -0.25], 0.1, 0.2);
+    assert_eq!(PointingModel::new(&p).unwrap().parameters(), &p, "the model keeps the parameters it was made from");
+}
+
+#[test]
+fn a_large_static_offset_does_not_cancel_the_jitter() {
+    // One undamped 10 Hz mode held at a static deflection S = 1000 by a constant load, released
+    // from S + a (a = 1e-3): η = S + a cos ωt. One step covers the whole window of ten periods
+    // (63 quadrature panels), so the mean is S and the variance a²/2 exactly. Summed about zero
+    // instead of about the LOS at the window's start, S² would cancel against the mean square and
+    // leave 4e-4 of the variance; shifted, the error is the round-off of η itself, 1e-13·S.
+    let (f, s, a) = (10.0, 1e3, 1e-3);
+    let omega = 2.0 * PI * f;
+    let p = one_mode(f, 0.0, 0, 1.0, [1.0, 0.0], 0.0, 1.0);
+    let mut m = PointingModel::new(&p).unwrap();
+    m.restore(&at_state(0.0, vec![[s + a, 0.0]])).unwrap();
+    let u = [omega * omega * s, 0.0, 0.0, 0.0, 0.0, 0.0];
+    m.step(1.0, &u, &[0.0; 6]).unwrap();
+    let j = m.jitter();
+    assert_eq!(j.duration_s, 1.0);
+    assert!((j.mean_arcsec[0] - s).abs() < 1e-12 * s, "mean {}", j.mean_arcsec[0]);
+    let rms = a / 2f64.sqrt();
+    assert!((j.rms_x_arcsec - rms).abs() < 1e-7 * rms, "RMS {} against a/√2 = {rms}", j.rms_x_arcsec);
+    assert!((m.modal_state()[0][0] - (s + a)).abs() < 1e-12 * s, "ten periods bring the mode back: {:?}", m.modal_state());
+}
+
+#[test]
+fn steps_that_touch_the_window_at_one_instant_add_nothing() {
+    // Window [0.5, 1.0] and steps of 0.25 s: one step ends exactly where the window starts, one
+    // starts exactly where it ends. Those add no time (and no 0/0) to the statistics.
+    let p = one_mode(3.0, 0.05, 1, 1.0, [1.0, 1.0], 0.5, 0.5);
+    let mut m = PointingModel::new(&p).unwrap();
+    let u = [0.0, 1.0, 0.0, 0.0, 0.0, 0.0];
+    for k in 0..6 {
+        m.step(0.25, &u, &[0.0; 6]).unwrap_or_else(|e| panic!("step {k} from t = {}: {e}", m.time_s()));
+        let covered = (m.time_s().min(1.0) - 0.5).max(0.0);
+        assert_eq!(m.jitter().duration_s, covered, "after step {k}");
+    }
+}
+
+#[test]
+fn a_step_too_long_for_the_window_quadrature_is_refused_with_its_figures() {
+    // A 100 Hz mode: ω = 628.3 rad/s, so at most 2e4 panels allow steps of 2e4/ω = 31.83 s inside
+    // the window (here [10, 1010] s).
+    let p = one_mode(100.0, 0.01, 0, 1.0, [1.0, 0.0], 10.0, 1e3);
+    let omega = 2.0 * PI * 100.0;
+    let mut m = PointingModel::new(&p).unwrap();
+    let z = [0.0; 6];
+    m.step(10.0, &z, &z).unwrap(); // before the window: no quadrature
+    m.step(30.0, &z, &z).unwrap(); // 18,850 panels
+    let exact = 19_999.5 / omega; // ⌈h·ω⌉ = 20,000 panels: the most allowed
+    m.step(exact, &z, &z).unwrap();
+    let t = m.time_s();
+    match m.step(40.0, &z, &z) {
+        Err(PointingError::StepTooLong { window_s, panels, max_step_s }) => {
+            assert!((window_s - 40.0).abs() < 1e-12, "window_s {window_s}");
+            assert_eq!(panels, (40.0 * omega).ceil());
+            assert!((max_step_s - MAX_QUADRATURE_PANELS / omega).abs() < 1e-12, "max_step_s {max_step_s}");
+        }
+        other => panic!("a 40 s step in the window needs 25,133 panels and must be refused: {other:?}"),
+    }
+    assert_eq!(m.time_s(), t, "the refused step changed nothing");
+}
+
+#[test]
+fn non_finite_states_and_moments_are_refused_and_the_state_kept() {
+    // A velocity that overflows while the displacement stays finite: the fastest mode (1e5 Hz,
+    // ω² = 3.9e11) from η = 1e307 for 1 ns gives η̇ = −ω²·h·η = −4e309.
+    let fast = one_mode(MAX_FREQUENCY_HZ, 0.0, 0, 1.0, [1.0, 0.0], 100.0, 1.0);
+    let mut m = PointingModel::new(&fast).unwrap();
+    m.restore(&at_state(0.0, vec![[1e307, 0.0]])).unwrap();
+    assert!(matches!(m.step(1e-9, &[0.0; 6], &[0.0; 6]), Err(PointingError::NonFiniteState { .. })));
+    assert_eq!((m.time_s(), m.modal_state()), (0.0, &[[1e307, 0.0]][..]));
+    // Moments that overflow while the state and the mean stay finite: a LOS of 1e200 arcsec moving
+    // by 2e197 over the step squares past f64's range.
+    let wide = one_mode(1.0, 0.0, 0, 1.0, [1e200, 0.0], 0.0, 1.0);
+    let mut m = PointingModel::new(&wide).unwrap();
+    m.restore(&at_state(0.0, vec![[1.0, 0.0]])).unwrap();
+    assert!(matches!(m.step(0.01, &[0.0; 6], &[0.0; 6]), Err(PointingError::NonFiniteState { .. })));
+    assert_eq!((m.time_s(), m.jitter().duration_s), (0.0, 0.0));
+}
+
+#[test]
+fn snapshots_with_negative_times_are_refused() {
+    let p = one_mode(5.0, 0.1, 0, 1.0, [1.0, 0.0], 0.0, 1.0);
+    let mut m = PointingModel::new(&p).unwrap();
+    let with = |time_s: f64, window_duration_s: f64| PointingSnapshot { window_duration_s, ..at_state(time_s, vec![[0.0, 0.0]]) };
+    m.restore(&with(0.0, 0.0)).expect("the start is a valid state");
+    for (t, d) in [(-1.0, 0.0), (0.0, -1.0), (-1.0, -1.0)] {
+        let e = m.restore(&with(t, d)).unwrap_err().to_string();
+        assert!(e.contains("must not be negative"), "time {t}, window {d}: {e}");
+    }
+}

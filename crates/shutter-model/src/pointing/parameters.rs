@@ -132,7 +132,10 @@ pub enum PointingError {
 pub const MAX_QUADRATURE_PANELS: f64 = 2e4;
 
 fn out_of_range(name: impl Into<String>, value: f64, allowed: &str) -> PointingError {
-    PointingError::OutOfRange { name: name.into(), value: format!("{value}"), allowed: allowed.into() }
+    // Rust prints 1e308 with all its 309 digits; past 1e16 (and below 1e-5) the exponent form reads.
+    let magnitude = value.abs();
+    let value = if magnitude >= 1e16 || (magnitude > 0.0 && magnitude < 1e-5) { format!("{value:e}") } else { format!("{value}") };
+    PointingError::OutOfRange { name: name.into(), value, allowed: allowed.into() }
 }
 
 impl PointingParameters {

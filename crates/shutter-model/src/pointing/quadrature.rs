@@ -42,4 +42,19 @@ mod tests {
             assert!((q - exact).abs() < 2e-16 * 8.0, "degree {k}: {q} vs {exact}");
         }
     }
+
+    #[test]
+    fn composite_panels_cover_the_interval_and_stay_exact() {
+        // ⌈(b − a)·ω_max⌉ = 13 panels of 8 nodes on [0.3, 1.6]: every node inside, in order, the
+        // weights summing to the length, and polynomials to degree 15 still integrated exactly.
+        let (a, b) = (0.3, 1.6);
+        let (taus, w) = quadrature_nodes(a, b, 10.0);
+        assert_eq!((taus.len(), w.len()), (8 * 13, 8 * 13));
+        assert!(taus.windows(2).all(|p| p[0] < p[1]) && taus[0] > a && taus[taus.len() - 1] < b, "{taus:?}");
+        for k in 0..16 {
+            let q: f64 = taus.iter().zip(&w).map(|(t, w)| w * t.powi(k)).sum();
+            let exact = (b.powi(k + 1) - a.powi(k + 1)) / (k as f64 + 1.0);
+            assert!((q - exact).abs() < 1e-14 * exact.abs().max(1.0), "degree {k}: {q} vs {exact}");
+        }
+    }
 }

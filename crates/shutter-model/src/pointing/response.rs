@@ -110,4 +110,16 @@ mod tests {
             }
         }
     }
+
+    #[test]
+    fn short_steps_of_a_fast_mode_take_the_series() {
+        // ωτ = 1e-5 at ω = 1000: the closed form of G₂ would cancel to ~1e-5 (6/x² times the round-off
+        // of τ/ω²); its Taylor series to x² is exact to x³ = 1e-15. Whether the series is taken
+        // depends on ωτ, not on ω or τ alone.
+        let (omega, zeta, tau) = (1000.0, 0.3, 1e-8);
+        let x = omega * tau;
+        let g2 = response_functions(omega, zeta, tau)[3];
+        let taylor = tau.powi(3) * (1.0 / 6.0 - 2.0 * zeta * x / 24.0 + (4.0 * zeta * zeta - 1.0) * x * x / 120.0);
+        assert!((g2 - taylor).abs() <= 1e-13 * taylor, "G₂ = {g2:e}, series by hand {taylor:e}");
+    }
 }
