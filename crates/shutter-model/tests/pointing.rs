@@ -537,9 +537,14 @@ fn elliptical_gaussian_against_a_direct_2d_integration() {
         let reference = ee_polar_reference(cov, r);
         assert!((ee - reference).abs() <= 1e-10, "R {r}: {ee} vs {reference}");
     }
+    // R_EE for fractions on both sides of 1 − e^(−1/2) ≈ 0.39, where the bracket's factor
+    // √(−2 ln(1 − fraction)) passes 1.
+    for fraction in [0.8, 0.2, 0.05] {
+        let r = encircled_energy_radius(cov, fraction);
+        let ee = ee_polar_reference(cov, r);
+        assert!((ee - fraction).abs() <= 1e-10, "EE(R_EE{fraction}) by direct integration: {ee}");
+    }
     let r80 = encircled_energy_radius(cov, 0.8);
-    let ee80 = ee_polar_reference(cov, r80);
-    assert!((ee80 - 0.8).abs() <= 1e-10, "EE(R80) by direct integration: {ee80}");
     // And R80 is strictly between the circular radii of the two eigenvalues.
     let (l1, l2) = (2.5 + (2.25_f64 + 1.44).sqrt(), 2.5 - (2.25_f64 + 1.44).sqrt());
     let k80 = (-2.0 * 0.2_f64.ln()).sqrt();
@@ -568,13 +573,17 @@ fn degenerate_and_extreme_ellipses() {
     // A line PSF (σ₂ = 0): R80 is the 1-D two-sided 80 % point, z₀.₉ = 1.2815515655446004 σ₁.
     let z90 = 1.281_551_565_544_600_4;
     let r = encircled_energy_radius([[1.0, 0.0], [0.0, 0.0]], 0.8);
-    assert!((r - z90).abs() <= 1e-9, "line: {r}");
+    // The Newton iteration ends on its last step, so the root is at round-off (a few ulps).
+    assert!((r - z90).abs() <= 4.0 * f64::EPSILON * z90, "line: {r} against {z90}, {:e} off", r - z90);
     // Aspect ratio 1e4: within O(σ₂²/σ₁²) = 1e-8 of the line.
     let r = encircled_energy_radius([[1.0, 0.0], [0.0, 1e-8]], 0.8);
     assert!((r / z90 - 1.0).abs() <= 1e-7, "aspect 1e4: {r}");
     assert_eq!(encircled_energy_radius([[0.0, 0.0], [0.0, 0.0]], 0.8), 0.0);
     assert!(encircled_energy_radius([[1.0, 0.0], [0.0, -1.0]], 0.8).is_nan());
     assert!(encircled_energy_radius([[1.0, 0.0], [0.0, 1.0]], 1.0).is_nan());
+    assert!(encircled_energy_radius([[1.0, 0.0], [0.0, 1.0]], 0.0).is_nan());
+    assert!(encircled_energy_radius([[f64::INFINITY, 0.0], [0.0, 1.0]], 0.8).is_nan());
+    assert!(encircled_energy([[1.0, 0.0], [0.0, f64::INFINITY]], 1.0).is_nan());
     assert!(encircled_energy([[f64::NAN, 0.0], [0.0, 1.0]], 1.0).is_nan());
     assert_eq!(encircled_energy([[1.0, 0.0], [0.0, 1.0]], 0.0), 0.0);
 }

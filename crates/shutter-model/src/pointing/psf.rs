@@ -183,3 +183,50 @@ pub fn optical_covariance(ree80_arcsec: f64) -> [[f64; 2]; 2] {
     let s2 = ree80_arcsec * ree80_arcsec / (-2.0 * (1.0 - EE80).ln());
     [[s2, 0.0], [0.0, s2]]
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_compensated_sum_keeps_what_plain_addition_drops() {
+        // 1e16 + 1 rounds to 1e16 (the spacing there is 2): plain addition of these gives 0, the
+        // compensated sum 1, whichever operand is the larger when the 1 is carried.
+        for terms in [[1e16, 1.0, -1e16], [1.0, 1e16, -1e16]] {
+            let mut sum = Sum::default();
+            terms.iter().for_each(|&x| sum.add(x));
+            assert_eq!(sum.value(), 1.0, "{terms:?}");
+            assert_eq!(terms.iter().sum::<f64>(), 0.0, "plain addition loses the 1");
+        }
+    }
+
+    #[test]
+    fn the_outside_fractions_derivative_is_its_slope() {
+        // d(1 − EE)/dR against a central difference of the value itself (step 1e-5 R: truncation
+        // ~1e-10, round-off ~1e-11 relative), on an ellipse and on a circle.
+        for (l1, l2, r) in [(4.58, 0.42, 2.9), (1.0, 1.0, 1.3), (2.0, 1e-4, 0.5)] {
+            let (_, slope) = outside_fraction(l1, l2, r);
+            let h = 1e-5 * r;
+            let difference = (outside_fraction(l1, l2, r + h).0 - outside_fraction(l1, l2, r - h).0) / (2.0 * h);
+            assert!(slope < 0.0 && (slope - difference).abs() <= 1e-8 * difference.abs(), "λ {l1}, {l2}, R {r}: {slope} vs {difference}");
+        }
+    }
+
+    #[test]
+    fn a_small_eigenvalue_is_taken_from_the_determinant() {
+        // diag(1, 1e-12): mean − r cancels to 1e-4 of λ₂; det/λ₁ is exact.
+        let (l1, l2) = eigenvalues([[1.0, 0.0], [0.0, 1e-12]]).unwrap();
+        assert_eq!(l1, 1.0);
+        assert!((l2 - 1e-12).abs() <= 1e-27, "λ₂ = {l2:e}");
+        // A clearly negative eigenvalue (−1e-9 against 1e-6: far beyond round-off) is refused;
+        // round-off below 1e-12 of λ₁ is not.
+        assert_eq!(eigenvalues([[1e-6, 0.0], [0.0, -1e-9]]), None);
+        assert_eq!(eigenvalues([[1e-6, 0.0], [0.0, -1e-19]]), Some((1e-6, 0.0)));
+        // Not finite in any one entry: refused.
+        for (i, j) in [(0, 0), (0, 1), (1, 0), (1, 1)] {
+            let mut cov = [[2.0, 0.5], [0.5, 1.0]];
+            cov[i][j] = f64::INFINITY;
+            assert_eq!(eigenvalues(cov), None, "inf at ({i}, {j})");
+        }
+    }
+}
