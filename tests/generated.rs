@@ -1,5 +1,6 @@
-//! Files generated from the variable tables are committed so that reviews see every interface change;
-//! these tests keep them current. `SHUTTER_FMU_BLESS=1 cargo test --test generated` rewrites them.
+//! README's tables are generated from the variable and parameter tables, and kept current here
+//! (`SHUTTER_FMU_BLESS=1 cargo test --test generated` rewrites them). The committed modelDescription
+//! files are checked where the interfaces are built, in `crates/shutter-fmi/tests/model_description.rs`.
 
 use shutter_fmi::pointing;
 use shutter_fmi::shutter as fmu;
@@ -35,38 +36,8 @@ fn check_section(file: &str, name: &str, generated: &str) {
 }
 
 #[test]
-fn model_description_files_are_current() {
-    for info in [fmu::model_info(), pointing::model_info()] {
-        check_file(&format!("modelDescription/{}.xml", info.model_identifier), &info.model_description_xml());
-    }
-}
-
-fn check_file(file: &str, generated: &str) {
-    let path = root().join(file);
-    let committed = std::fs::read_to_string(&path).unwrap_or_default();
-    if committed != generated {
-        if bless() {
-            std::fs::write(&path, generated).unwrap();
-        } else {
-            panic!("{} is out of date; run `SHUTTER_FMU_BLESS=1 cargo test --test generated`", path.display());
-        }
-    }
-}
-
-#[test]
 fn readme_tables_are_current() {
     check_section("README.md", "fmu-variables", &export::fmu::variable_table_markdown(fmu::model_info()));
     check_section("README.md", "pointing-variables", &export::fmu::variable_table_markdown(pointing::model_info()));
     check_section("README.md", "parameters", &cli::parameter_listing(true));
-}
-
-#[test]
-fn the_guid_follows_the_interface() {
-    // Stable for one table and version (it is derived, not random) and different for another interface.
-    let info = fmu::model_info();
-    assert_eq!(info.guid(), info.clone().guid());
-    let mut changed = info.clone();
-    changed.variables[0].description.push_str(" (changed)");
-    assert_ne!(changed.guid(), info.guid());
-    assert!(info.model_description_xml().contains(&format!("guid=\"{}\"", fmu::guid())));
 }
