@@ -187,6 +187,27 @@ fn the_stroke_through_the_adapter_is_the_library_simulation() {
     assert_eq!(slave.work(), library.stats().evaluations, "work is the right-hand-side evaluations of the steps");
 }
 
+/// An experiment that starts later starts the simulation there: the library's stroke, from its
+/// equilibrium set at t₀, stepped the same way.
+#[test]
+fn the_experiment_start_time_is_where_the_simulation_starts() {
+    let t0 = 0.3;
+    let mut slave = instantiate(shutter::guid());
+    slave.setup_experiment(t0, None, None).unwrap();
+    slave.enter_initialization_mode().unwrap();
+    slave.exit_initialization_mode().unwrap();
+    let p = Parameters::default();
+    let mut library = Simulation::new(&p, SpeedProfile::trapezoid(&p.drive)).unwrap();
+    let start = *library.state();
+    library.set_state(t0, start);
+    for k in 0..20 {
+        let t = t0 + k as f64 * STEP_S;
+        step(&mut *slave, t, STEP_S);
+        library.advance_to(t + STEP_S).unwrap();
+        assert_eq!(shutter_outputs(&mut *slave), library.outputs().to_array().to_vec(), "at t = {} s", t + STEP_S);
+    }
+}
+
 /// The input line (drive.source = 0): a value and its derivative make ω_nom linear over the step, so
 /// the speed reads the value at once and value + slope·h after the step, and the drive reaction is
 /// Mx = −I_p ω̇. A new value without a new derivative is held: the slope goes back to 0.
@@ -272,6 +293,12 @@ fn the_shutter_adapter_refuses_bad_calls_by_name() {
     };
     refused(slave.set_real(vr(info, "omega"), 60.0), &["omega = 60", "50"]);
     assert_eq!(slave.get_real(vr(info, "omega")).unwrap(), 0.0, "a refused input is not kept");
+    // The range is closed: ±50 rad/s are allowed, a hair beyond is not.
+    for limit in [50.0, -50.0] {
+        slave.set_real(vr(info, "omega"), limit).unwrap();
+        refused(slave.set_real(vr(info, "omega"), limit * (1.0 + 1e-12)), &["omega", "50"]);
+    }
+    slave.set_real(vr(info, "omega"), 0.0).unwrap();
     refused(slave.set_integer(vr(info, "drive.source"), 2), &["drive.source = 2", "0", "1"]);
     assert_eq!(slave.get_integer(vr(info, "drive.source")).unwrap(), shutter::DEFAULT_SOURCE);
     refused(slave.set_real(vr(info, "bearing.preload"), -1.0), &["bearing.preload", "-1"]);
