@@ -376,6 +376,11 @@ fn a_shutter_state_restores_bit_identically_and_bad_states_are_refused() {
     let mut other = instantiate(shutter::guid());
     other.restore_state(&saved).unwrap();
     assert_eq!(drive(&mut *other, 40..80, &one), first, "after a restore in a fresh instance");
+    // Read at once, before any new input: the speed is on the restored input line (its value,
+    // slope and start), so a fresh instance reads what the saving one read.
+    let mut fresh = instantiate(shutter::guid());
+    fresh.restore_state(&slave.save_state()).unwrap();
+    assert_eq!(shutter_outputs(&mut *fresh), shutter_outputs(&mut *slave), "outputs right after a restore");
 
     let mut state: serde_json::Value = serde_json::from_slice(&saved).unwrap();
     let now = slave.save_state();
