@@ -292,6 +292,7 @@ fn the_sample_rate_of_a_uniform_time_column_and_what_is_refused() {
     gap[10] = f64::NAN;
     assert!(matches!(sample_rate_of(&gap), Err(SpectrumError::NonUniformTime { index: 9, .. })));
     assert!(matches!(sample_rate_of(&[0.0]), Err(SpectrumError::TooFewSamples { got: 1, min: 2 })));
+    assert_eq!(sample_rate_of(&[1.0, 1.5]).unwrap(), 2.0, "two samples make an interval");
     let message = sample_rate_of(&jittered).unwrap_err().to_string();
     assert!(message.contains("uniformly spaced") && message.contains("step 499"), "{message}");
 }
