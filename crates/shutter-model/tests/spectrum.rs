@@ -296,3 +296,23 @@ fn the_sample_rate_of_a_uniform_time_column_and_what_is_refused() {
     let message = sample_rate_of(&jittered).unwrap_err().to_string();
     assert!(message.contains("uniformly spaced") && message.contains("step 499"), "{message}");
 }
+
+#[test]
+fn a_tone_at_nyquist_has_no_twin_to_fold_in() {
+    // x = A·(−1)ⁿ is the Nyquist tone of an even-length record: one bin, no negative-frequency twin,
+    // so the single-sided amplitude reads A there (not 2A).
+    let (n, fs, a) = (64, 64.0, 0.7);
+    let x: Vec<f64> = (0..n).map(|i| if i % 2 == 0 { a } else { -a }).collect();
+    for window in [Window::Hann, Window::FlatTop] {
+        let s = amplitude_spectrum(&x, fs, window).unwrap();
+        assert_eq!(s.frequency_hz[n / 2], fs / 2.0);
+        assert!(rel_err(s.amplitude[n / 2], a) < 1e-12, "{window:?}: {} at Nyquist", s.amplitude[n / 2]);
+    }
+}
+
+#[test]
+fn the_shortest_record_allowed_is_min_samples() {
+    let x: Vec<f64> = (0..MIN_SAMPLES).map(|i| (i as f64).sin()).collect();
+    assert!(amplitude_spectrum(&x, 8.0, Window::Hann).is_ok(), "{MIN_SAMPLES} samples are enough");
+    assert!(matches!(amplitude_spectrum(&x[1..], 8.0, Window::Hann), Err(SpectrumError::TooFewSamples { .. })));
+}
