@@ -76,8 +76,8 @@ fn bad_waterfall_settings_are_refused_with_the_value() {
     assert!(compute(&p, &[], &base, &|| {}).is_err());
 }
 
-/// A waterfall of made-up numbers: speeds of 1 and 2 rev/s, a 1 Hz grid of 8 bins (0 … 7 Hz), the
-/// amplitude of each channel, speed and bin given by `amplitude_of`.
+/// A waterfall of made-up numbers: speeds of 1 and 2 rev/s, a 0.5 Hz grid of 8 bins (0 … 3.5 Hz),
+/// the amplitude of each channel, speed and bin given by `amplitude_of`.
 fn synthetic(amplitude_of: impl Fn(usize, usize, usize) -> f64) -> Waterfall {
     let speeds_rad_s = vec![2.0 * PI, 4.0 * PI];
     let bins = 8;
@@ -86,19 +86,20 @@ fn synthetic(amplitude_of: impl Fn(usize, usize, usize) -> f64) -> Waterfall {
             .map(|ch| (0..speeds_rad_s.len()).map(|i| (0..bins).map(|k| amplitude_of(ch, i, k)).collect()).collect())
             .collect(),
         speeds_rad_s,
-        frequency_hz: (0..bins).map(|k| k as f64).collect(),
+        frequency_hz: (0..bins).map(|k| 0.5 * k as f64).collect(),
         orders: [("1×", 1.0), ("2.6×", 2.6), ("10×", 10.0)]
             .map(|(label, per_rev)| Order { label: label.into(), hz_per_rad_s: per_rev / (2.0 * PI) })
             .to_vec(),
-        natural_frequencies_hz: vec![3.0, 5.0, 5.0 * (1.0 + 1e-9), 5.0 * (1.0 + 1e-3), 7.0],
+        natural_frequencies_hz: vec![3.0, 5.0, 5.0 * (1.0 + 1e-9), 5.0 * (1.0 + 1e-3), 7.0, 1e3, 1e3 * (1.0 + 1e-7)],
         settings: WaterfallSettings::default(),
     }
 }
 
 #[test]
 fn repeated_natural_frequencies_are_listed_once() {
-    // Equal to 1e-6 (the two radial modes of a symmetric rotor) is one line; 1e-3 apart is two.
-    assert_eq!(synthetic(|_, _, _| 0.0).distinct_natural_frequencies_hz(), [3.0, 5.0, 5.0 * (1.0 + 1e-3), 7.0]);
+    // Equal to 1e-6 of the frequency (the two radial modes of a symmetric rotor) is one line, at 5 Hz
+    // as at 1 kHz; 1e-3 apart is two.
+    assert_eq!(synthetic(|_, _, _| 0.0).distinct_natural_frequencies_hz(), [3.0, 5.0, 5.0 * (1.0 + 1e-3), 7.0, 1e3]);
 }
 
 #[test]
@@ -106,22 +107,23 @@ fn order_amplitudes_read_the_bin_nearest_each_order_at_each_speed() {
     // The amplitude spells out where it was read: 1000·channel + 100·speed index + bin.
     let wf = synthetic(|ch, i, k| (1000 * ch + 100 * i + k) as f64);
     let rows = wf.order_amplitudes();
-    // Speed-major; 2.6 Hz rounds to bin 3 and 5.2 Hz to bin 5; 10 and 20 Hz are past the grid's
-    // end and read its last bin.
-    let expected = [(0, "1×", 1), (0, "2.6×", 3), (0, "10×", 7), (1, "1×", 2), (1, "2.6×", 5), (1, "10×", 7)];
+    // Speed-major; on the 0.5 Hz grid 1 Hz is bin 2, 2.6 Hz rounds to bin 5 and 2 Hz is bin 4; 5.2,
+    // 10 and 20 Hz are past the grid's end and read its last bin.
+    let expected = [(0, "1×", 2), (0, "2.6×", 5), (0, "10×", 7), (1, "1×", 4), (1, "2.6×", 7), (1, "10×", 7)];
     assert_eq!(rows.len(), expected.len());
     for (row, (i, order, k)) in rows.iter().zip(expected) {
-        assert_eq!((row.speed_rad_s, row.order.as_str(), row.frequency_hz), (wf.speeds_rad_s[i], order, k as f64));
+        assert_eq!((row.speed_rad_s, row.order.as_str(), row.frequency_hz), (wf.speeds_rad_s[i], order, wf.frequency_hz[k]));
         assert_eq!(row.amplitude, std::array::from_fn(|ch| (1000 * ch + 100 * i + k) as f64), "{row:?}");
     }
 }
 
 #[test]
 fn a_channel_at_round_off_beside_its_siblings_has_nothing_to_show() {
-    // Peaks above DC: forces Fx 1e-10, Fy 1, Fz 0.5; moments Mx zero but for a DC bin of 5 (DC is not
-    // a spectrum line), My 1.5e-12, Mz 1e-3. Fx is below 1e-9 of Fy: round-off. My is 1.5e-9 of Mz,
-    // its own sibling, so it stays, though it is far below the forces.
-    let peaks = [1e-10, 1.0, 0.5, 0.0, 1.5e-12, 1e-3];
+    // Peaks above DC: forces Fx 1e-10, Fy 1, Fz 0.5; moments Mx 1e-11 with a DC bin of 5 (DC is not
+    // a spectrum line), My exactly 1e-9 of Mz, Mz 1e-3. Fx is below 1e-9 of Fy: round-off. Mx and
+    // My are measured against their own sibling Mz, so they stay, though far below the forces; My
+    // sits on the threshold, which is still shown. Counting DC, Mx's 5 would hide My.
+    let peaks = [1e-10, 1.0, 0.5, 1e-11, 1e-9 * 1e-3, 1e-3];
     let wf = synthetic(|ch, i, k| match (ch, k) {
         (3, 0) => 5.0,
         (_, 4) if i == 1 => peaks[ch],
@@ -129,5 +131,5 @@ fn a_channel_at_round_off_beside_its_siblings_has_nothing_to_show() {
         _ => 0.0,
     });
     let shown: Vec<bool> = (0..6).map(|ch| !wf.is_round_off(ch)).collect();
-    assert_eq!(shown, [false, true, true, false, true, true]);
+    assert_eq!(shown, [false, true, true, true, true, true]);
 }
