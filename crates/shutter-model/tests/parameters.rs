@@ -670,3 +670,17 @@ fn malformed_assignments_are_errors_naming_the_parameter() {
 
     assert_eq!(p, Parameters::default(), "failed assignments must not change anything");
 }
+
+#[test]
+fn allowed_ranges_read_as_the_bounds_say() {
+    let spec = |name: &str| PARAMETER_TABLE.iter().find(|s| s.name == name).unwrap_or_else(|| panic!("no {name}"));
+    let preload = spec("bearing.preload");
+    assert_eq!(preload.allowed(), "0 < value ≤ 1000000");
+    assert!(spec("bearing.balls").allowed().starts_with("3 ≤ integer value ≤ "), "{}", spec("bearing.balls").allowed());
+    // Every parameter of the table is bounded on both sides; the text of a half-bounded or unbounded
+    // one follows the same rule.
+    let with = |min: Bound, max: Bound| ParameterSpec { min, max, kind: preload.kind, get: preload.get, set: preload.set, ..*preload };
+    assert_eq!(with(Bound::Exclusive(0.0), Bound::Unbounded).allowed(), "0 < value");
+    assert_eq!(with(Bound::Unbounded, Bound::Inclusive(2.0)).allowed(), "value ≤ 2");
+    assert_eq!(with(Bound::Unbounded, Bound::Unbounded).allowed(), "any finite value");
+}

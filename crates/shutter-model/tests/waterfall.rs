@@ -133,3 +133,19 @@ fn a_channel_at_round_off_beside_its_siblings_has_nothing_to_show() {
     let shown: Vec<bool> = (0..6).map(|ch| !wf.is_round_off(ch)).collect();
     assert_eq!(shown, [false, true, true, true, true, true]);
 }
+
+#[test]
+fn the_settings_limits_and_the_record_each_speed_gets() {
+    // The shortest record (16 samples) with no settling is allowed, and each run gives exactly the
+    // record asked for: 16 samples at 64 Hz, so bins every 64/16 = 4 Hz up to Nyquist.
+    let p = Parameters::default();
+    let short = WaterfallSettings { settle_s: 0.0, record_s: 0.25, sample_rate_hz: 64.0, ..WaterfallSettings::default() };
+    let wf = compute(&p, &[1.0], &short, &|| {}).unwrap();
+    assert_eq!(wf.frequency_hz.len(), 16 / 2 + 1);
+    assert_eq!(wf.frequency_hz[1] - wf.frequency_hz[0], 4.0);
+    assert!(compute(&p, &[1.0], &WaterfallSettings { settle_s: -1e-9, ..short }, &|| {}).is_err(), "settling before t = 0");
+    // Speeds are 0 < |ω| ≤ 50: a standing shaft has no waterfall line.
+    let e = compute(&p, &[0.0], &short, &|| {}).unwrap_err().to_string();
+    assert!(e.contains("speed") && e.contains("= 0"), "{e}");
+    assert!(compute(&p, &[-50.0], &short, &|| {}).is_ok());
+}
