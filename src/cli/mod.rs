@@ -17,11 +17,10 @@ mod waterfall;
 pub use params::parameter_listing;
 
 use crate::error::{Error, Result};
-use crate::plot::PlotError;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use shutter_model::analysis::spectrum::Window;
 use shutter_model::rotor::parameters::Parameters;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 #[derive(Debug, Parser)]
 #[command(name = "shutter-fmu", version, about = "Micro-vibration of the CSST survey-camera shutter: simulate, modes, spectra, waterfalls")]
@@ -110,16 +109,6 @@ impl From<WindowChoice> for Window {
 
 fn input_error(message: String) -> Error {
     Error::Input(message)
-}
-
-/// Checks before anything is computed or written that a picture path names a supported format (the
-/// plotters pick it from the extension), so a run never writes its CSV and then fails on the picture.
-fn check_picture_path(path: &Path) -> Result<()> {
-    let extension = path.extension().map(|e| e.to_string_lossy().to_string()).unwrap_or_default();
-    match extension.to_ascii_lowercase().as_str() {
-        "png" | "svg" => Ok(()),
-        _ => Err(PlotError::UnsupportedExtension { path: path.to_path_buf(), extension }.into()),
-    }
 }
 
 fn check_positive(name: &str, value: f64, max: f64) -> Result<()> {

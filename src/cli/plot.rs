@@ -1,10 +1,10 @@
 //! `plot`: time histories of named channels of any CSV with a time column.
 
+use super::display_unit;
 use super::spectrum::channels_or_plate;
-use super::{check_picture_path, display_unit};
 use crate::error::Result;
 use crate::io::tables::TimeTable;
-use crate::plot::{self, Series};
+use crate::plot::{self, check_picture_path, Series};
 use clap::Args;
 use shutter_model::rotor::outputs::{channel_index, CHANNELS};
 use std::path::PathBuf;

@@ -1,10 +1,10 @@
 //! `simulate`: one run of a speed profile, written as a CSV time series and, if asked, a picture of
 //! the six plate channels.
 
-use super::{check_picture_path, check_positive, display_unit, input_error, ParameterArgs};
+use super::{check_positive, display_unit, input_error, ParameterArgs};
 use crate::error::Result;
 use crate::io::tables::{read_speed_table, write_time_series};
-use crate::plot::{self, Marker, Series};
+use crate::plot::{self, check_picture_path, Marker, Series};
 use clap::Args;
 use shutter_model::rotor::drive::SpeedProfile;
 use shutter_model::rotor::outputs::{CHANNELS, PLATE_CHANNELS};

@@ -1,10 +1,10 @@
 //! `spectrum`: the amplitude spectrum (or Welch PSD) of channels of a time-series CSV, written as CSV
 //! and drawn with the characteristic and natural frequencies marked.
 
-use super::{check_picture_path, display_unit, input_error, ParameterArgs, WindowChoice};
+use super::{display_unit, input_error, ParameterArgs, WindowChoice};
 use crate::error::Result;
 use crate::io::tables::{write_table, TimeTable};
-use crate::plot::{self, Marker, Series};
+use crate::plot::{self, check_picture_path, Marker, Series};
 use clap::Args;
 use shutter_model::analysis::modes;
 use shutter_model::analysis::spectrum::{amplitude_spectrum, sample_rate_of, welch_psd, CharacteristicFrequencies, Window};

@@ -68,10 +68,9 @@ impl TimeTable {
 
     /// The column named `name`; the error lists the columns there are (`what` names the option).
     pub fn column(&self, name: &str, path: &Path, what: &str) -> Result<&[f64]> {
-        match self.headers.iter().position(|h| h == name) {
-            Some(k) => Ok(&self.columns[k]),
-            None => Err(Error::Input(format!("{what}: no column '{name}' in {}; it has {}", path.display(), self.headers[1..].join(", ")))),
-        }
+        self.find(name).ok_or_else(|| {
+            Error::Input(format!("{what}: no column '{name}' in {}; it has {}", path.display(), self.headers[1..].join(", ")))
+        })
     }
 
     /// The column named `name`, if there is one.

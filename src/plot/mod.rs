@@ -95,6 +95,12 @@ pub(super) enum Format {
     Svg,
 }
 
+/// Checks that `path` names a format the pictures are written in (from its extension), so a caller
+/// can refuse it before anything is computed or written.
+pub fn check_picture_path(path: &Path) -> Result<(), PlotError> {
+    format_of(path).map(|_| ())
+}
+
 pub(super) fn format_of(path: &Path) -> Result<Format, PlotError> {
     let ext = path.extension().map(|e| e.to_string_lossy().to_string()).unwrap_or_default();
     match ext.to_ascii_lowercase().as_str() {

@@ -57,18 +57,14 @@ impl<R> Row<R> {
 
     /// A fixed parameter that picks one of `labels` by index 0 … n − 1.
     pub fn choice(role: R, name: impl Into<String>, description: impl Into<String>, labels: &[&str], start: i32) -> Self {
-        Self::parameter(role, name, description, choice_type(labels, start))
+        let last = labels.len() as i32 - 1;
+        Self::parameter(role, name, description, VariableType::Integer { min: Some(0), max: Some(last), start: Some(start) })
     }
 
     /// A quantity computed from the parameters.
     pub fn calculated(role: R, name: impl Into<String>, description: impl Into<String>, var_type: VariableType) -> Self {
         Self::new(role, name, description, Causality::CalculatedParameter, var_type)
     }
-}
-
-/// The Integer type of a choice among `labels`.
-pub(crate) fn choice_type(labels: &[&str], start: i32) -> VariableType {
-    VariableType::Integer { min: Some(0), max: Some(labels.len() as i32 - 1), start: Some(start) }
 }
 
 /// The choice `value` names among `labels`, or the error naming the value and the allowed ones.
