@@ -29,6 +29,25 @@ const MAX_SPEED_RAD_S: f64 = 50.0;
 /// computing at the default settings): a longer communication step is refused, not run for hours.
 const MAX_SOLVER_STEPS_PER_CALL: f64 = 1e7;
 
+/// A bound on the work of one fmi2DoStep, so that no communication step makes it run for hours:
+/// `h` is allowed up to [`MAX_SOLVER_STEPS_PER_CALL`] steps of `solver.max_step`, that bound included.
+fn check_step_budget(h: f64, max_step_s: f64) -> Result<(), String> {
+    let longest = MAX_SOLVER_STEPS_PER_CALL * max_step_s;
+    if h > longest {
+        return Err(format!(
+            "communicationStepSize = {h:e} s would take more than {MAX_SOLVER_STEPS_PER_CALL:e} solver steps of \
+             solver.max_step = {max_step_s} s: allowed ≤ {longest:e} s"
+        ));
+    }
+    Ok(())
+}
+
+/// Whether the model's time and a communication point are the same instant: to 1e-9 s, or 1e-9 of
+/// the time beyond 1 s, which covers the round-off of summed step sizes over any experiment.
+fn times_agree(model_s: f64, communication_point_s: f64) -> bool {
+    (model_s - communication_point_s).abs() <= 1e-9 * communication_point_s.abs().max(1.0)
+}
+
 /// Quantities derived from the parameters, published as calculated parameters.
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Calculated {
@@ -63,7 +82,7 @@ fn definition() -> Definition<Role> {
     let mut rows = vec![Row::input(
         Role::Input,
         "omega",
-        "nominal shaft speed ω_nom (used when drive.source = 0); held over a step, or linear with fmi2SetRealInputDerivatives",
+        "nominal shaft speed ω_nom (used when drive.source = 0); constant, or linear from the instant fmi2SetRealInputDerivatives sets its slope, until set again",
         real("rad/s", None, Some(-MAX_SPEED_RAD_S), Some(MAX_SPEED_RAD_S), Some(0.0)),
     )];
     for (i, c) in CHANNELS.iter().enumerate() {
@@ -334,28 +353,19 @@ impl Slave for ShutterSlave {
     }
 
     fn do_step(&mut self, t: f64, h: f64) -> Result<(), StepFailure> {
-        // A bound on the work of one call, so that no step size makes fmi2DoStep run for hours.
-        let longest = MAX_SOLVER_STEPS_PER_CALL * self.parameters.solver.max_step;
-        if h > longest {
-            return Err(StepFailure::Error(format!(
-                "communicationStepSize = {h:e} s would take more than {MAX_SOLVER_STEPS_PER_CALL:e} solver steps of \
-                 solver.max_step = {} s: allowed ≤ {longest:e} s",
-                self.parameters.solver.max_step
-            )));
-        }
-        let profile = (self.source == SOURCE_INPUT).then(|| self.profile(t));
+        check_step_budget(h, self.parameters.solver.max_step).map_err(StepFailure::Error)?;
         let sim = self.simulation.as_mut().ok_or_else(|| StepFailure::Error("not initialised".into()))?;
         // The layer's time and the model's agree unless an FMU state from outside said otherwise;
         // integrating the gap would be unbounded work for a step of any size.
-        if (sim.time_s() - t).abs() > 1e-9 * t.abs().max(1.0) {
+        if !times_agree(sim.time_s(), t) {
             return Err(StepFailure::Error(format!(
                 "the model is at t = {} s but the communication point is {t} s: the FMU state restored last was inconsistent",
                 sim.time_s()
             )));
         }
-        if let Some(profile) = profile {
-            sim.set_profile(profile);
-        }
+        // The speed source is already in the simulation: the stroke since the start, or the input
+        // line since the instant it was last set (`input_changed`), which goes on over as many steps
+        // as the importer makes without setting it again.
         let before = sim.snapshot();
         let evaluations = sim.stats().evaluations;
         let outcome = sim.advance_to(t + h);
@@ -437,5 +447,30 @@ impl Slave for ShutterSlave {
         }
         *self = restored;
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_step_budget_allows_its_bound_and_refuses_beyond_it() {
+        let max_step_s = 1e-4;
+        let longest = MAX_SOLVER_STEPS_PER_CALL * max_step_s;
+        assert_eq!(check_step_budget(longest, max_step_s), Ok(()));
+        let message = check_step_budget(longest.next_up(), max_step_s).expect_err("a step past the budget ran");
+        assert!(message.contains("solver.max_step = 0.0001 s") && message.contains("allowed ≤ 1e3 s"), "{message}");
+    }
+
+    #[test]
+    fn times_agree_to_a_nanosecond_or_relatively_beyond_a_second() {
+        // At the bound itself (exact in binary at t = 0) they agree, a hair beyond they do not.
+        assert!(times_agree(1e-9, 0.0) && times_agree(-1e-9, 0.0));
+        assert!(!times_agree(1e-9f64.next_up(), 0.0));
+        // Beyond 1 s the tolerance grows with t: 1.5e-9 s apart at t = 2 s is the same instant,
+        // 2.5e-9 s is not.
+        assert!(times_agree(2.0 + 1.5e-9, 2.0) && !times_agree(2.0 + 2.5e-9, 2.0));
+        assert!(times_agree(0.5 + 0.9e-9, 0.5) && !times_agree(0.5 + 1.1e-9, 0.5));
     }
 }

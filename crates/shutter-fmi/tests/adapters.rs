@@ -242,6 +242,29 @@ fn the_input_line_sets_the_speed_and_a_new_value_drops_the_old_slope() {
     assert!((slave.get_real(angle).unwrap() - angle_after_hold).abs() <= 1e-12, "angle {} after the hold", slave.get_real(angle).unwrap());
 }
 
+/// A line set once goes on over every step the importer makes without setting it again: three steps
+/// after one fmi2SetRealInputDerivatives the speed is w₀ + ω̇·3h and the angle w₀·3h + ω̇(3h)²/2, as
+/// for a ramp; restarting the line at each step would read w₀ + ω̇·h, a sawtooth.
+#[test]
+fn an_input_line_set_once_lasts_over_the_steps_that_follow() {
+    let info = shutter_info();
+    let (speed, angle, omega) = (vr(info, "shaft.speed"), vr(info, "shaft.angle"), vr(info, "omega"));
+    let mut slave = instantiate(shutter::guid());
+    slave.set_integer(vr(info, "drive.source"), shutter::SOURCE_INPUT).unwrap();
+    initialise(&mut *slave);
+    let (w0, slope, h) = (1.5, 25.0, 2e-3);
+    slave.set_real(omega, w0).unwrap();
+    slave.set_real_input_derivative(omega, 1, slope).unwrap();
+    for k in 0..3 {
+        step(&mut *slave, k as f64 * h, h);
+        let t = (k + 1) as f64 * h;
+        let (w, a) = (w0 + slope * t, w0 * t + 0.5 * slope * t * t);
+        let (w_read, a_read) = (slave.get_real(speed).unwrap(), slave.get_real(angle).unwrap());
+        assert!((w_read - w).abs() <= 1e-12 * w, "after step {}: speed {w_read}, the ramp {w}", k + 1);
+        assert!((a_read - a).abs() <= 1e-12, "after step {}: angle {a_read}, the ramp {a}", k + 1);
+    }
+}
+
 /// The calculated parameters are the bearing figures of docs/model.md §2 by hand for the parameters set,
 /// and the natural frequencies are the modal analysis' in ascending order, the axial one at
 /// √(2 Z k_b sin²α_c / m)/2π.
