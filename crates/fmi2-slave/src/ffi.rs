@@ -139,7 +139,7 @@ pub unsafe fn instantiate(
     let name = unsafe { text(instance_name) }.unwrap_or_default();
     let result = catch_unwind(AssertUnwindSafe(|| {
         let early = |message: &str| {
-            let logger = Logger::new(callbacks.logger, callbacks.componentEnvironment, &name, vec![], true);
+            let logger = Logger::new(callbacks.logger, callbacks.componentEnvironment, &name, &[], true);
             logger.log(fmi2Status_fmi2Error, &format!("fmi2Instantiate: {message}"));
             std::ptr::null_mut()
         };
@@ -161,8 +161,7 @@ pub unsafe fn instantiate(
             return early(&format!("fmuGUID {guid} does not match this binary's models ({})", known.join(", ")));
         };
         let info = (factory.info)();
-        let categories: Vec<String> = info.log_categories.iter().map(|c| c.name.clone()).collect();
-        let logger = Logger::new(callbacks.logger, callbacks.componentEnvironment, &name, categories, logging_on != 0);
+        let logger = Logger::new(callbacks.logger, callbacks.componentEnvironment, &name, &info.log_categories, logging_on != 0);
         let resource_dir = match unsafe { text(resource_location) } {
             None => None,
             Some(uri) => match resource_dir(&uri) {
@@ -177,7 +176,9 @@ pub unsafe fn instantiate(
         match (factory.create)(&context) {
             Ok(slave) => {
                 let instance = Box::new(Instance::new(info, (factory.guid)(), logger, slave));
-                instance.logger.log(fmi2Status_fmi2OK, &format!("fmi2Instantiate: {} instance '{name}'", info.model_identifier));
+                if instance.logger.is_on(fmi2Status_fmi2OK) {
+                    instance.logger.log(fmi2Status_fmi2OK, &format!("fmi2Instantiate: {} instance '{name}'", info.model_identifier));
+                }
                 Box::into_raw(instance) as fmi2Component
             }
             Err(message) => {
@@ -187,7 +188,7 @@ pub unsafe fn instantiate(
         }
     }));
     result.unwrap_or_else(|payload| {
-        let logger = Logger::new(callbacks.logger, callbacks.componentEnvironment, &name, vec![], true);
+        let logger = Logger::new(callbacks.logger, callbacks.componentEnvironment, &name, &[], true);
         let message = format!("fmi2Instantiate: internal error (panic caught at the FMI boundary): {}", panic_text(&*payload));
         logger.log(fmi2Status_fmi2Fatal, &message);
         std::ptr::null_mut()

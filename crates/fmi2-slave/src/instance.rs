@@ -3,13 +3,14 @@
 //! One FMI 2.0 Co-Simulation instance: the state machine of FMI 2.0 §4.2.4, value-reference dispatch,
 //! logging through the importer's callback, and FMU states.
 
-use crate::description::{BaseType, Causality, ModelInfo, Phase};
-use crate::slave::{Slave, StepFailure};
+use crate::description::{BaseType, Causality, LogCategory, ModelInfo, Phase};
+use crate::lookup::VariableLookup;
+use crate::slave::{Slave, Snapshot, StepFailure};
 use crate::state::{self, LayerState};
 use fmi_sys::fmi2::*;
-// Ordered collections: lookups cost the same here (a hundred variables, a few states), and their
-// behaviour does not depend on a random hash seed, which keeps fuzzing coverage reproducible.
-use std::collections::{BTreeMap, BTreeSet};
+// An ordered set: its behaviour does not depend on a random hash seed, which keeps fuzzing coverage
+// reproducible; an instance holds a few states.
+use std::collections::BTreeSet;
 use std::ffi::CString;
 
 /// States of the co-simulation state machine (a slave that never runs asynchronously never enters
@@ -75,28 +76,46 @@ pub struct Logger {
     callback: fmi2CallbackLogger,
     environment: fmi2ComponentEnvironment,
     instance_name: CString,
-    categories: Vec<String>,
-    enabled: Vec<bool>,
+    categories: &'static [LogCategory],
+    /// Bit i: category i is on.
+    enabled: u64,
+    /// For each fmi2Status (OK, Warning, Discard, Error, Fatal, Pending), the index of its category
+    /// in `categories`, or None when the model does not declare it (then it is always sent).
+    status_category: [Option<u8>; 6],
 }
 
 /// Category of FMI-call traces; the others are the status categories.
 pub const LOG_CALLS: &str = "logCalls";
 
 impl Logger {
+    /// `categories` are the model's (none before the model is known: then everything is sent);
+    /// all but logCalls start on, and logCalls too when `debug` (fmi2Instantiate's loggingOn).
     pub fn new(
         callback: fmi2CallbackLogger,
         environment: fmi2ComponentEnvironment,
         instance_name: &str,
-        categories: Vec<String>,
+        categories: &'static [LogCategory],
         debug: bool,
     ) -> Self {
-        let enabled = categories.iter().map(|c| debug || c != LOG_CALLS).collect();
+        // More categories than bits would be a model of a kind this layer does not host.
+        let categories = &categories[..categories.len().min(64)];
+        let enabled = categories.iter().enumerate().filter(|(_, c)| debug || c.name != LOG_CALLS).fold(0, |m, (i, _)| m | 1 << i);
+        let statuses = [
+            fmi2Status_fmi2OK,
+            fmi2Status_fmi2Warning,
+            fmi2Status_fmi2Discard,
+            fmi2Status_fmi2Error,
+            fmi2Status_fmi2Fatal,
+            fmi2Status_fmi2Pending,
+        ];
+        let status_category = statuses.map(|st| categories.iter().position(|c| c.name == Self::category_for(st)).map(|i| i as u8));
         Self {
             callback,
             environment,
             instance_name: CString::new(instance_name.replace('\0', "?")).unwrap_or_default(),
             categories,
             enabled,
+            status_category,
         }
     }
 
@@ -110,16 +129,24 @@ impl Logger {
         }
     }
 
+    /// Whether a message of this status would be sent: callers that would format one ask first, so
+    /// that a call that succeeds with logCalls off formats nothing.
+    #[inline]
+    pub fn is_on(&self, status: fmi2Status) -> bool {
+        match self.status_category.get(status as usize).copied().flatten() {
+            Some(i) => self.enabled & (1 << i) != 0,
+            None => true,
+        }
+    }
+
     /// Sends one message, if its category is on. The text goes through "%s" so that a '%' in it is
     /// never read as a format directive by the importer's printf-style logger.
     pub fn log(&self, status: fmi2Status, message: &str) {
-        let category = Self::category_for(status);
-        let on = self.categories.iter().position(|c| c == category).map(|i| self.enabled[i]).unwrap_or(true);
-        if !on {
+        if !self.is_on(status) {
             return;
         }
         if let Some(callback) = self.callback {
-            let category = CString::new(category).unwrap_or_default();
+            let category = CString::new(Self::category_for(status)).unwrap_or_default();
             let text = CString::new(message.replace('\0', "?")).unwrap_or_default();
             // SAFETY: the importer gave this function pointer for exactly this call signature.
             unsafe {
@@ -130,15 +157,25 @@ impl Logger {
 
     /// fmi2SetDebugLogging: all categories when `names` is empty, else the named ones.
     pub fn set_debug_logging(&mut self, on: bool, names: &[String]) -> Result<(), String> {
-        if names.is_empty() {
-            self.enabled.iter_mut().for_each(|e| *e = on);
-            return Ok(());
-        }
-        for name in names {
-            match self.categories.iter().position(|c| c == name) {
-                Some(i) => self.enabled[i] = on,
-                None => return Err(format!("unknown log category '{name}'; the model declares {}", self.categories.join(", "))),
+        let bits = if names.is_empty() {
+            (0..self.categories.len()).fold(0u64, |m, i| m | 1 << i)
+        } else {
+            let mut bits = 0;
+            for name in names {
+                match self.categories.iter().position(|c| &c.name == name) {
+                    Some(i) => bits |= 1 << i,
+                    None => {
+                        let declared: Vec<&str> = self.categories.iter().map(|c| c.name.as_str()).collect();
+                        return Err(format!("unknown log category '{name}'; the model declares {}", declared.join(", ")));
+                    }
+                }
             }
+            bits
+        };
+        if on {
+            self.enabled |= bits;
+        } else {
+            self.enabled &= !bits;
         }
         Ok(())
     }
@@ -151,7 +188,7 @@ pub struct Instance {
     pub logger: Logger,
     pub state: FsmState,
     slave: Box<dyn Slave>,
-    index: BTreeMap<(u32, u8), usize>,
+    lookup: &'static VariableLookup,
     time: f64,
     start_time: f64,
     stop_time: Option<f64>,
@@ -160,8 +197,12 @@ pub struct Instance {
     live_states: BTreeSet<usize>,
 }
 
-fn type_key(t: BaseType) -> u8 {
-    t as u8
+/// An FMU state as the layer holds it (the pointer fmi2GetFMUstate hands out): the layer's part, the
+/// model's snapshot, and the serialized bytes once they were asked for.
+struct StoredState {
+    layer: LayerState,
+    model: Snapshot,
+    bytes: Option<Vec<u8>>,
 }
 
 /// Result of a layer operation: an fmi2Status and, for anything but OK, the message to log.
@@ -169,14 +210,13 @@ pub type Outcome = Result<fmi2Status, (fmi2Status, String)>;
 
 impl Instance {
     pub fn new(info: &'static ModelInfo, guid: &'static str, logger: Logger, slave: Box<dyn Slave>) -> Self {
-        let index = info.variables.iter().enumerate().map(|(i, v)| ((v.value_reference, type_key(v.var_type.kind())), i)).collect();
         Self {
             info,
             guid,
             logger,
             state: FsmState::Instantiated,
             slave,
-            index,
+            lookup: VariableLookup::of(info),
             time: 0.0,
             start_time: 0.0,
             stop_time: None,
@@ -198,11 +238,15 @@ impl Instance {
     pub fn finish(&mut self, function: &str, outcome: Outcome) -> fmi2Status {
         match outcome {
             Ok(status) => {
-                self.logger.log(fmi2Status_fmi2OK, &format!("{function}: ok"));
+                if self.logger.is_on(fmi2Status_fmi2OK) {
+                    self.logger.log(fmi2Status_fmi2OK, &format!("{function}: ok"));
+                }
                 status
             }
             Err((status, message)) => {
-                self.logger.log(status, &format!("{function}: {message}"));
+                if self.logger.is_on(status) {
+                    self.logger.log(status, &format!("{function}: {message}"));
+                }
                 match status {
                     fmi2Status_fmi2Error => self.state = FsmState::Error,
                     fmi2Status_fmi2Fatal => self.state = FsmState::Fatal,
@@ -214,7 +258,7 @@ impl Instance {
     }
 
     fn variable(&self, vr: u32, base: BaseType) -> Result<usize, (fmi2Status, String)> {
-        self.index.get(&(vr, type_key(base))).copied().ok_or_else(|| {
+        self.lookup.row(vr, base).ok_or_else(|| {
             let other = self.info.variables.iter().find(|v| v.value_reference == vr);
             let message = match other {
                 Some(v) => format!("value reference {vr} is '{}', a {:?} variable, not {base:?}", v.name, v.var_type.kind()),
@@ -440,45 +484,64 @@ impl Instance {
     }
 
     // ---- FMU states -------------------------------------------------------------------------
+    //
+    // fmi2GetFMUstate and fmi2SetFMUstate are what masters that iterate or roll back call at every
+    // step: they copy the model's snapshot in and out and check nothing they made themselves. The
+    // bytes (magic, version, GUID, CRC) are made only for fmi2SerializeFMUstate, and everything is
+    // checked where bytes come in from outside, in fmi2DeSerializeFMUstate.
 
-    fn snapshot(&self) -> Vec<u8> {
-        let layer = LayerState {
+    fn layer_state(&self) -> LayerState {
+        LayerState {
             fsm_state: self.state as u8,
             time: self.time,
             start_time: self.start_time,
             stop_time: self.stop_time,
             last_successful_time: self.last_successful_time,
-        };
-        state::encode(self.guid, &layer, &self.slave.save_state())
+        }
     }
 
-    fn restore(&mut self, bytes: &[u8]) -> Result<(), (fmi2Status, String)> {
-        let (layer, payload) = state::decode(self.guid, bytes).map_err(|m| (fmi2Status_fmi2Error, m))?;
-        let fsm = restorable_machine_state(layer.fsm_state)?;
-        self.slave.restore_state(payload).map_err(|m| (fmi2Status_fmi2Error, format!("FMU state rejected by the model: {m}")))?;
+    fn put_layer_state(&mut self, layer: &LayerState, fsm: FsmState) {
         self.state = fsm;
         self.time = layer.time;
         self.start_time = layer.start_time;
         self.stop_time = layer.stop_time;
         self.last_successful_time = layer.last_successful_time;
-        Ok(())
     }
 
     fn own(&self, pointer: fmi2FMUstate) -> bool {
         !pointer.is_null() && self.live_states.contains(&(pointer as usize))
     }
 
+    /// The state behind a pointer this instance handed out and has not freed. It lives in its own
+    /// allocation, not in the instance, so its borrow is not tied to the instance's.
+    #[allow(clippy::mut_from_ref)]
+    fn stored<'s>(&self, pointer: fmi2FMUstate) -> Result<&'s mut StoredState, (fmi2Status, String)> {
+        if !self.own(pointer) {
+            return Err((fmi2Status_fmi2Error, "FMUstate was not created by this instance or was already freed".into()));
+        }
+        // SAFETY: one of ours (from Box::into_raw of a StoredState), alive; the importer does not use
+        // it concurrently with a call on this instance (FMI 2.0 §2.1.4).
+        Ok(unsafe { &mut *(pointer as *mut StoredState) })
+    }
+
+    fn hand_out(&mut self, stored: StoredState, slot: &mut fmi2FMUstate) {
+        let pointer = Box::into_raw(Box::new(stored)) as fmi2FMUstate;
+        self.live_states.insert(pointer as usize);
+        *slot = pointer;
+    }
+
     /// fmi2GetFMUstate: a new state, or an update of one this instance handed out.
     pub fn get_fmu_state(&mut self, slot: &mut fmi2FMUstate) -> Outcome {
         self.check_state("fmi2GetFMUstate", allowed::NOT_FATAL)?;
-        let bytes = self.snapshot();
+        let layer = self.layer_state();
         if slot.is_null() {
-            let pointer = Box::into_raw(Box::new(bytes)) as fmi2FMUstate;
-            self.live_states.insert(pointer as usize);
-            *slot = pointer;
+            let stored = StoredState { layer, model: self.slave.snapshot(), bytes: None };
+            self.hand_out(stored, slot);
         } else if self.own(*slot) {
-            // SAFETY: the pointer is one of ours (checked above) and still alive.
-            unsafe { *(*slot as *mut Vec<u8>) = bytes };
+            let stored = self.stored(*slot)?;
+            stored.layer = layer;
+            stored.bytes = None;
+            self.slave.snapshot_into(&mut stored.model);
         } else {
             return Err((fmi2Status_fmi2Error, "*FMUstate is neither NULL nor a state of this instance".into()));
         }
@@ -487,12 +550,11 @@ impl Instance {
 
     pub fn set_fmu_state(&mut self, pointer: fmi2FMUstate) -> Outcome {
         self.check_state("fmi2SetFMUstate", allowed::NOT_FATAL)?;
-        if !self.own(pointer) {
-            return Err((fmi2Status_fmi2Error, "FMUstate was not created by this instance or was already freed".into()));
-        }
-        // SAFETY: one of ours, alive.
-        let bytes = unsafe { (*(pointer as *const Vec<u8>)).clone() };
-        self.restore(&bytes)?;
+        let stored: &StoredState = self.stored(pointer)?;
+        let fsm = restorable_machine_state(stored.layer.fsm_state)?;
+        let layer = stored.layer;
+        self.slave.restore_snapshot(&*stored.model).map_err(|m| (fmi2Status_fmi2Error, format!("FMU state rejected by the model: {m}")))?;
+        self.put_layer_state(&layer, fsm);
         Ok(fmi2Status_fmi2OK)
     }
 
@@ -504,19 +566,25 @@ impl Instance {
         if !self.live_states.remove(&(*slot as usize)) {
             return Err((fmi2Status_fmi2Error, "FMUstate was not created by this instance or was already freed".into()));
         }
-        // SAFETY: created by Box::into_raw in get_fmu_state / deserialize, removed from the live set.
-        drop(unsafe { Box::from_raw(*slot as *mut Vec<u8>) });
+        // SAFETY: created by Box::into_raw in hand_out, removed from the live set.
+        drop(unsafe { Box::from_raw(*slot as *mut StoredState) });
         *slot = std::ptr::null_mut();
         Ok(fmi2Status_fmi2OK)
     }
 
+    /// The serialized form of a state, made at the first request and kept until the state changes.
+    fn serialized(&self, pointer: fmi2FMUstate) -> Result<&[u8], (fmi2Status, String)> {
+        let stored = self.stored(pointer)?;
+        if stored.bytes.is_none() {
+            let payload = self.slave.snapshot_bytes(&*stored.model).map_err(|m| (fmi2Status_fmi2Error, m))?;
+            stored.bytes = Some(state::encode(self.guid, &stored.layer, &payload));
+        }
+        Ok(stored.bytes.as_deref().unwrap_or_default())
+    }
+
     pub fn serialized_size(&self, pointer: fmi2FMUstate) -> Result<usize, (fmi2Status, String)> {
         self.check_state("fmi2SerializedFMUstateSize", allowed::NOT_FATAL)?;
-        if !self.own(pointer) {
-            return Err((fmi2Status_fmi2Error, "FMUstate was not created by this instance or was already freed".into()));
-        }
-        // SAFETY: one of ours, alive.
-        Ok(unsafe { (*(pointer as *const Vec<u8>)).len() })
+        Ok(self.serialized(pointer)?.len())
     }
 
     pub fn serialize(&self, pointer: fmi2FMUstate, buffer: &mut [u8]) -> Outcome {
@@ -527,31 +595,28 @@ impl Instance {
                 format!("buffer of {} bytes for a state of {size} bytes (ask fmi2SerializedFMUstateSize)", buffer.len()),
             ));
         }
-        // SAFETY: one of ours, alive (checked by serialized_size).
-        buffer.copy_from_slice(unsafe { &*(pointer as *const Vec<u8>) });
+        buffer.copy_from_slice(self.serialized(pointer)?);
         Ok(fmi2Status_fmi2OK)
     }
 
     pub fn deserialize(&mut self, bytes: &[u8], slot: &mut fmi2FMUstate) -> Outcome {
         self.check_state("fmi2DeSerializeFMUstate", allowed::NOT_FATAL)?;
         // Validate fully before handing anything out: a state that cannot be restored is refused
-        // now, not at fmi2SetFMUstate. The model's part is tried on the model itself, then undone.
+        // now, not at fmi2SetFMUstate. The model's part is tried on the model itself, taken as a
+        // snapshot there (so that fmi2SetFMUstate can trust it like any other), then undone.
         let (layer, payload) = state::decode(self.guid, bytes).map_err(|m| (fmi2Status_fmi2Error, m))?;
         restorable_machine_state(layer.fsm_state)?;
-        let current = self.slave.save_state();
-        let verdict = self.slave.restore_state(payload);
+        let current = self.slave.snapshot();
+        let verdict = self.slave.restore_state(payload).map(|()| self.slave.snapshot());
         self.slave
-            .restore_state(&current)
+            .restore_snapshot(&*current)
             .map_err(|m| (fmi2Status_fmi2Fatal, format!("the model could not take back its own state: {m}")))?;
-        verdict.map_err(|m| (fmi2Status_fmi2Error, format!("FMU state rejected by the model: {m}")))?;
-        let copy = bytes.to_vec();
+        let model = verdict.map_err(|m| (fmi2Status_fmi2Error, format!("FMU state rejected by the model: {m}")))?;
+        let stored = StoredState { layer, model, bytes: Some(bytes.to_vec()) };
         if self.own(*slot) {
-            // SAFETY: one of ours, alive.
-            unsafe { *(*slot as *mut Vec<u8>) = copy };
+            *self.stored(*slot)? = stored;
         } else {
-            let pointer = Box::into_raw(Box::new(copy)) as fmi2FMUstate;
-            self.live_states.insert(pointer as usize);
-            *slot = pointer;
+            self.hand_out(stored, slot);
         }
         Ok(fmi2Status_fmi2OK)
     }
@@ -568,8 +633,8 @@ impl Drop for Instance {
     fn drop(&mut self) {
         // States the importer never freed die with their instance.
         for pointer in std::mem::take(&mut self.live_states) {
-            // SAFETY: every live pointer came from Box::into_raw of a Vec<u8> and was not freed.
-            drop(unsafe { Box::from_raw(pointer as *mut Vec<u8>) });
+            // SAFETY: every live pointer came from Box::into_raw of a StoredState and was not freed.
+            drop(unsafe { Box::from_raw(pointer as *mut StoredState) });
         }
     }
 }

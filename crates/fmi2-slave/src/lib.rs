@@ -5,9 +5,10 @@
 pub mod description;
 pub mod ffi;
 pub mod instance;
+mod lookup;
 pub mod slave;
 pub mod state;
 
 pub use description::*;
 pub use fmi_sys;
-pub use slave::{InstantiateContext, ModelFactory, Slave, StepFailure};
+pub use slave::{InstantiateContext, ModelFactory, Slave, Snapshot, StepFailure};

@@ -1,7 +1,12 @@
 //! What a model provides to the layer: its interface ([`ModelInfo`]) and a [`Slave`] per instance.
 
 use crate::description::ModelInfo;
+use std::any::Any;
 use std::path::PathBuf;
+
+/// A model's part of an FMU state as the layer holds it in memory between fmi2GetFMUstate and
+/// fmi2SetFMUstate: whatever the model finds quickest to take and put back.
+pub type Snapshot = Box<dyn Any + Send>;
 
 /// Why a step could not be completed.
 #[derive(Debug, Clone, PartialEq)]
@@ -50,9 +55,34 @@ pub trait Slave {
     fn work(&self) -> u64 {
         0
     }
-    /// Everything needed to continue bit-identically, as bytes.
+    /// Everything needed to continue bit-identically, as bytes: the model's part of a serialized FMU
+    /// state (fmi2SerializeFMUstate).
     fn save_state(&self) -> Vec<u8>;
+    /// Takes back bytes from [`Slave::save_state`] of any instance of this model, or from outside
+    /// (fmi2DeSerializeFMUstate): everything is checked, and a refused state changes nothing.
     fn restore_state(&mut self, bytes: &[u8]) -> Result<(), String>;
+
+    /// The in-memory form of the state (fmi2GetFMUstate). It only ever comes back to this instance
+    /// ([`Slave::restore_snapshot`]), so it needs no parsing and no checks; the default is the bytes.
+    fn snapshot(&self) -> Snapshot {
+        Box::new(self.save_state())
+    }
+    /// Overwrites a snapshot this instance took before (fmi2GetFMUstate on a state already handed
+    /// out), reusing its allocations where the model can.
+    fn snapshot_into(&self, slot: &mut Snapshot) {
+        *slot = self.snapshot();
+    }
+    /// Puts back a snapshot this instance took ([`Slave::snapshot`]).
+    fn restore_snapshot(&mut self, snapshot: &(dyn Any + Send)) -> Result<(), String> {
+        match snapshot.downcast_ref::<Vec<u8>>() {
+            Some(bytes) => self.restore_state(bytes),
+            None => Err("not a snapshot of this model".into()),
+        }
+    }
+    /// The bytes of a snapshot ([`Slave::save_state`]'s form), for fmi2SerializeFMUstate.
+    fn snapshot_bytes(&self, snapshot: &(dyn Any + Send)) -> Result<Vec<u8>, String> {
+        snapshot.downcast_ref::<Vec<u8>>().cloned().ok_or_else(|| "not a snapshot of this model".into())
+    }
 }
 
 /// What fmi2Instantiate passes on to a model.

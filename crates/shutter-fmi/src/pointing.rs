@@ -4,9 +4,10 @@
 
 use crate::real;
 use crate::table::{model_entry_points, Definition, Interface, Row};
-use fmi2_slave::{Slave, StepFailure, VariableType};
+use fmi2_slave::{Slave, Snapshot, StepFailure, VariableType};
 use serde::{Deserialize, Serialize};
 use shutter_model::pointing::{PointingModel, PointingParameters, PointingSnapshot, LOAD_NAMES, MAX_FREQUENCY_HZ, MIN_FREQUENCY_HZ};
+use std::any::Any;
 
 pub const MODEL_IDENTIFIER: &str = "TelescopePointing";
 
@@ -30,6 +31,7 @@ enum Scalar {
     BudgetEllipticity,
 }
 
+/// The outputs, in the order of [`PointingSlave::figures`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Output {
     LosX,
@@ -164,7 +166,9 @@ fn definition() -> Definition<Role> {
 
 model_entry_points!(INTERFACE, PointingSlave::new());
 
-#[derive(Serialize, Deserialize)]
+/// The instance's state: what fmi2GetFMUstate keeps in memory, and as JSON what a serialized FMU
+/// state carries for the model.
+#[derive(Clone, Serialize, Deserialize)]
 struct SavedState {
     parameters: PointingParameters,
     loads: [f64; 6],
@@ -179,38 +183,112 @@ pub struct PointingSlave {
     model: Option<PointingModel>,
     /// Steps taken so far ([`Slave::work`]): the work of one is bounded by its quadrature panels.
     steps: u64,
+    /// The outputs at the current communication point (the PSF figures cost a root search), made at
+    /// their first read after a step, a parameter or a restored state changed them.
+    figures: Option<[f64; OUTPUT_COUNT]>,
+}
+
+const OUTPUT_COUNT: usize = 8;
+
+/// The field of a parameter row.
+fn parameter_field(p: &mut PointingParameters, role: Role) -> Option<&mut f64> {
+    Some(match role {
+        Role::Mode(k, f) => {
+            let m = &mut p.modes[k];
+            match f {
+                ModeField::Frequency => &mut m.frequency_hz,
+                ModeField::DampingRatio => &mut m.damping_ratio,
+                ModeField::InputGain(j) => &mut m.input_gain[j],
+                ModeField::LosGain(j) => &mut m.los_gain[j],
+            }
+        }
+        Role::Scalar(s) => match s {
+            Scalar::ExposureStart => &mut p.exposure_start_s,
+            Scalar::ExposureDuration => &mut p.exposure_duration_s,
+            Scalar::OpticsRee80 => &mut p.optics_ree80_arcsec,
+            Scalar::BudgetRee80 => &mut p.budget_ree80_arcsec,
+            Scalar::BudgetEllipticity => &mut p.budget_ellipticity,
+        },
+        Role::Load(_) | Role::Output(_) => return None,
+    })
 }
 
 impl PointingSlave {
     fn new() -> Self {
-        Self { parameters: slotted_defaults(), loads: [0.0; 6], slopes: [0.0; 6], model: None, steps: 0 }
+        Self { parameters: slotted_defaults(), loads: [0.0; 6], slopes: [0.0; 6], model: None, steps: 0, figures: None }
     }
 
     fn role(vr: u32) -> Result<Role, String> {
         INTERFACE.table().role(vr).copied().ok_or_else(|| format!("unknown value reference {vr}"))
     }
 
-    fn output(&self, o: Output) -> Result<f64, String> {
-        let fresh;
-        let model = match &self.model {
-            Some(m) => m,
-            None => {
-                fresh = PointingModel::new(&self.parameters).map_err(|e| e.to_string())?;
-                &fresh
+    fn output(&mut self, o: Output) -> Result<f64, String> {
+        Ok(self.figures()?[o as usize])
+    }
+
+    /// Every output, in [`Output`]'s order: of the running model, or of a fresh one before
+    /// initialisation ends.
+    fn figures(&mut self) -> Result<&[f64; OUTPUT_COUNT], String> {
+        if self.figures.is_none() {
+            let fresh;
+            let model = match &self.model {
+                Some(m) => m,
+                None => {
+                    fresh = PointingModel::new(&self.parameters).map_err(|e| e.to_string())?;
+                    &fresh
+                }
+            };
+            let (los, jitter, psf) = (model.los_arcsec(), model.jitter(), model.psf());
+            self.figures = Some([
+                los[0],
+                los[1],
+                jitter.rms_x_arcsec,
+                jitter.rms_y_arcsec,
+                psf.ree80_arcsec,
+                psf.ellipticity,
+                psf.ree80_within_budget as u8 as f64,
+                psf.ellipticity_within_budget as u8 as f64,
+            ]);
+        }
+        Ok(self.figures.as_ref().expect("just computed"))
+    }
+
+    fn saved_state(&self) -> SavedState {
+        SavedState {
+            parameters: self.parameters.clone(),
+            loads: self.loads,
+            slopes: self.slopes,
+            model: self.model.as_ref().map(|m| m.snapshot()),
+        }
+    }
+
+    /// Puts a state in place, reusing the running model when it has the same parameters (a state of
+    /// this run); a refused state changes nothing.
+    fn install(&mut self, saved: &SavedState) -> Result<(), String> {
+        let reuse = self.model.is_some() && self.parameters == saved.parameters;
+        let rebuilt = match &saved.model {
+            Some(s) if !reuse => {
+                let mut m = PointingModel::new(&saved.parameters).map_err(|e| e.to_string())?;
+                m.restore(s).map_err(|e| e.to_string())?;
+                Some(m)
             }
+            _ => None,
         };
-        let psf = model.psf();
-        let jitter = model.jitter();
-        Ok(match o {
-            Output::LosX => model.los_arcsec()[0],
-            Output::LosY => model.los_arcsec()[1],
-            Output::RmsX => jitter.rms_x_arcsec,
-            Output::RmsY => jitter.rms_y_arcsec,
-            Output::Ree80 => psf.ree80_arcsec,
-            Output::Ellipticity => psf.ellipticity,
-            Output::Ree80Ok => psf.ree80_within_budget as u8 as f64,
-            Output::EllipticityOk => psf.ellipticity_within_budget as u8 as f64,
-        })
+        if let (Some(s), None, Some(m)) = (&saved.model, &rebuilt, self.model.as_mut()) {
+            m.restore(s).map_err(|e| e.to_string())?;
+        }
+        if saved.model.is_none() {
+            self.model = None;
+        } else if rebuilt.is_some() {
+            self.model = rebuilt;
+        }
+        if self.parameters != saved.parameters {
+            self.parameters = saved.parameters.clone();
+        }
+        self.loads = saved.loads;
+        self.slopes = saved.slopes;
+        self.figures = None;
+        Ok(())
     }
 }
 
@@ -225,38 +303,21 @@ impl Slave for PointingSlave {
     }
 
     fn set_real(&mut self, vr: u32, value: f64) -> Result<(), String> {
-        let before = self.parameters.clone();
-        let p = &mut self.parameters;
-        match Self::role(vr)? {
-            Role::Load(j) => {
-                self.loads[j] = value;
-                self.slopes[j] = 0.0;
-                return Ok(());
-            }
-            Role::Output(_) => return Err(format!("value reference {vr} is an output")),
-            Role::Mode(k, f) => {
-                let m = &mut p.modes[k];
-                match f {
-                    ModeField::Frequency => m.frequency_hz = value,
-                    ModeField::DampingRatio => m.damping_ratio = value,
-                    ModeField::InputGain(j) => m.input_gain[j] = value,
-                    ModeField::LosGain(j) => m.los_gain[j] = value,
-                }
-            }
-            Role::Scalar(s) => match s {
-                Scalar::ExposureStart => p.exposure_start_s = value,
-                Scalar::ExposureDuration => p.exposure_duration_s = value,
-                Scalar::OpticsRee80 => p.optics_ree80_arcsec = value,
-                Scalar::BudgetRee80 => p.budget_ree80_arcsec = value,
-                Scalar::BudgetEllipticity => p.budget_ellipticity = value,
-            },
+        let role = Self::role(vr)?;
+        if let Role::Load(j) = role {
+            self.loads[j] = value;
+            self.slopes[j] = 0.0;
+            return Ok(());
         }
+        let field = parameter_field(&mut self.parameters, role).ok_or_else(|| format!("value reference {vr} is an output"))?;
+        let before = std::mem::replace(field, value);
         // Ranges are the model's: a violation is reported at once, naming the parameter, and the
         // value is not kept.
         if let Err(e) = self.parameters.validate() {
-            self.parameters = before;
+            *parameter_field(&mut self.parameters, role).expect("a parameter row") = before;
             return Err(e.to_string());
         }
+        self.figures = None;
         Ok(())
     }
 
@@ -280,12 +341,14 @@ impl Slave for PointingSlave {
 
     fn exit_initialization_mode(&mut self) -> Result<(), String> {
         self.model = Some(PointingModel::new(&self.parameters).map_err(|e| e.to_string())?);
+        self.figures = None;
         Ok(())
     }
 
     fn do_step(&mut self, _t: f64, h: f64) -> Result<(), StepFailure> {
         let model = self.model.as_mut().ok_or_else(|| StepFailure::Error("not initialised".into()))?;
         self.steps += 1;
+        self.figures = None;
         model.step(h, &self.loads, &self.slopes).map_err(|e| StepFailure::Discard(e.to_string()))
     }
 
@@ -298,27 +361,41 @@ impl Slave for PointingSlave {
     }
 
     fn save_state(&self) -> Vec<u8> {
-        let saved = SavedState {
-            parameters: self.parameters.clone(),
-            loads: self.loads,
-            slopes: self.slopes,
-            model: self.model.as_ref().map(|m| m.snapshot()),
-        };
-        serde_json::to_vec(&saved).expect("the state serialises (every float in it is finite)")
+        serde_json::to_vec(&self.saved_state()).expect("the state serialises (every float in it is finite)")
     }
 
     fn restore_state(&mut self, bytes: &[u8]) -> Result<(), String> {
         let saved: SavedState = serde_json::from_slice(bytes).map_err(|e| format!("malformed model state: {e}"))?;
         saved.parameters.validate().map_err(|e| e.to_string())?;
-        let model = match &saved.model {
-            Some(s) => {
-                let mut m = PointingModel::new(&saved.parameters).map_err(|e| e.to_string())?;
-                m.restore(s).map_err(|e| e.to_string())?;
-                Some(m)
-            }
-            None => None,
+        self.install(&saved)
+    }
+
+    fn snapshot(&self) -> Snapshot {
+        Box::new(self.saved_state())
+    }
+
+    fn snapshot_into(&self, slot: &mut Snapshot) {
+        let Some(saved) = slot.downcast_mut::<SavedState>() else {
+            *slot = self.snapshot();
+            return;
         };
-        *self = Self { parameters: saved.parameters, loads: saved.loads, slopes: saved.slopes, model, steps: self.steps };
-        Ok(())
+        if saved.parameters != self.parameters {
+            saved.parameters = self.parameters.clone();
+        }
+        saved.loads = self.loads;
+        saved.slopes = self.slopes;
+        match (&mut saved.model, &self.model) {
+            (Some(s), Some(m)) => m.snapshot_into(s),
+            (s, m) => *s = m.as_ref().map(|m| m.snapshot()),
+        }
+    }
+
+    fn restore_snapshot(&mut self, snapshot: &(dyn Any + Send)) -> Result<(), String> {
+        self.install(snapshot.downcast_ref::<SavedState>().ok_or("not a snapshot of the pointing model")?)
+    }
+
+    fn snapshot_bytes(&self, snapshot: &(dyn Any + Send)) -> Result<Vec<u8>, String> {
+        let saved = snapshot.downcast_ref::<SavedState>().ok_or("not a snapshot of the pointing model")?;
+        Ok(serde_json::to_vec(saved).expect("the state serialises (every float in it is finite)"))
     }
 }

@@ -6,14 +6,15 @@
 
 use crate::table::{check_choice, model_entry_points, Definition, Interface, Row};
 use crate::{bound, real};
-use fmi2_slave::{Slave, StepFailure, VariableType};
+use fmi2_slave::{Slave, Snapshot, StepFailure, VariableType};
 use serde::{Deserialize, Serialize};
 use shutter_model::analysis::modes;
 use shutter_model::rotor::bearing::BallSet;
 use shutter_model::rotor::drive::{Segment, SpeedProfile};
-use shutter_model::rotor::outputs::CHANNELS;
+use shutter_model::rotor::outputs::{CHANNELS, CHANNEL_COUNT};
 use shutter_model::rotor::parameters::{ParameterSpec, Parameters, ValueKind, PARAMETER_TABLE};
 use shutter_model::rotor::simulation::{Simulation, SimulationSnapshot};
+use std::any::Any;
 
 pub const MODEL_IDENTIFIER: &str = "ShutterMicrovibration";
 
@@ -167,6 +168,8 @@ fn definition() -> Definition<Role> {
 
 model_entry_points!(INTERFACE, ShutterSlave::new());
 
+/// The instance's state: what fmi2GetFMUstate keeps in memory, and as JSON what a serialized FMU
+/// state carries for the model.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 struct SavedState {
     parameters: Parameters,
@@ -194,6 +197,9 @@ pub struct ShutterSlave {
     preview: Option<Simulation>,
     /// Right-hand-side evaluations of every step so far ([`Slave::work`]).
     evaluations: u64,
+    /// The outputs at the current communication point, computed at their first read after a step,
+    /// an input, a parameter or a restored state changed them; reading them again is a copy.
+    outputs: Option<[f64; CHANNEL_COUNT]>,
 }
 
 impl ShutterSlave {
@@ -207,6 +213,7 @@ impl ShutterSlave {
             simulation: None,
             preview: None,
             evaluations: 0,
+            outputs: None,
         }
     }
 
@@ -231,12 +238,23 @@ impl ShutterSlave {
         Ok(sim)
     }
 
-    /// The simulation outputs are read from: the running one, or the start state during init.
-    fn current(&mut self) -> Result<&Simulation, String> {
-        if self.simulation.is_none() && self.preview.is_none() {
-            self.preview = Some(self.build()?);
+    /// The outputs now: of the running simulation, or of the start state during initialisation.
+    fn outputs(&mut self) -> Result<&[f64; CHANNEL_COUNT], String> {
+        if self.outputs.is_none() {
+            if self.simulation.is_none() && self.preview.is_none() {
+                self.preview = Some(self.build()?);
+            }
+            let sim = self.simulation.as_ref().or(self.preview.as_ref()).expect("one of them was just built");
+            self.outputs = Some(sim.outputs().to_array());
         }
-        Ok(self.simulation.as_ref().or(self.preview.as_ref()).expect("one of them was just built"))
+        Ok(self.outputs.as_ref().expect("just computed"))
+    }
+
+    /// The parameters, speed source or start time changed: the start state is no longer the one
+    /// built, and the outputs follow.
+    fn setup_changed(&mut self) {
+        self.preview = None;
+        self.outputs = None;
     }
 
     fn derived(&self, d: Calculated) -> Result<f64, String> {
@@ -259,7 +277,7 @@ impl ShutterSlave {
     /// A new input line applies from now on: outputs read before the next step (shaft.speed depends
     /// on omega in the ModelStructure, Mx on its derivative) follow it at once.
     fn input_changed(&mut self) {
-        self.preview = None;
+        self.setup_changed();
         if self.source != SOURCE_INPUT {
             return;
         }
@@ -273,7 +291,7 @@ impl ShutterSlave {
 
     fn set_parameter(&mut self, spec: &ParameterSpec, value: f64) -> Result<(), String> {
         self.parameters.set(spec.name, value).map_err(|e| e.to_string())?;
-        self.preview = None;
+        self.setup_changed();
         Ok(())
     }
 }
@@ -282,7 +300,7 @@ impl Slave for ShutterSlave {
     fn get_real(&mut self, vr: u32) -> Result<f64, String> {
         match Self::role(vr)? {
             Role::Input => Ok(self.omega),
-            Role::Output(i) => Ok(self.current()?.outputs().to_array()[i]),
+            Role::Output(i) => Ok(self.outputs()?[i]),
             Role::Parameter(spec) => Ok((spec.get)(&self.parameters)),
             Role::Calculated(d) => self.derived(d),
             Role::DriveSource => Err("drive.source is an Integer".into()),
@@ -320,7 +338,7 @@ impl Slave for ShutterSlave {
             Role::DriveSource => {
                 check_choice("drive.source", value, &SOURCE_LABELS)?;
                 self.source = value;
-                self.preview = None;
+                self.setup_changed();
                 Ok(())
             }
             _ => Err(format!("value reference {vr} is not an Integer")),
@@ -341,14 +359,14 @@ impl Slave for ShutterSlave {
 
     fn setup_experiment(&mut self, start_time: f64, _stop: Option<f64>, _tolerance: Option<f64>) -> Result<(), String> {
         self.start_time = start_time;
-        self.preview = None;
+        self.setup_changed();
         Ok(())
     }
 
     fn exit_initialization_mode(&mut self) -> Result<(), String> {
         self.parameters.validate().map_err(|e| e.to_string())?;
         self.simulation = Some(self.build()?);
-        self.preview = None;
+        self.setup_changed();
         Ok(())
     }
 
@@ -370,6 +388,7 @@ impl Slave for ShutterSlave {
         let evaluations = sim.stats().evaluations;
         let outcome = sim.advance_to(t + h);
         self.evaluations += sim.stats().evaluations.saturating_sub(evaluations);
+        self.outputs = None;
         match outcome {
             Ok(()) => Ok(()),
             Err(e) => {
@@ -388,7 +407,67 @@ impl Slave for ShutterSlave {
     }
 
     fn save_state(&self) -> Vec<u8> {
-        let saved = SavedState {
+        // serde_json writes the shortest round-trip form of every float and, with its
+        // `float_roundtrip` feature, reads it back to the same bits: states restore bit-identically.
+        serde_json::to_vec(&self.saved_state()).expect("the state serialises (every float in it is finite)")
+    }
+
+    fn restore_state(&mut self, bytes: &[u8]) -> Result<(), String> {
+        let saved: SavedState = serde_json::from_slice(bytes).map_err(|e| format!("malformed model state: {e}"))?;
+        check_saved_state(&saved)?;
+        self.install(&saved)
+    }
+
+    fn snapshot(&self) -> Snapshot {
+        Box::new(self.saved_state())
+    }
+
+    fn snapshot_into(&self, slot: &mut Snapshot) {
+        match slot.downcast_mut::<SavedState>() {
+            Some(saved) => *saved = self.saved_state(),
+            None => *slot = self.snapshot(),
+        }
+    }
+
+    fn restore_snapshot(&mut self, snapshot: &(dyn Any + Send)) -> Result<(), String> {
+        // Taken from this instance: nothing to check.
+        self.install(snapshot.downcast_ref::<SavedState>().ok_or("not a snapshot of the shutter model")?)
+    }
+
+    fn snapshot_bytes(&self, snapshot: &(dyn Any + Send)) -> Result<Vec<u8>, String> {
+        let saved = snapshot.downcast_ref::<SavedState>().ok_or("not a snapshot of the shutter model")?;
+        Ok(serde_json::to_vec(saved).expect("the state serialises (every float in it is finite)"))
+    }
+}
+
+/// What a state from outside must satisfy before it is installed: what fmi2Set* would accept.
+fn check_saved_state(saved: &SavedState) -> Result<(), String> {
+    // Before initialisation ends the importer may hold a set whose relations do not hold yet
+    // (the ball diameter set before the pitch diameter): its state must restore all the same.
+    match saved.simulation {
+        Some(_) => saved.parameters.validate(),
+        None => saved.parameters.check_ranges(),
+    }
+    .map_err(|e| e.to_string())?;
+    if saved.source != SOURCE_INPUT && saved.source != SOURCE_TRAPEZOID {
+        return Err(format!("drive.source = {} in the state: allowed 0 or 1", saved.source));
+    }
+    if !(saved.omega.is_finite() && saved.omega.abs() <= MAX_SPEED_RAD_S) {
+        return Err(format!("omega = {} rad/s in the state: allowed |value| ≤ {MAX_SPEED_RAD_S}", saved.omega));
+    }
+    let times = [saved.omega_slope, saved.start_time, saved.line_start.unwrap_or(0.0)];
+    if times.iter().any(|v| !v.is_finite()) {
+        return Err(format!("the input slope and times in the state must be finite: {times:?}"));
+    }
+    if let Some(snapshot) = &saved.simulation {
+        snapshot.validate()?;
+    }
+    Ok(())
+}
+
+impl ShutterSlave {
+    fn saved_state(&self) -> SavedState {
+        SavedState {
             parameters: self.parameters.clone(),
             source: self.source,
             omega: self.omega,
@@ -399,53 +478,39 @@ impl Slave for ShutterSlave {
                 _ => None,
             }),
             simulation: self.simulation.as_ref().map(|s| s.snapshot()),
-        };
-        // serde_json writes the shortest round-trip form of every float and, with its
-        // `float_roundtrip` feature, reads it back to the same bits: states restore bit-identically.
-        serde_json::to_vec(&saved).expect("the state serialises (every float in it is finite)")
+        }
     }
 
-    fn restore_state(&mut self, bytes: &[u8]) -> Result<(), String> {
-        let saved: SavedState = serde_json::from_slice(bytes).map_err(|e| format!("malformed model state: {e}"))?;
-        // Before initialisation ends the importer may hold a set whose relations do not hold yet
-        // (the ball diameter set before the pitch diameter): its state must restore all the same.
-        match saved.simulation {
-            Some(_) => saved.parameters.validate(),
-            None => saved.parameters.check_ranges(),
-        }
-        .map_err(|e| e.to_string())?;
-        // The rest is held to what fmi2Set* would accept: a state is bytes from outside.
-        if saved.source != SOURCE_INPUT && saved.source != SOURCE_TRAPEZOID {
-            return Err(format!("drive.source = {} in the state: allowed 0 or 1", saved.source));
-        }
-        if !(saved.omega.is_finite() && saved.omega.abs() <= MAX_SPEED_RAD_S) {
-            return Err(format!("omega = {} rad/s in the state: allowed |value| ≤ {MAX_SPEED_RAD_S}", saved.omega));
-        }
-        let times = [saved.omega_slope, saved.start_time, saved.line_start.unwrap_or(0.0)];
-        if times.iter().any(|v| !v.is_finite()) {
-            return Err(format!("the input slope and times in the state must be finite: {times:?}"));
-        }
-        if let Some(snapshot) = &saved.simulation {
-            snapshot.validate()?;
-        }
-        let mut restored = Self {
-            parameters: saved.parameters,
-            source: saved.source,
-            omega: saved.omega,
-            omega_slope: saved.omega_slope,
-            start_time: saved.start_time,
-            simulation: None,
-            preview: None,
-            // The work done is this instance's, not the state's.
-            evaluations: self.evaluations,
+    /// Puts a state in place. A running simulation built from the same parameters, source and start
+    /// time (a state of this run, the common case of a master that rolls back) is reused and only
+    /// its time, state and step controller are set; otherwise the simulation is built anew.
+    fn install(&mut self, saved: &SavedState) -> Result<(), String> {
+        let reuse = self.simulation.is_some()
+            && self.parameters == saved.parameters
+            && self.source == saved.source
+            && self.start_time == saved.start_time;
+        let rebuilt = match &saved.simulation {
+            Some(_) if !reuse => {
+                let setup =
+                    Self { parameters: saved.parameters.clone(), source: saved.source, start_time: saved.start_time, ..Self::new() };
+                Some(setup.build()?)
+            }
+            _ => None,
         };
-        if let Some(snapshot) = saved.simulation {
-            let mut sim = restored.build()?;
-            sim.set_profile(restored.profile(saved.line_start.unwrap_or(snapshot.time_s)));
-            sim.restore(&snapshot);
-            restored.simulation = Some(sim);
-        }
-        *self = restored;
+        // Nothing fails from here on: a refused state has changed nothing.
+        self.parameters.clone_from(&saved.parameters);
+        self.source = saved.source;
+        self.omega = saved.omega;
+        self.omega_slope = saved.omega_slope;
+        self.start_time = saved.start_time;
+        let previous = self.simulation.take();
+        self.simulation = saved.simulation.as_ref().map(|snapshot| {
+            let mut sim = rebuilt.or(previous).expect("reused when not rebuilt");
+            sim.set_profile(self.profile(saved.line_start.unwrap_or(snapshot.time_s)));
+            sim.restore(snapshot);
+            sim
+        });
+        self.setup_changed();
         Ok(())
     }
 }

@@ -282,6 +282,15 @@ impl PointingModel {
         }
     }
 
+    /// [`Self::snapshot`] written into one taken before, reusing its allocation.
+    pub fn snapshot_into(&self, out: &mut PointingSnapshot) {
+        out.time_s = self.time_s;
+        out.modal_state.clone_from(&self.state);
+        out.window_duration_s = self.moments.duration_s;
+        out.window_mean_arcsec = self.moments.mean;
+        out.window_m2 = self.moments.m2;
+    }
+
     /// Continues from a snapshot of a model with the same parameters (same number of modes).
     pub fn restore(&mut self, s: &PointingSnapshot) -> Result<(), PointingError> {
         if s.modal_state.len() != self.modes.len() {
@@ -302,7 +311,7 @@ impl PointingModel {
             )));
         }
         self.time_s = s.time_s;
-        self.state = s.modal_state.clone();
+        self.state.clone_from(&s.modal_state);
         self.moments = Moments { duration_s: s.window_duration_s, mean: s.window_mean_arcsec, m2: s.window_m2 };
         Ok(())
     }

@@ -1,0 +1,284 @@
+//! The cost of the FMI layer, per call, through the packaged FMU as an importer sees it: the release
+//! `fmu_models` library is built, packaged into `ShutterMicrovibration.fmu` and `TelescopePointing.fmu`
+//! by the same code as `shutter-fmu package`, unzipped, loaded with dlopen by the project's importer
+//! crate (fmi2-host) and called through its exported fmi2* functions with a logger callback and
+//! logging off, as a co-simulation master runs it.
+//!
+//! Rows (criterion ids `fmi/<call>/<model>`): fmi2GetReal of 1 and of 6 values, fmi2SetReal of one
+//! input, fmi2GetFMUstate + fmi2SetFMUstate into a state slot already handed out, fmi2SerializeFMUstate
+//! (with its size query) + fmi2DeSerializeFMUstate, fmi2Instantiate + fmi2FreeInstance.
+//!
+//! Baseline in the same run: set `REFERENCE_FMUS` to a folder of FMI 2.0 Co-Simulation FMUs (the
+//! Reference FMUs VanDerPol, Dahlquist, Feedthrough built from modelica/Reference-FMUs with -O3) and
+//! each gets the same rows where it has the variables for them: its first six Real variables, its
+//! first Real input.
+//!
+//! Co-simulation throughput (`cosim/<step>/<path>`): the default stroke and its ring-down
+//! (the model's DefaultExperiment, 2.62 s) with drive.source = 0, the master setting ω_nom and its
+//! slope from the trapezoid at every communication point, stepping and reading the six plate loads;
+//! beside it the library's Simulation driven with the same lines and steps. One iteration is the whole
+//! run (instantiation and the equilibrium included in both).
+//!
+//! Run: `scripts/bench.sh fmi` for a summary table, or `cargo bench --bench fmi_calls`.
+
+#![allow(non_upper_case_globals)]
+
+use criterion::{black_box, Criterion};
+use fmi2_host::sys::*;
+use fmi2_host::unpacked::{host_platform, Kind, ModelDescription, UnpackedFmu};
+use fmi2_host::Library;
+use shutter_model::rotor::drive::{Segment, SpeedProfile};
+use shutter_model::rotor::outputs::channel_index;
+use shutter_model::{Parameters, Simulation};
+use std::ffi::CString;
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+const OK: fmi2Status = fmi2Status_fmi2OK;
+const LOADS: [&str; 6] = ["Fx", "Fy", "Fz", "Mx", "My", "Mz"];
+
+/// One FMU under test: its library, loaded for the process's lifetime, and the variables each row uses.
+struct Subject {
+    label: String,
+    lib: &'static Library,
+    guid: CString,
+    get_one: Vec<u32>,
+    get_six: Vec<u32>,
+    /// A Real input and a value for it.
+    set_one: Option<(u32, f64)>,
+    /// The unzipped FMU: removed at the end of the run.
+    _unpacked: UnpackedFmu,
+}
+
+fn callbacks() -> &'static fmi2CallbackFunctions {
+    Box::leak(Box::new(fmi2_host::callbacks()))
+}
+
+fn check(status: fmi2Status, what: &str) {
+    assert_eq!(status, OK, "{what}: {}", fmi2_host::status_name(status));
+}
+
+impl Subject {
+    fn open(fmu: &Path, label: String, pick: impl Fn(&ModelDescription) -> (Vec<u32>, Vec<u32>, Option<(u32, f64)>)) -> Subject {
+        let unpacked = UnpackedFmu::open(fmu).unwrap_or_else(|e| panic!("{e}"));
+        let platform = host_platform();
+        let binary = unpacked.binary(platform).unwrap_or_else(|e| panic!("{e}"));
+        let lib = Library::load_static(&binary).unwrap_or_else(|e| panic!("{e}"));
+        let (get_one, get_six, set_one) = pick(&unpacked.description);
+        let guid = CString::new(unpacked.description.guid.clone()).expect("a GUID without NUL");
+        Subject { label, lib, guid, get_one, get_six, set_one, _unpacked: unpacked }
+    }
+
+    fn instantiate(&self) -> fmi2Component {
+        static NAME: &std::ffi::CStr = c"bench";
+        // SAFETY: NUL-terminated strings and a callback struct that live for the whole process.
+        let c = unsafe {
+            self.lib.raw().fmi2Instantiate(
+                NAME.as_ptr(),
+                fmi2Type_fmi2CoSimulation,
+                self.guid.as_ptr(),
+                std::ptr::null(),
+                callbacks(),
+                fmi2False as fmi2Boolean,
+                fmi2False as fmi2Boolean,
+            )
+        };
+        assert!(!c.is_null(), "{}: fmi2Instantiate returned NULL", self.label);
+        c
+    }
+
+    /// An instance initialised and stepped once, as during a run.
+    fn running(&self) -> fmi2Component {
+        let c = self.instantiate();
+        let f = self.lib.raw();
+        // SAFETY: a live component of this library.
+        unsafe {
+            check(f.fmi2SetupExperiment(c, fmi2False as fmi2Boolean, 0.0, 0.0, fmi2False as fmi2Boolean, 0.0), "fmi2SetupExperiment");
+            check(f.fmi2EnterInitializationMode(c), "fmi2EnterInitializationMode");
+            check(f.fmi2ExitInitializationMode(c), "fmi2ExitInitializationMode");
+            check(f.fmi2DoStep(c, 0.0, 1e-3, fmi2True as fmi2Boolean), "fmi2DoStep");
+        }
+        c
+    }
+}
+
+fn value_references(d: &ModelDescription, names: &[&str]) -> Vec<u32> {
+    names.iter().map(|n| d.variable(n).unwrap_or_else(|e| panic!("{e}")).value_reference).collect()
+}
+
+/// Builds the release library (cargo decides what is stale) and packages both models.
+fn project_subjects(out_dir: &Path) -> Vec<Subject> {
+    let workspace = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let built = fmi2_host::build_release(workspace, &["fmu-binary"]).unwrap_or_else(|e| panic!("{e}"));
+    let library = fmi2_host::find_artifact(&built, "fmu_models", "cdylib").unwrap_or_else(|e| panic!("{e}")).path.clone();
+    let platform = shutter_fmu::export::fmu::host_platform().expect("a platform FMI 2.0 names").to_string();
+    let binaries = vec![(platform, library)];
+    let package = |info| shutter_fmu::export::fmu::write_fmu(info, &binaries, out_dir).unwrap_or_else(|e| panic!("{e}")).path;
+    let shutter = package(shutter_fmi::shutter::model_info());
+    let pointing = package(shutter_fmi::pointing::model_info());
+    vec![
+        Subject::open(&shutter, "ShutterMicrovibration".into(), |d| {
+            (value_references(d, &["Fx"]), value_references(d, &LOADS), Some((value_references(d, &["omega"])[0], 0.75)))
+        }),
+        Subject::open(&pointing, "TelescopePointing".into(), |d| {
+            let outputs = ["los.x", "los.y", "jitter.rms_x", "jitter.rms_y", "psf.ree80", "psf.ellipticity"];
+            (value_references(d, &["los.x"]), value_references(d, &outputs), Some((value_references(d, &["Fx"])[0], 0.25)))
+        }),
+    ]
+}
+
+/// The FMUs of `REFERENCE_FMUS`, if set: the same rows on their first Real variables and input.
+fn reference_subjects() -> Vec<Subject> {
+    let Some(dir) = std::env::var_os("REFERENCE_FMUS") else { return vec![] };
+    let mut fmus: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .unwrap_or_else(|e| panic!("REFERENCE_FMUS = {}: {e}", PathBuf::from(&dir).display()))
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| p.extension().is_some_and(|x| x == "fmu"))
+        .collect();
+    fmus.sort();
+    fmus.iter()
+        .map(|fmu| {
+            let name = fmu.file_stem().expect("a file name").to_string_lossy().into_owned();
+            Subject::open(fmu, format!("{name} (Reference FMU)"), |d| {
+                let real: Vec<u32> = d.variables.iter().filter(|v| v.kind == Kind::Real).map(|v| v.value_reference).collect();
+                let six = (0..6).map(|i| real[i % real.len()]).collect();
+                let input = d.variables.iter().find(|v| v.kind == Kind::Real && v.causality == "input").map(|v| (v.value_reference, 0.5));
+                (vec![real[real.len().min(2) - 1]], six, input)
+            })
+        })
+        .collect()
+}
+
+fn bench_calls(c: &mut Criterion, s: &Subject) {
+    let f = s.lib.raw();
+    let id = |call: &str| format!("fmi/{call}/{}", s.label.split(' ').next().unwrap_or(&s.label));
+    let component = s.running();
+    let mut values = [0.0; 6];
+    // SAFETY (every block below): a live component, arrays of the lengths passed.
+    for (call, vrs) in [("get_real_1", &s.get_one), ("get_real_6", &s.get_six)] {
+        check(unsafe { f.fmi2GetReal(component, vrs.as_ptr(), vrs.len(), values.as_mut_ptr()) }, "fmi2GetReal");
+        c.bench_function(&id(call), |b| {
+            b.iter(|| unsafe { f.fmi2GetReal(component, black_box(vrs.as_ptr()), vrs.len(), values.as_mut_ptr()) })
+        });
+    }
+    if let Some((vr, value)) = s.set_one {
+        check(unsafe { f.fmi2SetReal(component, &vr, 1, &value) }, "fmi2SetReal");
+        c.bench_function(&id("set_real_1"), |b| b.iter(|| unsafe { f.fmi2SetReal(component, &vr, 1, &black_box(value)) }));
+    }
+    let mut state: fmi2FMUstate = std::ptr::null_mut();
+    check(unsafe { f.fmi2GetFMUstate(component, &mut state) }, "fmi2GetFMUstate");
+    check(unsafe { f.fmi2SetFMUstate(component, state) }, "fmi2SetFMUstate");
+    c.bench_function(&id("state_get_set"), |b| {
+        b.iter(|| unsafe {
+            f.fmi2GetFMUstate(component, &mut state);
+            f.fmi2SetFMUstate(component, black_box(state))
+        })
+    });
+    let mut size = 0;
+    check(unsafe { f.fmi2SerializedFMUstateSize(component, state, &mut size) }, "fmi2SerializedFMUstateSize");
+    let mut bytes = vec![0 as fmi2Byte; size];
+    let mut copy: fmi2FMUstate = std::ptr::null_mut();
+    c.bench_function(&id("serialize_deserialize"), |b| {
+        b.iter(|| unsafe {
+            f.fmi2SerializedFMUstateSize(component, state, &mut size);
+            f.fmi2SerializeFMUstate(component, state, bytes.as_mut_ptr(), size);
+            f.fmi2DeSerializeFMUstate(component, bytes.as_ptr(), size, &mut copy)
+        })
+    });
+    check(unsafe { f.fmi2DeSerializeFMUstate(component, bytes.as_ptr(), size, &mut copy) }, "fmi2DeSerializeFMUstate");
+    unsafe {
+        f.fmi2FreeFMUstate(component, &mut state);
+        f.fmi2FreeFMUstate(component, &mut copy);
+        f.fmi2FreeInstance(component);
+    }
+    c.bench_function(&id("instantiate_free"), |b| {
+        b.iter(|| {
+            let component = s.instantiate();
+            unsafe { f.fmi2FreeInstance(black_box(component)) }
+        })
+    });
+}
+
+/// The master's line at a communication point: ω_nom and its slope from the trapezoid.
+fn line_at(profile: &SpeedProfile, t: f64) -> (f64, f64) {
+    profile.nominal(t)
+}
+
+/// The stroke through the FMU: set the line, step, read the six loads; returns the last Fx.
+fn stroke_through_fmu(s: &Subject, source_vr: u32, omega_vr: u32, loads: &[u32], h: f64, stop: f64) -> f64 {
+    let f = s.lib.raw();
+    let profile = SpeedProfile::trapezoid(&Parameters::default().drive);
+    let c = s.instantiate();
+    let mut values = [0.0; 6];
+    let steps = (stop / h).round() as usize;
+    // SAFETY: a live component, arrays of the lengths passed.
+    unsafe {
+        check(f.fmi2SetInteger(c, &source_vr, 1, &0), "fmi2SetInteger drive.source");
+        check(f.fmi2SetupExperiment(c, fmi2False as fmi2Boolean, 0.0, 0.0, fmi2False as fmi2Boolean, 0.0), "fmi2SetupExperiment");
+        check(f.fmi2EnterInitializationMode(c), "fmi2EnterInitializationMode");
+        check(f.fmi2ExitInitializationMode(c), "fmi2ExitInitializationMode");
+        for k in 0..steps {
+            let t = k as f64 * h;
+            let (speed, slope) = line_at(&profile, t);
+            f.fmi2SetReal(c, &omega_vr, 1, &speed);
+            f.fmi2SetRealInputDerivatives(c, &omega_vr, 1, &1, &slope);
+            check(f.fmi2DoStep(c, t, h, fmi2True as fmi2Boolean), "fmi2DoStep");
+            f.fmi2GetReal(c, loads.as_ptr(), loads.len(), values.as_mut_ptr());
+        }
+        f.fmi2Terminate(c);
+        f.fmi2FreeInstance(c);
+    }
+    values[0]
+}
+
+/// The same run with the library alone: the same lines, steps and outputs.
+fn stroke_direct(h: f64, stop: f64) -> f64 {
+    let p = Parameters::default();
+    let profile = SpeedProfile::trapezoid(&p.drive);
+    let line = |t: f64| {
+        let (speed_rad_s, slope_rad_s2) = line_at(&profile, t);
+        SpeedProfile::External { segment: Segment { start_s: t, end_s: f64::INFINITY, speed_rad_s, slope_rad_s2 } }
+    };
+    let mut sim = Simulation::new(&p, line(0.0)).expect("the default model builds");
+    let fx = channel_index("Fx").expect("a channel Fx");
+    let mut last = 0.0;
+    let steps = (stop / h).round() as usize;
+    for k in 0..steps {
+        let t = k as f64 * h;
+        sim.set_profile(line(t));
+        sim.advance_to(t + h).expect("the stroke integrates");
+        last = sim.outputs().to_array()[fx];
+    }
+    last
+}
+
+fn bench_cosimulation(c: &mut Criterion, shutter: &Subject) {
+    let d = &shutter._unpacked.description;
+    let stop = d.default_experiment.stop_s.expect("the shutter FMU states its stop time");
+    let (source, omega, loads) =
+        (value_references(d, &["drive.source"])[0], value_references(d, &["omega"])[0], value_references(d, &LOADS));
+    let mut group = c.benchmark_group("cosim");
+    group.sample_size(10).warm_up_time(Duration::from_secs(1)).measurement_time(Duration::from_secs(8));
+    for (label, h) in [("1ms", 1e-3), ("0.1ms", 1e-4)] {
+        // Both paths compute the same run: the last load agrees to the solver's round-off.
+        let (through, direct) = (stroke_through_fmu(shutter, source, omega, &loads, h, stop), stroke_direct(h, stop));
+        assert!((through - direct).abs() <= 1e-9 * direct.abs().max(1e-3), "Fx at the end: FMU {through}, direct {direct}");
+        println!("cosim: step={label} sim_s={stop}");
+        group.bench_function(format!("{label}/fmu"), |b| b.iter(|| stroke_through_fmu(shutter, source, omega, &loads, h, stop)));
+        group.bench_function(format!("{label}/direct"), |b| b.iter(|| stroke_direct(black_box(h), stop)));
+    }
+    group.finish();
+}
+
+fn main() {
+    let out = tempfile::tempdir().expect("a temporary folder");
+    let mut subjects = project_subjects(out.path());
+    subjects.extend(reference_subjects());
+    let mut c = Criterion::default().configure_from_args();
+    for s in &subjects {
+        bench_calls(&mut c, s);
+    }
+    bench_cosimulation(&mut c, &subjects[0]);
+    c.final_summary();
+}

@@ -1,0 +1,61 @@
+//! From a value reference and a base type to the variable's row, in a few nanoseconds: every
+//! fmi2Get/fmi2Set goes through it for each value. Built once per model for the process, not per
+//! instance, so that fmi2Instantiate does not pay for it.
+
+use crate::description::{BaseType, ModelInfo};
+use std::collections::BTreeMap;
+use std::sync::{Mutex, OnceLock};
+
+/// No variable of that type at that value reference.
+const NONE: u32 = u32::MAX;
+/// Value references up to this are looked up in a table indexed by them (ours are 0..n); a model
+/// with sparser ones falls back to an ordered map.
+const DENSE_LIMIT: u32 = 1 << 16;
+
+#[derive(Debug)]
+pub(crate) enum VariableLookup {
+    /// `[vr][base type]` → row, or NONE.
+    Dense(Vec<[u32; 4]>),
+    Sparse(BTreeMap<(u32, u8), u32>),
+}
+
+impl VariableLookup {
+    fn new(info: &ModelInfo) -> Self {
+        let largest = info.variables.iter().map(|v| v.value_reference).max().unwrap_or(0);
+        if largest < DENSE_LIMIT {
+            let mut rows = vec![[NONE; 4]; largest as usize + 1];
+            for (i, v) in info.variables.iter().enumerate() {
+                rows[v.value_reference as usize][v.var_type.kind() as usize] = i as u32;
+            }
+            VariableLookup::Dense(rows)
+        } else {
+            VariableLookup::Sparse(
+                info.variables.iter().enumerate().map(|(i, v)| ((v.value_reference, v.var_type.kind() as u8), i as u32)).collect(),
+            )
+        }
+    }
+
+    /// The row of the variable with this value reference and base type.
+    #[inline]
+    pub fn row(&self, vr: u32, base: BaseType) -> Option<usize> {
+        let i = match self {
+            VariableLookup::Dense(rows) => rows.get(vr as usize).map_or(NONE, |r| r[base as usize]),
+            VariableLookup::Sparse(map) => map.get(&(vr, base as u8)).copied().unwrap_or(NONE),
+        };
+        (i != NONE).then_some(i as usize)
+    }
+
+    /// The lookup of a model's interface, built at its first instance. Interfaces are `'static` and
+    /// few (one per model of the binary), so each is built once and kept, keyed by its address.
+    pub fn of(info: &'static ModelInfo) -> &'static VariableLookup {
+        static BUILT: OnceLock<Mutex<Vec<(usize, &'static VariableLookup)>>> = OnceLock::new();
+        let key = info as *const ModelInfo as usize;
+        let mut built = BUILT.get_or_init(Default::default).lock().unwrap_or_else(|poisoned| poisoned.into_inner());
+        if let Some((_, lookup)) = built.iter().find(|(k, _)| *k == key) {
+            return lookup;
+        }
+        let lookup: &'static VariableLookup = Box::leak(Box::new(VariableLookup::new(info)));
+        built.push((key, lookup));
+        lookup
+    }
+}
