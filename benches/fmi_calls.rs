@@ -19,7 +19,9 @@
 //! beside it the library's Simulation driven with the same lines and steps. One iteration is the whole
 //! run (instantiation and the equilibrium included in both).
 //!
-//! Run: `scripts/bench.sh fmi` for a summary table, or `cargo bench --bench fmi_calls`.
+//! Run: `scripts/bench.sh fmi` for a summary table, or `cargo bench --bench fmi_calls`. To profile,
+//! `FMI_BENCH_KEEP=1 perf record target/release/deps/fmi_calls-… --bench <filter>`: the unpacked
+//! FMUs are then kept for perf to read their symbols.
 
 #![allow(non_upper_case_globals)]
 
@@ -179,6 +181,8 @@ fn bench_calls(c: &mut Criterion, s: &Subject) {
     check(unsafe { f.fmi2SerializedFMUstateSize(component, state, &mut size) }, "fmi2SerializedFMUstateSize");
     let mut bytes = vec![0 as fmi2Byte; size];
     let mut copy: fmi2FMUstate = std::ptr::null_mut();
+    check(unsafe { f.fmi2SerializeFMUstate(component, state, bytes.as_mut_ptr(), size) }, "fmi2SerializeFMUstate");
+    check(unsafe { f.fmi2DeSerializeFMUstate(component, bytes.as_ptr(), size, &mut copy) }, "fmi2DeSerializeFMUstate");
     c.bench_function(&id("serialize_deserialize"), |b| {
         b.iter(|| unsafe {
             f.fmi2SerializedFMUstateSize(component, state, &mut size);
@@ -186,7 +190,6 @@ fn bench_calls(c: &mut Criterion, s: &Subject) {
             f.fmi2DeSerializeFMUstate(component, bytes.as_ptr(), size, &mut copy)
         })
     });
-    check(unsafe { f.fmi2DeSerializeFMUstate(component, bytes.as_ptr(), size, &mut copy) }, "fmi2DeSerializeFMUstate");
     unsafe {
         f.fmi2FreeFMUstate(component, &mut state);
         f.fmi2FreeFMUstate(component, &mut copy);
@@ -281,4 +284,11 @@ fn main() {
     }
     bench_cosimulation(&mut c, &subjects[0]);
     c.final_summary();
+    // perf resolves the FMU's symbols from the mapped file after the run: keep it when asked.
+    if std::env::var_os("FMI_BENCH_KEEP").is_some() {
+        let kept: Vec<String> = subjects.iter().map(|s| s._unpacked.folder().display().to_string()).collect();
+        eprintln!("FMI_BENCH_KEEP: the unpacked FMUs stay in {}", kept.join(", "));
+        std::mem::forget(subjects);
+        std::mem::forget(out);
+    }
 }

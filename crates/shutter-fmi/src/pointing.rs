@@ -228,29 +228,36 @@ impl PointingSlave {
 
     /// Every output, in [`Output`]'s order: of the running model, or of a fresh one before
     /// initialisation ends.
+    #[inline]
     fn figures(&mut self) -> Result<&[f64; OUTPUT_COUNT], String> {
-        if self.figures.is_none() {
-            let fresh;
-            let model = match &self.model {
-                Some(m) => m,
-                None => {
-                    fresh = PointingModel::new(&self.parameters).map_err(|e| e.to_string())?;
-                    &fresh
-                }
-            };
-            let (los, jitter, psf) = (model.los_arcsec(), model.jitter(), model.psf());
-            self.figures = Some([
-                los[0],
-                los[1],
-                jitter.rms_x_arcsec,
-                jitter.rms_y_arcsec,
-                psf.ree80_arcsec,
-                psf.ellipticity,
-                psf.ree80_within_budget as u8 as f64,
-                psf.ellipticity_within_budget as u8 as f64,
-            ]);
+        match self.figures {
+            Some(ref figures) => Ok(figures),
+            None => self.compute_figures(),
         }
-        Ok(self.figures.as_ref().expect("just computed"))
+    }
+
+    #[inline(never)]
+    #[cold]
+    fn compute_figures(&mut self) -> Result<&[f64; OUTPUT_COUNT], String> {
+        let fresh;
+        let model = match &self.model {
+            Some(m) => m,
+            None => {
+                fresh = PointingModel::new(&self.parameters).map_err(|e| e.to_string())?;
+                &fresh
+            }
+        };
+        let (los, jitter, psf) = (model.los_arcsec(), model.jitter(), model.psf());
+        Ok(self.figures.insert([
+            los[0],
+            los[1],
+            jitter.rms_x_arcsec,
+            jitter.rms_y_arcsec,
+            psf.ree80_arcsec,
+            psf.ellipticity,
+            psf.ree80_within_budget as u8 as f64,
+            psf.ellipticity_within_budget as u8 as f64,
+        ]))
     }
 
     fn saved_state(&self) -> SavedState {

@@ -239,15 +239,24 @@ impl ShutterSlave {
     }
 
     /// The outputs now: of the running simulation, or of the start state during initialisation.
+    #[inline]
     fn outputs(&mut self) -> Result<&[f64; CHANNEL_COUNT], String> {
-        if self.outputs.is_none() {
-            if self.simulation.is_none() && self.preview.is_none() {
-                self.preview = Some(self.build()?);
-            }
-            let sim = self.simulation.as_ref().or(self.preview.as_ref()).expect("one of them was just built");
-            self.outputs = Some(sim.outputs().to_array());
+        match self.outputs {
+            Some(ref outputs) => Ok(outputs),
+            None => self.compute_outputs(),
         }
-        Ok(self.outputs.as_ref().expect("just computed"))
+    }
+
+    /// Out of line: building the start state needs kilobytes of stack, which a cached read
+    /// should not set up.
+    #[inline(never)]
+    #[cold]
+    fn compute_outputs(&mut self) -> Result<&[f64; CHANNEL_COUNT], String> {
+        if self.simulation.is_none() && self.preview.is_none() {
+            self.preview = Some(self.build()?);
+        }
+        let sim = self.simulation.as_ref().or(self.preview.as_ref()).expect("one of them was just built");
+        Ok(self.outputs.insert(sim.outputs().to_array()))
     }
 
     /// The parameters, speed source or start time changed: the start state is no longer the one

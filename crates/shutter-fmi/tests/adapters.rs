@@ -70,9 +70,21 @@ fn save_run_restore_run(
 ) -> (Vec<u8>, Vec<Vec<f64>>) {
     drive(slave, warm_up, one);
     let saved = slave.save_state();
+    // fmi2GetFMUstate's form: kept in memory, put back without parsing (fmi2SetFMUstate).
+    let snapshot = slave.snapshot();
+    assert_eq!(slave.snapshot_bytes(&*snapshot).unwrap(), saved, "a snapshot serializes to the saved state");
     let first = drive(slave, continuation.clone(), one);
     slave.restore_state(&saved).unwrap();
-    assert_eq!(drive(slave, continuation, one), first, "after a restore in the same instance");
+    assert_eq!(drive(slave, continuation.clone(), one), first, "after a restore in the same instance");
+    slave.restore_snapshot(&*snapshot).unwrap();
+    assert_eq!(drive(slave, continuation.clone(), one), first, "after putting back the in-memory snapshot");
+    // A snapshot overwritten in place (fmi2GetFMUstate on a state handed out) is the new state.
+    let mut reused = slave.snapshot();
+    slave.restore_snapshot(&*snapshot).unwrap();
+    slave.snapshot_into(&mut reused);
+    drive(slave, continuation.clone(), one);
+    slave.restore_snapshot(&*reused).unwrap();
+    assert_eq!(drive(slave, continuation, one), first, "after a snapshot taken into a used one");
     (saved, first)
 }
 
@@ -185,6 +197,46 @@ fn the_stroke_through_the_adapter_is_the_library_simulation() {
     }
     assert!(slave.work() >= 6 * 150, "at least one six-stage step per communication step: {}", slave.work());
     assert_eq!(slave.work(), library.stats().evaluations, "work is the right-hand-side evaluations of the steps");
+}
+
+/// Outputs are computed once per communication point and cached; every change that moves them
+/// shows at the next read: a parameter and the speed source during initialisation (the start
+/// state), the start time, and the end of initialisation. Each read is held to the library's start
+/// state for the setup at that moment.
+#[test]
+fn cached_outputs_follow_every_change_before_the_first_step() {
+    let info = shutter_info();
+    let mut p = Parameters::default();
+    let start_outputs = |p: &Parameters, t0: f64| {
+        let mut sim = Simulation::new(p, SpeedProfile::trapezoid(&p.drive)).unwrap();
+        let state = *sim.state();
+        sim.set_state(t0, state);
+        sim.outputs().to_array().to_vec()
+    };
+    let mut slave = instantiate(shutter::guid());
+    slave.setup_experiment(0.0, None, None).unwrap();
+    slave.enter_initialization_mode().unwrap();
+    assert_eq!(shutter_outputs(&mut *slave), start_outputs(&p, 0.0), "the default start state");
+    p.blade.mass *= 1.5;
+    slave.set_real(vr(info, "blade.mass"), p.blade.mass).unwrap();
+    assert_eq!(shutter_outputs(&mut *slave), start_outputs(&p, 0.0), "after blade.mass changed");
+    p.bearing.balls -= 2;
+    slave.set_integer(vr(info, "bearing.balls"), p.bearing.balls as i32).unwrap();
+    assert_eq!(shutter_outputs(&mut *slave), start_outputs(&p, 0.0), "after bearing.balls changed");
+    slave.exit_initialization_mode().unwrap();
+    assert_eq!(shutter_outputs(&mut *slave), start_outputs(&p, 0.0), "after initialisation");
+
+    // The start time moves the stroke under the start state: at t₀ inside the ramp the speed is not 0.
+    let mut late = instantiate(shutter::guid());
+    let t0 = p.drive.start_time + 0.5 * p.drive.accel_time;
+    let d = Parameters::default();
+    assert_eq!(shutter_outputs(&mut *late), start_outputs(&d, 0.0));
+    late.setup_experiment(t0, None, None).unwrap();
+    assert_eq!(shutter_outputs(&mut *late), start_outputs(&d, t0), "after the start time moved");
+    let speed = vr(info, "shaft.speed");
+    assert!(late.get_real(speed).unwrap() > 0.0, "on the ramp at t₀");
+    late.set_integer(vr(info, "drive.source"), shutter::SOURCE_INPUT).unwrap();
+    assert_eq!(late.get_real(speed).unwrap(), 0.0, "after the source became the input, at its start value 0");
 }
 
 /// An experiment that starts later starts the simulation there: the library's stroke, from its
@@ -399,6 +451,16 @@ fn a_shutter_state_restores_bit_identically_and_bad_states_are_refused() {
     let mut other = instantiate(shutter::guid());
     other.restore_state(&saved).unwrap();
     assert_eq!(drive(&mut *other, 40..80, &one), first, "after a restore in a fresh instance");
+    // A state of another setup (here: before initialisation) puts the instance back there; after
+    // initialising again it runs as a fresh instance does.
+    let mut fresh_run = instantiate(shutter::guid());
+    fresh_run.set_integer(vr(info, "drive.source"), shutter::SOURCE_INPUT).unwrap();
+    let before_initialisation = fresh_run.snapshot();
+    initialise(&mut *fresh_run);
+    let expected = drive(&mut *fresh_run, 0..20, &one);
+    other.restore_snapshot(&*before_initialisation).unwrap();
+    initialise(&mut *other);
+    assert_eq!(drive(&mut *other, 0..20, &one), expected, "after restoring a state from before initialisation");
     // Read at once, before any new input: the speed is on the restored input line (its value,
     // slope and start), so a fresh instance reads what the saving one read.
     let mut fresh = instantiate(shutter::guid());
