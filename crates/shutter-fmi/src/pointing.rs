@@ -347,8 +347,9 @@ impl Slave for PointingSlave {
     }
 
     fn exit_initialization_mode(&mut self) -> Result<(), String> {
+        // Outputs cached during initialisation came from a fresh model of these parameters: the
+        // state this one starts in, so they stay valid.
         self.model = Some(PointingModel::new(&self.parameters).map_err(|e| e.to_string())?);
-        self.figures = None;
         Ok(())
     }
 

@@ -681,6 +681,22 @@ fn the_pointing_verdicts_compare_the_figures_with_their_budgets() {
 }
 
 /// A pointing state restores bit-identically; reset gives the start values back.
+/// The pointing outputs are cached per communication point too: a parameter set during
+/// initialisation shows at the next read, as the library's model with that parameter says.
+#[test]
+fn cached_pointing_outputs_follow_a_parameter_set_during_initialisation() {
+    let info = pointing_info();
+    let mut p = slotted(&PointingParameters::default());
+    let ree80 = vr(info, "psf.ree80");
+    let mut slave = instantiate(pointing::guid());
+    slave.setup_experiment(0.0, None, None).unwrap();
+    slave.enter_initialization_mode().unwrap();
+    assert_eq!(slave.get_real(ree80).unwrap(), PointingModel::new(&p).unwrap().psf().ree80_arcsec);
+    p.optics_ree80_arcsec *= 2.0;
+    slave.set_real(vr(info, "optics.ree80"), p.optics_ree80_arcsec).unwrap();
+    assert_eq!(slave.get_real(ree80).unwrap(), PointingModel::new(&p).unwrap().psf().ree80_arcsec, "after optics.ree80 doubled");
+}
+
 #[test]
 fn a_pointing_state_restores_and_reset_starts_over() {
     let info = pointing_info();
@@ -693,6 +709,13 @@ fn a_pointing_state_restores_and_reset_starts_over() {
         pointing_outputs(slave)
     };
     let (saved, _) = save_run_restore_run(&mut *slave, 0..30, 30..60, &one);
+    // Outputs read at once after a restore are the saving instance's, not those cached before it.
+    let mut other = instantiate(pointing::guid());
+    initialise(&mut *other);
+    let at_start = pointing_outputs(&mut *other);
+    other.restore_state(&slave.save_state()).unwrap();
+    assert_ne!(pointing_outputs(&mut *slave), at_start, "the run has moved the outputs");
+    assert_eq!(pointing_outputs(&mut *other), pointing_outputs(&mut *slave), "outputs right after a restore");
     let mut wrong: serde_json::Value = serde_json::from_slice(&saved).unwrap();
     wrong["parameters"]["modes"][0]["damping_ratio"] = serde_json::json!(2.0);
     assert!(slave.restore_state(&serde_json::to_vec(&wrong).unwrap()).is_err(), "an overdamped mode in a state");
