@@ -424,3 +424,101 @@ fn the_first_step_is_guessed_close_to_the_settled_one() {
     compare("from zero", &Oscillator, [0.0, 1.0], 1e-8, 1e-8, 2.0 * std::f64::consts::PI);
     compare("relative tolerance", &Decay, [1.0; 3], 1e-30, 1e-8, 1.0);
 }
+
+/// One step is the Dormand–Prince 5(4) tableau as published (Dormand & Prince 1980; Hairer, Nørsett
+/// & Wanner, Table II.5.2), evaluated here by a plain loop over the Butcher matrix. The order test
+/// cannot see every coefficient: the tableau's simplifying conditions (Σᵢ bᵢ aᵢ₂ = 0, …) cancel an
+/// error in the second stage, its time included, to beyond fifth order.
+#[test]
+fn one_dormand_prince_step_is_the_published_tableau() {
+    let c = [0.0, 1.0 / 5.0, 3.0 / 10.0, 4.0 / 5.0, 8.0 / 9.0, 1.0];
+    let a: [&[f64]; 6] = [
+        &[],
+        &[1.0 / 5.0],
+        &[3.0 / 40.0, 9.0 / 40.0],
+        &[44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0],
+        &[19372.0 / 6561.0, -25360.0 / 2187.0, 64448.0 / 6561.0, -212.0 / 729.0],
+        &[9017.0 / 3168.0, -355.0 / 33.0, 46732.0 / 5247.0, 49.0 / 176.0, -5103.0 / 18656.0],
+    ];
+    let b = [35.0 / 384.0, 0.0, 500.0 / 1113.0, 125.0 / 192.0, -2187.0 / 6784.0, 11.0 / 84.0];
+    let (t0, y0, h) = (0.4, [0.8, -0.3], 0.35);
+    let mut k = [[0.0; 2]; 6];
+    for i in 0..6 {
+        let mut stage = y0;
+        for (j, aij) in a[i].iter().enumerate() {
+            for (s, kj) in stage.iter_mut().zip(k[j]) {
+                *s += h * aij * kj;
+            }
+        }
+        Duffing.derivative(t0 + c[i] * h, &stage, &mut k[i]);
+    }
+    let mut expected = y0;
+    for (bi, ki) in b.iter().zip(k) {
+        for (e, kv) in expected.iter_mut().zip(ki) {
+            *e += h * bi * kv;
+        }
+    }
+    let got = one_step(&Duffing, t0, y0, h);
+    assert!(distance(&got, &expected) <= 1e-15 * expected[0].abs().max(expected[1].abs()), "step {got:?}, tableau {expected:?}");
+}
+
+/// x' = −20x, refusing to be evaluated below 0 (a NaN there, as a model outside its domain). With the
+/// error control out of the way the step grows until a stage overshoots below 0: that step is retried
+/// ten times shorter, counted as rejected, and the run goes on to the end, where x is the exact decay.
+struct PositiveDecay;
+
+impl OdeSystem<1> for PositiveDecay {
+    fn derivative(&self, _t: f64, y: &[f64; 1], dydt: &mut [f64; 1]) {
+        dydt[0] = if y[0] >= 0.0 { -20.0 * y[0] } else { f64::NAN };
+    }
+}
+
+#[test]
+fn a_step_that_turns_non_finite_is_retried_ten_times_shorter() {
+    let mut solver = DormandPrince::<1>::new(1e-3, [1e30], 1.0);
+    let (mut t, mut y) = (0.0, [1.0]);
+    solver.advance(&PositiveDecay, &mut t, &mut y, 1.0, None, &mut |_, _| {}).unwrap();
+    assert_eq!(t, 1.0);
+    assert!(y[0] >= 0.0 && y[0] < 1e-3, "x(1) = {}, exactly e^−20 = 2e-9 (a loose tolerance)", y[0]);
+    assert!(solver.stats.rejected >= 1, "no step was retried: {:?}", solver.stats);
+
+    // A right-hand side that is never finite: the step is divided by 10 until it is below the floor
+    // (1e-13 s here), each try counted, and the run stops there with the state untouched.
+    struct Nowhere;
+    impl OdeSystem<1> for Nowhere {
+        fn derivative(&self, _t: f64, _y: &[f64; 1], dydt: &mut [f64; 1]) {
+            dydt[0] = f64::NAN;
+        }
+    }
+    let mut solver = DormandPrince::<1>::new(1e-6, [1e-6], 0.1);
+    let (mut t, mut y) = (0.0, [1.0]);
+    let e = solver.advance(&Nowhere, &mut t, &mut y, 1.0, None, &mut |_, _| {}).unwrap_err();
+    let SolverError::NonFinite { step_s, .. } = e else { panic!("{e}") };
+    assert!(step_s >= 1e-13 && step_s * 0.1 < 1e-13, "the last try was {step_s} s");
+    let tries = (0.1 / step_s).log10().round() as u64 + 1;
+    assert_eq!(solver.stats.rejected, tries, "every try from 0.1 s down to {step_s} s is a rejection");
+    assert_eq!((t, y), (0.0, [1.0]));
+}
+
+/// A right-hand side with a jump the solver is not told about (x' = 0 before t = 0.5, 1 after): the
+/// steps across it fail the error test and are counted as rejected; the result is still x(1) = 0.5,
+/// to the few ppm a step that straddles the jump leaves in the error control's blind spot.
+struct Jump;
+
+impl OdeSystem<1> for Jump {
+    fn derivative(&self, t: f64, _y: &[f64; 1], dydt: &mut [f64; 1]) {
+        dydt[0] = if t < 0.5 { 0.0 } else { 1.0 };
+    }
+}
+
+#[test]
+fn steps_across_a_jump_are_rejected_and_counted() {
+    let mut solver = DormandPrince::<1>::new(1e-8, [1e-8], 0.1);
+    let (mut t, mut y) = (0.0, [0.0]);
+    solver.advance(&Jump, &mut t, &mut y, 1.0, None, &mut |_, _| {}).unwrap();
+    assert!((y[0] - 0.5).abs() <= 1e-5, "x(1) = {}", y[0]);
+    let stats = solver.stats;
+    assert!(stats.rejected >= 3, "the jump cost only {} rejections", stats.rejected);
+    // Six evaluations per try, accepted or not, besides the first stage and the starting-step guess.
+    assert_eq!(stats.evaluations, 2 + 6 * (stats.steps + stats.rejected), "{stats:?}");
+}
