@@ -221,6 +221,9 @@ fn the_dense_output_is_of_fourth_order_between_the_steps_ends() {
         worst
     };
     assert!(dense_error(&Quadrature::of_degree(3), 0.8) < 1e-14, "a cubic");
+    // Fourth order: a quartic solution too is interpolated exactly, by the correction term d₄ of the
+    // continuous extension (the Hermite cubic alone would miss it).
+    assert!(dense_error(&Quadrature::of_degree(4), 0.8) < 1e-14, "a quartic: {:e}", dense_error(&Quadrature::of_degree(4), 0.8));
     let quintic = Quadrature::of_degree(5);
     let ratio = dense_error(&quintic, 0.8) / dense_error(&quintic, 0.4);
     assert!((24.0..40.0).contains(&ratio), "dense output error ratio {ratio} (32 for order 4)");
