@@ -366,8 +366,8 @@ impl Instance {
     /// the state machine once per call, before their loop, so that a call with nvr = 0 obeys it too.
     fn settable(&self, function: &str, vr: u32, base: BaseType) -> Result<usize, (fmi2Status, String)> {
         let i = self.variable(vr, base)?;
-        let v = &self.info.variables[i];
-        if !v.settable_in(self.phase()) {
+        if !self.lookup.settable(i, self.phase()) {
+            let v = &self.info.variables[i];
             let why = match v.causality {
                 Causality::Output | Causality::CalculatedParameter | Causality::Local => {
                     format!("it is {:?}: computed by the model", v.causality)

@@ -2,7 +2,7 @@
 //! fmi2Get/fmi2Set goes through it for each value. Built once per model for the process, not per
 //! instance, so that fmi2Instantiate does not pay for it.
 
-use crate::description::{BaseType, ModelInfo};
+use crate::description::{BaseType, ModelInfo, Phase};
 use std::collections::BTreeMap;
 use std::sync::{Mutex, OnceLock};
 
@@ -13,34 +13,51 @@ const NONE: u32 = u32::MAX;
 const DENSE_LIMIT: u32 = 1 << 16;
 
 #[derive(Debug)]
-pub(crate) enum VariableLookup {
+pub(crate) struct VariableLookup {
+    rows: Rows,
+    /// For each row, bit p: settable in phase p ([`Phase`] as u8), so that fmi2Set* does not work
+    /// the rules of FMI 2.0 §4.2.4 out again for every value.
+    settable: Vec<u8>,
+}
+
+#[derive(Debug)]
+enum Rows {
     /// `[vr][base type]` → row, or NONE.
     Dense(Vec<[u32; 4]>),
     Sparse(BTreeMap<(u32, u8), u32>),
 }
 
+const PHASES: [Phase; 3] = [Phase::Instantiated, Phase::Initialization, Phase::Stepping];
+
 impl VariableLookup {
     fn new(info: &ModelInfo) -> Self {
         let largest = info.variables.iter().map(|v| v.value_reference).max().unwrap_or(0);
-        if largest < DENSE_LIMIT {
+        let rows = if largest < DENSE_LIMIT {
             let mut rows = vec![[NONE; 4]; largest as usize + 1];
             for (i, v) in info.variables.iter().enumerate() {
                 rows[v.value_reference as usize][v.var_type.kind() as usize] = i as u32;
             }
-            VariableLookup::Dense(rows)
+            Rows::Dense(rows)
         } else {
-            VariableLookup::Sparse(
-                info.variables.iter().enumerate().map(|(i, v)| ((v.value_reference, v.var_type.kind() as u8), i as u32)).collect(),
-            )
-        }
+            Rows::Sparse(info.variables.iter().enumerate().map(|(i, v)| ((v.value_reference, v.var_type.kind() as u8), i as u32)).collect())
+        };
+        let settable =
+            info.variables.iter().map(|v| PHASES.iter().filter(|p| v.settable_in(**p)).fold(0, |m, p| m | 1 << *p as u8)).collect();
+        VariableLookup { rows, settable }
+    }
+
+    /// Whether the variable of `row` may be set in `phase`.
+    #[inline]
+    pub fn settable(&self, row: usize, phase: Phase) -> bool {
+        self.settable.get(row).is_some_and(|m| m & (1 << phase as u8) != 0)
     }
 
     /// The row of the variable with this value reference and base type.
     #[inline]
     pub fn row(&self, vr: u32, base: BaseType) -> Option<usize> {
-        let i = match self {
-            VariableLookup::Dense(rows) => rows.get(vr as usize).map_or(NONE, |r| r[base as usize]),
-            VariableLookup::Sparse(map) => map.get(&(vr, base as u8)).copied().unwrap_or(NONE),
+        let i = match &self.rows {
+            Rows::Dense(rows) => rows.get(vr as usize).map_or(NONE, |r| r[base as usize]),
+            Rows::Sparse(map) => map.get(&(vr, base as u8)).copied().unwrap_or(NONE),
         };
         (i != NONE).then_some(i as usize)
     }
