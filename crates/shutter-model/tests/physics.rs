@@ -598,3 +598,29 @@ fn varying_compliance_line_by_hand(p: &Parameters, points: usize) -> f64 {
     });
     2.0 * (re * re + im * im).sqrt() / points as f64
 }
+
+/// The adaptive solver's error weights (`state_scales`), by their definition: the preload
+/// deflection δ₀ for the translations, δ₀ over the ball's tilt lever for the tilts, each times the
+/// coordinate's √(k/m) for its velocity (for the axial one √(2 Z k_b sin²α / m), by hand), one radian
+/// for the shaft angle. A weight off by orders of magnitude moves the accuracy by less than the
+/// convergence checks see, so it is held to the definition here.
+#[test]
+fn the_solver_weights_are_the_preload_deflection_and_its_rates() {
+    let p = Parameters::default();
+    let model = ShutterModel::new(&p).unwrap();
+    let scales = model.state_scales();
+    let b = &p.bearing;
+    let delta0 = common::preload_deflection_by_hand(b);
+    let lever = model.balls().properties().stations[0].tilt_lever_m.abs();
+    let close =
+        |got: f64, expected: f64, what: &str| assert!((got - expected).abs() <= 1e-9 * expected, "{what}: {got}, by hand {expected}");
+    for i in 0..3 {
+        close(scales[i], delta0, "translation");
+    }
+    for i in 3..5 {
+        close(scales[i], delta0 / lever, "tilt");
+    }
+    let axial_rate = (2.0 * b.balls as f64 * common::ball_stiffness_by_hand(b) * b.contact_angle.sin().powi(2) / p.rotor.mass).sqrt();
+    close(scales[5], delta0 * axial_rate, "axial velocity");
+    assert_eq!(scales[ANGLE], 1.0, "the shaft angle");
+}
