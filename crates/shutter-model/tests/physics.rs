@@ -624,3 +624,22 @@ fn the_solver_weights_are_the_preload_deflection_and_its_rates() {
     close(scales[5], delta0 * axial_rate, "axial velocity");
     assert_eq!(scales[ANGLE], 1.0, "the shaft angle");
 }
+
+/// In orbit the residual acceleration is micro-g. The static deflection under it is linear in g down
+/// to 1e-9 m/s² (the preloaded bearings are linear for deflections far below δ₀): the equilibrium
+/// converges even where the load is far below the round-off of the ball loads that cancel in it.
+#[test]
+fn the_equilibrium_under_micro_gravity_is_linear_in_g() {
+    let deflection = |g: f64| {
+        let mut p = Parameters::default();
+        p.environment.gravity_z = g;
+        let y = ShutterModel::new(&p).unwrap().initial_state(0.0).unwrap_or_else(|e| panic!("g = {g} m/s²: {e}"));
+        y[2]
+    };
+    let compliance = deflection(1e-3) / 1e-3;
+    assert!(compliance > 0.0, "the shaft sags along +z under +z gravity: {compliance} m per m/s²");
+    for g in [1e-5, 1e-7, 1e-9] {
+        let c = deflection(g) / g;
+        assert!((c - compliance).abs() <= 1e-4 * compliance, "g = {g} m/s²: {c} m per m/s², at 1e-3 m/s² {compliance}");
+    }
+}

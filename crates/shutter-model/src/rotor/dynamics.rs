@@ -276,10 +276,14 @@ impl ShutterModel {
             let b = self.balls.load(q, &zero, cage_cos, cage_sin).force;
             Vector5::from_fn(|i, _| b[i] - self.mount_stiffness[i] * q[i]) + load
         };
-        let scale = load.norm();
+        // Converged at 1e-11 of the load, or at the round-off of the ball loads that cancel in the
+        // residual (every ball at Q₀), whichever is larger: in micro-gravity the load is far below
+        // that round-off, and no iteration could get under 1e-11 of it.
+        let round_off = 1e-13 * self.balls.balls() as f64 * self.balls.properties().ball_preload_n;
+        let tolerance = (1e-11 * load.norm()).max(round_off);
         for _ in 0..200 {
             let r = residual(&q);
-            if r.norm() <= 1e-11 * scale {
+            if r.norm() <= tolerance {
                 y[..DOF].copy_from_slice(&q);
                 return Ok(y);
             }
