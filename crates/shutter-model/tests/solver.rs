@@ -525,3 +525,67 @@ fn steps_across_a_jump_are_rejected_and_counted() {
     // Six evaluations per try, accepted or not, besides the first stage and the starting-step guess.
     assert_eq!(stats.evaluations, 2 + 6 * (stats.steps + stats.rejected), "{stats:?}");
 }
+
+/// A system that records the times it is evaluated at: the first is the start, the second the
+/// starting-step guess's probe at t₀ + h₀, the third the second stage of the first step, at t₀ + h/5.
+struct Recorded<S> {
+    inner: S,
+    times: std::cell::RefCell<Vec<f64>>,
+}
+
+impl<const N: usize, S: OdeSystem<N>> OdeSystem<N> for Recorded<S> {
+    fn derivative(&self, t: f64, y: &[f64; N], dydt: &mut [f64; N]) {
+        self.times.borrow_mut().push(t);
+        self.inner.derivative(t, y, dydt);
+    }
+}
+
+/// The starting step, by the rule of Hairer, Nørsett & Wanner (Solving ODEs I, §II.4, "starting
+/// step size"), worked here from its definition: with sc = atol + rtol·|y₀| and RMS norms,
+/// d₀ = ‖y₀/sc‖, d₁ = ‖f₀/sc‖, h₀ = 0.01·d₀/d₁ (1e-6 when either is below 1e-5, at most max_step), an
+/// Euler probe f₁ = f(t₀ + h₀, y₀ + h₀f₀), d₂ = ‖(f₁ − f₀)/sc‖/h₀, h₁ = (0.01/max(d₁, d₂))^(1/5)
+/// (max(1e-6, 1e-3·h₀) when both are ≤ 1e-15), and h = min(100·h₀, h₁, max_step).
+fn starting_step<const N: usize, S: OdeSystem<N>>(sys: &S, t0: f64, y0: [f64; N], rtol: f64, atol: f64, max_step: f64) -> (f64, f64) {
+    let rms = |v: [f64; N]| (v.iter().map(|x| x * x).sum::<f64>() / N as f64).sqrt();
+    let sc: [f64; N] = std::array::from_fn(|i| atol + rtol * y0[i].abs());
+    let mut f0 = [0.0; N];
+    sys.derivative(t0, &y0, &mut f0);
+    let (d0, d1) = (rms(std::array::from_fn(|i| y0[i] / sc[i])), rms(std::array::from_fn(|i| f0[i] / sc[i])));
+    let h0 = if d0 < 1e-5 || d1 < 1e-5 { 1e-6 } else { 0.01 * d0 / d1 }.min(max_step);
+    let mut f1 = [0.0; N];
+    sys.derivative(t0 + h0, &std::array::from_fn(|i| y0[i] + h0 * f0[i]), &mut f1);
+    let d2 = rms(std::array::from_fn(|i| (f1[i] - f0[i]) / sc[i])) / h0;
+    let d = d1.max(d2);
+    let h1 = if d <= 1e-15 { (1e-3 * h0).max(1e-6) } else { (0.01 / d).powf(0.2) };
+    (h0, (100.0 * h0).min(h1).min(max_step))
+}
+
+/// x' = 0: nothing moves, so the guess has nothing to go by and takes its floors.
+struct Still;
+
+impl OdeSystem<1> for Still {
+    fn derivative(&self, _t: f64, _y: &[f64; 1], dydt: &mut [f64; 1]) {
+        dydt[0] = 0.0;
+    }
+}
+
+#[test]
+fn the_starting_step_follows_the_published_rule() {
+    fn check<const N: usize, S: OdeSystem<N>>(what: &str, sys: S, y0: [f64; N], rtol: f64, atol: f64, max_step: f64) {
+        let t0 = 0.3;
+        let (h0, h) = starting_step(&sys, t0, y0, rtol, atol, max_step);
+        let recorded = Recorded { inner: sys, times: Default::default() };
+        let mut solver = DormandPrince::<N>::new(rtol, [atol; N], max_step);
+        let (mut t, mut y) = (t0, y0);
+        solver.advance(&recorded, &mut t, &mut y, t0 + 1e3 * max_step, None, &mut |_, _| {}).unwrap();
+        let times = recorded.times.borrow();
+        let (probe, first) = (times[1] - t0, (times[2] - t0) / 0.2);
+        assert!((probe - h0).abs() <= 1e-9 * h0, "{what}: probe at h₀ = {probe}, by the rule {h0}");
+        assert!((first - h).abs() <= 1e-9 * h, "{what}: first step {first}, by the rule {h}");
+    }
+    check("forced Duffing", Duffing, [0.8, -0.3], 1e-6, 1e-6, 1.0);
+    check("Duffing, tight", Duffing, [0.8, -0.3], 1e-10, 1e-12, 1.0);
+    check("Duffing, capped by max_step", Duffing, [0.8, -0.3], 1e-2, 1e-2, 1e-3);
+    check("oscillator from its rest point's neighbourhood", Oscillator, [1e-9, 0.0], 1e-8, 1e-3, 1.0);
+    check("still", Still, [1.0], 1e-6, 1e-6, 1.0);
+}
