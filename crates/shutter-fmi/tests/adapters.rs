@@ -697,6 +697,51 @@ fn cached_pointing_outputs_follow_a_parameter_set_during_initialisation() {
     assert_eq!(slave.get_real(ree80).unwrap(), PointingModel::new(&p).unwrap().psf().ree80_arcsec, "after optics.ree80 doubled");
 }
 
+/// A state carries its parameters: restored into an instance of another setup (not initialised,
+/// another budget and mode) it brings them and its model along, and the instance runs on as the one
+/// that saved it. A snapshot taken again into the same slot after a parameter changed holds the new
+/// parameter.
+#[test]
+fn a_pointing_state_of_another_setup_brings_its_parameters_and_model() {
+    let info = pointing_info();
+    let (fx, budget, frequency) = (vr(info, "Fx"), vr(info, "budget.ree80"), vr(info, "mode[1].frequency"));
+    let one = |slave: &mut dyn Slave, k: usize| {
+        slave.set_real(fx, (k as f64 * 0.3).cos()).unwrap();
+        step(slave, k as f64 * 1e-3, 1e-3);
+        pointing_outputs(slave)
+    };
+    let mut saver = instantiate(pointing::guid());
+    initialise(&mut *saver);
+    drive(&mut *saver, 0..20, &one);
+    let saved = saver.save_state();
+    let snapshot = saver.snapshot();
+    let expected = drive(&mut *saver, 20..40, &one);
+    for in_memory in [false, true] {
+        let mut other = instantiate(pointing::guid());
+        other.set_real(budget, 0.5).unwrap();
+        other.set_real(frequency, 37.0).unwrap();
+        if in_memory {
+            // Initialised with its own parameters first: the model must be rebuilt, not reused.
+            initialise(&mut *other);
+            other.restore_snapshot(&*snapshot).unwrap();
+        } else {
+            other.restore_state(&saved).unwrap();
+        }
+        let defaults = slotted(&PointingParameters::default());
+        assert_eq!(other.get_real(budget).unwrap(), defaults.budget_ree80_arcsec, "in memory: {in_memory}");
+        assert_eq!(other.get_real(frequency).unwrap(), defaults.modes[0].frequency_hz, "in memory: {in_memory}");
+        assert_eq!(drive(&mut *other, 20..40, &one), expected, "in memory: {in_memory}");
+    }
+
+    let mut slave = instantiate(pointing::guid());
+    let mut slot = slave.snapshot();
+    slave.set_real(budget, 0.25).unwrap();
+    slave.snapshot_into(&mut slot);
+    slave.set_real(budget, 0.75).unwrap();
+    slave.restore_snapshot(&*slot).unwrap();
+    assert_eq!(slave.get_real(budget).unwrap(), 0.25, "the snapshot taken again holds the parameter set in between");
+}
+
 #[test]
 fn a_pointing_state_restores_and_reset_starts_over() {
     let info = pointing_info();
