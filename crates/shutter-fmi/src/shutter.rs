@@ -490,19 +490,16 @@ impl ShutterSlave {
         }
     }
 
-    /// Puts a state in place. A running simulation built from the same parameters, source and start
-    /// time (a state of this run, the common case of a master that rolls back) is reused and only
-    /// its time, state and step controller are set; otherwise the simulation is built anew.
+    /// Puts a state in place. A running simulation built from the same parameters (a state of this
+    /// run, the common case of a master that rolls back) is reused and only its speed line, time,
+    /// state and step controller are set; otherwise one is built anew from the state's parameters.
+    /// Nothing else of the setup enters the simulation: the speed source and start time come in
+    /// through the line and the time set here.
     fn install(&mut self, saved: &SavedState) -> Result<(), String> {
-        let reuse = self.simulation.is_some()
-            && self.parameters == saved.parameters
-            && self.source == saved.source
-            && self.start_time == saved.start_time;
+        let reuse = self.simulation.is_some() && self.parameters == saved.parameters;
         let rebuilt = match &saved.simulation {
             Some(_) if !reuse => {
-                let setup =
-                    Self { parameters: saved.parameters.clone(), source: saved.source, start_time: saved.start_time, ..Self::new() };
-                Some(setup.build()?)
+                Some(Simulation::new(&saved.parameters, SpeedProfile::trapezoid(&saved.parameters.drive)).map_err(|e| e.to_string())?)
             }
             _ => None,
         };

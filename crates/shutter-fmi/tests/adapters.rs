@@ -487,6 +487,44 @@ fn a_shutter_state_restores_bit_identically_and_bad_states_are_refused() {
     assert!(slave.restore_state(b"not a state").unwrap_err().contains("malformed"));
 }
 
+/// A state carries its setup: restored, as bytes or as the in-memory snapshot, into an instance that
+/// was initialised with another preload, speed source and start time, it brings its parameters and
+/// simulation along, and the instance runs on exactly as the one that saved it.
+#[test]
+fn a_shutter_state_of_another_setup_brings_its_parameters_and_simulation() {
+    let info = shutter_info();
+    let (omega, preload, source) = (vr(info, "omega"), vr(info, "bearing.preload"), vr(info, "drive.source"));
+    let one = |slave: &mut dyn Slave, k: usize| {
+        let t = 0.1 + k as f64 * STEP_S;
+        slave.set_real(omega, 2.0 + t).unwrap();
+        slave.set_real_input_derivative(omega, 1, 1.0).unwrap();
+        step(slave, t, STEP_S);
+        shutter_outputs(slave)
+    };
+    let mut saver = instantiate(shutter::guid());
+    saver.set_real(preload, 80.0).unwrap();
+    saver.set_integer(source, shutter::SOURCE_INPUT).unwrap();
+    saver.setup_experiment(0.1, None, None).unwrap();
+    saver.enter_initialization_mode().unwrap();
+    saver.exit_initialization_mode().unwrap();
+    drive(&mut *saver, 0..20, &one);
+    let (saved, snapshot) = (saver.save_state(), saver.snapshot());
+    let expected = drive(&mut *saver, 20..40, &one);
+    for in_memory in [false, true] {
+        let mut other = instantiate(shutter::guid());
+        initialise(&mut *other);
+        step(&mut *other, 0.0, STEP_S);
+        if in_memory {
+            other.restore_snapshot(&*snapshot).unwrap();
+        } else {
+            other.restore_state(&saved).unwrap();
+        }
+        assert_eq!(other.get_real(preload).unwrap(), 80.0, "in memory: {in_memory}");
+        assert_eq!(other.get_integer(source).unwrap(), shutter::SOURCE_INPUT, "in memory: {in_memory}");
+        assert_eq!(drive(&mut *other, 20..40, &one), expected, "in memory: {in_memory}");
+    }
+}
+
 /// fmi2Reset returns the instance to its start values: a run after it is a fresh instance's run.
 #[test]
 fn reset_returns_the_shutter_to_its_start_values() {
