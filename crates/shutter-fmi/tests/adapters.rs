@@ -742,9 +742,12 @@ fn cached_pointing_outputs_follow_a_parameter_set_during_initialisation() {
 #[test]
 fn a_pointing_state_of_another_setup_brings_its_parameters_and_model() {
     let info = pointing_info();
-    let (fx, budget, frequency) = (vr(info, "Fx"), vr(info, "budget.ree80"), vr(info, "mode[1].frequency"));
+    let (budget, frequency) = (vr(info, "budget.ree80"), vr(info, "mode[1].frequency"));
+    let loads: Vec<u32> = LOAD_NAMES.iter().map(|n| vr(info, n)).collect();
     let one = |slave: &mut dyn Slave, k: usize| {
-        slave.set_real(fx, (k as f64 * 0.3).cos()).unwrap();
+        for (j, load) in loads.iter().enumerate() {
+            slave.set_real(*load, (k as f64 * 0.3 + j as f64).cos()).unwrap();
+        }
         step(slave, k as f64 * 1e-3, 1e-3);
         pointing_outputs(slave)
     };
@@ -757,7 +760,10 @@ fn a_pointing_state_of_another_setup_brings_its_parameters_and_model() {
     for in_memory in [false, true] {
         let mut other = instantiate(pointing::guid());
         other.set_real(budget, 0.5).unwrap();
-        other.set_real(frequency, 37.0).unwrap();
+        // Every mode moved: a model kept from this setup would answer the loads differently.
+        for k in 1..=pointing::MODE_SLOTS {
+            other.set_real(vr(info, &format!("mode[{k}].frequency")), 30.0 + k as f64).unwrap();
+        }
         if in_memory {
             // Initialised with its own parameters first: the model must be rebuilt, not reused.
             initialise(&mut *other);

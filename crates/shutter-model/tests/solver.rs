@@ -569,6 +569,17 @@ impl OdeSystem<1> for Still {
     }
 }
 
+/// x' = −λx with λ = 50: the Euler probe sees the derivative change λ times faster than it is large
+/// (d₂ = λ·d₁), so the second estimate, not the first, sets the step.
+struct FastDecay;
+
+impl OdeSystem<2> for FastDecay {
+    fn derivative(&self, _t: f64, y: &[f64; 2], dydt: &mut [f64; 2]) {
+        dydt[0] = -50.0 * y[0];
+        dydt[1] = -50.0 * y[1];
+    }
+}
+
 #[test]
 fn the_starting_step_follows_the_published_rule() {
     fn check<const N: usize, S: OdeSystem<N>>(what: &str, sys: S, y0: [f64; N], rtol: f64, atol: f64, max_step: f64) {
@@ -588,4 +599,5 @@ fn the_starting_step_follows_the_published_rule() {
     check("Duffing, capped by max_step", Duffing, [0.8, -0.3], 1e-2, 1e-2, 1e-3);
     check("oscillator from its rest point's neighbourhood", Oscillator, [1e-9, 0.0], 1e-8, 1e-3, 1.0);
     check("still", Still, [1.0], 1e-6, 1e-6, 1.0);
+    check("fast decay: the probe's estimate decides", FastDecay, [1.0, -2.0], 1e-6, 1e-6, 1.0);
 }
