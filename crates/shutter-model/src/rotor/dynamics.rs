@@ -296,15 +296,9 @@ impl ShutterModel {
                 why: "the supports carry no load in some direction".into(),
             })?;
             // Damped Newton: halve the step until the residual falls (contact loss makes K jump).
-            let mut t = 1.0;
-            loop {
-                let trial: [f64; DOF] = std::array::from_fn(|i| q[i] + t * step[i]);
-                if residual(&trial).norm() < r.norm() || t < 1e-6 {
-                    q = trial;
-                    break;
-                }
-                t *= 0.5;
-            }
+            let along = |t: f64| -> [f64; DOF] { std::array::from_fn(|i| q[i] + t * step[i]) };
+            let t = damped_step_length(|t| residual(&along(t)).norm(), r.norm());
+            q = along(t);
             if q.iter().take(3).any(|v| v.abs() > self.divergence_limit_m) {
                 return Err(ModelError::NoEquilibrium {
                     gravity_n: gravity,
@@ -314,6 +308,17 @@ impl ShutterModel {
         }
         Err(ModelError::NoEquilibrium { gravity_n: gravity, why: "Newton iteration did not converge".into() })
     }
+}
+
+/// The length of a damped Newton step: halved from 1 until the residual norm falls below `current`,
+/// or taken anyway once below 1e-6. At a contact-loss kink no length along the direction may lower
+/// the residual; the iteration then goes on from there instead of halving forever.
+fn damped_step_length(residual_norm_at: impl Fn(f64) -> f64, current: f64) -> f64 {
+    let mut t = 1.0;
+    while !(residual_norm_at(t) < current || t < 1e-6) {
+        t *= 0.5;
+    }
+    t
 }
 
 impl OdeSystem<STATE_LEN> for ShutterModel {
@@ -337,5 +342,20 @@ impl OdeSystem<STATE_LEN> for ShutterModel {
             ));
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::damped_step_length;
+
+    #[test]
+    fn a_damped_step_halves_until_the_residual_falls_and_never_forever() {
+        // The residual falls for steps shorter than 0.1: the first halving below it is taken.
+        assert_eq!(damped_step_length(|t| 0.9 + t, 1.0), 0.0625);
+        // A full step that lowers it is taken whole.
+        assert_eq!(damped_step_length(|t| 1.0 - 0.5 * t, 1.0), 1.0);
+        // No length lowers it: the first power of two below 1e-6 is taken, not halved to 0.
+        assert_eq!(damped_step_length(|_| 2.0, 1.0), 0.5f64.powi(20));
     }
 }
