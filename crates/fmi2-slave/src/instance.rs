@@ -225,22 +225,40 @@ impl Instance {
         }
     }
 
+    // The checks and the bookkeeping every call makes are inlined into it; what they do when
+    // something is wrong (formatting, logging) is kept out of line, off the path of a good call.
+
     /// Checks that `function` may be called in the current state.
+    #[inline]
     pub fn check_state(&self, function: &str, mask: u8) -> Result<(), (fmi2Status, String)> {
         if mask & self.state.bit() != 0 {
             Ok(())
         } else {
-            Err((fmi2Status_fmi2Error, format!("{function} must not be called in state {:?}", self.state)))
+            Err(self.wrong_state(function))
         }
     }
 
+    #[cold]
+    #[inline(never)]
+    fn wrong_state(&self, function: &str) -> (fmi2Status, String) {
+        (fmi2Status_fmi2Error, format!("{function} must not be called in state {:?}", self.state))
+    }
+
     /// Logs the outcome of a call and moves to the error states it implies; returns the status.
+    #[inline]
     pub fn finish(&mut self, function: &str, outcome: Outcome) -> fmi2Status {
         match outcome {
+            Ok(status) if !self.logger.is_on(fmi2Status_fmi2OK) => status,
+            outcome => self.report(function, outcome),
+        }
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn report(&mut self, function: &str, outcome: Outcome) -> fmi2Status {
+        match outcome {
             Ok(status) => {
-                if self.logger.is_on(fmi2Status_fmi2OK) {
-                    self.logger.log(fmi2Status_fmi2OK, &format!("{function}: ok"));
-                }
+                self.logger.log(fmi2Status_fmi2OK, &format!("{function}: ok"));
                 status
             }
             Err((status, message)) => {
@@ -257,15 +275,23 @@ impl Instance {
         }
     }
 
+    #[inline]
     fn variable(&self, vr: u32, base: BaseType) -> Result<usize, (fmi2Status, String)> {
-        self.lookup.row(vr, base).ok_or_else(|| {
-            let other = self.info.variables.iter().find(|v| v.value_reference == vr);
-            let message = match other {
-                Some(v) => format!("value reference {vr} is '{}', a {:?} variable, not {base:?}", v.name, v.var_type.kind()),
-                None => format!("unknown value reference {vr}"),
-            };
-            (fmi2Status_fmi2Error, message)
-        })
+        match self.lookup.row(vr, base) {
+            Some(i) => Ok(i),
+            None => Err(self.no_variable(vr, base)),
+        }
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn no_variable(&self, vr: u32, base: BaseType) -> (fmi2Status, String) {
+        let other = self.info.variables.iter().find(|v| v.value_reference == vr);
+        let message = match other {
+            Some(v) => format!("value reference {vr} is '{}', a {:?} variable, not {base:?}", v.name, v.var_type.kind()),
+            None => format!("unknown value reference {vr}"),
+        };
+        (fmi2Status_fmi2Error, message)
     }
 
     fn phase(&self) -> Phase {
@@ -332,14 +358,17 @@ impl Instance {
 
     pub fn get_reals(&mut self, vrs: &[u32], values: &mut [f64]) -> Outcome {
         self.check_state("fmi2GetReal", allowed::GET)?;
-        for (vr, out) in vrs.iter().zip(values.iter_mut()) {
-            let i = self.variable(*vr, BaseType::Real)?;
-            let name = &self.info.variables[i].name;
-            let v = self.slave.get_real(*vr).map_err(|m| (fmi2Status_fmi2Error, format!("{name}: {m}")))?;
-            if !v.is_finite() {
-                return Err((fmi2Status_fmi2Error, format!("{name} is not finite ({v}); the model state is invalid")));
-            }
-            *out = v;
+        for vr in vrs {
+            self.variable(*vr, BaseType::Real)?;
+        }
+        let n = vrs.len().min(values.len());
+        let read = self.slave.get_reals(&vrs[..n], &mut values[..n]);
+        let name = |k: usize| self.lookup.row(vrs[k], BaseType::Real).map_or("?", |i| self.info.variables[i].name.as_str());
+        if let Err((k, m)) = read {
+            return Err((fmi2Status_fmi2Error, format!("{}: {m}", name(k))));
+        }
+        if let Some(k) = values[..n].iter().position(|v| !v.is_finite()) {
+            return Err((fmi2Status_fmi2Error, format!("{} is not finite ({}); the model state is invalid", name(k), values[k])));
         }
         Ok(fmi2Status_fmi2OK)
     }
@@ -381,14 +410,16 @@ impl Instance {
 
     pub fn set_reals(&mut self, vrs: &[u32], values: &[f64]) -> Outcome {
         self.check_state("fmi2SetReal", allowed::SET)?;
+        // Every value is checked before any is set: a refused call changes nothing the layer can
+        // refuse (the model's own ranges are checked as each is set).
         for (vr, value) in vrs.iter().zip(values) {
             let i = self.settable("fmi2SetReal", *vr, BaseType::Real)?;
-            let name = &self.info.variables[i].name;
             if !value.is_finite() {
-                return Err((fmi2Status_fmi2Error, format!("{name} = {value}: values must be finite")));
+                return Err((fmi2Status_fmi2Error, format!("{} = {value}: values must be finite", self.info.variables[i].name)));
             }
-            self.slave.set_real(*vr, *value).map_err(|m| (fmi2Status_fmi2Error, m))?;
         }
+        let n = vrs.len().min(values.len());
+        self.slave.set_reals(&vrs[..n], &values[..n]).map_err(|(_, m)| (fmi2Status_fmi2Error, m))?;
         Ok(fmi2Status_fmi2OK)
     }
 

@@ -22,7 +22,24 @@ pub enum StepFailure {
 /// its type, the causality rules, and that Reals are finite; the model checks its own value ranges.
 pub trait Slave {
     fn get_real(&mut self, vr: u32) -> Result<f64, String>;
+    /// Several Reals in one call (fmi2GetReal with nvr values); on failure, the position of the
+    /// value that failed and why. The layer has checked every value reference first. The default
+    /// reads them one by one, and since it is compiled for each model, without a virtual call each.
+    fn get_reals(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<(), (usize, String)> {
+        for (k, (vr, out)) in vrs.iter().zip(values.iter_mut()).enumerate() {
+            *out = self.get_real(*vr).map_err(|m| (k, m))?;
+        }
+        Ok(())
+    }
     fn set_real(&mut self, vr: u32, value: f64) -> Result<(), String>;
+    /// Several Reals in one call; on failure, the position of the value refused and why. The layer
+    /// has checked every value reference, its settability and finiteness first.
+    fn set_reals(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), (usize, String)> {
+        for (k, (vr, value)) in vrs.iter().zip(values).enumerate() {
+            self.set_real(*vr, *value).map_err(|m| (k, m))?;
+        }
+        Ok(())
+    }
     fn get_integer(&mut self, _vr: u32) -> Result<i32, String> {
         Err("the model has no Integer variables".into())
     }
