@@ -614,11 +614,11 @@ fn the_solver_weights_are_the_preload_deflection_and_its_rates() {
     let lever = model.balls().properties().stations[0].tilt_lever_m.abs();
     let close =
         |got: f64, expected: f64, what: &str| assert!((got - expected).abs() <= 1e-9 * expected, "{what}: {got}, by hand {expected}");
-    for i in 0..3 {
-        close(scales[i], delta0, "translation");
+    for translation in &scales[..3] {
+        close(*translation, delta0, "translation");
     }
-    for i in 3..5 {
-        close(scales[i], delta0 / lever, "tilt");
+    for tilt in &scales[3..5] {
+        close(*tilt, delta0 / lever, "tilt");
     }
     let axial_rate = (2.0 * b.balls as f64 * common::ball_stiffness_by_hand(b) * b.contact_angle.sin().powi(2) / p.rotor.mass).sqrt();
     close(scales[5], delta0 * axial_rate, "axial velocity");
