@@ -309,6 +309,18 @@ impl Slave for PointingSlave {
         }
     }
 
+    /// Outputs already computed at this communication point are copied straight from the cache.
+    fn get_reals(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<(), (usize, String)> {
+        let table = INTERFACE.table();
+        for (k, (vr, out)) in vrs.iter().zip(values.iter_mut()).enumerate() {
+            *out = match (table.role(*vr), &self.figures) {
+                (Some(Role::Output(o)), Some(figures)) => figures[*o as usize],
+                _ => self.get_real(*vr).map_err(|m| (k, m))?,
+            };
+        }
+        Ok(())
+    }
+
     fn set_real(&mut self, vr: u32, value: f64) -> Result<(), String> {
         let role = Self::role(vr)?;
         if let Role::Load(j) = role {

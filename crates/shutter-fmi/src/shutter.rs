@@ -316,6 +316,19 @@ impl Slave for ShutterSlave {
         }
     }
 
+    /// Outputs at a communication point where they are already computed are copied straight from
+    /// the cache: the read a master makes after every step.
+    fn get_reals(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<(), (usize, String)> {
+        let table = INTERFACE.table();
+        for (k, (vr, out)) in vrs.iter().zip(values.iter_mut()).enumerate() {
+            *out = match (table.role(*vr), &self.outputs) {
+                (Some(Role::Output(i)), Some(outputs)) => outputs[*i],
+                _ => self.get_real(*vr).map_err(|m| (k, m))?,
+            };
+        }
+        Ok(())
+    }
+
     fn set_real(&mut self, vr: u32, value: f64) -> Result<(), String> {
         match Self::role(vr)? {
             Role::Input => {

@@ -100,8 +100,22 @@ fn shutter_info() -> &'static ModelInfo {
     shutter::model_info()
 }
 
+/// Every output, read as the layer reads them for one fmi2GetReal (all at once), checked against
+/// reading them one by one, and read at once again now that they are cached.
 fn shutter_outputs(slave: &mut dyn Slave) -> Vec<f64> {
-    CHANNELS.iter().map(|c| slave.get_real(vr(shutter_info(), c.name)).unwrap_or_else(|e| panic!("{}: {e}", c.name))).collect()
+    let vrs: Vec<u32> = CHANNELS.iter().map(|c| vr(shutter_info(), c.name)).collect();
+    read_reals(slave, &vrs)
+}
+
+fn read_reals(slave: &mut dyn Slave, vrs: &[u32]) -> Vec<f64> {
+    let mut at_once = vec![f64::NAN; vrs.len()];
+    slave.get_reals(vrs, &mut at_once).unwrap_or_else(|(k, e)| panic!("value reference {}: {e}", vrs[k]));
+    let one_by_one: Vec<f64> = vrs.iter().map(|vr| slave.get_real(*vr).unwrap_or_else(|e| panic!("{vr}: {e}"))).collect();
+    let mut cached = vec![f64::NAN; vrs.len()];
+    slave.get_reals(vrs, &mut cached).unwrap();
+    assert_eq!(at_once, one_by_one, "all at once and one by one");
+    assert_eq!(cached, one_by_one, "all at once from the cache and one by one");
+    at_once
 }
 
 /// A value for `spec` that is allowed and differs from `current`.
@@ -623,7 +637,8 @@ fn every_pointing_row_writes_and_reads_its_own_field() {
 fn pointing_outputs(slave: &mut dyn Slave) -> Vec<f64> {
     let info = pointing_info();
     let reals = ["los.x", "los.y", "jitter.rms_x", "jitter.rms_y", "psf.ree80", "psf.ellipticity"];
-    let mut values: Vec<f64> = reals.iter().map(|n| slave.get_real(vr(info, n)).unwrap()).collect();
+    let vrs: Vec<u32> = reals.iter().map(|n| vr(info, n)).collect();
+    let mut values = read_reals(slave, &vrs);
     for n in ["psf.ree80_ok", "psf.ellipticity_ok"] {
         values.push(slave.get_boolean(vr(info, n)).unwrap() as u8 as f64);
     }
