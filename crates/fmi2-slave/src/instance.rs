@@ -393,19 +393,27 @@ impl Instance {
 
     /// Checks that the variable may be set in the current phase; returns its index. The callers check
     /// the state machine once per call, before their loop, so that a call with nvr = 0 obeys it too.
+    #[inline]
     fn settable(&self, function: &str, vr: u32, base: BaseType) -> Result<usize, (fmi2Status, String)> {
         let i = self.variable(vr, base)?;
-        if !self.lookup.settable(i, self.phase()) {
-            let v = &self.info.variables[i];
-            let why = match v.causality {
-                Causality::Output | Causality::CalculatedParameter | Causality::Local => {
-                    format!("it is {:?}: computed by the model", v.causality)
-                }
-                _ => format!("a {:?} {:?} cannot change in state {:?}", v.variability, v.causality, self.state),
-            };
-            return Err((fmi2Status_fmi2Error, format!("{function}: cannot set '{}': {why}", v.name)));
+        if self.lookup.settable(i, self.phase()) {
+            Ok(i)
+        } else {
+            Err(self.not_settable(function, i))
         }
-        Ok(i)
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn not_settable(&self, function: &str, i: usize) -> (fmi2Status, String) {
+        let v = &self.info.variables[i];
+        let why = match v.causality {
+            Causality::Output | Causality::CalculatedParameter | Causality::Local => {
+                format!("it is {:?}: computed by the model", v.causality)
+            }
+            _ => format!("a {:?} {:?} cannot change in state {:?}", v.variability, v.causality, self.state),
+        };
+        (fmi2Status_fmi2Error, format!("{function}: cannot set '{}': {why}", v.name))
     }
 
     pub fn set_reals(&mut self, vrs: &[u32], values: &[f64]) -> Outcome {
