@@ -260,6 +260,13 @@ impl PointingSlave {
         ]))
     }
 
+    /// A new load value without a new derivative is held over the step.
+    #[inline]
+    fn set_load(&mut self, j: usize, value: f64) {
+        self.loads[j] = value;
+        self.slopes[j] = 0.0;
+    }
+
     fn saved_state(&self) -> SavedState {
         SavedState {
             parameters: self.parameters.clone(),
@@ -321,11 +328,22 @@ impl Slave for PointingSlave {
         Ok(())
     }
 
+    /// The loads, set at every communication point, are stored directly; the rest the per-value way.
+    fn set_reals(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), (usize, String)> {
+        let table = INTERFACE.table();
+        for (k, (vr, value)) in vrs.iter().zip(values).enumerate() {
+            match table.role(*vr) {
+                Some(Role::Load(j)) => self.set_load(*j, *value),
+                _ => self.set_real(*vr, *value).map_err(|m| (k, m))?,
+            }
+        }
+        Ok(())
+    }
+
     fn set_real(&mut self, vr: u32, value: f64) -> Result<(), String> {
         let role = Self::role(vr)?;
         if let Role::Load(j) = role {
-            self.loads[j] = value;
-            self.slopes[j] = 0.0;
+            self.set_load(j, value);
             return Ok(());
         }
         let field = parameter_field(&mut self.parameters, role).ok_or_else(|| format!("value reference {vr} is an output"))?;

@@ -283,6 +283,18 @@ impl ShutterSlave {
         })
     }
 
+    #[inline]
+    fn set_input(&mut self, value: f64) -> Result<(), String> {
+        if value.abs() > MAX_SPEED_RAD_S {
+            return Err(format!("omega = {value} rad/s is out of range: allowed -{MAX_SPEED_RAD_S} ≤ value ≤ {MAX_SPEED_RAD_S}"));
+        }
+        // A new value without a new derivative is held over the step.
+        self.omega = value;
+        self.omega_slope = 0.0;
+        self.input_changed();
+        Ok(())
+    }
+
     /// A new input line applies from now on: outputs read before the next step (shaft.speed depends
     /// on omega in the ModelStructure, Mx on its derivative) follow it at once.
     fn input_changed(&mut self) {
@@ -329,18 +341,22 @@ impl Slave for ShutterSlave {
         Ok(())
     }
 
+    /// The input, set at every communication point, takes the short way; the rest the per-value one.
+    fn set_reals(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), (usize, String)> {
+        let table = INTERFACE.table();
+        for (k, (vr, value)) in vrs.iter().zip(values).enumerate() {
+            match table.role(*vr) {
+                Some(Role::Input) => self.set_input(*value),
+                _ => self.set_real(*vr, *value),
+            }
+            .map_err(|m| (k, m))?;
+        }
+        Ok(())
+    }
+
     fn set_real(&mut self, vr: u32, value: f64) -> Result<(), String> {
         match Self::role(vr)? {
-            Role::Input => {
-                if value.abs() > MAX_SPEED_RAD_S {
-                    return Err(format!("omega = {value} rad/s is out of range: allowed -{MAX_SPEED_RAD_S} ≤ value ≤ {MAX_SPEED_RAD_S}"));
-                }
-                // A new value without a new derivative is held over the step.
-                self.omega = value;
-                self.omega_slope = 0.0;
-                self.input_changed();
-                Ok(())
-            }
+            Role::Input => self.set_input(value),
             Role::Parameter(spec) => self.set_parameter(spec, value),
             _ => Err(format!("value reference {vr} cannot be set")),
         }

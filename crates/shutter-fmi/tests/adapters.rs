@@ -319,7 +319,8 @@ fn an_input_line_set_once_lasts_over_the_steps_that_follow() {
     slave.set_integer(vr(info, "drive.source"), shutter::SOURCE_INPUT).unwrap();
     initialise(&mut *slave);
     let (w0, slope, h) = (1.5, 25.0, 2e-3);
-    slave.set_real(omega, w0).unwrap();
+    // As the layer passes one fmi2SetReal: all values at once.
+    slave.set_reals(&[omega], &[w0]).unwrap();
     slave.set_real_input_derivative(omega, 1, slope).unwrap();
     for k in 0..3 {
         step(&mut *slave, k as f64 * h, h);
@@ -381,6 +382,11 @@ fn the_shutter_adapter_refuses_bad_calls_by_name() {
         assert!(words.iter().all(|w| message.contains(w)), "{message:?} lacks one of {words:?}");
     };
     refused(slave.set_real(vr(info, "omega"), 60.0), &["omega = 60", "50"]);
+    // All at once, as one fmi2SetReal: the refusal names the position and the value.
+    let (at, message) = slave.set_reals(&[vr(info, "bearing.preload"), vr(info, "omega")], &[60.0, 60.0]).unwrap_err();
+    assert!(at == 1 && message.contains("omega = 60"), "{at}: {message}");
+    assert_eq!(slave.get_real(vr(info, "bearing.preload")).unwrap(), 60.0, "the value before the refused one was set");
+    slave.set_real(vr(info, "bearing.preload"), Parameters::default().bearing.preload).unwrap();
     assert_eq!(slave.get_real(vr(info, "omega")).unwrap(), 0.0, "a refused input is not kept");
     // The range is closed: ±50 rad/s are allowed, a hair beyond is not.
     for limit in [50.0, -50.0] {
@@ -760,9 +766,8 @@ fn a_pointing_state_of_another_setup_brings_its_parameters_and_model() {
     let (budget, frequency) = (vr(info, "budget.ree80"), vr(info, "mode[1].frequency"));
     let loads: Vec<u32> = LOAD_NAMES.iter().map(|n| vr(info, n)).collect();
     let one = |slave: &mut dyn Slave, k: usize| {
-        for (j, load) in loads.iter().enumerate() {
-            slave.set_real(*load, (k as f64 * 0.3 + j as f64).cos()).unwrap();
-        }
+        let values: Vec<f64> = (0..loads.len()).map(|j| (k as f64 * 0.3 + j as f64).cos()).collect();
+        slave.set_reals(&loads, &values).unwrap();
         step(slave, k as f64 * 1e-3, 1e-3);
         pointing_outputs(slave)
     };
