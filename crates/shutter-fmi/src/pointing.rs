@@ -405,6 +405,11 @@ impl Slave for PointingSlave {
     fn restore_state(&mut self, bytes: &[u8]) -> Result<(), String> {
         let saved: SavedState = serde_json::from_slice(bytes).map_err(|e| format!("malformed model state: {e}"))?;
         saved.parameters.validate().map_err(|e| e.to_string())?;
+        // The interface has exactly MODE_SLOTS modes: a state with another count would read its
+        // missing slots as 0, outside their declared ranges.
+        if saved.parameters.modes.len() != MODE_SLOTS {
+            return Err(format!("the state has {} modes: the interface has {MODE_SLOTS} mode slots", saved.parameters.modes.len()));
+        }
         self.install(&saved)
     }
 

@@ -828,6 +828,12 @@ fn a_pointing_state_restores_and_reset_starts_over() {
     let mut wrong: serde_json::Value = serde_json::from_slice(&saved).unwrap();
     wrong["parameters"]["modes"][0]["damping_ratio"] = serde_json::json!(2.0);
     assert!(slave.restore_state(&serde_json::to_vec(&wrong).unwrap()).is_err(), "an overdamped mode in a state");
+    // A state with fewer modes than the interface's slots would read the missing ones as 0 (found by
+    // the state_bytes fuzzer; its input is in the corpus).
+    let mut short: serde_json::Value = serde_json::from_slice(&saved).unwrap();
+    short["parameters"]["modes"].as_array_mut().unwrap().truncate(2);
+    let message = slave.restore_state(&serde_json::to_vec(&short).unwrap()).unwrap_err();
+    assert!(message.contains("2 modes") && message.contains("4 mode slots"), "{message}");
 
     slave.set_real(vr(info, "budget.ree80"), 0.5).unwrap();
     slave.reset();
