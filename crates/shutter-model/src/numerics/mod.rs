@@ -1,5 +1,8 @@
-//! Time integration, generic over the system integrated (the `OdeSystem` trait): fixed-step RK4 and
-//! adaptive Dormand–Prince 5(4) with dense output, their sample clock and error control. The bottom
-//! layer: imports nothing of the crate.
+//! Time integration, generic over the system integrated (the `OdeSystem` trait): fixed-step RK4,
+//! adaptive Dormand–Prince 5(4) with dense output, their sample clock and error control, and for
+//! stiff systems (`StiffSystem`, which also gives its Jacobian) the Rosenbrock method RODAS4 with
+//! the linear algebra of its stages. The bottom layer: imports nothing of the crate.
 
+pub mod linear;
+pub mod rosenbrock;
 pub mod solver;

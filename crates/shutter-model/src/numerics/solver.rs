@@ -58,10 +58,15 @@ impl SampleClock {
 pub struct SolverStats {
     pub steps: u64,
     pub rejected: u64,
+    /// Right-hand-side evaluations, including those made together with a Jacobian.
     pub evaluations: u64,
+    /// Jacobians evaluated (implicit methods).
+    pub jacobians: u64,
+    /// Factorisations of c·I − J (implicit methods).
+    pub factorizations: u64,
 }
 
-fn check_state<const N: usize, S: OdeSystem<N>>(sys: &S, t: f64, h: f64, y: &[f64; N]) -> Result<(), SolverError> {
+pub(crate) fn check_state<const N: usize, S: OdeSystem<N>>(sys: &S, t: f64, h: f64, y: &[f64; N]) -> Result<(), SolverError> {
     if !y.iter().all(|v| v.is_finite()) {
         return Err(SolverError::NonFinite { t_s: t, step_s: h });
     }
@@ -152,6 +157,78 @@ impl<const N: usize> Rk4<N> {
     }
 }
 
+/// Emits every sample of `clock` due in the accepted step from `t0` to `t_new` (length h): the end
+/// point exactly, the others from the step's dense output at θ = (t − t0)/h.
+pub(crate) fn emit_due_samples<const N: usize>(
+    clock: &mut SampleClock,
+    (t0, h, t_new): (f64, f64, f64),
+    y_new: &[f64; N],
+    dense_at: impl Fn(f64) -> [f64; N],
+    emit: &mut dyn FnMut(f64, &[f64; N]),
+) {
+    while clock.next() <= t_new {
+        let ts = clock.next();
+        if ts >= t_new {
+            emit(t_new, y_new);
+        } else {
+            let theta = ((ts - t0) / h).max(0.0);
+            emit(ts, &dense_at(theta));
+        }
+        clock.index += 1;
+    }
+}
+
+/// The error of a step, as the root mean square of each component's error over its scale
+/// atol_i + rtol·max(|y0_i|, |y1_i|) (Hairer's norm): a step is accepted when it is ≤ 1.
+pub(crate) fn error_norm<const N: usize>(atol: &[f64; N], rtol: f64, y0: &[f64; N], y1: &[f64; N], err: &[f64; N]) -> f64 {
+    let mut sum = 0.0;
+    for i in 0..N {
+        // max(|y0|, |y1|) without f64::max's NaN handling (a NaN in y1 makes the norm NaN
+        // either way, and a non-finite norm rejects the step).
+        let (a, b) = (y0[i].abs(), y1[i].abs());
+        let scale = atol[i] + rtol * if a > b { a } else { b };
+        let r = err[i] / scale;
+        sum += r * r;
+    }
+    (sum / N as f64).sqrt()
+}
+
+/// Starting step from the derivative's scale (Hairer's hinit, simplified) for a method of the given
+/// order; costs one evaluation, counted in `stats`.
+pub(crate) fn starting_step<const N: usize, S: OdeSystem<N>>(
+    sys: &S,
+    (t, y, f0): (f64, &[f64; N], &[f64; N]),
+    (atol, rtol, max_step_s): (&[f64; N], f64, f64),
+    order: i32,
+    stats: &mut SolverStats,
+) -> f64 {
+    let mut d0 = 0.0;
+    let mut d1 = 0.0;
+    for i in 0..N {
+        let scale = atol[i] + rtol * y[i].abs();
+        d0 += (y[i] / scale).powi(2);
+        d1 += (f0[i] / scale).powi(2);
+    }
+    let (d0, d1) = ((d0 / N as f64).sqrt(), (d1 / N as f64).sqrt());
+    let h0 = if d0 < 1e-5 || d1 < 1e-5 { 1e-6 } else { 0.01 * d0 / d1 };
+    let h0 = h0.min(max_step_s);
+    let mut y1 = [0.0; N];
+    for i in 0..N {
+        y1[i] = y[i] + h0 * f0[i];
+    }
+    let mut f1 = [0.0; N];
+    sys.derivative(t + h0, &y1, &mut f1);
+    stats.evaluations += 1;
+    let mut d2 = 0.0;
+    for i in 0..N {
+        let scale = atol[i] + rtol * y[i].abs();
+        d2 += ((f1[i] - f0[i]) / scale).powi(2);
+    }
+    let d2 = (d2 / N as f64).sqrt() / h0;
+    let h1 = if d1.max(d2) <= 1e-15 { (h0 * 1e-3).max(1e-6) } else { (0.01 / d1.max(d2)).powf(1.0 / f64::from(order)) };
+    (100.0 * h0).min(h1).min(max_step_s)
+}
+
 // Dormand–Prince 5(4) tableau.
 const C2: f64 = 1.0 / 5.0;
 const C3: f64 = 3.0 / 10.0;
@@ -222,48 +299,6 @@ impl<const N: usize> DormandPrince<N> {
         }
     }
 
-    fn error_norm(&self, y0: &[f64; N], y1: &[f64; N], err: &[f64; N]) -> f64 {
-        let mut sum = 0.0;
-        for i in 0..N {
-            // max(|y0|, |y1|) without f64::max's NaN handling (a NaN in y1 makes the norm NaN
-            // either way, and a non-finite norm rejects the step).
-            let (a, b) = (y0[i].abs(), y1[i].abs());
-            let scale = self.atol[i] + self.rtol * if a > b { a } else { b };
-            let r = err[i] / scale;
-            sum += r * r;
-        }
-        (sum / N as f64).sqrt()
-    }
-
-    /// Starting step from the derivative's scale (Hairer's hinit, simplified).
-    fn initial_step<S: OdeSystem<N>>(&mut self, sys: &S, t: f64, y: &[f64; N], f0: &[f64; N]) -> f64 {
-        let mut d0 = 0.0;
-        let mut d1 = 0.0;
-        for i in 0..N {
-            let scale = self.atol[i] + self.rtol * y[i].abs();
-            d0 += (y[i] / scale).powi(2);
-            d1 += (f0[i] / scale).powi(2);
-        }
-        let (d0, d1) = ((d0 / N as f64).sqrt(), (d1 / N as f64).sqrt());
-        let h0 = if d0 < 1e-5 || d1 < 1e-5 { 1e-6 } else { 0.01 * d0 / d1 };
-        let h0 = h0.min(self.max_step_s);
-        let mut y1 = [0.0; N];
-        for i in 0..N {
-            y1[i] = y[i] + h0 * f0[i];
-        }
-        let mut f1 = [0.0; N];
-        sys.derivative(t + h0, &y1, &mut f1);
-        self.stats.evaluations += 1;
-        let mut d2 = 0.0;
-        for i in 0..N {
-            let scale = self.atol[i] + self.rtol * y[i].abs();
-            d2 += ((f1[i] - f0[i]) / scale).powi(2);
-        }
-        let d2 = (d2 / N as f64).sqrt() / h0;
-        let h1 = if d1.max(d2) <= 1e-15 { (h0 * 1e-3).max(1e-6) } else { (0.01 / d1.max(d2)).powf(0.2) };
-        (100.0 * h0).min(h1).min(self.max_step_s)
-    }
-
     /// Advances (t, y) to exactly `t_end`. Each due sample time of `clock` is emitted from the dense
     /// output of the step that covers it, so sampling never shortens the steps.
     pub fn advance<S: OdeSystem<N>>(
@@ -294,7 +329,7 @@ impl<const N: usize> DormandPrince<N> {
         self.stats.evaluations += 1;
         self.k[0] = f0;
         if self.h_next <= 0.0 {
-            self.h_next = self.initial_step(sys, *t, y, &f0);
+            self.h_next = starting_step(sys, (*t, y, &f0), (&self.atol, self.rtol, self.max_step_s), 5, &mut self.stats);
         }
         let floor = 1e-13 * t_end.abs().max(1.0);
         let mut stage = [0.0; N];
@@ -340,7 +375,7 @@ impl<const N: usize> DormandPrince<N> {
             for i in 0..N {
                 err[i] = h * (E1 * k[0][i] + E3 * k[2][i] + E4 * k[3][i] + E5 * k[4][i] + E6 * k[5][i] + E7 * k[6][i]);
             }
-            let error = self.error_norm(y, &y_new, &err);
+            let error = error_norm(&self.atol, self.rtol, y, &y_new, &err);
             if !error.is_finite() {
                 // A step that blew up is retried smaller; only a finite accepted state counts.
                 self.h_next = h * 0.1;
@@ -373,16 +408,7 @@ impl<const N: usize> DormandPrince<N> {
             if let Some(c) = clock.as_deref_mut() {
                 if c.next() <= t_new {
                     self.prepare_dense(y, &y_new, h);
-                    while c.next() <= t_new {
-                        let ts = c.next();
-                        if ts >= t_new {
-                            emit(t_new, &y_new);
-                        } else {
-                            let theta = ((ts - *t) / h).max(0.0);
-                            emit(ts, &self.dense_at(theta));
-                        }
-                        c.index += 1;
-                    }
+                    emit_due_samples(c, (*t, h, t_new), &y_new, |theta| self.dense_at(theta), emit);
                 }
             }
             *y = y_new;
