@@ -308,6 +308,101 @@ impl BallSet {
         BallSetLoad { force, min_deflection_m: min_deflection, max_ball_load_n: max_load }
     }
 
+    /// The generalised bearing force and its derivatives at (q, q̇, φ_c): what an implicit solver's
+    /// Jacobian needs. Per ball, f = K_b δ^(3/2) + c_b N·q̇ while δ > 0 and f > 0, else 0, so over
+    /// the balls that carry load
+    ///   ∂Q_b/∂q = −Σ k N Nᵀ with k = 1.5 K_b √δ,   ∂Q_b/∂q̇ = −Σ c_b N Nᵀ,
+    ///   ∂Q_b/∂φ_c = −Σ [(k N'·q + c_b N'·q̇) N + f N'],   N' = ∂N/∂φ.
+    /// Every N of a station is B·u with u = (1, cos φ, sin φ) and B fixed by the station, so each sum
+    /// is B times a 3×3 moment of the ball weights (Σ w u uᵀ) times Bᵀ: the loop only accumulates
+    /// moments, in the same lanes as [`BallSet::force`].
+    pub fn linearize(&self, q: &[f64; DOF], qd: &[f64; DOF], cage_cos: f64, cage_sin: f64) -> BallSetLinearization {
+        let (sin_c, cos_c) = (self.sin_contact, self.cos_contact);
+        let [st0, st1] = &self.stations;
+        let axial_n = [st0.arrangement_sign * sin_c, st1.arrangement_sign * sin_c];
+        let lever = [st0.tilt_lever_m, st1.tilt_lever_m];
+        // Bᵀq and Bᵀq̇ of each station: δ = δ₀ + p₀ + p_c cos φ + p_s sin φ, N·q̇ likewise.
+        let projected = |n: usize, v: &[f64; DOF]| [axial_n[n] * v[0], cos_c * v[1] - lever[n] * v[4], cos_c * v[2] + lever[n] * v[3]];
+        let p = [projected(0, q), projected(1, q)];
+        let pv = [projected(0, qd), projected(1, qd)];
+        let hertz = BallLanes::splat(self.hertz_ball);
+        let damping = BallLanes::splat(self.damping_per_ball);
+        let (cc, cs) = (BallLanes::splat(cage_cos), BallLanes::splat(cage_sin));
+        // One station at a time: its fifteen running sums then fit in the registers.
+        let station_sums = |n: usize| {
+            let mut acc = MomentSums::new();
+            let d_const = BallLanes::splat(self.preload_deflection + p[n][0]);
+            let (d_cos, d_sin) = (BallLanes::splat(p[n][1]), BallLanes::splat(p[n][2]));
+            let (v_const, v_cos, v_sin) = (BallLanes::splat(pv[n][0]), BallLanes::splat(pv[n][1]), BallLanes::splat(pv[n][2]));
+            let mut balls = |c: BallLanes, s: BallLanes, lanes: Option<BallLanes>| {
+                let delta = d_const.add(c.mul(d_cos)).add(s.mul(d_sin));
+                let rate = v_const.add(c.mul(v_cos)).add(s.mul(v_sin));
+                let d = delta.where_positive(delta);
+                let root = d.sqrt();
+                let f = hertz.mul(d).mul(root).add(damping.mul(rate));
+                let mut active = BallLanes::splat(1.0).where_positive(f).where_positive(delta);
+                if let Some(mask) = lanes {
+                    active = active.where_positive(mask);
+                }
+                let f = f.mul(active);
+                let k = BallLanes::splat(1.5).mul(hertz).mul(root).mul(active);
+                acc.force = acc.force.add(f);
+                acc.force_cos = acc.force_cos.add(f.mul(c));
+                acc.force_sin = acc.force_sin.add(f.mul(s));
+                acc.stiffness.add_weighted(k, c, s);
+                acc.contact.add_weighted(active, c, s);
+            };
+            let (oc, os) = (&self.ball_offset_cos[..], &self.ball_offset_sin[..]);
+            let pairs = oc.len().min(os.len()) / 2;
+            for (oc2, os2) in oc.chunks_exact(2).zip(os.chunks_exact(2)) {
+                let (oc2, os2) = (BallLanes::new(oc2[0], oc2[1]), BallLanes::new(os2[0], os2[1]));
+                balls(cc.mul(oc2).sub(cs.mul(os2)), cs.mul(oc2).add(cc.mul(os2)), None);
+            }
+            if let (Some(&o_c), Some(&o_s)) = (oc.get(2 * pairs), os.get(2 * pairs)) {
+                let (o_c, o_s) = (BallLanes::new(o_c, 0.0), BallLanes::new(o_s, 0.0));
+                balls(cc.mul(o_c).sub(cs.mul(o_s)), cs.mul(o_c).add(cc.mul(o_s)), Some(BallLanes::new(1.0, 0.0)));
+            }
+            acc
+        };
+        let sums = [station_sums(0), station_sums(1)];
+        let mut out = BallSetLinearization {
+            force: [0.0; DOF],
+            d_force_d_q: Matrix5::zeros(),
+            d_force_d_qd: Matrix5::zeros(),
+            d_force_d_cage_angle: [0.0; DOF],
+        };
+        for n in 0..2 {
+            // N = B u: row i of B has the single entry β_i in column a_i.
+            let beta = [axial_n[n], cos_c, cos_c, lever[n], -lever[n]];
+            const COLUMN: [usize; DOF] = [0, 1, 2, 2, 1];
+            let force = [sums[n].force.sum(), sums[n].force_cos.sum(), sums[n].force_sin.sum()];
+            let stiffness = sums[n].stiffness.second_moment();
+            let contact = sums[n].contact.second_moment();
+            let to_generalized = |v: [f64; 3]| -> [f64; DOF] { std::array::from_fn(|i| beta[i] * v[COLUMN[i]]) };
+            for i in 0..DOF {
+                for k in 0..DOF {
+                    let outer = beta[i] * beta[k];
+                    out.d_force_d_q[(i, k)] -= outer * stiffness[COLUMN[i]][COLUMN[k]];
+                    out.d_force_d_qd[(i, k)] -= self.damping_per_ball * outer * contact[COLUMN[i]][COLUMN[k]];
+                }
+            }
+            // N'·q = uᵀ (0, p_s, −p_c) and N' = B (0, −sin φ, cos φ): the φ-derivative in moments.
+            let turned = |v: [f64; 3]| [0.0, v[2], -v[1]];
+            let (tq, tv) = (turned(p[n]), turned(pv[n]));
+            let along = |m: &[[f64; 3]; 3], v: [f64; 3]| -> [f64; 3] { std::array::from_fn(|a| m[a][1] * v[1] + m[a][2] * v[2]) };
+            let by_stiffness = along(&stiffness, tq);
+            let by_damping = along(&contact, tv);
+            let v: [f64; 3] = std::array::from_fn(|a| by_stiffness[a] + self.damping_per_ball * by_damping[a]);
+            let v = [v[0], v[1] - force[2], v[2] + force[1]];
+            let (q_force, q_cage) = (to_generalized(force), to_generalized(v));
+            for i in 0..DOF {
+                out.force[i] -= q_force[i];
+                out.d_force_d_cage_angle[i] -= q_cage[i];
+            }
+        }
+        out
+    }
+
     /// Hertz potential Σ (2/5) K_b δ^(5/2) over the balls in contact [J].
     pub fn potential_energy(&self, q: &[f64; DOF], cage_angle: f64) -> f64 {
         let (cage_sin, cage_cos) = cage_angle.sin_cos();
@@ -366,6 +461,68 @@ impl BallSet {
 
 pub(crate) fn dot(a: &[f64; DOF], b: &[f64; DOF]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// The bearing force of a [`BallSet`] and its derivatives, from [`BallSet::linearize`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BallSetLinearization {
+    /// Q_b [N, N, N, N·m, N·m], as [`BallSet::force`] gives it.
+    pub force: [f64; DOF],
+    /// ∂Q_b/∂q.
+    pub d_force_d_q: Matrix5<f64>,
+    /// ∂Q_b/∂q̇.
+    pub d_force_d_qd: Matrix5<f64>,
+    /// ∂Q_b/∂φ_c, at fixed q and q̇.
+    pub d_force_d_cage_angle: [f64; DOF],
+}
+
+/// Σ w, Σ w cos φ, Σ w sin φ, Σ w cos² φ, Σ w cos φ sin φ, Σ w sin² φ of one station's balls, per lane.
+#[derive(Clone, Copy)]
+struct Moments([BallLanes; 6]);
+
+impl Moments {
+    #[inline(always)]
+    fn new() -> Self {
+        Moments([BallLanes::zero(); 6])
+    }
+
+    #[inline(always)]
+    fn add_weighted(&mut self, w: BallLanes, c: BallLanes, s: BallLanes) {
+        let (wc, ws) = (w.mul(c), w.mul(s));
+        let m = &mut self.0;
+        m[0] = m[0].add(w);
+        m[1] = m[1].add(wc);
+        m[2] = m[2].add(ws);
+        m[3] = m[3].add(wc.mul(c));
+        m[4] = m[4].add(wc.mul(s));
+        m[5] = m[5].add(ws.mul(s));
+    }
+
+    /// Σ w u uᵀ over the balls.
+    fn second_moment(&self) -> [[f64; 3]; 3] {
+        let m: [f64; 6] = std::array::from_fn(|i| self.0[i].sum());
+        [[m[0], m[1], m[2]], [m[1], m[3], m[4]], [m[2], m[4], m[5]]]
+    }
+}
+
+/// What [`BallSet::linearize`] accumulates per station: Σ f u of the ball forces (u = (1, cos φ,
+/// sin φ)), and the second moments of their stiffnesses 1.5 K_b √δ and of the contact indicator
+/// (1 for a ball that carries load).
+#[derive(Clone, Copy)]
+struct MomentSums {
+    force: BallLanes,
+    force_cos: BallLanes,
+    force_sin: BallLanes,
+    stiffness: Moments,
+    contact: Moments,
+}
+
+impl MomentSums {
+    #[inline(always)]
+    fn new() -> Self {
+        let zero = BallLanes::zero();
+        Self { force: zero, force_cos: zero, force_sin: zero, stiffness: Moments::new(), contact: Moments::new() }
+    }
 }
 
 /// Per-station parts of the ball deflection and contact velocity, as splats.

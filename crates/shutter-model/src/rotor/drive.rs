@@ -181,4 +181,45 @@ impl Ripple {
         let omega_dot = w_nom_dot * factor + w_nom * self.amplitude * self.order * omega * c;
         (omega, omega_dot)
     }
+
+    /// ω and ω̇ as [`Ripple::apply`] gives them, with their derivatives by the shaft angle and by
+    /// time (through the nominal line, whose slope is constant on a segment).
+    pub fn linearize(&self, nominal: (f64, f64), angle_rad: f64) -> SpeedLinearization {
+        let (w_nom, w_nom_dot) = nominal;
+        if self.amplitude == 0.0 {
+            return SpeedLinearization {
+                omega_rad_s: w_nom,
+                omega_dot_rad_s2: w_nom_dot,
+                d_omega_d_angle: 0.0,
+                d_omega_d_time: w_nom_dot,
+                d_omega_dot_d_angle: 0.0,
+                d_omega_dot_d_time: 0.0,
+            };
+        }
+        let (eps, n) = (self.amplitude, self.order);
+        let (s, c) = (n * angle_rad + self.phase_rad).sin_cos();
+        let factor = 1.0 + eps * s;
+        let omega = w_nom * factor;
+        let d_omega_d_angle = w_nom * eps * n * c;
+        let d_omega_d_time = w_nom_dot * factor;
+        SpeedLinearization {
+            omega_rad_s: omega,
+            omega_dot_rad_s2: w_nom_dot * factor + w_nom * eps * n * omega * c,
+            d_omega_d_angle,
+            d_omega_d_time,
+            d_omega_dot_d_angle: w_nom_dot * eps * n * c + w_nom * eps * n * (d_omega_d_angle * c - omega * n * s),
+            d_omega_dot_d_time: w_nom_dot * eps * n * omega * c + w_nom * eps * n * d_omega_d_time * c,
+        }
+    }
+}
+
+/// Shaft speed and acceleration with their partial derivatives, from [`Ripple::linearize`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SpeedLinearization {
+    pub omega_rad_s: f64,
+    pub omega_dot_rad_s2: f64,
+    pub d_omega_d_angle: f64,
+    pub d_omega_d_time: f64,
+    pub d_omega_dot_d_angle: f64,
+    pub d_omega_dot_d_time: f64,
 }

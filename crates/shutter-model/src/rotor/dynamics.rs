@@ -1,6 +1,8 @@
 //! Equations of motion (docs/model.md §3, §6, §7): M(α) q̈ + G(ω) q̇ = Q_b + Q_m + Q_ext, with the state
 //! [q, q̇, α] and the plate outputs.
 
+use crate::numerics::linear::SecondOrderJacobian;
+use crate::numerics::rosenbrock::StiffSystem;
 use crate::numerics::solver::OdeSystem;
 use crate::rotor::bearing::{BallSet, BallSetLoad, DOF};
 use crate::rotor::drive::{Ripple, Segment};
@@ -128,6 +130,14 @@ impl ShutterModel {
         [i1 * cos_a * cos_a + i2 * sin_a * sin_a, (i1 - i2) * cos_a * sin_a, i1 * sin_a * sin_a + i2 * cos_a * cos_a]
     }
 
+    /// J(α)⁻¹ m for a tilt moment m = (m_y, m_z): R(α) diag(1/I₁, 1/I₂) R(α)ᵀ m, no matrix inverse.
+    #[inline(always)]
+    fn tilt_acceleration(&self, [my, mz]: [f64; 2], cos_a: f64, sin_a: f64) -> [f64; 2] {
+        let along_radial = (cos_a * my + sin_a * mz) / self.inertia_radial;
+        let along_normal = (-sin_a * my + cos_a * mz) / self.inertia_normal;
+        [cos_a * along_radial - sin_a * along_normal, sin_a * along_radial + cos_a * along_normal]
+    }
+
     /// Mass matrix M(α) (docs/model.md §3).
     pub fn mass_matrix(&self, angle: f64) -> Matrix5<f64> {
         let (s, c) = angle.sin_cos();
@@ -196,10 +206,7 @@ impl ShutterModel {
         let gyro = self.inertia_polar * omega;
         let my = support[3] + external[3] - gyro * qd[4];
         let mz = support[4] + external[4] + gyro * qd[3];
-        let along_radial = (cos_a * my + sin_a * mz) / self.inertia_radial;
-        let along_normal = (-sin_a * my + cos_a * mz) / self.inertia_normal;
-        acceleration[3] = cos_a * along_radial - sin_a * along_normal;
-        acceleration[4] = sin_a * along_radial + cos_a * along_normal;
+        [acceleration[3], acceleration[4]] = self.tilt_acceleration([my, mz], cos_a, sin_a);
         Evaluation { acceleration, bearing, support_force: support, omega_rad_s: omega, omega_dot_rad_s2: omega_dot }
     }
 
@@ -342,6 +349,113 @@ impl OdeSystem<STATE_LEN> for ShutterModel {
             ));
         }
         Ok(())
+    }
+}
+
+/// The linearisation of docs/model.md §3 for the implicit solver. With Q = Q_b + Q_m + Q_ext the
+/// generalised force on the shaft, the accelerations are Q/m for the translations and
+/// J(α)⁻¹ (Q_tilt − G(ω) θ̇) for the tilts, so each column of ∂a/∂(q, q̇, α) is the same map applied
+/// to a column of ∂Q, plus the gyroscopic term's own derivatives (by θ̇ and, through ω, by α and t)
+/// and, in the α column, the turning inertia's dJ⁻¹/dα.
+impl StiffSystem<STATE_LEN> for ShutterModel {
+    type Jacobian = SecondOrderJacobian<DOF, 1>;
+
+    fn linearize(&self, t: f64, y: &State, dydt: &mut State, dfdt: &mut State, jacobian: &mut Self::Jacobian) {
+        let q: &[f64; DOF] = y[0..5].try_into().expect("state has 5 displacements");
+        let qd: &[f64; DOF] = y[5..10].try_into().expect("state has 5 velocities");
+        let angle = y[ANGLE];
+        let speed = self.ripple.linearize(self.segment.nominal(t), angle);
+        let (omega, omega_dot) = (speed.omega_rad_s, speed.omega_dot_rad_s2);
+        let (sin_a, cos_a) = angle.sin_cos();
+        let (cage_sin, cage_cos) = (self.cage_ratio * angle).sin_cos();
+        let bearing = self.balls.linearize(q, qd, cage_cos, cage_sin);
+        let excitation = self.excitation.linearize(&Kinematics {
+            shaft_cos: cos_a,
+            shaft_sin: sin_a,
+            cage_cos,
+            cage_sin,
+            omega_rad_s: omega,
+            omega_dot_rad_s2: omega_dot,
+        });
+        // Accelerations from a generalised force (its tilt part already net of the gyroscopic
+        // term), with the reciprocals taken once: this map is applied to twelve columns.
+        let (per_mass, per_radial, per_normal) = (1.0 / self.mass_kg, 1.0 / self.inertia_radial, 1.0 / self.inertia_normal);
+        let accelerate = |force: [f64; DOF]| -> [f64; DOF] {
+            let along_radial = (cos_a * force[3] + sin_a * force[4]) * per_radial;
+            let along_normal = (-sin_a * force[3] + cos_a * force[4]) * per_normal;
+            [
+                force[0] * per_mass,
+                force[1] * per_mass,
+                force[2] * per_mass,
+                cos_a * along_radial - sin_a * along_normal,
+                sin_a * along_radial + cos_a * along_normal,
+            ]
+        };
+        let gyro = self.inertia_polar * omega;
+        let mut total = [0.0; DOF];
+        for i in 0..DOF {
+            // In the order `derivative` adds them, so that f is bit-identical.
+            total[i] = (bearing.force[i] - (self.mount_stiffness[i] * q[i] + self.mount_damping[i] * qd[i])) + excitation.force[i];
+        }
+        total[3] -= gyro * qd[4];
+        total[4] += gyro * qd[3];
+        // f itself exactly as `derivative` computes it.
+        let mut acceleration = [0.0; DOF];
+        for i in 0..3 {
+            acceleration[i] = total[i] / self.mass_kg;
+        }
+        [acceleration[3], acceleration[4]] = self.tilt_acceleration([total[3], total[4]], cos_a, sin_a);
+        dydt[..5].copy_from_slice(qd);
+        dydt[5..10].copy_from_slice(&acceleration);
+        dydt[ANGLE] = omega;
+
+        for j in 0..DOF {
+            let mut by_q: [f64; DOF] = std::array::from_fn(|i| bearing.d_force_d_q[(i, j)]);
+            by_q[j] -= self.mount_stiffness[j];
+            let mut by_qd: [f64; DOF] = std::array::from_fn(|i| bearing.d_force_d_qd[(i, j)]);
+            by_qd[j] -= self.mount_damping[j];
+            match j {
+                3 => by_qd[4] += gyro,
+                4 => by_qd[3] -= gyro,
+                _ => {}
+            }
+            let (a_q, a_qd) = (accelerate(by_q), accelerate(by_qd));
+            for i in 0..DOF {
+                jacobian.a_x[(i, j)] = a_q[i];
+                jacobian.a_v[(i, j)] = a_qd[i];
+            }
+        }
+        // By α: the cage angle turns with κ_c α, the excitation with α and through ω and ω̇, the
+        // gyroscopic moment through ω; and J⁻¹ itself turns, d(J⁻¹)/dα m = (1/I₁ − 1/I₂) S(2α) m
+        // with S(2α) = [[−sin 2α, cos 2α], [cos 2α, sin 2α]].
+        let polar_rate = self.inertia_polar * speed.d_omega_d_angle;
+        let mut by_angle: [f64; DOF] = std::array::from_fn(|i| {
+            self.cage_ratio * bearing.d_force_d_cage_angle[i]
+                + excitation.d_angle[i]
+                + excitation.d_omega[i] * speed.d_omega_d_angle
+                + excitation.d_omega_dot[i] * speed.d_omega_dot_d_angle
+        });
+        by_angle[3] -= polar_rate * qd[4];
+        by_angle[4] += polar_rate * qd[3];
+        let mut a_angle = accelerate(by_angle);
+        let (sin_2a, cos_2a) = (2.0 * angle).sin_cos();
+        let turning = per_radial - per_normal;
+        a_angle[3] += turning * (-sin_2a * total[3] + cos_2a * total[4]);
+        a_angle[4] += turning * (cos_2a * total[3] + sin_2a * total[4]);
+        for (i, a) in a_angle.iter().enumerate() {
+            jacobian.a_z[(i, 0)] = *a;
+        }
+        jacobian.g_z[(0, 0)] = speed.d_omega_d_angle;
+
+        // By t: only through the nominal speed line.
+        let polar_rate = self.inertia_polar * speed.d_omega_d_time;
+        let mut by_time: [f64; DOF] =
+            std::array::from_fn(|i| excitation.d_omega[i] * speed.d_omega_d_time + excitation.d_omega_dot[i] * speed.d_omega_dot_d_time);
+        by_time[3] -= polar_rate * qd[4];
+        by_time[4] += polar_rate * qd[3];
+        dfdt[..5].fill(0.0);
+        dfdt[5..10].copy_from_slice(&accelerate(by_time));
+        dfdt[ANGLE] = speed.d_omega_d_time;
     }
 }
 

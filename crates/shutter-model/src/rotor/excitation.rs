@@ -59,22 +59,62 @@ impl Excitation {
     /// Q_ext = [F_b + ΣF_c + F_g ; M_b + ΣM_c] in generalised coordinates.
     #[inline]
     pub fn generalized_force(&self, k: &Kinematics) -> [f64; DOF] {
-        let (fby, fbz) = imbalance_force(self.blade_imbalance_kg_m, k.shaft_cos, k.shaft_sin, k.omega_rad_s, k.omega_dot_rad_s2);
-        let (fcy, fcz) = imbalance_force(
+        let (blade, cage) = self.imbalance_forces(k);
+        self.assemble(blade, cage, self.gravity_force_n)
+    }
+
+    /// Q_ext and its derivatives by the shaft angle (at fixed speeds; the cage angle κ_c α with
+    /// it), by ω and by ω̇.
+    pub fn linearize(&self, k: &Kinematics) -> ExcitationLinearization {
+        let (blade, cage) = self.imbalance_forces(k);
+        let (ub, uc, kc) = (self.blade_imbalance_kg_m, self.cage_imbalance_kg_m, self.cage_ratio);
+        // A force u(Ω² e(φ) − Ω̇ t(φ)) turns with φ: its φ-derivative is itself turned by 90°.
+        let turned = |(y, z): (f64, f64), rate: f64| (-z * rate, y * rate);
+        let no_gravity = [0.0; 3];
+        ExcitationLinearization {
+            force: self.assemble(blade, cage, self.gravity_force_n),
+            d_angle: self.assemble(turned(blade, 1.0), turned(cage, kc), no_gravity),
+            d_omega: self.assemble(
+                (2.0 * ub * k.omega_rad_s * k.shaft_cos, 2.0 * ub * k.omega_rad_s * k.shaft_sin),
+                (2.0 * uc * kc * kc * k.omega_rad_s * k.cage_cos, 2.0 * uc * kc * kc * k.omega_rad_s * k.cage_sin),
+                no_gravity,
+            ),
+            d_omega_dot: self.assemble((ub * k.shaft_sin, -ub * k.shaft_cos), (uc * kc * k.cage_sin, -uc * kc * k.cage_cos), no_gravity),
+        }
+    }
+
+    /// The blade's and one cage's imbalance force (y, z).
+    #[inline]
+    fn imbalance_forces(&self, k: &Kinematics) -> ((f64, f64), (f64, f64)) {
+        let blade = imbalance_force(self.blade_imbalance_kg_m, k.shaft_cos, k.shaft_sin, k.omega_rad_s, k.omega_dot_rad_s2);
+        let cage = imbalance_force(
             self.cage_imbalance_kg_m,
             k.cage_cos,
             k.cage_sin,
             self.cage_ratio * k.omega_rad_s,
             self.cage_ratio * k.omega_dot_rad_s2,
         );
+        (blade, cage)
+    }
+
+    /// Generalised force of the blade force at its axial offset, the two equal cage forces at the
+    /// bearing stations, and gravity at O.
+    #[inline]
+    fn assemble(&self, (fby, fbz): (f64, f64), (fcy, fcz): (f64, f64), gravity: [f64; 3]) -> [f64; DOF] {
         let d = self.blade_axial_offset_m;
         let a = self.cage_lever_sum_m;
-        [
-            self.gravity_force_n[0],
-            fby + 2.0 * fcy + self.gravity_force_n[1],
-            fbz + 2.0 * fcz + self.gravity_force_n[2],
-            -d * fbz - a * fcz,
-            d * fby + a * fcy,
-        ]
+        [gravity[0], fby + 2.0 * fcy + gravity[1], fbz + 2.0 * fcz + gravity[2], -d * fbz - a * fcz, d * fby + a * fcy]
     }
+}
+
+/// Q_ext and its partial derivatives, from [`Excitation::linearize`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ExcitationLinearization {
+    pub force: [f64; DOF],
+    /// ∂Q_ext/∂α at fixed ω and ω̇.
+    pub d_angle: [f64; DOF],
+    /// ∂Q_ext/∂ω.
+    pub d_omega: [f64; DOF],
+    /// ∂Q_ext/∂ω̇.
+    pub d_omega_dot: [f64; DOF],
 }
