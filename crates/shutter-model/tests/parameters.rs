@@ -242,11 +242,16 @@ fn choices_map_labels_to_the_typed_enums() {
     assert_eq!(p.bearing.cage_formula, CageFormula::Paper);
     p.set("solver.method", 1.0).unwrap();
     assert_eq!(p.solver.method, SolverMethod::Rk4);
+    p.set("solver.method", 2.0).unwrap();
+    assert_eq!(p.solver.method, SolverMethod::Rosenbrock);
     p.set("solver.method", 0.0).unwrap();
     assert_eq!(p.solver.method, SolverMethod::Adaptive);
+    p.apply_assignment("solver.method=rosenbrock").unwrap();
+    assert_eq!(p.solver.method, SolverMethod::Rosenbrock);
     assert_eq!(spec("bearing.arrangement").format(1.0), "DF");
     assert_eq!(spec("bearing.cage_formula").format(1.0), "paper");
     assert_eq!(spec("solver.method").format(1.0), "rk4");
+    assert_eq!(spec("solver.method").format(2.0), "rosenbrock");
 }
 
 #[test]
@@ -503,12 +508,13 @@ fn integers_and_choices_reject_fractions_and_out_of_range_indices() {
         assert!(e.to_string().contains("bearing.balls"), "{e}");
     }
     for name in ["bearing.arrangement", "bearing.cage_formula", "solver.method"] {
-        for v in [2.0, -1.0, 0.5, 1.5, 100.0] {
+        let ValueKind::Choice(labels) = spec(name).kind else { panic!("{name} is a choice") };
+        let past_the_end = labels.len() as f64;
+        for v in [past_the_end, -1.0, 0.5, 1.5, 100.0] {
             let e = p.set(name, v).expect_err(&format!("{name} = {v}"));
             let m = e.to_string();
             assert!(m.contains(name) && m.contains(&format!("{v}")), "{m}");
             // The allowed range lists the labels.
-            let ValueKind::Choice(labels) = spec(name).kind else { panic!("{name} is a choice") };
             assert!(labels.iter().all(|l| m.contains(l)), "{m}");
         }
     }

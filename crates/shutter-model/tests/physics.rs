@@ -419,7 +419,7 @@ fn check_5_energy_is_conserved_without_damping_and_forcing() {
 }
 
 #[test]
-fn check_6_results_converge_and_adaptive_agrees_with_fine_rk4() {
+fn check_6_results_converge_and_the_adaptive_solvers_agree_with_fine_rk4() {
     // The stroke's start (0.09 s to 0.16 s) holds the ramp and the strongest ringing.
     let base = Parameters::default();
     let force_scale = base.blade.mass * base.blade.radius * base.drive.speed.powi(2);
@@ -427,7 +427,7 @@ fn check_6_results_converge_and_adaptive_agrees_with_fine_rk4() {
         let mut p = base.clone();
         p.solver.method = method;
         p.solver.max_step = step;
-        if method == SolverMethod::Adaptive {
+        if method != SolverMethod::Rk4 {
             p.solver.tolerance = tolerance;
         }
         run(&p, SpeedProfile::trapezoid(&p.drive), 0.16, 1e-3)
@@ -450,6 +450,13 @@ fn check_6_results_converge_and_adaptive_agrees_with_fine_rk4() {
     // Tight tolerance: within 1e-4 of the imbalance amplitude m_p r ω², the benchmark's target.
     let tight = error(&sampled(SolverMethod::Adaptive, 1e-3, 1e-10));
     assert!(tight < 1e-4 * force_scale, "adaptive at 1e-10: {tight} N");
+    // The Rosenbrock method with steps up to 0.1 s: its error falls with the tolerance, by about
+    // the tenfold of each tenfold (a global error ∝ tol for a step controlled per unit step), is
+    // within 1e-4 of the peak from 1e-6 and within 1e-4 of m_p r ω² at 1e-8.
+    let rosenbrock: Vec<f64> = [1e-6, 1e-7, 1e-8].iter().map(|tol| error(&sampled(SolverMethod::Rosenbrock, 0.1, *tol))).collect();
+    assert!(rosenbrock[0] / rosenbrock[1] > 4.0 && rosenbrock[1] / rosenbrock[2] > 4.0, "Rosenbrock errors {rosenbrock:?}");
+    assert!(rosenbrock[0] < 1e-4 * peak, "Rosenbrock at 1e-6: {} N of peak {peak} N", rosenbrock[0]);
+    assert!(rosenbrock[2] < 1e-4 * force_scale, "Rosenbrock at 1e-8: {} N", rosenbrock[2]);
 }
 
 #[test]

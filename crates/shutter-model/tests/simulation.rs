@@ -7,11 +7,26 @@ use shutter_model::rotor::parameters::{Parameters, SolverMethod};
 use shutter_model::rotor::simulation::SimulationSnapshot;
 use shutter_model::Simulation;
 
+/// The stiff solver's recommended setting (README, "Solvers and performance").
+fn rosenbrock(tolerance: f64) -> Parameters {
+    let mut p = Parameters::default();
+    p.solver.method = SolverMethod::Rosenbrock;
+    p.solver.tolerance = tolerance;
+    p.solver.max_step = 0.1;
+    p
+}
+
 #[test]
 fn short_steps_across_the_stroke_corners_agree_with_one_run() {
+    for p in [Parameters::default(), rosenbrock(1e-7)] {
+        short_steps_agree_with_one_run(&p);
+    }
+}
+
+fn short_steps_agree_with_one_run(p: &Parameters) {
     // fmpy-like stepping: t accumulates 4 ms steps, so the step ends miss the drive corners (0.1,
     // 0.11, 2.11, 2.12 s) by a few ulps and the solver must cope with sliver intervals.
-    let p = Parameters::default();
+    let p = p.clone();
     let mut stepped = Simulation::new(&p, SpeedProfile::trapezoid(&p.drive)).unwrap();
     let mut reference = Simulation::new(&p, SpeedProfile::trapezoid(&p.drive)).unwrap();
     let mut t = 0.0;
@@ -38,8 +53,39 @@ fn short_steps_across_the_stroke_corners_agree_with_one_run() {
     // One long advance takes other steps: agreement within the solver tolerance's effect (1e-5 of peak).
     let end = stepped.outputs();
     for i in 0..3 {
-        assert!((end.force_n[i] - single.force_n[i]).abs() < 1e-5 * peak);
+        assert!((end.force_n[i] - single.force_n[i]).abs() < 1e-5 * peak, "{:?}", p.solver.method);
     }
+}
+
+/// A Rosenbrock run saved halfway and continued from the snapshot in a new simulation is
+/// bit-identical to the run that went on; the snapshot carries its step controller.
+#[test]
+fn a_rosenbrock_run_continues_bit_identically_from_a_snapshot() {
+    let p = rosenbrock(1e-7);
+    let mut whole = Simulation::new(&p, SpeedProfile::trapezoid(&p.drive)).unwrap();
+    whole.advance_to(0.13).unwrap();
+    let snapshot = whole.snapshot();
+    assert!(snapshot.controller.is_some_and(|c| c.proposed_step_s > 0.0), "{snapshot:?}");
+    whole.advance_to(0.5).unwrap();
+    let mut resumed = Simulation::new(&p, SpeedProfile::trapezoid(&p.drive)).unwrap();
+    resumed.restore(&snapshot);
+    resumed.advance_to(0.5).unwrap();
+    assert_eq!(resumed.state(), whole.state());
+    assert_eq!(resumed.outputs(), whole.outputs());
+}
+
+/// The stiff solver fails the way the others do: a blade that pulls the shaft out of its bearings
+/// stops it with the bearings named, at its last finite state.
+#[test]
+fn a_rosenbrock_run_that_leaves_the_races_is_an_error_not_nan() {
+    let mut p = rosenbrock(1e-7);
+    p.blade.mass = 1e4;
+    p.blade.radius = 10.0;
+    let mut sim = Simulation::new(&p, SpeedProfile::Constant { speed_rad_s: 50.0 }).unwrap();
+    let error = sim.advance_to(1.0).expect_err("a 10 t blade 10 m out at 50 rad/s tears the shaft out").to_string();
+    assert!(error.contains("left its races") || error.contains("below the floor"), "{error}");
+    assert!(sim.time_s() < 1.0);
+    assert!(sim.outputs().to_array().iter().all(|v| v.is_finite()), "the simulation keeps its last finite state");
 }
 
 #[test]

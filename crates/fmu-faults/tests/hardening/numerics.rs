@@ -14,7 +14,7 @@ struct Case {
     words: &'static [&'static str],
 }
 
-const CASES: [Case; 3] = [
+const CASES: [Case; 4] = [
     Case {
         what: "RK4 at 5 ms, 25× its stability limit",
         reals: &[("solver.max_step", 5e-3)],
@@ -31,6 +31,12 @@ const CASES: [Case; 3] = [
         what: "a 10 t blade 10 m out at full speed: the shaft leaves its bearings",
         reals: &[("blade.mass", 1e4), ("blade.radius", 10.0), ("drive.speed", 50.0), ("drive.accel_time", 0.01)],
         integers: &[],
+        words: &["diverged"],
+    },
+    Case {
+        what: "the same blade with the stiff Rosenbrock solver",
+        reals: &[("blade.mass", 1e4), ("blade.radius", 10.0), ("drive.speed", 50.0), ("drive.accel_time", 0.01), ("solver.max_step", 0.1)],
+        integers: &[("solver.method", 2)],
         words: &["diverged"],
     },
 ];

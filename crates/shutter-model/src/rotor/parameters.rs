@@ -37,6 +37,9 @@ pub enum SolverMethod {
     Adaptive,
     /// Classical fixed-step Runge–Kutta 4 (the paper's method), step `solver.max_step`.
     Rk4,
+    /// RODAS4, an L-stable Rosenbrock method with the model's analytic Jacobian: steps set by the
+    /// solution, not by the stiff, heavily damped bearing modes.
+    Rosenbrock,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -348,7 +351,7 @@ impl ParameterSpec {
 
 const ARRANGEMENTS: &[&str] = &["DB", "DF"];
 const CAGE_FORMULAS: &[&str] = &["standard", "paper"];
-const SOLVER_METHODS: &[&str] = &["adaptive", "rk4"];
+const SOLVER_METHODS: &[&str] = &["adaptive", "rk4", "rosenbrock"];
 
 use Bound::{Exclusive as Ex, Inclusive as In, Unbounded as Any};
 
@@ -442,21 +445,27 @@ pub static PARAMETER_TABLE: &[ParameterSpec] = &[
     ParameterSpec {
         name: "solver.method",
         unit: "",
-        description: "time integration: adaptive Dormand–Prince 5(4) or fixed-step classical RK4",
+        description: "time integration: adaptive Dormand–Prince 5(4), fixed-step classical RK4, or the stiff Rosenbrock method RODAS4",
         kind: ValueKind::Choice(SOLVER_METHODS),
         min: Any,
         max: Any,
         get: |p| p.solver.method as u8 as f64,
-        set: |p, v| p.solver.method = if v == 1.0 { SolverMethod::Rk4 } else { SolverMethod::Adaptive },
+        set: |p, v| {
+            p.solver.method = match v as u8 {
+                1 => SolverMethod::Rk4,
+                2 => SolverMethod::Rosenbrock,
+                _ => SolverMethod::Adaptive,
+            }
+        },
     },
     real!(
         solver.tolerance,
         "1",
         In(1e-13),
         In(1e-2),
-        "relative error tolerance of the adaptive solver (on states scaled by the preload deflection)"
+        "relative error tolerance of the adaptive solvers (on states scaled by the preload deflection)"
     ),
-    real!(solver.max_step, "s", In(1e-8), In(1.0), "largest step of the adaptive solver; the fixed step of RK4"),
+    real!(solver.max_step, "s", In(1e-8), In(1.0), "largest step of the adaptive solvers; the fixed step of RK4"),
 ];
 
 /// Looks a parameter up by its structured name.

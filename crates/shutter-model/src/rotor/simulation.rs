@@ -2,6 +2,7 @@
 //! It advances exactly to any requested time, one profile segment at a time, which is what both the
 //! command line and a co-simulation step need.
 
+use crate::numerics::rosenbrock::{Rosenbrock, StiffSystem};
 use crate::numerics::solver::{ControllerState, DormandPrince, Rk4, SampleClock, SolverError, SolverStats};
 use crate::rotor::drive::SpeedProfile;
 use crate::rotor::dynamics::{ModelError, ShutterModel, State, STATE_LEN};
@@ -14,6 +15,7 @@ use crate::rotor::parameters::{Parameters, SolverMethod};
 enum Integrator {
     Rk4(Rk4<STATE_LEN>),
     Adaptive(DormandPrince<STATE_LEN>),
+    Rosenbrock(Rosenbrock<STATE_LEN, <ShutterModel as StiffSystem<STATE_LEN>>::Jacobian>),
 }
 
 #[derive(Debug, Clone)]
@@ -76,10 +78,14 @@ impl Simulation {
         let state = model.initial_state(params.initial.angle)?;
         let integrator = match params.solver.method {
             SolverMethod::Rk4 => Integrator::Rk4(Rk4::new(params.solver.max_step)),
-            SolverMethod::Adaptive => {
+            SolverMethod::Adaptive | SolverMethod::Rosenbrock => {
                 let tol = params.solver.tolerance;
                 let atol = model.state_scales().map(|s| s * tol);
-                Integrator::Adaptive(DormandPrince::new(tol, atol, params.solver.max_step))
+                if params.solver.method == SolverMethod::Adaptive {
+                    Integrator::Adaptive(DormandPrince::new(tol, atol, params.solver.max_step))
+                } else {
+                    Integrator::Rosenbrock(Rosenbrock::new(tol, atol, params.solver.max_step))
+                }
             }
         };
         let mut sim = Self { model, profile, integrator, time_s: 0.0, state };
@@ -120,14 +126,17 @@ impl Simulation {
         let controller = match &self.integrator {
             Integrator::Rk4(_) => None,
             Integrator::Adaptive(s) => Some(s.controller_state()),
+            Integrator::Rosenbrock(s) => Some(s.controller_state()),
         };
         SimulationSnapshot { time_s: self.time_s, state: self.state, controller }
     }
 
     /// Continues from a snapshot of a simulation with the same parameters.
     pub fn restore(&mut self, snapshot: &SimulationSnapshot) {
-        if let (Integrator::Adaptive(s), Some(c)) = (&mut self.integrator, snapshot.controller) {
-            s.set_controller_state(c);
+        match (&mut self.integrator, snapshot.controller) {
+            (Integrator::Adaptive(s), Some(c)) => s.set_controller_state(c),
+            (Integrator::Rosenbrock(s), Some(c)) => s.set_controller_state(c),
+            _ => {}
         }
         self.set_state(snapshot.time_s, snapshot.state);
     }
@@ -136,6 +145,7 @@ impl Simulation {
         match &self.integrator {
             Integrator::Rk4(s) => s.stats,
             Integrator::Adaptive(s) => s.stats,
+            Integrator::Rosenbrock(s) => s.stats,
         }
     }
 
@@ -182,6 +192,7 @@ impl Simulation {
             match &mut self.integrator {
                 Integrator::Rk4(s) => s.advance(model, t, y, stop, clock.as_deref_mut(), &mut emit)?,
                 Integrator::Adaptive(s) => s.advance(model, t, y, stop, clock.as_deref_mut(), &mut emit)?,
+                Integrator::Rosenbrock(s) => s.advance(model, t, y, stop, clock.as_deref_mut(), &mut emit)?,
             }
             if self.time_s >= t_end {
                 // Outputs read between calls belong to the interval that starts now.
