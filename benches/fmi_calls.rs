@@ -17,7 +17,9 @@
 //! (the model's DefaultExperiment, 2.62 s) with drive.source = 0, the master setting ω_nom and its
 //! slope from the trapezoid at every communication point, stepping and reading the six plate loads;
 //! beside it the library's Simulation driven with the same lines and steps. One iteration is the whole
-//! run (instantiation and the equilibrium included in both).
+//! run (instantiation and the equilibrium included in both). Each runs with today's default solver
+//! (adaptive, ids `cosim/<step>/fmu` and `…/direct`) and with the Rosenbrock method at tolerance 1e-7,
+//! max_step 0.1 s (ids suffixed `_rosenbrock`), set through the FMU's solver.* parameters.
 //!
 //! Run: `scripts/bench.sh fmi` for a summary table, or `cargo bench --bench fmi_calls`. To profile,
 //! `FMI_BENCH_KEEP=1 perf record target/release/deps/fmi_calls-… --bench <filter>`: the unpacked
@@ -208,8 +210,45 @@ fn line_at(profile: &SpeedProfile, t: f64) -> (f64, f64) {
     profile.nominal(t)
 }
 
+/// A solver setting of the co-simulation rows: the FMU's solver.* parameters.
+#[derive(Clone, Copy)]
+struct SolverSetting {
+    label: &'static str,
+    /// solver.method (0 = adaptive, 2 = rosenbrock), solver.tolerance, solver.max_step.
+    method: i32,
+    tolerance: f64,
+    max_step_s: f64,
+}
+
+/// Today's default, and the Rosenbrock method at the tolerance that keeps a constant-speed run
+/// within 1e-4 of m_p r ω² (README, "Solvers and performance").
+const SOLVERS: [SolverSetting; 2] = [
+    SolverSetting { label: "adaptive", method: 0, tolerance: 1e-9, max_step_s: 1e-3 },
+    SolverSetting { label: "rosenbrock", method: 2, tolerance: 1e-7, max_step_s: 0.1 },
+];
+
+impl SolverSetting {
+    fn parameters(&self) -> Parameters {
+        let mut p = Parameters::default();
+        p.set("solver.method", f64::from(self.method)).expect("a solver.method");
+        p.solver.tolerance = self.tolerance;
+        p.solver.max_step = self.max_step_s;
+        p
+    }
+}
+
+/// The value references the co-simulation rows set and read.
+struct CosimVariables {
+    source: u32,
+    omega: u32,
+    loads: Vec<u32>,
+    method: u32,
+    tolerance: u32,
+    max_step: u32,
+}
+
 /// The stroke through the FMU: set the line, step, read the six loads; returns the last Fx.
-fn stroke_through_fmu(s: &Subject, source_vr: u32, omega_vr: u32, loads: &[u32], h: f64, stop: f64) -> f64 {
+fn stroke_through_fmu(s: &Subject, v: &CosimVariables, solver: &SolverSetting, h: f64, stop: f64) -> f64 {
     let f = s.lib.raw();
     let profile = SpeedProfile::trapezoid(&Parameters::default().drive);
     let c = s.instantiate();
@@ -217,17 +256,20 @@ fn stroke_through_fmu(s: &Subject, source_vr: u32, omega_vr: u32, loads: &[u32],
     let steps = (stop / h).round() as usize;
     // SAFETY: a live component, arrays of the lengths passed.
     unsafe {
-        check(f.fmi2SetInteger(c, &source_vr, 1, &0), "fmi2SetInteger drive.source");
+        check(f.fmi2SetInteger(c, &v.source, 1, &0), "fmi2SetInteger drive.source");
+        check(f.fmi2SetInteger(c, &v.method, 1, &solver.method), "fmi2SetInteger solver.method");
+        check(f.fmi2SetReal(c, &v.tolerance, 1, &solver.tolerance), "fmi2SetReal solver.tolerance");
+        check(f.fmi2SetReal(c, &v.max_step, 1, &solver.max_step_s), "fmi2SetReal solver.max_step");
         check(f.fmi2SetupExperiment(c, fmi2False as fmi2Boolean, 0.0, 0.0, fmi2False as fmi2Boolean, 0.0), "fmi2SetupExperiment");
         check(f.fmi2EnterInitializationMode(c), "fmi2EnterInitializationMode");
         check(f.fmi2ExitInitializationMode(c), "fmi2ExitInitializationMode");
         for k in 0..steps {
             let t = k as f64 * h;
             let (speed, slope) = line_at(&profile, t);
-            f.fmi2SetReal(c, &omega_vr, 1, &speed);
-            f.fmi2SetRealInputDerivatives(c, &omega_vr, 1, &1, &slope);
+            f.fmi2SetReal(c, &v.omega, 1, &speed);
+            f.fmi2SetRealInputDerivatives(c, &v.omega, 1, &1, &slope);
             check(f.fmi2DoStep(c, t, h, fmi2True as fmi2Boolean), "fmi2DoStep");
-            f.fmi2GetReal(c, loads.as_ptr(), loads.len(), values.as_mut_ptr());
+            f.fmi2GetReal(c, v.loads.as_ptr(), v.loads.len(), values.as_mut_ptr());
         }
         f.fmi2Terminate(c);
         f.fmi2FreeInstance(c);
@@ -236,8 +278,8 @@ fn stroke_through_fmu(s: &Subject, source_vr: u32, omega_vr: u32, loads: &[u32],
 }
 
 /// The same run with the library alone: the same lines, steps and outputs.
-fn stroke_direct(h: f64, stop: f64) -> f64 {
-    let p = Parameters::default();
+fn stroke_direct(solver: &SolverSetting, h: f64, stop: f64) -> f64 {
+    let p = solver.parameters();
     let profile = SpeedProfile::trapezoid(&p.drive);
     let line = |t: f64| {
         let (speed_rad_s, slope_rad_s2) = line_at(&profile, t);
@@ -259,17 +301,32 @@ fn stroke_direct(h: f64, stop: f64) -> f64 {
 fn bench_cosimulation(c: &mut Criterion, shutter: &Subject) {
     let d = &shutter._unpacked.description;
     let stop = d.default_experiment.stop_s.expect("the shutter FMU states its stop time");
-    let (source, omega, loads) =
-        (value_references(d, &["drive.source"])[0], value_references(d, &["omega"])[0], value_references(d, &LOADS));
+    let one = |name: &str| value_references(d, &[name])[0];
+    let v = CosimVariables {
+        source: one("drive.source"),
+        omega: one("omega"),
+        loads: value_references(d, &LOADS),
+        method: one("solver.method"),
+        tolerance: one("solver.tolerance"),
+        max_step: one("solver.max_step"),
+    };
     let mut group = c.benchmark_group("cosim");
     group.sample_size(10).warm_up_time(Duration::from_secs(1)).measurement_time(Duration::from_secs(8));
     for (label, h) in [("1ms", 1e-3), ("0.1ms", 1e-4)] {
-        // Both paths compute the same run: the last load agrees to the solver's round-off.
-        let (through, direct) = (stroke_through_fmu(shutter, source, omega, &loads, h, stop), stroke_direct(h, stop));
-        assert!((through - direct).abs() <= 1e-9 * direct.abs().max(1e-3), "Fx at the end: FMU {through}, direct {direct}");
-        println!("cosim: step={label} sim_s={stop}");
-        group.bench_function(format!("{label}/fmu"), |b| b.iter(|| stroke_through_fmu(shutter, source, omega, &loads, h, stop)));
-        group.bench_function(format!("{label}/direct"), |b| b.iter(|| stroke_direct(black_box(h), stop)));
+        for solver in &SOLVERS {
+            // Both paths compute the same run: the last load agrees to the solver's round-off.
+            let (through, direct) = (stroke_through_fmu(shutter, &v, solver, h, stop), stroke_direct(solver, h, stop));
+            assert!(
+                (through - direct).abs() <= 1e-9 * direct.abs().max(1e-3),
+                "{}: Fx at the end: FMU {through}, direct {direct}",
+                solver.label
+            );
+            println!("cosim: step={label} solver={} sim_s={stop}", solver.label);
+            // Today's default keeps its historical ids (cosim/<step>/fmu), the others are suffixed.
+            let suffix = if solver.method == 0 { String::new() } else { format!("_{}", solver.label) };
+            group.bench_function(format!("{label}/fmu{suffix}"), |b| b.iter(|| stroke_through_fmu(shutter, &v, solver, h, stop)));
+            group.bench_function(format!("{label}/direct{suffix}"), |b| b.iter(|| stroke_direct(solver, black_box(h), stop)));
+        }
     }
     group.finish();
 }

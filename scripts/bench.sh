@@ -5,11 +5,13 @@
 #       throughput, through the packaged FMU (benches/fmi_calls.rs); REFERENCE_FMUS=<folder of .fmu>
 #       adds the Reference FMUs to the same run and the summary gives our figures as ratios to them.
 #
-# Solver benchmark: 1 s simulated at a constant 0.75 rad/s with the default parameters, adaptive
-# Dormand–Prince (tolerance 1e-8 and 1e-9, max_step 1e-3) and RK4 (h = 2e-4, 1e-4), plus one
-# right-hand-side evaluation. Runs `cargo bench --bench solvers` (criterion) and prints a summary:
-# wall time per simulated second (criterion's median), real-time factor, plate-force error against a
-# fine RK4 reference relative to F_b = m_p r w^2, and ratios against the RK4 h = 1e-4 baseline.
+# Solver benchmark (benches/solvers.rs): four scenarios (10 s at constant speed, the default stroke,
+# the paper's eight-speed waterfall, the stroke stepped at 1 ms as a co-simulation master steps the
+# FMU) with adaptive Dormand–Prince, the Rosenbrock method RODAS4 and RK4, plus the pieces of a
+# Rosenbrock step. Prints per scenario: steps, wall time per simulated second (criterion's median),
+# real-time factor, plate-force error against a fine reference, and the speed ratio against today's
+# default measured in the same run. SOLVER_BENCH_CONFIGS=method:tolerance:max_step,... and
+# SOLVER_BENCH_SCENARIOS=id,... narrow the run.
 #
 # Usage: scripts/bench.sh [fmi|solvers] [criterion options, e.g. --sample-size 30 or a benchmark filter]
 # Environment: BENCH_CPU=1 pins the benchmark to that CPU with taskset (recommended on a busy
@@ -102,50 +104,59 @@ if [[ "$suite" == fmi ]]; then
     done
     echo
     echo "== co-simulation: the default stroke, set ω and dω/dt, fmi2DoStep, get the six loads; beside the library alone =="
-    printf "%-8s %12s %12s %10s %10s %12s %16s\n" "step" "FMU" "direct" "RTF FMU" "RTF dir." "FMU/direct" "per step"
-    grep '^cosim: ' "$log" | while read -r _ step sim; do
+    printf "%-8s %-11s %12s %12s %10s %10s %12s %16s\n" "step" "solver" "FMU" "direct" "RTF FMU" "RTF dir." "FMU/direct" "per step"
+    grep '^cosim: ' "$log" | while read -r _ step solver sim; do
         step="${step#step=}"
+        solver="${solver#solver=}"
         sim="${sim#sim_s=}"
-        fmu="$(median_ns "cosim/${step}_fmu")"
-        direct="$(median_ns "cosim/${step}_direct")"
+        suffix=""
+        [[ "$solver" != adaptive ]] && suffix="_$solver"
+        fmu="$(median_ns "cosim/${step}_fmu${suffix}")"
+        direct="$(median_ns "cosim/${step}_direct${suffix}")"
         [[ "$fmu" == "-" || "$direct" == "-" ]] && continue
-        awk -v step="$step" -v sim="$sim" -v fmu="$fmu" -v dir="$direct" 'BEGIN {
+        awk -v step="$step" -v solver="$solver" -v sim="$sim" -v fmu="$fmu" -v dir="$direct" 'BEGIN {
             h = (step == "1ms") ? 1e-3 : 1e-4; n = sim / h
-            printf "%-8s %9.2f ms %9.2f ms %9.0fx %9.0fx %11.3f %13.0f ns\n", step, fmu / 1e6, dir / 1e6, sim * 1e9 / fmu, sim * 1e9 / dir, fmu / dir, (fmu - dir) / n }'
+            printf "%-8s %-11s %9.2f ms %9.2f ms %9.0fx %9.0fx %11.3f %13.0f ns\n", step, solver, fmu / 1e6, dir / 1e6, sim * 1e9 / fmu, sim * 1e9 / dir, fmu / dir, (fmu - dir) / n }'
     done
     echo "(per step = (FMU − direct) / steps: what the FMI calls of one communication step add to the physics.)"
     exit 0
 fi
 
 echo
-echo "== summary (criterion medians; error from the accuracy pass above; baseline rk4_h1e-4) =="
+echo "== summary per scenario (criterion medians; error and work from the accuracy pass above; baseline adaptive_tol1e-9_h1e-3, today's default) =="
 {
-    grep '^accuracy: .*err_rel=' "$log" | while read -r _ id rest; do
+    grep '^scenario: ' "$log" | while read -r _ scenario sim; do echo "S $scenario ${sim#sim_s=}"; done
+    grep '^accuracy: .*err_rel=' "$log" | while read -r _ scenario id rest; do
         err="${rest#err_rel=}"
         err="${err%% *}"
-        quick="${rest#*quick_wall_s=}"
-        quick="${quick%% *}"
-        echo "$id $err $(median_ns "simulate_1s/$id") $quick"
+        steps="${rest#*steps=}"
+        steps="${steps%% *}"
+        echo "A $scenario $id $err $steps $(median_ns "$scenario/$id")"
     done
-} | awk -v base="rk4_h1e-4" '
-    { id[NR] = $1; err[NR] = $2; ns[NR] = $3; quick[NR] = $4; if ($1 == base) { bns = $3; berr = $2 } }
+} | awk -v base="adaptive_tol1e-9_h1e-3" '
+    $1 == "S" { sim[$2] = $3; order[++n] = $2; next }
+    { k = $2 SUBSEP $3; rows[$2] = rows[$2] " " $3; err[k] = $4; steps[k] = $5; ns[k] = $6 }
     END {
-        printf "%-18s %14s %10s %12s %10s %14s %12s\n", "configuration", "wall/sim-s", "RTF", "(quick RTF)", "err/F_b", "speed vs base", "err vs base"
-        for (i = 1; i <= NR; i++) {
-            qrtf = (quick[i] > 0) ? sprintf("%.0fx", 1 / quick[i]) : "-"
-            if (ns[i] == "-") {
-                printf "%-18s %14s %10s %12s %10.2e %14s %12s\n", id[i], "not run", "-", qrtf, err[i], "-", "-"
-                continue
+        for (s = 1; s <= n; s++) {
+            sc = order[s]
+            printf "-- %s (%s simulated s)\n", sc, sim[sc]
+            printf "%-28s %8s %14s %10s %11s %10s\n", "configuration", "steps", "wall/sim-s", "RTF", "error", "vs default"
+            b = ns[sc, base]
+            m = split(rows[sc], ids, " ")
+            for (i = 1; i <= m; i++) {
+                k = sc SUBSEP ids[i]
+                if (ns[k] == "-") { printf "%-28s %8s %14s %10s %11.2e %10s\n", ids[i], steps[k], "not run", "-", err[k], "-"; continue }
+                ratio = (b != "" && b != "-") ? sprintf("%.2fx", b / ns[k]) : "-"
+                printf "%-28s %8s %11.3f ms %9.0fx %11.2e %10s\n", ids[i], steps[k], ns[k] / 1e6 / sim[sc], sim[sc] * 1e9 / ns[k], err[k], ratio
             }
-            speed = (bns != "" && bns != "-") ? sprintf("%.2fx", bns / ns[i]) : "-"
-            ratio = (berr != "" && err[i] > 0) ? sprintf("%.3g", err[i] / berr) : "-"
-            printf "%-18s %11.3f ms %9.0fx %12s %10.2e %14s %12s\n", id[i], ns[i] / 1e6, 1e9 / ns[i], qrtf, err[i], speed, ratio
         }
     }'
-deriv="$(median_ns derivative/single)"
-if [[ "$deriv" != "-" ]]; then
-    awk -v ns="$deriv" 'BEGIN { printf "derivative (one right-hand-side evaluation): %.1f ns\n", ns }'
-fi
-echo "(RTF = simulated s per wall s from criterion's median; quick RTF = from the accuracy pass's median"
-echo " of repeated runs, less sensitive to other load; speed vs base = baseline wall / wall; err vs base ="
-echo " error / baseline error. On a shared machine set BENCH_CPU=<cpu> and rerun to confirm.)"
+for part in single linearize factor solve; do
+    v="$(median_ns "derivative/$part")"
+    [[ "$v" != "-" ]] && awk -v part="$part" -v ns="$v" 'BEGIN { printf "derivative/%-10s %8.1f ns\n", part, ns }'
+done
+echo "(single: one right-hand-side evaluation; linearize: f, its Jacobian and df/dt; factor: c·I − J for one"
+echo " Rosenbrock step; solve: one of its six stage solves. RTF = simulated s per wall s; vs default = wall"
+echo " of the baseline / wall. Errors: the largest plate-force error on a 1 ms grid against Dormand-Prince"
+echo " at tolerance 1e-12, relative to m_p r w^2 at constant speed and to the peak force on strokes."
+echo " On a shared machine set BENCH_CPU=<cpu> and rerun to confirm.)"
