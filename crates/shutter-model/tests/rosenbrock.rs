@@ -377,3 +377,34 @@ fn failures_are_reported_and_the_state_stays_at_the_last_good_step() {
         assert_eq!((t, y), (0.5, [2.0]));
     }
 }
+
+/// y' = −sign(y): at y = 0 the right-hand side jumps, no step across it meets the tolerance, and the
+/// step shrinks to the floor 1e-13·max(t_end, 1). That is reported promptly, never looped on.
+struct Chattering;
+
+impl OdeSystem<1> for Chattering {
+    fn derivative(&self, _t: f64, y: &[f64; 1], dydt: &mut [f64; 1]) {
+        dydt[0] = -y[0].signum();
+    }
+}
+
+impl StiffSystem<1> for Chattering {
+    type Jacobian = DenseJacobian<1>;
+    fn linearize(&self, t: f64, y: &[f64; 1], dydt: &mut [f64; 1], dfdt: &mut [f64; 1], jacobian: &mut DenseJacobian<1>) {
+        self.derivative(t, y, dydt);
+        dfdt[0] = 0.0;
+        jacobian.matrix[(0, 0)] = 0.0;
+    }
+}
+
+#[test]
+fn the_step_floor_is_reported_not_looped_on() {
+    let mut solver = Rosenbrock::<1, DenseJacobian<1>>::new(1e-9, [1e-30], 1e-3);
+    let (mut t, mut y) = (0.0, [1e-3]);
+    let err = solver.advance(&Chattering, &mut t, &mut y, 1.0, None, &mut |_, _| {}).unwrap_err();
+    let SolverError::StepTooSmall { t_s, step_s, floor_s, tolerance } = err else { panic!("{err}") };
+    assert!((t_s - 1e-3).abs() < 1e-6, "gave up at t = {t_s}, where y reaches 0");
+    assert!(step_s < floor_s && floor_s == 1e-13 && tolerance == 1e-9, "step {step_s}, floor {floor_s}");
+    assert!(solver.stats.evaluations < 10_000, "{} evaluations", solver.stats.evaluations);
+    assert!(y[0].is_finite() && t == t_s, "the state stays at the last accepted step");
+}
