@@ -197,6 +197,9 @@ fn the_second_order_solve_equals_the_dense_one() {
             g_z: SMatrix::from_fn(|_, _| uniform()),
         };
         let dense = DenseJacobian::<8> { matrix: SMatrix::from_fn(|i, j| Jacobian::<8>::entry(&structured, i, j)) };
+        for (i, j) in [(0, 3), (3, 0), (4, 5), (7, 6)] {
+            assert_eq!(Jacobian::<8>::entry(&dense, i, j), dense.matrix[(i, j)], "a dense entry is its matrix's");
+        }
         // The blocks sit where the structure says.
         assert_eq!(dense.matrix[(0, 3)], 1.0);
         assert_eq!(dense.matrix[(0, 4)], 0.0);
@@ -407,4 +410,178 @@ fn the_step_floor_is_reported_not_looped_on() {
     assert!(step_s < floor_s && floor_s == 1e-13 && tolerance == 1e-9, "step {step_s}, floor {floor_s}");
     assert!(solver.stats.evaluations < 10_000, "{} evaluations", solver.stats.evaluations);
     assert!(y[0].is_finite() && t == t_s, "the state stays at the last accepted step");
+}
+
+/// The floor is relative to the end time beyond 1 s: 1e-13 of 100 s.
+#[test]
+fn the_step_floor_scales_with_the_end_time() {
+    let mut solver = Rosenbrock::<1, DenseJacobian<1>>::new(1e-9, [1e-30], 1e-3);
+    let (mut t, mut y) = (99.0, [1e-3]);
+    let err = solver.advance(&Chattering, &mut t, &mut y, 100.0, None, &mut |_, _| {}).unwrap_err();
+    let SolverError::StepTooSmall { floor_s, .. } = err else { panic!("{err}") };
+    assert_eq!(floor_s, 1e-13 * 100.0);
+}
+
+/// A proposed step already below the floor (a restored controller state) is refused before any
+/// step is tried.
+#[test]
+fn a_proposed_step_below_the_floor_is_refused_at_once() {
+    let mut solver = Rosenbrock::<2, DenseJacobian<2>>::new(1e-8, [1e-10; 2], 1.0);
+    solver.set_controller_state(ControllerState { proposed_step_s: 1e-20, previous_error: 1e-4 });
+    let (mut t, mut y) = (0.0, [0.8, -0.3]);
+    let err = solver.advance(&Duffing, &mut t, &mut y, 1.0, None, &mut |_, _| {}).unwrap_err();
+    assert_eq!(err, SolverError::StepTooSmall { t_s: 0.0, step_s: 1e-20, floor_s: 1e-13, tolerance: 1e-8 });
+    assert_eq!((solver.stats.steps, solver.stats.factorizations), (0, 0));
+    assert_eq!((t, y), (0.0, [0.8, -0.3]));
+}
+
+/// x'' = −x with a Jacobian that is NaN: every factorisation of c·I − J is refused as singular, the
+/// step is halved down to the floor, and the run ends in NonFinite there, at its start.
+struct PoisonedJacobian;
+
+impl OdeSystem<3> for PoisonedJacobian {
+    fn derivative(&self, _t: f64, y: &[f64; 3], dydt: &mut [f64; 3]) {
+        *dydt = [y[1], -y[0], 0.0];
+    }
+}
+
+impl StiffSystem<3> for PoisonedJacobian {
+    type Jacobian = SecondOrderJacobian<1, 1>;
+    fn linearize(&self, t: f64, y: &[f64; 3], dydt: &mut [f64; 3], dfdt: &mut [f64; 3], jacobian: &mut SecondOrderJacobian<1, 1>) {
+        self.derivative(t, y, dydt);
+        *dfdt = [0.0; 3];
+        jacobian.a_x[(0, 0)] = f64::NAN;
+    }
+}
+
+#[test]
+fn a_stage_matrix_that_never_factors_ends_at_the_floor() {
+    let mut solver = Rosenbrock::<3, SecondOrderJacobian<1, 1>>::new(1e-8, [1e-10; 3], 0.1);
+    solver.set_controller_state(ControllerState { proposed_step_s: 0.1, previous_error: 1e-4 });
+    let (mut t, mut y) = (0.0, [1.0, 0.0, 0.0]);
+    let err = solver.advance(&PoisonedJacobian, &mut t, &mut y, 1.0, None, &mut |_, _| {}).unwrap_err();
+    let SolverError::NonFinite { t_s, step_s } = err else { panic!("{err}") };
+    assert_eq!(t_s, 0.0);
+    assert!((1e-13..2e-13).contains(&step_s), "the last try, {step_s} s, halved below the floor");
+    // 0.1 s halved to below 1e-13 s: 40 tries, none factored, one linearisation.
+    let s = solver.stats;
+    assert_eq!((s.steps, s.factorizations, s.jacobians, s.rejected), (0, 0, 1, 40), "{s:?}");
+    assert_eq!((t, y), (0.0, [1.0, 0.0, 0.0]));
+}
+
+/// An interval of length zero takes no step, but a sample due at that time is emitted, once.
+#[test]
+fn an_empty_interval_takes_no_step_and_emits_a_due_sample() {
+    let mut solver = Rosenbrock::<2, DenseJacobian<2>>::new(1e-8, [1e-10; 2], 1.0);
+    let (mut t, mut y) = (0.5, [0.8, -0.3]);
+    let mut clock = SampleClock::new(0.5, 0.1);
+    let mut samples = Vec::new();
+    for _ in 0..2 {
+        solver.advance(&Duffing, &mut t, &mut y, 0.5, Some(&mut clock), &mut |ts, ys| samples.push((ts, *ys))).unwrap();
+    }
+    assert_eq!(samples, vec![(0.5, [0.8, -0.3])], "the due sample, once");
+    assert_eq!(clock.index, 1);
+    assert_eq!(solver.stats.evaluations, 0, "no step, no evaluation");
+    // A sample not yet due is not emitted.
+    let mut later = SampleClock::new(0.6, 0.1);
+    solver.advance(&Duffing, &mut t, &mut y, 0.5, Some(&mut later), &mut |ts, ys| samples.push((ts, *ys))).unwrap();
+    assert_eq!((samples.len(), later.index), (1, 0));
+}
+
+/// x'' = −x: x = cos t from (1, 0).
+struct Oscillator;
+
+impl OdeSystem<2> for Oscillator {
+    fn derivative(&self, _t: f64, y: &[f64; 2], dydt: &mut [f64; 2]) {
+        *dydt = [y[1], -y[0]];
+    }
+}
+
+impl StiffSystem<2> for Oscillator {
+    type Jacobian = DenseJacobian<2>;
+    fn linearize(&self, t: f64, y: &[f64; 2], dydt: &mut [f64; 2], dfdt: &mut [f64; 2], jacobian: &mut DenseJacobian<2>) {
+        self.derivative(t, y, dydt);
+        *dfdt = [0.0; 2];
+        jacobian.matrix = SMatrix::<f64, 2, 2>::new(0.0, 1.0, -1.0, 0.0);
+    }
+}
+
+/// The error control of an order-4 method with an order-3 estimate: the step count grows as
+/// tol^(−1/4) (tenfold over four decades), the global error follows the tolerance, and on a
+/// smooth problem the PI controller rejects almost nothing.
+#[test]
+fn the_step_count_and_error_follow_the_tolerance() {
+    let run = |tol: f64| {
+        let mut s = Rosenbrock::<2, DenseJacobian<2>>::new(tol, [tol; 2], 10.0);
+        let (mut t, mut y) = (0.0, [1.0, 0.0]);
+        s.advance(&Oscillator, &mut t, &mut y, 20.0, None, &mut |_, _| {}).unwrap();
+        assert_eq!(t, 20.0);
+        (s.stats, distance(&y, &[20f64.cos(), -20f64.sin()]))
+    };
+    let (loose, loose_error) = run(1e-6);
+    let (tight, tight_error) = run(1e-10);
+    let ratio = tight.steps as f64 / loose.steps as f64;
+    assert!((7.0..14.0).contains(&ratio), "{} steps at 1e-6, {} at 1e-10: ratio {ratio} (10 for tol^(-1/4))", loose.steps, tight.steps);
+    // The PI controller settles where 0.9·e^0.1·e^(−0.175) = 1, a step error of 0.9^(1/0.075) ≈ 0.25
+    // of the tolerance; over these three periods the global error then stays within 3 tolerances.
+    assert!(loose_error < 3e-6 && tight_error < 3e-10, "global errors {loose_error:e} at 1e-6, {tight_error:e} at 1e-10");
+    assert!(tight_error < 1e-3 * loose_error, "the error falls with the tolerance: {loose_error:e} → {tight_error:e}");
+    for s in [loose, tight] {
+        assert!(s.rejected <= 2, "{} rejected steps: {s:?}", s.rejected);
+    }
+}
+
+/// y' = −20 y while y ≥ 0, NaN below: a step that overshoots below zero turns non-finite and is
+/// retried ten times shorter, each try counted; a right-hand side never finite runs down to the floor.
+struct PositiveDecay;
+
+impl OdeSystem<1> for PositiveDecay {
+    fn derivative(&self, _t: f64, y: &[f64; 1], dydt: &mut [f64; 1]) {
+        dydt[0] = if y[0] >= 0.0 { -20.0 * y[0] } else { f64::NAN };
+    }
+}
+
+impl StiffSystem<1> for PositiveDecay {
+    type Jacobian = DenseJacobian<1>;
+    fn linearize(&self, t: f64, y: &[f64; 1], dydt: &mut [f64; 1], dfdt: &mut [f64; 1], jacobian: &mut DenseJacobian<1>) {
+        self.derivative(t, y, dydt);
+        dfdt[0] = 0.0;
+        jacobian.matrix[(0, 0)] = -20.0;
+    }
+}
+
+#[test]
+fn a_step_that_turns_non_finite_is_retried_ten_times_shorter() {
+    // A right-hand side that is never finite: from 0.1 s down to the floor, each try counted.
+    struct Nowhere;
+    impl OdeSystem<1> for Nowhere {
+        fn derivative(&self, _t: f64, _y: &[f64; 1], dydt: &mut [f64; 1]) {
+            dydt[0] = f64::NAN;
+        }
+    }
+    impl StiffSystem<1> for Nowhere {
+        type Jacobian = DenseJacobian<1>;
+        fn linearize(&self, t: f64, y: &[f64; 1], dydt: &mut [f64; 1], dfdt: &mut [f64; 1], jacobian: &mut DenseJacobian<1>) {
+            self.derivative(t, y, dydt);
+            dfdt[0] = 0.0;
+            jacobian.matrix[(0, 0)] = -1.0;
+        }
+    }
+    let mut solver = fixed_steps::<1, DenseJacobian<1>>(0.1);
+    let (mut t, mut y) = (0.0, [1.0]);
+    let err = solver.advance(&Nowhere, &mut t, &mut y, 1.0, None, &mut |_, _| {}).unwrap_err();
+    let SolverError::NonFinite { step_s, .. } = err else { panic!("{err}") };
+    assert!(step_s >= 1e-13 && step_s * 0.1 < 1e-13, "the last try was {step_s} s");
+    let tries = (0.1 / step_s).log10().round() as u64 + 1;
+    assert_eq!(solver.stats.rejected, tries, "every try from 0.1 s down to {step_s} s is a rejection");
+    assert_eq!((t, y), (0.0, [1.0]));
+
+    // A finite problem: a first try far too long is retried shorter and the run recovers.
+    let mut solver = Rosenbrock::<1, DenseJacobian<1>>::new(1e-3, [1e30], 1.0);
+    solver.set_controller_state(ControllerState { proposed_step_s: 1.0, previous_error: 1e-4 });
+    let (mut t, mut y) = (0.0, [1.0]);
+    solver.advance(&PositiveDecay, &mut t, &mut y, 1.0, None, &mut |_, _| {}).unwrap();
+    assert_eq!(t, 1.0);
+    assert!(y[0] >= 0.0 && y[0] < 1e-3, "y(1) = {}, exactly e^−20", y[0]);
+    assert!(solver.stats.rejected >= 1, "no try was retried: {:?}", solver.stats);
 }

@@ -232,11 +232,9 @@ impl<const N: usize, J: Jacobian<N>> Rosenbrock<N, J> {
                 continue;
             }
             if error > 1.0 {
+                // A retry below the floor is refused at the top of the loop.
                 self.h_next = h * (0.9 * error.powf(-0.25)).max(0.2);
                 self.stats.rejected += 1;
-                if self.h_next < floor {
-                    return Err(SolverError::StepTooSmall { t_s: *t, step_s: self.h_next, floor_s: floor, tolerance: self.rtol });
-                }
                 continue;
             }
             // Accepted: PI controller for an error estimate of order 3, α = 0.7/4, β = 0.4/4.
