@@ -1,7 +1,8 @@
 //! The shutter's linearisation (`StiffSystem for ShutterModel`): the analytic Jacobian ∂f/∂y and
 //! ∂f/∂t against central finite differences of the right-hand side, at states that exercise every
 //! term: preloaded balls, balls that have lost contact or whose damping force would pull, the speed
-//! ripple, a ramp, a fast shaft (gyroscopic coupling) and unequal tilt inertias (J turning with α).
+//! ripple, a ramp, a fast shaft (gyroscopic coupling), unequal tilt inertias (J turning with α), and an
+//! odd ball count (the last ball alone in its lane pair).
 
 use shutter_model::numerics::linear::Jacobian;
 use shutter_model::numerics::rosenbrock::StiffSystem;
@@ -80,6 +81,19 @@ fn cases() -> Vec<Case> {
         t: 0.8,
         state: state(&model, 3.0, 4.0, &mut seed),
     });
+
+    // An odd ball count: the ninth ball runs in the masked lane of the two-ball loop.
+    let mut p = defaults.clone();
+    p.bearing.balls = 9;
+    let model = ShutterModel::new(&p).unwrap();
+    out.push(Case {
+        name: "nine balls, preloaded",
+        parameters: p.clone(),
+        segment: hold,
+        t: 1.0,
+        state: state(&model, 0.3, 2.2, &mut seed),
+    });
+    out.push(Case { name: "nine balls unloaded", parameters: p, segment: hold, t: 1.0, state: state(&model, 2.5, -0.4, &mut seed) });
     out
 }
 
