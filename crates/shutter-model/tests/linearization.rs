@@ -57,7 +57,7 @@ fn cases() -> Vec<Case> {
         state: state(&model, 2.5, -2.1, &mut seed),
     });
 
-    // Ripple, a fast ramp (gyroscopic terms large), inertias far apart, cage imbalance, gravity.
+    // Ripple, a fast ramp (gyroscopic terms large), inertias far apart, cage imbalance, gravity, mounts.
     let mut p = defaults.clone();
     p.drive.ripple_amplitude = 0.05;
     p.drive.ripple_order = 3.0;
@@ -65,6 +65,13 @@ fn cases() -> Vec<Case> {
     p.rotor.inertia_normal = 3.0 * p.rotor.inertia_radial;
     p.bearing.cage_imbalance = 1e-5;
     p.environment.gravity_z = -9.81;
+    // Mounts in every direction (none by default): their springs and dampers enter f and J.
+    p.mount.axial_stiffness = 2e6;
+    p.mount.radial_stiffness = 3e6;
+    p.mount.tilt_stiffness = 4e3;
+    p.mount.axial_damping = 50.0;
+    p.mount.radial_damping = 70.0;
+    p.mount.tilt_damping = 0.2;
     let model = ShutterModel::new(&p).unwrap();
     let fast_ramp = Segment { start_s: 0.0, end_s: 1.0, speed_rad_s: 5.0, slope_rad_s2: 40.0 };
     out.push(Case {
