@@ -57,11 +57,17 @@ fn short_steps_agree_with_one_run(p: &Parameters) {
     }
 }
 
-/// A Rosenbrock run saved halfway and continued from the snapshot in a new simulation is
-/// bit-identical to the run that went on; the snapshot carries its step controller.
+/// A run saved halfway and continued from the snapshot in a new simulation is bit-identical to the
+/// run that went on, with either adaptive solver: the snapshot carries its step controller.
 #[test]
-fn a_rosenbrock_run_continues_bit_identically_from_a_snapshot() {
-    let p = rosenbrock(1e-7);
+fn an_adaptive_run_continues_bit_identically_from_a_snapshot() {
+    for p in [Parameters::default(), rosenbrock(1e-7)] {
+        continues_bit_identically(&p);
+    }
+}
+
+fn continues_bit_identically(p: &Parameters) {
+    let p = p.clone();
     let mut whole = Simulation::new(&p, SpeedProfile::trapezoid(&p.drive)).unwrap();
     whole.advance_to(0.13).unwrap();
     let snapshot = whole.snapshot();
