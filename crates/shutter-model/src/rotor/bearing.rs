@@ -207,6 +207,23 @@ impl BallSet {
             .map(move |(&c, &s)| (cage_cos * c - cage_sin * s, cage_sin * c + cage_cos * s))
     }
 
+    /// Calls `balls(cos φ, sin φ, mask)` for the balls two at a time, their azimuths from the cage
+    /// angle's (cos, sin) splats by one packed rotation; the odd ball out comes last with mask
+    /// (1, 0), whose second lane the caller must zero.
+    #[inline(always)]
+    fn for_each_ball_pair(&self, cc: BallLanes, cs: BallLanes, balls: &mut impl FnMut(BallLanes, BallLanes, Option<BallLanes>)) {
+        let (oc, os) = (&self.ball_offset_cos[..], &self.ball_offset_sin[..]);
+        let pairs = oc.len().min(os.len()) / 2;
+        for (oc2, os2) in oc.chunks_exact(2).zip(os.chunks_exact(2)) {
+            let (oc2, os2) = (BallLanes::new(oc2[0], oc2[1]), BallLanes::new(os2[0], os2[1]));
+            balls(cc.mul(oc2).sub(cs.mul(os2)), cs.mul(oc2).add(cc.mul(os2)), None);
+        }
+        if let (Some(&o_c), Some(&o_s)) = (oc.get(2 * pairs), os.get(2 * pairs)) {
+            let (o_c, o_s) = (BallLanes::new(o_c, 0.0), BallLanes::new(o_s, 0.0));
+            balls(cc.mul(o_c).sub(cs.mul(o_s)), cs.mul(o_c).add(cc.mul(o_s)), Some(BallLanes::new(1.0, 0.0)));
+        }
+    }
+
     /// Generalised bearing force and contact figures at displacement q, velocity q̇ and cage angle φ_c
     /// given by its cos and sin.
     pub fn load(&self, q: &[f64; DOF], qd: &[f64; DOF], cage_cos: f64, cage_sin: f64) -> BallSetLoad {
@@ -271,16 +288,7 @@ impl BallSet {
                 acc.f_sin = acc.f_sin.add(f.mul(s));
             }
         };
-        let (oc, os) = (&self.ball_offset_cos[..], &self.ball_offset_sin[..]);
-        let pairs = oc.len().min(os.len()) / 2;
-        for (oc2, os2) in oc.chunks_exact(2).zip(os.chunks_exact(2)) {
-            let (oc2, os2) = (BallLanes::new(oc2[0], oc2[1]), BallLanes::new(os2[0], os2[1]));
-            balls(cc.mul(oc2).sub(cs.mul(os2)), cs.mul(oc2).add(cc.mul(os2)), None);
-        }
-        if let (Some(&o_c), Some(&o_s)) = (oc.get(2 * pairs), os.get(2 * pairs)) {
-            let (o_c, o_s) = (BallLanes::new(o_c, 0.0), BallLanes::new(o_s, 0.0));
-            balls(cc.mul(o_c).sub(cs.mul(o_s)), cs.mul(o_c).add(cc.mul(o_s)), Some(BallLanes::new(1.0, 0.0)));
-        }
+        self.for_each_ball_pair(cc, cs, &mut balls);
         let mut force = [0.0; DOF];
         let mut min_deflection = f64::INFINITY;
         let mut max_load: f64 = 0.0;
@@ -352,16 +360,7 @@ impl BallSet {
                 acc.stiffness.add_weighted(k, c, s);
                 acc.contact.add_weighted(active, c, s);
             };
-            let (oc, os) = (&self.ball_offset_cos[..], &self.ball_offset_sin[..]);
-            let pairs = oc.len().min(os.len()) / 2;
-            for (oc2, os2) in oc.chunks_exact(2).zip(os.chunks_exact(2)) {
-                let (oc2, os2) = (BallLanes::new(oc2[0], oc2[1]), BallLanes::new(os2[0], os2[1]));
-                balls(cc.mul(oc2).sub(cs.mul(os2)), cs.mul(oc2).add(cc.mul(os2)), None);
-            }
-            if let (Some(&o_c), Some(&o_s)) = (oc.get(2 * pairs), os.get(2 * pairs)) {
-                let (o_c, o_s) = (BallLanes::new(o_c, 0.0), BallLanes::new(o_s, 0.0));
-                balls(cc.mul(o_c).sub(cs.mul(o_s)), cs.mul(o_c).add(cc.mul(o_s)), Some(BallLanes::new(1.0, 0.0)));
-            }
+            self.for_each_ball_pair(cc, cs, &mut balls);
             acc
         };
         let sums = [station_sums(0), station_sums(1)];
