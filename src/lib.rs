@@ -7,5 +7,6 @@ pub mod error;
 pub mod export;
 pub mod io;
 pub mod plot;
+pub mod study;
 
 pub use error::{Error, Result};

@@ -12,6 +12,7 @@ mod params;
 mod plot;
 mod simulate;
 mod spectrum;
+mod sweep;
 mod waterfall;
 
 pub use params::parameter_listing;
@@ -47,6 +48,8 @@ enum Command {
     Plot(plot::PlotArgs),
     /// The shutter stroke driving the telescope pointing model, without FMI (the chain's reference).
     Chain(chain::ChainArgs),
+    /// A parameter study: Monte Carlo, Latin-hypercube or grid samples run in parallel, with statistics.
+    Sweep(sweep::SweepArgs),
 }
 
 /// Runs the command line; the caller prints the error and exits non-zero.
@@ -60,6 +63,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Package(a) => package::run(a),
         Command::Plot(a) => plot::run(a),
         Command::Chain(a) => chain::run(a),
+        Command::Sweep(a) => sweep::run(a),
     }
 }
 

@@ -25,12 +25,14 @@ use crate::io::FileError;
 
 mod panel;
 mod spectra;
+mod study;
 mod style;
 mod ticks;
 mod time;
 mod waterfall;
 
 pub use spectra::plot_spectra;
+pub use study::{plot_distribution, plot_sensitivity, Distribution};
 pub use style::{viridis, MAX_PANELS};
 pub use time::plot_time_histories;
 pub use waterfall::plot_waterfall;

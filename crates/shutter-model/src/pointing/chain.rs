@@ -65,6 +65,21 @@ impl ChainSample {
     }
 }
 
+/// What a parameter study reads off one chain run: the peak plate loads on the coupling grid and
+/// the pointing figures at its end.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ChainFigures {
+    /// Largest |F| over the coupling grid [N].
+    pub peak_force_n: f64,
+    /// Largest |M| over the coupling grid [N·m].
+    pub peak_moment_n_m: f64,
+    pub rms_arcsec: [f64; 2],
+    pub ree80_arcsec: f64,
+    pub ellipticity: f64,
+    pub ree80_ok: bool,
+    pub ellipticity_ok: bool,
+}
+
 /// Runs the built-in shutter stroke into the pointing model from 0 to `stop_s`, sampled every
 /// `output_s`, with the coupling refined to `inner_s` (a divisor of `output_s`).
 pub fn run(shutter: &Parameters, pointing: &PointingParameters, stop_s: f64, output_s: f64, inner_s: f64) -> Result<Vec<ChainSample>> {
@@ -78,39 +93,81 @@ pub fn run(shutter: &Parameters, pointing: &PointingParameters, stop_s: f64, out
         )));
     }
     let per_output = per_output as usize;
+    let mut samples = Vec::new();
+    couple(shutter, pointing, (stop_s / inner_s).round() as usize, inner_s, |k, t, loads, model| {
+        if k % per_output == 0 {
+            samples.push(sample(t, *loads, model));
+        }
+    })?;
+    Ok(samples)
+}
+
+/// The chain's figures at `stop_s` with the coupling step `coupling_s`, without storing the record.
+pub fn figures(shutter: &Parameters, pointing: &PointingParameters, stop_s: f64, coupling_s: f64) -> Result<ChainFigures> {
+    let steps = (stop_s / coupling_s).round();
+    if !(stop_s.is_finite() && stop_s > 0.0 && coupling_s > 0.0) || steps < 1.0 || (steps * coupling_s - stop_s).abs() > 1e-9 * stop_s {
+        return Err(Error::Input(format!(
+            "chain: stop {stop_s} s and coupling step {coupling_s} s: both must be > 0 and the stop a multiple of the step"
+        )));
+    }
+    let (mut peak_force, mut peak_moment) = (0.0_f64, 0.0_f64);
+    let model = couple(shutter, pointing, steps as usize, coupling_s, |_, _, l, _| {
+        peak_force = peak_force.max((l[0] * l[0] + l[1] * l[1] + l[2] * l[2]).sqrt());
+        peak_moment = peak_moment.max((l[3] * l[3] + l[4] * l[4] + l[5] * l[5]).sqrt());
+    })?;
+    let end = sample(model.time_s(), [0.0; 6], &model);
+    Ok(ChainFigures {
+        peak_force_n: peak_force,
+        peak_moment_n_m: peak_moment,
+        rms_arcsec: end.rms_arcsec,
+        ree80_arcsec: end.ree80_arcsec,
+        ellipticity: end.ellipticity,
+        ree80_ok: end.ree80_ok,
+        ellipticity_ok: end.ellipticity_ok,
+    })
+}
+
+fn sample(t: f64, loads: [f64; 6], model: &PointingModel) -> ChainSample {
+    let jitter = model.jitter();
+    let psf = model.psf();
+    ChainSample {
+        time_s: t,
+        loads,
+        los_arcsec: model.los_arcsec(),
+        rms_arcsec: [jitter.rms_x_arcsec, jitter.rms_y_arcsec],
+        ree80_arcsec: psf.ree80_arcsec,
+        ellipticity: psf.ellipticity,
+        ree80_ok: psf.ree80_within_budget,
+        ellipticity_ok: psf.ellipticity_within_budget,
+    }
+}
+
+/// The coupling itself: the shutter's loads at k·h and (k+1)·h drive the pointing model over
+/// [k·h, (k+1)·h] as a straight line. `observe(k, t, loads, model)` sees every grid point, k = 0
+/// included; the model after `steps` steps is returned.
+fn couple(
+    shutter: &Parameters,
+    pointing: &PointingParameters,
+    steps: usize,
+    step_s: f64,
+    mut observe: impl FnMut(usize, f64, &[f64; 6], &PointingModel),
+) -> Result<PointingModel> {
     let mut sim = Simulation::new(shutter, SpeedProfile::trapezoid(&shutter.drive))?;
     let mut model = PointingModel::new(pointing).map_err(|e| Error::Input(e.to_string()))?;
     let loads_of = |sim: &Simulation| {
         let o = sim.outputs();
         [o.force_n[0], o.force_n[1], o.force_n[2], o.moment_n_m[0], o.moment_n_m[1], o.moment_n_m[2]]
     };
-    let sample = |t: f64, loads: [f64; 6], model: &PointingModel| {
-        let jitter = model.jitter();
-        let psf = model.psf();
-        ChainSample {
-            time_s: t,
-            loads,
-            los_arcsec: model.los_arcsec(),
-            rms_arcsec: [jitter.rms_x_arcsec, jitter.rms_y_arcsec],
-            ree80_arcsec: psf.ree80_arcsec,
-            ellipticity: psf.ellipticity,
-            ree80_ok: psf.ree80_within_budget,
-            ellipticity_ok: psf.ellipticity_within_budget,
-        }
-    };
-    let steps = (stop_s / inner_s).round() as usize;
     let mut loads = loads_of(&sim);
-    let mut samples = vec![sample(0.0, loads, &model)];
+    observe(0, 0.0, &loads, &model);
     for k in 1..=steps {
-        let t = k as f64 * inner_s;
+        let t = k as f64 * step_s;
         sim.advance_to(t)?;
         let next = loads_of(&sim);
-        let slope: [f64; 6] = std::array::from_fn(|j| (next[j] - loads[j]) / inner_s);
-        model.step(inner_s, &loads, &slope).map_err(|e| Error::Input(e.to_string()))?;
+        let slope: [f64; 6] = std::array::from_fn(|j| (next[j] - loads[j]) / step_s);
+        model.step(step_s, &loads, &slope).map_err(|e| Error::Input(e.to_string()))?;
         loads = next;
-        if k % per_output == 0 {
-            samples.push(sample(t, loads, &model));
-        }
+        observe(k, t, &loads, &model);
     }
-    Ok(samples)
+    Ok(model)
 }

@@ -1,0 +1,140 @@
+//! `sweep`: a parameter study from a TOML spec (the `study` module does the work): the plan, the
+//! runs in parallel with a journal that survives interruption, and the summary with its pictures.
+
+use crate::error::{Error, Result};
+use crate::io::{write_atomically, FileError};
+use crate::study::{self, read_runs, run_plan, write_plan, Plan, RunOptions, Study, RUNS_FILE, SAMPLES_FILE, SUMMARY_FILE};
+use clap::Args;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+const STUDY_FILE: &str = "study.json";
+
+#[derive(Debug, Args)]
+pub(super) struct SweepArgs {
+    /// The study: [sweep] settings, [parameters] to vary, optional [fixed] values and [budgets].
+    #[arg(long, value_name = "FILE")]
+    spec: PathBuf,
+    /// Folder of the study's files (created if missing; must not hold another study).
+    #[arg(long, value_name = "DIR")]
+    out: PathBuf,
+    /// Complete an interrupted sweep in --out: run only the samples runs.csv does not hold.
+    #[arg(long, conflicts_with_all = ["plan_only", "merge"])]
+    resume: bool,
+    /// Write the plan (study.json, samples.csv) and stop: for other runners such as scripts/sweep_dask.py.
+    #[arg(long, conflicts_with = "merge")]
+    plan_only: bool,
+    /// Run nothing: finish the study from the runs other runners appended to runs.csv.
+    #[arg(long)]
+    merge: bool,
+    /// Worker threads; default the number of cores.
+    #[arg(long, value_name = "N")]
+    jobs: Option<usize>,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
+}
+
+/// Whether `dir` holds any file of a study.
+fn holds_a_study(dir: &Path) -> Option<&'static str> {
+    [STUDY_FILE, SAMPLES_FILE, RUNS_FILE, "results.csv", SUMMARY_FILE].into_iter().find(|f| dir.join(f).exists())
+}
+
+/// The study in `dir` must be the one the spec describes, or its runs belong to another plan.
+fn check_same_study(dir: &Path, study: &Study, plan: &Plan) -> Result<()> {
+    let read = |name: &str| {
+        let path = dir.join(name);
+        std::fs::read_to_string(&path).map_err(|e| FileError::new(&path, e))
+    };
+    let differs = |name: &str| {
+        Error::Input(format!(
+            "{}: the spec describes another study than the one begun in {} (its {name} differs); \
+             use the spec it was begun with, or another --out",
+            dir.display(),
+            dir.display()
+        ))
+    };
+    if read(STUDY_FILE)? != study.to_json() {
+        return Err(differs(STUDY_FILE));
+    }
+    if read(SAMPLES_FILE)? != plan.to_csv() {
+        return Err(differs(SAMPLES_FILE));
+    }
+    Ok(())
+}
+
+pub(super) fn run(a: SweepArgs) -> Result<()> {
+    let study = Study::from_file(&a.spec)?;
+    let plan = Plan::draw(&study)?;
+    let jobs = match a.jobs {
+        Some(0) => return Err(Error::Input("--jobs = 0 is out of range: allowed ≥ 1".into())),
+        Some(n) => n,
+        None => std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1),
+    };
+    let continuing = a.resume || a.merge;
+    if continuing {
+        if holds_a_study(&a.out).is_none() {
+            return Err(Error::Input(format!("{} holds no study to {}", a.out.display(), if a.resume { "resume" } else { "merge" })));
+        }
+        check_same_study(&a.out, &study, &plan)?;
+    } else {
+        if let Some(file) = holds_a_study(&a.out) {
+            return Err(Error::Input(format!(
+                "{} already holds a study ({file}): use --resume to complete it, or another --out",
+                a.out.display()
+            )));
+        }
+        if !a.out.exists() {
+            std::fs::create_dir_all(&a.out).map_err(|e| FileError::new(&a.out, e))?;
+            eprintln!("created {}", a.out.display());
+        }
+        write_atomically(&a.out.join(STUDY_FILE), study.to_json().as_bytes())?;
+        write_plan(&a.out, &plan)?;
+    }
+    if a.plan_only {
+        println!("planned {} samples: wrote {}", plan.len(), a.out.join(SAMPLES_FILE).display());
+        return Ok(());
+    }
+    let mut runs = read_runs(&a.out, study.run, plan.len())?;
+    let started = Instant::now();
+    let before = runs.len();
+    if !a.merge {
+        let bar = if a.quiet {
+            indicatif::ProgressBar::hidden()
+        } else {
+            indicatif::ProgressBar::new(plan.len() as u64).with_style(
+                indicatif::ProgressStyle::with_template("sweep [{bar:40}] {pos}/{len} samples, {elapsed} elapsed, eta {eta}")
+                    .expect("valid progress template")
+                    .progress_chars("=> "),
+            )
+        };
+        let progress_bar = bar.clone();
+        let options = RunOptions { jobs, progress: Box::new(move |done, _| progress_bar.set_position(done as u64)) };
+        runs = run_plan(&a.out, &study, &plan, runs, &options)?;
+        bar.finish_and_clear();
+    }
+    let ran = runs.len() - before;
+    let summary = study::finish(&a.out, &study, &plan, &runs)?;
+    let wall = started.elapsed().as_secs_f64();
+    let mut report = format!("{} samples ({ran} run now", summary.samples);
+    if ran > 0 {
+        report += &format!(" in {wall:.1} s on {jobs} threads");
+    }
+    report += &format!("), {} failed", summary.failed.len());
+    println!("{report}");
+    for b in &summary.budgets {
+        println!(
+            "  {} > {}{}: {} of {} samples, P = {:.4} (95 % interval {:.4} – {:.4})",
+            b.figure,
+            b.limit,
+            if b.unit == "1" { String::new() } else { format!(" {}", b.unit) },
+            b.exceedances,
+            b.of,
+            b.probability,
+            b.interval95[0],
+            b.interval95[1]
+        );
+    }
+    println!("wrote {}/results.csv, summary.json and pictures", a.out.display());
+    Ok(())
+}

@@ -1,0 +1,412 @@
+//! The study spec (`study.toml`): what varies and how, what is held, what is run, and the budgets.
+//! Everything is checked here, before a plan is drawn: a name the parameter table does not know, a
+//! distribution without its parameters, a range outside the parameter's allowed one.
+
+use super::plan::Distribution;
+use super::Figure;
+use crate::error::{Error, Result};
+use serde::Serialize;
+use shutter_model::pointing::PointingParameters;
+use shutter_model::rotor::parameters::{find_parameter, ParameterSpec, ValueKind};
+use shutter_model::Parameters;
+use std::path::Path;
+
+/// Most samples a study may plan (draws times grid points): a million runs is days of work.
+pub const MAX_SAMPLES: usize = 1_000_000;
+/// Default coupling (and load sampling) step [s]: within 1e-4 of the 10 µs reference chain's jitter
+/// for the default stroke (README "Parameter studies" gives the measurement).
+pub const DEFAULT_STEP_S: f64 = 2.5e-4;
+/// Default settle time of constant-speed runs [s] (the waterfall's).
+pub const DEFAULT_SETTLE_S: f64 = 1.0;
+/// Default length of the record after the settle time, constant-speed runs [s].
+pub const DEFAULT_CONSTANT_RECORD_S: f64 = 2.0;
+/// Ring-down after the stroke's end in stroke runs [s] (as `simulate`'s default duration).
+pub const STROKE_RING_DOWN_S: f64 = 0.3;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Sampling {
+    /// Independent uniform draws mapped through each distribution's quantile function.
+    Random,
+    /// Latin hypercube: each parameter's probability axis cut into `samples` equal strata, one draw
+    /// in each, the strata of different parameters paired by independent random permutations.
+    Lhs,
+    /// Only grid axes (`values = [...]`), fully crossed.
+    Grid,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum RunKind {
+    /// The built-in stroke driving the pointing model: peak loads, jitter, PSF figures.
+    Chain,
+    /// The built-in stroke alone: peak plate loads.
+    Stroke,
+    /// Constant `drive.speed` from rest: peak plate loads after the settle time.
+    Constant,
+}
+
+impl RunKind {
+    pub fn figures(self) -> &'static [Figure] {
+        match self {
+            RunKind::Chain => &Figure::ALL,
+            RunKind::Stroke | RunKind::Constant => &Figure::ALL[..2],
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            RunKind::Chain => "chain",
+            RunKind::Stroke => "stroke",
+            RunKind::Constant => "constant",
+        }
+    }
+}
+
+/// How one parameter varies.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Variation {
+    Draw(Distribution),
+    /// A grid axis: every value is crossed with every other axis and with every draw.
+    Axis(Vec<f64>),
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct VariedParameter {
+    #[serde(serialize_with = "spec_name")]
+    pub spec: &'static ParameterSpec,
+    pub variation: Variation,
+}
+
+/// A figure's upper limit: a run passes when its figure is at most `limit`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Budget {
+    pub figure: Figure,
+    pub limit: f64,
+}
+
+/// A study as understood from its spec (serialised to `study.json`, which `--resume` compares).
+#[derive(Debug, Clone, Serialize)]
+pub struct Study {
+    pub sampling: Sampling,
+    /// Draws (Monte Carlo or Latin hypercube); 0 for a pure grid.
+    pub draws: usize,
+    pub seed: u64,
+    pub run: RunKind,
+    /// Coupling step of the chain, sampling step of the plate loads [s].
+    pub step_s: f64,
+    /// Stop time [s]; `None`: the stroke's end plus its ring-down, per sample (stroke runs).
+    pub duration_s: Option<f64>,
+    /// Constant-speed runs: the loads before this time are not read [s].
+    pub settle_s: f64,
+    pub parameters: Vec<VariedParameter>,
+    /// Parameters held at a value other than the default: (name, value).
+    pub fixed: Vec<(String, f64)>,
+    pub budgets: Vec<Budget>,
+    /// Defaults with the fixed values applied: what every sample starts from.
+    #[serde(skip)]
+    pub base: Parameters,
+    #[serde(skip)]
+    pub pointing: PointingParameters,
+}
+
+fn spec_name<S: serde::Serializer>(spec: &&'static ParameterSpec, s: S) -> std::result::Result<S::Ok, S::Error> {
+    s.serialize_str(spec.name)
+}
+
+fn bad(message: String) -> Error {
+    Error::Input(message)
+}
+
+impl Study {
+    /// Reads and checks a spec file.
+    pub fn from_file(path: &Path) -> Result<Self> {
+        let text = std::fs::read_to_string(path).map_err(|e| crate::io::FileError::new(path, e))?;
+        Self::from_toml(&text).map_err(|e| bad(format!("{}: {e}", path.display())))
+    }
+
+    /// Reads and checks a spec's text.
+    pub fn from_toml(text: &str) -> Result<Self> {
+        let table: toml::Table = text.parse().map_err(|e: toml::de::Error| bad(one_line(&e.to_string())))?;
+        check_keys("the spec", &table, &["sweep", "parameters", "fixed", "budgets"])?;
+        let sweep = section(&table, "sweep")?;
+        check_keys("[sweep]", &sweep, &["samples", "seed", "sampling", "run", "step", "duration", "settle"])?;
+
+        let sampling = match sweep.get("sampling") {
+            None => Sampling::Lhs,
+            Some(v) => match v.as_str() {
+                Some("random") => Sampling::Random,
+                Some("lhs") => Sampling::Lhs,
+                Some("grid") => Sampling::Grid,
+                _ => return Err(bad(format!("[sweep] sampling = {v}: allowed \"random\", \"lhs\" or \"grid\""))),
+            },
+        };
+        let run = match sweep.get("run") {
+            None => RunKind::Chain,
+            Some(v) => match v.as_str() {
+                Some("chain") => RunKind::Chain,
+                Some("stroke") => RunKind::Stroke,
+                Some("constant") => RunKind::Constant,
+                _ => return Err(bad(format!("[sweep] run = {v}: allowed \"chain\", \"stroke\" or \"constant\""))),
+            },
+        };
+        let seed = match sweep.get("seed") {
+            None => 0,
+            Some(v) => v.as_integer().filter(|s| *s >= 0).ok_or_else(|| bad(format!("[sweep] seed = {v}: allowed an integer ≥ 0")))? as u64,
+        };
+        let draws = match sweep.get("samples") {
+            None => None,
+            Some(v) => Some(
+                v.as_integer()
+                    .filter(|n| *n >= 1 && *n as usize <= MAX_SAMPLES)
+                    .ok_or_else(|| bad(format!("[sweep] samples = {v}: allowed an integer 1 ≤ samples ≤ {MAX_SAMPLES}")))?
+                    as usize,
+            ),
+        };
+        let positive = |key: &str, max: f64| -> Result<Option<f64>> {
+            match sweep.get(key) {
+                None => Ok(None),
+                Some(v) => {
+                    let x = number_of(v).filter(|x| x.is_finite() && *x > 0.0 && *x <= max);
+                    x.map(Some).ok_or_else(|| bad(format!("[sweep] {key} = {v} is out of range: allowed 0 < {key} ≤ {max} [s]")))
+                }
+            }
+        };
+        let step_s = positive("step", 0.1)?.unwrap_or(DEFAULT_STEP_S);
+        let duration_s = positive("duration", 1e4)?;
+        let settle = match sweep.get("settle") {
+            None => None,
+            Some(v) => Some(
+                number_of(v)
+                    .filter(|x| x.is_finite() && *x >= 0.0 && *x <= 1e4)
+                    .ok_or_else(|| bad(format!("[sweep] settle = {v} is out of range: allowed 0 ≤ settle ≤ 10000 [s]")))?,
+            ),
+        };
+        if settle.is_some() && run != RunKind::Constant {
+            return Err(bad(format!("[sweep] settle applies to run = \"constant\" only, not run = \"{}\"", run.name())));
+        }
+        let settle_s = settle.unwrap_or(DEFAULT_SETTLE_S);
+        let pointing = PointingParameters::default();
+        let duration_s = match run {
+            RunKind::Chain => Some(duration_s.unwrap_or(pointing.exposure_start_s + pointing.exposure_duration_s)),
+            RunKind::Stroke => duration_s,
+            RunKind::Constant => Some(duration_s.unwrap_or(settle_s + DEFAULT_CONSTANT_RECORD_S)),
+        };
+        if let Some(d) = duration_s {
+            if run == RunKind::Constant && d <= settle_s {
+                return Err(bad(format!("[sweep] duration = {d} s must exceed settle = {settle_s} s: nothing would be read")));
+            }
+            let steps = (d / step_s).round();
+            if steps < 1.0 || (steps * step_s - d).abs() > 1e-9 * d {
+                return Err(bad(format!("[sweep] duration = {d} s is not a whole number of steps of step = {step_s} s")));
+            }
+            if steps > 1e8 {
+                return Err(bad(format!("[sweep] duration = {d} s / step = {step_s} s = {steps:e} steps per sample: allowed ≤ 1e8")));
+            }
+        }
+
+        // Held parameters first: the base every sample starts from.
+        let mut base = Parameters::default();
+        let mut fixed = Vec::new();
+        if let Some(v) = table.get("fixed") {
+            let t = v.as_table().ok_or_else(|| bad("[fixed] must be a table of name = value".into()))?;
+            for (name, value) in t {
+                let spec = parameter(name, "[fixed]")?;
+                let x = value_of(spec, value, "[fixed]")?;
+                base.set(spec.name, x)?;
+                fixed.push((spec.name.to_string(), x));
+            }
+        }
+        base.validate().map_err(|e| bad(format!("[fixed]: {e}")))?;
+
+        let params = section(&table, "parameters")?;
+        let mut parameters = Vec::new();
+        for (name, entry) in &params {
+            let spec = parameter(name, "[parameters]")?;
+            if fixed.iter().any(|(n, _)| n == spec.name) {
+                return Err(bad(format!("{name} is both in [fixed] and in [parameters]: keep one")));
+            }
+            let variation = variation(spec, entry)?;
+            parameters.push(VariedParameter { spec, variation });
+        }
+        if parameters.is_empty() {
+            return Err(bad("[parameters] is empty: name at least one parameter to vary".into()));
+        }
+        let has_draws = parameters.iter().any(|p| matches!(p.variation, Variation::Draw(_)));
+        let draws = match sampling {
+            Sampling::Grid => {
+                if let Some(p) = parameters.iter().find(|p| matches!(p.variation, Variation::Draw(_))) {
+                    return Err(bad(format!(
+                        "{} has a distribution, but sampling = \"grid\" takes grid axes only (values = [...])",
+                        p.spec.name
+                    )));
+                }
+                if draws.is_some() {
+                    return Err(bad("[sweep] samples is the number of random draws: omit it for sampling = \"grid\"".into()));
+                }
+                0
+            }
+            Sampling::Random | Sampling::Lhs => match (has_draws, draws) {
+                (true, Some(n)) => n,
+                (true, None) => return Err(bad("[sweep] samples is missing: how many draws of the distributions?".into())),
+                (false, _) => {
+                    return Err(bad(
+                        "[parameters] has only grid axes (values = [...]): use sampling = \"grid\", or give a distribution".into()
+                    ))
+                }
+            },
+        };
+        let grid_points: f64 = parameters
+            .iter()
+            .map(|p| match &p.variation {
+                Variation::Axis(v) => v.len() as f64,
+                Variation::Draw(_) => 1.0,
+            })
+            .product();
+        let total = grid_points * draws.max(1) as f64;
+        if total > MAX_SAMPLES as f64 {
+            return Err(bad(format!("the study plans {total:e} samples (draws × grid points): allowed ≤ {MAX_SAMPLES}")));
+        }
+
+        let mut budgets: Vec<Budget> = Vec::new();
+        if run == RunKind::Chain {
+            budgets.push(Budget { figure: Figure::Ree80, limit: pointing.budget_ree80_arcsec });
+            budgets.push(Budget { figure: Figure::Ellipticity, limit: pointing.budget_ellipticity });
+        }
+        if let Some(v) = table.get("budgets") {
+            let t = v.as_table().ok_or_else(|| bad("[budgets] must be a table of figure = limit".into()))?;
+            for (key, value) in t {
+                let figure = Figure::from_key(key).ok_or_else(|| {
+                    let known: Vec<&str> = run.figures().iter().map(|f| f.key()).collect();
+                    bad(format!("[budgets] {key}: unknown figure; the figures of run = \"{}\" are {}", run.name(), known.join(", ")))
+                })?;
+                if !run.figures().contains(&figure) {
+                    return Err(bad(format!("[budgets] {key}: run = \"{}\" does not compute it (chain runs do)", run.name())));
+                }
+                let limit = number_of(value)
+                    .filter(|x| x.is_finite() && *x > 0.0)
+                    .ok_or_else(|| bad(format!("[budgets] {key} = {value}: allowed a number > 0 [{}]", figure.unit())))?;
+                match budgets.iter_mut().find(|b| b.figure == figure) {
+                    Some(b) => b.limit = limit,
+                    None => budgets.push(Budget { figure, limit }),
+                }
+            }
+        }
+        Ok(Study { sampling, draws, seed, run, step_s, duration_s, settle_s, parameters, fixed, budgets, base, pointing })
+    }
+
+    /// The normalised study as JSON (`study.json`).
+    pub fn to_json(&self) -> String {
+        let mut s = serde_json::to_string_pretty(self).expect("a study serialises");
+        s.push('\n');
+        s
+    }
+}
+
+fn one_line(message: &str) -> String {
+    message.split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
+fn section(table: &toml::Table, name: &str) -> Result<toml::Table> {
+    match table.get(name) {
+        None => Err(bad(format!("the spec has no [{name}] section"))),
+        Some(toml::Value::Table(t)) => Ok(t.clone()),
+        Some(_) => Err(bad(format!("[{name}] must be a table"))),
+    }
+}
+
+fn check_keys(what: &str, table: &toml::Table, allowed: &[&str]) -> Result<()> {
+    match table.keys().find(|k| !allowed.contains(&k.as_str())) {
+        Some(k) => Err(bad(format!("{what}: unknown key '{k}': allowed {}", allowed.join(", ")))),
+        None => Ok(()),
+    }
+}
+
+fn number_of(v: &toml::Value) -> Option<f64> {
+    match v {
+        toml::Value::Float(x) => Some(*x),
+        toml::Value::Integer(i) => Some(*i as f64),
+        _ => None,
+    }
+}
+
+fn parameter(name: &str, section: &str) -> Result<&'static ParameterSpec> {
+    find_parameter(name).map_err(|_| bad(format!("{section} {name}: unknown parameter (run `shutter-fmu params` for the list)")))
+}
+
+/// A value for a parameter as TOML gives it: a number, or a choice's label.
+fn value_of(spec: &ParameterSpec, v: &toml::Value, section: &str) -> Result<f64> {
+    let x = match v {
+        toml::Value::String(s) => spec.parse(s)?,
+        other => number_of(other).ok_or_else(|| bad(format!("{section} {} = {other}: expected a number", spec.name)))?,
+    };
+    if !spec.admits(x) {
+        return Err(bad(format!("{section} {} = {x} is out of range: allowed {} [{}]", spec.name, spec.allowed(), spec.unit)));
+    }
+    Ok(x)
+}
+
+fn variation(spec: &'static ParameterSpec, entry: &toml::Value) -> Result<Variation> {
+    let name = spec.name;
+    let t = entry.as_table().ok_or_else(|| {
+        bad(format!(
+            "[parameters] {name} = {entry}: expected a table, {{ distribution = \"normal\", mean = …, std = … }} or {{ values = [...] }}"
+        ))
+    })?;
+    if let Some(values) = t.get("values") {
+        check_keys(&format!("[parameters] {name}"), t, &["values"])?;
+        let list = values
+            .as_array()
+            .filter(|a| !a.is_empty())
+            .ok_or_else(|| bad(format!("[parameters] {name}: values must be a non-empty list")))?;
+        let values = list.iter().map(|v| value_of(spec, v, "[parameters]")).collect::<Result<Vec<f64>>>()?;
+        return Ok(Variation::Axis(values));
+    }
+    if spec.kind != ValueKind::Real {
+        return Err(bad(format!("[parameters] {name} takes whole values ({}): give it as a grid axis, values = [...]", spec.allowed())));
+    }
+    let kind = t
+        .get("distribution")
+        .ok_or_else(|| bad(format!("[parameters] {name}: give a distribution (normal, uniform, lognormal) or values = [...]")))?;
+    let num = |key: &str| -> Result<f64> {
+        let v = t.get(key).ok_or_else(|| bad(format!("[parameters] {name}: {kind} needs {key}")))?;
+        number_of(v).filter(|x| x.is_finite()).ok_or_else(|| bad(format!("[parameters] {name}: {key} = {v} must be a finite number")))
+    };
+    let optional = |key: &str| -> Result<Option<f64>> {
+        if t.contains_key(key) {
+            num(key).map(Some)
+        } else {
+            Ok(None)
+        }
+    };
+    let distribution = match kind.as_str() {
+        Some("uniform") => {
+            check_keys(&format!("[parameters] {name}"), t, &["distribution", "low", "high"])?;
+            Distribution::Uniform { low: num("low")?, high: num("high")? }
+        }
+        Some("normal") => {
+            check_keys(&format!("[parameters] {name}"), t, &["distribution", "mean", "std", "low", "high"])?;
+            Distribution::Normal { mean: num("mean")?, std: num("std")?, low: optional("low")?, high: optional("high")? }
+        }
+        Some("lognormal") => {
+            check_keys(&format!("[parameters] {name}"), t, &["distribution", "median", "sigma", "low", "high"])?;
+            Distribution::LogNormal { median: num("median")?, sigma: num("sigma")?, low: optional("low")?, high: optional("high")? }
+        }
+        _ => return Err(bad(format!("[parameters] {name}: distribution = {kind}: allowed \"normal\", \"uniform\" or \"lognormal\""))),
+    };
+    distribution.check().map_err(|e| bad(format!("[parameters] {name}: {e}")))?;
+    // A range the parameter cannot take at all is refused now; single draws outside it are refused
+    // when the plan is drawn (plan.rs says why they are not clipped).
+    let (lo, hi) = distribution.support();
+    for (end, x) in [("lower", lo), ("upper", hi)] {
+        if x.is_finite() && !spec.admits(x) {
+            return Err(bad(format!(
+                "[parameters] {name}: the distribution's {end} end {x} is out of range: allowed {} [{}]",
+                spec.allowed(),
+                spec.unit
+            )));
+        }
+    }
+    Ok(Variation::Draw(distribution))
+}
