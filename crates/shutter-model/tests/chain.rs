@@ -136,3 +136,28 @@ fn bad_chain_steps_are_refused() {
     // The inner step may be the output step itself.
     assert_eq!(run(&shutter, &pointing, 0.01, 1e-3, 1e-3).unwrap().len(), 11);
 }
+
+/// The figures of a study are those of the recorded chain: its last sample's pointing figures, and
+/// the largest |F| and |M| over its samples when the record keeps every coupling step.
+#[test]
+fn the_figures_are_the_recorded_chains_peaks_and_last_values() {
+    use shutter_model::pointing::chain::figures;
+    let shutter = Parameters::default();
+    let pointing = PointingParameters::default();
+    let (stop, step) = (0.3, 2.5e-4);
+    let samples = run(&shutter, &pointing, stop, step, step).unwrap();
+    let f = figures(&shutter, &pointing, stop, step).unwrap();
+    let last = samples.last().unwrap();
+    assert_eq!(f.rms_arcsec, last.rms_arcsec);
+    assert_eq!(
+        (f.ree80_arcsec, f.ellipticity, f.ree80_ok, f.ellipticity_ok),
+        (last.ree80_arcsec, last.ellipticity, last.ree80_ok, last.ellipticity_ok)
+    );
+    let norm = |v: &[f64]| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+    let peak_force = samples.iter().map(|s| norm(&s.loads[..3])).fold(0.0, f64::max);
+    let peak_moment = samples.iter().map(|s| norm(&s.loads[3..])).fold(0.0, f64::max);
+    assert_eq!((f.peak_force_n, f.peak_moment_n_m), (peak_force, peak_moment));
+    assert!(peak_force > 5.0 && peak_moment > 1.0, "the start impact is in the first 0.3 s");
+    // A stop time off the coupling grid is refused, not rounded.
+    assert!(figures(&shutter, &pointing, 0.3001, step).unwrap_err().to_string().contains("multiple of the step"));
+}

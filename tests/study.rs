@@ -1,0 +1,227 @@
+//! Parameter studies, the library side (`shutter_fmu::study`): the spec's checks, the plan's
+//! sampling, the statistics against values derived here or published, and one sample's run against
+//! the chain computed directly.
+
+use shutter_fmu::study::{clopper_pearson, percentile, run_sample, spearman, Distribution, Plan, RunStatus, Study};
+use shutter_model::pointing::chain;
+use statrs::distribution::{ContinuousCDF, Normal};
+
+fn study(text: &str) -> Study {
+    Study::from_toml(text).unwrap_or_else(|e| panic!("the spec is refused: {e}\n{text}"))
+}
+
+fn refusal(text: &str) -> String {
+    match Study::from_toml(text) {
+        Ok(s) => match Plan::draw(&s) {
+            Ok(p) => panic!("accepted, {} samples:\n{text}", p.len()),
+            Err(e) => e.to_string(),
+        },
+        Err(e) => e.to_string(),
+    }
+}
+
+#[test]
+fn bad_specs_are_refused_before_anything_runs_with_the_name_and_the_allowed_range() {
+    let cases: &[(&str, &[&str])] = &[
+        ("[sweep]\nsamples = 4\n[parameters]\n\"bearing.preloads\" = { distribution = \"uniform\", low = 1, high = 2 }", &["bearing.preloads", "unknown parameter"]),
+        ("[sweep]\nsamples = 4\n[parameters]\n\"bearing.preload\" = { distribution = \"gamma\", low = 1, high = 2 }", &["bearing.preload", "gamma", "normal"]),
+        ("[sweep]\nsamples = 4\n[parameters]\n\"blade.mass\" = { distribution = \"normal\", mean = 1 }", &["blade.mass", "std"]),
+        ("[sweep]\nsamples = 4\n[parameters]\n\"blade.mass\" = { distribution = \"normal\", mean = 1, std = 0 }", &["blade.mass", "std = 0"]),
+        ("[sweep]\nsamples = 4\n[parameters]\n\"blade.mass\" = { distribution = \"normal\", mean = 1, std = 0.1, sd = 2 }", &["blade.mass", "sd"]),
+        ("[sweep]\nsamples = 4\n[parameters]\n\"bearing.preload\" = { distribution = \"uniform\", low = -5, high = 60 }", &["bearing.preload", "-5", "0 < value"]),
+        ("[sweep]\nsamples = 4\n[parameters]\n\"bearing.balls\" = { distribution = \"uniform\", low = 8, high = 12 }", &["bearing.balls", "values"]),
+        ("[sweep]\nsamples = 4\n[parameters]\n\"bearing.arrangement\" = { values = [\"DB\", \"XX\"] }", &["bearing.arrangement", "XX"]),
+        ("[sweep]\n[parameters]\n\"blade.mass\" = { distribution = \"normal\", mean = 1, std = 0.1 }", &["samples is missing"]),
+        ("[sweep]\nsampling = \"grid\"\n[parameters]\n\"blade.mass\" = { distribution = \"normal\", mean = 1, std = 0.1 }", &["blade.mass", "grid"]),
+        ("[sweep]\nsamples = 4\nsampling = \"sobol\"\n[parameters]\n\"blade.mass\" = { values = [1] }", &["sobol", "lhs"]),
+        ("[sweep]\nsamples = 4\n[parameters]\n\"blade.mass\" = { values = [1, 2] }", &["only grid axes"]),
+        ("[sweep]\nsamples = 0\n[parameters]\n\"blade.mass\" = { distribution = \"normal\", mean = 1, std = 0.1 }", &["samples = 0"]),
+        ("[sweep]\nsamples = 4\nstep = 3e-4\n[parameters]\n\"blade.mass\" = { distribution = \"normal\", mean = 1, std = 0.1 }", &["2.42", "whole number of steps"]),
+        ("[sweep]\nsamples = 4\nrun = \"stroke\"\n[parameters]\n\"blade.mass\" = { distribution = \"normal\", mean = 1, std = 0.1 }\n[budgets]\nree80 = 0.2", &["ree80", "stroke"]),
+        ("[sweep]\nsamples = 4\n[parameters]\n\"blade.mass\" = { distribution = \"normal\", mean = 1, std = 0.1 }\n[budgets]\njitter = 0.2", &["jitter", "jitter_rms_x"]),
+        ("[sweep]\nsamples = 4\n[parameters]\n\"blade.mass\" = { distribution = \"normal\", mean = 1, std = 0.1 }\n[fixed]\n\"blade.mass\" = 2", &["blade.mass", "both"]),
+        ("[sweep]\nsamples = 4\nsettle = 1\n[parameters]\n\"blade.mass\" = { distribution = \"normal\", mean = 1, std = 0.1 }", &["settle", "constant"]),
+        // Consistency between parameters is checked per sample: 20 balls of 4.76 mm need π·D_m > 95 mm.
+        ("[sweep]\nsampling = \"grid\"\n[parameters]\n\"bearing.balls\" = { values = [10, 20] }", &["sample 1", "do not fit"]),
+    ];
+    for (text, needles) in cases {
+        let message = refusal(text);
+        for n in *needles {
+            assert!(message.contains(n), "the message should name {n:?}:\n{message}\nspec:\n{text}");
+        }
+    }
+}
+
+#[test]
+fn a_draw_outside_the_allowed_range_stops_the_plan_unless_the_distribution_is_truncated() {
+    // normal(0.05, 0.05): a sixth of the draws fall below 0, where blade.mass is not allowed.
+    let open = "[sweep]\nsamples = 200\nseed = 3\n[parameters]\n\"blade.mass\" = { distribution = \"normal\", mean = 0.05, std = 0.05 }";
+    let message = refusal(open);
+    assert!(message.contains("blade.mass = -") && message.contains("0 ≤ value") && message.contains("low/high"), "{message}");
+    // Truncated at 0: every draw is in range, and the draws follow the truncated distribution: the
+    // median of normal(μ, σ) truncated to [0, ∞) is μ + σ Φ⁻¹((1 + Φ(−μ/σ))/2).
+    let s = study(&open.replace("std = 0.05 }", "std = 0.05, low = 0.0 }"));
+    let plan = Plan::draw(&s).unwrap();
+    let mut x: Vec<f64> = plan.rows.iter().map(|r| r[0]).collect();
+    assert!(x.iter().all(|v| *v >= 0.0));
+    x.sort_by(f64::total_cmp);
+    let n = Normal::standard();
+    let median = 0.05 + 0.05 * n.inverse_cdf((1.0 + n.cdf(-1.0)) / 2.0);
+    // With a Latin hypercube the sample median sits within one stratum (1/200 of the probability).
+    let found = percentile(&x, 50.0);
+    let stratum = 0.05 / 200.0 / 0.2; // σ·Δu/φ at the median, φ(≈0.42) ≥ 0.2
+    assert!((found - median).abs() < stratum, "median {found} vs {median}");
+}
+
+#[test]
+fn quantile_functions_give_their_textbook_values() {
+    let normal = Distribution::Normal { mean: 2.0, std: 0.5, low: None, high: None };
+    assert!((normal.quantile(0.975) - (2.0 + 0.5 * 1.959_963_984_540_054)).abs() < 1e-12);
+    assert!((normal.quantile(0.5) - 2.0).abs() < 1e-15);
+    let lognormal = Distribution::LogNormal { median: 1e-7, sigma: 0.5, low: None, high: None };
+    assert!((lognormal.quantile(0.5) / 1e-7 - 1.0).abs() < 1e-14);
+    assert!((lognormal.quantile(0.841_344_746_068_542_9) / (1e-7 * 0.5f64.exp()) - 1.0).abs() < 1e-9, "one σ up is median·e^σ");
+    let uniform = Distribution::Uniform { low: 40.0, high: 60.0 };
+    assert_eq!(uniform.quantile(0.25), 45.0);
+    // Truncated on both sides: the probability axis maps onto [low, high] exactly.
+    let truncated = Distribution::Normal { mean: 1.0, std: 1.0, low: Some(0.5), high: Some(3.0) };
+    assert!((truncated.quantile(1e-12) - 0.5).abs() < 1e-9 && (truncated.quantile(1.0 - 1e-12) - 3.0).abs() < 1e-6);
+    let p = (Normal::standard().cdf(0.0) - Normal::standard().cdf(-0.5)) / (Normal::standard().cdf(2.0) - Normal::standard().cdf(-0.5));
+    assert!((truncated.quantile(p) - 1.0).abs() < 1e-12, "the mean sits at its own probability within the truncation");
+}
+
+fn uniform_study(sampling: &str, n: usize, seed: u64) -> Study {
+    study(&format!(
+        "[sweep]\nsamples = {n}\nseed = {seed}\nsampling = \"{sampling}\"\nrun = \"stroke\"\n[parameters]\n\
+         \"bearing.preload\" = {{ distribution = \"uniform\", low = 0.5, high = 1.5 }}\n\
+         \"blade.mass\" = {{ distribution = \"uniform\", low = 1.0, high = 2.0 }}"
+    ))
+}
+
+#[test]
+fn a_latin_hypercube_puts_one_draw_in_every_stratum_of_every_parameter() {
+    let n = 500;
+    let plan = Plan::draw(&uniform_study("lhs", n, 11)).unwrap();
+    assert_eq!(plan.len(), n);
+    for column in 0..2 {
+        let mut strata: Vec<usize> =
+            plan.rows.iter().map(|r| ((r[column] - 0.5 - 0.5 * column as f64) * n as f64).floor() as usize).collect();
+        strata.sort();
+        assert_eq!(strata, (0..n).collect::<Vec<_>>(), "column {column}");
+    }
+    // The two columns are paired at random, not in step: their rank correlation is ~N(0, 1/n).
+    let x: Vec<f64> = plan.rows.iter().map(|r| r[0]).collect();
+    let y: Vec<f64> = plan.rows.iter().map(|r| r[1]).collect();
+    assert!(spearman(&x, &y).unwrap().abs() < 4.0 / (n as f64).sqrt());
+    // Plain Monte Carlo leaves strata empty (with 500 draws in 500 strata, about 1/e of them).
+    let random = Plan::draw(&uniform_study("random", n, 11)).unwrap();
+    let mut hit = vec![false; n];
+    for r in &random.rows {
+        hit[((r[0] - 0.5) * n as f64).floor() as usize] = true;
+    }
+    let empty = hit.iter().filter(|h| !**h).count();
+    assert!((120..250).contains(&empty), "{empty} empty strata of {n}");
+}
+
+#[test]
+fn the_plan_is_a_function_of_the_spec_and_its_seed() {
+    let a = Plan::draw(&uniform_study("lhs", 50, 5)).unwrap();
+    assert_eq!(a, Plan::draw(&uniform_study("lhs", 50, 5)).unwrap());
+    assert_ne!(a, Plan::draw(&uniform_study("lhs", 50, 6)).unwrap());
+    let r = Plan::draw(&uniform_study("random", 50, 5)).unwrap();
+    assert_ne!(a, r);
+}
+
+#[test]
+fn grid_axes_cross_each_other_and_every_grid_point_sees_the_same_draws() {
+    let s = study(
+        "[sweep]\nsamples = 3\nrun = \"stroke\"\n[parameters]\n\
+         \"drive.speed\" = { values = [0.5, 0.75, 1.0] }\n\
+         \"blade.mass\" = { distribution = \"normal\", mean = 1, std = 0.02 }\n\
+         \"bearing.arrangement\" = { values = [\"DB\", \"DF\"] }",
+    );
+    let plan = Plan::draw(&s).unwrap();
+    assert_eq!(plan.names, ["drive.speed", "blade.mass", "bearing.arrangement"]);
+    assert_eq!(plan.len(), 3 * 2 * 3);
+    for (id, row) in plan.rows.iter().enumerate() {
+        let (point, draw) = (id / 3, id % 3);
+        assert_eq!(row[0], [0.5, 0.75, 1.0][point / 2], "sample {id}");
+        assert_eq!(row[2], (point % 2) as f64, "sample {id}: DB = 0, DF = 1, the last axis fastest");
+        assert_eq!(row[1], plan.rows[draw][1], "sample {id}: the draws of grid point 0");
+    }
+    let pure = study("[sweep]\nsampling = \"grid\"\n[parameters]\n\"drive.speed\" = { values = [0.5, 1.0] }");
+    assert_eq!(Plan::draw(&pure).unwrap().rows, vec![vec![0.5], vec![1.0]]);
+}
+
+#[test]
+fn clopper_pearson_intervals_match_their_closed_forms_and_published_values() {
+    // k = 0: the upper end solves (1 − p)ⁿ = α/2; k = n: the lower end solves pⁿ = α/2.
+    for n in [1usize, 10, 1000] {
+        let [lo, hi] = clopper_pearson(0, n, 0.95).unwrap();
+        assert_eq!(lo, 0.0);
+        assert!((hi - (1.0 - 0.025f64.powf(1.0 / n as f64))).abs() < 1e-9, "n = {n}: {hi}");
+        let [lo, hi] = clopper_pearson(n, n, 0.95).unwrap();
+        assert!((lo - 0.025f64.powf(1.0 / n as f64)).abs() < 1e-9 && hi == 1.0);
+    }
+    // R: binom.test(5, 100)$conf.int = 0.01643187 0.11283491; binom.test(50, 100): 0.3983211 0.6016789.
+    let [lo, hi] = clopper_pearson(5, 100, 0.95).unwrap();
+    assert!((lo - 0.016_431_87).abs() < 1e-7 && (hi - 0.112_834_91).abs() < 1e-7, "{lo} {hi}");
+    let [lo, hi] = clopper_pearson(50, 100, 0.95).unwrap();
+    assert!((lo - 0.398_321_1).abs() < 1e-6 && (hi - 0.601_678_9).abs() < 1e-6, "{lo} {hi}");
+    assert!(clopper_pearson(0, 0, 0.95).is_none() && clopper_pearson(3, 2, 0.95).is_none());
+}
+
+#[test]
+fn percentiles_interpolate_between_order_statistics_as_numpy_does() {
+    let x = [1.0, 2.0, 3.0, 4.0];
+    assert_eq!(percentile(&x, 50.0), 2.5);
+    assert_eq!(percentile(&x, 25.0), 1.75);
+    assert_eq!(percentile(&x, 0.0), 1.0);
+    assert_eq!(percentile(&x, 100.0), 4.0);
+    assert!((percentile(&x, 95.0) - 3.85).abs() < 1e-12);
+    assert_eq!(percentile(&[7.0], 5.0), 7.0);
+    assert!(percentile(&[], 5.0).is_nan());
+}
+
+#[test]
+fn spearman_sees_monotone_relations_of_any_shape_and_averages_ties() {
+    let x: Vec<f64> = (1..=20).map(f64::from).collect();
+    let cubed: Vec<f64> = x.iter().map(|v| v.powi(3)).collect();
+    let falling: Vec<f64> = x.iter().map(|v| (-v).exp()).collect();
+    assert!((spearman(&x, &cubed).unwrap() - 1.0).abs() < 1e-15);
+    assert!((spearman(&x, &falling).unwrap() + 1.0).abs() < 1e-15);
+    // Tied ranks (3.5, 3.5): ρ = 8/√95, worked out by hand from the ranks.
+    let rho = spearman(&[1.0, 2.0, 3.0, 4.0, 5.0], &[5.0, 6.0, 7.0, 8.0, 7.0]).unwrap();
+    assert!((rho - 8.0 / 95f64.sqrt()).abs() < 1e-15, "{rho}");
+    assert!(spearman(&x, &[1.0; 20]).is_none(), "a constant column has no correlation");
+}
+
+#[test]
+fn a_sample_runs_with_its_own_parameters_and_gives_the_chains_figures() {
+    let s = study(
+        "[sweep]\nsamples = 2\nduration = 0.3\n[parameters]\n\"blade.mass\" = { distribution = \"uniform\", low = 0.5, high = 2.0 }\n\
+         [fixed]\n\"bearing.preload\" = 80",
+    );
+    let plan = Plan::draw(&s).unwrap();
+    for id in 0..2 {
+        let run = run_sample(&s, &plan, id);
+        assert_eq!(run.status, RunStatus::Ok, "{}", run.error);
+        let mut p = shutter_model::Parameters::default();
+        p.bearing.preload = 80.0;
+        p.blade.mass = plan.rows[id][0];
+        let direct = chain::figures(&p, &s.pointing, 0.3, 2.5e-4).unwrap();
+        let expected = [
+            direct.peak_force_n,
+            direct.peak_moment_n_m,
+            direct.rms_arcsec[0],
+            direct.rms_arcsec[1],
+            direct.ree80_arcsec,
+            direct.ellipticity,
+        ];
+        assert_eq!(run.figures, expected, "sample {id}: the same run, bit for bit");
+    }
+    // The two samples differ, and the heavier blade shakes more.
+    let (a, b) = (run_sample(&s, &plan, 0), run_sample(&s, &plan, 1));
+    let heavier = if plan.rows[0][0] > plan.rows[1][0] { (&a, &b) } else { (&b, &a) };
+    assert!(heavier.0.figures[0] > heavier.1.figures[0] && heavier.0.figures[2] > heavier.1.figures[2]);
+}
