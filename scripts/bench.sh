@@ -1,6 +1,9 @@
 #!/usr/bin/env bash
-# Benchmarks with a summary table. Two suites:
+# Benchmarks with a summary table. Three suites:
 #   scripts/bench.sh [solvers] [criterion options]   the solvers (below)
+#   scripts/bench.sh sweep                            a 1000-sample parameter study (benches/sweep.rs):
+#       per-sample cost and accuracy against the 10 µs reference chain, and the whole study's wall
+#       time on every core (it prints its own table; BENCH_CPU does not apply: it uses all cores)
 #   scripts/bench.sh fmi [criterion options]         the FMI layer per call and the co-simulation
 #       throughput, through the packaged FMU (benches/fmi_calls.rs); REFERENCE_FMUS=<folder of .fmu>
 #       adds the Reference FMUs to the same run and the summary gives our figures as ratios to them.
@@ -34,6 +37,10 @@ case "${1:-}" in
     fmi | solvers)
         suite="$1"
         shift
+        ;;
+    sweep)
+        cargo bench --bench sweep
+        exit 0
         ;;
 esac
 bench=solvers

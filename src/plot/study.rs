@@ -149,11 +149,10 @@ impl Painter for DistributionPainter<'_> {
         cdf.draw_series(LineSeries::new(steps, SPECTRUM_LINE.stroke_width(3))).map_err(draw_err)?;
 
         if let (true, Some((limit, ..))) = (budget_inside, d.budget) {
-            let dashed = |chart: &mut ChartContext<
-                DB,
-                Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
-            >,
-                          y1: f64| {
+            // The label near the top of the histogram and near the foot of the CDF, away from the data.
+            type Chart<'c, B> =
+                ChartContext<'c, B, Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>>;
+            let dashed = |chart: &mut Chart<DB>, y1: f64, label_at: f64| {
                 let segments = 40;
                 let series = (0..segments).step_by(2).map(|i| {
                     let (a, b) = (y1 * i as f64 / segments as f64, y1 * (i + 1) as f64 / segments as f64);
@@ -162,15 +161,15 @@ impl Painter for DistributionPainter<'_> {
                 chart.draw_series(series).map_err(draw_err)?;
                 chart
                     .draw_series(std::iter::once(Text::new(
-                        format!(" budget {limit}"),
-                        (limit, y1 * 0.97),
+                        format!(" budget {limit} {}", d.unit),
+                        (limit, y1 * label_at),
                         font(LABEL_SIZE).color(&BUDGET),
                     )))
                     .map_err(draw_err)?;
                 Ok::<(), PlotError>(())
             };
-            dashed(&mut hist, top)?;
-            dashed(&mut cdf, 1.02)?;
+            dashed(&mut hist, top, 0.97)?;
+            dashed(&mut cdf, 1.02, 0.1)?;
         }
         Ok(())
     }
