@@ -179,6 +179,10 @@ fn percentiles_interpolate_between_order_statistics_as_numpy_does() {
     assert_eq!(percentile(&x, 0.0), 1.0);
     assert_eq!(percentile(&x, 100.0), 4.0);
     assert!((percentile(&x, 95.0) - 3.85).abs() < 1e-12);
+    // Five values: the top interval is [x₃, x₄], never an extrapolation past the largest value.
+    let y = [1.0, 2.0, 3.0, 4.0, 10.0];
+    assert_eq!(percentile(&y, 100.0), 10.0);
+    assert!((percentile(&y, 90.0) - 7.6).abs() < 1e-12);
     assert_eq!(percentile(&[7.0], 5.0), 7.0);
     assert!(percentile(&[], 5.0).is_nan());
 }

@@ -175,6 +175,24 @@ fn a_sample_whose_solver_fails_is_recorded_and_the_sweep_goes_on() {
     assert_eq!(s["figures"][0]["count"], 2);
 }
 
+#[test]
+fn a_study_whose_every_sample_fails_still_ends_with_its_errors_listed() {
+    let tmp = temp();
+    let spec = write_spec(
+        tmp.path(),
+        "[sweep]\nsampling = \"grid\"\nrun = \"stroke\"\nduration = 0.3\n[parameters]\n\"blade.mass\" = { values = [1000.0, 2000.0] }\n\
+         [fixed]\n\"drive.speed\" = 50\n",
+    );
+    let out = tmp.path().join("out");
+    let stdout = sweep(&spec, &out, &[]);
+    assert!(stdout.contains("2 failed"), "{stdout}");
+    let s = summary(&out);
+    assert_eq!(s["finished"], 0);
+    assert_eq!(s["failed"].as_array().unwrap().len(), 2);
+    assert!(!out.join("distribution_peak_force.png").exists(), "no distribution without a finished sample");
+    assert!(out.join("sensitivity.png").exists());
+}
+
 const LONG_STUDY: &str = r#"
 [sweep]
 samples = 160

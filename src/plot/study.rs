@@ -223,15 +223,17 @@ impl SensitivityPainter<'_> {
 
 impl Painter for SensitivityPainter<'_> {
     fn size(&self) -> (u32, u32) {
-        (WIDTH, (230 + CELL_H * self.figures.len() as i32 + 40) as u32)
+        (WIDTH, (255 + CELL_H * self.figures.len() as i32 + 40) as u32)
     }
 
     fn paint<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>, _svg: bool) -> Result<(), PlotError> {
         root.draw(&Text::new("Which parameter drives which figure", (40, 18), bold(TITLE_SIZE))).map_err(draw_err)?;
-        let sub = format!("Spearman rank correlation ρ of each figure with each varied parameter; {}", self.subtitle);
-        root.draw(&Text::new(sub, (40, 64), font(SUBTITLE_SIZE).color(&GREY_TEXT))).map_err(draw_err)?;
+        let method =
+            "Spearman rank correlation ρ of each figure with each varied parameter (—: a constant column, or under 3 finished samples)";
+        root.draw(&Text::new(method, (40, 62), font(SUBTITLE_SIZE).color(&GREY_TEXT))).map_err(draw_err)?;
+        root.draw(&Text::new(self.subtitle, (40, 92), font(SUBTITLE_SIZE).color(&GREY_TEXT))).map_err(draw_err)?;
         let w = self.cell_w();
-        let top = 190;
+        let top = 215;
         for (j, name) in self.parameters.iter().enumerate() {
             let x = ROW_LABEL_W + j as i32 * w + w / 2;
             root.draw(&Text::new(name.clone(), (x, top - 12), anchored(bold(LABEL_SIZE), HPos::Center, VPos::Bottom))).map_err(draw_err)?;
@@ -248,7 +250,7 @@ impl Painter for SensitivityPainter<'_> {
                 let x = ROW_LABEL_W + j as i32 * w;
                 let colour = r.map(diverging).unwrap_or(RGBColor(235, 235, 235));
                 root.draw(&Rectangle::new([(x + 2, y + 2), (x + w - 2, y + CELL_H - 2)], colour.filled())).map_err(draw_err)?;
-                let text = r.map(|r| format!("{r:+.2}")).unwrap_or("constant".into());
+                let text = r.map(|r| format!("{r:+.2}").replace('-', "−")).unwrap_or("—".into());
                 let ink = if r.map(|r| r.abs() > 0.6).unwrap_or(false) { WHITE } else { INK };
                 root.draw(&Text::new(text, (x + w / 2, y + CELL_H / 2), anchored(font(DESC_SIZE).color(&ink), HPos::Center, VPos::Center)))
                     .map_err(draw_err)?;

@@ -308,6 +308,10 @@ pub(super) fn draw_pictures(dir: &Path, study: &Study, results: &Results, summar
     );
     for stats in &summary.figures {
         let values: Vec<f64> = results.values(stats.figure).into_iter().map(|(_, v)| v).collect();
+        if values.is_empty() {
+            // Every sample failed: summary.json lists why; there is no distribution to draw.
+            continue;
+        }
         let budget = summary.budgets.iter().find(|b| b.figure == stats.figure);
         let shown = Shown {
             title: stats.figure.description(),
