@@ -256,6 +256,12 @@ fn rows_from_another_runner_merge_in_any_order_into_the_same_results() {
     let stdout = sweep(&spec, &other, &["--plan-only"]);
     assert!(stdout.contains("planned 12 samples"), "{stdout}");
     assert!(other.join("samples.csv").exists() && !other.join("runs.csv").exists() && !other.join("results.csv").exists());
+    // Planning again into the same folder is a no-op (a resuming runner re-plans); another plan is refused.
+    let again = sweep(&spec, &other, &["--plan-only"]);
+    assert!(again.contains("planned 12 samples"), "{again}");
+    std::fs::create_dir(tmp.path().join("changed")).unwrap();
+    let changed = write_spec(&tmp.path().join("changed"), &CHAIN_STUDY.replace("samples = 12", "samples = 13"));
+    assert!(refused(&changed, &other, &["--plan-only"]).contains("another study"));
     // Merging before every sample has a run names what is missing.
     let journal = std::fs::read_to_string(native.join("runs.csv")).unwrap();
     let mut lines: Vec<&str> = journal.lines().collect();

@@ -71,7 +71,8 @@ pub(super) fn run(a: SweepArgs) -> Result<()> {
         Some(n) => n,
         None => std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1),
     };
-    let continuing = a.resume || a.merge;
+    // --plan-only on a folder that holds this very study is a no-op: other runners re-plan to resume.
+    let continuing = a.resume || a.merge || (a.plan_only && holds_a_study(&a.out).is_some());
     if continuing {
         if holds_a_study(&a.out).is_none() {
             return Err(Error::Input(format!("{} holds no study to {}", a.out.display(), if a.resume { "resume" } else { "merge" })));

@@ -48,7 +48,7 @@ impl<'a> Results<'a> {
         if !missing.is_empty() {
             let shown: Vec<String> = missing.iter().take(10).map(|i| i.to_string()).collect();
             return Err(Error::Input(format!(
-                "{} of {} samples have no run (ids {}{}): run them with --resume",
+                "{} of {} samples have no run in runs.csv (ids {}{}): let their runner finish, or run them here with --resume",
                 missing.len(),
                 plan.len(),
                 shown.join(", "),
