@@ -2,8 +2,10 @@
 //! sampling, the statistics against values derived here or published, and one sample's run against
 //! the chain computed directly.
 
-use shutter_fmu::study::{clopper_pearson, percentile, run_sample, spearman, Distribution, Plan, RunStatus, Study};
+use shutter_fmu::study::{clopper_pearson, percentile, run_sample, spearman, Distribution, Plan, Run, RunStatus, Study};
 use shutter_model::pointing::chain;
+use shutter_model::rotor::drive::SpeedProfile;
+use shutter_model::{Parameters, Simulation};
 use statrs::distribution::{ContinuousCDF, Normal};
 
 fn study(text: &str) -> Study {
@@ -228,4 +230,71 @@ fn a_sample_runs_with_its_own_parameters_and_gives_the_chains_figures() {
     let (a, b) = (run_sample(&s, &plan, 0), run_sample(&s, &plan, 1));
     let heavier = if plan.rows[0][0] > plan.rows[1][0] { (&a, &b) } else { (&b, &a) };
     assert!(heavier.0.figures[0] > heavier.1.figures[0] && heavier.0.figures[2] > heavier.1.figures[2]);
+}
+
+/// Largest |F| and |M| of a simulation read every `step` from 0 to `steps`·step, from `from_s` on.
+fn peaks(mut sim: Simulation, step: f64, steps: usize, from_s: f64) -> [f64; 2] {
+    let norm = |v: [f64; 3]| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+    let mut peak = [0.0_f64; 2];
+    for k in 0..=steps {
+        let t = k as f64 * step;
+        sim.advance_to(t).unwrap();
+        if t >= from_s {
+            let o = sim.outputs();
+            peak = [peak[0].max(norm(o.force_n)), peak[1].max(norm(o.moment_n_m))];
+        }
+    }
+    peak
+}
+
+#[test]
+fn stroke_samples_read_the_loads_every_step_to_the_strokes_end_and_its_ring_down() {
+    // Axial gravity gives Fx a share of |F|; a short hold and a hard stop make the stop impact the
+    // larger one, so the run must reach it: end = 0.1 + 0.02 + 0.2 + 0.005 s, + 0.3 s of ring-down.
+    let s = study(
+        "[sweep]\nsampling = \"grid\"\nrun = \"stroke\"\n[parameters]\n\"blade.mass\" = { values = [1.5] }\n[fixed]\n\
+         \"environment.gravity_x\" = 9.81\n\"drive.accel_time\" = 0.02\n\"drive.hold_time\" = 0.2\n\"drive.decel_time\" = 0.005\n",
+    );
+    let plan = Plan::draw(&s).unwrap();
+    let run = run_sample(&s, &plan, 0);
+    assert_eq!(run.status, RunStatus::Ok, "{}", run.error);
+    let p = plan.parameters(&s, 0).unwrap();
+    let simulation = || Simulation::new(&p, SpeedProfile::trapezoid(&p.drive)).unwrap();
+    let steps = (0.625f64 / 2.5e-4).round() as usize;
+    assert_eq!(run.figures, peaks(simulation(), 2.5e-4, steps, 0.0).to_vec());
+    let before_the_stop = peaks(simulation(), 2.5e-4, steps / 2, 0.0);
+    assert!(run.figures[0] > before_the_stop[0] * 1.01, "the stop impact sets the peak: {:?} vs {before_the_stop:?}", run.figures);
+}
+
+#[test]
+fn constant_speed_samples_read_the_loads_after_the_settle_time_only() {
+    // At 2 rad/s the start from rest rings the shaft (|F| up to 0.62 N) before the steady 0.47 N.
+    let s = study(
+        "[sweep]\nsampling = \"grid\"\nrun = \"constant\"\nsettle = 1.0\nduration = 1.5\n[parameters]\n\
+         \"blade.mass\" = { values = [1.0] }\n[fixed]\n\"drive.speed\" = 2.0\n",
+    );
+    let plan = Plan::draw(&s).unwrap();
+    let run = run_sample(&s, &plan, 0);
+    let p = plan.parameters(&s, 0).unwrap();
+    let simulation = || Simulation::new(&p, SpeedProfile::Constant { speed_rad_s: 2.0 }).unwrap();
+    assert_eq!(run.figures, peaks(simulation(), 2.5e-4, 6000, 1.0).to_vec());
+    let with_the_start = peaks(simulation(), 2.5e-4, 6000, 0.0);
+    assert!(with_the_start[0] > run.figures[0] * 1.05, "{with_the_start:?} vs {:?}", run.figures);
+}
+
+#[test]
+fn a_stroke_too_long_to_sample_fails_its_sample_with_the_count() {
+    let s = study("[sweep]\nsampling = \"grid\"\nrun = \"stroke\"\n[parameters]\n\"drive.hold_time\" = { values = [1e5] }\n");
+    let run = run_sample(&s, &Plan::draw(&s).unwrap(), 0);
+    assert_eq!(run.status, RunStatus::Failed);
+    assert!(run.error.contains("allowed ≤ 1e8"), "{}", run.error);
+}
+
+#[test]
+fn a_run_with_a_figure_that_is_not_finite_is_a_failed_run() {
+    assert_eq!(Run::ok(3, vec![1.0, 2.0]).status, RunStatus::Ok);
+    let nan = Run::ok(3, vec![1.0, f64::NAN]);
+    assert_eq!((nan.status, nan.id), (RunStatus::Failed, 3));
+    assert!(nan.error.contains("not finite"), "{}", nan.error);
+    assert_eq!(Run::ok(4, vec![f64::INFINITY]).status, RunStatus::Failed);
 }

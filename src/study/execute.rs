@@ -31,8 +31,7 @@ pub fn run_sample(study: &Study, plan: &Plan, id: usize) -> Run {
         measure(study, &p)
     }));
     match outcome {
-        Ok(Ok(values)) if values.iter().all(|v| v.is_finite()) => Run::ok(id, values),
-        Ok(Ok(values)) => Run::failed(id, &format!("a figure is not finite: {values:?}"), figures),
+        Ok(Ok(values)) => Run::ok(id, values),
         Ok(Err(e)) => Run::failed(id, &e.to_string(), figures),
         Err(panic) => {
             let what = panic.downcast_ref::<&str>().map(|s| s.to_string()).or_else(|| panic.downcast_ref::<String>().cloned());

@@ -36,8 +36,14 @@ pub struct Run {
 }
 
 impl Run {
+    /// A finished run; a figure that is not finite makes it a failed one (the journal holds only
+    /// finite figures, and statistics over a NaN mean nothing).
     pub fn ok(id: usize, figures: Vec<f64>) -> Self {
-        Run { id, status: RunStatus::Ok, figures, error: String::new() }
+        if figures.iter().all(|v| v.is_finite()) {
+            Run { id, status: RunStatus::Ok, figures, error: String::new() }
+        } else {
+            Run::failed(id, &format!("a figure is not finite: {figures:?}"), figures.len())
+        }
     }
 
     pub fn failed(id: usize, error: &str, figure_count: usize) -> Self {

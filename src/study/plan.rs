@@ -157,8 +157,16 @@ impl Plan {
     /// set consistent) before anything runs.
     pub fn draw(study: &Study) -> Result<Plan> {
         let names: Vec<String> = study.parameters.iter().map(|p| p.spec.name.to_string()).collect();
-        let draw_columns: Vec<usize> =
-            study.parameters.iter().enumerate().filter(|(_, p)| matches!(p.variation, Variation::Draw(_))).map(|(i, _)| i).collect();
+        // (column, distribution) of every drawn parameter.
+        let draw_columns: Vec<(usize, &Distribution)> = study
+            .parameters
+            .iter()
+            .enumerate()
+            .filter_map(|(i, p)| match &p.variation {
+                Variation::Draw(d) => Some((i, d)),
+                Variation::Axis(_) => None,
+            })
+            .collect();
         let n = study.draws;
         // probabilities[k][j]: draw k of the j-th drawn parameter.
         let mut probabilities = vec![vec![0.0; draw_columns.len()]; n];
@@ -207,8 +215,7 @@ impl Plan {
                 rest /= values.len();
             }
             for us in &draws {
-                for (&u, &column) in us.iter().zip(&draw_columns) {
-                    let Variation::Draw(d) = &study.parameters[column].variation else { unreachable!("a drawn column") };
+                for (&u, &(column, d)) in us.iter().zip(&draw_columns) {
                     row[column] = d.quantile(u);
                 }
                 rows.push(row.clone());
