@@ -5,7 +5,7 @@
 use shutter_fmu::study::{clopper_pearson, percentile, run_sample, spearman, Distribution, Plan, Run, RunStatus, Study};
 use shutter_model::pointing::chain;
 use shutter_model::rotor::drive::SpeedProfile;
-use shutter_model::{Parameters, Simulation};
+use shutter_model::Simulation;
 use statrs::distribution::{ContinuousCDF, Normal};
 
 fn study(text: &str) -> Study {
