@@ -2,7 +2,9 @@
 //! sampling, the statistics against values derived here or published, and one sample's run against
 //! the chain computed directly.
 
-use shutter_fmu::study::{clopper_pearson, percentile, run_sample, spearman, Distribution, Plan, Run, RunStatus, Study};
+use shutter_fmu::study::{
+    clopper_pearson, percentile, run_plan, run_sample, spearman, Distribution, Plan, Run, RunOptions, RunStatus, Study,
+};
 use shutter_model::pointing::chain;
 use shutter_model::rotor::drive::SpeedProfile;
 use shutter_model::Simulation;
@@ -297,4 +299,21 @@ fn a_run_with_a_figure_that_is_not_finite_is_a_failed_run() {
     assert_eq!((nan.status, nan.id), (RunStatus::Failed, 3));
     assert!(nan.error.contains("not finite"), "{}", nan.error);
     assert_eq!(Run::ok(4, vec![f64::INFINITY]).status, RunStatus::Failed);
+}
+
+#[test]
+fn the_progress_counts_every_finished_sample_once_up_to_the_total() {
+    let s = study(
+        "[sweep]\nsampling = \"grid\"\nrun = \"stroke\"\nduration = 0.01\n[parameters]\n\"blade.mass\" = { values = [1, 2, 3, 4, 5] }\n",
+    );
+    let plan = Plan::draw(&s).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let first = run_sample(&s, &plan, 2);
+    let seen = std::sync::Arc::new(std::sync::Mutex::new(Vec::new()));
+    let log = seen.clone();
+    let options = RunOptions { jobs: 2, progress: Box::new(move |done, total| log.lock().unwrap().push((done, total))) };
+    let runs = run_plan(dir.path(), &s, &plan, vec![first], &options).unwrap();
+    assert_eq!(runs.iter().map(|r| r.id).collect::<Vec<_>>(), [0, 1, 2, 3, 4]);
+    // One sample was done before: the count starts at 1 and rises by one per run to 5.
+    assert_eq!(*seen.lock().unwrap(), [(1, 5), (2, 5), (3, 5), (4, 5), (5, 5)]);
 }

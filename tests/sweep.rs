@@ -244,6 +244,10 @@ fn an_interrupted_sweep_keeps_its_rows_and_resumes_to_the_same_results() {
         assert_eq!(std::fs::read(out.join(file)).unwrap(), std::fs::read(reference.join(file)).unwrap(), "{file}");
     }
     assert_eq!(runs_lines(&out), 161, "one line per sample, the torn one gone");
+    // The journal reads back whole: finishing from it alone gives the same results again.
+    std::fs::remove_file(out.join("results.csv")).unwrap();
+    sweep(&spec, &out, &["--merge"]);
+    assert_eq!(std::fs::read(out.join("results.csv")).unwrap(), std::fs::read(reference.join("results.csv")).unwrap());
 }
 
 #[test]
