@@ -28,6 +28,13 @@ def references(fmu_path):
     return md, {v.name: v.valueReference for v in md.modelVariables}
 
 
+def md_variable(md, name):
+    for v in md.modelVariables:
+        if v.name == name:
+            return v
+    raise KeyError(f"{md.modelName} has no variable {name}")
+
+
 def experiment(pointing_md):
     stop = float(pointing_md.defaultExperiment.stopTime)
     names = {v.name: v for v in pointing_md.modelVariables}
@@ -36,8 +43,9 @@ def experiment(pointing_md):
     return stop, (start, start + duration)
 
 
-def run_fmpy(shutter_fmu, pointing_fmu, step, stop):
-    """A fixed-step Jacobi master: the outputs at t feed the other FMU over the step [t, t + h]."""
+def run_fmpy(shutter_fmu, pointing_fmu, step, stop, parameters=None):
+    """A fixed-step Jacobi master: the outputs at t feed the other FMU over the step [t, t + h].
+    `parameters` maps "shutter" or "pointing" to {name: value}, set before initialisation."""
     from fmpy import extract
     from fmpy.fmi2 import FMU2Slave
 
@@ -47,6 +55,14 @@ def run_fmpy(shutter_fmu, pointing_fmu, step, stop):
         slave = FMU2Slave(guid=md.guid, unzipDirectory=extract(path), modelIdentifier=md.coSimulation.modelIdentifier,
                           instanceName=name)
         slave.instantiate()
+        for variable, value in (parameters or {}).get(name, {}).items():
+            v = md_variable(md, variable)
+            if v.type == "Real":
+                slave.setReal([v.valueReference], [value])
+            elif v.type == "Boolean":
+                slave.setBoolean([v.valueReference], [value])
+            else:
+                slave.setInteger([v.valueReference], [value])
         slave.setupExperiment(startTime=0.0, stopTime=stop)
         slave.enterInitializationMode()
         slave.exitInitializationMode()

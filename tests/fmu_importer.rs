@@ -1004,3 +1004,65 @@ fn a_diverging_integration_is_discarded_before_any_non_finite_output() {
     // After a discarded step only terminate (or reset, or a state restore) may follow.
     error(fmu.do_step(t, 0.01), &fmu, "fmi2DoStep after a discarded step");
 }
+
+/// `package --chain --set`: the values travel as SSP parameter sets (every parameter of each FMU,
+/// the set ones changed) and as OSP initial values (only the set ones); the FMUs are not touched.
+#[test]
+fn the_chain_carries_its_parameter_values_in_parameter_sets() {
+    let built = artifacts();
+    let dir = tempfile::tempdir().unwrap();
+    let package = |extra: &[&str]| {
+        Command::new(&built.cli).args(["package", "--chain", "--host-only", "--out"]).arg(dir.path()).args(extra).output().unwrap()
+    };
+    let output = package(&["--set", "blade.mass=2", "--set", "bearing.arrangement=DF", "--set", "budget.ree80=0.2"]);
+    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    let ssp = std::fs::read(dir.path().join("ShutterPointing.ssp")).unwrap();
+    let mut zip = zip::ZipArchive::new(std::io::Cursor::new(ssp)).unwrap();
+    let mut read = |name: &str| {
+        let mut text = String::new();
+        std::io::Read::read_to_string(&mut zip.by_name(name).unwrap_or_else(|e| panic!("{name}: {e}")), &mut text).unwrap();
+        text
+    };
+    let (shutter, pointing, ssd) = (read("resources/shutter.ssv"), read("resources/pointing.ssv"), read("SystemStructure.ssd"));
+    let parameter = |set: &str, name: &str| {
+        let at = set.find(&format!("<ssv:Parameter name=\"{name}\">")).unwrap_or_else(|| panic!("no {name} in\n{set}"));
+        set[at..].lines().nth(1).unwrap().trim().to_string()
+    };
+    assert_eq!(parameter(&shutter, "blade.mass"), r#"<ssv:Real value="2" unit="kg"/>"#);
+    assert_eq!(parameter(&shutter, "bearing.arrangement"), r#"<ssv:Integer value="1"/>"#);
+    assert_eq!(parameter(&shutter, "bearing.preload"), r#"<ssv:Real value="50" unit="N"/>"#, "the others keep their start values");
+    assert_eq!(parameter(&pointing, "budget.ree80"), r#"<ssv:Real value="0.2" unit="arcsec"/>"#);
+    // Every parameter, and only parameters (no outputs, no calculated parameters).
+    let count = |set: &str| set.matches("<ssv:Parameter ").count();
+    let parameters =
+        |info: &fmi2_slave::ModelInfo| info.variables.iter().filter(|v| v.causality == fmi2_slave::Causality::Parameter).count();
+    assert_eq!(count(&shutter), parameters(shutter_fmi::shutter::model_info()));
+    assert_eq!(count(&pointing), parameters(shutter_fmi::pointing::model_info()));
+    assert!(!shutter.contains("derived.") && !shutter.contains("\"Fx\""));
+    assert!(
+        ssd.contains(r#"<ssd:ParameterBinding source="resources/shutter.ssv"/>"#) && ssd.contains(r#"source="resources/pointing.ssv""#)
+    );
+    let osp = std::fs::read_to_string(dir.path().join("OspSystemStructure.xml")).unwrap();
+    assert_eq!(osp.matches("<InitialValue ").count(), 3, "{osp}");
+    assert!(osp.contains("<InitialValue variable=\"blade.mass\">"));
+
+    // Refused with the reason, before anything is written.
+    for (assignment, needle) in [
+        ("blade.masses=2", "no parameter of that name"),
+        ("Fx=1", "not a parameter"),
+        ("derived.ball_stiffness=1", "not a parameter"),
+        ("blade.mass=-1", "blade.mass"),
+        ("bearing.balls=10.5", "integer"),
+        ("bearing.balls=20", "do not go together"),
+        ("bearing.arrangement=XY", "DB"),
+        ("mode[2].damping_ratio=1.5", "mode[2].damping_ratio"),
+        ("blade.mass", "NAME=VALUE"),
+    ] {
+        let output = package(&["--set", assignment]);
+        let message = String::from_utf8_lossy(&output.stderr);
+        assert!(!output.status.success() && message.contains(needle), "--set {assignment}: {message}");
+    }
+    let alone =
+        Command::new(&built.cli).args(["package", "--host-only", "--set", "blade.mass=2", "--out"]).arg(dir.path()).output().unwrap();
+    assert!(!alone.status.success() && String::from_utf8_lossy(&alone.stderr).contains("--chain"));
+}

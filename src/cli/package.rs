@@ -3,9 +3,11 @@
 
 use super::input_error;
 use crate::error::Result;
-use crate::export::cosim::{write_system, Component, Connection, Experiment};
+use crate::export::cosim::{write_system, Component, Connection, Experiment, ParameterValue};
 use crate::export::fmu::{cross_built_libraries, default_library_path, host_platform, write_fmu};
 use clap::Args;
+use fmi2_slave::{Causality, InstantiateContext, ModelFactory, VariableType};
+use shutter_model::rotor::parameters::find_parameter;
 use std::path::{Path, PathBuf};
 
 #[derive(Debug, Args)]
@@ -26,9 +28,19 @@ pub(super) struct PackageArgs {
     /// (SSP 1.0, both FMUs inside) and OspSystemStructure.xml (libcosim, beside the FMUs).
     #[arg(long)]
     chain: bool,
+    /// With --chain: a parameter value for the system's parameter sets (resources/*.ssv in the .ssp,
+    /// initial values in the OSP file), e.g. --set blade.mass=1.02 or --set budget.ree80=0.2 (repeatable).
+    /// The FMUs keep their start values.
+    #[arg(long = "set", value_name = "NAME=VALUE")]
+    assignments: Vec<String>,
 }
 
 pub(super) fn run(a: PackageArgs) -> Result<()> {
+    if !a.assignments.is_empty() && !a.chain {
+        return Err(input_error(
+            "--set gives values to the chain's parameter sets: add --chain (a single FMU keeps its start values)".into(),
+        ));
+    }
     let binaries = libraries(&a)?;
     let platforms: Vec<&str> = binaries.iter().map(|(p, _)| p.as_str()).collect();
     let mut infos = vec![shutter_fmi::shutter::model_info()];
@@ -49,7 +61,14 @@ pub(super) fn run(a: PackageArgs) -> Result<()> {
         archives.push((fmu.file_name, fmu.archive));
     }
     if a.chain {
-        let components = [Component { name: "shutter", info: infos[0] }, Component { name: "pointing", info: infos[1] }];
+        let overrides = parameter_overrides(&a.assignments, &[shutter_fmi::shutter::FACTORY, shutter_fmi::pointing::FACTORY])?;
+        let mut components = [
+            Component { name: "shutter", info: infos[0], overrides: Vec::new() },
+            Component { name: "pointing", info: infos[1], overrides: Vec::new() },
+        ];
+        for (k, values) in overrides.into_iter().enumerate() {
+            components[k].overrides = values;
+        }
         let connections = Connection::by_name(&components[0], &components[1]);
         let d = infos[1].default_experiment.expect("the pointing model declares its experiment");
         let experiment = Experiment { start_s: d.start_time, stop_s: d.stop_time, step_s: d.step_size };
@@ -58,6 +77,75 @@ pub(super) fn run(a: PackageArgs) -> Result<()> {
         println!("wrote {} and {} (shutter → pointing: {})", ssp.display(), osp.display(), wired.join(", "));
     }
     Ok(())
+}
+
+/// `--set name=value` assignments sorted to the model that has a parameter of that name (in the
+/// order of `models`), each value checked by that model itself as its FMU would check it: set on a
+/// fresh instance, then initialised, so a range or a relation between parameters is refused here
+/// with the model's message rather than when the system is first run.
+fn parameter_overrides(assignments: &[String], models: &[ModelFactory]) -> Result<Vec<Vec<(String, ParameterValue)>>> {
+    let mut overrides: Vec<Vec<(String, ParameterValue)>> = vec![Vec::new(); models.len()];
+    for assignment in assignments {
+        let (name, text) = assignment
+            .split_once('=')
+            .map(|(n, t)| (n.trim(), t.trim()))
+            .ok_or_else(|| input_error(format!("--set {assignment}: expected NAME=VALUE, e.g. --set blade.mass=1.02")))?;
+        let found = models.iter().enumerate().find_map(|(k, m)| (m.info)().variable_by_name(name).map(|v| (k, m, v)));
+        let Some((k, model, variable)) = found else {
+            let names: Vec<&str> = models.iter().map(|m| (m.info)().model_identifier.as_str()).collect();
+            return Err(input_error(format!("--set {name}: no parameter of that name in {}", names.join(" or "))));
+        };
+        let identifier = &(model.info)().model_identifier;
+        if variable.causality != Causality::Parameter {
+            return Err(input_error(format!("--set {name}: {identifier}'s {name} is {:?}, not a parameter", variable.causality)));
+        }
+        // A choice may be given by its label, as on `simulate --set`.
+        let number = |text: &str| -> Result<f64> {
+            match find_parameter(name) {
+                Ok(spec) if k == 0 => Ok(spec.parse(text)?),
+                _ => text.parse::<f64>().map_err(|_| input_error(format!("--set {name}={text}: expected a number"))),
+            }
+        };
+        let value = match variable.var_type {
+            VariableType::Real { .. } => ParameterValue::Real(number(text)?),
+            VariableType::Integer { .. } => {
+                let x = number(text)?;
+                if x.fract() != 0.0 || x.abs() > i32::MAX as f64 {
+                    return Err(input_error(format!("--set {name}={text}: expected an integer")));
+                }
+                ParameterValue::Integer(x as i32)
+            }
+            VariableType::Boolean { .. } => match text {
+                "true" | "1" => ParameterValue::Boolean(true),
+                "false" | "0" => ParameterValue::Boolean(false),
+                _ => return Err(input_error(format!("--set {name}={text}: expected true or false"))),
+            },
+        };
+        overrides[k].retain(|(n, _)| n != name);
+        overrides[k].push((name.to_string(), value));
+    }
+    for (model, values) in models.iter().zip(&overrides) {
+        if values.is_empty() {
+            continue;
+        }
+        let info = (model.info)();
+        let context = InstantiateContext { instance_name: "package --set".into(), resource_dir: None };
+        let mut slave = (model.create)(&context).map_err(input_error)?;
+        for (name, value) in values {
+            let vr = info.variable_by_name(name).expect("found above").value_reference;
+            let set = match *value {
+                ParameterValue::Real(x) if !x.is_finite() => Err(format!("{x} is not finite")),
+                ParameterValue::Real(x) => slave.set_real(vr, x),
+                ParameterValue::Integer(x) => slave.set_integer(vr, x),
+                ParameterValue::Boolean(x) => slave.set_boolean(vr, x),
+            };
+            set.map_err(|e| input_error(format!("--set {name}: {e}")))?;
+        }
+        slave
+            .exit_initialization_mode()
+            .map_err(|e| input_error(format!("--set: {}'s parameters do not go together: {e}", info.model_identifier)))?;
+    }
+    Ok(overrides)
 }
 
 /// The libraries to package, as (FMI platform, path): the host's, the ones cross-built beside it

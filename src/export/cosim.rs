@@ -9,16 +9,50 @@ use fmi2_slave::{Causality, ModelInfo, VariableType};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
-/// One FMU in the system, under an instance name.
+/// One FMU in the system, under an instance name, with the values its parameters are to take.
 pub struct Component<'a> {
     pub name: &'a str,
     pub info: &'a ModelInfo,
+    /// Values other than the FMU's start values, by parameter name (checked by the caller).
+    pub overrides: Vec<(String, ParameterValue)>,
+}
+
+/// The value of one parameter in a parameter set, in its FMU's type and declared unit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ParameterValue {
+    Real(f64),
+    Integer(i32),
+    Boolean(bool),
 }
 
 impl Component<'_> {
     /// File name of the FMU inside the SSP's `resources/` and beside the OSP file.
     pub fn fmu_file(&self) -> String {
         format!("{}.fmu", self.info.model_identifier)
+    }
+
+    /// File name of the component's parameter set inside the SSP's `resources/`.
+    pub fn ssv_file(&self) -> String {
+        format!("{}.ssv", self.name)
+    }
+
+    /// Every parameter of the FMU with the value the system gives it: the override, or the start
+    /// value. The set is complete, so that it reads as the system's parameterisation by itself.
+    pub fn parameter_set(&self) -> Vec<(&str, ParameterValue, Option<&str>)> {
+        self.info
+            .variables
+            .iter()
+            .filter(|v| v.causality == Causality::Parameter)
+            .filter_map(|v| {
+                let given = self.overrides.iter().find(|(n, _)| *n == v.name).map(|(_, x)| *x);
+                let (start, unit) = match &v.var_type {
+                    VariableType::Real { start, unit, .. } => (start.map(ParameterValue::Real), unit.as_deref()),
+                    VariableType::Integer { start, .. } => (start.map(ParameterValue::Integer), None),
+                    VariableType::Boolean { start } => (start.map(ParameterValue::Boolean), None),
+                };
+                Some((v.name.as_str(), given.or(start)?, unit))
+            })
+            .collect()
     }
 }
 
@@ -116,6 +150,21 @@ mod ssd {
         pub source: String,
         #[serde(rename = "ssd:Connectors")]
         pub connectors: Connectors,
+        #[serde(rename = "ssd:ParameterBindings")]
+        pub bindings: ParameterBindings,
+    }
+
+    #[derive(Serialize)]
+    pub struct ParameterBindings {
+        #[serde(rename = "ssd:ParameterBinding")]
+        pub binding: ParameterBinding,
+    }
+
+    /// The component's parameter set, from a `.ssv` file of the archive.
+    #[derive(Serialize)]
+    pub struct ParameterBinding {
+        #[serde(rename = "@source")]
+        pub source: String,
     }
 
     #[derive(Serialize)]
@@ -214,6 +263,9 @@ pub fn ssd_xml(name: &str, components: &[Component], connections: &[Connection],
                                 })
                                 .collect(),
                         },
+                        bindings: ssd::ParameterBindings {
+                            binding: ssd::ParameterBinding { source: format!("resources/{}", c.ssv_file()) },
+                        },
                     })
                     .collect(),
             },
@@ -232,6 +284,167 @@ pub fn ssd_xml(name: &str, components: &[Component], connections: &[Connection],
         experiment: ssd::Experiment { start: experiment.start_s, stop: experiment.stop_s },
     };
     Ok(to_xml("ssd:SystemStructureDescription", &description))
+}
+
+mod ssv {
+    use serde::Serialize;
+
+    #[derive(Serialize)]
+    pub struct ParameterSet {
+        #[serde(rename = "@xmlns:ssv")]
+        pub ns_ssv: &'static str,
+        #[serde(rename = "@xmlns:ssc")]
+        pub ns_ssc: &'static str,
+        #[serde(rename = "@version")]
+        pub version: &'static str,
+        #[serde(rename = "@name")]
+        pub name: String,
+        #[serde(rename = "ssv:Parameters")]
+        pub parameters: Parameters,
+        #[serde(rename = "ssv:Units", skip_serializing_if = "Units::is_empty")]
+        pub units: Units,
+    }
+
+    #[derive(Serialize)]
+    pub struct Parameters {
+        #[serde(rename = "ssv:Parameter")]
+        pub parameters: Vec<Parameter>,
+    }
+
+    #[derive(Serialize)]
+    pub struct Parameter {
+        #[serde(rename = "@name")]
+        pub name: String,
+        #[serde(rename = "$value")]
+        pub value: Value,
+    }
+
+    #[derive(Serialize)]
+    pub enum Value {
+        #[serde(rename = "ssv:Real")]
+        Real {
+            #[serde(rename = "@value")]
+            value: f64,
+            #[serde(rename = "@unit", skip_serializing_if = "Option::is_none")]
+            unit: Option<String>,
+        },
+        #[serde(rename = "ssv:Integer")]
+        Integer {
+            #[serde(rename = "@value")]
+            value: i32,
+        },
+        #[serde(rename = "ssv:Boolean")]
+        Boolean {
+            #[serde(rename = "@value")]
+            value: bool,
+        },
+    }
+
+    #[derive(Serialize)]
+    pub struct Units {
+        #[serde(rename = "ssc:Unit")]
+        pub units: Vec<Unit>,
+    }
+
+    impl Units {
+        fn is_empty(&self) -> bool {
+            self.units.is_empty()
+        }
+    }
+
+    #[derive(Serialize)]
+    pub struct Unit {
+        #[serde(rename = "@name")]
+        pub name: String,
+        #[serde(rename = "ssc:BaseUnit")]
+        pub base: BaseUnit,
+    }
+
+    fn zero(v: &i32) -> bool {
+        *v == 0
+    }
+
+    #[derive(Serialize)]
+    pub struct BaseUnit {
+        #[serde(rename = "@kg", skip_serializing_if = "zero")]
+        pub kg: i32,
+        #[serde(rename = "@m", skip_serializing_if = "zero")]
+        pub m: i32,
+        #[serde(rename = "@s", skip_serializing_if = "zero")]
+        pub s: i32,
+        #[serde(rename = "@A", skip_serializing_if = "zero")]
+        pub a: i32,
+        #[serde(rename = "@K", skip_serializing_if = "zero")]
+        pub k: i32,
+        #[serde(rename = "@mol", skip_serializing_if = "zero")]
+        pub mol: i32,
+        #[serde(rename = "@cd", skip_serializing_if = "zero")]
+        pub cd: i32,
+        #[serde(rename = "@rad", skip_serializing_if = "zero")]
+        pub rad: i32,
+        #[serde(rename = "@factor", skip_serializing_if = "one")]
+        pub factor: f64,
+    }
+
+    fn one(v: &f64) -> bool {
+        *v == 1.0
+    }
+}
+
+/// A component's parameter set as an SSP 1.0 parameter-values file (`.ssv`): every parameter with
+/// the value the system gives it, Reals in their FMU's declared unit. Units without SI exponents
+/// (N/m^1.5) cannot be written in SSP's unit model; their values carry no unit attribute, and mean
+/// the FMU's declared unit all the same.
+pub fn ssv_xml(component: &Component) -> String {
+    let defined = |unit: &str| component.info.units.iter().find(|u| u.name == unit).and_then(|u| u.base_unit);
+    let set = component.parameter_set();
+    let mut used: Vec<&str> = set.iter().filter_map(|(_, _, unit)| unit.filter(|u| defined(u).is_some())).collect();
+    used.sort_unstable();
+    used.dedup();
+    let parameter_set = ssv::ParameterSet {
+        ns_ssv: "http://ssp-standard.org/SSP1/SystemStructureParameterValues",
+        ns_ssc: "http://ssp-standard.org/SSP1/SystemStructureCommon",
+        version: "1.0",
+        name: component.name.to_string(),
+        parameters: ssv::Parameters {
+            parameters: set
+                .iter()
+                .map(|(name, value, unit)| ssv::Parameter {
+                    name: name.to_string(),
+                    value: match *value {
+                        ParameterValue::Real(value) => {
+                            ssv::Value::Real { value, unit: unit.filter(|u| defined(u).is_some()).map(str::to_string) }
+                        }
+                        ParameterValue::Integer(value) => ssv::Value::Integer { value },
+                        ParameterValue::Boolean(value) => ssv::Value::Boolean { value },
+                    },
+                })
+                .collect(),
+        },
+        units: ssv::Units {
+            units: used
+                .iter()
+                .map(|name| {
+                    let b = defined(name).expect("only defined units are used");
+                    ssv::Unit {
+                        name: name.to_string(),
+                        base: ssv::BaseUnit {
+                            kg: b.kg,
+                            m: b.m,
+                            s: b.s,
+                            a: b.a,
+                            k: b.k,
+                            mol: b.mol,
+                            cd: b.cd,
+                            rad: b.rad,
+                            factor: b.factor,
+                        },
+                    }
+                })
+                .collect(),
+        },
+    };
+    to_xml("ssv:ParameterSet", &parameter_set)
 }
 
 mod osp {
@@ -269,6 +482,44 @@ mod osp {
         pub source: String,
         #[serde(rename = "@stepSize")]
         pub step: f64,
+        #[serde(rename = "InitialValues", skip_serializing_if = "InitialValues::is_empty")]
+        pub initial_values: InitialValues,
+    }
+
+    #[derive(Serialize)]
+    pub struct InitialValues {
+        #[serde(rename = "InitialValue")]
+        pub values: Vec<InitialValue>,
+    }
+
+    impl InitialValues {
+        fn is_empty(&self) -> bool {
+            self.values.is_empty()
+        }
+    }
+
+    #[derive(Serialize)]
+    pub struct InitialValue {
+        #[serde(rename = "@variable")]
+        pub variable: String,
+        #[serde(rename = "$value")]
+        pub value: Value,
+    }
+
+    #[derive(Serialize)]
+    pub enum Value {
+        Real {
+            #[serde(rename = "@value")]
+            value: f64,
+        },
+        Integer {
+            #[serde(rename = "@value")]
+            value: i32,
+        },
+        Boolean {
+            #[serde(rename = "@value")]
+            value: bool,
+        },
     }
 
     #[derive(Serialize)]
@@ -304,7 +555,26 @@ pub fn osp_xml(components: &[Component], connections: &[Connection], experiment:
         simulators: osp::Simulators {
             simulators: components
                 .iter()
-                .map(|c| osp::Simulator { name: c.name.to_string(), source: c.fmu_file(), step: experiment.step_s })
+                .map(|c| osp::Simulator {
+                    name: c.name.to_string(),
+                    source: c.fmu_file(),
+                    step: experiment.step_s,
+                    // Only the values the system changes: the FMUs' start values hold for the rest.
+                    initial_values: osp::InitialValues {
+                        values: c
+                            .overrides
+                            .iter()
+                            .map(|(name, value)| osp::InitialValue {
+                                variable: name.clone(),
+                                value: match *value {
+                                    ParameterValue::Real(value) => osp::Value::Real { value },
+                                    ParameterValue::Integer(value) => osp::Value::Integer { value },
+                                    ParameterValue::Boolean(value) => osp::Value::Boolean { value },
+                                },
+                            })
+                            .collect(),
+                    },
+                })
                 .collect(),
         },
         connections: osp::Connections {
@@ -335,13 +605,16 @@ pub fn write_system(
 ) -> Result<(PathBuf, PathBuf)> {
     let ssd = ssd_xml(name, components, connections, experiment)?;
     let ssp = out_dir.join(format!("{name}.ssp"));
-    write_atomically(&ssp, &ssp_archive(&ssd, fmus)?)?;
+    let mut resources: Vec<(String, Vec<u8>)> = fmus.to_vec();
+    resources.extend(components.iter().map(|c| (c.ssv_file(), ssv_xml(c).into_bytes())));
+    write_atomically(&ssp, &ssp_archive(&ssd, &resources)?)?;
     let osp = out_dir.join("OspSystemStructure.xml");
     write_atomically(&osp, osp_xml(components, connections, experiment)?.as_bytes())?;
     Ok((ssp, osp))
 }
 
-/// The `.ssp` archive: `SystemStructure.ssd` and the FMUs under `resources/`, deterministic like the FMUs.
+/// The `.ssp` archive: `SystemStructure.ssd`, and the FMUs and parameter sets under `resources/`,
+/// deterministic like the FMUs.
 pub fn ssp_archive(ssd: &str, fmus: &[(String, Vec<u8>)]) -> Result<Vec<u8>> {
     let mut entries: Vec<(String, &[u8])> = vec![("SystemStructure.ssd".into(), ssd.as_bytes())];
     entries.extend(fmus.iter().map(|(name, bytes)| (format!("resources/{name}"), bytes.as_slice())));

@@ -54,11 +54,48 @@ def test_ssd_validates_against_the_ssp_schema(chain_dir, tmp_path):
     assert SCHEMA.is_file(), f"fmpy ships no SSD schema at {SCHEMA}"
     with zipfile.ZipFile(chain_dir / "ShutterPointing.ssp") as z:
         names = set(z.namelist())
-        assert names == {"SystemStructure.ssd", "resources/ShutterMicrovibration.fmu", "resources/TelescopePointing.fmu"}
-        z.extract("SystemStructure.ssd", tmp_path)
+        assert names == {"SystemStructure.ssd", "resources/ShutterMicrovibration.fmu", "resources/TelescopePointing.fmu",
+                         "resources/shutter.ssv", "resources/pointing.ssv"}
+        z.extractall(tmp_path, members=["SystemStructure.ssd", "resources/shutter.ssv", "resources/pointing.ssv"])
     proc = subprocess.run(["xmllint", "--noout", "--schema", str(SCHEMA), str(tmp_path / "SystemStructure.ssd")],
                           capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr
+    # The parameter sets, against the SSP 1.0 parameter-values schema.
+    ssv_schema = SCHEMA.parent / "SystemStructureParameterValues.xsd"
+    for ssv in ("shutter.ssv", "pointing.ssv"):
+        proc = subprocess.run(["xmllint", "--noout", "--schema", str(ssv_schema), str(tmp_path / "resources" / ssv)],
+                              capture_output=True, text=True)
+        assert proc.returncode == 0, proc.stderr
+
+
+def test_libcosim_runs_the_parameter_set_the_system_carries(cli, chain_dir, tmp_path):
+    """`package --chain --set blade.mass=2`: libcosim reads the value from the SSP's parameter set (and
+    the OSP file's initial values) and runs what fmpy runs with the value set by hand; the jitter
+    changes as the library's chain predicts."""
+    heavy = tmp_path / "heavy"
+    _run([cli, "package", "--chain", "--host-only", "--out", heavy, "--set", "blade.mass=2"], "package --chain --set")
+    chain = load_chain_script()
+    step, stop = 1e-3, 2.42
+    ssp = chain.run_ssp(str(heavy), step, stop)
+    osp = chain.run_osp(str(heavy), step, stop)
+    loop = chain.run_fmpy(*chain.fmus(str(heavy)), step, stop, parameters={"shutter": {"blade.mass": 2.0}})
+    # The same Jacobi scheme in both engines: agreement to 1e-5 (test above), here on the jitter.
+    for engine in (ssp, osp):
+        assert np.allclose(engine[-1, 9:11], loop[-1, 9:11], rtol=1e-5, atol=0), (engine[-1, 9:11], loop[-1, 9:11])
+    default = chain.run_ssp(str(chain_dir), step, stop)
+    assert not np.allclose(default[-1, 9:11], ssp[-1, 9:11], rtol=0.1), "the parameter set changed nothing"
+    # The library's chain (10 µs coupling) with and without the heavier blade predicts the change;
+    # the 1 ms lag of the engines moves each jitter by ~0.1–0.5 %, the ratio by less.
+    native = {}
+    for mass in (1, 2):
+        out = tmp_path / f"native{mass}.csv"
+        _run([cli, "chain", "--set", f"blade.mass={mass}", "--out", out], "shutter-fmu chain")
+        native[mass] = np.genfromtxt(out, delimiter=",", names=True)[-1]
+    for k, column in ((9, "jitterrms_x"), (10, "jitterrms_y")):
+        predicted = native[2][column] / native[1][column]
+        measured = ssp[-1, k] / default[-1, k]
+        print(f"{column}: libcosim ratio {measured:.6f}, library {predicted:.6f}")
+        assert abs(measured / predicted - 1) < 5e-3, (column, measured, predicted)
 
 
 def test_engines_agree_with_the_reference_within_the_coupling_lag(chain_dir, reference):

@@ -102,8 +102,9 @@ pub enum Phase {
     Stepping,
 }
 
-/// SI base-unit exponents of a unit (FMI 2.0 BaseUnit): kg, m, s, A, K, mol, cd, rad.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+/// A unit in SI base units (FMI 2.0 BaseUnit): the exponents of kg, m, s, A, K, mol, cd, rad and
+/// the factor, value in SI = factor × value in this unit (arcsec: rad with factor π/648000).
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BaseUnit {
     pub kg: i32,
     pub m: i32,
@@ -113,6 +114,14 @@ pub struct BaseUnit {
     pub mol: i32,
     pub cd: i32,
     pub rad: i32,
+    pub factor: f64,
+}
+
+impl Default for BaseUnit {
+    /// The dimensionless unit "1".
+    fn default() -> Self {
+        Self { kg: 0, m: 0, s: 0, a: 0, k: 0, mol: 0, cd: 0, rad: 0, factor: 1.0 }
+    }
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -322,6 +331,12 @@ mod xml {
         cd: i32,
         #[serde(rename = "@rad", skip_serializing_if = "zero")]
         rad: i32,
+        #[serde(rename = "@factor", skip_serializing_if = "one")]
+        factor: f64,
+    }
+
+    fn one(v: &f64) -> bool {
+        *v == 1.0
     }
 
     #[derive(Serialize)]
@@ -504,7 +519,17 @@ mod xml {
                         .iter()
                         .map(|u| Unit {
                             name: u.name.clone(),
-                            base: u.base_unit.map(|b| Base { kg: b.kg, m: b.m, s: b.s, a: b.a, k: b.k, mol: b.mol, cd: b.cd, rad: b.rad }),
+                            base: u.base_unit.map(|b| Base {
+                                kg: b.kg,
+                                m: b.m,
+                                s: b.s,
+                                a: b.a,
+                                k: b.k,
+                                mol: b.mol,
+                                cd: b.cd,
+                                rad: b.rad,
+                                factor: b.factor,
+                            }),
                             display: u.display_units.iter().map(|d| Display { name: d.name.clone(), factor: d.factor }).collect(),
                         })
                         .collect(),

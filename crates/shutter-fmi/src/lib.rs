@@ -47,6 +47,7 @@ pub(crate) fn unit_definition(name: &str) -> UnitDefinition {
         "kg.m" => b(1, 1, 0, 0),
         "kg.m2" => b(1, 2, 0, 0),
         "m/s2" => b(0, 1, -2, 0),
+        "arcsec" => Some(BaseUnit { rad: 1, factor: std::f64::consts::PI / 648_000.0, ..Default::default() }),
         // N/m^1.5 has a fractional exponent of m, which FMI 2.0's integer BaseUnit cannot express.
         _ => None,
     };
