@@ -3,7 +3,7 @@
 //! the chain computed directly.
 
 use shutter_fmu::study::{
-    clopper_pearson, percentile, run_plan, run_sample, spearman, Distribution, Plan, Run, RunOptions, RunStatus, Study,
+    clopper_pearson, percentile, read_runs, run_plan, run_sample, spearman, Distribution, Plan, Run, RunKind, RunOptions, RunStatus, Study,
 };
 use shutter_model::pointing::chain;
 use shutter_model::rotor::drive::SpeedProfile;
@@ -32,7 +32,8 @@ fn bad_specs_are_refused_before_anything_runs_with_the_name_and_the_allowed_rang
         ("[sweep]\nsamples = 4\n[parameters]\n\"blade.mass\" = { distribution = \"normal\", mean = 1 }", &["blade.mass", "std"]),
         ("[sweep]\nsamples = 4\n[parameters]\n\"blade.mass\" = { distribution = \"normal\", mean = 1, std = 0 }", &["blade.mass", "std = 0"]),
         ("[sweep]\nsamples = 4\n[parameters]\n\"blade.mass\" = { distribution = \"normal\", mean = 1, std = 0.1, sd = 2 }", &["blade.mass", "sd"]),
-        ("[sweep]\nsamples = 4\n[parameters]\n\"bearing.preload\" = { distribution = \"uniform\", low = -5, high = 60 }", &["bearing.preload", "-5", "0 < value"]),
+        ("[sweep]\nsamples = 4\n[parameters]\n\"bearing.preload\" = { distribution = \"uniform\", low = -5, high = 60 }", &["bearing.preload", "lower end -5", "0 < value"]),
+        ("[sweep]\nsamples = 4\n[parameters]\n\"blade.mass\" = { distribution = \"uniform\", low = 0.5, high = 2e4 }", &["blade.mass", "upper end 20000"]),
         ("[sweep]\nsamples = 4\n[parameters]\n\"bearing.balls\" = { distribution = \"uniform\", low = 8, high = 12 }", &["bearing.balls", "values"]),
         ("[sweep]\nsamples = 4\n[parameters]\n\"bearing.arrangement\" = { values = [\"DB\", \"XX\"] }", &["bearing.arrangement", "XX"]),
         ("[sweep]\n[parameters]\n\"blade.mass\" = { distribution = \"normal\", mean = 1, std = 0.1 }", &["samples is missing"]),
@@ -316,4 +317,86 @@ fn the_progress_counts_every_finished_sample_once_up_to_the_total() {
     assert_eq!(runs.iter().map(|r| r.id).collect::<Vec<_>>(), [0, 1, 2, 3, 4]);
     // One sample was done before: the count starts at 1 and rises by one per run to 5.
     assert_eq!(*seen.lock().unwrap(), [(1, 5), (2, 5), (3, 5), (4, 5), (5, 5)]);
+}
+
+#[test]
+fn a_distribution_without_mass_or_with_bad_parameters_is_refused_with_the_value() {
+    use Distribution::*;
+    let refused = |d: Distribution, needle: &str| match d.check() {
+        Ok(()) => panic!("{d:?} accepted"),
+        Err(e) => assert!(e.contains(needle), "{d:?}: {e}"),
+    };
+    let accepted = |d: Distribution| d.check().unwrap_or_else(|e| panic!("{d:?} refused: {e}"));
+    refused(Uniform { low: 2.0, high: 2.0 }, "low < high");
+    accepted(Uniform { low: 2.0, high: 2.0 + 1e-9 });
+    refused(Normal { mean: 3.0, std: 0.0, low: None, high: None }, "std = 0");
+    refused(Normal { mean: 3.0, std: -1.0, low: None, high: None }, "std = -1");
+    accepted(Normal { mean: 3.0, std: 1e-300, low: None, high: None });
+    refused(Normal { mean: 3.0, std: 0.5, low: Some(4.0), high: Some(4.0) }, "low = 4 must be below high = 4");
+    refused(Normal { mean: 3.0, std: 0.5, low: Some(4.5), high: Some(4.0) }, "below high");
+    // Truncated seven σ out there is nothing left (Φ(−7) = 1.3e-12); five σ out, 2.9e-7 remains.
+    refused(Normal { mean: 3.0, std: 0.5, low: Some(6.5), high: None }, "no mass");
+    refused(Normal { mean: 3.0, std: 0.5, low: None, high: Some(-0.5) }, "no mass");
+    accepted(Normal { mean: 3.0, std: 0.5, low: Some(5.5), high: None });
+    accepted(Normal { mean: 3.0, std: 0.5, low: None, high: Some(0.5) });
+    refused(LogNormal { median: 0.0, sigma: 0.5, low: None, high: None }, "median = 0");
+    refused(LogNormal { median: -1.0, sigma: 0.5, low: None, high: None }, "median = -1");
+    refused(LogNormal { median: 2.0, sigma: 0.0, low: None, high: None }, "sigma = 0");
+    refused(LogNormal { median: 2.0, sigma: 0.5, low: Some(0.0), high: None }, "low = 0 must be > 0");
+    refused(LogNormal { median: 2.0, sigma: 0.5, low: Some(-1.0), high: None }, "must be > 0");
+    refused(LogNormal { median: 2.0, sigma: 0.5, low: Some(3.0), high: Some(3.0) }, "below high");
+    let at = |z: f64| 2.0 * (0.5 * z).exp();
+    refused(LogNormal { median: 2.0, sigma: 0.5, low: Some(at(7.0)), high: None }, "no mass");
+    refused(LogNormal { median: 2.0, sigma: 0.5, low: None, high: Some(at(-7.0)) }, "no mass");
+    accepted(LogNormal { median: 2.0, sigma: 0.5, low: Some(at(5.0)), high: None });
+    accepted(LogNormal { median: 2.0, sigma: 0.5, low: Some(1e-300), high: Some(at(-5.0)) });
+}
+
+#[test]
+fn truncated_quantiles_map_the_probability_axis_onto_the_truncation() {
+    let n = Normal::standard();
+    // normal(3, 0.5) truncated to [2.5, 4.5]: the ends at 0 and 1, the mean at its own probability.
+    let d = Distribution::Normal { mean: 3.0, std: 0.5, low: Some(2.5), high: Some(4.5) };
+    assert!((d.quantile(1e-15) - 2.5).abs() < 1e-9 && (d.quantile(1.0 - 1e-15) - 4.5).abs() < 1e-6);
+    let p = (n.cdf(0.0) - n.cdf(-1.0)) / (n.cdf(3.0) - n.cdf(-1.0));
+    assert!((d.quantile(p) - 3.0).abs() < 1e-12, "{}", d.quantile(p));
+    // lognormal(median 2, σ 0.5) truncated to [1, 8]: z = ln(x/2)/0.5.
+    let d = Distribution::LogNormal { median: 2.0, sigma: 0.5, low: Some(1.0), high: Some(8.0) };
+    let z = |x: f64| (x / 2.0f64).ln() / 0.5;
+    assert!((d.quantile(1e-15) - 1.0).abs() < 1e-9 && (d.quantile(1.0 - 1e-15) - 8.0).abs() < 1e-5);
+    let p = (n.cdf(0.0) - n.cdf(z(1.0))) / (n.cdf(z(8.0)) - n.cdf(z(1.0)));
+    assert!((d.quantile(p) - 2.0).abs() < 1e-12, "{}", d.quantile(p));
+    assert_eq!(d.support(), (1.0, 8.0));
+    assert_eq!(Distribution::LogNormal { median: 2.0, sigma: 0.5, low: None, high: None }.support(), (0.0, f64::INFINITY));
+    assert_eq!(Distribution::Normal { mean: 0.0, std: 1.0, low: None, high: Some(2.0) }.support(), (f64::NEG_INFINITY, 2.0));
+}
+
+#[test]
+fn the_journal_reads_back_what_was_written_and_names_the_line_of_what_is_not() {
+    let dir = tempfile::tempdir().unwrap();
+    let header = "id,status,peak_force_N,peak_moment_N_m,error\n";
+    let write = |body: &str| std::fs::write(dir.path().join("runs.csv"), format!("{header}{body}")).unwrap();
+    assert!(read_runs(dir.path(), RunKind::Stroke, 3).unwrap().is_empty(), "no journal, no runs");
+    write("2,ok,1.5,2.5,\n0,failed,,,\"diverged, at t = 0.1 s\"\n2,ok,9,9,\n");
+    let runs = read_runs(dir.path(), RunKind::Stroke, 3).unwrap();
+    assert_eq!(runs.len(), 2, "the first line of an id counts");
+    assert_eq!((runs[0].id, runs[0].status, runs[0].figures.clone()), (2, RunStatus::Ok, vec![1.5, 2.5]));
+    assert_eq!((runs[1].id, runs[1].status, runs[1].error.as_str()), (0, RunStatus::Failed, "diverged, at t = 0.1 s"));
+    assert!(runs[1].figures.iter().all(|v| v.is_nan()));
+    for (body, needle) in [
+        ("2,ok,1.5,2.5,\n3,ok,1,1,\n", "runs.csv:3: id 3 is not in the plan"),
+        ("1,done,1,1,\n", "runs.csv:2: status 'done'"),
+        ("1,ok,NaN,1,\n", "runs.csv:2: peak_force_N = 'NaN'"),
+        ("1,ok,1,x,\n", "runs.csv:2: peak_moment_N_m = 'x'"),
+        ("0,ok,1,1,\nx,ok,1,1,\n", "runs.csv:3: id 'x'"),
+        ("0,ok,1,\n", "runs.csv:2"),
+    ] {
+        write(body);
+        let message = read_runs(dir.path(), RunKind::Stroke, 3).unwrap_err().to_string();
+        assert!(message.contains(needle), "{body:?}: {message}");
+    }
+    // A journal of another run kind is refused by its header.
+    write("0,ok,1,1,\n");
+    let message = read_runs(dir.path(), RunKind::Chain, 3).unwrap_err().to_string();
+    assert!(message.contains("does not match run = \"chain\""), "{message}");
 }
