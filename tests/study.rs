@@ -400,3 +400,50 @@ fn the_journal_reads_back_what_was_written_and_names_the_line_of_what_is_not() {
     let message = read_runs(dir.path(), RunKind::Chain, 3).unwrap_err().to_string();
     assert!(message.contains("does not match run = \"chain\""), "{message}");
 }
+
+#[test]
+fn the_specs_limits_hold_at_their_boundaries() {
+    let spec = |sweep: &str, extra: &str| {
+        format!(
+            "[sweep]\nsamples = 4\n{sweep}\n[parameters]\n\"blade.mass\" = {{ distribution = \"normal\", mean = 1, std = 0.01 }}\n{extra}"
+        )
+    };
+    let accepted = |text: String| Study::from_toml(&text).unwrap_or_else(|e| panic!("refused: {e}\n{text}"));
+    let refused = |text: String, needle: &str| match Study::from_toml(&text) {
+        Ok(_) => panic!("accepted:\n{text}"),
+        Err(e) => assert!(e.to_string().contains(needle), "{e}\n{text}"),
+    };
+    assert_eq!(accepted(spec("run = \"chain\"", "")).run, RunKind::Chain);
+    // The coupling step: 0 < step ≤ 0.1 s, finite.
+    for bad in ["0", "-1e-4", "nan", "inf", "0.2"] {
+        refused(spec(&format!("step = {bad}\nduration = 1"), ""), "step");
+    }
+    assert_eq!(accepted(spec("step = 0.1\nduration = 1", "")).step_s, 0.1);
+    // The stop time: a whole number of steps, at least one, at most 1e8 of them; within 1e-9 of
+    // itself on the grid (1000 s + 0.1 µs is on the 0.25 ms grid to 1e-10).
+    refused(spec("duration = 1e-4", ""), "whole number of steps");
+    assert_eq!(accepted(spec("duration = 2.5e-4", "")).duration_s, Some(2.5e-4));
+    assert_eq!(accepted(spec("duration = 1000.0000001", "")).duration_s, Some(1000.0000001));
+    refused(spec("duration = 1000.0001", ""), "whole number of steps");
+    refused(spec("step = 1e-5\nduration = 1e4", ""), "steps per sample");
+    // The settle time of constant runs: 0 ≤ settle ≤ 1e4 s; the default record is 2 s after it.
+    for bad in ["-1", "nan", "2e4"] {
+        refused(spec(&format!("run = \"constant\"\nsettle = {bad}"), ""), "settle");
+    }
+    assert_eq!(accepted(spec("run = \"constant\"\nsettle = 0", "")).settle_s, 0.0);
+    assert_eq!(accepted(spec("run = \"constant\"\nsettle = 0.5", "")).duration_s, Some(2.5));
+    // Budgets: a positive finite limit.
+    for bad in ["0", "-1", "nan", "\"x\""] {
+        refused(spec("", &format!("[budgets]\npeak_force = {bad}")), "peak_force");
+    }
+    assert_eq!(accepted(spec("", "[budgets]\npeak_force = 1e-300")).budgets.last().unwrap().limit, 1e-300);
+    // A million samples, draws times grid points, and not one more.
+    let grid = |draws: usize| {
+        format!(
+            "[sweep]\nsamples = {draws}\n[parameters]\n\"blade.mass\" = {{ distribution = \"normal\", mean = 1, std = 0.01 }}\n\
+             \"drive.speed\" = {{ values = [0.5, 1.0] }}\n"
+        )
+    };
+    assert_eq!(accepted(grid(500_000)).draws, 500_000);
+    refused(grid(500_001), "1.000002e6 samples");
+}
