@@ -447,3 +447,23 @@ fn the_specs_limits_hold_at_their_boundaries() {
     assert_eq!(accepted(grid(500_000)).draws, 500_000);
     refused(grid(500_001), "1.000002e6 samples");
 }
+
+#[test]
+fn the_end_of_a_study_takes_the_first_run_of_each_sample_and_ignores_runs_outside_the_plan() {
+    let s = study("[sweep]\nsampling = \"grid\"\nrun = \"stroke\"\n[parameters]\n\"blade.mass\" = { values = [1, 2] }\n");
+    let plan = Plan::draw(&s).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let runs = [Run::ok(0, vec![1.0, 2.0]), Run::ok(0, vec![9.0, 9.0]), Run::ok(1, vec![3.0, 4.0]), Run::ok(2, vec![7.0, 7.0])];
+    let summary = shutter_fmu::study::finish(dir.path(), &s, &plan, &runs).unwrap();
+    assert_eq!(summary.samples, 2);
+    let results = std::fs::read_to_string(dir.path().join("results.csv")).unwrap();
+    let rows: Vec<&str> = results.lines().skip(1).collect();
+    assert_eq!(rows, ["0,1.0,1.0,2.0,ok,", "1,2.0,3.0,4.0,ok,"]);
+}
+
+#[test]
+fn a_spec_that_is_not_toml_is_refused_in_one_line() {
+    let message = Study::from_toml("[sweep\nsamples = 4\n").unwrap_err().to_string();
+    assert!(!message.is_empty() && !message.contains('\n'), "{message:?}");
+    assert!(message.contains("line 1"), "the parser's position is kept: {message}");
+}
