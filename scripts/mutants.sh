@@ -7,6 +7,9 @@
 #   scripts/mutants.sh --iterate -f solver.rs        # again, skipping what was caught before
 #   git diff origin/main | scripts/mutants.sh --in-diff -   # only the code a change touches
 #   scripts/mutants.sh --list                        # the mutants, without running them
+#   scripts/mutants.sh --study                       # the parameter-study code of the command
+#                                                    # (src/study/), against tests/study.rs and
+#                                                    # tests/sweep.rs
 #   scripts/mutants.sh --tests lib,pointing,chain,adapters \
 #       -f 'crates/shutter-model/src/pointing/*.rs'
 #                                                    # only the suites that reach the files: each
@@ -29,6 +32,14 @@ while [ $# -gt 0 ]; do
         cat >target/mutants/change.diff
         args+=(--in-diff target/mutants/change.diff)
         shift 2
+    elif [ "$1" = --study ]; then
+        # The study code lives in the root crate, which the configuration leaves out; its tests run
+        # sweeps through the release binary, so each mutant takes about 10 s. Pictures and
+        # descriptions are read by no test (they are looked at), so their mutants are not tried.
+        exec "$tools/bin/cargo-mutants" mutants --no-config -f 'src/study/*.rs' \
+            --exclude-re 'draw_pictures|describe|to_json|fmt' --test-package shutter-fmu \
+            --profile mutants --timeout-multiplier 3 --output target/mutants/study "${@:2}" \
+            -- --test study --test sweep
     elif [ "$1" = --tests ]; then
         # The same configuration with a narrower test selection ("lib" is the unit tests).
         python3 - "${2:?--tests wants a comma-separated list of suites}" >target/mutants/narrow.toml <<'PY'
