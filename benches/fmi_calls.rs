@@ -117,7 +117,11 @@ fn project_subjects(out_dir: &Path) -> Vec<Subject> {
     let library = fmi2_host::find_artifact(&built, "fmu_models", "cdylib").unwrap_or_else(|e| panic!("{e}")).path.clone();
     let platform = shutter_fmu::export::fmu::host_platform().expect("a platform FMI 2.0 names").to_string();
     let binaries = vec![(platform, library)];
-    let package = |info| shutter_fmu::export::fmu::write_fmu(info, &binaries, out_dir).unwrap_or_else(|e| panic!("{e}")).path;
+    let package = |info| {
+        shutter_fmu::export::fmu::write_fmu(info, shutter_fmu::export::fmu::FmiVersion::V2, &binaries, out_dir)
+            .unwrap_or_else(|e| panic!("{e}"))
+            .path
+    };
     let shutter = package(shutter_fmi::shutter::model_info());
     let pointing = package(shutter_fmi::pointing::model_info());
     vec![

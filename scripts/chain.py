@@ -43,48 +43,86 @@ def experiment(pointing_md):
     return stop, (start, start + duration)
 
 
+class FmpySlave:
+    """One FMU through fmpy's low-level API, FMI 2.0 or 3.0 alike: instantiated, given `parameters`
+    ({name: value}) before initialisation, and initialised for [0, stop]."""
+
+    def __init__(self, path, name, stop, parameters):
+        from fmpy import extract
+
+        md, self.vr = references(path)
+        self.fmi3 = md.fmiVersion.startswith("3")
+        common = dict(guid=md.guid, unzipDirectory=extract(path), modelIdentifier=md.coSimulation.modelIdentifier,
+                      instanceName=name)
+        if self.fmi3:
+            from fmpy.fmi3 import FMU3Slave
+            self.slave = FMU3Slave(**common)
+        else:
+            from fmpy.fmi2 import FMU2Slave
+            self.slave = FMU2Slave(**common)
+        self.slave.instantiate()
+        for variable, value in parameters.items():
+            self.set(md_variable(md, variable), value)
+        if self.fmi3:
+            self.slave.enterInitializationMode(startTime=0.0, stopTime=stop)
+        else:
+            self.slave.setupExperiment(startTime=0.0, stopTime=stop)
+            self.slave.enterInitializationMode()
+        self.slave.exitInitializationMode()
+
+    def set(self, v, value):
+        s = self.slave
+        if v.type in ("Real", "Float64"):
+            put = s.setFloat64 if self.fmi3 else s.setReal
+        elif v.type == "Boolean":
+            put = s.setBoolean
+        elif self.fmi3:
+            # FMI 3.0 reads and writes Enumerations as Int64.
+            put = s.setInt64 if v.type == "Enumeration" else s.setInt32
+        else:
+            put = s.setInteger
+        put([v.valueReference], [value])
+
+    def get_reals(self, names):
+        get = self.slave.getFloat64 if self.fmi3 else self.slave.getReal
+        return get([self.vr[c] for c in names])
+
+    def set_reals(self, names, values):
+        put = self.slave.setFloat64 if self.fmi3 else self.slave.setReal
+        put([self.vr[c] for c in names], values)
+
+    def get_booleans(self, names):
+        return self.slave.getBoolean([self.vr[c] for c in names])
+
+    def do_step(self, t, h):
+        self.slave.doStep(currentCommunicationPoint=t, communicationStepSize=h)
+
+    def close(self):
+        self.slave.terminate()
+        self.slave.freeInstance()
+
+
 def run_fmpy(shutter_fmu, pointing_fmu, step, stop, parameters=None):
     """A fixed-step Jacobi master: the outputs at t feed the other FMU over the step [t, t + h].
-    `parameters` maps "shutter" or "pointing" to {name: value}, set before initialisation."""
-    from fmpy import extract
-    from fmpy.fmi2 import FMU2Slave
-
-    slaves = {}
-    for name, path in (("shutter", shutter_fmu), ("pointing", pointing_fmu)):
-        md, vr = references(path)
-        slave = FMU2Slave(guid=md.guid, unzipDirectory=extract(path), modelIdentifier=md.coSimulation.modelIdentifier,
-                          instanceName=name)
-        slave.instantiate()
-        for variable, value in (parameters or {}).get(name, {}).items():
-            v = md_variable(md, variable)
-            if v.type == "Real":
-                slave.setReal([v.valueReference], [value])
-            elif v.type == "Boolean":
-                slave.setBoolean([v.valueReference], [value])
-            else:
-                slave.setInteger([v.valueReference], [value])
-        slave.setupExperiment(startTime=0.0, stopTime=stop)
-        slave.enterInitializationMode()
-        slave.exitInitializationMode()
-        slaves[name] = (slave, vr)
-    shutter, svr = slaves["shutter"]
-    pointing, pvr = slaves["pointing"]
+    `parameters` maps "shutter" or "pointing" to {name: value}, set before initialisation. The FMUs
+    may be FMI 2.0 or FMI 3.0 ones."""
+    shutter, pointing = (FmpySlave(path, name, stop, (parameters or {}).get(name, {}))
+                         for name, path in (("shutter", shutter_fmu), ("pointing", pointing_fmu)))
     rows = []
     n = int(round(stop / step))
     for k in range(n + 1):
         t = k * step
-        loads = shutter.getReal([svr[c] for c in LOADS])
-        pointing.setReal([pvr[c] for c in LOADS], loads)
-        values = pointing.getReal([pvr[c] for c in POINTING])
-        verdicts = pointing.getBoolean([pvr[c] for c in VERDICTS])
+        loads = shutter.get_reals(LOADS)
+        pointing.set_reals(LOADS, loads)
+        values = pointing.get_reals(POINTING)
+        verdicts = pointing.get_booleans(VERDICTS)
         rows.append([t] + list(loads) + list(values) + [float(v) for v in verdicts])
         if k == n:
             break
-        shutter.doStep(currentCommunicationPoint=t, communicationStepSize=step)
-        pointing.doStep(currentCommunicationPoint=t, communicationStepSize=step)
-    for slave, _ in slaves.values():
-        slave.terminate()
-        slave.freeInstance()
+        shutter.do_step(t, step)
+        pointing.do_step(t, step)
+    shutter.close()
+    pointing.close()
     return np.array(rows)
 
 

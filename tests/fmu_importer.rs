@@ -567,12 +567,12 @@ fn fmu_state_round_trips_bit_identically() {
     let mut other_model = bytes.clone();
     let digit = guid_at + 1;
     other_model[digit] = if other_model[digit] == b'0' { b'1' } else { b'0' };
-    fmi2_slave::state::reseal(&mut other_model);
+    fmi_slave::state::reseal(&mut other_model);
     error(c.deserialize(&other_model, &mut slot), &c, "fmi2DeSerializeFMUstate(other GUID)");
     assert!(c.last_log().contains("GUID"), "log: {}", c.last_log());
     // Control: re-sealing the intact bytes gives the same bytes (the checksum above is right).
     let mut resealed = bytes.clone();
-    fmi2_slave::state::reseal(&mut resealed);
+    fmi_slave::state::reseal(&mut resealed);
     assert_eq!(resealed, bytes);
 
     ok(c.reset(), &c, "fmi2Reset");
@@ -828,7 +828,7 @@ fn messages_with_percent_signs_reach_the_logger_intact() {
 // ---- 7. exported symbols ------------------------------------------------------------------------
 
 #[test]
-fn exports_exactly_the_fmi2_co_simulation_functions() {
+fn exports_exactly_the_fmi2_co_simulation_and_the_fmi3_functions() {
     if !cfg!(target_os = "linux") {
         eprintln!("skipped: the symbol check reads an ELF dynamic symbol table");
         return;
@@ -859,7 +859,9 @@ fn exports_exactly_the_fmi2_co_simulation_functions() {
         exported.push(name.split('@').next().unwrap().to_string());
     }
     exported.sort();
-    let mut expected: Vec<String> = fmi2_host::standard::CO_SIMULATION_FUNCTIONS.iter().map(|s| s.to_string()).collect();
+    // FMI 2.0's Co-Simulation functions and all of FMI 3.0's (one library serves both versions).
+    let mut expected: Vec<String> =
+        fmi2_host::standard::CO_SIMULATION_FUNCTIONS.iter().chain(&fmi2_host::standard::FMI3_FUNCTIONS).map(|s| s.to_string()).collect();
     expected.sort();
     assert_eq!(exported, expected, "nm -D --defined-only output:\n{text}");
     // And every one of them resolves through the dynamic loader.
@@ -1034,8 +1036,7 @@ fn the_chain_carries_its_parameter_values_in_parameter_sets() {
     assert_eq!(parameter(&pointing, "budget.ree80"), r#"<ssv:Real value="0.2" unit="arcsec"/>"#);
     // Every parameter, and only parameters (no outputs, no calculated parameters).
     let count = |set: &str| set.matches("<ssv:Parameter ").count();
-    let parameters =
-        |info: &fmi2_slave::ModelInfo| info.variables.iter().filter(|v| v.causality == fmi2_slave::Causality::Parameter).count();
+    let parameters = |info: &fmi_slave::ModelInfo| info.variables.iter().filter(|v| v.causality == fmi_slave::Causality::Parameter).count();
     assert_eq!(count(&shutter), parameters(shutter_fmi::shutter::model_info()));
     assert_eq!(count(&pointing), parameters(shutter_fmi::pointing::model_info()));
     assert!(!shutter.contains("derived.") && !shutter.contains("\"Fx\""));

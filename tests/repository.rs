@@ -132,7 +132,7 @@ fn the_fmu_binary_depends_on_nothing_of_the_command() {
     assert!(tree.status.success(), "cargo tree failed: {}", String::from_utf8_lossy(&tree.stderr));
     let crates: Vec<String> =
         String::from_utf8_lossy(&tree.stdout).lines().filter_map(|l| l.split_whitespace().next()).map(str::to_string).collect();
-    assert!(crates.iter().any(|c| c == "shutter-model") && crates.iter().any(|c| c == "fmi2-slave"), "{crates:?}");
+    assert!(crates.iter().any(|c| c == "shutter-model") && crates.iter().any(|c| c == "fmi-slave"), "{crates:?}");
     for banned in ["shutter-fmu", "clap", "plotters", "indicatif", "image", "rayon", "zip", "csv", "tempfile"] {
         assert!(!crates.iter().any(|c| c == banned), "the FMU binary depends on {banned}: {crates:?}");
     }

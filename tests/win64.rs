@@ -151,11 +151,12 @@ fn every_packaged_fmu_carries_the_cross_built_dll_beside_the_linux_library() {
 }
 
 #[test]
-fn the_dll_exports_exactly_the_fmi2_functions_and_imports_only_windows_system_dlls() {
+fn the_dll_exports_exactly_the_fmi2_and_fmi3_functions_and_imports_only_windows_system_dlls() {
     let bytes = std::fs::read(&build().dll).unwrap();
     let pe = PeFile64::parse(&*bytes).expect("a PE32+ image");
     let exports: BTreeSet<String> = pe.exports().unwrap().iter().map(|e| String::from_utf8_lossy(e.name()).into_owned()).collect();
-    let expected: BTreeSet<String> = fmi2_host::standard::CO_SIMULATION_FUNCTIONS.iter().map(|s| s.to_string()).collect();
+    let expected: BTreeSet<String> =
+        fmi2_host::standard::CO_SIMULATION_FUNCTIONS.iter().chain(&fmi2_host::standard::FMI3_FUNCTIONS).map(|s| s.to_string()).collect();
     assert_eq!(exports, expected, "the DLL's export table");
 
     let imported: BTreeSet<String> =

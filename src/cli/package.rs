@@ -4,9 +4,9 @@
 use super::input_error;
 use crate::error::Result;
 use crate::export::cosim::{write_system, Component, Connection, Experiment, ParameterValue};
-use crate::export::fmu::{cross_built_libraries, default_library_path, host_platform, write_fmu};
+use crate::export::fmu::{cross_built_libraries, default_library_path, host_platform, write_fmu, FmiVersion};
 use clap::Args;
-use fmi2_slave::{Causality, InstantiateContext, ModelFactory, VariableType};
+use fmi_slave::{Causality, InstantiateContext, ModelFactory, VariableType};
 use shutter_model::rotor::parameters::find_parameter;
 use std::path::{Path, PathBuf};
 
@@ -33,12 +33,28 @@ pub(super) struct PackageArgs {
     /// The FMUs keep their start values.
     #[arg(long = "set", value_name = "NAME=VALUE")]
     assignments: Vec<String>,
+    /// The FMI versions to write: 2 (ShutterMicrovibration.fmu), 3 (ShutterMicrovibration-fmi3.fmu)
+    /// or both (2,3). The system files of --chain name the FMI 2.0 FMUs.
+    #[arg(long, value_name = "2|3|2,3", default_value = "2", value_delimiter = ',')]
+    fmi: Vec<String>,
 }
 
 pub(super) fn run(a: PackageArgs) -> Result<()> {
     if !a.assignments.is_empty() && !a.chain {
         return Err(input_error(
             "--set gives values to the chain's parameter sets: add --chain (a single FMU keeps its start values)".into(),
+        ));
+    }
+    let mut versions = Vec::new();
+    for text in &a.fmi {
+        let version = FmiVersion::parse(text)?;
+        if !versions.contains(&version) {
+            versions.push(version);
+        }
+    }
+    if a.chain && !versions.contains(&FmiVersion::V2) {
+        return Err(input_error(
+            "--chain writes system files (SSP, OSP) that name FMI 2.0 FMUs, which libcosim and most SSP tools import: use --fmi 2,3".into(),
         ));
     }
     let binaries = libraries(&a)?;
@@ -49,16 +65,22 @@ pub(super) fn run(a: PackageArgs) -> Result<()> {
     }
     let mut archives = Vec::new();
     for info in &infos {
-        let fmu = write_fmu(info, &binaries, &a.out)?;
-        println!(
-            "wrote {} ({} {}, GUID {}, platforms {})",
-            fmu.path.display(),
-            info.model_identifier,
-            info.version,
-            info.guid(),
-            platforms.join(", ")
-        );
-        archives.push((fmu.file_name, fmu.archive));
+        for version in &versions {
+            let fmu = write_fmu(info, *version, &binaries, &a.out)?;
+            let folders: Vec<&str> = platforms.iter().map(|p| version.platform_folder(p)).collect();
+            println!(
+                "wrote {} (FMI {}, {} {}, GUID {}, platforms {})",
+                fmu.path.display(),
+                if *version == FmiVersion::V2 { "2.0" } else { "3.0" },
+                info.model_identifier,
+                info.version,
+                info.guid(),
+                folders.join(", ")
+            );
+            if *version == FmiVersion::V2 {
+                archives.push((fmu.file_name, fmu.archive));
+            }
+        }
     }
     if a.chain {
         let overrides = parameter_overrides(&a.assignments, &[shutter_fmi::shutter::FACTORY, shutter_fmi::pointing::FACTORY])?;

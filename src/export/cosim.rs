@@ -5,7 +5,7 @@
 
 use crate::error::{Error, Result};
 use crate::io::write_atomically;
-use fmi2_slave::{Causality, ModelInfo, VariableType};
+use fmi_slave::{Causality, ModelInfo, VariableType};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 

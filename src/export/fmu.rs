@@ -1,10 +1,12 @@
 //! Packaging: the shared library and the generated `modelDescription.xml`, documentation and static
-//! template files zipped into a `.fmu` (FMI 2.0 §2.3 layout). The archive is deterministic: sorted
+//! template files zipped into a `.fmu` (FMI 2.0 §2.3, FMI 3.0 §2.5 layout). The one library exports
+//! both versions' functions, so an FMI 3.0 FMU differs from its FMI 2.0 twin only in its
+//! description, its platform folders and its file name. The archive is deterministic: sorted
 //! entries, fixed timestamps and permissions, so the same inputs give the same bytes.
 
 use crate::error::{Error, Result};
 use crate::io::{write_atomically, FileError};
-use fmi2_slave::{Causality, ModelInfo, VariableType};
+use fmi_slave::{Causality, ModelInfo, VariableType};
 use quick_xml::escape::escape;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -14,6 +16,50 @@ const TEMPLATE_FILES: &[(&str, &[u8])] = &[("documentation/style.css", include_b
 
 /// FMI platform folders and their shared-library extensions.
 pub const PLATFORMS: &[(&str, &str)] = &[("linux64", "so"), ("win64", "dll"), ("darwin64", "dylib")];
+
+/// The FMI version of an FMU.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FmiVersion {
+    V2,
+    V3,
+}
+
+impl FmiVersion {
+    /// `--fmi 2` or `--fmi 3`.
+    pub fn parse(text: &str) -> Result<Self> {
+        match text.trim() {
+            "2" | "2.0" => Ok(Self::V2),
+            "3" | "3.0" => Ok(Self::V3),
+            other => Err(Error::Input(format!("--fmi {other}: allowed 2, 3 or both (2,3)"))),
+        }
+    }
+
+    pub fn model_description(self, info: &ModelInfo) -> String {
+        match self {
+            Self::V2 => info.model_description_xml(),
+            Self::V3 => info.model_description_xml_fmi3(),
+        }
+    }
+
+    /// The FMU's file name: FMI 3.0 FMUs carry the version so that both sit side by side.
+    pub fn file_name(self, info: &ModelInfo) -> String {
+        match self {
+            Self::V2 => format!("{}.fmu", info.model_identifier),
+            Self::V3 => format!("{}-fmi3.fmu", info.model_identifier),
+        }
+    }
+
+    /// The binaries folder of an FMI 2.0 platform name in this version (FMI 3.0 names
+    /// architecture-system tuples).
+    pub fn platform_folder(self, platform: &str) -> &str {
+        match (self, platform) {
+            (Self::V3, "linux64") => "x86_64-linux",
+            (Self::V3, "win64") => "x86_64-windows",
+            (Self::V3, "darwin64") => "x86_64-darwin",
+            _ => platform,
+        }
+    }
+}
 
 /// The FMI platform folder of this machine.
 pub fn host_platform() -> Option<&'static str> {
@@ -71,20 +117,20 @@ pub fn cross_built_libraries(host_library: &Path) -> Vec<(String, PathBuf)> {
     found
 }
 
-/// Builds the `.fmu` archive in memory: `binaries` are (platform, library path) pairs.
-pub fn fmu_archive(info: &ModelInfo, binaries: &[(String, PathBuf)]) -> Result<Vec<u8>> {
+/// Builds the `.fmu` archive in memory: `binaries` are (FMI 2.0 platform, library path) pairs.
+pub fn fmu_archive(info: &ModelInfo, version: FmiVersion, binaries: &[(String, PathBuf)]) -> Result<Vec<u8>> {
     if binaries.is_empty() {
         return Err(Error::Input("no binary to package".into()));
     }
     let mut entries: Vec<(String, Vec<u8>)> = vec![
-        ("modelDescription.xml".into(), info.model_description_xml().into_bytes()),
+        ("modelDescription.xml".into(), version.model_description(info).into_bytes()),
         ("documentation/index.html".into(), documentation_html(info).into_bytes()),
     ];
     entries.extend(TEMPLATE_FILES.iter().map(|(p, b)| (p.to_string(), b.to_vec())));
     for (platform, path) in binaries {
         let ext = extension_of(platform)?;
         let bytes = std::fs::read(path).map_err(|e| FileError::new(path, e))?;
-        let name = format!("binaries/{platform}/{}.{ext}", info.model_identifier);
+        let name = format!("binaries/{}/{}.{ext}", version.platform_folder(platform), info.model_identifier);
         if entries.iter().any(|(n, _)| *n == name) {
             return Err(Error::Input(format!("two binaries given for platform {platform}")));
         }
@@ -112,15 +158,15 @@ pub fn deterministic_zip(mut entries: Vec<(String, &[u8])>) -> Result<Vec<u8>> {
 /// A `.fmu` written to disk, and its bytes (a system archive carries them again).
 pub struct WrittenFmu {
     pub path: PathBuf,
-    /// `<modelIdentifier>.fmu`.
+    /// `<modelIdentifier>.fmu` or `<modelIdentifier>-fmi3.fmu`.
     pub file_name: String,
     pub archive: Vec<u8>,
 }
 
-/// Writes `<out_dir>/<modelIdentifier>.fmu` atomically.
-pub fn write_fmu(info: &ModelInfo, binaries: &[(String, PathBuf)], out_dir: &Path) -> Result<WrittenFmu> {
-    let archive = fmu_archive(info, binaries)?;
-    let file_name = format!("{}.fmu", info.model_identifier);
+/// Writes `<out_dir>/<modelIdentifier>.fmu` (FMI 2.0) or `<modelIdentifier>-fmi3.fmu` atomically.
+pub fn write_fmu(info: &ModelInfo, version: FmiVersion, binaries: &[(String, PathBuf)], out_dir: &Path) -> Result<WrittenFmu> {
+    let archive = fmu_archive(info, version, binaries)?;
+    let file_name = version.file_name(info);
     let path = out_dir.join(&file_name);
     write_atomically(&path, &archive)?;
     Ok(WrittenFmu { path, file_name, archive })
@@ -152,7 +198,7 @@ fn type_columns(t: &VariableType) -> (&'static str, String, String, String, Stri
         VariableType::Real { unit, min, max, start, .. } => {
             ("Real", unit.clone().unwrap_or_default(), format_real(*start), format_real(*min), format_real(*max))
         }
-        VariableType::Integer { min, max, start } => (
+        VariableType::Integer { min, max, start, .. } => (
             "Integer",
             String::new(),
             start.map(|v| v.to_string()).unwrap_or_default(),

@@ -5,9 +5,7 @@
 
 pub mod panic_sites;
 
-use fmi2_slave::{
-    Causality, Initial, InstantiateContext, ModelFactory, ModelInfo, Slave, StepFailure, Variability, Variable, VariableType,
-};
+use fmi_slave::{Causality, Initial, InstantiateContext, ModelFactory, ModelInfo, Slave, StepFailure, Variability, Variable, VariableType};
 use shutter_fmi::shutter;
 use std::sync::OnceLock;
 
@@ -79,7 +77,7 @@ pub fn model_info() -> &'static ModelInfo {
             causality: Causality::Parameter,
             variability: Variability::Tunable,
             initial: Some(Initial::Exact),
-            var_type: VariableType::Integer { min: Some(0), max: Some(Site::LeakInDoStep as i32), start: Some(0) },
+            var_type: VariableType::Integer { min: Some(0), max: Some(Site::LeakInDoStep as i32), start: Some(0), labels: vec![] },
             output_dependencies: vec![],
         });
         info
@@ -198,4 +196,4 @@ impl Drop for Faulty {
 /// The test binary hosts the fault model beside the product's, so both can be compared in one load.
 pub const MODELS: &[ModelFactory] = &[FACTORY];
 
-fmi2_slave::export_fmi2!(crate::MODELS);
+fmi_slave::export_fmi2!(crate::MODELS);

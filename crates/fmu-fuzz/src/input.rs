@@ -2,7 +2,7 @@
 //! string is a valid input and a truncated one still means something), and the tables of
 //! interesting arguments the bytes choose from.
 
-use fmi2_slave::{Variable, VariableType};
+use fmi_slave::{Variable, VariableType};
 
 pub struct Input<'a> {
     data: &'a [u8],
@@ -97,7 +97,7 @@ fn beyond(x: f64, up: bool) -> f64 {
 pub fn real_for(variable: &Variable, input: &mut Input) -> f64 {
     let (min, max, start) = match variable.var_type {
         VariableType::Real { min, max, start, .. } => (min, max, start),
-        VariableType::Integer { min, max, start } => (min.map(f64::from), max.map(f64::from), start.map(f64::from)),
+        VariableType::Integer { min, max, start, .. } => (min.map(f64::from), max.map(f64::from), start.map(f64::from)),
         VariableType::Boolean { .. } => (Some(0.0), Some(1.0), None),
     };
     let lo = min.unwrap_or(f64::MIN);
@@ -125,7 +125,7 @@ pub fn real_for(variable: &Variable, input: &mut Input) -> f64 {
 /// the type, or any bit pattern.
 pub fn integer_for(variable: &Variable, input: &mut Input) -> i32 {
     let (min, max, start) = match variable.var_type {
-        VariableType::Integer { min, max, start } => (min, max, start),
+        VariableType::Integer { min, max, start, .. } => (min, max, start),
         _ => (None, None, None),
     };
     let lo = min.unwrap_or(i32::MIN);

@@ -1,5 +1,5 @@
 //! Fuzz harnesses for the FMI surface of the slave layer, driven through the functions the
-//! exported fmi2* symbols forward to (`fmi2_slave::ffi`): the C ABI path without dlsym, so that
+//! exported fmi2* symbols forward to (`fmi_slave::fmi2`): the C ABI path without dlsym, so that
 //! coverage instrumentation sees the layer and the models.
 //!
 //! - [`call_sequence()`]: bytes as a sequence of fmi2* calls with arguments good and bad, on up to

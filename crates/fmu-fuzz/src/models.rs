@@ -2,7 +2,7 @@
 //! reads them from modelDescription.xml), nothing of their physics.
 
 use fmi2_host::standard::State;
-use fmi2_slave::{BaseType, Causality, Initial, ModelInfo, Variability, Variable};
+use fmi_slave::{BaseType, Causality, Initial, ModelInfo, Variability, Variable};
 use std::sync::OnceLock;
 
 pub struct Model {
@@ -88,7 +88,7 @@ pub fn always_readable(v: &Variable) -> bool {
 
 /// The declared [min, max] of a variable, as Reals (unbounded sides are infinite).
 pub fn bounds(v: &Variable) -> (f64, f64) {
-    use fmi2_slave::VariableType::*;
+    use fmi_slave::VariableType::*;
     match v.var_type {
         Real { min, max, .. } => (min.unwrap_or(f64::NEG_INFINITY), max.unwrap_or(f64::INFINITY)),
         Integer { min, max, .. } => (min.map_or(f64::NEG_INFINITY, f64::from), max.map_or(f64::INFINITY, f64::from)),

@@ -8,9 +8,9 @@ use crate::capture::{self, Message};
 use crate::models::{bounds, models, Model};
 use fmi2_host::standard::{state_after_failure, Function, State};
 use fmi2_host::{status_name, DISCARD, ERROR, FATAL, OK, WARNING};
-use fmi2_slave::ffi;
-use fmi2_slave::fmi_sys::fmi2::*;
-use fmi2_slave::Variable;
+use fmi_slave::fmi2 as ffi;
+use fmi_slave::fmi_sys::fmi2::*;
+use fmi_slave::Variable;
 use std::ffi::CStr;
 
 /// What the harness knows of a call's arguments, besides the state it is made in.
@@ -152,7 +152,7 @@ thread_local! {
     static WORK: std::cell::Cell<u64> = const { std::cell::Cell::new(0) };
 }
 
-/// The model work (right-hand-side evaluations, pointing steps: `fmi2_slave::Slave::work`) the
+/// The model work (right-hand-side evaluations, pointing steps: `fmi_slave::Slave::work`) the
 /// steps this thread made have cost so far: what the corpus replay bounds, the same on any machine.
 pub fn work_done() -> u64 {
     WORK.with(|w| w.get())
@@ -160,8 +160,8 @@ pub fn work_done() -> u64 {
 
 fn model_work(component: fmi2Component) -> u64 {
     // SAFETY: the harness's instances hold a live component from fmi2Instantiate, which is the
-    // layer's `Instance` (fmi2_slave::ffi hands out Box<Instance> pointers).
-    unsafe { (*(component as *const fmi2_slave::instance::Instance)).work() }
+    // layer's `Instance` (fmi_slave::fmi2 hands out Box<Instance> pointers).
+    unsafe { (*(component as *const fmi_slave::instance::Instance)).work() }
 }
 
 /// An instance of the slave and what the harness tracks of it. Dropping it frees it.
@@ -435,7 +435,7 @@ mod tests {
     fn values_must_be_finite_and_within_their_bounds() {
         let model = &models()[0];
         let omega =
-            model.variable(shutter_fmi::shutter::value_reference("omega").expect("the input"), fmi2_slave::BaseType::Real).expect("a Real");
+            model.variable(shutter_fmi::shutter::value_reference("omega").expect("the input"), fmi_slave::BaseType::Real).expect("a Real");
         check_value(Function::GetReal, omega, 1.0);
         assert!(finding(|| check_value(Function::GetReal, omega, f64::NAN)).contains("= NaN"));
         assert!(finding(|| check_value(Function::GetReal, omega, 1e3)).contains("outside its declared"));

@@ -6,7 +6,7 @@
 use crate::models::models;
 use crate::sequence::Op;
 use crate::state_bytes::{drive, instance, serialized, Stage};
-use fmi2_slave::Causality;
+use fmi_slave::Causality;
 
 /// A `call_sequence` input under construction; every method appends one operation.
 #[derive(Default)]
@@ -159,7 +159,7 @@ pub fn state_bytes() -> Vec<(String, Vec<u8>)> {
         let mut origin = instance(model, c"seed", 1);
         drive(&mut origin, Stage::from_byte(stepped));
         let state = serialized(&mut origin);
-        let (_, payload) = fmi2_slave::state::decode(model.guid, &state).expect("a state the slave just serialized decodes");
+        let (_, payload) = fmi_slave::state::decode(model.guid, &state).expect("a state the slave just serialized decodes");
         let header = |mode: u8| vec![m as u8, stepped, stepped, mode];
         let id = &model.info.model_identifier;
         seeds.push((format!("{id}-raw"), [header(0), state.clone()].concat()));

@@ -11,9 +11,9 @@ use crate::models::{always_readable, models, never_settable, Model};
 use crate::oracle::{call_without_instance, check_value, tracing, Expect, Instance, Record, Request};
 use fmi2_host::standard::{Function, State};
 use fmi2_host::{OK, WARNING};
-use fmi2_slave::fmi_sys::fmi2::*;
-use fmi2_slave::instance::FsmState;
-use fmi2_slave::{ffi, BaseType, Causality, Variable};
+use fmi_slave::fmi_sys::fmi2::*;
+use fmi_slave::instance::FsmState;
+use fmi_slave::{fmi2 as ffi, BaseType, Causality, Variable};
 use std::ffi::CString;
 
 /// Operations per input: enough for a whole lifecycle with detours, few enough to stay fast.
@@ -198,7 +198,7 @@ pub fn mutate(bytes: &mut Vec<u8>, input: &mut Input) -> bool {
         _ => false,
     };
     if changed && input.bool() {
-        fmi2_slave::state::reseal(bytes);
+        fmi_slave::state::reseal(bytes);
     }
     changed
 }
@@ -217,9 +217,9 @@ pub fn standard_state(s: FsmState) -> State {
 }
 
 /// What a serialized state holds, read with the layer's own format (documented in
-/// `fmi2_slave::state`). None if the bytes are no state of `model`.
+/// `fmi_slave::state`). None if the bytes are no state of `model`.
 pub fn decoded_record(model: &Model, bytes: &[u8]) -> Option<Record> {
-    let (layer, _) = fmi2_slave::state::decode(model.guid, bytes).ok()?;
+    let (layer, _) = fmi_slave::state::decode(model.guid, bytes).ok()?;
     Some(Record {
         // The layer refuses to restore Fatal, and a byte that is no state at all.
         state: FsmState::from_u8(layer.fsm_state).filter(|s| *s != FsmState::Fatal).map(standard_state),

@@ -17,9 +17,9 @@ use crate::oracle::{check_value, Expect, Instance, Record, Request};
 use crate::sequence::{decoded_record, mutate};
 use fmi2_host::standard::{Function, State};
 use fmi2_host::OK;
-use fmi2_slave::fmi_sys::fmi2::*;
-use fmi2_slave::state::LayerState;
-use fmi2_slave::{ffi, BaseType};
+use fmi_slave::fmi_sys::fmi2::*;
+use fmi_slave::state::LayerState;
+use fmi_slave::{fmi2 as ffi, BaseType};
 use std::ffi::CStr;
 
 /// Simulated seconds of the step made after a foreign state is set: its parameters are anyone's,
@@ -142,7 +142,7 @@ fn reframe(model: &Model, origin: &LayerState, input: &mut Input) -> Vec<u8> {
     let stop = field(2, origin.stop_time.unwrap_or(f64::NAN));
     let last_successful_time = field(3, origin.last_successful_time);
     let layer = LayerState { fsm_state, time, start_time, stop_time: (!stop.is_nan()).then_some(stop), last_successful_time };
-    fmi2_slave::state::encode(model.guid, &layer, input.rest())
+    fmi_slave::state::encode(model.guid, &layer, input.rest())
 }
 
 /// Reads every variable of a base type in one call: fmi2OK values must pass [`check_value`].
@@ -212,7 +212,7 @@ pub fn run(data: &[u8]) {
         1 => {
             let mut bytes = input.rest().to_vec();
             bytes.extend_from_slice(&[0; 4]);
-            fmi2_slave::state::reseal(&mut bytes);
+            fmi_slave::state::reseal(&mut bytes);
             bytes
         }
         2 => {
@@ -223,7 +223,7 @@ pub fn run(data: &[u8]) {
             bytes
         }
         _ => {
-            let (origin, _) = fmi2_slave::state::decode(model.guid, &base).expect("a state the slave just serialized decodes");
+            let (origin, _) = fmi_slave::state::decode(model.guid, &base).expect("a state the slave just serialized decodes");
             reframe(model, &origin, &mut input)
         }
     };

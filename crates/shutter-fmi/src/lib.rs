@@ -1,9 +1,9 @@
 //! The project's models as FMI 2.0 Co-Simulation slaves: each module adapts one model of
-//! `shutter-model` to the `fmi2-slave` layer, with a variable table (built from the rows of `table.rs`, so
+//! `shutter-model` to the `fmi-slave` layer, with a variable table (built from the rows of `table.rs`, so
 //! both models follow one convention) and a `Slave`. These adapters are the only code that knows both
 //! a model and FMI.
 
-use fmi2_slave::{
+use fmi_slave::{
     BaseUnit, Capabilities, DefaultExperiment, DisplayUnit, LogCategory, ModelFactory, ModelInfo, UnitDefinition, Variable, VariableType,
 };
 use shutter_model::rotor::parameters::Bound;
@@ -80,7 +80,7 @@ pub(crate) fn log_categories() -> Vec<LogCategory> {
         LogCategory { name: "logStatusDiscard".into(), description: "steps that could not be computed".into() },
         LogCategory { name: "logStatusError".into(), description: "errors: illegal calls, bad arguments and values".into() },
         LogCategory { name: "logStatusFatal".into(), description: "internal faults".into() },
-        LogCategory { name: fmi2_slave::instance::LOG_CALLS.into(), description: "a line for every FMI call (debug)".into() },
+        LogCategory { name: fmi_slave::instance::LOG_CALLS.into(), description: "a line for every FMI call (debug)".into() },
     ]
 }
 

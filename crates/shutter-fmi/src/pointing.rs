@@ -4,7 +4,7 @@
 
 use crate::real;
 use crate::table::{model_entry_points, Definition, Interface, Row};
-use fmi2_slave::{Slave, Snapshot, StepFailure, VariableType};
+use fmi_slave::{Slave, Snapshot, StepFailure, VariableType};
 use serde::{Deserialize, Serialize};
 use shutter_model::pointing::{PointingModel, PointingParameters, PointingSnapshot, LOAD_NAMES, MAX_FREQUENCY_HZ, MIN_FREQUENCY_HZ};
 use std::any::Any;

@@ -2,11 +2,11 @@
 //! built from the parameter and output tables, and a [`Slave`] that drives a [`Simulation`].
 //!
 //! This adapter is the only place that knows both the model and FMI: the physics modules know
-//! nothing of FMI, and the `fmi2-slave` layer nothing of bearings.
+//! nothing of FMI, and the `fmi-slave` layer nothing of bearings.
 
 use crate::table::{check_choice, model_entry_points, Definition, Interface, Row};
 use crate::{bound, real};
-use fmi2_slave::{Slave, Snapshot, StepFailure, VariableType};
+use fmi_slave::{Slave, Snapshot, StepFailure, VariableType};
 use serde::{Deserialize, Serialize};
 use shutter_model::analysis::modes;
 use shutter_model::rotor::bearing::BallSet;
@@ -115,6 +115,7 @@ fn definition() -> Definition<Role> {
                     min: bound(spec.min).map(|v| v as i32),
                     max: bound(spec.max).map(|v| v as i32),
                     start: Some(start as i32),
+                    labels: vec![],
                 },
             ),
             ValueKind::Choice(labels) => {

@@ -2,7 +2,7 @@
 //! each carrying what the adapter does with it (its role) and the variable as modelDescription.xml
 //! declares it. Both models build theirs with this, so their interfaces follow one convention.
 
-use fmi2_slave::{Causality, Initial, ModelInfo, Variability, Variable, VariableType};
+use fmi_slave::{Causality, Initial, ModelInfo, Variability, Variable, VariableType};
 use std::sync::OnceLock;
 
 /// One variable of a model and the role its adapter gives it.
@@ -58,7 +58,17 @@ impl<R> Row<R> {
     /// A fixed parameter that picks one of `labels` by index 0 … n − 1.
     pub fn choice(role: R, name: impl Into<String>, description: impl Into<String>, labels: &[&str], start: i32) -> Self {
         let last = labels.len() as i32 - 1;
-        Self::parameter(role, name, description, VariableType::Integer { min: Some(0), max: Some(last), start: Some(start) })
+        Self::parameter(
+            role,
+            name,
+            description,
+            VariableType::Integer {
+                min: Some(0),
+                max: Some(last),
+                start: Some(start),
+                labels: labels.iter().map(|l| l.to_string()).collect(),
+            },
+        )
     }
 
     /// A quantity computed from the parameters.
@@ -111,7 +121,7 @@ impl<R> VariableTable<R> {
 macro_rules! model_entry_points {
     ($interface:ident, $new_slave:expr) => {
         /// The model's interface, from which modelDescription.xml, the GUID and the documentation come.
-        pub fn model_info() -> &'static fmi2_slave::ModelInfo {
+        pub fn model_info() -> &'static fmi_slave::ModelInfo {
             $interface.info()
         }
 
@@ -125,9 +135,9 @@ macro_rules! model_entry_points {
         }
 
         /// The binary's entry for this model.
-        pub const FACTORY: fmi2_slave::ModelFactory = fmi2_slave::ModelFactory { info: model_info, guid, create };
+        pub const FACTORY: fmi_slave::ModelFactory = fmi_slave::ModelFactory { info: model_info, guid, create };
 
-        fn create(_context: &fmi2_slave::InstantiateContext) -> Result<Box<dyn fmi2_slave::Slave>, String> {
+        fn create(_context: &fmi_slave::InstantiateContext) -> Result<Box<dyn fmi_slave::Slave>, String> {
             Ok(Box::new($new_slave))
         }
     };

@@ -1,5 +1,5 @@
 //! The FMU adapters (`shutter_fmi`) driven in-process through the `Slave` trait, the way the
-//! `fmi2-slave` layer drives them behind the C API: instantiated from `MODELS` by GUID, parameters
+//! `fmi-slave` layer drives them behind the C API: instantiated from `MODELS` by GUID, parameters
 //! set by value reference, experiment set up, initialised, stepped. Each test holds an adapter to
 //! something outside it: the variable rows to the parameter table (the value written lands in that
 //! parameter and no other, read back from the adapter's own saved state), the outputs to the
@@ -11,7 +11,7 @@
 mod common;
 
 use common::{ball_constant_by_hand, ball_stiffness_by_hand, cage_ratio_by_hand, preload_deflection_by_hand};
-use fmi2_slave::{Causality, InstantiateContext, ModelFactory, ModelInfo, Slave, StepFailure, Variable, VariableType};
+use fmi_slave::{Causality, InstantiateContext, ModelFactory, ModelInfo, Slave, StepFailure, Variable, VariableType};
 use shutter_fmi::{pointing, shutter, MODELS};
 use shutter_model::analysis::modes;
 use shutter_model::pointing::{PointingModel, PointingParameters, LOAD_NAMES};
@@ -151,7 +151,7 @@ fn every_parameter_row_writes_and_reads_its_own_parameter() {
                 slave.set_real(v.value_reference, value).unwrap_or_else(|e| panic!("{}: {e}", spec.name));
                 assert_eq!(slave.get_real(v.value_reference).unwrap(), value, "{}", spec.name);
             }
-            VariableType::Integer { start, min, max } => {
+            VariableType::Integer { start, min, max, .. } => {
                 assert_eq!(start, Some(default as i32), "{}", spec.name);
                 if let ValueKind::Choice(labels) = spec.kind {
                     assert_eq!((min, max), (Some(0), Some(labels.len() as i32 - 1)), "{}: one integer per choice", spec.name);

@@ -8,7 +8,7 @@ use crate::common::*;
 use fmi2_host::standard::State;
 use fmi2_host::sys::*;
 use fmi2_host::{callbacks, status_name, Instance, ERROR, OK};
-use fmi2_slave::{Causality, ModelInfo, VariableType};
+use fmi_slave::{Causality, ModelInfo, VariableType};
 use shutter_model::rotor::parameters::{Bound, ValueKind, PARAMETER_TABLE};
 use std::ffi::CString;
 

@@ -3,7 +3,7 @@
 //! lengths), garbage in the model's part, and pointers that were freed or belong elsewhere. Each is
 //! refused with fmi2Error and a message; nothing is handed out for refused bytes.
 //!
-//! The byte layout is the layer's (crates/fmi2-slave/src/state.rs): magic (8), version (4), GUID
+//! The byte layout is the layer's (crates/fmi-slave/src/state.rs): magic (8), version (4), GUID
 //! length (4) and GUID, machine state (1), four times (8 each), payload length (8) and payload,
 //! CRC-32 (4).
 
@@ -27,7 +27,7 @@ fn serialized(target: Target) -> Vec<u8> {
 
 /// A frame whose body was edited, re-sealed with the layer's own CRC.
 fn sealed(mut frame: Vec<u8>) -> Vec<u8> {
-    fmi2_slave::state::reseal(&mut frame);
+    fmi_slave::state::reseal(&mut frame);
     frame
 }
 

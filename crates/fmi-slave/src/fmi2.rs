@@ -1,5 +1,5 @@
 #![allow(non_upper_case_globals)]
-// bindgen names the fmi2Status constants fmi2Status_fmi2OK etc.
+// bindgen names the fmi2Status constants Status::Ok etc.
 // Each unsafe fn here is the body of the fmi2* function of its name: its safety contract is the FMI
 // 2.0 standard's for that call (valid component, arrays of the given lengths), stated there once;
 // the argument lists are the C signatures.
@@ -9,107 +9,18 @@
 //! pointers, catch panics, log, and dispatch to an [`Instance`]. [`export_fmi2!`](crate::export_fmi2)
 //! turns them into the binary's exported symbols.
 
-use crate::instance::{allowed, FsmState, Instance, Logger, Outcome};
-use crate::slave::{InstantiateContext, ModelFactory};
+use crate::boundary::{self, input, output, text};
+use crate::instance::{Instance, IntegerAccess, Outcome, Sink, Status, FMI2};
+use crate::slave::ModelFactory;
 use fmi_sys::fmi2::*;
-use std::ffi::{c_char, CStr};
-use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::ffi::c_char;
 use std::path::PathBuf;
 
-/// Largest array length accepted from an importer: beyond this a length is a corrupted argument.
-const MAX_ARRAY: usize = 1 << 24;
+pub use crate::boundary::report_panics_through_the_logger;
 
-thread_local! {
-    /// The message and source location of the last panic on this thread, left by the hook that
-    /// [`report_panics_through_the_logger`] installs, for the FMI logger instead of stderr.
-    static LAST_PANIC: std::cell::RefCell<Option<String>> = const { std::cell::RefCell::new(None) };
-}
-
-fn payload_text(payload: &(dyn std::any::Any + Send)) -> String {
-    payload
-        .downcast_ref::<&str>()
-        .map(|s| s.to_string())
-        .or_else(|| payload.downcast_ref::<String>().cloned())
-        .unwrap_or_else(|| "a panic without a message".into())
-}
-
-fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
-    LAST_PANIC.with(|last| last.borrow_mut().take()).unwrap_or_else(|| payload_text(payload))
-}
-
-/// Makes panics of this binary silent on stderr: their message and location go to the FMI logger
-/// of the instance, with fmi2Fatal. A shared library links its own copy of std, so the hook sees only
-/// the FMU's panics, never the host's; `export_fmi2!` calls this from fmi2Instantiate.
-pub fn report_panics_through_the_logger() {
-    static ONCE: std::sync::Once = std::sync::Once::new();
-    ONCE.call_once(|| {
-        std::panic::set_hook(Box::new(|info| {
-            let location = info.location().map(|l| format!(" at {}:{}", l.file(), l.line())).unwrap_or_default();
-            let text = format!("{}{location}", payload_text(info.payload()));
-            LAST_PANIC.with(|last| *last.borrow_mut() = Some(text));
-        }));
-    });
-}
-
-/// Reads a C string argument; None for NULL.
-unsafe fn text(p: fmi2String) -> Option<String> {
-    if p.is_null() {
-        None
-    } else {
-        // SAFETY: the importer passes NUL-terminated strings (FMI 2.0 §2.1.2).
-        Some(unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned())
-    }
-}
-
-/// An input array of `n` elements; NULL is allowed only for n = 0.
-unsafe fn input<'a, T>(p: *const T, n: usize, what: &str) -> Result<&'a [T], (fmi2Status, String)> {
-    if n == 0 {
-        return Ok(&[]);
-    }
-    if n > MAX_ARRAY {
-        return Err((fmi2Status_fmi2Error, format!("{what}: length {n} is implausible (allowed ≤ {MAX_ARRAY})")));
-    }
-    if p.is_null() {
-        return Err((fmi2Status_fmi2Error, format!("{what} is NULL for {n} elements")));
-    }
-    // SAFETY: non-null, and the importer promises n elements.
-    Ok(unsafe { std::slice::from_raw_parts(p, n) })
-}
-
-unsafe fn output<'a, T>(p: *mut T, n: usize, what: &str) -> Result<&'a mut [T], (fmi2Status, String)> {
-    if n == 0 {
-        return Ok(&mut []);
-    }
-    if n > MAX_ARRAY {
-        return Err((fmi2Status_fmi2Error, format!("{what}: length {n} is implausible (allowed ≤ {MAX_ARRAY})")));
-    }
-    if p.is_null() {
-        return Err((fmi2Status_fmi2Error, format!("{what} is NULL for {n} elements")));
-    }
-    // SAFETY: non-null, and the importer promises n writable elements.
-    Ok(unsafe { std::slice::from_raw_parts_mut(p, n) })
-}
-
-/// Runs `body` on the instance behind `c`: panics become fmi2Fatal, errors are logged.
+/// Runs `body` on the instance behind `c` ([`crate::boundary::with_instance`]) with FMI 2.0's status.
 pub unsafe fn with_instance(c: fmi2Component, function: &str, body: impl FnOnce(&mut Instance) -> Outcome) -> fmi2Status {
-    if c.is_null() {
-        return fmi2Status_fmi2Error;
-    }
-    // SAFETY: a non-null component is one that fmi2Instantiate returned and that is not yet freed.
-    let instance = unsafe { &mut *(c as *mut Instance) };
-    if instance.state == FsmState::Fatal {
-        instance
-            .logger
-            .log(fmi2Status_fmi2Fatal, &format!("{function}: the instance is in the fatal state; only fmi2FreeInstance is allowed"));
-        return fmi2Status_fmi2Fatal;
-    }
-    match catch_unwind(AssertUnwindSafe(|| body(&mut *instance))) {
-        Ok(outcome) => instance.finish(function, outcome),
-        Err(payload) => {
-            let message = format!("internal error (panic caught at the FMI boundary): {}", panic_text(&*payload));
-            instance.finish(function, Err((fmi2Status_fmi2Fatal, message)))
-        }
-    }
+    unsafe { crate::boundary::with_instance(c, function, body) }.fmi2()
 }
 
 /// Parses `fmuResourceLocation` (a file URI) into a folder.
@@ -136,93 +47,36 @@ pub unsafe fn instantiate(
     }
     // SAFETY: non-null pointer to the importer's callback struct.
     let callbacks = unsafe { *functions };
+    if callbacks.logger.is_none() {
+        // Nobody to tell: FMI 2.0 requires a logger.
+        return std::ptr::null_mut();
+    }
     let name = unsafe { text(instance_name) }.unwrap_or_default();
-    let result = catch_unwind(AssertUnwindSafe(|| {
-        let early = |message: &str| {
-            let logger = Logger::new(callbacks.logger, callbacks.componentEnvironment, &name, &[], true);
-            logger.log(fmi2Status_fmi2Error, &format!("fmi2Instantiate: {message}"));
-            std::ptr::null_mut()
-        };
-        if callbacks.logger.is_none() {
-            // Nobody to tell: FMI 2.0 requires a logger.
-            return std::ptr::null_mut();
-        }
-        if name.is_empty() {
-            return early("instanceName must be a non-empty string");
-        }
-        if kind != fmi2Type_fmi2CoSimulation {
-            return early("this FMU implements Co-Simulation only (fmuType must be fmi2CoSimulation)");
-        }
-        let Some(guid) = (unsafe { text(guid) }) else {
-            return early("fmuGUID is NULL");
-        };
-        let Some(factory) = registry.iter().find(|f| (f.guid)() == guid) else {
-            let known: Vec<String> = registry.iter().map(|f| format!("{} {}", (f.info)().model_identifier, (f.guid)())).collect();
-            return early(&format!("fmuGUID {guid} does not match this binary's models ({})", known.join(", ")));
-        };
-        let info = (factory.info)();
-        let logger = Logger::new(callbacks.logger, callbacks.componentEnvironment, &name, &info.log_categories, logging_on != 0);
-        let resource_dir = match unsafe { text(resource_location) } {
-            None => None,
-            Some(uri) => match resource_dir(&uri) {
-                Ok(dir) => Some(dir),
-                Err(message) => {
-                    logger.log(fmi2Status_fmi2Warning, &format!("fmi2Instantiate: {message}; continuing without resources"));
-                    None
-                }
-            },
-        };
-        let context = InstantiateContext { instance_name: name.clone(), resource_dir };
-        match (factory.create)(&context) {
-            Ok(slave) => {
-                let instance = Box::new(Instance::new(info, (factory.guid)(), logger, slave));
-                if instance.logger.is_on(fmi2Status_fmi2OK) {
-                    instance.logger.log(fmi2Status_fmi2OK, &format!("fmi2Instantiate: {} instance '{name}'", info.model_identifier));
-                }
-                Box::into_raw(instance) as fmi2Component
-            }
-            Err(message) => {
-                logger.log(fmi2Status_fmi2Error, &format!("fmi2Instantiate: {message}"));
-                std::ptr::null_mut()
-            }
-        }
-    }));
-    result.unwrap_or_else(|payload| {
-        let logger = Logger::new(callbacks.logger, callbacks.componentEnvironment, &name, &[], true);
-        let message = format!("fmi2Instantiate: internal error (panic caught at the FMI boundary): {}", panic_text(&*payload));
-        logger.log(fmi2Status_fmi2Fatal, &message);
-        std::ptr::null_mut()
+    let precondition = if name.is_empty() {
+        Err("instanceName must be a non-empty string".to_string())
+    } else if kind != fmi2Type_fmi2CoSimulation {
+        Err("this FMU implements Co-Simulation only (fmuType must be fmi2CoSimulation)".to_string())
+    } else {
+        Ok(())
+    };
+    boundary::instantiate(boundary::Request {
+        api: &FMI2,
+        registry,
+        sink: Sink::Fmi2 { callback: callbacks.logger, environment: callbacks.componentEnvironment },
+        name,
+        precondition,
+        token: unsafe { text(guid) },
+        resources: unsafe { text(resource_location) }.map(|uri| resource_dir(&uri)),
+        logging_on: logging_on != 0,
     })
 }
 
 pub unsafe fn free_instance(c: fmi2Component) {
-    if c.is_null() {
-        return;
-    }
-    // SAFETY: the component came from Box::into_raw in instantiate; the importer frees it once.
-    let instance = unsafe { Box::from_raw(c as *mut Instance) };
-    let logger = instance.logger.clone();
-    logger.log(fmi2Status_fmi2OK, "fmi2FreeInstance");
-    // A model whose destructor panics is still freed: unwinding drops the remaining fields.
-    if let Err(payload) = catch_unwind(AssertUnwindSafe(|| drop(instance))) {
-        let message = format!("fmi2FreeInstance: internal error (panic caught at the FMI boundary): {}", panic_text(&*payload));
-        logger.log(fmi2Status_fmi2Fatal, &message);
-    }
+    unsafe { boundary::free_instance(c) }
 }
 
 pub unsafe fn set_debug_logging(c: fmi2Component, on: fmi2Boolean, n: usize, categories: *const fmi2String) -> fmi2Status {
-    unsafe {
-        with_instance(c, "fmi2SetDebugLogging", |i| {
-            i.check_state("fmi2SetDebugLogging", allowed::NOT_FATAL)?;
-            let pointers = input(categories, n, "categories")?;
-            let mut names = Vec::with_capacity(n);
-            for p in pointers {
-                names.push(text(*p).ok_or((fmi2Status_fmi2Error, "a category name is NULL".to_string()))?);
-            }
-            i.logger.set_debug_logging(on != 0, &names).map_err(|m| (fmi2Status_fmi2Error, m))?;
-            Ok(fmi2Status_fmi2OK)
-        })
-    }
+    unsafe { boundary::set_debug_logging(c, on != 0, n, categories) }.fmi2()
 }
 
 pub unsafe fn setup_experiment(
@@ -257,13 +111,14 @@ pub unsafe fn reset(c: fmi2Component) -> fmi2Status {
 }
 
 macro_rules! getter {
-    ($fn:ident, $ty:ty, $name:literal, $method:ident) => {
+    ($fn:ident, $ty:ty, $name:literal, |$i:ident, $f:ident, $vr:ident, $v:ident| $call:expr) => {
         pub unsafe fn $fn(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, values: *mut $ty) -> fmi2Status {
             unsafe {
-                with_instance(c, $name, |i| {
-                    let vr = input(vr, n, "vr")?;
-                    let values = output(values, n, "value")?;
-                    i.$method(vr, values)
+                with_instance(c, $name, |$i| {
+                    let $vr = input(vr, n, "vr")?;
+                    let $v = output(values, n, "value")?;
+                    let $f = $name;
+                    $call
                 })
             }
         }
@@ -271,36 +126,37 @@ macro_rules! getter {
 }
 
 macro_rules! setter {
-    ($fn:ident, $ty:ty, $name:literal, $method:ident) => {
+    ($fn:ident, $ty:ty, $name:literal, |$i:ident, $f:ident, $vr:ident, $v:ident| $call:expr) => {
         pub unsafe fn $fn(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, values: *const $ty) -> fmi2Status {
             unsafe {
-                with_instance(c, $name, |i| {
-                    let vr = input(vr, n, "vr")?;
-                    let values = input(values, n, "value")?;
-                    i.$method(vr, values)
+                with_instance(c, $name, |$i| {
+                    let $vr = input(vr, n, "vr")?;
+                    let $v = input(values, n, "value")?;
+                    let $f = $name;
+                    $call
                 })
             }
         }
     };
 }
 
-getter!(get_real, fmi2Real, "fmi2GetReal", get_reals);
-getter!(get_integer, fmi2Integer, "fmi2GetInteger", get_integers);
-getter!(get_boolean, fmi2Boolean, "fmi2GetBoolean", get_booleans);
-setter!(set_real, fmi2Real, "fmi2SetReal", set_reals);
-setter!(set_integer, fmi2Integer, "fmi2SetInteger", set_integers);
-setter!(set_boolean, fmi2Boolean, "fmi2SetBoolean", set_booleans);
+getter!(get_real, fmi2Real, "fmi2GetReal", |i, f, vr, v| i.get_reals(f, vr, v));
+getter!(get_integer, fmi2Integer, "fmi2GetInteger", |i, f, vr, v| i.get_integers(f, IntegerAccess::Any, vr, v));
+getter!(get_boolean, fmi2Boolean, "fmi2GetBoolean", |i, f, vr, v| i.get_booleans(f, vr, v));
+setter!(set_real, fmi2Real, "fmi2SetReal", |i, f, vr, v| i.set_reals(f, vr, v));
+setter!(set_integer, fmi2Integer, "fmi2SetInteger", |i, f, vr, v| i.set_integers(f, IntegerAccess::Any, vr, v));
+setter!(set_boolean, fmi2Boolean, "fmi2SetBoolean", |i, f, vr, v| i.set_booleans(f, vr, v));
 
 /// The model has no String variables: every value reference is unknown.
 pub unsafe fn get_string(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, values: *mut fmi2String) -> fmi2Status {
     unsafe {
         with_instance(c, "fmi2GetString", |i| {
-            i.check_state("fmi2GetString", allowed::GET)?;
+            i.check_state("fmi2GetString", i.api.allowed.get)?;
             let vr = input(vr, n, "vr")?;
             output(values, n, "value")?;
             match vr.first() {
-                Some(v) => Err((fmi2Status_fmi2Error, format!("unknown String value reference {v}: the model has no String variables"))),
-                None => Ok(fmi2Status_fmi2OK),
+                Some(v) => Err((Status::Error, format!("unknown String value reference {v}: the model has no String variables"))),
+                None => Ok(Status::Ok),
             }
         })
     }
@@ -309,12 +165,12 @@ pub unsafe fn get_string(c: fmi2Component, vr: *const fmi2ValueReference, n: usi
 pub unsafe fn set_string(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, values: *const fmi2String) -> fmi2Status {
     unsafe {
         with_instance(c, "fmi2SetString", |i| {
-            i.check_state("fmi2SetString", allowed::SET)?;
+            i.check_state("fmi2SetString", i.api.allowed.set)?;
             let vr = input(vr, n, "vr")?;
             input(values, n, "value")?;
             match vr.first() {
-                Some(v) => Err((fmi2Status_fmi2Error, format!("unknown String value reference {v}: the model has no String variables"))),
-                None => Ok(fmi2Status_fmi2OK),
+                Some(v) => Err((Status::Error, format!("unknown String value reference {v}: the model has no String variables"))),
+                None => Ok(Status::Ok),
             }
         })
     }
@@ -347,7 +203,7 @@ pub unsafe fn serialized_fmu_state_size(c: fmi2Component, state: fmi2FMUstate, s
         with_instance(c, "fmi2SerializedFMUstateSize", |i| {
             let out = output(size, 1, "size")?;
             out[0] = i.serialized_size(state)?;
-            Ok(fmi2Status_fmi2OK)
+            Ok(Status::Ok)
         })
     }
 }
@@ -374,8 +230,8 @@ pub unsafe fn deserialize_fmu_state(c: fmi2Component, buffer: *const fmi2Byte, s
 pub unsafe fn get_directional_derivative(c: fmi2Component) -> fmi2Status {
     unsafe {
         with_instance(c, "fmi2GetDirectionalDerivative", |i| {
-            i.check_state("fmi2GetDirectionalDerivative", allowed::GET)?;
-            Err((fmi2Status_fmi2Error, "not provided (providesDirectionalDerivative = false)".into()))
+            i.check_state("fmi2GetDirectionalDerivative", i.api.allowed.get)?;
+            Err((Status::Error, "not provided (providesDirectionalDerivative = false)".into()))
         })
     }
 }
@@ -400,8 +256,8 @@ pub unsafe fn set_real_input_derivatives(
 pub unsafe fn get_real_output_derivatives(c: fmi2Component) -> fmi2Status {
     unsafe {
         with_instance(c, "fmi2GetRealOutputDerivatives", |i| {
-            i.check_state("fmi2GetRealOutputDerivatives", allowed::OUTPUT_DERIVATIVES)?;
-            Err((fmi2Status_fmi2Error, "not provided (maxOutputDerivativeOrder = 0)".into()))
+            i.check_state("fmi2GetRealOutputDerivatives", i.api.allowed.output_derivatives)?;
+            Err((Status::Error, "not provided (maxOutputDerivativeOrder = 0)".into()))
         })
     }
 }
@@ -413,23 +269,20 @@ pub unsafe fn do_step(c: fmi2Component, t: f64, h: f64, _no_prior_state: fmi2Boo
 pub unsafe fn cancel_step(c: fmi2Component) -> fmi2Status {
     unsafe {
         with_instance(c, "fmi2CancelStep", |i| {
-            i.check_state("fmi2CancelStep", allowed::NONE)?;
-            Ok(fmi2Status_fmi2OK)
+            i.check_state("fmi2CancelStep", 0)?;
+            Ok(Status::Ok)
         })
     }
 }
 
-fn no_async(kind: fmi2StatusKind) -> (fmi2Status, String) {
-    (
-        fmi2Status_fmi2Discard,
-        format!("status kind {kind} is not available: this slave never runs asynchronously (fmi2Pending is never returned)"),
-    )
+fn no_async(kind: fmi2StatusKind) -> (Status, String) {
+    (Status::Discard, format!("status kind {kind} is not available: this slave never runs asynchronously (fmi2Pending is never returned)"))
 }
 
 pub unsafe fn get_status(c: fmi2Component, kind: fmi2StatusKind, value: *mut fmi2Status) -> fmi2Status {
     unsafe {
         with_instance(c, "fmi2GetStatus", |i| {
-            i.check_state("fmi2GetStatus", allowed::STATUS)?;
+            i.check_state("fmi2GetStatus", i.api.allowed.status)?;
             output(value, 1, "value")?;
             Err(no_async(kind))
         })
@@ -439,11 +292,11 @@ pub unsafe fn get_status(c: fmi2Component, kind: fmi2StatusKind, value: *mut fmi
 pub unsafe fn get_real_status(c: fmi2Component, kind: fmi2StatusKind, value: *mut fmi2Real) -> fmi2Status {
     unsafe {
         with_instance(c, "fmi2GetRealStatus", |i| {
-            i.check_state("fmi2GetRealStatus", allowed::STATUS)?;
+            i.check_state("fmi2GetRealStatus", i.api.allowed.status)?;
             let out = output(value, 1, "value")?;
             if kind == fmi2StatusKind_fmi2LastSuccessfulTime {
                 out[0] = i.last_successful_time();
-                Ok(fmi2Status_fmi2OK)
+                Ok(Status::Ok)
             } else {
                 Err(no_async(kind))
             }
@@ -454,7 +307,7 @@ pub unsafe fn get_real_status(c: fmi2Component, kind: fmi2StatusKind, value: *mu
 pub unsafe fn get_integer_status(c: fmi2Component, kind: fmi2StatusKind, value: *mut fmi2Integer) -> fmi2Status {
     unsafe {
         with_instance(c, "fmi2GetIntegerStatus", |i| {
-            i.check_state("fmi2GetIntegerStatus", allowed::STATUS)?;
+            i.check_state("fmi2GetIntegerStatus", i.api.allowed.status)?;
             output(value, 1, "value")?;
             Err(no_async(kind))
         })
@@ -464,12 +317,12 @@ pub unsafe fn get_integer_status(c: fmi2Component, kind: fmi2StatusKind, value: 
 pub unsafe fn get_boolean_status(c: fmi2Component, kind: fmi2StatusKind, value: *mut fmi2Boolean) -> fmi2Status {
     unsafe {
         with_instance(c, "fmi2GetBooleanStatus", |i| {
-            i.check_state("fmi2GetBooleanStatus", allowed::STATUS)?;
+            i.check_state("fmi2GetBooleanStatus", i.api.allowed.status)?;
             let out = output(value, 1, "value")?;
             if kind == fmi2StatusKind_fmi2Terminated {
                 // The slave never asks to end the simulation early.
                 out[0] = fmi2False as fmi2Boolean;
-                Ok(fmi2Status_fmi2OK)
+                Ok(Status::Ok)
             } else {
                 Err(no_async(kind))
             }
@@ -480,7 +333,7 @@ pub unsafe fn get_boolean_status(c: fmi2Component, kind: fmi2StatusKind, value: 
 pub unsafe fn get_string_status(c: fmi2Component, kind: fmi2StatusKind, value: *mut fmi2String) -> fmi2Status {
     unsafe {
         with_instance(c, "fmi2GetStringStatus", |i| {
-            i.check_state("fmi2GetStringStatus", allowed::STATUS)?;
+            i.check_state("fmi2GetStringStatus", i.api.allowed.status)?;
             output(value, 1, "value")?;
             Err(no_async(kind))
         })
@@ -504,7 +357,7 @@ macro_rules! export_fmi2 {
         mod fmi2_exports {
             #![allow(non_snake_case, clippy::missing_safety_doc)]
             use super::*;
-            use $crate::ffi;
+            use $crate::fmi2 as ffi;
             use $crate::fmi_sys::fmi2::*;
 
             #[no_mangle]

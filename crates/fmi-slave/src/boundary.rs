@@ -1,0 +1,209 @@
+//! What both versions' C functions do at the boundary: read C strings and arrays (NULL and absurd
+//! lengths refused), catch panics and report them through the importer's logger, and run a call on
+//! an instance with its outcome logged.
+
+use crate::instance::{Api, FsmState, Instance, Logger, Outcome, Sink, Status};
+use crate::slave::{InstantiateContext, ModelFactory};
+use std::ffi::{c_char, c_void, CStr};
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::path::PathBuf;
+
+/// Largest array length accepted from an importer: beyond this a length is a corrupted argument.
+pub(crate) const MAX_ARRAY: usize = 1 << 24;
+
+thread_local! {
+    /// The message and source location of the last panic on this thread, left by the hook that
+    /// [`report_panics_through_the_logger`] installs, for the FMI logger instead of stderr.
+    static LAST_PANIC: std::cell::RefCell<Option<String>> = const { std::cell::RefCell::new(None) };
+}
+
+fn payload_text(payload: &(dyn std::any::Any + Send)) -> String {
+    payload
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| payload.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "a panic without a message".into())
+}
+
+pub(crate) fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
+    LAST_PANIC.with(|last| last.borrow_mut().take()).unwrap_or_else(|| payload_text(payload))
+}
+
+/// Makes panics of this binary silent on stderr: their message and location go to the FMI logger
+/// of the instance, with fmi2Fatal. A shared library links its own copy of std, so the hook sees only
+/// the FMU's panics, never the host's; `export_fmi2!` calls this from fmi2Instantiate.
+pub fn report_panics_through_the_logger() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        std::panic::set_hook(Box::new(|info| {
+            let location = info.location().map(|l| format!(" at {}:{}", l.file(), l.line())).unwrap_or_default();
+            let text = format!("{}{location}", payload_text(info.payload()));
+            LAST_PANIC.with(|last| *last.borrow_mut() = Some(text));
+        }));
+    });
+}
+
+/// Reads a C string argument; None for NULL.
+pub(crate) unsafe fn text(p: *const c_char) -> Option<String> {
+    if p.is_null() {
+        None
+    } else {
+        // SAFETY: the importer passes NUL-terminated strings (FMI 2.0 §2.1.2, FMI 3.0 §2.2.3).
+        Some(unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned())
+    }
+}
+
+/// An input array of `n` elements; NULL is allowed only for n = 0.
+pub(crate) unsafe fn input<'a, T>(p: *const T, n: usize, what: &str) -> Result<&'a [T], (Status, String)> {
+    if n == 0 {
+        return Ok(&[]);
+    }
+    if n > MAX_ARRAY {
+        return Err((Status::Error, format!("{what}: length {n} is implausible (allowed ≤ {MAX_ARRAY})")));
+    }
+    if p.is_null() {
+        return Err((Status::Error, format!("{what} is NULL for {n} elements")));
+    }
+    // SAFETY: non-null, and the importer promises n elements.
+    Ok(unsafe { std::slice::from_raw_parts(p, n) })
+}
+
+pub(crate) unsafe fn output<'a, T>(p: *mut T, n: usize, what: &str) -> Result<&'a mut [T], (Status, String)> {
+    if n == 0 {
+        return Ok(&mut []);
+    }
+    if n > MAX_ARRAY {
+        return Err((Status::Error, format!("{what}: length {n} is implausible (allowed ≤ {MAX_ARRAY})")));
+    }
+    if p.is_null() {
+        return Err((Status::Error, format!("{what} is NULL for {n} elements")));
+    }
+    // SAFETY: non-null, and the importer promises n writable elements.
+    Ok(unsafe { std::slice::from_raw_parts_mut(p, n) })
+}
+
+/// Runs `body` on the instance behind `c`: panics become fatal, errors are logged.
+pub unsafe fn with_instance(c: *mut c_void, function: &str, body: impl FnOnce(&mut Instance) -> Outcome) -> Status {
+    if c.is_null() {
+        return Status::Error;
+    }
+    // SAFETY: a non-null instance is one that the instantiation returned and that is not yet freed.
+    let instance = unsafe { &mut *(c as *mut Instance) };
+    if instance.state == FsmState::Fatal {
+        instance.logger.log(
+            Status::Fatal,
+            &format!("{function}: the instance is in the fatal state; only {} is allowed", instance.api.names.free_instance),
+        );
+        return Status::Fatal;
+    }
+    match catch_unwind(AssertUnwindSafe(|| body(&mut *instance))) {
+        Ok(outcome) => instance.finish(function, outcome),
+        Err(payload) => {
+            let message = format!("internal error (panic caught at the FMI boundary): {}", panic_text(&*payload));
+            instance.finish(function, Err((Status::Fatal, message)))
+        }
+    }
+}
+
+/// What an importer asked to instantiate, read from the version's arguments.
+pub(crate) struct Request<'a> {
+    pub api: &'static Api,
+    pub registry: &'a [ModelFactory],
+    pub sink: Sink,
+    pub name: String,
+    /// The version's own checks of its arguments (instance name, interface type, event mode).
+    pub precondition: Result<(), String>,
+    /// FMI 2.0's GUID, FMI 3.0's instantiationToken.
+    pub token: Option<String>,
+    /// The resource folder, or why the importer's location names none.
+    pub resources: Option<Result<PathBuf, String>>,
+    pub logging_on: bool,
+}
+
+/// The instantiation both versions share: the model picked by its token, its slave created, the
+/// instance boxed for the importer; NULL with the reason logged when any of it fails.
+pub(crate) fn instantiate(request: Request) -> *mut c_void {
+    let Request { api, registry, sink, name, precondition, token, resources, logging_on } = request;
+    let function = api.names.instantiate;
+    let token_name = if api.has_time_variable { "instantiationToken" } else { "fmuGUID" };
+    let result = catch_unwind(AssertUnwindSafe(|| {
+        let early = |message: &str| {
+            let logger = Logger::new(sink.clone(), &name, &[], true);
+            logger.log(Status::Error, &format!("{function}: {message}"));
+            std::ptr::null_mut()
+        };
+        if let Err(message) = &precondition {
+            return early(message);
+        }
+        let Some(token) = token else {
+            return early(&format!("{token_name} is NULL"));
+        };
+        let Some(factory) = registry.iter().find(|f| (f.guid)() == token) else {
+            let known: Vec<String> = registry.iter().map(|f| format!("{} {}", (f.info)().model_identifier, (f.guid)())).collect();
+            return early(&format!("{token_name} {token} does not match this binary's models ({})", known.join(", ")));
+        };
+        let info = (factory.info)();
+        let logger = Logger::new(sink.clone(), &name, &info.log_categories, logging_on);
+        let resource_dir = match resources {
+            None => None,
+            Some(Ok(dir)) => Some(dir),
+            Some(Err(message)) => {
+                logger.log(Status::Warning, &format!("{function}: {message}; continuing without resources"));
+                None
+            }
+        };
+        let context = InstantiateContext { instance_name: name.clone(), resource_dir };
+        match (factory.create)(&context) {
+            Ok(slave) => {
+                let instance = Box::new(Instance::new(api, info, (factory.guid)(), logger, slave));
+                if instance.logger.is_on(Status::Ok) {
+                    instance.logger.log(Status::Ok, &format!("{function}: {} instance '{name}'", info.model_identifier));
+                }
+                Box::into_raw(instance) as *mut c_void
+            }
+            Err(message) => {
+                logger.log(Status::Error, &format!("{function}: {message}"));
+                std::ptr::null_mut()
+            }
+        }
+    }));
+    result.unwrap_or_else(|payload| {
+        let logger = Logger::new(sink.clone(), &name, &[], true);
+        let message = format!("{function}: internal error (panic caught at the FMI boundary): {}", panic_text(&*payload));
+        logger.log(Status::Fatal, &message);
+        std::ptr::null_mut()
+    })
+}
+
+pub(crate) unsafe fn free_instance(c: *mut c_void) {
+    if c.is_null() {
+        return;
+    }
+    // SAFETY: the instance came from Box::into_raw in instantiate; the importer frees it once.
+    let instance = unsafe { Box::from_raw(c as *mut Instance) };
+    let logger = instance.logger.clone();
+    let function = instance.api.names.free_instance;
+    logger.log(Status::Ok, function);
+    // A model whose destructor panics is still freed: unwinding drops the remaining fields.
+    if let Err(payload) = catch_unwind(AssertUnwindSafe(|| drop(instance))) {
+        let message = format!("{function}: internal error (panic caught at the FMI boundary): {}", panic_text(&*payload));
+        logger.log(Status::Fatal, &message);
+    }
+}
+
+/// fmiSetDebugLogging of both versions.
+pub(crate) unsafe fn set_debug_logging(c: *mut c_void, on: bool, n: usize, categories: *const *const c_char) -> Status {
+    let function = |c: *mut c_void| if c.is_null() { "" } else { unsafe { &*(c as *const Instance) }.api.names.set_debug_logging };
+    unsafe {
+        with_instance(c, function(c), |i| {
+            i.check_state(i.api.names.set_debug_logging, i.api.allowed.not_fatal)?;
+            let pointers = input(categories, n, "categories")?;
+            let mut names = Vec::with_capacity(n);
+            for p in pointers {
+                names.push(text(*p).ok_or((Status::Error, "a category name is NULL".to_string()))?);
+            }
+            i.logger.set_debug_logging(on, &names).map_err(|m| (Status::Error, m))?;
+            Ok(Status::Ok)
+        })
+    }
+}

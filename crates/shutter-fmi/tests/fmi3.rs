@@ -1,0 +1,205 @@
+//! The FMI 3.0 side of the layer, called in-process as an importer calls the exported functions:
+//! what FMI 3.0 does differently from FMI 2.0 (reads from instantiation on, the independent
+//! variable, Int32 against Enumeration, the experiment given at initialisation, the error state,
+//! unsupported capabilities refused), on the shutter model.
+
+use fmi_slave::fmi3::*;
+use fmi_slave::fmi_sys::fmi3::*;
+use shutter_fmi::{shutter, MODELS};
+use std::cell::RefCell;
+use std::ffi::{c_char, CStr, CString};
+
+thread_local! {
+    static LOG: RefCell<Vec<(fmi3Status, String)>> = const { RefCell::new(Vec::new()) };
+}
+
+unsafe extern "C" fn log_message(_env: fmi3InstanceEnvironment, status: fmi3Status, _category: fmi3String, message: fmi3String) {
+    let text = unsafe { CStr::from_ptr(message) }.to_string_lossy().into_owned();
+    LOG.with(|log| log.borrow_mut().push((status, text)));
+}
+
+/// The last message logged, cleared.
+fn last_message() -> String {
+    LOG.with(|log| log.borrow_mut().drain(..).next_back().map(|(_, m)| m).unwrap_or_default())
+}
+
+fn vr(name: &str) -> u32 {
+    shutter::model_info().variable_by_name(name).unwrap_or_else(|| panic!("{name}")).value_reference
+}
+
+fn instantiate_with(token: &str, event_mode_used: bool) -> fmi3Instance {
+    let name = CString::new("shutter").unwrap();
+    let token = CString::new(token).unwrap();
+    let resources = CString::new("/nonexistent/resources/").unwrap();
+    unsafe {
+        instantiate_co_simulation(
+            MODELS,
+            name.as_ptr(),
+            token.as_ptr(),
+            resources.as_ptr(),
+            false,
+            false,
+            event_mode_used,
+            false,
+            std::ptr::null(),
+            0,
+            std::ptr::null_mut(),
+            Some(log_message),
+            None,
+        )
+    }
+}
+
+fn instantiate() -> fmi3Instance {
+    let c = instantiate_with(shutter::guid(), false);
+    assert!(!c.is_null(), "{}", last_message());
+    c
+}
+
+fn get(c: fmi3Instance, vrs: &[u32]) -> (fmi3Status, Vec<f64>) {
+    let mut values = vec![f64::NAN; vrs.len()];
+    let status = unsafe { get_float64(c, vrs.as_ptr(), vrs.len(), values.as_mut_ptr(), values.len()) };
+    (status, values)
+}
+
+fn step(c: fmi3Instance, t: f64, h: f64) -> (fmi3Status, f64) {
+    let (mut event, mut terminate, mut early, mut last) = (true, true, true, f64::NAN);
+    let status = unsafe { do_step(c, t, h, true, &mut event, &mut terminate, &mut early, &mut last) };
+    assert!(!event && !terminate && !early, "no events, no early return, no request to stop");
+    (status, last)
+}
+
+fn initialise(c: fmi3Instance, stop: Option<f64>) {
+    assert_eq!(unsafe { enter_initialization_mode(c, false, 0.0, 0.0, stop.is_some(), stop.unwrap_or(0.0)) }, fmi3Status_fmi3OK);
+    assert_eq!(unsafe { exit_initialization_mode(c) }, fmi3Status_fmi3OK, "{}", last_message());
+}
+
+#[test]
+fn instantiation_refuses_what_the_fmu_does_not_declare() {
+    assert!(instantiate_with(shutter::guid(), true).is_null());
+    assert!(last_message().contains("eventModeUsed = true, but the FMU has no event mode"));
+    assert!(instantiate_with("{not-a-model}", false).is_null());
+    assert!(last_message().contains("instantiationToken {not-a-model} does not match"));
+    // A resource folder that does not exist is no refusal: importers pass one whether or not.
+    let c = instantiate();
+    unsafe { free_instance(c) };
+}
+
+#[test]
+fn values_are_read_from_instantiation_on_and_time_is_the_independent_variable() {
+    let c = instantiate();
+    let mass = vr("blade.mass");
+    let (status, values) = get(c, &[mass]);
+    assert_eq!(status, fmi3Status_fmi3OK, "FMI 3.0 allows reads in Instantiated: {}", last_message());
+    assert_eq!(values[0], 1.0);
+    let time = shutter::model_info().time_value_reference();
+    assert_eq!(unsafe { set_float64(c, &time, 1, &5.0, 1) }, fmi3Status_fmi3Error);
+    assert!(last_message().contains("'time', the independent variable"));
+    unsafe { reset(c) };
+    initialise(c, None);
+    for k in 0..3 {
+        let (status, last) = step(c, k as f64 * 1e-3, 1e-3);
+        assert_eq!(status, fmi3Status_fmi3OK);
+        assert_eq!(last, (k + 1) as f64 * 1e-3, "lastSuccessfulTime is where the step ended");
+    }
+    let (status, values) = get(c, &[mass, time, vr("shaft.speed")]);
+    assert_eq!(status, fmi3Status_fmi3OK);
+    assert_eq!(values[..2], [1.0, 3e-3], "time among other values, in its place");
+    unsafe { free_instance(c) };
+}
+
+#[test]
+fn choices_are_enumerations_read_as_int64_and_integers_are_int32() {
+    let c = instantiate();
+    let (method, balls) = (vr("solver.method"), vr("bearing.balls"));
+    let mut wide = -1i64;
+    assert_eq!(unsafe { get_int64(c, &method, 1, &mut wide, 1) }, fmi3Status_fmi3OK);
+    let mut narrow = -1i32;
+    assert_eq!(unsafe { get_int32(c, &method, 1, &mut narrow, 1) }, fmi3Status_fmi3Error);
+    assert!(last_message().contains("an Enumeration: it is read and set as Int64"));
+    unsafe { reset(c) };
+    assert_eq!(unsafe { get_int32(c, &balls, 1, &mut narrow, 1) }, fmi3Status_fmi3OK, "{}", last_message());
+    assert_eq!(narrow, 10);
+    assert_eq!(unsafe { get_int64(c, &balls, 1, &mut wide, 1) }, fmi3Status_fmi3Error);
+    assert!(last_message().contains("'bearing.balls', an Int32: it is read and set as Int32"));
+    unsafe { reset(c) };
+    assert_eq!(unsafe { set_int64(c, &method, 1, &(1i64 << 40), 1) }, fmi3Status_fmi3Error);
+    assert!(last_message().contains("allowed -2147483648 … 2147483647"));
+    unsafe { reset(c) };
+    assert_eq!(unsafe { set_int64(c, &method, 1, &1, 1) }, fmi3Status_fmi3OK, "{}", last_message());
+    assert_eq!(unsafe { get_int64(c, &method, 1, &mut wide, 1) }, fmi3Status_fmi3OK);
+    assert_eq!(wide, 1);
+    // Scalars only: as many values as value references.
+    let mut two = [0.0; 2];
+    assert_eq!(unsafe { get_float64(c, &method, 1, two.as_mut_ptr(), 2) }, fmi3Status_fmi3Error);
+    assert!(last_message().contains("nValues = 2 for 1 value references"));
+    unsafe { free_instance(c) };
+}
+
+#[test]
+fn the_state_machine_of_fmi3_co_simulation() {
+    let c = instantiate();
+    assert_eq!(step(c, 0.0, 1e-3).0, fmi3Status_fmi3Error, "no step before initialisation");
+    assert!(last_message().contains("fmi3DoStep must not be called in state Instantiated"));
+    unsafe { reset(c) };
+    assert_eq!(unsafe { enter_initialization_mode(c, false, 0.0, 0.0, true, 2e-3) }, fmi3Status_fmi3OK);
+    assert_eq!(unsafe { terminate(c) }, fmi3Status_fmi3Error, "terminate is for an initialised instance");
+    unsafe { reset(c) };
+    initialise(c, Some(2e-3));
+    assert_eq!(step(c, 0.0, 1e-3).0, fmi3Status_fmi3OK);
+    // Past the stop time given to fmi3EnterInitializationMode: an error, after which FMI 3.0 lets
+    // through reads, FMU states, reset and freeing only.
+    assert_eq!(step(c, 1e-3, 5e-3).0, fmi3Status_fmi3Error);
+    assert!(last_message().contains("past the stop time 0.002 s set in fmi3EnterInitializationMode"));
+    assert_eq!(get(c, &[vr("Fy")]).0, fmi3Status_fmi3OK);
+    assert_eq!(step(c, 1e-3, 1e-3).0, fmi3Status_fmi3Error);
+    assert!(last_message().contains("in state Terminated (after an error)"));
+    assert_eq!(unsafe { reset(c) }, fmi3Status_fmi3OK);
+    initialise(c, None);
+    assert_eq!(step(c, 0.0, 1e-3).0, fmi3Status_fmi3OK);
+    assert_eq!(unsafe { terminate(c) }, fmi3Status_fmi3OK);
+    assert_eq!(get(c, &[vr("Fy")]).0, fmi3Status_fmi3OK, "reads after terminate");
+    unsafe { free_instance(c) };
+}
+
+#[test]
+fn a_state_serialized_and_restored_continues_bit_identically() {
+    let c = instantiate();
+    initialise(c, None);
+    step(c, 0.0, 1e-3);
+    let mut state: fmi3FMUState = std::ptr::null_mut();
+    assert_eq!(unsafe { get_fmu_state(c, &mut state) }, fmi3Status_fmi3OK);
+    let mut size = 0;
+    assert_eq!(unsafe { serialized_fmu_state_size(c, state, &mut size) }, fmi3Status_fmi3OK);
+    let mut bytes = vec![0u8; size];
+    assert_eq!(unsafe { serialize_fmu_state(c, state, bytes.as_mut_ptr(), size) }, fmi3Status_fmi3OK);
+    step(c, 1e-3, 1e-3);
+    let after = get(c, &[vr("Fy"), vr("My")]).1;
+    let mut restored: fmi3FMUState = std::ptr::null_mut();
+    assert_eq!(unsafe { deserialize_fmu_state(c, bytes.as_ptr(), size, &mut restored) }, fmi3Status_fmi3OK);
+    assert_eq!(unsafe { set_fmu_state(c, restored) }, fmi3Status_fmi3OK);
+    assert_eq!(step(c, 1e-3, 1e-3), (fmi3Status_fmi3OK, 2e-3));
+    assert_eq!(get(c, &[vr("Fy"), vr("My")]).1, after);
+    for mut s in [state, restored] {
+        assert_eq!(unsafe { free_fmu_state(c, &mut s) }, fmi3Status_fmi3OK);
+        assert!(s.is_null());
+    }
+    unsafe { free_instance(c) };
+}
+
+#[test]
+fn capabilities_the_fmu_does_not_declare_are_refused_by_name() {
+    let c = instantiate();
+    assert_eq!(unsafe { unsupported(c, "fmi3EnterEventMode", "the FMU has no event mode (hasEventMode = false)") }, fmi3Status_fmi3Error);
+    assert!(last_message().contains("fmi3EnterEventMode: not provided: the FMU has no event mode"));
+    unsafe { reset(c) };
+    assert_eq!(unsafe { get_none(c, "fmi3GetString", "String", &0, 1, Some(1)) }, fmi3Status_fmi3Error);
+    assert!(last_message().contains("the model has no String variables"));
+    unsafe { reset(c) };
+    assert_eq!(unsafe { get_none(c, "fmi3GetString", "String", std::ptr::null(), 0, Some(0)) }, fmi3Status_fmi3OK);
+    let name = CString::new("me").unwrap();
+    assert!(unsafe { instantiate_other("fmi3InstantiateModelExchange", name.as_ptr(), std::ptr::null_mut(), Some(log_message)) }.is_null());
+    assert!(last_message().contains("Co-Simulation only"));
+    assert_eq!(unsafe { CStr::from_ptr(version() as *const c_char) }.to_str(), Ok("3.0"));
+    unsafe { free_instance(c) };
+}

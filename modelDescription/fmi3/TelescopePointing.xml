@@ -1,0 +1,112 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="3.0" modelName="TelescopePointing" instantiationToken="{d85dae04-b201-598e-8409-f2615a51fc11}" description="Modal line-of-sight model of a telescope driven by the shutter's mount loads: LOS jitter over an exposure and the resulting PSF R_EE80 and ellipticity against their budgets. Default modes are illustrative; replace them with modal data from a finite-element model" author="shutter-fmu developers" version="0.1.0" license="MIT OR Apache-2.0" generationTool="shutter-fmu 0.1.0" variableNamingConvention="structured">
+  <CoSimulation modelIdentifier="TelescopePointing" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUState="true" canSerializeFMUState="true" providesDirectionalDerivatives="false" providesAdjointDerivatives="false" providesPerElementDependencies="false" canHandleVariableCommunicationStepSize="true" maxOutputDerivativeOrder="0" providesIntermediateUpdate="false" mightReturnEarlyFromDoStep="false" hasEventMode="false" providesEvaluateDiscreteStates="false"/>
+  <UnitDefinitions>
+    <Unit name="1">
+      <BaseUnit/>
+    </Unit>
+    <Unit name="Hz">
+      <BaseUnit s="-1"/>
+    </Unit>
+    <Unit name="N">
+      <BaseUnit kg="1" m="1" s="-2"/>
+    </Unit>
+    <Unit name="N.m">
+      <BaseUnit kg="1" m="2" s="-2"/>
+    </Unit>
+    <Unit name="arcsec">
+      <BaseUnit rad="1" factor="0.00000484813681109536"/>
+    </Unit>
+    <Unit name="s">
+      <BaseUnit s="1"/>
+    </Unit>
+  </UnitDefinitions>
+  <LogCategories>
+    <Category name="logStatusWarning" description="warnings"/>
+    <Category name="logStatusDiscard" description="steps that could not be computed"/>
+    <Category name="logStatusError" description="errors: illegal calls, bad arguments and values"/>
+    <Category name="logStatusFatal" description="internal faults"/>
+    <Category name="logCalls" description="a line for every FMI call (debug)"/>
+  </LogCategories>
+  <DefaultExperiment startTime="0" stopTime="2.42" stepSize="0.001"/>
+  <ModelVariables>
+    <Float64 name="time" valueReference="59" description="simulation time" causality="independent" variability="continuous" unit="s"/>
+    <Float64 name="Fx" valueReference="0" description="shutter mount load Fx (connect the shutter FMU's output Fx)" causality="input" variability="continuous" unit="N" start="0"/>
+    <Float64 name="Fy" valueReference="1" description="shutter mount load Fy (connect the shutter FMU's output Fy)" causality="input" variability="continuous" unit="N" start="0"/>
+    <Float64 name="Fz" valueReference="2" description="shutter mount load Fz (connect the shutter FMU's output Fz)" causality="input" variability="continuous" unit="N" start="0"/>
+    <Float64 name="Mx" valueReference="3" description="shutter mount load Mx (connect the shutter FMU's output Mx)" causality="input" variability="continuous" unit="N.m" start="0"/>
+    <Float64 name="My" valueReference="4" description="shutter mount load My (connect the shutter FMU's output My)" causality="input" variability="continuous" unit="N.m" start="0"/>
+    <Float64 name="Mz" valueReference="5" description="shutter mount load Mz (connect the shutter FMU's output Mz)" causality="input" variability="continuous" unit="N.m" start="0"/>
+    <Float64 name="los.x" valueReference="6" description="line-of-sight error about x" causality="output" variability="continuous" unit="arcsec"/>
+    <Float64 name="los.y" valueReference="7" description="line-of-sight error about y" causality="output" variability="continuous" unit="arcsec"/>
+    <Float64 name="jitter.rms_x" valueReference="8" description="RMS of los.x about its mean over the exposure so far" causality="output" variability="continuous" unit="arcsec"/>
+    <Float64 name="jitter.rms_y" valueReference="9" description="RMS of los.y about its mean over the exposure so far" causality="output" variability="continuous" unit="arcsec"/>
+    <Float64 name="psf.ree80" valueReference="10" description="80 % encircled-energy radius of the optical PSF blurred by the jitter (elliptical Gaussian, exact)" causality="output" variability="continuous" unit="arcsec"/>
+    <Float64 name="psf.ellipticity" valueReference="11" description="(a² − b²)/(a² + b²) of the combined PSF second moments" causality="output" variability="continuous" unit="1"/>
+    <Boolean name="psf.ree80_ok" valueReference="12" description="psf.ree80 ≤ budget.ree80" causality="output" variability="discrete"/>
+    <Boolean name="psf.ellipticity_ok" valueReference="13" description="psf.ellipticity ≤ budget.ellipticity" causality="output" variability="discrete"/>
+    <Float64 name="mode[1].frequency" valueReference="14" description="mode 1: natural frequency" causality="parameter" variability="fixed" initial="exact" unit="Hz" min="0.000001" max="100000" start="2"/>
+    <Float64 name="mode[1].damping_ratio" valueReference="15" description="mode 1: modal damping ratio (underdamped)" causality="parameter" variability="fixed" initial="exact" unit="1" min="0" max="1" start="0.7"/>
+    <Float64 name="mode[1].input_gain_Fx" valueReference="16" description="mode 1: modal force per unit load (b)" causality="parameter" variability="fixed" initial="exact" start="0"/>
+    <Float64 name="mode[1].input_gain_Fy" valueReference="17" description="mode 1: modal force per unit load (b)" causality="parameter" variability="fixed" initial="exact" start="0.00001"/>
+    <Float64 name="mode[1].input_gain_Fz" valueReference="18" description="mode 1: modal force per unit load (b)" causality="parameter" variability="fixed" initial="exact" start="-0.00001"/>
+    <Float64 name="mode[1].input_gain_Mx" valueReference="19" description="mode 1: modal force per unit load (b)" causality="parameter" variability="fixed" initial="exact" start="0"/>
+    <Float64 name="mode[1].input_gain_My" valueReference="20" description="mode 1: modal force per unit load (b)" causality="parameter" variability="fixed" initial="exact" start="0.00001"/>
+    <Float64 name="mode[1].input_gain_Mz" valueReference="21" description="mode 1: modal force per unit load (b)" causality="parameter" variability="fixed" initial="exact" start="0.00001"/>
+    <Float64 name="mode[1].los_gain_x" valueReference="22" description="mode 1: LOS x per unit modal coordinate (C) [arcsec]" causality="parameter" variability="fixed" initial="exact" start="165011.8449976771"/>
+    <Float64 name="mode[1].los_gain_y" valueReference="23" description="mode 1: LOS y per unit modal coordinate (C) [arcsec]" causality="parameter" variability="fixed" initial="exact" start="123758.88374825781"/>
+    <Float64 name="mode[2].frequency" valueReference="24" description="mode 2: natural frequency" causality="parameter" variability="fixed" initial="exact" unit="Hz" min="0.000001" max="100000" start="45"/>
+    <Float64 name="mode[2].damping_ratio" valueReference="25" description="mode 2: modal damping ratio (underdamped)" causality="parameter" variability="fixed" initial="exact" unit="1" min="0" max="1" start="0.01"/>
+    <Float64 name="mode[2].input_gain_Fx" valueReference="26" description="mode 2: modal force per unit load (b)" causality="parameter" variability="fixed" initial="exact" start="0"/>
+    <Float64 name="mode[2].input_gain_Fy" valueReference="27" description="mode 2: modal force per unit load (b)" causality="parameter" variability="fixed" initial="exact" start="3.197751825952952"/>
+    <Float64 name="mode[2].input_gain_Fz" valueReference="28" description="mode 2: modal force per unit load (b)" causality="parameter" variability="fixed" initial="exact" start="4.796627738929428"/>
+    <Float64 name="mode[2].input_gain_Mx" valueReference="29" description="mode 2: modal force per unit load (b)" causality="parameter" variability="fixed" initial="exact" start="0"/>
+    <Float64 name="mode[2].input_gain_My" valueReference="30" description="mode 2: modal force per unit load (b)" causality="parameter" variability="fixed" initial="exact" start="0"/>
+    <Float64 name="mode[2].input_gain_Mz" valueReference="31" description="mode 2: modal force per unit load (b)" causality="parameter" variability="fixed" initial="exact" start="0"/>
+    <Float64 name="mode[2].los_gain_x" valueReference="32" description="mode 2: LOS x per unit modal coordinate (C) [arcsec]" causality="parameter" variability="fixed" initial="exact" start="0.6"/>
+    <Float64 name="mode[2].los_gain_y" valueReference="33" description="mode 2: LOS y per unit modal coordinate (C) [arcsec]" causality="parameter" variability="fixed" initial="exact" start="0.8"/>
+    <Float64 name="mode[3].frequency" valueReference="34" description="mode 3: natural frequency" causality="parameter" variability="fixed" initial="exact" unit="Hz" min="0.000001" max="100000" start="120"/>
+    <Float64 name="mode[3].damping_ratio" valueReference="35" description="mode 3: modal damping ratio (underdamped)" causality="parameter" variability="fixed" initial="exact" unit="1" min="0" max="1" start="0.02"/>
+    <Float64 name="mode[3].input_gain_Fx" valueReference="36" description="mode 3: modal force per unit load (b)" causality="parameter" variability="fixed" initial="exact" start="0"/>
+    <Float64 name="mode[3].input_gain_Fy" valueReference="37" description="mode 3: modal force per unit load (b)" causality="parameter" variability="fixed" initial="exact" start="0"/>
+    <Float64 name="mode[3].input_gain_Fz" valueReference="38" description="mode 3: modal force per unit load (b)" causality="parameter" variability="fixed" initial="exact" start="0"/>
+    <Float64 name="mode[3].input_gain_Mx" valueReference="39" description="mode 3: modal force per unit load (b)" causality="parameter" variability="fixed" initial="exact" start="0"/>
+    <Float64 name="mode[3].input_gain_My" valueReference="40" description="mode 3: modal force per unit load (b)" causality="parameter" variability="fixed" initial="exact" start="142.12230337568673"/>
+    <Float64 name="mode[3].input_gain_Mz" valueReference="41" description="mode 3: modal force per unit load (b)" causality="parameter" variability="fixed" initial="exact" start="113.69784270054939"/>
+    <Float64 name="mode[3].los_gain_x" valueReference="42" description="mode 3: LOS x per unit modal coordinate (C) [arcsec]" causality="parameter" variability="fixed" initial="exact" start="0.8"/>
+    <Float64 name="mode[3].los_gain_y" valueReference="43" description="mode 3: LOS y per unit modal coordinate (C) [arcsec]" causality="parameter" variability="fixed" initial="exact" start="-0.6"/>
+    <Float64 name="mode[4].frequency" valueReference="44" description="mode 4: natural frequency" causality="parameter" variability="fixed" initial="exact" unit="Hz" min="0.000001" max="100000" start="300"/>
+    <Float64 name="mode[4].damping_ratio" valueReference="45" description="mode 4: modal damping ratio (underdamped)" causality="parameter" variability="fixed" initial="exact" unit="1" min="0" max="1" start="0.02"/>
+    <Float64 name="mode[4].input_gain_Fx" valueReference="46" description="mode 4: modal force per unit load (b)" causality="parameter" variability="fixed" initial="exact" start="71.06115168784338"/>
+    <Float64 name="mode[4].input_gain_Fy" valueReference="47" description="mode 4: modal force per unit load (b)" causality="parameter" variability="fixed" initial="exact" start="71.06115168784338"/>
+    <Float64 name="mode[4].input_gain_Fz" valueReference="48" description="mode 4: modal force per unit load (b)" causality="parameter" variability="fixed" initial="exact" start="71.06115168784338"/>
+    <Float64 name="mode[4].input_gain_Mx" valueReference="49" description="mode 4: modal force per unit load (b)" causality="parameter" variability="fixed" initial="exact" start="0"/>
+    <Float64 name="mode[4].input_gain_My" valueReference="50" description="mode 4: modal force per unit load (b)" causality="parameter" variability="fixed" initial="exact" start="0"/>
+    <Float64 name="mode[4].input_gain_Mz" valueReference="51" description="mode 4: modal force per unit load (b)" causality="parameter" variability="fixed" initial="exact" start="0"/>
+    <Float64 name="mode[4].los_gain_x" valueReference="52" description="mode 4: LOS x per unit modal coordinate (C) [arcsec]" causality="parameter" variability="fixed" initial="exact" start="0.7071067811865475"/>
+    <Float64 name="mode[4].los_gain_y" valueReference="53" description="mode 4: LOS y per unit modal coordinate (C) [arcsec]" causality="parameter" variability="fixed" initial="exact" start="0.7071067811865475"/>
+    <Float64 name="exposure.start" valueReference="54" description="start of the exposure window" causality="parameter" variability="fixed" initial="exact" unit="s" min="0" start="0"/>
+    <Float64 name="exposure.duration" valueReference="55" description="length of the exposure window" causality="parameter" variability="fixed" initial="exact" unit="s" min="0" start="2.42"/>
+    <Float64 name="optics.ree80" valueReference="56" description="R_EE80 of the optical PSF alone (circular Gaussian)" causality="parameter" variability="fixed" initial="exact" unit="arcsec" min="0" start="0.15"/>
+    <Float64 name="budget.ree80" valueReference="57" description="R_EE80 budget (the survey camera's 0.17 arcsec)" causality="parameter" variability="fixed" initial="exact" unit="arcsec" min="0" start="0.17"/>
+    <Float64 name="budget.ellipticity" valueReference="58" description="PSF ellipticity budget (0.15)" causality="parameter" variability="fixed" initial="exact" unit="1" min="0" start="0.15"/>
+  </ModelVariables>
+  <ModelStructure>
+    <Output valueReference="6" dependencies=""/>
+    <Output valueReference="7" dependencies=""/>
+    <Output valueReference="8" dependencies=""/>
+    <Output valueReference="9" dependencies=""/>
+    <Output valueReference="10" dependencies=""/>
+    <Output valueReference="11" dependencies=""/>
+    <Output valueReference="12" dependencies=""/>
+    <Output valueReference="13" dependencies=""/>
+    <InitialUnknown valueReference="6"/>
+    <InitialUnknown valueReference="7"/>
+    <InitialUnknown valueReference="8"/>
+    <InitialUnknown valueReference="9"/>
+    <InitialUnknown valueReference="10"/>
+    <InitialUnknown valueReference="11"/>
+    <InitialUnknown valueReference="12"/>
+    <InitialUnknown valueReference="13"/>
+  </ModelStructure>
+</fmiModelDescription>
