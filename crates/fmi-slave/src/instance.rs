@@ -294,11 +294,18 @@ pub const LOG_CALLS: &str = "logCalls";
 
 impl Logger {
     /// `categories` are the model's (none before the model is known: then everything is sent);
-    /// all but logCalls start on, and logCalls too when `debug` (the instantiation's loggingOn).
+    /// all start on when `debug` (the instantiation's loggingOn), else all but logCalls (FMI 2.0)
+    /// or only the error categories (FMI 3.0).
     pub fn new(sink: Sink, instance_name: &str, categories: &'static [LogCategory], debug: bool) -> Self {
         // More categories than bits would be a model of a kind this layer does not host.
         let categories = &categories[..categories.len().min(64)];
-        let enabled = categories.iter().enumerate().filter(|(_, c)| debug || c.name != LOG_CALLS).fold(0, |m, (i, _)| m | 1 << i);
+        // FMI 2.0 leaves it to the FMU what loggingOn = false keeps: warnings and discards stay on.
+        // FMI 3.0 allows only errors then (FMI 3.0 §2.3.1, loggingOn).
+        let quiet = match sink {
+            Sink::Fmi2 { .. } => |c: &LogCategory| c.name == LOG_CALLS,
+            Sink::Fmi3 { .. } => |c: &LogCategory| c.name != "logStatusError" && c.name != "logStatusFatal",
+        };
+        let enabled = categories.iter().enumerate().filter(|(_, c)| debug || !quiet(c)).fold(0, |m, (i, _)| m | 1 << i);
         let statuses = [Status::Ok, Status::Warning, Status::Discard, Status::Error, Status::Fatal];
         let status_category = statuses.map(|st| categories.iter().position(|c| c.name == Self::category_for(st)).map(|i| i as u8));
         Self {
@@ -670,23 +677,23 @@ impl Instance {
     /// Checks that the variable may be set in the current phase; returns its index. The callers check
     /// the state machine once per call, before their loop, so that a call with nvr = 0 obeys it too.
     #[inline]
-    fn settable(&self, function: &str, vr: u32, base: BaseType) -> Result<usize, (Status, String)> {
+    fn settable(&self, vr: u32, base: BaseType) -> Result<usize, (Status, String)> {
         let i = self.variable(vr, base)?;
-        self.settable_row(function, i)
+        self.settable_row(i)
     }
 
     #[inline]
-    fn settable_row(&self, function: &str, i: usize) -> Result<usize, (Status, String)> {
+    fn settable_row(&self, i: usize) -> Result<usize, (Status, String)> {
         if self.lookup.settable(i, self.phase()) {
             Ok(i)
         } else {
-            Err(self.not_settable(function, i))
+            Err(self.not_settable(i))
         }
     }
 
     #[cold]
     #[inline(never)]
-    fn not_settable(&self, function: &str, i: usize) -> (Status, String) {
+    fn not_settable(&self, i: usize) -> (Status, String) {
         let v = &self.info.variables[i];
         let why = match v.causality {
             Causality::Output | Causality::CalculatedParameter | Causality::Local => {
@@ -694,7 +701,7 @@ impl Instance {
             }
             _ => format!("a {:?} {:?} cannot change in state {}", v.variability, v.causality, self.api.state_name(self.state)),
         };
-        (Status::Error, format!("{function}: cannot set '{}': {why}", v.name))
+        (Status::Error, format!("cannot set '{}': {why}", v.name))
     }
 
     pub fn set_reals(&mut self, function: &'static str, vrs: &[u32], values: &[f64]) -> Outcome {
@@ -702,7 +709,7 @@ impl Instance {
         // Every value is checked before any is set: a refused call changes nothing the layer can
         // refuse (the model's own ranges are checked as each is set).
         for (vr, value) in vrs.iter().zip(values) {
-            let i = self.settable(function, *vr, BaseType::Real)?;
+            let i = self.settable(*vr, BaseType::Real)?;
             if !value.is_finite() {
                 return Err((Status::Error, format!("{} = {value}: values must be finite", self.info.variables[i].name)));
             }
@@ -721,7 +728,7 @@ impl Instance {
     ) -> Outcome {
         self.check_state(function, self.api.allowed.set)?;
         for (vr, value) in vrs.iter().zip(values) {
-            let i = self.settable_row(function, self.integer(*vr, access)?)?;
+            let i = self.settable_row(self.integer(*vr, access)?)?;
             let wide: i64 = (*value).into();
             let value = i32::try_from(wide)
                 .map_err(|_| (Status::Error, format!("{} = {wide}: allowed {} … {}", self.info.variables[i].name, i32::MIN, i32::MAX)))?;
@@ -733,7 +740,7 @@ impl Instance {
     pub fn set_booleans<B: CBoolean>(&mut self, function: &'static str, vrs: &[u32], values: &[B]) -> Outcome {
         self.check_state(function, self.api.allowed.set)?;
         for (vr, value) in vrs.iter().zip(values) {
-            self.settable(function, *vr, BaseType::Boolean)?;
+            self.settable(*vr, BaseType::Boolean)?;
             self.slave.set_boolean(*vr, value.is_true()).map_err(|m| (Status::Error, m))?;
         }
         Ok(Status::Ok)
