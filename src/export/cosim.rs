@@ -105,6 +105,87 @@ fn check(components: &[Component], connections: &[Connection]) -> Result<()> {
     Ok(())
 }
 
+/// What the SSD and the SSV share (SystemStructureCommon): unit definitions.
+mod ssc {
+    use serde::Serialize;
+
+    #[derive(Serialize)]
+    pub struct Units {
+        #[serde(rename = "ssc:Unit")]
+        pub units: Vec<Unit>,
+    }
+
+    impl Units {
+        pub fn is_empty(&self) -> bool {
+            self.units.is_empty()
+        }
+    }
+
+    #[derive(Serialize)]
+    pub struct Unit {
+        #[serde(rename = "@name")]
+        pub name: String,
+        #[serde(rename = "ssc:BaseUnit")]
+        pub base: BaseUnit,
+    }
+
+    fn zero(v: &i32) -> bool {
+        *v == 0
+    }
+
+    #[derive(Serialize)]
+    pub struct BaseUnit {
+        #[serde(rename = "@kg", skip_serializing_if = "zero")]
+        pub kg: i32,
+        #[serde(rename = "@m", skip_serializing_if = "zero")]
+        pub m: i32,
+        #[serde(rename = "@s", skip_serializing_if = "zero")]
+        pub s: i32,
+        #[serde(rename = "@A", skip_serializing_if = "zero")]
+        pub a: i32,
+        #[serde(rename = "@K", skip_serializing_if = "zero")]
+        pub k: i32,
+        #[serde(rename = "@mol", skip_serializing_if = "zero")]
+        pub mol: i32,
+        #[serde(rename = "@cd", skip_serializing_if = "zero")]
+        pub cd: i32,
+        #[serde(rename = "@rad", skip_serializing_if = "zero")]
+        pub rad: i32,
+        #[serde(rename = "@factor", skip_serializing_if = "one")]
+        pub factor: f64,
+    }
+
+    fn one(v: &f64) -> bool {
+        *v == 1.0
+    }
+}
+
+/// The SSP unit definitions of `names` from the models' own (FMI units with SI exponents; a unit
+/// without them, N/m^1.5, cannot be written in SSP's unit model and is left out).
+fn ssp_units<'a>(infos: impl IntoIterator<Item = &'a ModelInfo>, names: &[&str]) -> ssc::Units {
+    let definitions: Vec<&fmi_slave::UnitDefinition> = infos.into_iter().flat_map(|i| i.units.iter()).collect();
+    let mut names: Vec<&str> = names.to_vec();
+    names.sort_unstable();
+    names.dedup();
+    ssc::Units {
+        units: names
+            .iter()
+            .filter_map(|name| {
+                let b = definitions.iter().find(|u| u.name == *name)?.base_unit?;
+                Some(ssc::Unit {
+                    name: name.to_string(),
+                    base: ssc::BaseUnit { kg: b.kg, m: b.m, s: b.s, a: b.a, k: b.k, mol: b.mol, cd: b.cd, rad: b.rad, factor: b.factor },
+                })
+            })
+            .collect(),
+    }
+}
+
+/// Whether the models define `unit` with SI exponents, so that SSP files can name it.
+fn ssp_unit_defined(info: &ModelInfo, unit: &str) -> bool {
+    info.units.iter().any(|u| u.name == unit && u.base_unit.is_some())
+}
+
 mod ssd {
     use serde::Serialize;
 
@@ -120,6 +201,8 @@ mod ssd {
         pub name: String,
         #[serde(rename = "ssd:System")]
         pub system: System,
+        #[serde(rename = "ssd:Units", skip_serializing_if = "super::ssc::Units::is_empty")]
+        pub units: super::ssc::Units,
         #[serde(rename = "ssd:DefaultExperiment")]
         pub experiment: Experiment,
     }
@@ -128,6 +211,9 @@ mod ssd {
     pub struct System {
         #[serde(rename = "@name")]
         pub name: String,
+        /// The system's own inputs and outputs, when it is to be used as a part of a larger one.
+        #[serde(rename = "ssd:Connectors", skip_serializing_if = "Option::is_none")]
+        pub connectors: Option<Connectors>,
         #[serde(rename = "ssd:Elements")]
         pub elements: Elements,
         #[serde(rename = "ssd:Connections")]
@@ -186,7 +272,10 @@ mod ssd {
     #[derive(Serialize)]
     pub enum Type {
         #[serde(rename = "ssc:Real")]
-        Real,
+        Real {
+            #[serde(rename = "@unit", skip_serializing_if = "Option::is_none")]
+            unit: Option<String>,
+        },
         #[serde(rename = "ssc:Integer")]
         Integer,
         #[serde(rename = "ssc:Boolean")]
@@ -200,13 +289,14 @@ mod ssd {
     }
 
     #[derive(Serialize)]
+    /// An element of None is the system itself (one of its own connectors).
     pub struct Connection {
-        #[serde(rename = "@startElement")]
-        pub start_element: String,
+        #[serde(rename = "@startElement", skip_serializing_if = "Option::is_none")]
+        pub start_element: Option<String>,
         #[serde(rename = "@startConnector")]
         pub start_connector: String,
-        #[serde(rename = "@endElement")]
-        pub end_element: String,
+        #[serde(rename = "@endElement", skip_serializing_if = "Option::is_none")]
+        pub end_element: Option<String>,
         #[serde(rename = "@endConnector")]
         pub end_connector: String,
     }
@@ -229,9 +319,130 @@ fn to_xml<T: Serialize>(root: &str, value: &T) -> String {
     text
 }
 
-/// `SystemStructure.ssd` (SSP 1.0): the components with their inputs and outputs, the connections.
-pub fn ssd_xml(name: &str, components: &[Component], connections: &[Connection], experiment: Experiment) -> Result<String> {
+/// The connectors a system shows to a larger one: `inputs` are (system connector, component input it
+/// drives), `outputs` (component output, system connector it drives).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SystemInterface {
+    pub inputs: Vec<(String, (String, String))>,
+    pub outputs: Vec<((String, String), String)>,
+}
+
+impl SystemInterface {
+    /// The interface a system of these components has as one unit: every input no connection
+    /// drives, and every output of the components that drive nothing (the chain's end), each under
+    /// its own name.
+    pub fn around(components: &[Component], connections: &[Connection]) -> Result<SystemInterface> {
+        let mut inputs = Vec::new();
+        let mut outputs = Vec::new();
+        for c in components {
+            let drives_something = connections.iter().any(|k| k.from.0 == c.name);
+            for v in &c.info.variables {
+                let at = (c.name.to_string(), v.name.clone());
+                match v.causality {
+                    Causality::Input if !connections.iter().any(|k| k.to == at) => inputs.push((v.name.clone(), at)),
+                    Causality::Output if !drives_something => outputs.push((at, v.name.clone())),
+                    _ => {}
+                }
+            }
+        }
+        let mut names: Vec<&String> = inputs.iter().map(|(n, _)| n).chain(outputs.iter().map(|(_, n)| n)).collect();
+        names.sort();
+        if let Some(w) = names.windows(2).find(|w| w[0] == w[1]) {
+            return Err(Error::Input(format!("two of the system's connectors would be named '{}'", w[0])));
+        }
+        Ok(SystemInterface { inputs, outputs })
+    }
+}
+
+/// The SSD connector of a variable: its direction and type, Reals with their unit where SSP can
+/// name it.
+fn connector(info: &ModelInfo, name: &str, kind: &'static str) -> ssd::Connector {
+    let v = info.variable_by_name(name).expect("checked against the interface");
+    ssd::Connector {
+        name: name.to_string(),
+        kind,
+        type_: match &v.var_type {
+            VariableType::Real { unit, .. } => ssd::Type::Real { unit: unit.clone().filter(|u| ssp_unit_defined(info, u)) },
+            VariableType::Integer { .. } => ssd::Type::Integer,
+            VariableType::Boolean { .. } => ssd::Type::Boolean,
+        },
+    }
+}
+
+/// An SSD (SSP 1.0): the components with their inputs and outputs, the connections, the units of the
+/// connectors. With an `interface` the system has connectors of its own, each connected inside, so
+/// that it nests in a larger system as one unit.
+pub fn ssd_xml(
+    name: &str,
+    components: &[Component],
+    connections: &[Connection],
+    interface: Option<&SystemInterface>,
+    experiment: Experiment,
+) -> Result<String> {
     check(components, connections)?;
+    let component = |c: &str| components.iter().find(|k| k.name == c).expect("checked");
+    let mut units: Vec<String> = Vec::new();
+    let mut note_unit = |connector: &ssd::Connector| {
+        if let ssd::Type::Real { unit: Some(u) } = &connector.type_ {
+            units.push(u.clone());
+        }
+    };
+    let elements: Vec<ssd::Component> = components
+        .iter()
+        .map(|c| {
+            let connectors: Vec<ssd::Connector> = c
+                .info
+                .variables
+                .iter()
+                .filter(|v| matches!(v.causality, Causality::Input | Causality::Output))
+                .map(|v| connector(c.info, &v.name, if v.causality == Causality::Input { "input" } else { "output" }))
+                .collect();
+            connectors.iter().for_each(&mut note_unit);
+            ssd::Component {
+                name: c.name.to_string(),
+                kind: "application/x-fmu-sharedlibrary",
+                source: format!("resources/{}", c.fmu_file()),
+                connectors: ssd::Connectors { connectors },
+                bindings: ssd::ParameterBindings { binding: ssd::ParameterBinding { source: format!("resources/{}", c.ssv_file()) } },
+            }
+        })
+        .collect();
+    let mut wires: Vec<ssd::Connection> = connections
+        .iter()
+        .map(|k| ssd::Connection {
+            start_element: Some(k.from.0.clone()),
+            start_connector: k.from.1.clone(),
+            end_element: Some(k.to.0.clone()),
+            end_connector: k.to.1.clone(),
+        })
+        .collect();
+    let system_connectors = interface.map(|i| {
+        let mut connectors = Vec::new();
+        for (outer, (c, v)) in &i.inputs {
+            let mut k = connector(component(c).info, v, "input");
+            k.name = outer.clone();
+            connectors.push(k);
+            wires.push(ssd::Connection {
+                start_element: None,
+                start_connector: outer.clone(),
+                end_element: Some(c.clone()),
+                end_connector: v.clone(),
+            });
+        }
+        for ((c, v), outer) in &i.outputs {
+            let mut k = connector(component(c).info, v, "output");
+            k.name = outer.clone();
+            connectors.push(k);
+            wires.push(ssd::Connection {
+                start_element: Some(c.clone()),
+                start_connector: v.clone(),
+                end_element: None,
+                end_connector: outer.clone(),
+            });
+        }
+        connectors.iter().for_each(&mut note_unit);
+        ssd::Connectors { connectors }
+    });
     let description = ssd::Description {
         ns_ssd: "http://ssp-standard.org/SSP1/SystemStructureDescription",
         ns_ssc: "http://ssp-standard.org/SSP1/SystemStructureCommon",
@@ -239,48 +450,11 @@ pub fn ssd_xml(name: &str, components: &[Component], connections: &[Connection],
         name: name.to_string(),
         system: ssd::System {
             name: name.to_string(),
-            elements: ssd::Elements {
-                components: components
-                    .iter()
-                    .map(|c| ssd::Component {
-                        name: c.name.to_string(),
-                        kind: "application/x-fmu-sharedlibrary",
-                        source: format!("resources/{}", c.fmu_file()),
-                        connectors: ssd::Connectors {
-                            connectors: c
-                                .info
-                                .variables
-                                .iter()
-                                .filter(|v| matches!(v.causality, Causality::Input | Causality::Output))
-                                .map(|v| ssd::Connector {
-                                    name: v.name.clone(),
-                                    kind: if v.causality == Causality::Input { "input" } else { "output" },
-                                    type_: match v.var_type {
-                                        VariableType::Real { .. } => ssd::Type::Real,
-                                        VariableType::Integer { .. } => ssd::Type::Integer,
-                                        VariableType::Boolean { .. } => ssd::Type::Boolean,
-                                    },
-                                })
-                                .collect(),
-                        },
-                        bindings: ssd::ParameterBindings {
-                            binding: ssd::ParameterBinding { source: format!("resources/{}", c.ssv_file()) },
-                        },
-                    })
-                    .collect(),
-            },
-            connections: ssd::Connections {
-                connections: connections
-                    .iter()
-                    .map(|k| ssd::Connection {
-                        start_element: k.from.0.clone(),
-                        start_connector: k.from.1.clone(),
-                        end_element: k.to.0.clone(),
-                        end_connector: k.to.1.clone(),
-                    })
-                    .collect(),
-            },
+            connectors: system_connectors,
+            elements: ssd::Elements { components: elements },
+            connections: ssd::Connections { connections: wires },
         },
+        units: ssp_units(components.iter().map(|c| c.info), &units.iter().map(String::as_str).collect::<Vec<_>>()),
         experiment: ssd::Experiment { start: experiment.start_s, stop: experiment.stop_s },
     };
     Ok(to_xml("ssd:SystemStructureDescription", &description))
@@ -301,8 +475,8 @@ mod ssv {
         pub name: String,
         #[serde(rename = "ssv:Parameters")]
         pub parameters: Parameters,
-        #[serde(rename = "ssv:Units", skip_serializing_if = "Units::is_empty")]
-        pub units: Units,
+        #[serde(rename = "ssv:Units", skip_serializing_if = "super::ssc::Units::is_empty")]
+        pub units: super::ssc::Units,
     }
 
     #[derive(Serialize)]
@@ -339,56 +513,6 @@ mod ssv {
             value: bool,
         },
     }
-
-    #[derive(Serialize)]
-    pub struct Units {
-        #[serde(rename = "ssc:Unit")]
-        pub units: Vec<Unit>,
-    }
-
-    impl Units {
-        fn is_empty(&self) -> bool {
-            self.units.is_empty()
-        }
-    }
-
-    #[derive(Serialize)]
-    pub struct Unit {
-        #[serde(rename = "@name")]
-        pub name: String,
-        #[serde(rename = "ssc:BaseUnit")]
-        pub base: BaseUnit,
-    }
-
-    fn zero(v: &i32) -> bool {
-        *v == 0
-    }
-
-    #[derive(Serialize)]
-    pub struct BaseUnit {
-        #[serde(rename = "@kg", skip_serializing_if = "zero")]
-        pub kg: i32,
-        #[serde(rename = "@m", skip_serializing_if = "zero")]
-        pub m: i32,
-        #[serde(rename = "@s", skip_serializing_if = "zero")]
-        pub s: i32,
-        #[serde(rename = "@A", skip_serializing_if = "zero")]
-        pub a: i32,
-        #[serde(rename = "@K", skip_serializing_if = "zero")]
-        pub k: i32,
-        #[serde(rename = "@mol", skip_serializing_if = "zero")]
-        pub mol: i32,
-        #[serde(rename = "@cd", skip_serializing_if = "zero")]
-        pub cd: i32,
-        #[serde(rename = "@rad", skip_serializing_if = "zero")]
-        pub rad: i32,
-        #[serde(rename = "@factor", skip_serializing_if = "one")]
-        pub factor: f64,
-    }
-
-    fn one(v: &f64) -> bool {
-        *v == 1.0
-    }
 }
 
 /// A component's parameter set as an SSP 1.0 parameter-values file (`.ssv`): every parameter with
@@ -396,11 +520,9 @@ mod ssv {
 /// (N/m^1.5) cannot be written in SSP's unit model; their values carry no unit attribute, and mean
 /// the FMU's declared unit all the same.
 pub fn ssv_xml(component: &Component) -> String {
-    let defined = |unit: &str| component.info.units.iter().find(|u| u.name == unit).and_then(|u| u.base_unit);
     let set = component.parameter_set();
-    let mut used: Vec<&str> = set.iter().filter_map(|(_, _, unit)| unit.filter(|u| defined(u).is_some())).collect();
-    used.sort_unstable();
-    used.dedup();
+    let unit_of = |unit: Option<&str>| unit.filter(|u| ssp_unit_defined(component.info, u)).map(str::to_string);
+    let used: Vec<&str> = set.iter().filter_map(|(_, _, unit)| *unit).collect();
     let parameter_set = ssv::ParameterSet {
         ns_ssv: "http://ssp-standard.org/SSP1/SystemStructureParameterValues",
         ns_ssc: "http://ssp-standard.org/SSP1/SystemStructureCommon",
@@ -412,37 +534,14 @@ pub fn ssv_xml(component: &Component) -> String {
                 .map(|(name, value, unit)| ssv::Parameter {
                     name: name.to_string(),
                     value: match *value {
-                        ParameterValue::Real(value) => {
-                            ssv::Value::Real { value, unit: unit.filter(|u| defined(u).is_some()).map(str::to_string) }
-                        }
+                        ParameterValue::Real(value) => ssv::Value::Real { value, unit: unit_of(*unit) },
                         ParameterValue::Integer(value) => ssv::Value::Integer { value },
                         ParameterValue::Boolean(value) => ssv::Value::Boolean { value },
                     },
                 })
                 .collect(),
         },
-        units: ssv::Units {
-            units: used
-                .iter()
-                .map(|name| {
-                    let b = defined(name).expect("only defined units are used");
-                    ssv::Unit {
-                        name: name.to_string(),
-                        base: ssv::BaseUnit {
-                            kg: b.kg,
-                            m: b.m,
-                            s: b.s,
-                            a: b.a,
-                            k: b.k,
-                            mol: b.mol,
-                            cd: b.cd,
-                            rad: b.rad,
-                            factor: b.factor,
-                        },
-                    }
-                })
-                .collect(),
-        },
+        units: ssp_units([component.info], &used),
     };
     to_xml("ssv:ParameterSet", &parameter_set)
 }
@@ -592,9 +691,16 @@ pub fn osp_xml(components: &[Component], connections: &[Connection], experiment:
     Ok(to_xml("OspSystemStructure", &structure))
 }
 
+/// The SSD variant of the `.ssp` in which the system has connectors of its own, for a larger system
+/// to include it as one component (`resources/<name>.ssp#Subsystem.ssd`). The default
+/// `SystemStructure.ssd` has none: libcosim, which loads the default, refuses connections to a
+/// system's own connectors.
+pub const SUBSYSTEM_SSD: &str = "Subsystem.ssd";
+
 /// The system's two files in `out_dir`, one for each kind of importer: `<name>.ssp` (SSP 1.0, the
-/// FMUs inside; `fmus` are their file names and bytes) and `OspSystemStructure.xml` (libcosim,
-/// referencing the FMUs beside it). Returns their paths.
+/// FMUs inside; `fmus` are their file names and bytes) with the default SSD and the
+/// [`SUBSYSTEM_SSD`] variant, and `OspSystemStructure.xml` (libcosim, referencing the FMUs beside
+/// it). Returns their paths.
 pub fn write_system(
     out_dir: &Path,
     name: &str,
@@ -603,20 +709,72 @@ pub fn write_system(
     experiment: Experiment,
     fmus: &[(String, Vec<u8>)],
 ) -> Result<(PathBuf, PathBuf)> {
-    let ssd = ssd_xml(name, components, connections, experiment)?;
+    let ssd = ssd_xml(name, components, connections, None, experiment)?;
+    let interface = SystemInterface::around(components, connections)?;
+    let subsystem = ssd_xml(name, components, connections, Some(&interface), experiment)?;
     let ssp = out_dir.join(format!("{name}.ssp"));
     let mut resources: Vec<(String, Vec<u8>)> = fmus.to_vec();
     resources.extend(components.iter().map(|c| (c.ssv_file(), ssv_xml(c).into_bytes())));
-    write_atomically(&ssp, &ssp_archive(&ssd, &resources)?)?;
+    write_atomically(&ssp, &ssp_archive(&[("SystemStructure.ssd", &ssd), (SUBSYSTEM_SSD, &subsystem)], &resources)?)?;
     let osp = out_dir.join("OspSystemStructure.xml");
     write_atomically(&osp, osp_xml(components, connections, experiment)?.as_bytes())?;
     Ok((ssp, osp))
 }
 
-/// The `.ssp` archive: `SystemStructure.ssd`, and the FMUs and parameter sets under `resources/`,
-/// deterministic like the FMUs.
-pub fn ssp_archive(ssd: &str, fmus: &[(String, Vec<u8>)]) -> Result<Vec<u8>> {
-    let mut entries: Vec<(String, &[u8])> = vec![("SystemStructure.ssd".into(), ssd.as_bytes())];
+/// The `.ssp` archive: its SSDs (`SystemStructure.ssd`, the default, among them) at the root, and the
+/// FMUs and parameter sets under `resources/`, deterministic like the FMUs.
+pub fn ssp_archive(ssds: &[(&str, &str)], fmus: &[(String, Vec<u8>)]) -> Result<Vec<u8>> {
+    let mut entries: Vec<(String, &[u8])> = ssds.iter().map(|(name, text)| (name.to_string(), text.as_bytes())).collect();
     entries.extend(fmus.iter().map(|(name, bytes)| (format!("resources/{name}"), bytes.as_slice())));
     crate::export::fmu::deterministic_zip(entries)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn chain() -> (Vec<Component<'static>>, Vec<Connection>) {
+        let components = vec![
+            Component { name: "shutter", info: shutter_fmi::shutter::model_info(), overrides: Vec::new() },
+            Component { name: "pointing", info: shutter_fmi::pointing::model_info(), overrides: Vec::new() },
+        ];
+        let connections = Connection::by_name(&components[0], &components[1]);
+        (components, connections)
+    }
+
+    #[test]
+    fn the_interface_is_what_nothing_inside_drives_and_what_the_chains_end_gives() {
+        let (components, connections) = chain();
+        let interface = SystemInterface::around(&components, &connections).unwrap();
+        assert_eq!(interface.inputs, vec![("omega".to_string(), ("shutter".to_string(), "omega".to_string()))]);
+        let pointing_outputs: Vec<String> =
+            components[1].info.variables.iter().filter(|v| v.causality == Causality::Output).map(|v| v.name.clone()).collect();
+        assert_eq!(interface.outputs.iter().map(|(_, n)| n.clone()).collect::<Vec<_>>(), pointing_outputs);
+        assert!(interface.outputs.iter().all(|((c, v), n)| c == "pointing" && v == n));
+        // The shutter's loads drive the pointing model: none of them is the system's.
+        assert!(!interface.outputs.iter().any(|((c, _), _)| c == "shutter"));
+        // Two shutters side by side would both show their omega.
+        let twice = [
+            Component { name: "a", info: components[0].info, overrides: Vec::new() },
+            Component { name: "b", info: components[0].info, overrides: Vec::new() },
+        ];
+        let message = SystemInterface::around(&twice, &[]).unwrap_err().to_string();
+        assert!(message.contains("two of the system's connectors would be named"), "{message}");
+    }
+
+    #[test]
+    fn the_subsystem_variant_wires_each_system_connector_inside() {
+        let (components, connections) = chain();
+        let interface = SystemInterface::around(&components, &connections).unwrap();
+        let experiment = Experiment { start_s: 0.0, stop_s: 2.42, step_s: 1e-4 };
+        let flat = ssd_xml("S", &components, &connections, None, experiment).unwrap();
+        let nested = ssd_xml("S", &components, &connections, Some(&interface), experiment).unwrap();
+        assert!(!flat.contains("<ssd:Connection startConnector="), "the default has no system connectors");
+        assert!(nested.contains(r#"<ssd:Connection startConnector="omega" endElement="shutter" endConnector="omega"/>"#));
+        assert!(nested.contains(r#"<ssd:Connection startElement="pointing" startConnector="psf.ree80" endConnector="psf.ree80"/>"#));
+        assert_eq!(nested.matches("<ssd:Connection ").count(), connections.len() + 1 + interface.outputs.len());
+        // Connector units are defined once at the end, with their exponents.
+        assert!(nested.contains(r#"<ssc:Unit name="rad/s">"#) && nested.contains(r#"<ssc:Real unit="arcsec"/>"#));
+        assert_eq!(flat.matches("<ssc:Unit ").count(), nested.matches("<ssc:Unit ").count());
+    }
 }

@@ -54,8 +54,10 @@ def test_ssd_validates_against_the_ssp_schema(chain_dir, tmp_path):
     assert SCHEMA.is_file(), f"fmpy ships no SSD schema at {SCHEMA}"
     with zipfile.ZipFile(chain_dir / "ShutterPointing.ssp") as z:
         names = set(z.namelist())
-        assert names == {"SystemStructure.ssd", "resources/ShutterMicrovibration.fmu", "resources/TelescopePointing.fmu",
-                         "resources/shutter.ssv", "resources/pointing.ssv"}
+        # The default SSD, its variant with system connectors (tests/python/test_ssp_nesting.py), the
+        # FMUs and their parameter sets.
+        assert names == {"SystemStructure.ssd", "Subsystem.ssd", "resources/ShutterMicrovibration.fmu",
+                         "resources/TelescopePointing.fmu", "resources/shutter.ssv", "resources/pointing.ssv"}
         z.extractall(tmp_path, members=["SystemStructure.ssd", "resources/shutter.ssv", "resources/pointing.ssv"])
     proc = subprocess.run(["xmllint", "--noout", "--schema", str(SCHEMA), str(tmp_path / "SystemStructure.ssd")],
                           capture_output=True, text=True)
