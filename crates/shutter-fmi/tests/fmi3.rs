@@ -203,3 +203,96 @@ fn capabilities_the_fmu_does_not_declare_are_refused_by_name() {
     assert_eq!(unsafe { CStr::from_ptr(version() as *const c_char) }.to_str(), Ok("3.0"));
     unsafe { free_instance(c) };
 }
+
+#[test]
+fn bad_arguments_are_refused_by_name_and_change_nothing() {
+    let c = instantiate();
+    initialise(c, None);
+    let fy = vr("Fy");
+    let omega = vr("omega");
+    let mut out = [0.0];
+    // NULL arrays for values that are there, absurd lengths: fmi3Error naming the argument.
+    assert_eq!(unsafe { get_float64(c, std::ptr::null(), 1, out.as_mut_ptr(), 1) }, fmi3Status_fmi3Error);
+    assert!(last_message().contains("valueReferences is NULL for 1 elements"));
+    unsafe { reset(c) };
+    initialise(c, None);
+    assert_eq!(unsafe { get_float64(c, &fy, 1, std::ptr::null_mut(), 1) }, fmi3Status_fmi3Error);
+    assert!(last_message().contains("values is NULL for 1 elements"));
+    unsafe { reset(c) };
+    initialise(c, None);
+    assert_eq!(unsafe { get_float64(c, &fy, 1 << 30, out.as_mut_ptr(), 1 << 30) }, fmi3Status_fmi3Error);
+    assert!(last_message().contains("is implausible"));
+    unsafe { reset(c) };
+    initialise(c, None);
+    // A non-finite input, an unknown value reference, a value out of the parameter's range.
+    for value in [f64::NAN, f64::INFINITY] {
+        assert_eq!(unsafe { set_float64(c, &omega, 1, &value, 1) }, fmi3Status_fmi3Error);
+        assert!(last_message().contains("values must be finite"));
+        unsafe { reset(c) };
+        initialise(c, None);
+    }
+    assert_eq!(unsafe { get_float64(c, &9999, 1, out.as_mut_ptr(), 1) }, fmi3Status_fmi3Error);
+    assert!(last_message().contains("unknown value reference 9999"));
+    unsafe { reset(c) };
+    let mass = vr("blade.mass");
+    assert_eq!(unsafe { set_float64(c, &mass, 1, &-1.0, 1) }, fmi3Status_fmi3Error);
+    assert!(last_message().contains("blade.mass"));
+    unsafe { reset(c) };
+    initialise(c, None);
+    // Steps: not from the last communication point, not forward, with NULL outputs.
+    assert_eq!(step(c, 0.5, 1e-3).0, fmi3Status_fmi3Error);
+    assert!(last_message().contains("is not the last communication point"));
+    unsafe { reset(c) };
+    initialise(c, None);
+    assert_eq!(step(c, 0.0, -1e-3).0, fmi3Status_fmi3Error);
+    unsafe { reset(c) };
+    initialise(c, None);
+    let status = unsafe { do_step(c, 0.0, 1e-3, true, std::ptr::null_mut(), &mut false, &mut false, &mut 0.0) };
+    assert_eq!(status, fmi3Status_fmi3Error);
+    assert!(last_message().contains("eventHandlingNeeded is NULL"));
+    unsafe { reset(c) };
+    initialise(c, None);
+    // States: bytes that are no state, a pointer that is not one of this instance's.
+    let mut state: fmi3FMUState = std::ptr::null_mut();
+    assert_eq!(unsafe { deserialize_fmu_state(c, b"not a state".as_ptr(), 11, &mut state) }, fmi3Status_fmi3Error);
+    assert!(last_message().contains("bad magic") && state.is_null());
+    unsafe { reset(c) };
+    let mut foreign = 0u64;
+    assert_eq!(unsafe { set_fmu_state(c, &mut foreign as *mut u64 as fmi3FMUState) }, fmi3Status_fmi3Error);
+    assert!(last_message().contains("was not created by this instance"));
+    // A NULL instance is an error, not a crash; freeing NULL does nothing.
+    assert_eq!(unsafe { reset(std::ptr::null_mut()) }, fmi3Status_fmi3Error);
+    unsafe { free_instance(std::ptr::null_mut()) };
+    // After all of it the instance still runs, from the start, to the values of a fresh one.
+    unsafe { reset(c) };
+    initialise(c, None);
+    assert_eq!(step(c, 0.0, 1e-3).0, fmi3Status_fmi3OK);
+    let fresh = instantiate();
+    initialise(fresh, None);
+    step(fresh, 0.0, 1e-3);
+    assert_eq!(get(c, &[fy]).1, get(fresh, &[fy]).1);
+    unsafe { free_instance(c) };
+    unsafe { free_instance(fresh) };
+}
+
+#[test]
+fn a_state_of_fmi2s_step_failed_is_refused_by_fmi3() {
+    // The two versions share the state format; stepFailed has no FMI 3.0 meaning.
+    let c = instantiate();
+    initialise(c, None);
+    let mut state: fmi3FMUState = std::ptr::null_mut();
+    unsafe { get_fmu_state(c, &mut state) };
+    let mut size = 0;
+    unsafe { serialized_fmu_state_size(c, state, &mut size) };
+    let mut bytes = vec![0u8; size];
+    unsafe { serialize_fmu_state(c, state, bytes.as_mut_ptr(), size) };
+    let guid_len = u32::from_le_bytes(bytes[12..16].try_into().unwrap()) as usize;
+    assert_eq!(bytes[16 + guid_len], 2, "step mode");
+    bytes[16 + guid_len] = 3;
+    fmi_slave::state::reseal(&mut bytes);
+    let mut restored: fmi3FMUState = std::ptr::null_mut();
+    assert_eq!(unsafe { deserialize_fmu_state(c, bytes.as_ptr(), size, &mut restored) }, fmi3Status_fmi3Error);
+    assert!(last_message().contains("invalid machine state 3"));
+    unsafe { free_fmu_state(c, &mut state) };
+    unsafe { free_instance(c) };
+}
