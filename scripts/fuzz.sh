@@ -1,12 +1,13 @@
 #!/usr/bin/env bash
 # Fuzzes the FMI surface with the cargo-fuzz targets of fuzz/ (the harnesses are crates/fmu-fuzz):
 #   call_sequence  random fmi2* call sequences with random arguments on up to three instances
+#   fmi3_sequence  random fmi3* call sequences on up to two instances, against FMI 3.0's sequence
 #   state_bytes    random bytes as a serialized FMU state (DeSerialize, Set, step, read)
 #
 # Usage: scripts/fuzz.sh [SECONDS] [TARGET...]
 #   SECONDS  per target: the argument, else $FUZZ_SECONDS, else 600 (a long campaign). CI runs a
 #            bounded one, e.g. `scripts/fuzz.sh 45`.
-#   TARGET   call_sequence and/or state_bytes; both by default.
+#   TARGET   call_sequence, state_bytes and/or fmi3_sequence; all three by default.
 #   FUZZ_ARGS  extra libFuzzer flags, e.g. FUZZ_ARGS="-fork=1 -ignore_crashes=1" to keep going past
 #            findings in a long campaign.
 #
@@ -27,7 +28,7 @@ cd "$(dirname "$0")/.."
 seconds="${1:-${FUZZ_SECONDS:-600}}"
 [ $# -gt 0 ] && shift
 targets=("$@")
-[ ${#targets[@]} -gt 0 ] || targets=(call_sequence state_bytes)
+[ ${#targets[@]} -gt 0 ] || targets=(call_sequence state_bytes fmi3_sequence)
 
 tools="$PWD/target/tools"
 cargo_fuzz="$tools/bin/cargo-fuzz"
@@ -42,7 +43,8 @@ for target in "${targets[@]}"; do
         # 64 operations of a few bytes each; a serialized state is about 1.5 kB.
         call_sequence) max_len=512 ;;
         state_bytes) max_len=4096 ;;
-        *) echo "unknown target '$target' (call_sequence or state_bytes)" >&2; exit 2 ;;
+        fmi3_sequence) max_len=512 ;;
+        *) echo "unknown target '$target' (call_sequence, state_bytes or fmi3_sequence)" >&2; exit 2 ;;
     esac
     found="../target/fuzz-corpus/$target"
     mkdir -p "$found"

@@ -331,6 +331,11 @@ impl Logger {
     /// that a call that succeeds with logCalls off formats nothing.
     #[inline]
     pub fn is_on(&self, status: Status) -> bool {
+        // FMI 3.0: "error logging is always enabled unless the logMessage callback function
+        // pointer is NULL" (§2.3.1), whatever fmi3SetDebugLogging switched off.
+        if matches!(self.sink, Sink::Fmi3 { .. }) && matches!(status, Status::Error | Status::Fatal) {
+            return true;
+        }
         match self.status_category.get(status as usize).copied().flatten() {
             Some(i) => self.enabled & (1 << i) != 0,
             None => true,
@@ -776,8 +781,9 @@ impl Instance {
                 format!("communicationStepSize = {h:e} s does not advance the time {} s: it is below the time's resolution", self.time),
             ));
         }
-        // Masters accumulate t += h; differences of a few ulps from our own sum are the same instant.
-        let slack = 1e-9 * self.time.abs().max(h).max(1e-3);
+        // Masters accumulate t += h; differences of a few ulps of the time from our own sum are the
+        // same instant. (Not of the step: a huge step must not make any point the right one.)
+        let slack = 1e-9 * self.time.abs().max(1e-3);
         if !t.is_finite() || (t - self.time).abs() > slack {
             return Err((
                 Status::Error,

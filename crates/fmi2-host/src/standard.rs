@@ -285,3 +285,95 @@ pub const FMI3_FUNCTIONS: [&str; 75] = [
     "fmi3DoStep",
     "fmi3ActivateModelPartition",
 ];
+
+/// FMI 3.0 Co-Simulation's calling sequence for an FMU without event mode, clocks, intermediate
+/// update or structural parameters, from the text of FMI 3.0 §2.3 (FMU states) and §4.2
+/// (Co-Simulation), not from any slave's masks: what the call-state matrix and the FMI 3.0 fuzz
+/// harness check the slave against.
+pub mod fmi3 {
+    /// The states such an instance can be in. `TerminatedAfterError` is the standard's Terminated
+    /// entered by an fmi3Error ("If any function called in super state FMUStateSettable returns
+    /// fmi3Error, the FMU enters state Terminated"): the same calls are allowed in it.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+    pub enum State {
+        Instantiated,
+        InitializationMode,
+        StepMode,
+        Terminated,
+        TerminatedAfterError,
+        Fatal,
+    }
+
+    use State::*;
+
+    /// Every state of super state FMUStateSettable (from instantiation to freeing, fatal aside).
+    pub const SETTABLE: &[State] = &[Instantiated, InitializationMode, StepMode, Terminated, TerminatedAfterError];
+
+    /// The calls, grouped by the states they are allowed in.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+    pub enum Function {
+        SetDebugLogging,
+        EnterInitializationMode,
+        ExitInitializationMode,
+        Terminate,
+        Reset,
+        /// fmi3Get{VariableType}.
+        Get,
+        /// fmi3Set{VariableType} of an input, or of no variable (nValueReferences = 0).
+        SetInput,
+        /// fmi3Set{VariableType} of a fixed parameter (initial = exact).
+        SetFixedParameter,
+        /// fmi3Get/Set/Free/SerializedSize/Serialize/DeserializeFMUState.
+        FmuState,
+        GetOutputDerivatives,
+        DoStep,
+        /// Event Mode, clocks, configuration and Model Exchange calls: allowed in no state of such
+        /// an FMU (fmi3EnterEventMode "must not be called if … eventModeUsed = fmi3False").
+        Unavailable,
+    }
+
+    impl Function {
+        pub fn allowed(self) -> &'static [State] {
+            match self {
+                Function::SetDebugLogging | Function::Reset | Function::FmuState => SETTABLE,
+                Function::EnterInitializationMode => &[Instantiated],
+                Function::ExitInitializationMode => &[InitializationMode],
+                // Super state Initialized: Step Mode (Event Mode and Intermediate Update do not occur).
+                Function::Terminate | Function::DoStep => &[StepMode],
+                // Instantiated: the start values; Initialization Mode: may compute; Step Mode and
+                // Terminated: the values at the current time (after an error: for debugging only).
+                Function::Get => SETTABLE,
+                Function::SetInput => &[Instantiated, InitializationMode, StepMode],
+                Function::SetFixedParameter => &[Instantiated, InitializationMode],
+                Function::GetOutputDerivatives => &[StepMode, Terminated, TerminatedAfterError],
+                Function::Unavailable => &[],
+            }
+        }
+
+        pub fn allowed_in(self, state: State) -> bool {
+            self.allowed().contains(&state)
+        }
+
+        /// The state after the call returned fmi3OK.
+        pub fn next_state(self, state: State) -> State {
+            match self {
+                Function::EnterInitializationMode => InitializationMode,
+                Function::ExitInitializationMode => StepMode,
+                Function::Terminate => Terminated,
+                Function::Reset => Instantiated,
+                _ => state,
+            }
+        }
+    }
+
+    /// The state after a call returned `status` in `state` (fmi3OK: see [`Function::next_state`]):
+    /// fmi3Discard leaves it ("the FMU is in the same state as before the call"), fmi3Error ends in
+    /// Terminated, fmi3Fatal ends everything.
+    pub fn state_after_failure(state: State, status: u32) -> State {
+        match status {
+            2 => state,
+            4 => Fatal,
+            _ => TerminatedAfterError,
+        }
+    }
+}

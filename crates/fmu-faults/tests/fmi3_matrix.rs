@@ -11,19 +11,7 @@ use fmi_slave::fmi_sys::fmi3::*;
 use std::cell::RefCell;
 use std::ffi::{CStr, CString};
 
-/// States an FMI 3.0 Co-Simulation instance without event mode can be in. `TerminatedAfterError`
-/// is the standard's Terminated entered by an fmi3Error: the same calls are allowed in it, and this
-/// FMU keeps it apart from a normal termination only in its FMU states.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum State {
-    Instantiated,
-    InitializationMode,
-    StepMode,
-    Terminated,
-    TerminatedAfterError,
-    Fatal,
-}
-use State::*;
+use fmi2_host::standard::fmi3::{Function, State, State::*};
 
 /// The calls of the matrix, with the arguments each is made with.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -102,48 +90,43 @@ impl Call {
         format!("fmi3{name}")
     }
 
-    /// The states the standard allows the call in, from the text of FMI 3.0 §2.3.
-    fn allowed(self) -> &'static [State] {
+    /// The standard's group of the call (`fmi2_host::standard::fmi3`).
+    fn function(self) -> Function {
         use Call::*;
-        const SETTABLE: &[State] = &[Instantiated, InitializationMode, StepMode, Terminated, TerminatedAfterError];
         match self {
-            // Super state FMUStateSettable: every state from instantiation to freeing.
-            SetDebugLogging
-            | Reset
-            | GetFMUState
-            | SetFMUState
-            | FreeFMUState
-            | SerializedFMUStateSize
-            | SerializeFMUState
-            | DeserializeFMUState => SETTABLE,
-            EnterInitializationMode => &[Instantiated],
-            ExitInitializationMode => &[InitializationMode],
-            // "Initialized" super state: Step Mode (Event Mode and Intermediate Update do not occur).
-            Terminate | DoStep => &[StepMode],
-            // Instantiated: start values; Initialization Mode: may compute; Step Mode and Terminated.
-            GetFloat64 | GetInt32 | GetInt64 | GetBoolean | GetStringEmpty => SETTABLE,
-            // An input: before initialisation, during it, and in Step Mode.
-            SetFloat64Input | SetBooleanEmpty => &[Instantiated, InitializationMode, StepMode],
-            // A fixed parameter: until initialisation ends.
-            SetInt32Parameter | SetInt64Parameter => &[Instantiated, InitializationMode],
-            GetOutputDerivatives => &[StepMode, Terminated, TerminatedAfterError],
-            GetNumberOfVariableDependencies => SETTABLE,
-            // Event Mode, clocks, configuration and Model Exchange do not exist for this FMU.
-            EnterEventMode | EnterStepMode | GetClock | UpdateDiscreteStates | EnterConfigurationMode | SetTime => &[],
+            SetDebugLogging => Function::SetDebugLogging,
+            EnterInitializationMode => Function::EnterInitializationMode,
+            ExitInitializationMode => Function::ExitInitializationMode,
+            Terminate => Function::Terminate,
+            Reset => Function::Reset,
+            GetFloat64 | GetInt32 | GetInt64 | GetBoolean | GetStringEmpty => Function::Get,
+            SetFloat64Input | SetBooleanEmpty => Function::SetInput,
+            SetInt32Parameter | SetInt64Parameter => Function::SetFixedParameter,
+            GetFMUState | SetFMUState | FreeFMUState | SerializedFMUStateSize | SerializeFMUState | DeserializeFMUState => {
+                Function::FmuState
+            }
+            GetOutputDerivatives => Function::GetOutputDerivatives,
+            GetNumberOfVariableDependencies => Function::Get,
+            DoStep => Function::DoStep,
+            EnterEventMode | EnterStepMode | GetClock | UpdateDiscreteStates | EnterConfigurationMode | SetTime => Function::Unavailable,
+        }
+    }
+
+    fn allowed(self) -> &'static [State] {
+        self.function().allowed()
+    }
+
+    /// The states the function itself may be called in; where it is but `allowed` is not, the
+    /// refusal is the variable's (a fixed parameter after initialisation), not the sequence's.
+    fn function_allowed(self) -> &'static [State] {
+        match self.function() {
+            Function::SetFixedParameter => Function::SetInput.allowed(),
+            f => f.allowed(),
         }
     }
 
     /// What this FMU answers where a call is allowed: OK, or fmi3Error for what its
     /// modelDescription.xml declares it does not provide.
-    /// The states the function itself may be called in; where it is but `allowed` is not, the
-    /// refusal is the variable's (a fixed parameter after initialisation), not the sequence's.
-    fn function_allowed(self) -> &'static [State] {
-        match self {
-            Call::SetInt32Parameter | Call::SetInt64Parameter => Call::SetFloat64Input.allowed(),
-            _ => self.allowed(),
-        }
-    }
-
     fn answer_where_allowed(self) -> fmi3Status {
         match self {
             // maxOutputDerivativeOrder = 0, providesPerElementDependencies = false.
@@ -153,13 +136,7 @@ impl Call {
     }
 
     fn next_state(self, state: State) -> State {
-        match self {
-            Call::EnterInitializationMode => InitializationMode,
-            Call::ExitInitializationMode => StepMode,
-            Call::Terminate => Terminated,
-            Call::Reset => Instantiated,
-            _ => state,
-        }
+        self.function().next_state(state)
     }
 }
 

@@ -6,8 +6,9 @@ fn main() {
     let harness = match args.next().as_deref() {
         Some("call_sequence") => fmu_fuzz::call_sequence,
         Some("state_bytes") => fmu_fuzz::state_bytes,
+        Some("fmi3_sequence") => fmu_fuzz::fmi3_sequence,
         _ => {
-            eprintln!("usage: replay call_sequence|state_bytes FILE...");
+            eprintln!("usage: replay call_sequence|state_bytes|fmi3_sequence FILE...");
             std::process::exit(2);
         }
     };

@@ -4,7 +4,9 @@
 //!
 //! - [`call_sequence()`]: bytes as a sequence of fmi2* calls with arguments good and bad, on up to
 //!   three instances of the project's models (see [`sequence`] for the encoding);
-//! - [`state_bytes()`]: bytes as a serialized FMU state (see [`state_bytes`](mod@state_bytes)).
+//! - [`state_bytes()`]: bytes as a serialized FMU state (see [`state_bytes`](mod@state_bytes));
+//! - [`fmi3_sequence()`]: bytes as a sequence of fmi3* calls on up to two instances, checked against
+//!   FMI 3.0's calling sequence (see [`fmi3_sequence`](mod@fmi3_sequence)).
 //!
 //! Both check every answer with the [`oracle`]: a status of a synchronous slave, never fmi2Fatal,
 //! the standard's state table (`fmi2_host::standard`) followed, invalid arguments refused, a message
@@ -17,6 +19,7 @@
 //! input does: `FMU_FUZZ_TRACE=1 cargo run -p fmu-fuzz --example replay -- <target> <file>`.
 
 pub mod capture;
+pub mod fmi3_sequence;
 pub mod input;
 pub mod models;
 pub mod oracle;
@@ -28,6 +31,12 @@ pub mod state_bytes;
 pub fn call_sequence(data: &[u8]) {
     capture::install();
     sequence::World::new().run(&mut input::Input::new(data));
+}
+
+/// Interprets `data` as fmi3* calls (see [`fmi3_sequence`]) and checks every answer against FMI 3.0.
+pub fn fmi3_sequence(data: &[u8]) {
+    capture::install();
+    fmi3_sequence::World::new().run(&mut input::Input::new(data));
 }
 
 /// Interprets `data` as a serialized FMU state (see [`state_bytes`](mod@state_bytes)) and checks

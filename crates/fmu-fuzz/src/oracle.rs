@@ -158,6 +158,11 @@ pub fn work_done() -> u64 {
     WORK.with(|w| w.get())
 }
 
+/// Adds model work done outside [`Instance::call`] (the FMI 3.0 harness's calls).
+pub fn count_work(units: u64) {
+    WORK.with(|w| w.set(w.get() + units));
+}
+
 fn model_work(component: fmi2Component) -> u64 {
     // SAFETY: the harness's instances hold a live component from fmi2Instantiate, which is the
     // layer's `Instance` (fmi_slave::fmi2 hands out Box<Instance> pointers).

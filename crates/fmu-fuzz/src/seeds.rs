@@ -169,3 +169,133 @@ pub fn state_bytes() -> Vec<(String, Vec<u8>)> {
     }
     seeds
 }
+
+/// An `fmi3_sequence` input under construction (the encoding of [`crate::fmi3_sequence`]).
+#[derive(Default)]
+pub struct Calls3(Vec<u8>);
+
+impl Calls3 {
+    fn op(mut self, op: crate::fmi3_sequence::Op, slot: u8, arguments: &[u8]) -> Self {
+        self.0.extend_from_slice(&[op as u8, slot]);
+        self.0.extend_from_slice(arguments);
+        self
+    }
+
+    /// A well-formed instance of model `model` in `slot` (the right token, no event mode).
+    pub fn instantiate(self, slot: u8, model: u8) -> Self {
+        self.op(crate::fmi3_sequence::Op::Instantiate, slot, &[model, 1, 7, 0])
+    }
+
+    /// fmi3EnterInitializationMode from 0 (with a stop time 20 ms on when `stop`), then
+    /// fmi3ExitInitializationMode.
+    pub fn initialize(self, slot: u8, stop: bool) -> Self {
+        use crate::fmi3_sequence::Op::*;
+        let arguments: &[u8] = if stop { &[0, 0, 1, 1] } else { &[0, 0, 0] };
+        self.op(EnterInitializationMode, slot, arguments).op(ExitInitializationMode, slot, &[])
+    }
+
+    /// fmi3DoStep from the communication point by 1 ms (by 10 ms when `long`).
+    pub fn step(self, slot: u8, long: bool) -> Self {
+        self.op(crate::fmi3_sequence::Op::DoStep, slot, &[1, if long { 5 } else { 0 }])
+    }
+
+    /// fmi3GetFloat64 of three Reals of the model and `time`.
+    pub fn read(self, slot: u8) -> Self {
+        self.op(crate::fmi3_sequence::Op::GetFloat64, slot, &[3, 1, 0, 1, 5, 1, 9, 0, 1])
+    }
+
+    /// fmi3Get/SetInt32 or Int64 (`wide`) of the `i`-th integer variable (a start value when set).
+    pub fn integer(self, slot: u8, set: bool, wide: bool, i: u8) -> Self {
+        let op = if set { crate::fmi3_sequence::Op::SetInteger } else { crate::fmi3_sequence::Op::GetInteger };
+        let arguments = [wide as u8, 1, 1, i, 4];
+        self.op(op, slot, &arguments[..if set { 5 } else { 4 }])
+    }
+
+    /// An FMU-state call: 0 get, 1 set, 2 free, 3 serialize, deserialize and set the copy.
+    pub fn state(self, slot: u8, what: u8) -> Self {
+        self.op(crate::fmi3_sequence::Op::FmuState, slot, &[what, 0])
+    }
+
+    pub fn terminate(self, slot: u8) -> Self {
+        self.op(crate::fmi3_sequence::Op::Terminate, slot, &[])
+    }
+
+    pub fn reset(self, slot: u8) -> Self {
+        self.op(crate::fmi3_sequence::Op::Reset, slot, &[])
+    }
+
+    /// A call of a capability the FMU does not have (fmi3EnterEventMode).
+    pub fn unavailable(self, slot: u8) -> Self {
+        self.op(crate::fmi3_sequence::Op::Unavailable, slot, &[0])
+    }
+
+    pub fn free(self, slot: u8) -> Self {
+        self.op(crate::fmi3_sequence::Op::FreeInstance, slot, &[])
+    }
+}
+
+/// Seeds of `fmi3_sequence`: both models' lifecycles, state round trips, the error state and its
+/// way back, integers of both widths on two instances.
+pub fn fmi3_sequence() -> Vec<(String, Vec<u8>)> {
+    let lifecycle = |model| {
+        Calls3::default()
+            .instantiate(0, model)
+            .read(0)
+            .initialize(0, false)
+            .step(0, false)
+            .step(0, false)
+            .read(0)
+            .terminate(0)
+            .read(0)
+            .free(0)
+    };
+    let states = Calls3::default()
+        .instantiate(0, 0)
+        .initialize(0, false)
+        .step(0, false)
+        .state(0, 0)
+        .step(0, false)
+        .step(0, false)
+        .state(0, 1)
+        .state(0, 3)
+        .step(0, false)
+        .state(0, 2)
+        .read(0);
+    // An illegal call, a step past the stop time: the error state, left by a restore and a reset.
+    let errors = Calls3::default()
+        .instantiate(0, 0)
+        .step(0, false)
+        .reset(0)
+        .initialize(0, true)
+        .state(0, 0)
+        .step(0, true)
+        .step(0, true)
+        .step(0, true)
+        .read(0)
+        .state(0, 1)
+        .unavailable(0)
+        .reset(0)
+        .initialize(0, false)
+        .step(0, false);
+    let integers = Calls3::default()
+        .instantiate(0, 0)
+        .instantiate(1, 1)
+        .integer(0, false, false, 0)
+        .integer(0, false, true, 0)
+        .reset(0)
+        .integer(0, true, true, 1)
+        .integer(0, true, false, 1)
+        .initialize(0, false)
+        .initialize(1, false)
+        .integer(0, true, false, 0)
+        .step(1, false)
+        .read(1)
+        .free(1);
+    vec![
+        ("lifecycle-shutter".into(), lifecycle(0).0),
+        ("lifecycle-pointing".into(), lifecycle(1).0),
+        ("states".into(), states.0),
+        ("errors".into(), errors.0),
+        ("integers".into(), integers.0),
+    ]
+}

@@ -804,8 +804,8 @@ impl World {
         let mut h = input::step_size(input);
         let no_prior = input.bool();
         // Masters add up steps, so a point a few ulps off is the same instant; one off by more
-        // than a millionth of the larger of the time and the step is a different one.
-        let scale = 1f64.max(time.abs()).max(if h.is_finite() { h.abs() } else { 0.0 });
+        // than a millionth of the time (at least 1 s) is a different one.
+        let scale = 1f64.max(time.abs());
         let off = !t.is_finite() || (t - time).abs() > 1e-6 * scale;
         let past_stop = stop.is_some_and(|s| time + h > s + 1e-6 * 1f64.max(s.abs()));
         let bad = off || !(h.is_finite() && h > 0.0) || past_stop;

@@ -71,16 +71,22 @@ fn state_bytes_corpus() {
     replay("state_bytes", fmu_fuzz::state_bytes);
 }
 
+#[test]
+fn fmi3_sequence_corpus() {
+    replay("fmi3_sequence", fmu_fuzz::fmi3_sequence);
+}
+
 /// The call-sequence seeds are what `fmu_fuzz::seeds` makes of the current encoding: regenerate
 /// them with `cargo run -p fmu-fuzz --example write_seeds` after changing it. (The state seeds hold
 /// the models' states and change with the models; a stale one is merely a less useful seed.)
 #[test]
 fn call_sequence_seeds_are_current() {
-    let seeds = fmu_fuzz::seeds::call_sequence();
-    assert_eq!(inputs("seeds", "call_sequence").len(), seeds.len(), "fuzz/seeds/call_sequence has other files than the generator writes");
-    for (name, bytes) in seeds {
-        let path = fuzz_dir().join("seeds/call_sequence").join(&name);
-        let stored = std::fs::read(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-        assert!(stored == bytes, "{} is stale", path.display());
+    for (target, seeds) in [("call_sequence", fmu_fuzz::seeds::call_sequence()), ("fmi3_sequence", fmu_fuzz::seeds::fmi3_sequence())] {
+        assert_eq!(inputs("seeds", target).len(), seeds.len(), "fuzz/seeds/{target} has other files than the generator writes");
+        for (name, bytes) in seeds {
+            let path = fuzz_dir().join("seeds").join(target).join(&name);
+            let stored = std::fs::read(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+            assert!(stored == bytes, "{} is stale", path.display());
+        }
     }
 }

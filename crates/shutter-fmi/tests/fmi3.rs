@@ -247,6 +247,12 @@ fn bad_arguments_are_refused_by_name_and_change_nothing() {
     assert_eq!(step(c, 0.0, -1e-3).0, fmi3Status_fmi3Error);
     unsafe { reset(c) };
     initialise(c, None);
+    // A huge step does not make a wrong point the right one (found by the fmi3_sequence fuzzer:
+    // the tolerance scaled with the step).
+    assert_eq!(step(c, 1.0, f64::MAX).0, fmi3Status_fmi3Error);
+    assert!(last_message().contains("is not the last communication point"));
+    unsafe { reset(c) };
+    initialise(c, None);
     let status = unsafe { do_step(c, 0.0, 1e-3, true, std::ptr::null_mut(), &mut false, &mut false, &mut 0.0) };
     assert_eq!(status, fmi3Status_fmi3Error);
     assert!(last_message().contains("eventHandlingNeeded is NULL"));
@@ -294,5 +300,19 @@ fn a_state_of_fmi2s_step_failed_is_refused_by_fmi3() {
     assert_eq!(unsafe { deserialize_fmu_state(c, bytes.as_ptr(), size, &mut restored) }, fmi3Status_fmi3Error);
     assert!(last_message().contains("invalid machine state 3"));
     unsafe { free_fmu_state(c, &mut state) };
+    unsafe { free_instance(c) };
+}
+
+#[test]
+fn errors_are_logged_even_with_their_category_switched_off() {
+    // FMI 3.0 §2.3.1: "error logging is always enabled unless the logMessage callback function
+    // pointer is NULL" (found by the fmi3_sequence fuzzer: fmi3SetDebugLogging could silence them).
+    let c = instantiate();
+    let category = c"logStatusError".as_ptr();
+    assert_eq!(unsafe { set_debug_logging(c, false, 1, &category) }, fmi3Status_fmi3OK);
+    assert_eq!(unsafe { set_debug_logging(c, false, 0, std::ptr::null()) }, fmi3Status_fmi3OK);
+    last_message();
+    assert_eq!(unsafe { terminate(c) }, fmi3Status_fmi3Error);
+    assert!(last_message().contains("fmi3Terminate must not be called in state Instantiated"));
     unsafe { free_instance(c) };
 }
