@@ -60,6 +60,8 @@ struct Build {
     native_runner: PathBuf,
     /// The FMUs, packaged by `shutter-fmu package --chain` without flags.
     packaged: PathBuf,
+    /// The FMI 3.0 FMUs, packaged by `shutter-fmu package --fmi 3`.
+    packaged_fmi3: PathBuf,
     wine: PathBuf,
     scratch: tempfile::TempDir,
 }
@@ -112,8 +114,14 @@ fn build() -> &'static Build {
         let said = String::from_utf8_lossy(&package.stdout);
         assert!(said.contains("platforms linux64, win64"), "package did not take the cross-built DLL by itself:\n{said}");
 
+        let packaged_fmi3 = scratch.path().join("fmi3");
+        let package = Command::new(&cli).args(["package", "--fmi", "3", "--out"]).arg(&packaged_fmi3).output().unwrap();
+        assert!(package.status.success(), "package --fmi 3: {}", String::from_utf8_lossy(&package.stderr));
+        let said = String::from_utf8_lossy(&package.stdout);
+        assert!(said.contains("platforms x86_64-linux, x86_64-windows"), "package --fmi 3 did not take the DLL:\n{said}");
+
         let wine = wine_binary();
-        let build = Build { dll, faulty_dll, windows_bin, native_runner, packaged, wine, scratch };
+        let build = Build { dll, faulty_dll, windows_bin, native_runner, packaged, packaged_fmi3, wine, scratch };
         // One process creates the Wine prefix before the tests run in parallel.
         let first = wine_command(&build).arg(build.windows_bin.join("fmu-run.exe")).arg("--help").output().unwrap();
         assert!(first.status.success(), "fmu-run.exe --help under Wine: {}", String::from_utf8_lossy(&first.stderr));
@@ -148,6 +156,16 @@ fn every_packaged_fmu_carries_the_cross_built_dll_beside_the_linux_library() {
         let inner = entry(&b.packaged.join("ShutterPointing.ssp"), &format!("resources/{model}.fmu")).unwrap();
         assert_eq!(inner, std::fs::read(&fmu).unwrap(), "the SSP's copy of {model}.fmu");
     }
+}
+
+#[test]
+fn the_fmi3_fmu_carries_the_same_dll_in_fmi3s_platform_folder() {
+    let b = build();
+    let fmu = b.packaged_fmi3.join("ShutterMicrovibration-fmi3.fmu");
+    let dll = std::fs::read(&b.dll).unwrap();
+    assert_eq!(entry(&fmu, "binaries/x86_64-windows/ShutterMicrovibration.dll").as_deref(), Some(dll.as_slice()));
+    assert!(entry(&fmu, "binaries/x86_64-linux/ShutterMicrovibration.so").is_some());
+    assert!(entry(&fmu, "binaries/win64/ShutterMicrovibration.dll").is_none(), "FMI 2.0's folder names have no place in FMI 3.0");
 }
 
 #[test]
