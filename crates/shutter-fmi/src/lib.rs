@@ -1,7 +1,7 @@
-//! The project's models as FMI 2.0 Co-Simulation slaves: each module adapts one model of
-//! `shutter-model` to the `fmi-slave` layer, with a variable table (built from the rows of `table.rs`, so
-//! both models follow one convention) and a `Slave`. These adapters are the only code that knows both
-//! a model and FMI.
+//! The project's models as FMI Co-Simulation slaves, the same for FMI 2.0 and 3.0: each module
+//! adapts one model of `shutter-model` to the `fmi-slave` layer, with a variable table (built from
+//! the rows of `table.rs`, so both models follow one convention) and a `Slave`. These adapters are
+//! the only code that knows both a model and FMI.
 
 use fmi_slave::{
     BaseUnit, Capabilities, DefaultExperiment, DisplayUnit, LogCategory, ModelFactory, ModelInfo, UnitDefinition, Variable, VariableType,

@@ -83,7 +83,7 @@ fn definition() -> Definition<Role> {
     let mut rows = vec![Row::input(
         Role::Input,
         "omega",
-        "nominal shaft speed ω_nom (used when drive.source = 0); constant, or linear from the instant fmi2SetRealInputDerivatives sets its slope, until set again",
+        "nominal shaft speed ω_nom (used when drive.source = 0); constant, or (FMI 2.0) linear from the instant fmi2SetRealInputDerivatives sets its slope, until set again",
         real("rad/s", None, Some(-MAX_SPEED_RAD_S), Some(MAX_SPEED_RAD_S), Some(0.0)),
     )];
     for (i, c) in CHANNELS.iter().enumerate() {
