@@ -502,7 +502,8 @@ impl Instance {
         let other = self.info.variables.iter().find(|v| v.value_reference == vr);
         let message = match other {
             Some(v) => {
-                format!("value reference {vr} is '{}', a {} variable, not {}", v.name, self.type_name(&v.var_type), self.base_name(base))
+                let (is, wanted) = (self.type_name(&v.var_type), self.base_name(base));
+                format!("value reference {vr} is '{}', {} {is} variable, not {} {wanted}", v.name, article(is), article(wanted))
             }
             None if Some(vr) == self.time_value_reference => {
                 format!("value reference {vr} is 'time', the independent variable: a Float64 that is read, never set")
@@ -959,6 +960,15 @@ impl Instance {
             self.hand_out(stored, slot);
         }
         Ok(Status::Ok)
+    }
+}
+
+/// "a" or "an" before a type's name (Integer, Enumeration, Int32: "an").
+fn article(name: &str) -> &'static str {
+    if name.starts_with(['A', 'E', 'I', 'O', 'U']) {
+        "an"
+    } else {
+        "a"
     }
 }
 
