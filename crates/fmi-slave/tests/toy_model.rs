@@ -9,7 +9,7 @@ use fmi_slave::fmi_sys::{fmi2::*, fmi3::*};
 use fmi_slave::{fmi2, fmi3};
 use std::cell::RefCell;
 use std::ffi::{c_char, c_void, CStr, CString};
-use toy::{guid, COUNT, MODELS, SWITCH};
+use toy::{guid, COUNT, MODELS, RATE, SWITCH};
 
 thread_local! {
     /// (category, message) of every log call.
@@ -150,4 +150,37 @@ fn a_value_reference_of_another_type_is_named_with_its_type() {
     let log = take_log();
     assert!(log[0].1.ends_with("value reference 1 is 'count', a Float64 variable, not an Int32 or Enumeration"), "{log:?}");
     unsafe { fmi3::free_instance(c) };
+}
+
+#[test]
+fn fmi2_input_derivatives_are_for_inputs_of_order_one_and_up_with_finite_values() {
+    let callbacks = fmi2CallbackFunctions {
+        logger: Some(fmi_slave::fmi_sys::fmi2::logger::callback_logger_handler),
+        allocateMemory: None,
+        freeMemory: None,
+        stepFinished: None,
+        componentEnvironment: std::ptr::null_mut(),
+    };
+    let (name, token) = (CString::new("toy").unwrap(), CString::new(guid()).unwrap());
+    let c =
+        unsafe { fmi2::instantiate(MODELS, name.as_ptr(), fmi2Type_fmi2CoSimulation, token.as_ptr(), std::ptr::null(), &callbacks, 0, 0) };
+    let derivative = |vr: u32, order: i32, value: f64| unsafe { fmi2::set_real_input_derivatives(c, &vr, 1, &order, &value) };
+    for (vr, order, value, wanted) in [
+        (RATE, 1, 2.0, fmi2Status_fmi2OK),
+        (RATE, 2, 0.5, fmi2Status_fmi2OK),
+        (RATE, 0, 2.0, fmi2Status_fmi2Error),
+        (RATE, -1, 2.0, fmi2Status_fmi2Error),
+        (COUNT, 1, 2.0, fmi2Status_fmi2Error),
+        (RATE, 1, f64::NAN, fmi2Status_fmi2Error),
+    ] {
+        assert_eq!(derivative(vr, order, value), wanted, "vr {vr}, order {order}, value {value}");
+        unsafe { fmi2::reset(c) };
+    }
+    // An output is never set, in words that say why.
+    let c3 = fmi3_instance(false, "/resources/");
+    assert_eq!(unsafe { fmi3::set_float64(c3, &COUNT, 1, &1.0, 1) }, fmi3Status_fmi3Error);
+    let log = take_log();
+    assert!(log[0].1.ends_with("cannot set 'count': it is Output: computed by the model"), "{log:?}");
+    unsafe { fmi3::free_instance(c3) };
+    unsafe { fmi2::free_instance(c) };
 }

@@ -9,6 +9,7 @@ use std::sync::OnceLock;
 
 pub const SWITCH: u32 = 0;
 pub const COUNT: u32 = 1;
+pub const RATE: u32 = 2;
 
 pub fn info() -> &'static ModelInfo {
     static INFO: OnceLock<ModelInfo> = OnceLock::new();
@@ -48,6 +49,14 @@ pub fn info() -> &'static ModelInfo {
                     Some(Initial::Calculated),
                     VariableType::Real { unit: None, display_unit: None, min: None, max: None, start: None },
                 ),
+                variable(
+                    "rate",
+                    RATE,
+                    Causality::Input,
+                    Variability::Continuous,
+                    None,
+                    VariableType::Real { unit: None, display_unit: None, min: None, max: None, start: Some(0.0) },
+                ),
             ],
             units: vec![],
             log_categories: ["logStatusWarning", "logStatusDiscard", "logStatusError", "logStatusFatal", "logCalls"]
@@ -64,14 +73,17 @@ pub fn info() -> &'static ModelInfo {
 struct Toy {
     switch: bool,
     count: f64,
+    /// The input and its slope (the toy only keeps them).
+    rate: (f64, f64),
 }
 
 impl Slave for Toy {
-    fn get_real(&mut self, _vr: u32) -> Result<f64, String> {
-        Ok(self.count)
+    fn get_real(&mut self, vr: u32) -> Result<f64, String> {
+        Ok(if vr == RATE { self.rate.0 } else { self.count })
     }
-    fn set_real(&mut self, _vr: u32, _value: f64) -> Result<(), String> {
-        Err("count is an output".into())
+    fn set_real(&mut self, _vr: u32, value: f64) -> Result<(), String> {
+        self.rate.0 = value;
+        Ok(())
     }
     fn get_boolean(&mut self, _vr: u32) -> Result<bool, String> {
         Ok(self.switch)
@@ -80,8 +92,9 @@ impl Slave for Toy {
         self.switch = value;
         Ok(())
     }
-    fn set_real_input_derivative(&mut self, _vr: u32, _order: i32, _value: f64) -> Result<(), String> {
-        Err("no inputs".into())
+    fn set_real_input_derivative(&mut self, _vr: u32, _order: i32, value: f64) -> Result<(), String> {
+        self.rate.1 = value;
+        Ok(())
     }
     fn exit_initialization_mode(&mut self) -> Result<(), String> {
         Ok(())
