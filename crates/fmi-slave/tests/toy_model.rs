@@ -184,3 +184,24 @@ fn fmi2_input_derivatives_are_for_inputs_of_order_one_and_up_with_finite_values(
     unsafe { fmi3::free_instance(c3) };
     unsafe { fmi2::free_instance(c) };
 }
+
+#[test]
+fn the_toys_fmi3_description_keeps_the_booleans_start_and_gives_time_no_undefined_unit() {
+    let xml = toy::info().model_description_xml_fmi3();
+    assert!(xml.contains(r#"<Boolean name="switch" valueReference="0" description="" causality="parameter" variability="tunable" initial="exact" start="false"/>"#), "{xml}");
+    // The toy declares no units: `time` names none (it would be undefined).
+    assert!(
+        xml.contains(
+            r#"<Float64 name="time" valueReference="3" description="simulation time" causality="independent" variability="continuous"/>"#
+        ),
+        "{xml}"
+    );
+    // With seconds declared, `time` is in them.
+    let mut timed = toy::info().clone();
+    timed.units.push(fmi_slave::UnitDefinition {
+        name: "s".into(),
+        base_unit: Some(fmi_slave::BaseUnit { s: 1, ..Default::default() }),
+        display_units: vec![],
+    });
+    assert!(timed.model_description_xml_fmi3().contains(r#"causality="independent" variability="continuous" unit="s"/>"#));
+}

@@ -247,6 +247,16 @@ fn bad_arguments_are_refused_by_name_and_change_nothing() {
     assert_eq!(step(c, 0.0, -1e-3).0, fmi3Status_fmi3Error);
     unsafe { reset(c) };
     initialise(c, None);
+    // A master's rounding of the time is the same instant; ten nanoseconds off at 1 ms is not.
+    assert_eq!(step(c, 0.0, 1e-3).0, fmi3Status_fmi3OK);
+    assert_eq!(step(c, 1e-3 + 1e-8, 1e-3).0, fmi3Status_fmi3Error);
+    assert!(last_message().contains("is not the last communication point 0.001"));
+    unsafe { reset(c) };
+    initialise(c, None);
+    assert_eq!(step(c, 0.0, 1e-3).0, fmi3Status_fmi3OK);
+    assert_eq!(step(c, 1e-3 + 2e-19, 1e-3), (fmi3Status_fmi3OK, 2e-3 + 2e-19));
+    unsafe { reset(c) };
+    initialise(c, None);
     // A huge step does not make a wrong point the right one (found by the fmi3_sequence fuzzer:
     // the tolerance scaled with the step).
     assert_eq!(step(c, 1.0, f64::MAX).0, fmi3Status_fmi3Error);
