@@ -376,6 +376,9 @@ impl World {
                 for (vr, v) in vrs.iter().zip(&out) {
                     if *vr == time {
                         assert_eq!(*v, s.time, "time reads the instance's time");
+                    } else if let Some(variable) = s.model.variable(*vr, BaseType::Real) {
+                        let (lo, hi) = crate::models::bounds(variable);
+                        assert!((lo..=hi).contains(v), "{} = {v} is outside its declared range [{lo}, {hi}]", variable.name);
                     }
                 }
             }
@@ -401,7 +404,12 @@ impl World {
         let function = Function::SetInput;
         let parameter = variable.is_some_and(|v| v.causality != fmi_slave::Causality::Input);
         let settable = variable.is_some_and(|v| !never_settable(v, fmi2_state(state)));
-        let expect = if !settable || !value.is_finite() { Expect::Error } else { Expect::Either };
+        // Strictly outside the declared range is refused; on an exclusive bound the model decides.
+        let outside = variable.is_some_and(|v| {
+            let (lo, hi) = crate::models::bounds(v);
+            value < lo || value > hi
+        });
+        let expect = if !settable || !value.is_finite() || outside { Expect::Error } else { Expect::Either };
         let mut status = fmi3Status_fmi3Error;
         self.call(slot, "fmi3SetFloat64", function, expect, |c| {
             status = unsafe { ffi::set_float64(c, &vr, 1, &value, 1) };
@@ -445,9 +453,13 @@ impl World {
         }
         let value = variable.map_or(0, |v| input::integer_for(v, input));
         let settable = variable.is_some_and(|v| !never_settable(v, fmi2_state(state)));
+        let outside = variable.is_some_and(|v| {
+            let (lo, hi) = crate::models::bounds(v);
+            (value as f64) < lo || (value as f64) > hi
+        });
         let expect = if vr.is_none() {
             Expect::Ok
-        } else if !right_width || !settable {
+        } else if !right_width || !settable || outside {
             Expect::Error
         } else {
             Expect::Either

@@ -326,3 +326,49 @@ fn errors_are_logged_even_with_their_category_switched_off() {
     assert!(last_message().contains("fmi3Terminate must not be called in state Instantiated"));
     unsafe { free_instance(c) };
 }
+
+#[test]
+fn every_settable_float64_of_both_models_refuses_values_outside_its_range_and_not_finite() {
+    // FMI 2.0's bad-value sweep (crates/fmu-faults/tests/hardening/bad_values.rs), through FMI 3.0.
+    let mut cases = 0;
+    for factory in MODELS {
+        let info = (factory.info)();
+        let name = CString::new("sweep").unwrap();
+        let token = CString::new((factory.guid)()).unwrap();
+        let c = unsafe {
+            instantiate_co_simulation(
+                MODELS,
+                name.as_ptr(),
+                token.as_ptr(),
+                std::ptr::null(),
+                false,
+                false,
+                false,
+                false,
+                std::ptr::null(),
+                0,
+                std::ptr::null_mut(),
+                Some(log_message),
+                None,
+            )
+        };
+        assert!(!c.is_null());
+        for v in &info.variables {
+            let fmi_slave::VariableType::Real { min, max, .. } = v.var_type else { continue };
+            if !matches!(v.causality, fmi_slave::Causality::Parameter | fmi_slave::Causality::Input) {
+                continue;
+            }
+            let outside = [min.map(f64::next_down), max.map(f64::next_up), Some(f64::NAN), Some(f64::INFINITY), Some(f64::NEG_INFINITY)];
+            for value in outside.into_iter().flatten() {
+                cases += 1;
+                assert_eq!(unsafe { set_float64(c, &v.value_reference, 1, &value, 1) }, fmi3Status_fmi3Error, "{} = {value}", v.name);
+                let message = last_message();
+                assert!(message.contains(&v.name), "{} = {value}: {message}", v.name);
+                assert_eq!(unsafe { reset(c) }, fmi3Status_fmi3OK);
+            }
+        }
+        unsafe { free_instance(c) };
+    }
+    eprintln!("FMI 3.0 bad-value sweep: {cases} cases");
+    assert!(cases > 300, "{cases} cases");
+}
