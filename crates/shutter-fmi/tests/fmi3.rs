@@ -231,6 +231,14 @@ fn bad_arguments_are_refused_by_name_and_change_nothing() {
         unsafe { reset(c) };
         initialise(c, None);
     }
+    // A value reference of another type is named with its type in FMI 3.0's words.
+    for (name, is) in [("solver.method", "an Enumeration"), ("bearing.balls", "an Int32")] {
+        assert_eq!(unsafe { get_float64(c, &vr(name), 1, out.as_mut_ptr(), 1) }, fmi3Status_fmi3Error);
+        let message = last_message();
+        assert!(message.contains(&format!("is '{name}', {is} variable, not a Float64")), "{message}");
+        unsafe { reset(c) };
+        initialise(c, None);
+    }
     assert_eq!(unsafe { get_float64(c, &9999, 1, out.as_mut_ptr(), 1) }, fmi3Status_fmi3Error);
     assert!(last_message().contains("unknown value reference 9999"));
     unsafe { reset(c) };
@@ -245,6 +253,10 @@ fn bad_arguments_are_refused_by_name_and_change_nothing() {
     unsafe { reset(c) };
     initialise(c, None);
     assert_eq!(step(c, 0.0, -1e-3).0, fmi3Status_fmi3Error);
+    unsafe { reset(c) };
+    initialise(c, None);
+    assert_eq!(step(c, 0.0, 0.0).0, fmi3Status_fmi3Error);
+    assert!(last_message().contains("communicationStepSize = 0: allowed a finite value > 0"));
     unsafe { reset(c) };
     initialise(c, None);
     // A master's rounding of the time is the same instant; ten nanoseconds off at 1 ms is not.
