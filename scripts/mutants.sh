@@ -7,6 +7,9 @@
 #   scripts/mutants.sh --iterate -f solver.rs        # again, skipping what was caught before
 #   git diff origin/main | scripts/mutants.sh --in-diff -   # only the code a change touches
 #   scripts/mutants.sh --list                        # the mutants, without running them
+#   scripts/mutants.sh --layer                       # the FMI layer (crates/fmi-slave), against its
+#                                                    # toy-model tests and the in-process FMI tests
+#                                                    # of the adapters, matrix and fuzz corpus
 #   scripts/mutants.sh --study                       # the parameter-study code of the command
 #                                                    # (src/study/), against tests/study.rs and
 #                                                    # tests/sweep.rs
@@ -32,6 +35,15 @@ while [ $# -gt 0 ]; do
         cat >target/mutants/change.diff
         args+=(--in-diff target/mutants/change.diff)
         shift 2
+    elif [ "$1" = --layer ]; then
+        # The layer's own crate is outside the configuration (its dlopen-based hardening tests build
+        # release binaries per run); these in-process suites cover both versions' entry points. The
+        # baseline is skipped: cargo-mutants runs it with the mutated package's tests only, which
+        # have none of these targets (each mutant runs them all).
+        exec "$tools/bin/cargo-mutants" mutants --no-config --workspace -f 'crates/fmi-slave/src/**/*.rs' \
+            --test-package fmi-slave --test-package shutter-fmi --test-package fmu-faults --test-package fmu-fuzz \
+            --profile mutants --baseline skip --timeout 60 --build-timeout 600 --output target/mutants/layer "${@:2}" \
+            -- --test toy_model --test toy_panic --test fmi3 --test model_description --test fmi3_matrix --test adapters --test corpus
     elif [ "$1" = --study ]; then
         # The study code lives in the root crate, which the configuration leaves out; its tests run
         # sweeps through the release binary, so each mutant takes about 10 s. Pictures and
