@@ -100,6 +100,9 @@ enum WindowChoice {
     /// Where amplitudes are read: off-bin tones within 0.05 %.
     #[value(alias = "flattop", alias = "flat_top")]
     FlatTop,
+    /// No taper: for a record that is a whole transient (a stroke, starting and ending at rest).
+    #[value(alias = "rectangular")]
+    Uniform,
 }
 
 impl From<WindowChoice> for Window {
@@ -107,6 +110,7 @@ impl From<WindowChoice> for Window {
         match choice {
             WindowChoice::Hann => Window::Hann,
             WindowChoice::FlatTop => Window::FlatTop,
+            WindowChoice::Uniform => Window::Uniform,
         }
     }
 }

@@ -33,9 +33,10 @@ pub(super) struct WaterfallArgs {
     /// Sample rate of the analysed record [Hz].
     #[arg(long, default_value_t = WaterfallSettings::default().sample_rate_hz, value_name = "HZ", allow_hyphen_values = true)]
     sample_rate: f64,
-    /// Window.
-    #[arg(long, value_enum, default_value = "hann", ignore_case = true)]
-    window: WindowChoice,
+    /// Window; default Hann at constant speed, uniform (none) over strokes, whose records start and
+    /// end at rest.
+    #[arg(long, value_enum, ignore_case = true)]
+    window: Option<WindowChoice>,
     /// Picture format.
     #[arg(long, value_enum, default_value = "png")]
     format: PictureFormat,
@@ -72,12 +73,12 @@ impl PictureFormat {
 
 pub(super) fn run(a: WaterfallArgs) -> Result<()> {
     let p = a.parameters.load()?;
-    let window = Window::from(a.window);
     let speeds = if a.speeds.is_empty() { PAPER_SPEEDS_RAD_S.to_vec() } else { a.speeds.clone() };
     let run = match a.run {
         RunChoice::Constant => WaterfallRun::Constant,
         RunChoice::Stroke => WaterfallRun::Stroke,
     };
+    let window = a.window.map_or(run.default_window(), Window::from);
     let settings = WaterfallSettings { run, settle_s: a.settle, record_s: a.record, sample_rate_hz: a.sample_rate, window };
     let bar = if a.quiet {
         indicatif::ProgressBar::hidden()
@@ -115,10 +116,11 @@ pub(super) fn run(a: WaterfallArgs) -> Result<()> {
                 settings.settle_s
             ),
             WaterfallRun::Stroke => format!(
-                "Waterfall of {} over trapezoid strokes ({} window, first {} s of each stroke)",
+                "Waterfall of {} over strokes (first {} s, {} window{})",
                 spec.name,
+                settings.record_s,
                 window.label(),
-                settings.record_s
+                if window == Window::Uniform { ": rest to rest" } else { "" }
             ),
         };
         plot::plot_waterfall(

@@ -132,7 +132,12 @@ fn welch_psd_of_sinusoid_integrates_to_half_amplitude_squared() {
     // 13.1 Hz with Δf = 100/256 = 0.39 Hz: bin 33.5, off-bin, so the power is spread over the lobe.
     let (n, fs, l, f0, a) = (8192, 100.0, 256, 13.1, 2.0);
     let x = tone(n, fs, f0, a, 0.4);
-    for window in Window::ALL {
+    // Without a taper an off-bin tone leaks far beyond its lobe (sinc² tails): the whole spectrum
+    // still holds its power (Parseval, per segment of 33.5 periods to 0.5 %).
+    let uniform = welch_psd(&x, fs, l, Window::Uniform).unwrap();
+    let total: f64 = uniform.psd.iter().sum::<f64>() * uniform.resolution_hz();
+    assert!(rel_err(total, a * a / 2.0) < 0.01, "uniform: integrated {total}, want {}", a * a / 2.0);
+    for window in [Window::Hann, Window::FlatTop] {
         let p = welch_psd(&x, fs, l, window).unwrap();
         let df = p.resolution_hz();
         let k0 = (f0 / df).round() as usize;
@@ -315,4 +320,54 @@ fn the_shortest_record_allowed_is_min_samples() {
     let x: Vec<f64> = (0..MIN_SAMPLES).map(|i| (i as f64).sin()).collect();
     assert!(amplitude_spectrum(&x, 8.0, Window::Hann).is_ok(), "{MIN_SAMPLES} samples are enough");
     assert!(matches!(amplitude_spectrum(&x[1..], 8.0, Window::Hann), Err(SpectrumError::TooFewSamples { .. })));
+}
+
+/// A ring x(t) = A e^{−σ(t − t₀)} sin(ω_d (t − t₀)) from t₀ on, sampled over a record of `n` samples.
+fn ring(n: usize, fs: f64, t0: f64, f_d: f64, sigma: f64, amplitude: f64) -> Vec<f64> {
+    (0..n)
+        .map(|i| {
+            let t = i as f64 / fs - t0;
+            if t < 0.0 {
+                0.0
+            } else {
+                amplitude * (-sigma * t).exp() * (2.0 * PI * f_d * t).sin()
+            }
+        })
+        .collect()
+}
+
+#[test]
+fn the_stroke_settings_read_an_impact_ring_at_its_fourier_magnitude_wherever_it_falls_in_the_record() {
+    // A 120 Hz ring (the rocking mode of docs/model.md) damped at σ = 8 /s (ζ ≈ 1 %), placed where
+    // a stroke's start impact (0.1 s) and its stop impact (2.1 s) fall in a 3 s record. Its Fourier
+    // transform at ω_d is X = A ω_d / ((σ + iω_d)² + ω_d²) = A ω_d / (σ² + 2iσω_d); an amplitude
+    // spectrum (2 |DFT| / (N · coherent gain)) of a record of length T reads 2 |X| / T there.
+    let settings = shutter_model::analysis::waterfall::WaterfallSettings::stroke();
+    assert_eq!((settings.window, settings.record_s), (Window::Uniform, 3.0));
+    let fs = settings.sample_rate_hz;
+    let n = (settings.record_s * fs).round() as usize;
+    let (f_d, sigma, a) = (120.0, 8.0, 0.02);
+    let w_d = 2.0 * PI * f_d;
+    let analytic = 2.0 * a * w_d / (sigma * (sigma * sigma + 4.0 * w_d * w_d).sqrt()) / settings.record_s;
+    for t0 in [0.1, 2.1] {
+        let x = ring(n, fs, t0, f_d, sigma, a);
+        let read = amplitude_spectrum(&x, fs, settings.window).unwrap().amplitude_at(f_d);
+        assert!(rel_err(read, analytic) < 0.01, "ring at {t0} s: {read} against {analytic}");
+        // Hann, as the stroke waterfall used before, weighs the start impact by the taper's foot.
+        let hann = amplitude_spectrum(&x, fs, Window::Hann).unwrap().amplitude_at(f_d);
+        if t0 == 0.1 {
+            assert!(hann < 0.2 * analytic, "Hann reads the start ring at {hann}, the transform says {analytic}");
+        }
+    }
+}
+
+#[test]
+fn the_uniform_window_is_a_window_of_ones_with_unit_gain() {
+    assert_eq!(Window::Uniform.coefficients(5), vec![1.0; 5]);
+    assert_eq!("rectangular".parse::<Window>().unwrap(), Window::Uniform);
+    assert_eq!("Uniform".parse::<Window>().unwrap(), Window::Uniform);
+    // On a bin, a tone reads its amplitude with it too.
+    let fs = 1000.0;
+    let read = amplitude_spectrum(&tone(1000, fs, 50.0, 0.3, 0.4), fs, Window::Uniform).unwrap().amplitude_at(50.0);
+    assert!(rel_err(read, 0.3) < 1e-12, "{read}");
 }

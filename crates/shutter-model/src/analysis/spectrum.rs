@@ -18,13 +18,17 @@ use crate::rotor::parameters::Parameters;
 /// Fewest samples a spectrum (or a Welch segment) may have: below this the windows are meaningless.
 pub const MIN_SAMPLES: usize = 8;
 
-/// Spectral window. Hann for general use (narrow main lobe); flat-top where amplitudes are read
-/// (scalloping loss below 0.004 dB, so off-bin tones read within 0.05 % of their amplitude).
+/// Spectral window. Hann for general use on steady records (narrow main lobe); flat-top where
+/// amplitudes are read (scalloping loss below 0.004 dB, so off-bin tones read within 0.05 % of their
+/// amplitude); uniform (no taper) for a record that is a whole transient, starting and ending at
+/// rest, such as a stroke with its ring-down: a taper would weight its events by where they fall
+/// (Hann weighs the start impact of a 3 s stroke at 0.1 s by sin²(π·0.1/3) ≈ 0.011).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Window {
     Hann,
     FlatTop,
+    Uniform,
 }
 
 /// Cosine-sum coefficients a_k of w(z) = Σ (−1)^k a_k cos(k z), z = 2π i / N.
@@ -34,16 +38,19 @@ const HANN_COEFFS: [f64; 2] = [0.5, 0.5];
 /// ±0.0039 dB. Chosen over the SRS flat-top (−0.0156 dB, i.e. 0.18 % at half-bin) so that off-bin
 /// readings stay within 0.1 %.
 const FLAT_TOP_COEFFS: [f64; 5] = [1.0, 1.942604, 1.340318, 0.440811, 0.043097];
+/// The rectangular window: w = 1.
+const UNIFORM_COEFFS: [f64; 1] = [1.0];
 
 impl Window {
     /// Every window, for listing the allowed names.
-    pub const ALL: [Window; 2] = [Window::Hann, Window::FlatTop];
+    pub const ALL: [Window; 3] = [Window::Hann, Window::FlatTop, Window::Uniform];
 
     /// The name used in files and on the command line (the serde name); `FromStr` accepts it back.
     pub fn name(self) -> &'static str {
         match self {
             Window::Hann => "hann",
             Window::FlatTop => "flat-top",
+            Window::Uniform => "uniform",
         }
     }
 
@@ -52,6 +59,7 @@ impl Window {
         match self {
             Window::Hann => "Hann",
             Window::FlatTop => "flat-top (HFT90D, 5-term)",
+            Window::Uniform => "uniform",
         }
     }
 
@@ -59,6 +67,7 @@ impl Window {
         match self {
             Window::Hann => &HANN_COEFFS,
             Window::FlatTop => &FLAT_TOP_COEFFS,
+            Window::Uniform => &UNIFORM_COEFFS,
         }
     }
 
@@ -98,11 +107,13 @@ impl fmt::Display for Window {
 impl FromStr for Window {
     type Err = SpectrumError;
 
-    /// Case-insensitive; accepts "hann", "flat-top", "flattop" and "flat_top".
+    /// Case-insensitive; accepts "hann", "flat-top" ("flattop", "flat_top") and "uniform"
+    /// ("rectangular").
     fn from_str(s: &str) -> Result<Self, Self::Err> {
         match s.trim().to_ascii_lowercase().as_str() {
             "hann" => Ok(Window::Hann),
             "flat-top" | "flattop" | "flat_top" => Ok(Window::FlatTop),
+            "uniform" | "rectangular" => Ok(Window::Uniform),
             _ => Err(SpectrumError::UnknownWindow { name: s.to_string() }),
         }
     }
@@ -119,7 +130,7 @@ pub enum SpectrumError {
     InvalidSampleRate { value: f64 },
     #[error("segment length {value} is outside the allowed range {min}..={max} (at least {min}, at most the signal length)")]
     InvalidSegmentLength { value: usize, min: usize, max: usize },
-    #[error("unknown window {name:?}; allowed: \"hann\", \"flat-top\" (or \"flattop\")")]
+    #[error("unknown window {name:?}; allowed: \"hann\", \"flat-top\" (or \"flattop\"), \"uniform\" (or \"rectangular\")")]
     UnknownWindow { name: String },
     #[error("the sample times must be uniformly spaced and increasing: step {index} is {step_s} s against a mean of {mean_step_s} s (allowed within 1e-6 of it)")]
     NonUniformTime { index: usize, step_s: f64, mean_step_s: f64 },

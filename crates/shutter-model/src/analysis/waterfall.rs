@@ -29,6 +29,18 @@ pub enum WaterfallRun {
     Stroke,
 }
 
+impl WaterfallRun {
+    /// The window a run's record calls for: Hann for a steady record at constant speed; none
+    /// (uniform) for a stroke, which starts and ends at rest, so that its start and stop impacts
+    /// count alike wherever they fall in the record.
+    pub fn default_window(self) -> Window {
+        match self {
+            WaterfallRun::Constant => Window::Hann,
+            WaterfallRun::Stroke => Window::Uniform,
+        }
+    }
+}
+
 /// How each run is made and analysed.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct WaterfallSettings {
@@ -44,6 +56,14 @@ pub struct WaterfallSettings {
 impl Default for WaterfallSettings {
     fn default() -> Self {
         Self { run: WaterfallRun::Constant, settle_s: 1.0, record_s: 40.0, sample_rate_hz: 4096.0, window: Window::Hann }
+    }
+}
+
+impl WaterfallSettings {
+    /// The stroke waterfall: the first 3 s of each stroke (the default stroke and its ring-down), no
+    /// taper.
+    pub fn stroke() -> Self {
+        Self { run: WaterfallRun::Stroke, settle_s: 0.0, record_s: 3.0, window: WaterfallRun::Stroke.default_window(), ..Self::default() }
     }
 }
 
