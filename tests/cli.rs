@@ -720,3 +720,50 @@ fn a_write_that_fails_half_way_leaves_the_old_file_whole_and_no_temporary() {
     assert!(fine.status.success());
     assert!(std::fs::metadata(&out).unwrap().len() > 64 * 1024);
 }
+
+#[test]
+fn spectrum_around_each_impact_of_a_stroke_finds_it_in_the_record() {
+    let dir = tempfile::tempdir().unwrap();
+    let stroke = dir.path().join("stroke.csv");
+    cmd().args(["simulate", "--out"]).arg(&stroke).assert().success();
+    let d = shutter_model::rotor::parameters::Parameters::default().drive;
+    let stop = d.start_time + d.accel_time + d.hold_time + d.decel_time;
+    let mut grids = Vec::new();
+    for (event, at) in [("start", d.start_time), ("stop", stop)] {
+        let out = dir.path().join(format!("{event}.csv"));
+        let run = cmd().args(["spectrum", "--in"]).arg(&stroke).args(["--event", event, "--out"]).arg(&out).output().unwrap();
+        assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+        let said = String::from_utf8_lossy(&run.stdout).to_string();
+        // The impact where the drive put it (to a sample), analysed from 20 ms before it for 0.3 s.
+        let line = said.lines().next().unwrap();
+        let found: f64 = line.strip_prefix(&format!("{event} impact at ")).and_then(|r| r.strip_suffix(" s")).unwrap().parse().unwrap();
+        assert!((found - at).abs() <= 1.5e-4, "{event}: {said}");
+        assert!(said.contains("3001 samples"), "{said}");
+        grids.push(Table::read(&out).column("frequency_hz").to_vec());
+    }
+    assert_eq!(grids[0], grids[1], "both impacts on one frequency grid, to be compared bin by bin");
+    assert!((grids[0][1] - 1.0 / 0.3).abs() < 0.01);
+    // A span past the record's end, a record without the speed, one that never stops.
+    fails_cleanly(
+        dir.path(),
+        "x.csv",
+        &["spectrum", "--in", stroke.to_str().unwrap(), "--event", "stop", "--span", "1", "--out", "{OUT}"],
+        &["--span 1", "stop impact at 2.12 s", "≤ 0.3199 s"],
+    );
+    let constant = dir.path().join("constant.csv");
+    cmd().args(["simulate", "--profile", "constant", "--speed", "1", "--duration", "0.2", "--out"]).arg(&constant).assert().success();
+    fails_cleanly(
+        dir.path(),
+        "x.csv",
+        &["spectrum", "--in", constant.to_str().unwrap(), "--event", "start", "--out", "{OUT}"],
+        &["does not leave rest and come back to it"],
+    );
+    let loads = dir.path().join("loads.csv");
+    std::fs::write(&loads, (0..64).map(|i| format!("{},{}\n", i as f64 * 1e-3, i)).fold("time,Fy\n".to_string(), |s, l| s + &l)).unwrap();
+    fails_cleanly(
+        dir.path(),
+        "x.csv",
+        &["spectrum", "--in", loads.to_str().unwrap(), "--channels", "Fy", "--event", "stop", "--out", "{OUT}"],
+        &["--event needs the shaft.speed column"],
+    );
+}

@@ -5,9 +5,9 @@ use super::{display_unit, input_error, ParameterArgs, WindowChoice};
 use crate::error::Result;
 use crate::io::tables::{write_table, TimeTable};
 use crate::plot::{self, check_picture_path, Marker, Series};
-use clap::Args;
+use clap::{Args, ValueEnum};
 use shutter_model::analysis::modes;
-use shutter_model::analysis::spectrum::{amplitude_spectrum, sample_rate_of, welch_psd, CharacteristicFrequencies, Window};
+use shutter_model::analysis::spectrum::{amplitude_spectrum, sample_rate_of, stroke_events, welch_psd, CharacteristicFrequencies, Window};
 use shutter_model::rotor::outputs::{channel_index, CHANNELS, PLATE_CHANNELS};
 use shutter_model::rotor::parameters::Parameters;
 use std::path::PathBuf;
@@ -28,9 +28,17 @@ pub(super) struct SpectrumArgs {
     /// Analyse up to this time [s].
     #[arg(long, value_name = "T", allow_hyphen_values = true)]
     to: Option<f64>,
-    /// Window (flat-top reads amplitudes of off-bin tones correctly).
-    #[arg(long, value_enum, default_value = "hann", ignore_case = true)]
-    window: WindowChoice,
+    /// Analyse the record around one impact of a stroke instead: `start` (where the shaft leaves
+    /// rest) or `stop` (where it is back at rest), found in its shaft.speed column.
+    #[arg(long, value_enum, conflicts_with_all = ["from", "to"], ignore_case = true)]
+    event: Option<EventChoice>,
+    /// With --event: the length of the record analysed, from 20 ms before the impact [s].
+    #[arg(long, value_name = "S", default_value_t = 0.3, requires = "event", allow_hyphen_values = true)]
+    span: f64,
+    /// Window (flat-top reads amplitudes of off-bin tones correctly); default Hann, or uniform (no
+    /// taper) around an --event, so that the impact at the record's start is not tapered away.
+    #[arg(long, value_enum, ignore_case = true)]
+    window: Option<WindowChoice>,
     /// Welch power spectral density with segments of this many samples instead of an amplitude spectrum.
     #[arg(long, value_name = "SAMPLES")]
     psd: Option<usize>,
@@ -44,6 +52,17 @@ pub(super) struct SpectrumArgs {
     #[arg(long, value_name = "FILE")]
     plot: Option<PathBuf>,
 }
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum EventChoice {
+    /// Where the shaft leaves rest: the start impact.
+    Start,
+    /// Where it is back at rest: the stop impact.
+    Stop,
+}
+
+/// Time analysed before an event, so that the impact is inside the record.
+const EVENT_LEAD_S: f64 = 0.02;
 
 /// The channels named, or the six plate channels.
 pub(super) fn channels_or_plate(named: &[String]) -> Vec<String> {
@@ -59,12 +78,38 @@ pub(super) fn run(a: SpectrumArgs) -> Result<()> {
         check_picture_path(plot_path)?;
     }
     let p = a.parameters.load()?;
-    let window = Window::from(a.window);
+    let window = a.window.map_or(if a.event.is_some() { Window::Uniform } else { Window::Hann }, Window::from);
     let table = TimeTable::read(&a.input)?;
     let time = table.time_s();
     let fs = sample_rate_of(time).map_err(|e| input_error(format!("{}: {e}", a.input.display())))?;
-    let from = a.from.unwrap_or(time[0]);
-    let to = a.to.unwrap_or(time[time.len() - 1]);
+    let end = time[time.len() - 1];
+    let (from, to, event) = match a.event {
+        None => (a.from.unwrap_or(time[0]), a.to.unwrap_or(end), None),
+        Some(choice) => {
+            let speed = table.find("shaft.speed").ok_or_else(|| {
+                input_error(format!("--event needs the shaft.speed column of `simulate`; {} has none", a.input.display()))
+            })?;
+            let (start, stop) = stroke_events(time, speed).ok_or_else(|| {
+                input_error(format!(
+                    "--event: the shaft in {} does not leave rest and come back to it: no stroke's impacts to find",
+                    a.input.display()
+                ))
+            })?;
+            let (name, at) = if choice == EventChoice::Start { ("start", start) } else { ("stop", stop) };
+            let from = (at - EVENT_LEAD_S).max(time[0]);
+            let longest = end - from;
+            if !(a.span.is_finite() && a.span > EVENT_LEAD_S && a.span <= longest) {
+                return Err(input_error(format!(
+                    "--span {}: the record after the {name} impact at {} s allows {} s < --span ≤ {} s",
+                    a.span,
+                    short(at),
+                    EVENT_LEAD_S,
+                    short(longest)
+                )));
+            }
+            (from, from + a.span, Some((name, at)))
+        }
+    };
     let selected: Vec<usize> = (0..time.len()).filter(|&i| time[i] >= from && time[i] <= to).collect();
     let (first, last) = match (selected.first(), selected.last()) {
         (Some(f), Some(l)) => (*f, *l + 1),
@@ -126,13 +171,23 @@ pub(super) fn run(a: SpectrumArgs) -> Result<()> {
                 format!("{} window, single-sided amplitude (peak) spectrum, mean removed, Δf = {} Hz", window.label(), short(resolution))
             }
         };
-        let title = format!("Spectrum of {} from {from:.3} s to {to:.3} s at ω ≈ {speed:.3} rad/s", a.input.display());
+        let title = match event {
+            Some((name, at)) => {
+                format!("Spectrum of {} around the {name} impact at {at:.3} s ({from:.3} s to {to:.3} s)", a.input.display())
+            }
+            None => format!("Spectrum of {} from {from:.3} s to {to:.3} s at ω ≈ {speed:.3} rad/s", a.input.display()),
+        };
         plot::plot_spectra(plot_path, &title, &subtitle, &frequency, &series, &markers)?;
     }
+    if let Some((name, at)) = event {
+        println!("{name} impact at {} s", short(at));
+    }
     println!(
-        "{} channel(s), {} samples from {from} s to {to} s, Δf = {resolution:.4e} Hz{}",
+        "{} channel(s), {} samples from {} s to {} s, Δf = {resolution:.4e} Hz{}",
         names.len(),
         last - first,
+        short(from),
+        short(to),
         a.out.as_ref().map(|o| format!("; wrote {}", o.display())).unwrap_or_default()
     );
     Ok(())

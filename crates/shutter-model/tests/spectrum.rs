@@ -371,3 +371,27 @@ fn the_uniform_window_is_a_window_of_ones_with_unit_gain() {
     let read = amplitude_spectrum(&tone(1000, fs, 50.0, 0.3, 0.4), fs, Window::Uniform).unwrap().amplitude_at(50.0);
     assert!(rel_err(read, 0.3) < 1e-12, "{read}");
 }
+
+#[test]
+fn a_strokes_events_are_where_the_speed_leaves_rest_and_comes_back() {
+    // A trapezoid from 0.1 s: 0.2 s up to 1 rad/s, held 1 s, 0.2 s down; sampled at 1 kHz to 2 s.
+    let time: Vec<f64> = (0..=2000).map(|i| i as f64 * 1e-3).collect();
+    let speed: Vec<f64> = time
+        .iter()
+        .map(|&t| match t {
+            t if t <= 0.1 => 0.0,
+            t if t <= 0.3 => (t - 0.1) / 0.2,
+            t if t <= 1.3 => 1.0,
+            t if t <= 1.5 => (1.5 - t) / 0.2,
+            _ => 0.0,
+        })
+        .collect();
+    let (start, stop) = stroke_events(&time, &speed).unwrap();
+    assert!((start - 0.1).abs() < 1.5e-3 && (stop - 1.5).abs() < 1.5e-3, "{start} {stop}");
+    // Never moving, or not back at rest by the record's end: no events.
+    assert_eq!(stroke_events(&time, &vec![0.0; time.len()]), None);
+    assert_eq!(stroke_events(&time[..1400], &speed[..1400]), None);
+    // Turning backwards counts the same.
+    let backwards: Vec<f64> = speed.iter().map(|w| -w).collect();
+    assert_eq!(stroke_events(&time, &backwards), Some((start, stop)));
+}

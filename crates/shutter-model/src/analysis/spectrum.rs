@@ -374,3 +374,20 @@ impl CharacteristicFrequencies {
         Self::new(shaft_speed_rad_s, cage_ratio(b), b.balls, b.gamma(), p.drive.ripple_order)
     }
 }
+
+/// The instants a stroke starts and stops in a record of the shaft speed: the first sample where
+/// the speed leaves rest and the first sample back at rest after the last one away from it ("rest":
+/// within 1e-3 of the record's largest |ω|). None for a record that never moves, or that does not
+/// come back to rest within it (its stop is not in the record).
+pub fn stroke_events(time_s: &[f64], speed_rad_s: &[f64]) -> Option<(f64, f64)> {
+    let peak = speed_rad_s.iter().fold(0.0f64, |m, w| m.max(w.abs()));
+    if !(peak > 0.0 && peak.is_finite()) {
+        return None;
+    }
+    let moving = |w: &f64| w.abs() > 1e-3 * peak;
+    let first = speed_rad_s.iter().position(moving)?;
+    let last = speed_rad_s.iter().rposition(moving)?;
+    let start = time_s[first.saturating_sub(1)];
+    let stop = *time_s.get(last + 1)?;
+    Some((start, stop))
+}
