@@ -613,7 +613,7 @@ fn assert_png(path: &Path) {
     assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n", "{} is not a PNG", path.display());
 }
 
-/// orders.csv: header and (speed, order, frequency, six channel amplitudes) rows.
+/// orders.csv: header and (speed, order, frequency, periods, six channel amplitudes) rows.
 fn read_orders(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
     let text = std::fs::read_to_string(path).unwrap();
     let mut lines = text.lines();
@@ -643,15 +643,17 @@ fn waterfall_writes_the_pictures_and_the_order_table() {
     assert!(stdout.contains("Mx"), "the run should say why Mx has no picture: {stdout}");
 
     let (header, rows) = read_orders(&out.join("orders.csv"));
-    assert_eq!(header[..3], ["speed_rad_s", "order", "frequency_hz"]);
-    assert_eq!(header[3..], PLATE);
+    assert_eq!(header[..4], ["speed_rad_s", "order", "frequency_hz", "periods"]);
+    assert_eq!(header[4..], PLATE);
     assert!(!rows.is_empty());
     let mut speeds = Vec::new();
     for row in &rows {
         assert_eq!(row.len(), header.len(), "{row:?}");
         let w: f64 = row[0].parse().unwrap();
         let f: f64 = row[2].parse().unwrap();
-        let amplitudes: Vec<f64> = row[3..].iter().map(|a| a.parse().unwrap()).collect();
+        // A 0.5 s record holds no whole revolution at these speeds: read whole, and said so.
+        assert_eq!(row[3], "0", "{row:?}");
+        let amplitudes: Vec<f64> = row[4..].iter().map(|a| a.parse().unwrap()).collect();
         assert!(w == 0.5 || w == 1.0, "speed {w}");
         assert!((0.0..=512.0).contains(&f), "frequency {f}");
         assert!(amplitudes.iter().all(|a| a.is_finite() && *a >= 0.0), "{row:?}");
@@ -683,7 +685,7 @@ fn waterfall_with_speed_ripple_draws_all_six_channels() {
     }
     let (_, rows) = read_orders(&out.join("orders.csv"));
     assert!(rows.iter().any(|r| r[1].contains("ripple")), "{rows:?}");
-    assert!(rows.iter().any(|r| r[6].parse::<f64>().unwrap() > 0.0), "Mx should not be zero with ripple");
+    assert!(rows.iter().any(|r| r[7].parse::<f64>().unwrap() > 0.0), "Mx should not be zero with ripple");
 }
 
 #[test]

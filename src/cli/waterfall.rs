@@ -136,9 +136,9 @@ pub(super) fn run(a: WaterfallArgs) -> Result<()> {
         written.push(path);
     }
     let header: Vec<&str> =
-        ["speed_rad_s", "order", "frequency_hz"].into_iter().chain(CHANNELS[..PLATE_CHANNELS].iter().map(|c| c.name)).collect();
-    let rows = result.order_amplitudes().into_iter().map(|r| {
-        let mut row = vec![format!("{}", r.speed_rad_s), r.order, format!("{}", r.frequency_hz)];
+        ["speed_rad_s", "order", "frequency_hz", "periods"].into_iter().chain(CHANNELS[..PLATE_CHANNELS].iter().map(|c| c.name)).collect();
+    let rows = result.order_amplitudes.iter().cloned().map(|r| {
+        let mut row = vec![format!("{}", r.speed_rad_s), r.order, format!("{}", r.frequency_hz), format!("{}", r.periods)];
         row.extend(r.amplitude.iter().map(|v| format!("{v}")));
         row
     });

@@ -2,7 +2,9 @@
 //! characteristic frequencies say.
 
 use shutter_model::analysis::spectrum::{CharacteristicFrequencies, Window};
-use shutter_model::analysis::waterfall::{compute, order_lines, Order, Waterfall, WaterfallRun, WaterfallSettings, PAPER_SPEEDS_RAD_S};
+use shutter_model::analysis::waterfall::{
+    compute, order_amplitude, order_lines, Order, Waterfall, WaterfallRun, WaterfallSettings, PAPER_SPEEDS_RAD_S,
+};
 use shutter_model::rotor::bearing::cage_ratio;
 use shutter_model::rotor::parameters::Parameters;
 use std::f64::consts::PI;
@@ -92,6 +94,7 @@ fn synthetic(amplitude_of: impl Fn(usize, usize, usize) -> f64) -> Waterfall {
             .to_vec(),
         natural_frequencies_hz: vec![3.0, 5.0, 5.0 * (1.0 + 1e-9), 5.0 * (1.0 + 1e-3), 7.0, 1e3, 1e3 * (1.0 + 1e-7)],
         settings: WaterfallSettings::default(),
+        order_amplitudes: Vec::new(),
     }
 }
 
@@ -103,17 +106,58 @@ fn repeated_natural_frequencies_are_listed_once() {
 }
 
 #[test]
-fn order_amplitudes_read_the_bin_nearest_each_order_at_each_speed() {
-    // The amplitude spells out where it was read: 1000·channel + 100·speed index + bin.
-    let wf = synthetic(|ch, i, k| (1000 * ch + 100 * i + k) as f64);
-    let rows = wf.order_amplitudes();
-    // Speed-major; on the 0.5 Hz grid 1 Hz is bin 2, 2.6 Hz rounds to bin 5 and 2 Hz is bin 4; 5.2,
-    // 10 and 20 Hz are past the grid's end and read its last bin.
-    let expected = [(0, "1×", 2), (0, "2.6×", 5), (0, "10×", 7), (1, "1×", 4), (1, "2.6×", 7), (1, "10×", 7)];
-    assert_eq!(rows.len(), expected.len());
-    for (row, (i, order, k)) in rows.iter().zip(expected) {
-        assert_eq!((row.speed_rad_s, row.order.as_str(), row.frequency_hz), (wf.speeds_rad_s[i], order, wf.frequency_hz[k]));
-        assert_eq!(row.amplitude, std::array::from_fn(|ch| (1000 * ch + 100 * i + k) as f64), "{row:?}");
+fn an_order_is_read_at_its_own_frequency_over_whole_periods() {
+    // 0.119 Hz (1× at 0.75 rad/s) between the 0.100 and 0.125 Hz bins of a 40 s record at 64 Hz,
+    // beside its 2× line ten times stronger and an offset: each read at its amplitude.
+    let (fs, n) = (64.0, 40 * 64);
+    let f1 = 0.75 / (2.0 * PI);
+    let x: Vec<f64> =
+        (0..n).map(|i| i as f64 / fs).map(|t| 3.0 + 0.0658 * (2.0 * PI * f1 * t + 0.3).sin() + 0.658 * (4.0 * PI * f1 * t).cos()).collect();
+    let (one, periods) = order_amplitude(&x, fs, f1, f1);
+    assert_eq!(periods, 4, "40 s hold 4.77 revolutions at 0.119 Hz");
+    assert!((one / 0.0658 - 1.0).abs() < 1e-3, "{one}");
+    let (two, periods) = order_amplitude(&x, fs, 2.0 * f1, f1);
+    assert_eq!(periods, 4);
+    assert!((two / 0.658 - 1.0).abs() < 1e-3, "{two}");
+    // Over whole periods of the 2× line itself the 1× line, 4.5 of its cycles, would leak in.
+    let (biased, _) = order_amplitude(&x, fs, 2.0 * f1, 2.0 * f1);
+    assert!((biased / 0.658 - 1.0).abs() > 1e-3, "{biased}");
+    // Shorter than a period: read over the whole record, and said so.
+    assert_eq!(order_amplitude(&x[..64], fs, f1, f1).1, 0);
+}
+
+#[test]
+fn the_1x_order_is_the_quasi_static_imbalance_force_at_all_eight_speeds() {
+    // Far below the modes the plate reads the blade's rotating imbalance, m_p r ω², in Fy and Fz.
+    let p = Parameters::default();
+    let speeds = [0.25, 0.5, 0.75, 1.0, 1.25, 1.5, 1.75, 2.0];
+    let wf = compute(&p, &speeds, &WaterfallSettings::default(), &|| {}).unwrap();
+    for row in wf.order_amplitudes.iter().filter(|r| r.order == "1× shaft") {
+        let want = p.blade.mass * p.blade.radius * row.speed_rad_s * row.speed_rad_s;
+        for ch in [1, 2] {
+            let got = row.amplitude[ch];
+            assert!((got / want - 1.0).abs() < 0.005, "ω = {}: channel {ch} reads {got}, m_p r ω² = {want}", row.speed_rad_s);
+        }
+        assert!((row.frequency_hz - row.speed_rad_s / (2.0 * PI)).abs() < 1e-15 && row.periods >= 1);
+    }
+}
+
+#[test]
+fn the_cage_order_of_a_cage_only_rotor_is_the_cages_imbalance_force() {
+    // Without the blade's imbalance the plate reads the two cages' U_b (κ_c ω)², in phase.
+    let mut p = Parameters::default();
+    p.set("blade.mass", 0.0).unwrap();
+    p.set("bearing.cage_imbalance", 1e-4).unwrap();
+    let kappa = shutter_model::rotor::bearing::cage_ratio(&p.bearing);
+    let wf = compute(&p, &[1.0, 2.0], &WaterfallSettings::default(), &|| {}).unwrap();
+    for row in wf.order_amplitudes.iter().filter(|r| r.order.starts_with("cage")) {
+        let cage = kappa * row.speed_rad_s;
+        let want = 2.0 * 1e-4 * cage * cage;
+        assert!(row.periods >= 2, "{row:?}");
+        for ch in [1, 2] {
+            let got = row.amplitude[ch];
+            assert!((got / want - 1.0).abs() < 0.005, "ω = {}: channel {ch} reads {got}, 2 U_b (κ_c ω)² = {want}", row.speed_rad_s);
+        }
     }
 }
 

@@ -83,17 +83,44 @@ pub struct Waterfall {
     pub orders: Vec<Order>,
     pub natural_frequencies_hz: Vec<f64>,
     pub settings: WaterfallSettings,
+    /// The amplitude along every order line at every speed (speed-major), tracked in each run's
+    /// record (see [`order_amplitude`]).
+    pub order_amplitudes: Vec<OrderAmplitude>,
 }
 
-/// The amplitudes along one order line at one speed: the bin nearest the order's frequency.
+/// The amplitude along one order line at one speed, read at the order's own frequency.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct OrderAmplitude {
     pub speed_rad_s: f64,
     pub order: String,
-    /// Frequency of the bin read [Hz] (the order's frequency rounded to the grid).
+    /// The order's frequency k·|ω|/2π [Hz].
     pub frequency_hz: f64,
+    /// Whole periods of the order in the record read; 0 when the record is shorter than one, and
+    /// the reading is then biased by the other lines (see [`order_amplitude`]).
+    pub periods: u64,
     /// Fx … Mz [N, N·m].
     pub amplitude: [f64; PLATE_CHANNELS],
+}
+
+/// The amplitude of the component of `x` (sampled at `fs`) at exactly `f_hz`, as order-tracking
+/// analysers read it: the Fourier coefficient at f over the longest prefix of the record holding a
+/// whole number of periods of `period_hz` (the shaft's revolution for its orders, the order's own
+/// period otherwise), mean removed, without a window. A line at f is read at its amplitude wherever
+/// it falls between the spectrum's bins (no scalloping), and every line at a whole number of
+/// cycles of `period_hz` (all the shaft's orders, for a shaft order) adds nothing. Returns the
+/// amplitude and the periods read; a record shorter than one period is read whole (0 periods).
+pub fn order_amplitude(x: &[f64], fs: f64, f_hz: f64, period_hz: f64) -> (f64, u64) {
+    let periods = (x.len() as f64 / fs * period_hz).floor();
+    let n = if periods >= 1.0 { ((periods / period_hz * fs).round() as usize).clamp(1, x.len()) } else { x.len() };
+    let x = &x[..n];
+    let mean = x.iter().sum::<f64>() / n as f64;
+    let (mut re, mut im) = (0.0, 0.0);
+    for (i, v) in x.iter().enumerate() {
+        let phase = 2.0 * PI * f_hz * i as f64 / fs;
+        re += (v - mean) * phase.cos();
+        im -= (v - mean) * phase.sin();
+    }
+    (2.0 * re.hypot(im) / n as f64, periods as u64)
 }
 
 /// Below this fraction of the largest peak among a channel's siblings (forces, or moments), a
@@ -127,29 +154,6 @@ impl Waterfall {
         let own = peak(channel);
         own == 0.0 || own < ROUND_OFF_FRACTION * largest
     }
-
-    /// The amplitudes along every order line at every speed (speed-major): the waterfall's numbers.
-    pub fn order_amplitudes(&self) -> Vec<OrderAmplitude> {
-        let mut rows = Vec::with_capacity(self.speeds_rad_s.len() * self.orders.len());
-        for (i, &speed) in self.speeds_rad_s.iter().enumerate() {
-            for order in &self.orders {
-                let k = self.nearest_bin(order.hz_per_rad_s * speed.abs());
-                rows.push(OrderAmplitude {
-                    speed_rad_s: speed,
-                    order: order.label.clone(),
-                    frequency_hz: self.frequency_hz[k],
-                    amplitude: std::array::from_fn(|ch| self.amplitude[ch][i][k]),
-                });
-            }
-        }
-        rows
-    }
-
-    /// The bin nearest `f_hz` on the uniform frequency grid (clamped to its end).
-    fn nearest_bin(&self, f_hz: f64) -> usize {
-        let df = if self.frequency_hz.len() > 1 { self.frequency_hz[1] - self.frequency_hz[0] } else { 1.0 };
-        ((f_hz / df).round() as usize).min(self.frequency_hz.len().saturating_sub(1))
-    }
 }
 
 /// Order lines of docs/model.md §9 for these parameters.
@@ -169,6 +173,9 @@ pub fn order_lines(p: &Parameters) -> Vec<Order> {
     }
     orders
 }
+
+/// One speed's run: the frequency grid, each plate channel's spectrum, the orders tracked.
+type RunResult = (Vec<f64>, Vec<Vec<f64>>, Vec<OrderAmplitude>);
 
 /// Runs the waterfall: `progress` is called once per finished speed (from worker threads).
 pub fn compute(params: &Parameters, speeds_rad_s: &[f64], settings: &WaterfallSettings, progress: &(dyn Fn() + Sync)) -> Result<Waterfall> {
@@ -194,7 +201,8 @@ pub fn compute(params: &Parameters, speeds_rad_s: &[f64], settings: &WaterfallSe
         return Err(Error::Input(format!("waterfall: record length × sample rate = {count} samples is too few: need at least 16")));
     }
     let dt = 1.0 / settings.sample_rate_hz;
-    let run_at = |&w: &f64| -> Result<(Vec<f64>, Vec<Vec<f64>>)> {
+    let orders = order_lines(params);
+    let run_at = |&w: &f64| -> Result<RunResult> {
         let (mut sim, start) = match settings.run {
             WaterfallRun::Constant => (Simulation::new(params, SpeedProfile::Constant { speed_rad_s: w })?, settings.settle_s),
             WaterfallRun::Stroke => {
@@ -207,13 +215,33 @@ pub fn compute(params: &Parameters, speeds_rad_s: &[f64], settings: &WaterfallSe
         let series = sim.run_sampled(start + (count as f64 - 0.5) * dt, dt)?;
         let mut freq = Vec::new();
         let mut spectra = Vec::with_capacity(PLATE_CHANNELS);
-        for ch in 0..PLATE_CHANNELS {
-            let s = amplitude_spectrum(&series.channel(ch), settings.sample_rate_hz, settings.window)?;
+        let channels: Vec<Vec<f64>> = (0..PLATE_CHANNELS).map(|ch| series.channel(ch)).collect();
+        for channel in &channels {
+            let s = amplitude_spectrum(channel, settings.sample_rate_hz, settings.window)?;
             freq = s.frequency_hz;
             spectra.push(s.amplitude);
         }
+        let tracked = orders
+            .iter()
+            .map(|order| {
+                let f_hz = order.hz_per_rad_s * w.abs();
+                // Whole revolutions for the shaft's orders (1×, 2×, the ripple's n_r×), so that
+                // they leave each other's readings alone; whole periods of the order otherwise.
+                let per_revolution = order.hz_per_rad_s * 2.0 * PI;
+                let whole_order = (per_revolution - per_revolution.round()).abs() < 1e-9 && per_revolution.round() >= 1.0;
+                let period_hz = if whole_order { w.abs() / (2.0 * PI) } else { f_hz };
+                let read: Vec<(f64, u64)> = channels.iter().map(|c| order_amplitude(c, settings.sample_rate_hz, f_hz, period_hz)).collect();
+                OrderAmplitude {
+                    speed_rad_s: w,
+                    order: order.label.clone(),
+                    frequency_hz: f_hz,
+                    periods: read[0].1,
+                    amplitude: std::array::from_fn(|ch| read[ch].0),
+                }
+            })
+            .collect();
         progress();
-        Ok((freq, spectra))
+        Ok((freq, spectra, tracked))
     };
     #[cfg(feature = "parallel")]
     let runs: Vec<_> = speeds_rad_s.par_iter().map(run_at).collect();
@@ -221,9 +249,11 @@ pub fn compute(params: &Parameters, speeds_rad_s: &[f64], settings: &WaterfallSe
     let runs: Vec<_> = speeds_rad_s.iter().map(run_at).collect();
     let mut frequency_hz = Vec::new();
     let mut amplitude: Vec<Vec<Vec<f64>>> = (0..PLATE_CHANNELS).map(|_| Vec::with_capacity(speeds_rad_s.len())).collect();
+    let mut order_amplitudes = Vec::with_capacity(speeds_rad_s.len() * orders.len());
     for run in runs {
-        let (freq, spectra) = run?;
+        let (freq, spectra, tracked) = run?;
         frequency_hz = freq;
+        order_amplitudes.extend(tracked);
         for (ch, s) in spectra.into_iter().enumerate() {
             amplitude[ch].push(s);
         }
@@ -233,8 +263,9 @@ pub fn compute(params: &Parameters, speeds_rad_s: &[f64], settings: &WaterfallSe
         speeds_rad_s: speeds_rad_s.to_vec(),
         frequency_hz,
         amplitude,
-        orders: order_lines(params),
+        orders,
         natural_frequencies_hz: modal.modes.iter().map(|m| m.frequency_hz).collect(),
         settings: *settings,
+        order_amplitudes,
     })
 }
