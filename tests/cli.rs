@@ -769,3 +769,45 @@ fn spectrum_around_each_impact_of_a_stroke_finds_it_in_the_record() {
         &["--event needs the shaft.speed column"],
     );
 }
+
+#[test]
+fn spectrum_psd_tables_the_band_rms_and_checks_it_against_the_record() {
+    // One tone per decade band: 5, 50 and 500 Hz at 1, 0.3 and 0.1 N, 16 s at 4096 Hz.
+    let dir = tempfile::tempdir().unwrap();
+    let record = |path: &Path, tones: &[(f64, f64)]| {
+        let mut text = String::from("time,Fy\n");
+        for i in 0..(16 * 4096) {
+            let t = i as f64 / 4096.0;
+            let y: f64 = tones.iter().map(|(f, a)| a * (2.0 * PI * f * t).sin()).sum();
+            text += &format!("{t},{y}\n");
+        }
+        std::fs::write(path, text).unwrap();
+    };
+    let decades = dir.path().join("decades.csv");
+    record(&decades, &[(5.0, 1.0), (50.0, 0.3), (500.0, 0.1)]);
+    let out = dir.path().join("psd.csv");
+    let run =
+        cmd().args(["spectrum", "--in"]).arg(&decades).args(["--channels", "Fy", "--psd", "4096", "--out"]).arg(&out).output().unwrap();
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let said = String::from_utf8_lossy(&run.stdout).to_string();
+    let row: Vec<f64> =
+        said.lines().find(|l| l.starts_with("Fy ")).unwrap().split_whitespace().skip(1).map(|v| v.parse().unwrap()).collect();
+    let rms = (0.5f64 * (1.0 + 0.09 + 0.01)).sqrt();
+    for (band, tone) in row.iter().zip([1.0, 0.3, 0.1]) {
+        assert!((band / (tone / 2f64.sqrt()) - 1.0).abs() < 0.02, "{said}");
+    }
+    assert!((row[4] / rms - 1.0).abs() < 0.01 && (row[5] / rms - 1.0).abs() < 1e-3, "total and time-domain RMS: {said}");
+    assert!(!said.contains("the PSD holds"), "{said}");
+    // The CSV's cumulative RMS ends at the total.
+    let table = Table::read(&out);
+    let cumulative = table.column("Fy_cumulative_rms");
+    assert!((cumulative[cumulative.len() - 1] / row[4] - 1.0).abs() < 1e-4);
+    // A 0.2 Hz line is below the 1 Hz resolution of 4096-sample segments: said, with the share kept.
+    let slow = dir.path().join("slow.csv");
+    record(&slow, &[(0.2, 1.0), (50.0, 0.1)]);
+    let said = String::from_utf8_lossy(
+        &cmd().args(["spectrum", "--in"]).arg(&slow).args(["--channels", "Fy", "--psd", "4096"]).output().unwrap().stdout,
+    )
+    .to_string();
+    assert!(said.contains("Fy: the PSD holds") && said.contains("below Δf = 1 Hz"), "{said}");
+}

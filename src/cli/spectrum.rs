@@ -7,7 +7,9 @@ use crate::io::tables::{write_table, TimeTable};
 use crate::plot::{self, check_picture_path, Marker, Series};
 use clap::{Args, ValueEnum};
 use shutter_model::analysis::modes;
-use shutter_model::analysis::spectrum::{amplitude_spectrum, sample_rate_of, stroke_events, welch_psd, CharacteristicFrequencies, Window};
+use shutter_model::analysis::spectrum::{
+    amplitude_spectrum, sample_rate_of, stroke_events, welch_psd, CharacteristicFrequencies, Window, RMS_BANDS_HZ,
+};
 use shutter_model::rotor::outputs::{channel_index, CHANNELS, PLATE_CHANNELS};
 use shutter_model::rotor::parameters::Parameters;
 use std::path::PathBuf;
@@ -45,9 +47,13 @@ pub(super) struct SpectrumArgs {
     /// Shaft speed for the order markers [rad/s]; default the mean of shaft.speed in the window.
     #[arg(long, value_name = "W", allow_hyphen_values = true)]
     speed: Option<f64>,
-    /// CSV output: frequency_hz, then one column per channel.
+    /// CSV output: frequency_hz, then one column per channel (with --psd, then each channel's
+    /// cumulative RMS).
     #[arg(long, value_name = "FILE")]
     out: Option<PathBuf>,
+    /// With --psd: a picture of each channel's cumulative RMS over frequency (.png or .svg).
+    #[arg(long, value_name = "FILE", requires = "psd")]
+    cumulative_plot: Option<PathBuf>,
     /// Picture (.png or .svg).
     #[arg(long, value_name = "FILE")]
     plot: Option<PathBuf>,
@@ -74,8 +80,8 @@ pub(super) fn channels_or_plate(named: &[String]) -> Vec<String> {
 }
 
 pub(super) fn run(a: SpectrumArgs) -> Result<()> {
-    if let Some(plot_path) = &a.plot {
-        check_picture_path(plot_path)?;
+    for path in a.plot.iter().chain(&a.cumulative_plot) {
+        check_picture_path(path)?;
     }
     let p = a.parameters.load()?;
     let window = a.window.map_or(if a.event.is_some() { Window::Uniform } else { Window::Hann }, Window::from);
@@ -119,12 +125,19 @@ pub(super) fn run(a: SpectrumArgs) -> Result<()> {
     let mut frequency = Vec::new();
     let mut values = Vec::new();
     let mut resolution = 0.0;
+    // With --psd: each channel's cumulative RMS, its band RMS and its time-domain RMS.
+    let mut cumulative: Vec<Vec<f64>> = Vec::new();
+    let mut bands: Vec<(Vec<f64>, f64)> = Vec::new();
     for name in &names {
         let signal = &table.column(name, &a.input, "--channels")?[first..last];
         match a.psd {
             Some(segment) => {
                 let psd = welch_psd(signal, fs, segment, window)?;
                 resolution = fs / segment as f64;
+                cumulative.push(psd.cumulative_rms());
+                let mean = signal.iter().sum::<f64>() / signal.len() as f64;
+                let rms = (signal.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / signal.len() as f64).sqrt();
+                bands.push((RMS_BANDS_HZ.iter().map(|(lo, hi)| psd.band_rms(*lo, *hi)).collect(), rms));
                 frequency = psd.frequency_hz;
                 values.push(psd.psd);
             }
@@ -142,9 +155,27 @@ pub(super) fn run(a: SpectrumArgs) -> Result<()> {
         (None, None) => p.drive.speed,
     };
     if let Some(out) = &a.out {
-        let header: Vec<&str> = std::iter::once("frequency_hz").chain(names.iter().map(String::as_str)).collect();
-        let rows = frequency.iter().enumerate().map(|(k, f)| std::iter::once(*f).chain(values.iter().map(|v| v[k])).collect::<Vec<f64>>());
+        let cumulative_names: Vec<String> = names.iter().take(cumulative.len()).map(|n| format!("{n}_cumulative_rms")).collect();
+        let header: Vec<&str> = std::iter::once("frequency_hz")
+            .chain(names.iter().map(String::as_str))
+            .chain(cumulative_names.iter().map(String::as_str))
+            .collect();
+        let rows = frequency.iter().enumerate().map(|(k, f)| {
+            std::iter::once(*f).chain(values.iter().map(|v| v[k])).chain(cumulative.iter().map(|c| c[k])).collect::<Vec<f64>>()
+        });
         write_table(out, &header, rows)?;
+    }
+    if let Some(path) = &a.cumulative_plot {
+        let units: Vec<&str> = names.iter().map(|n| channel_index(n).map(|i| display_unit(CHANNELS[i].unit)).unwrap_or("")).collect();
+        let series: Vec<Series> =
+            names.iter().zip(&units).zip(&cumulative).map(|((n, u), v)| Series { name: n, unit: u, values: v }).collect();
+        let title = format!("Cumulative RMS of {} from {} s to {} s", a.input.display(), short(from), short(to));
+        let subtitle = format!(
+            "√(Σ PSD·Δf) up to each frequency; {} window, Welch, Δf = {} Hz; its end is the record's RMS (mean removed)",
+            window.label(),
+            short(resolution)
+        );
+        plot::plot_cumulative_rms(path, &title, &subtitle, &frequency, &series)?;
     }
     if let Some(plot_path) = &a.plot {
         let units: Vec<String> = names
@@ -181,6 +212,23 @@ pub(super) fn run(a: SpectrumArgs) -> Result<()> {
     }
     if let Some((name, at)) = event {
         println!("{name} impact at {} s", short(at));
+    }
+    if !bands.is_empty() {
+        println!("band RMS       0–10 Hz     10–100 Hz   100–1000 Hz  ≥ 1 kHz     total       time-domain RMS");
+        for (name, (band, rms)) in names.iter().zip(&bands) {
+            let total = band.iter().map(|b| b * b).sum::<f64>().sqrt();
+            let cells: Vec<String> = band.iter().chain([&total, rms]).map(|v| format!("{v:<11.4e}")).collect();
+            println!("{name:<14} {}", cells.join(" "));
+            // Parseval: the PSD holds the record's variance, unless content lies below one segment's
+            // resolution, which each segment's mean removal takes out.
+            if *rms > 0.0 && (total / rms - 1.0).abs() > 0.01 {
+                println!(
+                    "  {name}: the PSD holds {:.1} % of the record's variance; the rest lies below Δf = {} Hz (one segment): use longer segments",
+                    100.0 * (total / rms).powi(2),
+                    short(resolution)
+                );
+            }
+        }
     }
     println!(
         "{} channel(s), {} samples from {} s to {} s, Δf = {resolution:.4e} Hz{}",

@@ -14,12 +14,30 @@ pub fn plot_spectra(
     series: &[Series],
     markers: &[Marker],
 ) -> Result<(), PlotError> {
+    draw_panels(path, title, subtitle, frequency_hz, series, markers, "amplitude")
+}
+
+/// Cumulative RMS over frequency (√ Σ PSD·Δf up to each bin), one panel per series, on the axes of
+/// [`plot_spectra`].
+pub fn plot_cumulative_rms(path: &Path, title: &str, subtitle: &str, frequency_hz: &[f64], series: &[Series]) -> Result<(), PlotError> {
+    draw_panels(path, title, subtitle, frequency_hz, series, &[], "cumulative RMS")
+}
+
+fn draw_panels(
+    path: &Path,
+    title: &str,
+    subtitle: &str,
+    frequency_hz: &[f64],
+    series: &[Series],
+    markers: &[Marker],
+    quantity: &str,
+) -> Result<(), PlotError> {
     let format = format_of(path)?;
     check_panels(frequency_hz, "the frequency axis", series)?;
     let (f_lo, f_hi) = positive_min_max(frequency_hz.iter().copied())
         .ok_or_else(|| PlotError::InvalidData("the frequency axis has no positive finite value (needed on a log axis)".into()))?;
     let (f_lo, f_hi) = if f_hi > f_lo { (f_lo, f_hi) } else { (f_lo / 2.0, f_hi * 2.0) };
-    let painter = SpectraPainter { title, subtitle, frequency_hz, series, markers, f_lo, f_hi };
+    let painter = SpectraPainter { title, subtitle, frequency_hz, series, markers, f_lo, f_hi, quantity };
     render(path, format, &painter)
 }
 
@@ -31,6 +49,8 @@ pub(super) struct SpectraPainter<'a> {
     markers: &'a [Marker<'a>],
     f_lo: f64,
     f_hi: f64,
+    /// What the panels show, for the axis labels ("amplitude", "cumulative RMS").
+    quantity: &'a str,
 }
 
 pub(super) const SP_LEFT: i32 = 175;
@@ -159,7 +179,7 @@ impl Painter for SpectraPainter<'_> {
             }
             draw_y_desc(
                 root,
-                &axis_label(&format!("{} amplitude", s.name), s.unit),
+                &axis_label(&format!("{} {}", s.name, self.quantity), s.unit),
                 Y_DESC_X,
                 (py.start + py.end) / 2,
                 py.end - py.start + SP_GAP - 12,

@@ -395,3 +395,30 @@ fn a_strokes_events_are_where_the_speed_leaves_rest_and_comes_back() {
     let backwards: Vec<f64> = speed.iter().map(|w| -w).collect();
     assert_eq!(stroke_events(&time, &backwards), Some((start, stop)));
 }
+
+#[test]
+fn the_cumulative_rms_ends_at_the_records_rms_and_the_bands_add_up_to_it() {
+    // Tones at 5, 50 and 500 Hz (one per decade band) and noise: each band holds its tone's
+    // A/√2, the bands add in quadrature to the total, and the total is the time-domain RMS (Parseval).
+    let (n, fs) = (1 << 16, 4096.0);
+    let noise = lcg_noise(n, 7);
+    let x: Vec<f64> = (0..n)
+        .map(|i| {
+            let t = i as f64 / fs;
+            1.0 * (2.0 * PI * 5.0 * t).sin() + 0.3 * (2.0 * PI * 50.0 * t).sin() + 0.1 * (2.0 * PI * 500.0 * t).sin() + 0.01 * noise[i]
+        })
+        .collect();
+    let rms = variance(&x).sqrt();
+    for window in [Window::Hann, Window::Uniform] {
+        let p = welch_psd(&x, fs, 4096, window).unwrap();
+        let cumulative = p.cumulative_rms();
+        assert!(rel_err(*cumulative.last().unwrap(), rms) < 0.01, "{window}: {} against {rms}", cumulative.last().unwrap());
+        assert!(cumulative.windows(2).all(|w| w[1] >= w[0]), "never falls");
+        let bands: Vec<f64> = RMS_BANDS_HZ.iter().map(|(lo, hi)| p.band_rms(*lo, *hi)).collect();
+        for (band, tone) in bands.iter().zip([1.0, 0.3, 0.1]) {
+            assert!(rel_err(*band, tone / 2f64.sqrt()) < 0.02, "{window}: band {band} against {}", tone / 2f64.sqrt());
+        }
+        let quadrature = bands.iter().map(|b| b * b).sum::<f64>().sqrt();
+        assert!(rel_err(quadrature, *cumulative.last().unwrap()) < 1e-12);
+    }
+}

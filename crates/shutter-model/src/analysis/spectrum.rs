@@ -228,7 +228,31 @@ impl PowerSpectralDensity {
     pub fn resolution_hz(&self) -> f64 {
         self.sample_rate_hz / self.segment_length as f64
     }
+
+    /// The RMS of everything up to each bin, √(Σ_{f' ≤ f} psd·Δf): the curve a jitter analyst reads
+    /// to see which band makes the total. Its last value is the record's RMS (mean removed), by
+    /// Parseval, up to the Welch estimate's scatter.
+    pub fn cumulative_rms(&self) -> Vec<f64> {
+        let df = self.resolution_hz();
+        let mut sum = 0.0;
+        self.psd
+            .iter()
+            .map(|p| {
+                sum += p * df;
+                sum.sqrt()
+            })
+            .collect()
+    }
+
+    /// The RMS of the bins in `low_hz ≤ f < high_hz`.
+    pub fn band_rms(&self, low_hz: f64, high_hz: f64) -> f64 {
+        let df = self.resolution_hz();
+        self.frequency_hz.iter().zip(&self.psd).filter(|(f, _)| **f >= low_hz && **f < high_hz).map(|(_, p)| p * df).sum::<f64>().sqrt()
+    }
 }
+
+/// The bands of a band-RMS table [Hz]: decades to 1 kHz, then the rest to Nyquist.
+pub const RMS_BANDS_HZ: [(f64, f64); 4] = [(0.0, 10.0), (10.0, 100.0), (100.0, 1000.0), (1000.0, f64::INFINITY)];
 
 fn check_sample_rate(sample_rate_hz: f64) -> Result<(), SpectrumError> {
     if sample_rate_hz.is_finite() && sample_rate_hz > 0.0 {
