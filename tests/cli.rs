@@ -811,3 +811,35 @@ fn spectrum_psd_tables_the_band_rms_and_checks_it_against_the_record() {
     .to_string();
     assert!(said.contains("Fy: the PSD holds") && said.contains("below Δf = 1 Hz"), "{said}");
 }
+
+#[test]
+fn chain_psd_tables_where_the_jitter_lies_and_adds_up_to_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("chain.csv");
+    // One segment over the whole exposure (2421 samples at 1 ms; 2420 of them) without a taper:
+    // Parseval makes the total the record's RMS, and the record's RMS is the model's jitter.
+    let run = cmd().args(["chain", "--psd", "2420", "--window", "uniform", "--out"]).arg(&out).output().unwrap();
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let said = String::from_utf8_lossy(&run.stdout).to_string();
+    let jitter: Vec<f64> = said
+        .split("jitter RMS ")
+        .nth(1)
+        .unwrap()
+        .split(" mas")
+        .take(2)
+        .map(|v| v.split_whitespace().last().unwrap().parse::<f64>().unwrap() * 1e-3)
+        .collect();
+    for (axis, name) in ["los.x", "los.y"].iter().enumerate() {
+        let row: Vec<f64> =
+            said.lines().find(|l| l.starts_with(name)).unwrap().split_whitespace().skip(1).map(|v| v.parse().unwrap()).collect();
+        let (total, rms) = (row[4], row[5]);
+        assert!((total / rms - 1.0).abs() < 0.01, "{name}: {said}");
+        assert!((rms / jitter[axis] - 1.0).abs() < 0.01, "{name}: the record's RMS {rms} against the model's jitter {}", jitter[axis]);
+        assert!(row[0] > row[1] && row[0] > row[2], "{name}: the stroke's jitter lies below 10 Hz: {said}");
+    }
+    assert!(!said.contains("the PSD holds"), "{said}");
+    // Short segments lose the slow part, and say so; segments longer than the exposure are refused.
+    let said = String::from_utf8_lossy(&cmd().args(["chain", "--psd", "256", "--out"]).arg(&out).output().unwrap().stdout).to_string();
+    assert!(said.contains("los.x: the PSD holds"), "{said}");
+    fails_cleanly(dir.path(), "x.csv", &["chain", "--psd", "5000", "--out", "{OUT}"], &["--psd 5000", "allowed 8 ≤ --psd ≤ 2421"]);
+}

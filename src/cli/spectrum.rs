@@ -208,7 +208,11 @@ pub(super) fn run(a: SpectrumArgs) -> Result<()> {
             }
             None => format!("Spectrum of {} from {from:.3} s to {to:.3} s at ω ≈ {speed:.3} rad/s", a.input.display()),
         };
-        plot::plot_spectra(plot_path, &title, &subtitle, &frequency, &series, &markers)?;
+        if a.psd.is_some() {
+            plot::plot_psd(plot_path, &title, &subtitle, &frequency, &series, &markers)?;
+        } else {
+            plot::plot_spectra(plot_path, &title, &subtitle, &frequency, &series, &markers)?;
+        }
     }
     if let Some((name, at)) = event {
         println!("{name} impact at {} s", short(at));

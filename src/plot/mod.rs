@@ -31,7 +31,7 @@ mod ticks;
 mod time;
 mod waterfall;
 
-pub use spectra::{plot_cumulative_rms, plot_spectra};
+pub use spectra::{plot_cumulative_rms, plot_psd, plot_spectra};
 pub use study::{plot_distribution, plot_sensitivity, Distribution};
 pub use style::{viridis, MAX_PANELS};
 pub use time::plot_time_histories;

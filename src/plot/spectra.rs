@@ -17,6 +17,18 @@ pub fn plot_spectra(
     draw_panels(path, title, subtitle, frequency_hz, series, markers, "amplitude")
 }
 
+/// Power spectral densities, on the axes of [`plot_spectra`] ("PSD" on each panel's axis).
+pub fn plot_psd(
+    path: &Path,
+    title: &str,
+    subtitle: &str,
+    frequency_hz: &[f64],
+    series: &[Series],
+    markers: &[Marker],
+) -> Result<(), PlotError> {
+    draw_panels(path, title, subtitle, frequency_hz, series, markers, "PSD")
+}
+
 /// Cumulative RMS over frequency (√ Σ PSD·Δf up to each bin), one panel per series, on the axes of
 /// [`plot_spectra`].
 pub fn plot_cumulative_rms(path: &Path, title: &str, subtitle: &str, frequency_hz: &[f64], series: &[Series]) -> Result<(), PlotError> {

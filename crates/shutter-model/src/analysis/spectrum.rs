@@ -247,7 +247,9 @@ impl PowerSpectralDensity {
     /// The RMS of the bins in `low_hz ≤ f < high_hz`.
     pub fn band_rms(&self, low_hz: f64, high_hz: f64) -> f64 {
         let df = self.resolution_hz();
-        self.frequency_hz.iter().zip(&self.psd).filter(|(f, _)| **f >= low_hz && **f < high_hz).map(|(_, p)| p * df).sum::<f64>().sqrt()
+        // + 0.0: an empty band's sum is −0.0, whose root would print as "−0".
+        (self.frequency_hz.iter().zip(&self.psd).filter(|(f, _)| **f >= low_hz && **f < high_hz).map(|(_, p)| p * df).sum::<f64>() + 0.0)
+            .sqrt()
     }
 }
 
