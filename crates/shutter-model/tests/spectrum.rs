@@ -398,19 +398,21 @@ fn a_strokes_events_are_where_the_speed_leaves_rest_and_comes_back() {
 
 #[test]
 fn the_cumulative_rms_ends_at_the_records_rms_and_the_bands_add_up_to_it() {
-    // Tones at 5, 50 and 500 Hz (one per decade band) and noise: each band holds its tone's
+    // Tones at 4, 50 and 500 Hz (one per decade band, on the 2 Hz grid of 2048-sample segments: a
+    // Δf other than 1 Hz, so that the sums must carry it) and noise: each band holds its tone's
     // A/√2, the bands add in quadrature to the total, and the total is the time-domain RMS (Parseval).
     let (n, fs) = (1 << 16, 4096.0);
     let noise = lcg_noise(n, 7);
     let x: Vec<f64> = (0..n)
         .map(|i| {
             let t = i as f64 / fs;
-            1.0 * (2.0 * PI * 5.0 * t).sin() + 0.3 * (2.0 * PI * 50.0 * t).sin() + 0.1 * (2.0 * PI * 500.0 * t).sin() + 0.01 * noise[i]
+            1.0 * (2.0 * PI * 4.0 * t).sin() + 0.3 * (2.0 * PI * 50.0 * t).sin() + 0.1 * (2.0 * PI * 500.0 * t).sin() + 0.01 * noise[i]
         })
         .collect();
     let rms = variance(&x).sqrt();
     for window in [Window::Hann, Window::Uniform] {
-        let p = welch_psd(&x, fs, 4096, window).unwrap();
+        let p = welch_psd(&x, fs, 2048, window).unwrap();
+        assert_eq!(p.resolution_hz(), 2.0);
         let cumulative = p.cumulative_rms();
         assert!(rel_err(*cumulative.last().unwrap(), rms) < 0.01, "{window}: {} against {rms}", cumulative.last().unwrap());
         assert!(cumulative.windows(2).all(|w| w[1] >= w[0]), "never falls");
@@ -420,5 +422,8 @@ fn the_cumulative_rms_ends_at_the_records_rms_and_the_bands_add_up_to_it() {
         }
         let quadrature = bands.iter().map(|b| b * b).sum::<f64>().sqrt();
         assert!(rel_err(quadrature, *cumulative.last().unwrap()) < 1e-12);
+        // A band without bins holds nothing, and prints as 0, not −0.
+        let empty = p.band_rms(3000.0, 4000.0);
+        assert!(empty == 0.0 && empty.is_sign_positive(), "{empty}");
     }
 }

@@ -406,10 +406,8 @@ impl CharacteristicFrequencies {
 /// within 1e-3 of the record's largest |ω|). None for a record that never moves, or that does not
 /// come back to rest within it (its stop is not in the record).
 pub fn stroke_events(time_s: &[f64], speed_rad_s: &[f64]) -> Option<(f64, f64)> {
+    // A record at rest throughout (peak 0) has no sample above its threshold: no events.
     let peak = speed_rad_s.iter().fold(0.0f64, |m, w| m.max(w.abs()));
-    if !(peak > 0.0 && peak.is_finite()) {
-        return None;
-    }
     let moving = |w: &f64| w.abs() > 1e-3 * peak;
     let first = speed_rad_s.iter().position(moving)?;
     let last = speed_rad_s.iter().rposition(moving)?;
