@@ -344,6 +344,8 @@ fn the_stroke_settings_read_an_impact_ring_at_its_fourier_magnitude_wherever_it_
     // spectrum (2 |DFT| / (N · coherent gain)) of a record of length T reads 2 |X| / T there.
     let settings = shutter_model::analysis::waterfall::WaterfallSettings::stroke();
     assert_eq!((settings.window, settings.record_s), (Window::Uniform, 3.0));
+    // The whole stroke from its start: nothing dropped.
+    assert_eq!((settings.run, settings.settle_s), (shutter_model::analysis::waterfall::WaterfallRun::Stroke, 0.0));
     let fs = settings.sample_rate_hz;
     let n = (settings.record_s * fs).round() as usize;
     let (f_d, sigma, a) = (120.0, 8.0, 0.02);
@@ -394,6 +396,11 @@ fn a_strokes_events_are_where_the_speed_leaves_rest_and_comes_back() {
     // Turning backwards counts the same.
     let backwards: Vec<f64> = speed.iter().map(|w| -w).collect();
     assert_eq!(stroke_events(&time, &backwards), Some((start, stop)));
+    // "Rest" is within a thousandth of the record's largest |ω|: on a slow start to 1.5 rad/s (1 rad/s
+    // per second) the first sample beyond 1.5 mrad/s is at 0.102 s, and the stroke starts one sample
+    // before it.
+    let slow: Vec<f64> = time.iter().map(|&t| (t - 0.1).clamp(0.0, 1.5) * if t < 1.9 { 1.0 } else { 0.0 }).collect();
+    assert_eq!(stroke_events(&time, &slow).map(|(s, _)| s), Some(time[101]));
 }
 
 #[test]
