@@ -3,7 +3,7 @@
 
 use shutter_model::analysis::spectrum::{CharacteristicFrequencies, Window};
 use shutter_model::analysis::waterfall::{
-    compute, order_amplitude, order_lines, Order, Waterfall, WaterfallRun, WaterfallSettings, PAPER_SPEEDS_RAD_S,
+    compute, order_amplitude, order_lines, tracking_period_hz, Order, Waterfall, WaterfallRun, WaterfallSettings, PAPER_SPEEDS_RAD_S,
 };
 use shutter_model::rotor::bearing::cage_ratio;
 use shutter_model::rotor::parameters::Parameters;
@@ -192,4 +192,27 @@ fn the_settings_limits_and_the_record_each_speed_gets() {
     let e = compute(&p, &[0.0], &short, &|| {}).unwrap_err().to_string();
     assert!(e.contains("speed") && e.contains("= 0"), "{e}");
     assert!(compute(&p, &[-50.0], &short, &|| {}).is_ok());
+}
+
+#[test]
+fn shaft_orders_are_tracked_over_revolutions_and_the_others_over_their_own_periods() {
+    let p = Parameters::default();
+    let w = -0.75; // either direction
+    let revolution = 0.75 / (2.0 * PI);
+    for order in order_lines(&p) {
+        let own = order.hz_per_rad_s * 0.75;
+        let period = tracking_period_hz(order.hz_per_rad_s, w);
+        if order.label.ends_with("shaft") {
+            assert_eq!(period, revolution, "{}", order.label);
+        } else {
+            assert_eq!(period, own, "{}", order.label);
+        }
+    }
+    // An order a hair off a whole one is its own; half an order is not the shaft's either; the
+    // ripple's whole n_r is.
+    for k in [2.0000001, 0.5] {
+        let hz_per_rad_s = k / (2.0 * PI);
+        assert_eq!(tracking_period_hz(hz_per_rad_s, w), hz_per_rad_s * 0.75, "{k}×");
+    }
+    assert_eq!(tracking_period_hz(7.0 / (2.0 * PI), w), revolution);
 }

@@ -174,6 +174,19 @@ pub fn order_lines(p: &Parameters) -> Vec<Order> {
     orders
 }
 
+/// The period an order is tracked over at shaft speed `speed_rad_s`: whole revolutions for the
+/// shaft's own orders (1×, 2×, the ripple's n_r×), so that they leave each other's readings alone;
+/// whole periods of the order otherwise (cage, BPFO).
+pub fn tracking_period_hz(hz_per_rad_s: f64, speed_rad_s: f64) -> f64 {
+    let per_revolution = hz_per_rad_s * 2.0 * PI;
+    let shaft_order = (per_revolution - per_revolution.round()).abs() < 1e-9 && per_revolution.round() >= 1.0;
+    if shaft_order {
+        speed_rad_s.abs() / (2.0 * PI)
+    } else {
+        hz_per_rad_s * speed_rad_s.abs()
+    }
+}
+
 /// One speed's run: the frequency grid, each plate channel's spectrum, the orders tracked.
 type RunResult = (Vec<f64>, Vec<Vec<f64>>, Vec<OrderAmplitude>);
 
@@ -225,11 +238,7 @@ pub fn compute(params: &Parameters, speeds_rad_s: &[f64], settings: &WaterfallSe
             .iter()
             .map(|order| {
                 let f_hz = order.hz_per_rad_s * w.abs();
-                // Whole revolutions for the shaft's orders (1×, 2×, the ripple's n_r×), so that
-                // they leave each other's readings alone; whole periods of the order otherwise.
-                let per_revolution = order.hz_per_rad_s * 2.0 * PI;
-                let whole_order = (per_revolution - per_revolution.round()).abs() < 1e-9 && per_revolution.round() >= 1.0;
-                let period_hz = if whole_order { w.abs() / (2.0 * PI) } else { f_hz };
+                let period_hz = tracking_period_hz(order.hz_per_rad_s, w);
                 let read: Vec<(f64, u64)> = channels.iter().map(|c| order_amplitude(c, settings.sample_rate_hz, f_hz, period_hz)).collect();
                 OrderAmplitude {
                     speed_rad_s: w,
