@@ -67,7 +67,7 @@ pub(super) fn run(a: ChainArgs) -> Result<()> {
     }
     let last = samples.last().expect("at least the start sample");
     let verdict = |ok: bool| if ok { "pass" } else { "FAIL" };
-    println!(
+    report!(
         "chain over {stop} s: jitter RMS {:.4} mas (x), {:.4} mas (y); PSF R_EE80 {:.5}\" (budget {}\": {}), ellipticity {:.5} (budget {}: {}); wrote {}",
         last.rms_arcsec[0] * 1e3,
         last.rms_arcsec[1] * 1e3,
@@ -96,8 +96,8 @@ fn los_spectra(a: &ChainArgs, pointing: &PointingParameters, inside: &[&chain::C
     let fs = 1.0 / a.dt;
     let names = ["los.x", "los.y"];
     let mut psds = Vec::new();
-    println!("LOS band RMS [arcsec] over the exposure ({start} s to {end} s), {} window, {segment}-sample segments:", window.label());
-    println!("          0–10 Hz     10–100 Hz   100–1000 Hz  ≥ 1 kHz     total       time-domain RMS");
+    report!("LOS band RMS [arcsec] over the exposure ({start} s to {end} s), {} window, {segment}-sample segments:", window.label());
+    report!("          0–10 Hz     10–100 Hz   100–1000 Hz  ≥ 1 kHz     total       time-domain RMS");
     for (axis, name) in names.iter().enumerate() {
         let x: Vec<f64> = inside.iter().map(|s| s.los_arcsec[axis]).collect();
         let psd = welch_psd(&x, fs, segment, window)?;
@@ -106,9 +106,9 @@ fn los_spectra(a: &ChainArgs, pointing: &PointingParameters, inside: &[&chain::C
         let bands: Vec<f64> = RMS_BANDS_HZ.iter().map(|(lo, hi)| psd.band_rms(*lo, *hi)).collect();
         let total = bands.iter().map(|b| b * b).sum::<f64>().sqrt();
         let cells: Vec<String> = bands.iter().chain([&total, &rms]).map(|v| format!("{v:<11.4e}")).collect();
-        println!("{name:<9} {}", cells.join(" "));
+        report!("{name:<9} {}", cells.join(" "));
         if rms > 0.0 && (total / rms - 1.0).abs() > 0.01 {
-            println!(
+            report!(
                 "  {name}: the PSD holds {:.1} % of the variance; the rest lies below Δf = {:.4} Hz (one segment): use longer segments",
                 100.0 * (total / rms).powi(2),
                 psd.resolution_hz()

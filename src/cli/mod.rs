@@ -5,6 +5,18 @@
 //! Every output file is written atomically; any bad input stops the command with one line naming the
 //! problem and a non-zero exit status, before anything is written.
 
+/// A report of what a command did: on standard output, unless the command's data went there
+/// (`--out -`), when it goes to standard error so as not to mix with the data.
+macro_rules! report {
+    ($($arg:tt)*) => {
+        if crate::io::stdout_carries_data() {
+            eprintln!($($arg)*);
+        } else {
+            println!($($arg)*);
+        }
+    };
+}
+
 mod chain;
 mod modes;
 mod package;
@@ -125,6 +137,19 @@ fn check_positive(name: &str, value: f64, max: f64) -> Result<()> {
     } else {
         Err(input_error(format!("{name} = {value} is out of range: allowed 0 < value ≤ {max}")))
     }
+}
+
+/// A number as a person would write it: the shortest decimal within a few ulps of `x`, so that the
+/// rounding noise of arithmetic (2.12 + 0.3 = 2.4199999999999995) does not reach messages.
+fn decimal(x: f64) -> String {
+    if !x.is_finite() || x == 0.0 {
+        return format!("{x}");
+    }
+    let noise = 4.0 * f64::EPSILON * x.abs();
+    (1..=17)
+        .filter_map(|digits| format!("{x:.*e}", digits - 1).parse::<f64>().ok())
+        .find(|y| (y - x).abs() <= noise)
+        .map_or_else(|| format!("{x}"), |y| if (1e-3..1e6).contains(&y.abs()) { format!("{y}") } else { format!("{y:e}") })
 }
 
 /// FMI-style unit strings ("N.m") as a person writes them ("N·m").

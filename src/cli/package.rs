@@ -68,7 +68,7 @@ pub(super) fn run(a: PackageArgs) -> Result<()> {
         for version in &versions {
             let fmu = write_fmu(info, *version, &binaries, &a.out)?;
             let folders: Vec<&str> = platforms.iter().map(|p| version.platform_folder(p)).collect();
-            println!(
+            report!(
                 "wrote {} (FMI {}, {} {}, GUID {}, platforms {})",
                 fmu.path.display(),
                 if *version == FmiVersion::V2 { "2.0" } else { "3.0" },
@@ -96,7 +96,7 @@ pub(super) fn run(a: PackageArgs) -> Result<()> {
         let experiment = Experiment { start_s: d.start_time, stop_s: d.stop_time, step_s: d.step_size };
         let (ssp, osp) = write_system(&a.out, "ShutterPointing", &components, &connections, experiment, &archives)?;
         let wired: Vec<&str> = connections.iter().map(|c| c.to.1.as_str()).collect();
-        println!("wrote {} and {} (shutter → pointing: {})", ssp.display(), osp.display(), wired.join(", "));
+        report!("wrote {} and {} (shutter → pointing: {})", ssp.display(), osp.display(), wired.join(", "));
     }
     Ok(())
 }
@@ -206,7 +206,7 @@ fn libraries(a: &PackageArgs) -> Result<Vec<(String, PathBuf)>> {
                     );
                 }
             }
-            println!("{platform}: {}", path.display());
+            report!("{platform}: {}", path.display());
             binaries.push((platform, path));
         }
     }

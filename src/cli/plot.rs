@@ -37,6 +37,6 @@ pub(super) fn run(a: PlotArgs) -> Result<()> {
         .collect();
     let title = a.title.clone().unwrap_or_else(|| format!("{}", a.input.display()));
     plot::plot_time_histories(&a.out, &title, table.time_s(), &series, &[])?;
-    println!("wrote {} ({} channels, {} samples)", a.out.display(), names.len(), table.time_s().len());
+    report!("wrote {} ({} channels, {} samples)", a.out.display(), names.len(), table.time_s().len());
     Ok(())
 }

@@ -150,6 +150,9 @@ pub(super) fn run(a: SpectrumArgs) -> Result<()> {
         }
     }
     let speed = match (a.speed, table.find("shaft.speed")) {
+        (Some(w), _) if !(w.is_finite() && w.abs() <= 50.0) => {
+            return Err(input_error(format!("--speed = {w} is out of range: allowed -50 ≤ value ≤ 50 [rad/s], as drive.speed")))
+        }
         (Some(w), _) => w,
         (None, Some(column)) => column[first..last].iter().sum::<f64>() / (last - first) as f64,
         (None, None) => p.drive.speed,
@@ -215,18 +218,18 @@ pub(super) fn run(a: SpectrumArgs) -> Result<()> {
         }
     }
     if let Some((name, at)) = event {
-        println!("{name} impact at {} s", short(at));
+        report!("{name} impact at {} s", short(at));
     }
     if !bands.is_empty() {
-        println!("band RMS       0–10 Hz     10–100 Hz   100–1000 Hz  ≥ 1 kHz     total       time-domain RMS");
+        report!("band RMS       0–10 Hz     10–100 Hz   100–1000 Hz  ≥ 1 kHz     total       time-domain RMS");
         for (name, (band, rms)) in names.iter().zip(&bands) {
             let total = band.iter().map(|b| b * b).sum::<f64>().sqrt();
             let cells: Vec<String> = band.iter().chain([&total, rms]).map(|v| format!("{v:<11.4e}")).collect();
-            println!("{name:<14} {}", cells.join(" "));
+            report!("{name:<14} {}", cells.join(" "));
             // Parseval: the PSD holds the record's variance, unless content lies below one segment's
             // resolution, which each segment's mean removal takes out.
             if *rms > 0.0 && (total / rms - 1.0).abs() > 0.01 {
-                println!(
+                report!(
                     "  {name}: the PSD holds {:.1} % of the record's variance; the rest lies below Δf = {} Hz (one segment): use longer segments",
                     100.0 * (total / rms).powi(2),
                     short(resolution)
@@ -234,7 +237,7 @@ pub(super) fn run(a: SpectrumArgs) -> Result<()> {
             }
         }
     }
-    println!(
+    report!(
         "{} channel(s), {} samples from {} s to {} s, Δf = {resolution:.4e} Hz{}",
         names.len(),
         last - first,

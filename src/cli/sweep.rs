@@ -2,7 +2,7 @@
 //! runs in parallel with a journal that survives interruption, and the summary with its pictures.
 
 use crate::error::{Error, Result};
-use crate::io::{write_atomically, FileError};
+use crate::io::{create_folder, write_atomically, FileError};
 use crate::study::{self, read_runs, run_plan, write_plan, Plan, RunOptions, Study, RUNS_FILE, SAMPLES_FILE, SUMMARY_FILE};
 use clap::Args;
 use std::path::{Path, PathBuf};
@@ -85,15 +85,12 @@ pub(super) fn run(a: SweepArgs) -> Result<()> {
                 a.out.display()
             )));
         }
-        if !a.out.exists() {
-            std::fs::create_dir_all(&a.out).map_err(|e| FileError::new(&a.out, e))?;
-            eprintln!("created {}", a.out.display());
-        }
+        create_folder(&a.out)?;
         write_atomically(&a.out.join(STUDY_FILE), study.to_json().as_bytes())?;
         write_plan(&a.out, &plan)?;
     }
     if a.plan_only {
-        println!("planned {} samples: wrote {}", plan.len(), a.out.join(SAMPLES_FILE).display());
+        report!("planned {} samples: wrote {}", plan.len(), a.out.join(SAMPLES_FILE).display());
         return Ok(());
     }
     let mut runs = read_runs(&a.out, study.run, plan.len())?;
@@ -122,9 +119,9 @@ pub(super) fn run(a: SweepArgs) -> Result<()> {
         report += &format!(" in {wall:.1} s on {jobs} threads");
     }
     report += &format!("), {} failed", summary.failed.len());
-    println!("{report}");
+    report!("{report}");
     for b in &summary.budgets {
-        println!(
+        report!(
             "  {} > {}{}: {} of {} samples, P = {:.4} (95 % interval {:.4} – {:.4})",
             b.figure,
             b.limit,
@@ -136,6 +133,6 @@ pub(super) fn run(a: SweepArgs) -> Result<()> {
             b.interval95[1]
         );
     }
-    println!("wrote {}/results.csv, summary.json and pictures", a.out.display());
+    report!("wrote {}/results.csv, summary.json and pictures", a.out.display());
     Ok(())
 }

@@ -3,15 +3,15 @@
 //! `orders.csv`.
 
 use super::{display_unit, ParameterArgs, WindowChoice};
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::io::tables::write_table;
-use crate::io::FileError;
+use crate::io::{create_folder, write_atomically, FileError};
 use crate::plot::{self, Marker, OrderLine, Series};
 use clap::{Args, ValueEnum};
 use shutter_model::analysis::spectrum::Window;
 use shutter_model::analysis::waterfall::{self, WaterfallRun, WaterfallSettings, PAPER_SPEEDS_RAD_S};
 use shutter_model::rotor::outputs::{CHANNELS, PLATE_CHANNELS};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 #[derive(Debug, Args)]
@@ -73,6 +73,14 @@ impl PictureFormat {
 
 pub(super) fn run(a: WaterfallArgs) -> Result<()> {
     let p = a.parameters.load()?;
+    // Before the long computation: an --out that cannot be a folder is said now, not after it.
+    if a.out.exists() && !a.out.is_dir() {
+        return Err(Error::Input(format!(
+            "--out {}: is a file; waterfall writes a folder (waterfall_<channel>.{} pictures and orders.csv)",
+            a.out.display(),
+            a.format.extension()
+        )));
+    }
     let speeds = if a.speeds.is_empty() { PAPER_SPEEDS_RAD_S.to_vec() } else { a.speeds.clone() };
     let run = match a.run {
         RunChoice::Constant => WaterfallRun::Constant,
@@ -93,7 +101,8 @@ pub(super) fn run(a: WaterfallArgs) -> Result<()> {
     let started = Instant::now();
     let result = waterfall::compute(&p, &speeds, &settings, &|| bar.inc(1))?;
     bar.finish_and_clear();
-    std::fs::create_dir_all(&a.out).map_err(|e| FileError::new(&a.out, e))?;
+    create_folder(&a.out)?;
+    let earlier = WrittenPictures::read(&a.out);
     let orders: Vec<OrderLine> = result.orders.iter().map(|o| OrderLine { label: &o.label, hz_per_rad_s: o.hz_per_rad_s }).collect();
     let distinct = result.distinct_natural_frequencies_hz();
     let mode_labels: Vec<String> = distinct.iter().map(|f| format!("{f:.0} Hz")).collect();
@@ -144,8 +153,10 @@ pub(super) fn run(a: WaterfallArgs) -> Result<()> {
     });
     let orders_path = a.out.join("orders.csv");
     write_table(&orders_path, &header, rows)?;
-    println!(
-        "waterfall over {} speeds in {:.1} s; wrote {} pictures and {} in {}{}",
+    let removed = earlier.remove_all_but(&a.out, &written)?;
+    WrittenPictures::of(&written).write(&a.out)?;
+    report!(
+        "waterfall over {} speeds in {:.1} s; wrote {} pictures and {} in {}{}{}",
         speeds.len(),
         started.elapsed().as_secs_f64(),
         written.len(),
@@ -155,7 +166,52 @@ pub(super) fn run(a: WaterfallArgs) -> Result<()> {
             String::new()
         } else {
             format!("; no picture of {} (zero or at round-off at every speed)", skipped.join(", "))
-        }
+        },
+        if removed.is_empty() { String::new() } else { format!("; removed the earlier run's {}", removed.join(", ")) }
     );
     Ok(())
+}
+
+/// The pictures a waterfall wrote into its folder, kept there as a list so that a re-run can take
+/// away the ones it no longer draws (a channel now at round-off, another format) and nothing else:
+/// a file the command did not write is never removed.
+struct WrittenPictures {
+    names: Vec<String>,
+}
+
+impl WrittenPictures {
+    const FILE: &'static str = ".waterfall-pictures";
+
+    fn of(paths: &[PathBuf]) -> Self {
+        Self { names: paths.iter().filter_map(|p| p.file_name()).map(|n| n.to_string_lossy().into_owned()).collect() }
+    }
+
+    /// The list an earlier run left; none if there is none.
+    fn read(dir: &Path) -> Self {
+        let text = std::fs::read_to_string(dir.join(Self::FILE)).unwrap_or_default();
+        // Only plain names of waterfall pictures: a list edited to name other files removes nothing else.
+        let names = text.lines().filter(|n| n.starts_with("waterfall_") && !n.contains(['/', '\\'])).map(str::to_string).collect();
+        Self { names }
+    }
+
+    fn write(&self, dir: &Path) -> Result<()> {
+        let mut text = self.names.join("\n");
+        text.push('\n');
+        Ok(write_atomically(&dir.join(Self::FILE), text.as_bytes())?)
+    }
+
+    /// Removes the listed pictures that are not among `kept`; returns their names.
+    fn remove_all_but(&self, dir: &Path, kept: &[PathBuf]) -> Result<Vec<String>> {
+        let kept = Self::of(kept);
+        let mut removed = Vec::new();
+        for name in self.names.iter().filter(|n| !kept.names.contains(n)) {
+            let path = dir.join(name);
+            match std::fs::remove_file(&path) {
+                Ok(()) => removed.push(name.clone()),
+                Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+                Err(e) => return Err(FileError::new(&path, e).into()),
+            }
+        }
+        Ok(removed)
+    }
 }
