@@ -1,13 +1,14 @@
 //! `simulate`: one run of a speed profile, written as a CSV time series and, if asked, a picture of
 //! the six plate channels.
 
-use super::{check_positive, display_unit, input_error, ParameterArgs};
+use super::{check_positive, decimal, display_unit, input_error, ParameterArgs};
 use crate::error::Result;
 use crate::io::tables::{read_speed_table, write_time_series};
 use crate::plot::{self, check_picture_path, Marker, Series};
 use clap::Args;
+use shutter_model::rotor::bearing::{static_ball_load_limit_n, STATIC_RATING_CONTACT_STRESS_PA};
 use shutter_model::rotor::drive::SpeedProfile;
-use shutter_model::rotor::outputs::{CHANNELS, PLATE_CHANNELS};
+use shutter_model::rotor::outputs::{Outputs, CHANNELS, PLATE_CHANNELS};
 use shutter_model::rotor::parameters::Parameters;
 use shutter_model::{Simulation, TimeSeries};
 use std::fmt;
@@ -38,6 +39,62 @@ pub(super) struct SimulateArgs {
     /// Picture of the six plate channels (.png or .svg).
     #[arg(long, value_name = "FILE")]
     plot: Option<PathBuf>,
+    /// Write a CSV larger than 1 GB (up to 2e7 rows); without it such a run is refused before it starts.
+    #[arg(long)]
+    force: bool,
+}
+
+/// The longest run [s] (a day, at the drive's slowest: more is a unit mistake).
+const MAX_DURATION_S: f64 = 1e5;
+/// CSV size above which a run needs --force [bytes].
+const LARGE_OUTPUT_BYTES: f64 = 1e9;
+/// Rows never written, --force or not: the series is held in memory (15 channels and the time, 8
+/// bytes each) before it is written.
+const MAX_ROWS: f64 = 2e7;
+/// Bytes of one CSV cell: Rust's shortest round-trip form of an f64 in SI units (-1.2345678901234567e-5)
+/// and its separator, measured on the default stroke's CSV (20.6).
+const BYTES_PER_CELL: f64 = 21.0;
+
+/// A profile's own length plus 0.3 s for the ring-down, or 2 s where it has none (constant speed).
+fn default_duration(choice: &ProfileChoice, profile: &SpeedProfile) -> Result<f64> {
+    let Some(end) = profile.end_time() else {
+        return Ok(2.0);
+    };
+    let duration = end + 0.3;
+    if check_positive("duration", duration, MAX_DURATION_S).is_err() {
+        return Err(input_error(format!(
+            "the {choice} profile ends at {} s, so its run (the end + 0.3 s) = {} s is too long: allowed ≤ {MAX_DURATION_S} s; \
+             check the table's time unit, or give --duration",
+            decimal(end),
+            decimal(duration)
+        )));
+    }
+    Ok(duration)
+}
+
+/// Refuses a run whose CSV would be larger than 1 GB (unless --force) or 2e7 rows, before it starts.
+fn check_output_size(duration: f64, dt: f64, force: bool) -> Result<()> {
+    let rows = (duration / dt).floor() + 1.0;
+    let bytes = rows * (1 + CHANNELS.len()) as f64 * BYTES_PER_CELL;
+    let size = format!("--duration {} / --dt {} = {rows:.3e} rows, about {}", decimal(duration), decimal(dt), human_bytes(bytes));
+    if rows > MAX_ROWS {
+        return Err(input_error(format!("{size}: too many, allowed ≤ {MAX_ROWS:.0e} rows; use a larger --dt or a shorter --duration")));
+    }
+    if bytes > LARGE_OUTPUT_BYTES && !force {
+        return Err(input_error(format!(
+            "{size} of CSV: allowed ≤ {} without --force; use a larger --dt, a shorter --duration, or --force",
+            human_bytes(LARGE_OUTPUT_BYTES)
+        )));
+    }
+    Ok(())
+}
+
+fn human_bytes(bytes: f64) -> String {
+    match bytes {
+        b if b >= 1e9 => format!("{:.1} GB", b / 1e9),
+        b if b >= 1e6 => format!("{:.1} MB", b / 1e6),
+        b => format!("{:.0} kB", b / 1e3),
+    }
 }
 
 /// The speed profile named on the command line (`table:FILE` is read when the run starts).
@@ -93,18 +150,14 @@ pub(super) fn run(a: SimulateArgs) -> Result<()> {
     }
     let profile = a.profile.profile(&p)?;
     let duration = match a.duration {
-        Some(d) => d,
-        None => profile.end_time().map(|t| t + 0.3).unwrap_or(2.0),
+        Some(d) => {
+            check_positive("--duration", d, MAX_DURATION_S)?;
+            d
+        }
+        None => default_duration(&a.profile, &profile)?,
     };
-    check_positive("--duration", duration, 1e5)?;
     check_positive("--dt", a.dt, duration)?;
-    if duration / a.dt > 5e7 {
-        return Err(input_error(format!(
-            "--duration {duration} / --dt {} = {:.0} samples is too many: allowed ≤ 5e7",
-            a.dt,
-            duration / a.dt
-        )));
-    }
+    check_output_size(duration, a.dt, a.force)?;
     let corners = profile.corners();
     let started = Instant::now();
     let mut sim = Simulation::new(&p, profile)?;
@@ -134,17 +187,52 @@ pub(super) fn run(a: SimulateArgs) -> Result<()> {
             .fold(0.0, f64::max)
     };
     let min_deflection = series.samples.iter().map(|s| s.min_deflection_m).fold(f64::INFINITY, f64::min);
-    println!(
-        "simulated {duration} s ({} samples) in {wall:.3} s wall ({:.0}× real time); peak |F| = {:.4e} N, \
+    warn_of_bearing_limits(&p, &series);
+    report!(
+        "simulated {} s ({} samples) in {wall:.3} s wall ({}× real time); peak |F| = {:.4e} N, \
          peak |(My, Mz)| = {:.4e} N·m, smallest ball deflection {:.3e} m; wrote {}",
+        decimal(duration),
         series.time_s.len(),
-        duration / wall.max(1e-9),
+        // Whole multiples are enough where it is fast; a slow run needs its digits.
+        match duration / wall.max(1e-9) {
+            fast if fast >= 10.0 => format!("{fast:.0}"),
+            slow => format!("{slow:.2}"),
+        },
         peak(0..3),
         peak(4..6),
         min_deflection,
         a.out.display()
     );
     Ok(())
+}
+
+/// The run's results stand, but a real bearing would not have followed them: say so when a ball
+/// lost contact (it would rattle, and the cage would skid) or carried more than its static capacity
+/// (the races would dent).
+fn warn_of_bearing_limits(p: &Parameters, series: &TimeSeries) {
+    let at_time = |pick: fn(&Outputs) -> f64, worst: fn(f64, f64) -> bool| {
+        series.time_s.iter().zip(&series.samples).map(|(t, s)| (*t, pick(s))).reduce(|a, b| if worst(b.1, a.1) { b } else { a })
+    };
+    if let Some((t, deflection)) = at_time(|s| s.min_deflection_m, |a, b| a < b) {
+        if deflection <= 0.0 {
+            eprintln!(
+                "warning: balls lost contact (smallest ball deflection {deflection:.3e} m, at t = {} s): the preload does not \
+                 hold the shaft there; raise bearing.preload or ease the profile",
+                decimal(t)
+            );
+        }
+    }
+    let limit = static_ball_load_limit_n(&p.bearing);
+    if let Some((t, load)) = at_time(|s| s.max_ball_load_n, |a, b| a > b) {
+        if load > limit {
+            eprintln!(
+                "warning: the largest ball load {load:.4e} N (at t = {} s) exceeds the balls' static capacity {limit:.4e} N \
+                 (Hertz stress {:.1} GPa, the ISO 76 rating's): the races would dent, and the model no longer describes them",
+                decimal(t),
+                STATIC_RATING_CONTACT_STRESS_PA / 1e9
+            );
+        }
+    }
 }
 
 fn plot_plate_channels(path: &Path, title: &str, series: &TimeSeries, markers: &[Marker]) -> Result<()> {

@@ -79,30 +79,58 @@ impl TimeTable {
     }
 }
 
-/// A speed table: rows of `time_s,speed_rad_s` (an optional header line, `#` comments), linearly
-/// interpolated.
+/// A time column a speed table may have, and its factor to seconds.
+const TIME_COLUMNS: &[(&str, f64)] = &[("time_s", 1.0), ("time", 1.0), ("time_ms", 1e-3)];
+/// A speed column a speed table may have, and its factor to rad/s.
+const SPEED_COLUMNS: &[(&str, f64)] =
+    &[("speed_rad_s", 1.0), ("speed", 1.0), ("speed_rpm", std::f64::consts::PI / 30.0), ("speed_deg_s", std::f64::consts::PI / 180.0)];
+
+fn column_factor(columns: &[(&str, f64)], name: &str) -> Option<f64> {
+    columns.iter().find(|(n, _)| n.eq_ignore_ascii_case(name)).map(|(_, f)| *f)
+}
+
+fn column_names(columns: &[(&str, f64)]) -> String {
+    columns.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", ")
+}
+
+/// A speed table: rows of time and speed, linearly interpolated; `#` starts a comment. A header
+/// line names the units, and the values are converted to SI: time in `time_s` (or `time`) or
+/// `time_ms`, speed in `speed_rad_s` (or `speed`), `speed_rpm` or `speed_deg_s`. Without a header
+/// the columns are seconds and rad/s. Any other header is refused: a table in milliseconds read
+/// as seconds would run a thousand times too long.
 pub fn read_speed_table(path: &Path) -> Result<SpeedProfile> {
     let text = std::fs::read_to_string(path).map_err(|e| FileError::new(path, e))?;
     let mut points = Vec::new();
-    let mut reader = csv::ReaderBuilder::new().has_headers(false).comment(Some(b'#')).trim(csv::Trim::All).from_reader(text.as_bytes());
+    let mut reader =
+        csv::ReaderBuilder::new().has_headers(false).comment(Some(b'#')).trim(csv::Trim::All).flexible(true).from_reader(text.as_bytes());
+    let (mut time_factor, mut speed_factor) = (1.0, 1.0);
     for (i, record) in reader.records().enumerate() {
         let record = record.map_err(|e| csv_error(path, e))?;
+        let row = record.iter().collect::<Vec<_>>().join(",");
+        let line = record.position().map_or(i as u64 + 1, |p| p.line());
         let cell = |k: usize| record.get(k).and_then(|s| s.parse::<f64>().ok());
         match (cell(0), cell(1), record.len()) {
-            (Some(t), Some(w), 2) => points.push((t, w)),
-            // A header line (time,speed) is allowed as the first row.
-            _ if i == 0 && points.is_empty() => {}
+            (Some(t), Some(w), 2) => points.push((t * time_factor, w * speed_factor)),
+            (None, None, 2) if i == 0 => {
+                let (time, speed) = (&record[0], &record[1]);
+                time_factor = column_factor(TIME_COLUMNS, time).ok_or_else(|| {
+                    csv_error(path, format!("line {line}: unknown time column '{time}': allowed {}", column_names(TIME_COLUMNS)))
+                })?;
+                speed_factor = column_factor(SPEED_COLUMNS, speed).ok_or_else(|| {
+                    csv_error(path, format!("line {line}: unknown speed column '{speed}': allowed {}", column_names(SPEED_COLUMNS)))
+                })?;
+            }
             _ => {
-                return Err(csv_error(
-                    path,
-                    format!(
-                        "row {}: expected two numbers 'time_s,speed_rad_s', found '{}'",
-                        i + 1,
-                        record.iter().collect::<Vec<_>>().join(",")
-                    ),
-                ))
+                return Err(csv_error(path, format!("line {line}: expected two numbers, time and speed (e.g. 0.1,0.75), found '{row}'")));
             }
         }
+    }
+    if points.len() == 1 {
+        return Err(csv_error(
+            path,
+            "one row: a speed table needs two rows or more to interpolate between (for one speed throughout, use \
+             --profile constant --speed W)",
+        ));
     }
     SpeedProfile::table(points).map_err(|e| csv_error(path, e))
 }

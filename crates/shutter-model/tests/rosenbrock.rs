@@ -361,7 +361,7 @@ fn failures_are_reported_and_the_state_stays_at_the_last_good_step() {
     let mut solver = Rosenbrock::<1, DenseJacobian<1>>::new(1e-8, [1e-10], 1.0);
     let (mut t, mut y) = (0.0, [1.0]);
     let err = solver.advance(&Bounded, &mut t, &mut y, 2.0, None, &mut |_, _| {}).unwrap_err();
-    let SolverError::Diverged { t_s, reason } = err else { panic!("{err}") };
+    let SolverError::Diverged { t_s, reason, .. } = err else { panic!("{err}") };
     assert!(reason.contains("beyond 100") && y[0] <= 100.0 && t < t_s && t_s < 1.0, "kept y = {} at {t}, failed at {t_s}", y[0]);
     assert!((y[0] - 1.0 / (1.0 - t)).abs() < 1e-5 * y[0], "the last good state y({t}) = {}", y[0]);
 

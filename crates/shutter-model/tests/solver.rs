@@ -341,7 +341,9 @@ fn failures_are_reported_and_the_state_stays_at_the_last_good_step() {
             Rk4::<1>::new(1e-3).advance(&Bounded, &mut t, &mut y, 2.0, None, &mut |_, _| {})
         }
         .unwrap_err();
-        let SolverError::Diverged { t_s, reason } = e else { panic!("{e}") };
+        // Only a fixed step is blamed on the step: an error-controlled one follows the solution.
+        assert_eq!(e.to_string().contains("solver.method = rk4"), !adaptive, "{e}");
+        let SolverError::Diverged { t_s, reason, .. } = e else { panic!("{e}") };
         assert!(
             reason.contains("beyond 100") && y[0] <= 100.0 && t < t_s && t_s < 1.0,
             "adaptive {adaptive}: kept x = {} at {t}, failed at {t_s}",

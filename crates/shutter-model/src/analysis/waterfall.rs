@@ -190,31 +190,58 @@ pub fn tracking_period_hz(hz_per_rad_s: f64, speed_rad_s: f64) -> f64 {
 /// One speed's run: the frequency grid, each plate channel's spectrum, the orders tracked.
 type RunResult = (Vec<f64>, Vec<Vec<f64>>, Vec<OrderAmplitude>);
 
+/// Refuses a record so short that, at some speed, every order line lies below the first frequency
+/// bin 1/T above DC: that row of the waterfall would show nothing but the mean.
+fn check_orders_resolved(orders: &[Order], speeds_rad_s: &[f64], record_s: f64) -> Result<()> {
+    let resolution_hz = 1.0 / record_s;
+    let Some(highest) = orders.iter().max_by(|a, b| a.hz_per_rad_s.total_cmp(&b.hz_per_rad_s)) else {
+        return Ok(());
+    };
+    let slowest = speeds_rad_s.iter().map(|w| w.abs()).fold(f64::INFINITY, f64::min);
+    let f_hz = highest.hz_per_rad_s * slowest;
+    if f_hz < resolution_hz {
+        return Err(Error::Input(format!(
+            "waterfall: record length = {record_s} s is too short: its resolution 1/T = {resolution_hz:.4} Hz lies above \
+             every order at {slowest} rad/s (the highest, {}, is at {f_hz:.4} Hz), so all of them fall in the DC bin; \
+             need record length ≥ {:.4} s",
+            highest.label,
+            1.0 / f_hz
+        )));
+    }
+    Ok(())
+}
+
 /// Runs the waterfall: `progress` is called once per finished speed (from worker threads).
 pub fn compute(params: &Parameters, speeds_rad_s: &[f64], settings: &WaterfallSettings, progress: &(dyn Fn() + Sync)) -> Result<Waterfall> {
     if speeds_rad_s.is_empty() {
         return Err(Error::Input("waterfall: no speeds given".into()));
     }
-    let check = |name: &str, v: f64, lo: f64, hi: f64| {
-        if v.is_finite() && v > lo && v <= hi {
-            Ok(())
-        } else {
-            Err(Error::Input(format!("waterfall: {name} = {v} is out of range: allowed {lo} < value ≤ {hi}")))
-        }
-    };
-    check("settle time [s]", settings.settle_s + f64::MIN_POSITIVE, 0.0, 1e4)?;
-    check("record length [s]", settings.record_s, 0.0, 1e4)?;
-    check("sample rate [Hz]", settings.sample_rate_hz, 0.0, 1e6)?;
+    let out_of_range =
+        |name: &str, v: f64, allowed: &str| Err(Error::Input(format!("waterfall: {name} = {v} is out of range: allowed {allowed}")));
+    let s = settings;
+    if !(s.settle_s.is_finite() && (0.0..=1e4).contains(&s.settle_s)) {
+        return out_of_range("settle time [s]", s.settle_s, "0 ≤ value ≤ 10000");
+    }
+    if !(s.record_s.is_finite() && s.record_s > 0.0 && s.record_s <= 1e4) {
+        return out_of_range("record length [s]", s.record_s, "0 < value ≤ 10000");
+    }
+    if !(s.sample_rate_hz.is_finite() && s.sample_rate_hz > 0.0 && s.sample_rate_hz <= 1e6) {
+        return out_of_range("sample rate [Hz]", s.sample_rate_hz, "0 < value ≤ 1e6");
+    }
     for &w in speeds_rad_s {
-        check("speed [rad/s]", w.abs(), 0.0, 50.0)?;
+        // Either direction of turning; a shaft at rest has no orders to show.
+        if !(w.is_finite() && w != 0.0 && w.abs() <= 50.0) {
+            return out_of_range("speed [rad/s]", w, "-50 ≤ value ≤ 50, not 0");
+        }
     }
     // Samples are taken every 1/fs from the settle time on: exactly `count` of them.
     let count = (settings.record_s * settings.sample_rate_hz).round() as usize;
     if count < 16 {
         return Err(Error::Input(format!("waterfall: record length × sample rate = {count} samples is too few: need at least 16")));
     }
-    let dt = 1.0 / settings.sample_rate_hz;
     let orders = order_lines(params);
+    check_orders_resolved(&orders, speeds_rad_s, settings.record_s)?;
+    let dt = 1.0 / settings.sample_rate_hz;
     let run_at = |&w: &f64| -> Result<RunResult> {
         let (mut sim, start) = match settings.run {
             WaterfallRun::Constant => (Simulation::new(params, SpeedProfile::Constant { speed_rad_s: w })?, settings.settle_s),

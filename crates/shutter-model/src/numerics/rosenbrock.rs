@@ -11,6 +11,7 @@
 use crate::numerics::linear::Jacobian;
 use crate::numerics::solver::{
     check_state, emit_due_samples, error_norm, starting_step, ControllerState, OdeSystem, SampleClock, SolverError, SolverStats,
+    MODEL_ADVICE,
 };
 
 /// A system that can also give its linearisation: the Jacobian ∂f/∂y and the explicit time
@@ -128,7 +129,7 @@ impl<const N: usize, J: Jacobian<N>> Rosenbrock<N, J> {
         }
         if *t == t_end {
             if let Some(c) = clock.as_deref_mut() {
-                if c.next() <= *t {
+                if c.due_by(*t) {
                     emit(*t, y);
                     c.index += 1;
                 }
@@ -245,10 +246,10 @@ impl<const N: usize, J: Jacobian<N>> Rosenbrock<N, J> {
                 // A step cut short to land on t_end says nothing about the step the solution allows.
                 self.h_next = self.h_next.max(proposal);
             }
-            check_state(sys, t_new, h, &y_new)?;
+            check_state(sys, t_new, h, &y_new, MODEL_ADVICE)?;
             self.stats.steps += 1;
             if let Some(c) = clock.as_deref_mut() {
-                if c.next() <= t_new {
+                if c.due_by(t_new) {
                     self.prepare_dense();
                     let y0 = *y;
                     emit_due_samples(c, (*t, h, t_new), &y_new, |theta| self.dense_at(theta, &y0, &y_new), emit);

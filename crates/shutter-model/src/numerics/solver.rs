@@ -18,8 +18,8 @@ pub trait OdeSystem<const N: usize> {
 pub enum SolverError {
     #[error("the state became non-finite at t = {t_s} s (step {step_s} s): the integration diverged; reduce solver.max_step or check the parameters")]
     NonFinite { t_s: f64, step_s: f64 },
-    #[error("the integration diverged at t = {t_s} s: {reason}; with solver.method = rk4 keep solver.max_step ≤ 2e-4 s (the radial modes' stability limit)")]
-    Diverged { t_s: f64, reason: String },
+    #[error("the integration diverged at t = {t_s} s: {reason}{advice}")]
+    Diverged { t_s: f64, reason: String, advice: &'static str },
     #[error("the adaptive step fell to {step_s} s at t = {t_s} s, below the floor {floor_s} s: the problem is too stiff or discontinuous for solver.tolerance = {tolerance}")]
     StepTooSmall { t_s: f64, step_s: f64, floor_s: f64, tolerance: f64 },
     #[error("cannot integrate from t = {from_s} s to t = {to_s} s: the end must be finite and not before the start")]
@@ -51,7 +51,22 @@ impl SampleClock {
             t
         }
     }
+
+    /// How far past `t` a sample may lie and still be taken at `t`: n·interval is rounded, so the
+    /// last sample of a run that ends on the grid (23000 × 1e-4 s against 2.3 s) lands a few ulps
+    /// beyond the end, and would be lost or kept by the luck of the rounding.
+    pub fn slack_s(&self) -> f64 {
+        ON_GRID_FRACTION * self.interval_s
+    }
+
+    /// Whether the next sample is due by `t` (within the slack).
+    pub fn due_by(&self, t: f64) -> bool {
+        self.next() <= t + self.slack_s()
+    }
 }
+
+/// The fraction of a sample interval within which a time counts as on the sample grid.
+const ON_GRID_FRACTION: f64 = 1e-6;
 
 /// Statistics of the work done.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -66,11 +81,23 @@ pub struct SolverStats {
     pub factorizations: u64,
 }
 
-pub(crate) fn check_state<const N: usize, S: OdeSystem<N>>(sys: &S, t: f64, h: f64, y: &[f64; N]) -> Result<(), SolverError> {
+/// What to do when a fixed-step RK4 run diverges: its step, not the model, is the likely cause.
+pub(crate) const RK4_ADVICE: &str = "; with solver.method = rk4 keep solver.max_step ≤ 2e-4 s (the radial modes' stability limit)";
+/// What to do when an error-controlled run diverges: the step follows the solution, so the model's
+/// inputs (loads, speeds, preload) are the likely cause.
+pub(crate) const MODEL_ADVICE: &str = "; the loads or speed steps are more than the preload holds: check the parameters and the profile";
+
+pub(crate) fn check_state<const N: usize, S: OdeSystem<N>>(
+    sys: &S,
+    t: f64,
+    h: f64,
+    y: &[f64; N],
+    advice: &'static str,
+) -> Result<(), SolverError> {
     if !y.iter().all(|v| v.is_finite()) {
         return Err(SolverError::NonFinite { t_s: t, step_s: h });
     }
-    sys.admissible(y).map_err(|reason| SolverError::Diverged { t_s: t, reason })
+    sys.admissible(y).map_err(|reason| SolverError::Diverged { t_s: t, reason, advice })
 }
 
 /// Fixed-step classical Runge–Kutta 4. Each interval is cut into equal steps no longer than `max_step`
@@ -127,7 +154,7 @@ impl<const N: usize> Rk4<N> {
         }
         while *t < t_end {
             let target = match clock.as_deref() {
-                Some(c) if c.next() < t_end => c.next().max(*t),
+                Some(c) if c.next() + c.slack_s() < t_end => c.next().max(*t),
                 _ => t_end,
             };
             let span = target - *t;
@@ -140,14 +167,14 @@ impl<const N: usize> Rk4<N> {
                     // Only a checked state is kept: on failure (t, y) stay at the last good step.
                     let mut next = *y;
                     self.step(sys, t_step, h, &mut next);
-                    check_state(sys, t_step + h, h, &next)?;
+                    check_state(sys, t_step + h, h, &next, RK4_ADVICE)?;
                     *y = next;
                     *t = t_step + h;
                 }
             }
             *t = target;
             if let Some(c) = clock.as_deref_mut() {
-                if c.next() <= *t {
+                if c.due_by(*t) {
                     emit(*t, y);
                     c.index += 1;
                 }
@@ -166,7 +193,7 @@ pub(crate) fn emit_due_samples<const N: usize>(
     dense_at: impl Fn(f64) -> [f64; N],
     emit: &mut dyn FnMut(f64, &[f64; N]),
 ) {
-    while clock.next() <= t_new {
+    while clock.due_by(t_new) {
         let ts = clock.next();
         if ts >= t_new {
             emit(t_new, y_new);
@@ -315,7 +342,7 @@ impl<const N: usize> DormandPrince<N> {
         }
         if *t == t_end {
             if let Some(c) = clock.as_deref_mut() {
-                if c.next() <= *t {
+                if c.due_by(*t) {
                     emit(*t, y);
                     c.index += 1;
                 }
@@ -403,10 +430,10 @@ impl<const N: usize> DormandPrince<N> {
                 // sliver of a few ulps) says nothing about the step the solution allows.
                 self.h_next = self.h_next.max(proposal);
             }
-            check_state(sys, t_new, h, &y_new)?;
+            check_state(sys, t_new, h, &y_new, MODEL_ADVICE)?;
             self.stats.steps += 1;
             if let Some(c) = clock.as_deref_mut() {
-                if c.next() <= t_new {
+                if c.due_by(t_new) {
                     self.prepare_dense(y, &y_new, h);
                     emit_due_samples(c, (*t, h, t_new), &y_new, |theta| self.dense_at(theta), emit);
                 }

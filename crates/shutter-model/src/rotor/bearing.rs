@@ -20,6 +20,36 @@ pub fn contact_hertz_constant(rx_m: f64, ry_m: f64, reduced_modulus_pa: f64) -> 
     PI * kappa * reduced_modulus_pa * (2.0 * e_integral * r / (9.0 * f_integral.powi(3))).sqrt()
 }
 
+/// The contact stress at which a ball bearing's static load rating is defined (ISO 76: 4200 MPa
+/// for ball bearings other than self-aligning): above it the races take a permanent dent of about
+/// 1e-4 of the ball diameter.
+pub const STATIC_RATING_CONTACT_STRESS_PA: f64 = 4.2e9;
+
+/// Largest Hertz pressure p₀ = 3Q / (2π a b) of one elliptical contact under the load `load_n`, with
+/// the semi-axes a = (6κ²εQR/πE′)^⅓ and b = (6εQR/πκE′)^⅓ of the same Brewe–Hamrock approximations
+/// as [`contact_hertz_constant`].
+pub fn contact_peak_pressure_pa(rx_m: f64, ry_m: f64, reduced_modulus_pa: f64, load_n: f64) -> f64 {
+    let r = 1.0 / (1.0 / rx_m + 1.0 / ry_m);
+    let ratio = ry_m / rx_m;
+    let kappa = 1.0339 * ratio.powf(0.636);
+    let e_integral = 1.0003 + 0.5968 / ratio;
+    let common = 6.0 * e_integral * load_n * r / (PI * reduced_modulus_pa);
+    let a = (kappa * kappa * common).cbrt();
+    let b = (common / kappa).cbrt();
+    3.0 * load_n / (2.0 * PI * a * b)
+}
+
+/// The ball load at which the more loaded of a ball's two contacts reaches the static rating's
+/// stress [N]. p₀ grows as Q^⅓, so Q = (p_rated / p₀(1 N))³ N.
+pub fn static_ball_load_limit_n(b: &BearingParameters) -> f64 {
+    let gamma = b.gamma();
+    let reduced_modulus = b.youngs_modulus / (1.0 - b.poisson_ratio.powi(2));
+    let groove = |f: f64| f * b.ball_diameter / (2.0 * f - 1.0);
+    let inner = contact_peak_pressure_pa(b.ball_diameter * (1.0 - gamma) / 2.0, groove(b.inner_conformity), reduced_modulus, 1.0);
+    let outer = contact_peak_pressure_pa(b.ball_diameter * (1.0 + gamma) / 2.0, groove(b.outer_conformity), reduced_modulus, 1.0);
+    (STATIC_RATING_CONTACT_STRESS_PA / inner.max(outer)).powi(3)
+}
+
 /// Hertz constants of a ball between its two races.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct HertzConstants {
@@ -715,5 +745,34 @@ mod ball_loop_tests {
                 assert_eq!(set.force(&q, &qd, c, s), fast.force, "force() and load() agree");
             }
         }
+    }
+
+    #[test]
+    fn a_circular_contact_has_the_classical_hertz_pressure() {
+        // Ball of radius R on a flat: a = (3QR/4E*)^⅓, p₀ = 3Q/(2πa²), with 1/E* = 2(1 − ν²)/E.
+        let (radius, e, nu, load) = (5e-3, 2.08e11, 0.3, 100.0);
+        let reduced = e / (1.0 - nu * nu);
+        let e_star = reduced / 2.0;
+        let a = (3.0 * load * radius / (4.0 * e_star)).cbrt();
+        let classical = 3.0 * load / (2.0 * PI * a * a);
+        // Rx = Ry = R: the approximations are within 3 % of the exact circle there.
+        let approximated = contact_peak_pressure_pa(radius, radius, reduced, load);
+        assert!((approximated / classical - 1.0).abs() < 0.03, "{approximated} against {classical}");
+    }
+
+    #[test]
+    fn the_static_limit_load_reaches_the_rated_stress_at_the_inner_contact() {
+        let b = crate::rotor::parameters::BearingParameters::default();
+        let limit = static_ball_load_limit_n(&b);
+        let reduced = b.youngs_modulus / (1.0 - b.poisson_ratio.powi(2));
+        let groove = |f: f64| f * b.ball_diameter / (2.0 * f - 1.0);
+        let inner = contact_peak_pressure_pa(b.ball_diameter * (1.0 - b.gamma()) / 2.0, groove(b.inner_conformity), reduced, limit);
+        let outer = contact_peak_pressure_pa(b.ball_diameter * (1.0 + b.gamma()) / 2.0, groove(b.outer_conformity), reduced, limit);
+        assert!((inner.max(outer) / STATIC_RATING_CONTACT_STRESS_PA - 1.0).abs() < 1e-12);
+        // The inner race's convex curvature makes its contact the smaller, more stressed one.
+        assert!(inner > outer);
+        // p₀ ∝ Q^⅓: eight times the load doubles the pressure.
+        let at = |q: f64| contact_peak_pressure_pa(1e-3, 2e-2, reduced, q);
+        assert!((at(8.0) / at(1.0) - 2.0).abs() < 1e-12);
     }
 }

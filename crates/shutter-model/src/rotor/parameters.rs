@@ -216,8 +216,8 @@ pub struct Parameters {
 /// A parameter problem, always naming the parameter (or file) and what is allowed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ParameterError {
-    #[error("unknown parameter '{name}' (run `shutter-fmu params` for the list)")]
-    Unknown { name: String },
+    #[error("unknown parameter '{name}'{} (run `shutter-fmu params` for the list)", did_you_mean(.suggestion))]
+    Unknown { name: String, suggestion: Option<&'static str> },
     #[error("{name} = {value} is out of range: allowed {allowed}")]
     OutOfRange { name: &'static str, value: String, allowed: String },
     #[error("{name}: cannot read '{text}' as {expected}")]
@@ -226,6 +226,32 @@ pub enum ParameterError {
     Inconsistent(String),
     #[error("{path}: {message}")]
     File { path: String, message: String },
+}
+
+fn did_you_mean(suggestion: &Option<&'static str>) -> String {
+    suggestion.map(|s| format!(": did you mean {s}?")).unwrap_or_default()
+}
+
+/// The name among `candidates` a mistyped `name` most likely meant: the same but for case, or
+/// within a few edits (a third of the name's length, at most 3), or, for a name without a section,
+/// the one parameter of that name in some section.
+pub fn closest_name(name: &str, candidates: impl Iterator<Item = &'static str> + Clone) -> Option<&'static str> {
+    let lower = name.to_lowercase();
+    if let Some(same) = candidates.clone().find(|c| c.to_lowercase() == lower) {
+        return Some(same);
+    }
+    if !name.contains('.') {
+        let mut by_key = candidates.clone().filter(|c| c.rsplit('.').next().is_some_and(|key| key.eq_ignore_ascii_case(name)));
+        if let (Some(only), None) = (by_key.next(), by_key.next()) {
+            return Some(only);
+        }
+    }
+    let allowed = (name.chars().count() / 3).clamp(1, 3);
+    candidates
+        .map(|c| (strsim::damerau_levenshtein(&lower, &c.to_lowercase()), c))
+        .filter(|(distance, _)| *distance <= allowed)
+        .min_by_key(|(distance, _)| *distance)
+        .map(|(_, c)| c)
 }
 
 /// What kind of value a parameter holds.
@@ -320,15 +346,24 @@ impl ParameterSpec {
                 return Ok(i as f64);
             }
         }
-        text.parse::<f64>().map_err(|_| ParameterError::Malformed {
+        text.parse::<f64>().map_err(|_| self.malformed(text))
+    }
+
+    /// The error for a value that is not of this parameter's kind: what it takes, in which unit.
+    pub fn malformed(&self, text: &str) -> ParameterError {
+        let unit = match self.unit {
+            "" | "1" => String::new(),
+            unit => format!(" [{unit}]"),
+        };
+        ParameterError::Malformed {
             name: self.name.to_string(),
             text: text.to_string(),
             expected: match self.kind {
-                ValueKind::Real => "a number".to_string(),
-                ValueKind::Integer => "an integer".to_string(),
+                ValueKind::Real => format!("a number{unit}, allowed {}", self.allowed()),
+                ValueKind::Integer => format!("an integer{unit}, allowed {}", self.allowed()),
                 ValueKind::Choice(labels) => format!("one of {}", labels.join(", ")),
             },
-        })
+        }
     }
 
     /// Displays a stored value the way a user would write it (labels for choices).
@@ -405,7 +440,13 @@ pub static PARAMETER_TABLE: &[ParameterSpec] = &[
     real!(bearing.youngs_modulus, "Pa", Ex(0.0), In(1e13), "Young's modulus E of balls and races"),
     real!(bearing.poisson_ratio, "1", In(0.0), Ex(0.5), "Poisson's ratio ν of balls and races"),
     real!(bearing.hertz_constant, "N/m1.5", In(0.0), In(1e15), "ball Hertz constant K_b; 0 derives it from the geometry (Brewe–Hamrock)"),
-    real!(bearing.preload, "N", Ex(0.0), In(1e6), "axial preload F_pre carried by each bearing of the pair"),
+    real!(
+        bearing.preload,
+        "N",
+        In(1.0),
+        In(1e6),
+        "axial preload F_pre carried by each bearing of the pair (≥ 1 N: below, the preload deflection is under the races' roughness)"
+    ),
     real!(bearing.span, "m", In(0.0), In(10.0), "distance L between the two bearing stations"),
     ParameterSpec {
         name: "bearing.arrangement",
@@ -470,7 +511,10 @@ pub static PARAMETER_TABLE: &[ParameterSpec] = &[
 
 /// Looks a parameter up by its structured name.
 pub fn find_parameter(name: &str) -> Result<&'static ParameterSpec, ParameterError> {
-    PARAMETER_TABLE.iter().find(|s| s.name == name).ok_or_else(|| ParameterError::Unknown { name: name.to_string() })
+    PARAMETER_TABLE.iter().find(|s| s.name == name).ok_or_else(|| ParameterError::Unknown {
+        name: name.to_string(),
+        suggestion: closest_name(name, PARAMETER_TABLE.iter().map(|s| s.name)),
+    })
 }
 
 impl Parameters {
@@ -530,15 +574,45 @@ impl Parameters {
     }
 
     /// Reads a TOML (`.toml`) or JSON (`.json`) parameter file; absent entries keep their defaults.
+    /// Each entry is read through the parameter table, as a `--set` is: a name is checked (with a
+    /// suggestion for a near miss), and a value gets the parameter's own kind, unit and range.
     pub fn from_file(path: &Path) -> Result<Self, ParameterError> {
         let file_error = |message: String| ParameterError::File { path: path.display().to_string(), message };
         let text = std::fs::read_to_string(path).map_err(|e| file_error(e.to_string()))?;
         let extension = path.extension().and_then(|e| e.to_str()).unwrap_or("");
-        let params: Parameters = match extension {
-            "toml" => toml::from_str(&text).map_err(|e| file_error(one_line(&e.to_string())))?,
-            "json" => serde_json::from_str(&text).map_err(|e| file_error(e.to_string()))?,
+        let sections: Vec<(String, FileValue)> = match extension {
+            "toml" => {
+                let table: toml::Table = toml::from_str(&text).map_err(|e| file_error(one_line(&e.to_string())))?;
+                table.into_iter().map(|(k, v)| (k, FileValue::from(v))).collect()
+            }
+            "json" => match serde_json::from_str(&text).map_err(|e| file_error(e.to_string()))? {
+                serde_json::Value::Object(map) => map.into_iter().map(|(k, v)| (k, FileValue::from(v))).collect(),
+                _ => return Err(file_error("expected an object of sections, like {\"bearing\": {\"preload\": 50}}".into())),
+            },
             other => return Err(file_error(format!("unsupported extension '{other}': allowed .toml or .json"))),
         };
+        let mut params = Parameters::default();
+        for (section, entries) in sections {
+            let FileValue::Section(entries) = entries else {
+                return Err(file_error(format!("'{section}' is not a section: write [{section}] and then name = value lines")));
+            };
+            if !PARAMETER_TABLE.iter().any(|s| s.name.split('.').next() == Some(section.as_str())) {
+                let sections = PARAMETER_TABLE.iter().map(|s| s.name.split('.').next().unwrap_or(s.name));
+                let hint = closest_name(&section, sections).map(|s| format!(": did you mean [{s}]?")).unwrap_or_default();
+                return Err(file_error(format!("unknown section [{section}]{hint}")));
+            }
+            for (key, value) in entries {
+                let spec = find_parameter(&format!("{section}.{key}")).map_err(|e| file_error(e.to_string()))?;
+                let number = match value {
+                    FileValue::Number(x) => Ok(x),
+                    FileValue::Text(text) => spec.parse(&text),
+                    FileValue::Other(text) => Err(spec.malformed(&text)),
+                    FileValue::Section(_) => Err(spec.malformed("a section")),
+                }
+                .map_err(|e| file_error(e.to_string()))?;
+                params.set(spec.name, number).map_err(|e| file_error(e.to_string()))?;
+            }
+        }
         params.validate().map_err(|e| file_error(e.to_string()))?;
         Ok(params)
     }
@@ -549,6 +623,39 @@ impl Parameters {
 
     pub fn to_json(&self) -> String {
         serde_json::to_string_pretty(self).expect("parameters always serialise to JSON")
+    }
+}
+
+/// A value of a parameter file, TOML's or JSON's, as far as parameters care.
+enum FileValue {
+    Number(f64),
+    /// A label (`arrangement = "DF"`), or a number written as text.
+    Text(String),
+    Section(Vec<(String, FileValue)>),
+    /// Anything else (a boolean, a list, a date), as written.
+    Other(String),
+}
+
+impl From<toml::Value> for FileValue {
+    fn from(value: toml::Value) -> Self {
+        match value {
+            toml::Value::Float(x) => Self::Number(x),
+            toml::Value::Integer(i) => Self::Number(i as f64),
+            toml::Value::String(text) => Self::Text(text),
+            toml::Value::Table(table) => Self::Section(table.into_iter().map(|(k, v)| (k, v.into())).collect()),
+            other => Self::Other(other.to_string()),
+        }
+    }
+}
+
+impl From<serde_json::Value> for FileValue {
+    fn from(value: serde_json::Value) -> Self {
+        match value {
+            serde_json::Value::Number(n) => n.as_f64().map_or_else(|| Self::Other(n.to_string()), Self::Number),
+            serde_json::Value::String(text) => Self::Text(text),
+            serde_json::Value::Object(map) => Self::Section(map.into_iter().map(|(k, v)| (k, v.into())).collect()),
+            other => Self::Other(other.to_string()),
+        }
     }
 }
 
