@@ -2,7 +2,8 @@
 //! the inputs the tests give, failures checked for one clear line and no half-done output.
 
 use assert_cmd::Command;
-use shutter_model::rotor::parameters::PARAMETER_TABLE;
+use shutter_model::analysis::waterfall::{order_lines, tracking_period_hz};
+use shutter_model::rotor::parameters::{Parameters, PARAMETER_TABLE};
 use std::f64::consts::PI;
 use std::path::{Path, PathBuf};
 
@@ -627,7 +628,7 @@ fn waterfall_writes_the_pictures_and_the_order_table() {
     let dir = tempfile::tempdir().unwrap();
     let out: PathBuf = dir.path().join("wf");
     let output = cmd()
-        .args(["waterfall", "--speeds", "0.5,1.0", "--settle", "0.05", "--record", "0.5", "--sample-rate", "1024", "--out"])
+        .args(["waterfall", "--speeds", "0.5,1.0", "--settle", "0.05", "--record", "4", "--sample-rate", "256", "--out"])
         .arg(&out)
         .arg("--quiet")
         .output()
@@ -651,11 +652,13 @@ fn waterfall_writes_the_pictures_and_the_order_table() {
         assert_eq!(row.len(), header.len(), "{row:?}");
         let w: f64 = row[0].parse().unwrap();
         let f: f64 = row[2].parse().unwrap();
-        // A 0.5 s record holds no whole revolution at these speeds: read whole, and said so.
-        assert_eq!(row[3], "0", "{row:?}");
+        // Whole periods of the tracked order (revolutions for the shaft's orders) that fit in 4 s.
+        let hz_per_rad_s = f / w;
+        let periods = (4.0 * tracking_period_hz(hz_per_rad_s, w) + 1e-9).floor();
+        assert_eq!(row[3], format!("{periods}"), "{row:?}");
         let amplitudes: Vec<f64> = row[4..].iter().map(|a| a.parse().unwrap()).collect();
         assert!(w == 0.5 || w == 1.0, "speed {w}");
-        assert!((0.0..=512.0).contains(&f), "frequency {f}");
+        assert!((0.0..=128.0).contains(&f), "frequency {f}");
         assert!(amplitudes.iter().all(|a| a.is_finite() && *a >= 0.0), "{row:?}");
         assert_eq!(amplitudes[3], 0.0, "Mx must be zero at constant speed: {row:?}");
         speeds.push(w);
@@ -664,6 +667,7 @@ fn waterfall_writes_the_pictures_and_the_order_table() {
     assert_eq!(speeds.iter().filter(|w| **w == 0.5).count(), rows.len() / 2, "same orders at each speed");
     let mut expected: Vec<String> = PLATE.iter().filter(|c| **c != "Mx").map(|c| format!("waterfall_{c}.png")).collect();
     expected.push("orders.csv".into());
+    expected.push(".waterfall-pictures".into());
     expected.sort();
     assert_eq!(entries(&out), expected, "nothing else in the folder");
 }
@@ -675,7 +679,7 @@ fn waterfall_with_speed_ripple_draws_all_six_channels() {
     let dir = tempfile::tempdir().unwrap();
     let out: PathBuf = dir.path().join("wf");
     cmd()
-        .args(["waterfall", "--speeds", "0.5,1.0", "--settle", "0.05", "--record", "0.25", "--sample-rate", "512"])
+        .args(["waterfall", "--speeds", "0.5,1.0", "--settle", "0.05", "--record", "4", "--sample-rate", "128"])
         .args(["--set", "drive.ripple_amplitude=0.01", "--set", "drive.ripple_order=4", "--quiet", "--out"])
         .arg(&out)
         .assert()
@@ -750,7 +754,7 @@ fn spectrum_around_each_impact_of_a_stroke_finds_it_in_the_record() {
         dir.path(),
         "x.csv",
         &["spectrum", "--in", stroke.to_str().unwrap(), "--event", "stop", "--span", "1", "--out", "{OUT}"],
-        &["--span 1", "stop impact at 2.12 s", "≤ 0.3199 s"],
+        &["--span 1", "stop impact at 2.12 s", "≤ 0.32 s"],
     );
     let constant = dir.path().join("constant.csv");
     cmd().args(["simulate", "--profile", "constant", "--speed", "1", "--duration", "0.2", "--out"]).arg(&constant).assert().success();
@@ -842,4 +846,213 @@ fn chain_psd_tables_where_the_jitter_lies_and_adds_up_to_it() {
     let said = String::from_utf8_lossy(&cmd().args(["chain", "--psd", "256", "--out"]).arg(&out).output().unwrap().stdout).to_string();
     assert!(said.contains("los.x: the PSD holds"), "{said}");
     fails_cleanly(dir.path(), "x.csv", &["chain", "--psd", "5000", "--out", "{OUT}"], &["--psd 5000", "allowed 8 ≤ --psd ≤ 2421"]);
+}
+
+// ---------------------------------------------------------------------------------------------------
+// inputs checked for meaning (issue 16)
+// ---------------------------------------------------------------------------------------------------
+
+/// Runs the command; returns (success, stdout, stderr).
+fn run(args: &[&str]) -> (bool, String, String) {
+    let output = cmd().args(args).output().unwrap();
+    (output.status.success(), String::from_utf8_lossy(&output.stdout).to_string(), String::from_utf8_lossy(&output.stderr).to_string())
+}
+
+#[test]
+fn a_speed_table_header_names_its_units_and_they_are_converted() {
+    let dir = tempfile::tempdir().unwrap();
+    let table = dir.path().join("rpm.csv");
+    // 0 → 7.2 rpm over 50 ms, held to 100 ms: 0.754 rad/s, and a 0.4 s run (the end + 0.3 s).
+    std::fs::write(&table, "# a ramp\ntime_ms,speed_rpm\n0,0\n50,7.2\n100,7.2\n").unwrap();
+    let t = simulate(dir.path(), &["--profile", &format!("table:{}", table.display()), "--dt", "1e-3"]);
+    let (time, speed) = (t.column("time"), t.column("shaft.speed"));
+    assert_eq!(t.rows(), 401, "the run is 0.4 s long");
+    assert!((time[t.rows() - 1] - 0.4).abs() < 1e-12);
+    let held = 7.2 * PI / 30.0;
+    assert!((speed[100] - held).abs() < 1e-9 * held, "{} against {held}", speed[100]);
+    assert!((speed[25] - held / 2.0).abs() < 1e-9 * held, "halfway up the ramp: {}", speed[25]);
+
+    let degrees = dir.path().join("deg.csv");
+    std::fs::write(&degrees, "time_s,speed_deg_s\n0,45\n0.01,45\n").unwrap();
+    let t = simulate(dir.path(), &["--profile", &format!("table:{}", degrees.display()), "--dt", "1e-3", "--duration", "0.01"]);
+    assert!(t.column("shaft.speed").iter().all(|w| (w - PI / 4.0).abs() < 1e-12));
+}
+
+#[test]
+fn a_speed_table_with_unknown_units_or_one_row_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let inputs = tempfile::tempdir().unwrap();
+    let with_table = |name: &str, text: &str, fragments: &[&str]| {
+        let table = inputs.path().join(name);
+        std::fs::write(&table, text).unwrap();
+        let profile = format!("table:{}", table.display());
+        fails_cleanly(dir.path(), "F.csv", &["simulate", "--profile", &profile, "--out", "{OUT}"], fragments);
+    };
+    with_table("hz.csv", "time_s,speed_hz\n0,0\n1,1\n", &["hz.csv", "speed_hz", "speed_rpm"]);
+    with_table("min.csv", "time_min,speed\n0,0\n1,1\n", &["time_min", "time_ms"]);
+    with_table("one.csv", "time_s,speed_rad_s\n0,0.75\n", &["one row", "--profile constant"]);
+    with_table("three.csv", "0,0,1\n1,1,1\n", &["line 1", "two numbers"]);
+    // A table whose end makes the default run too long names the table's end, not a --duration
+    // the user never gave.
+    let (ok, _, said) = {
+        let table = inputs.path().join("ms_as_s.csv");
+        std::fs::write(&table, "0,0\n100000,0.5\n").unwrap();
+        run(&["simulate", "--profile", &format!("table:{}", table.display()), "--out", &dir.path().join("F.csv").display().to_string()])
+    };
+    assert!(!ok && said.contains("ends at 100000 s") && said.contains("give --duration") && !said.contains("--duration ="), "{said}");
+}
+
+#[test]
+fn a_run_too_large_to_write_is_refused_before_it_starts() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    // 2.42 s at 1 ns: 2.4e9 rows, hundreds of GB.
+    fails_cleanly(d, "F.csv", &["simulate", "--dt", "1e-9", "--out", "{OUT}"], &["--dt 1e-9", "rows", "GB", "allowed ≤ 2e7 rows"]);
+    // 1000 s at 0.1 ms: 1e7 rows, 3.4 GB: refused unless --force.
+    fails_cleanly(
+        d,
+        "F.csv",
+        &["simulate", "--profile", "constant", "--duration", "1000", "--dt", "1e-4", "--out", "{OUT}"],
+        &["1.000e7 rows", "3.4 GB", "--force"],
+    );
+}
+
+#[test]
+fn bearing_limits_are_warned_of() {
+    let dir = tempfile::tempdir().unwrap();
+    // ±50 rad/s every 0.1 ms: thousands of newtons on a ball and the shaft out of its preload.
+    let table = dir.path().join("steps.csv");
+    let rows: String = (0..100).map(|i| format!("{},{}\n", i as f64 * 1e-4, if i % 2 == 1 { 50 } else { -50 })).collect();
+    std::fs::write(&table, format!("time_s,speed_rad_s\n{rows}")).unwrap();
+    let out = dir.path().join("F.csv").display().to_string();
+    let (ok, _, said) = run(&["simulate", "--profile", &format!("table:{}", table.display()), "--duration", "0.01", "--out", &out]);
+    assert!(ok, "{said}");
+    assert!(said.contains("warning: balls lost contact"), "{said}");
+    assert!(said.contains("exceeds the balls' static capacity"), "{said}");
+    // The warnings come from the run's own figures: the smallest deflection is negative and the
+    // largest load above the capacity the command names.
+    let t = Table::read(Path::new(&out));
+    assert!(t.column("bearing.min_deflection").iter().any(|d| *d < 0.0));
+    let capacity: f64 = said.split("static capacity ").nth(1).unwrap().split(' ').next().unwrap().parse().unwrap();
+    assert!(t.column("bearing.max_ball_load").iter().any(|q| *q > capacity));
+
+    // The default stroke stays within both: no warning.
+    let (ok, _, said) = run(&["simulate", "--out", &out]);
+    assert!(ok && !said.contains("warning"), "{said}");
+}
+
+#[test]
+fn the_last_sample_of_a_run_that_ends_on_the_grid_is_kept() {
+    let dir = tempfile::tempdir().unwrap();
+    // 23000 × 1e-4 rounds to 2.3000000000000003 > 2.3, and 13000 × 1e-4 to 1.3 exactly: both keep
+    // their end.
+    for (duration, rows) in [("2.3", 23001), ("1.3", 13001)] {
+        let t = simulate(dir.path(), &["--profile", "constant", "--duration", duration, "--dt", "1e-4"]);
+        assert_eq!(t.rows(), rows, "--duration {duration}");
+        assert_eq!(t.column("time")[rows - 1], duration.parse::<f64>().unwrap());
+    }
+    // The default stroke ends at 2.12 + 0.3 s, which is 2.4199999999999995 in floating point.
+    let out = dir.path().join("stroke.csv");
+    let said = String::from_utf8_lossy(&cmd().args(["simulate", "--out"]).arg(&out).output().unwrap().stdout).to_string();
+    let t = Table::read(&out);
+    assert_eq!(t.rows(), 24201);
+    assert!(said.starts_with("simulated 2.42 s (24201 samples)"), "no rounding noise in the report: {said}");
+}
+
+#[test]
+fn parameter_files_are_read_like_set_assignments() {
+    let dir = tempfile::tempdir().unwrap();
+    let config = |name: &str, text: &str| {
+        let path = dir.path().join(name);
+        std::fs::write(&path, text).unwrap();
+        path.display().to_string()
+    };
+    // A choice by its index, as --set takes it.
+    let by_index = config("df.toml", "[bearing]\narrangement = 1\n");
+    let (ok, from_file, said) = run(&["modes", "--json", "--config", &by_index]);
+    assert!(ok, "{said}");
+    let (_, from_set, _) = run(&["modes", "--json", "--set", "bearing.arrangement=1"]);
+    let (_, by_label, _) = run(&["modes", "--json", "--set", "bearing.arrangement=DF"]);
+    let (_, default, _) = run(&["modes", "--json"]);
+    assert_eq!(from_file, from_set);
+    assert_eq!(from_file, by_label);
+    assert_ne!(from_file, default, "DF changes the tilt modes");
+
+    let out = tempfile::tempdir().unwrap();
+    let refused = |file: &str, fragments: &[&str]| fails_cleanly(out.path(), "F.csv", &simulate_args(&["--config", file]), fragments);
+    refused(&config("fifty.toml", "[bearing]\npreload = 'fifty'\n"), &["bearing.preload", "'fifty'", "[N]", "0 < value ≤ 1000000"]);
+    refused(&config("low.toml", "[bearing]\npreload = -0.5\n"), &["bearing.preload = -0.5", "0 < value"]);
+    refused(&config("near.toml", "[bearing]\npreloads = 80\n"), &["'bearing.preloads'", "did you mean bearing.preload?"]);
+    refused(&config("section.toml", "[bearings]\npreload = 80\n"), &["[bearings]", "did you mean [bearing]?"]);
+    refused(&config("flat.toml", "preload = 80\n"), &["'preload' is not a section"]);
+    refused(&config("bool.json", "{\"bearing\": {\"preload\": true}}"), &["bearing.preload", "'true'", "[N]"]);
+    refused(&config("label.json", "{\"bearing\": {\"arrangement\": \"XY\"}}"), &["bearing.arrangement", "DB, DF"]);
+}
+
+#[test]
+fn near_miss_names_on_the_command_line_get_a_suggestion() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    fails_cleanly(d, "F.csv", &simulate_args(&["--set", "Bearing.Preload=80"]), &["did you mean bearing.preload?"]);
+    fails_cleanly(d, "F.csv", &simulate_args(&["--set", "preload=80"]), &["did you mean bearing.preload?"]);
+    fails_cleanly(d, "F.csv", &simulate_args(&["--set", "bearing.balz=12"]), &["did you mean bearing.balls?"]);
+    // Nothing close: no guess.
+    let out = d.join("F.csv").display().to_string();
+    let (ok, _, said) = run(&["simulate", "--set", "telescope.focal_length=12", "--out", &out]);
+    assert!(!ok && said.contains("telescope.focal_length") && !said.contains("did you mean"), "{said}");
+}
+
+#[test]
+fn a_missing_required_argument_is_named() {
+    let (ok, _, said) = run(&["simulate"]);
+    assert!(!ok && said.contains("--out <FILE>") && said.lines().count() == 1, "{said}");
+    let (ok, _, said) = run(&["spectrum", "--channels", "Fy"]);
+    assert!(!ok && said.contains("--in <FILE>"), "{said}");
+}
+
+#[test]
+fn spectrum_and_waterfall_options_are_checked_against_their_own_messages() {
+    let dir = tempfile::tempdir().unwrap();
+    let inputs = tempfile::tempdir().unwrap();
+    let input = inputs.path().join("F.csv");
+    write_signal(&input, 256.0, 256, &[("Fy", &|t: f64| (2.0 * PI * 10.0 * t).sin())]);
+    let input = input.display().to_string();
+    for speed in ["nan", "inf", "-60"] {
+        fails_cleanly(
+            dir.path(),
+            "S.csv",
+            &["spectrum", "--in", &input, "--channels", "Fy", "--speed", speed, "--out", "{OUT}"],
+            &["--speed", "-50 ≤ value ≤ 50"],
+        );
+    }
+    let waterfall = |extra: &[&str], fragments: &[&str]| {
+        let mut args = vec!["waterfall", "--quiet", "--sample-rate", "256", "--out", "{OUT}"];
+        args.extend_from_slice(extra);
+        fails_cleanly(dir.path(), "wf", &args, fragments);
+    };
+    waterfall(&["--settle", "-1", "--speeds", "1"], &["settle time [s] = -1", "0 ≤ value"]);
+    waterfall(&["--speeds", "-60"], &["speed [rad/s] = -60", "-50 ≤ value ≤ 50"]);
+    waterfall(&["--speeds", "0"], &["speed [rad/s] = 0", "not 0"]);
+    // 1 s at 0.25 rad/s: the highest order (the ball pass, 0.15 Hz) lies below the 1 Hz resolution;
+    // one period of it is the shortest record that resolves it.
+    let ball_pass_hz = order_lines(&Parameters::default()).iter().map(|o| o.hz_per_rad_s * 0.25).fold(0.0, f64::max);
+    let needed = format!("need record length ≥ {:.4} s", 1.0 / ball_pass_hz);
+    waterfall(&["--speeds", "0.25,2", "--record", "1"], &["record length = 1 s", "DC bin", &needed]);
+
+    // A settling time of 0 and a negative speed (turning the other way) run.
+    let out = dir.path().join("ok");
+    let (ok, _, said) = run(&[
+        "waterfall",
+        "--quiet",
+        "--speeds=-1",
+        "--settle",
+        "0",
+        "--record",
+        "2",
+        "--sample-rate",
+        "256",
+        "--out",
+        &out.display().to_string(),
+    ]);
+    assert!(ok, "{said}");
 }

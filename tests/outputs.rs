@@ -128,7 +128,9 @@ fn a_folder_or_a_block_device_is_refused() {
     let run = simulate_into(dir.path());
     assert!(!run.status.success());
     assert!(stderr(&run).contains("is a folder"), "{}", stderr(&run));
-    if let Some(block) = ["/dev/vda", "/dev/sda", "/dev/loop0"].iter().find(|p| std::fs::metadata(p).is_ok_and(|m| m.file_type().is_block_device())) {
+    if let Some(block) =
+        ["/dev/vda", "/dev/sda", "/dev/loop0"].iter().find(|p| std::fs::metadata(p).is_ok_and(|m| m.file_type().is_block_device()))
+    {
         let run = simulate_into(Path::new(block));
         assert!(!run.status.success() && stderr(&run).contains("block device"), "{}", stderr(&run));
     }

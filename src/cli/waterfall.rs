@@ -73,14 +73,6 @@ impl PictureFormat {
 
 pub(super) fn run(a: WaterfallArgs) -> Result<()> {
     let p = a.parameters.load()?;
-    // Before the long computation: an --out that cannot be a folder is said now, not after it.
-    if a.out.exists() && !a.out.is_dir() {
-        return Err(Error::Input(format!(
-            "--out {}: is a file; waterfall writes a folder (waterfall_<channel>.{} pictures and orders.csv)",
-            a.out.display(),
-            a.format.extension()
-        )));
-    }
     let speeds = if a.speeds.is_empty() { PAPER_SPEEDS_RAD_S.to_vec() } else { a.speeds.clone() };
     let run = match a.run {
         RunChoice::Constant => WaterfallRun::Constant,
@@ -88,6 +80,16 @@ pub(super) fn run(a: WaterfallArgs) -> Result<()> {
     };
     let window = a.window.map_or(run.default_window(), Window::from);
     let settings = WaterfallSettings { run, settle_s: a.settle, record_s: a.record, sample_rate_hz: a.sample_rate, window };
+    // Before the long computation: bad settings, and an --out that cannot be a folder, are said
+    // now, not after it.
+    waterfall::check(&p, &speeds, &settings)?;
+    if a.out.exists() && !a.out.is_dir() {
+        return Err(Error::Input(format!(
+            "--out {}: is a file; waterfall writes a folder (waterfall_<channel>.{} pictures and orders.csv)",
+            a.out.display(),
+            a.format.extension()
+        )));
+    }
     let bar = if a.quiet {
         indicatif::ProgressBar::hidden()
     } else {

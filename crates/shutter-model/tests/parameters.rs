@@ -257,9 +257,22 @@ fn choices_map_labels_to_the_typed_enums() {
 #[test]
 fn unknown_names_are_errors_that_name_them() {
     let mut p = Parameters::default();
-    for name in ["bearing.nonsense", "preload", "", "bearing", "Bearing.preload"] {
+    // A near miss is suggested; a name near nothing is not guessed at.
+    let suggestions = [
+        ("bearing.nonsense", None),
+        ("preload", Some("bearing.preload")),
+        ("", None),
+        ("bearing", None),
+        ("Bearing.preload", Some("bearing.preload")),
+        ("bearing.preloads", Some("bearing.preload")),
+        ("bearing.pitch_diametre", Some("bearing.pitch_diameter")),
+        ("speed", Some("drive.speed")),
+        // Two sections have a mass: no single guess for the bare key.
+        ("mass", None),
+    ];
+    for (name, suggestion) in suggestions {
         let e = p.get(name).unwrap_err();
-        assert_eq!(e, ParameterError::Unknown { name: name.to_string() });
+        assert_eq!(e, ParameterError::Unknown { name: name.to_string(), suggestion });
         assert!(e.to_string().contains(&format!("'{name}'")), "{e}");
         assert!(p.set(name, 1.0).is_err());
     }
@@ -663,7 +676,7 @@ fn malformed_assignments_are_errors_naming_the_parameter() {
     assert!(e.to_string().contains("nonsense"), "{e}");
 
     let e = p.apply_assignment("bearing.nonsense=1").unwrap_err();
-    assert_eq!(e, ParameterError::Unknown { name: "bearing.nonsense".into() });
+    assert_eq!(e, ParameterError::Unknown { name: "bearing.nonsense".into(), suggestion: None });
     assert!(e.to_string().contains("bearing.nonsense"));
 
     let e = p.apply_assignment("bearing.balls=2").unwrap_err();

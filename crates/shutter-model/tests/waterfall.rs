@@ -3,7 +3,7 @@
 
 use shutter_model::analysis::spectrum::{CharacteristicFrequencies, Window};
 use shutter_model::analysis::waterfall::{
-    compute, order_amplitude, order_lines, tracking_period_hz, Order, Waterfall, WaterfallRun, WaterfallSettings, PAPER_SPEEDS_RAD_S,
+    check, compute, order_amplitude, order_lines, tracking_period_hz, Order, Waterfall, WaterfallRun, WaterfallSettings, PAPER_SPEEDS_RAD_S,
 };
 use shutter_model::rotor::bearing::cage_ratio;
 use shutter_model::rotor::parameters::Parameters;
@@ -181,17 +181,33 @@ fn a_channel_at_round_off_beside_its_siblings_has_nothing_to_show() {
 #[test]
 fn the_settings_limits_and_the_record_each_speed_gets() {
     // The shortest record (16 samples) with no settling is allowed, and each run gives exactly the
-    // record asked for: 16 samples at 64 Hz, so bins every 64/16 = 4 Hz up to Nyquist.
+    // record asked for: 16 samples at 64 Hz, so bins every 64/16 = 4 Hz up to Nyquist. At 10 rad/s
+    // the ball pass (3.72 × 10/2π = 5.9 Hz) lies above the first bin.
     let p = Parameters::default();
     let short = WaterfallSettings { settle_s: 0.0, record_s: 0.25, sample_rate_hz: 64.0, ..WaterfallSettings::default() };
-    let wf = compute(&p, &[1.0], &short, &|| {}).unwrap();
+    let wf = compute(&p, &[10.0], &short, &|| {}).unwrap();
     assert_eq!(wf.frequency_hz.len(), 16 / 2 + 1);
     assert_eq!(wf.frequency_hz[1] - wf.frequency_hz[0], 4.0);
-    assert!(compute(&p, &[1.0], &WaterfallSettings { settle_s: -1e-9, ..short }, &|| {}).is_err(), "settling before t = 0");
+    assert!(compute(&p, &[10.0], &WaterfallSettings { settle_s: -1e-9, ..short }, &|| {}).is_err(), "settling before t = 0");
+    // At 1 rad/s every order lies below 4 Hz, in the DC bin: refused, with the record that would
+    // resolve the highest one (1/f of the ball pass), and that record is accepted.
+    let ball_pass_hz = order_lines(&p).iter().map(|o| o.hz_per_rad_s).fold(0.0, f64::max);
+    let needed_s = 1.0 / ball_pass_hz;
+    let e = compute(&p, &[10.0, 1.0], &short, &|| {}).unwrap_err().to_string();
+    assert!(e.contains("DC bin") && e.contains(&format!("need record length ≥ {needed_s:.4} s")), "{e}");
+    let resolved = WaterfallSettings { record_s: needed_s * 1.01, ..short };
+    assert!(check(&p, &[1.0], &resolved).is_ok());
+    assert!(check(&p, &[1.0], &WaterfallSettings { record_s: needed_s * 0.99, ..short }).is_err());
     // Speeds are 0 < |ω| ≤ 50: a standing shaft has no waterfall line.
     let e = compute(&p, &[0.0], &short, &|| {}).unwrap_err().to_string();
     assert!(e.contains("speed") && e.contains("= 0"), "{e}");
     assert!(compute(&p, &[-50.0], &short, &|| {}).is_ok());
+    // Messages show the value given: a speed beyond the range in the negative direction is named
+    // as it was written, and a settling time of 0 is within "0 ≤ value".
+    let e = check(&p, &[-60.0], &short).unwrap_err().to_string();
+    assert!(e.contains("= -60") && e.contains("-50 ≤ value ≤ 50"), "{e}");
+    let e = check(&p, &[1.0], &WaterfallSettings { settle_s: -1.0, ..resolved }).unwrap_err().to_string();
+    assert!(e.contains("settle time [s] = -1 ") && e.contains("0 ≤ value"), "{e}");
 }
 
 #[test]

@@ -211,8 +211,9 @@ fn check_orders_resolved(orders: &[Order], speeds_rad_s: &[f64], record_s: f64) 
     Ok(())
 }
 
-/// Runs the waterfall: `progress` is called once per finished speed (from worker threads).
-pub fn compute(params: &Parameters, speeds_rad_s: &[f64], settings: &WaterfallSettings, progress: &(dyn Fn() + Sync)) -> Result<Waterfall> {
+/// Checks the speeds and settings of a waterfall without running it (compute checks them too): a
+/// caller can refuse bad input before it does anything else.
+pub fn check(params: &Parameters, speeds_rad_s: &[f64], settings: &WaterfallSettings) -> Result<()> {
     if speeds_rad_s.is_empty() {
         return Err(Error::Input("waterfall: no speeds given".into()));
     }
@@ -239,8 +240,14 @@ pub fn compute(params: &Parameters, speeds_rad_s: &[f64], settings: &WaterfallSe
     if count < 16 {
         return Err(Error::Input(format!("waterfall: record length × sample rate = {count} samples is too few: need at least 16")));
     }
+    check_orders_resolved(&order_lines(params), speeds_rad_s, settings.record_s)
+}
+
+/// Runs the waterfall: `progress` is called once per finished speed (from worker threads).
+pub fn compute(params: &Parameters, speeds_rad_s: &[f64], settings: &WaterfallSettings, progress: &(dyn Fn() + Sync)) -> Result<Waterfall> {
+    check(params, speeds_rad_s, settings)?;
+    let count = (settings.record_s * settings.sample_rate_hz).round() as usize;
     let orders = order_lines(params);
-    check_orders_resolved(&orders, speeds_rad_s, settings.record_s)?;
     let dt = 1.0 / settings.sample_rate_hz;
     let run_at = |&w: &f64| -> Result<RunResult> {
         let (mut sim, start) = match settings.run {

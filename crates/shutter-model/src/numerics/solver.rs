@@ -16,11 +16,11 @@ pub trait OdeSystem<const N: usize> {
 
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SolverError {
-    #[error("the state became non-finite at t = {t_s} s (step {step_s} s): the integration diverged; reduce solver.max_step or check the parameters")]
+    #[error("the state became non-finite at t = {t_s} s (step {step_s:.3e} s): the integration diverged; reduce solver.max_step or check the parameters")]
     NonFinite { t_s: f64, step_s: f64 },
     #[error("the integration diverged at t = {t_s} s: {reason}{advice}")]
     Diverged { t_s: f64, reason: String, advice: &'static str },
-    #[error("the adaptive step fell to {step_s} s at t = {t_s} s, below the floor {floor_s} s: the problem is too stiff or discontinuous for solver.tolerance = {tolerance}")]
+    #[error("the adaptive step fell to {step_s:.3e} s at t = {t_s} s, below the floor {floor_s:e} s: the problem is too stiff or discontinuous for solver.tolerance = {tolerance:e}")]
     StepTooSmall { t_s: f64, step_s: f64, floor_s: f64, tolerance: f64 },
     #[error("cannot integrate from t = {from_s} s to t = {to_s} s: the end must be finite and not before the start")]
     BadInterval { from_s: f64, to_s: f64 },

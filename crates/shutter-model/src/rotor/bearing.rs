@@ -750,7 +750,7 @@ mod ball_loop_tests {
     #[test]
     fn a_circular_contact_has_the_classical_hertz_pressure() {
         // Ball of radius R on a flat: a = (3QR/4E*)^⅓, p₀ = 3Q/(2πa²), with 1/E* = 2(1 − ν²)/E.
-        let (radius, e, nu, load) = (5e-3, 2.08e11, 0.3, 100.0);
+        let (radius, e, nu, load): (f64, f64, f64, f64) = (5e-3, 2.08e11, 0.3, 100.0);
         let reduced = e / (1.0 - nu * nu);
         let e_star = reduced / 2.0;
         let a = (3.0 * load * radius / (4.0 * e_star)).cbrt();

@@ -440,13 +440,7 @@ pub static PARAMETER_TABLE: &[ParameterSpec] = &[
     real!(bearing.youngs_modulus, "Pa", Ex(0.0), In(1e13), "Young's modulus E of balls and races"),
     real!(bearing.poisson_ratio, "1", In(0.0), Ex(0.5), "Poisson's ratio ν of balls and races"),
     real!(bearing.hertz_constant, "N/m1.5", In(0.0), In(1e15), "ball Hertz constant K_b; 0 derives it from the geometry (Brewe–Hamrock)"),
-    real!(
-        bearing.preload,
-        "N",
-        In(1.0),
-        In(1e6),
-        "axial preload F_pre carried by each bearing of the pair (≥ 1 N: below, the preload deflection is under the races' roughness)"
-    ),
+    real!(bearing.preload, "N", Ex(0.0), In(1e6), "axial preload F_pre carried by each bearing of the pair"),
     real!(bearing.span, "m", In(0.0), In(10.0), "distance L between the two bearing stations"),
     ParameterSpec {
         name: "bearing.arrangement",
