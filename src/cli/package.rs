@@ -4,7 +4,7 @@
 use super::input_error;
 use crate::error::Result;
 use crate::export::cosim::{write_system, Component, Connection, Experiment, ParameterValue};
-use crate::export::fmu::{cross_built_libraries, default_library_path, host_platform, write_fmu, FmiVersion};
+use crate::export::fmu::{cross_built_libraries, default_library_path, fmi_platform, host_platform, write_fmu, FmiVersion};
 use clap::Args;
 use fmi_slave::{Causality, InstantiateContext, ModelFactory, VariableType};
 use shutter_model::rotor::parameters::find_parameter;
@@ -18,7 +18,8 @@ pub(super) struct PackageArgs {
     /// The shared library for this machine; default the libfmu_models built next to this executable.
     #[arg(long, value_name = "FILE")]
     binary: Option<PathBuf>,
-    /// Add a library built elsewhere, e.g. --add-binary win64=fmu_models.dll (repeatable).
+    /// Add a library built elsewhere, e.g. --add-binary win64=fmu_models.dll (repeatable); PLATFORM
+    /// is an FMI 2.0 one (win32, win64, linux32, linux64, darwin32, darwin64).
     #[arg(long = "add-binary", value_name = "PLATFORM=FILE")]
     add_binary: Vec<String>,
     /// Package only the host's library (and --add-binary ones), not the cross builds found in target/.
@@ -190,6 +191,7 @@ fn libraries(a: &PackageArgs) -> Result<Vec<(String, PathBuf)>> {
         let (platform, file) = spec
             .split_once('=')
             .ok_or_else(|| input_error(format!("--add-binary {spec}: expected PLATFORM=FILE, e.g. win64=fmu_models.dll")))?;
+        fmi_platform(platform).map_err(|e| input_error(format!("--add-binary {spec}: {e}")))?;
         added.push((platform.to_string(), PathBuf::from(file)));
     }
     if let (Some(host_library), false) = (&library, a.host_only) {

@@ -14,8 +14,40 @@ use std::path::{Path, PathBuf};
 /// Static files every FMU carries (from `fmu-template/`), as (path in the archive, bytes).
 const TEMPLATE_FILES: &[(&str, &[u8])] = &[("documentation/style.css", include_bytes!("../../fmu-template/documentation/style.css"))];
 
-/// FMI platform folders and their shared-library extensions.
-pub const PLATFORMS: &[(&str, &str)] = &[("linux64", "so"), ("win64", "dll"), ("darwin64", "dylib")];
+/// An FMI platform: its FMI 2.0 folder (the name `--add-binary` takes), its FMI 3.0 folder, and
+/// what a shared library for it is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Platform {
+    pub name: &'static str,
+    /// FMI 3.0 names architecture-system tuples (FMI 3.0 §2.5.1.4).
+    pub fmi3_folder: &'static str,
+    pub extension: &'static str,
+    pub format: object::BinaryFormat,
+    /// The first is the machine the folders name; FMI 2.0's darwin64 also takes Apple silicon's
+    /// (the host platform of an aarch64 Mac), FMI 3.0 gives that one a folder of its own.
+    pub machines: &'static [object::Architecture],
+}
+
+/// The platforms of FMI 2.0 (§2.3: win32, win64, linux32, linux64, darwin32, darwin64).
+pub const PLATFORMS: &[Platform] = {
+    use object::{Architecture::*, BinaryFormat::*};
+    &[
+        Platform { name: "win32", fmi3_folder: "x86-windows", extension: "dll", format: Pe, machines: &[I386] },
+        Platform { name: "win64", fmi3_folder: "x86_64-windows", extension: "dll", format: Pe, machines: &[X86_64] },
+        Platform { name: "linux32", fmi3_folder: "x86-linux", extension: "so", format: Elf, machines: &[I386] },
+        Platform { name: "linux64", fmi3_folder: "x86_64-linux", extension: "so", format: Elf, machines: &[X86_64] },
+        Platform { name: "darwin32", fmi3_folder: "x86-darwin", extension: "dylib", format: MachO, machines: &[I386] },
+        Platform { name: "darwin64", fmi3_folder: "x86_64-darwin", extension: "dylib", format: MachO, machines: &[X86_64, Aarch64] },
+    ]
+};
+
+/// The FMI platform of a folder name, or why it is none.
+pub fn fmi_platform(name: &str) -> Result<&'static Platform> {
+    PLATFORMS.iter().find(|p| p.name == name).ok_or_else(|| {
+        let known: Vec<&str> = PLATFORMS.iter().map(|p| p.name).collect();
+        Error::Input(format!("platform '{name}' is not an FMI platform: allowed {}", known.join(", ")))
+    })
+}
 
 /// The FMI version of an FMU.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -52,10 +84,8 @@ impl FmiVersion {
     /// The binaries folder of an FMI 2.0 platform name in this version (FMI 3.0 names
     /// architecture-system tuples).
     pub fn platform_folder(self, platform: &str) -> &str {
-        match (self, platform) {
-            (Self::V3, "linux64") => "x86_64-linux",
-            (Self::V3, "win64") => "x86_64-windows",
-            (Self::V3, "darwin64") => "x86_64-darwin",
+        match (self, PLATFORMS.iter().find(|p| p.name == platform)) {
+            (Self::V3, Some(known)) => known.fmi3_folder,
             _ => platform,
         }
     }
@@ -69,13 +99,6 @@ pub fn host_platform() -> Option<&'static str> {
         ("macos", "x86_64") | ("macos", "aarch64") => Some("darwin64"),
         _ => None,
     }
-}
-
-fn extension_of(platform: &str) -> Result<&'static str> {
-    PLATFORMS.iter().find(|(p, _)| *p == platform).map(|(_, e)| *e).ok_or_else(|| {
-        let known: Vec<&str> = PLATFORMS.iter().map(|(p, _)| *p).collect();
-        Error::Input(format!("platform '{platform}' is not an FMI 2.0 platform folder: allowed {}", known.join(", ")))
-    })
 }
 
 /// File name of the host's shared library built by `cargo build -p fmu-binary`.
@@ -128,7 +151,7 @@ pub fn fmu_archive(info: &ModelInfo, version: FmiVersion, binaries: &[(String, P
     ];
     entries.extend(TEMPLATE_FILES.iter().map(|(p, b)| (p.to_string(), b.to_vec())));
     for (platform, path) in binaries {
-        let ext = extension_of(platform)?;
+        let ext = fmi_platform(platform)?.extension;
         let bytes = std::fs::read(path).map_err(|e| FileError::new(path, e))?;
         let name = format!("binaries/{}/{}.{ext}", version.platform_folder(platform), info.model_identifier);
         if entries.iter().any(|(n, _)| *n == name) {
@@ -273,6 +296,26 @@ Mechanism of Survey Space Telescope" (CSST), as fixed by the project's specifica
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn every_fmi2_platform_has_its_fmi3_folder_and_library_extension() {
+        let expected = [
+            ("win32", "x86-windows", "dll"),
+            ("win64", "x86_64-windows", "dll"),
+            ("linux32", "x86-linux", "so"),
+            ("linux64", "x86_64-linux", "so"),
+            ("darwin32", "x86-darwin", "dylib"),
+            ("darwin64", "x86_64-darwin", "dylib"),
+        ];
+        for (name, fmi3_folder, extension) in expected {
+            assert_eq!(fmi_platform(name).unwrap().extension, extension, "{name}");
+            assert_eq!(FmiVersion::V2.platform_folder(name), name);
+            assert_eq!(FmiVersion::V3.platform_folder(name), fmi3_folder);
+        }
+        assert_eq!(PLATFORMS.len(), expected.len());
+        let refused = fmi_platform("x86_64-linux").unwrap_err().to_string();
+        assert_eq!(refused, "platform 'x86_64-linux' is not an FMI platform: allowed win32, win64, linux32, linux64, darwin32, darwin64");
+    }
 
     #[test]
     fn cross_builds_are_found_beside_the_host_library_in_the_same_profile() {
