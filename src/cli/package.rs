@@ -5,6 +5,7 @@ use super::input_error;
 use crate::error::Result;
 use crate::export::cosim::{write_system, Component, Connection, Experiment, ParameterValue};
 use crate::export::fmu::{cross_built_libraries, default_library_path, fmi_platform, host_platform, write_fmu, FmiVersion};
+use crate::export::library::{check_format, check_instantiates};
 use clap::Args;
 use fmi_slave::{Causality, InstantiateContext, ModelFactory, VariableType};
 use shutter_model::rotor::parameters::find_parameter;
@@ -16,10 +17,12 @@ pub(super) struct PackageArgs {
     #[arg(long, default_value = "target/fmu", value_name = "DIR")]
     out: PathBuf,
     /// The shared library for this machine; default the libfmu_models built next to this executable.
+    /// It must instantiate each packaged model.
     #[arg(long, value_name = "FILE")]
     binary: Option<PathBuf>,
     /// Add a library built elsewhere, e.g. --add-binary win64=fmu_models.dll (repeatable); PLATFORM
-    /// is an FMI 2.0 one (win32, win64, linux32, linux64, darwin32, darwin64).
+    /// is an FMI 2.0 one (win32, win64, linux32, linux64, darwin32, darwin64), and the file must be
+    /// a shared library of its format and machine that exports the FMI functions.
     #[arg(long = "add-binary", value_name = "PLATFORM=FILE")]
     add_binary: Vec<String>,
     /// Package only the host's library (and --add-binary ones), not the cross builds found in target/.
@@ -58,12 +61,24 @@ pub(super) fn run(a: PackageArgs) -> Result<()> {
             "--chain writes system files (SSP, OSP) that name FMI 2.0 FMUs, which libcosim and most SSP tools import: use --fmi 2,3".into(),
         ));
     }
-    let binaries = libraries(&a)?;
-    let platforms: Vec<&str> = binaries.iter().map(|(p, _)| p.as_str()).collect();
+    let libraries = libraries(&a)?;
     let mut infos = vec![shutter_fmi::shutter::model_info()];
     if a.chain {
         infos.push(shutter_fmi::pointing::model_info());
     }
+    // Every library before any FMU is written: a refused one leaves no FMU behind.
+    for library in &libraries {
+        let platform = fmi_platform(&library.platform).map_err(|e| input_error(format!("{}: {e}", library.given_as)))?;
+        for version in &versions {
+            check_format(&library.given_as, &library.path, platform, *version)?;
+            // Only the host can load its own platform's library, and see which models it holds.
+            if host_platform() == Some(platform.name) {
+                check_instantiates(&library.given_as, &library.path, platform, &infos, *version)?;
+            }
+        }
+    }
+    let binaries: Vec<(String, PathBuf)> = libraries.into_iter().map(|l| (l.platform, l.path)).collect();
+    let platforms: Vec<&str> = binaries.iter().map(|(p, _)| p.as_str()).collect();
     let mut archives = Vec::new();
     for info in &infos {
         for version in &versions {
@@ -171,13 +186,25 @@ fn parameter_overrides(assignments: &[String], models: &[ModelFactory]) -> Resul
     Ok(overrides)
 }
 
-/// The libraries to package, as (FMI platform, path): the host's, the ones cross-built beside it
-/// (unless --host-only), and the --add-binary ones, which win over a cross build of their platform.
-fn libraries(a: &PackageArgs) -> Result<Vec<(String, PathBuf)>> {
-    let mut binaries: Vec<(String, PathBuf)> = Vec::new();
+/// A library to package, and how the user named it (for messages).
+struct GivenLibrary {
+    /// The FMI 2.0 platform folder.
+    platform: String,
+    path: PathBuf,
+    /// `--binary FILE`, `--add-binary PLATFORM=FILE`, or the path of one found by itself.
+    given_as: String,
+}
+
+/// The libraries to package: the host's, the ones cross-built beside it (unless --host-only), and
+/// the --add-binary ones, which win over a cross build of their platform.
+fn libraries(a: &PackageArgs) -> Result<Vec<GivenLibrary>> {
+    let mut libraries: Vec<GivenLibrary> = Vec::new();
     let library = a.binary.clone().or_else(default_library_path);
     match (host_platform(), &library) {
-        (Some(platform), Some(path)) if path.exists() || a.binary.is_some() => binaries.push((platform.to_string(), path.clone())),
+        (Some(platform), Some(path)) if path.exists() || a.binary.is_some() => {
+            let given_as = if a.binary.is_some() { format!("--binary {}", path.display()) } else { path.display().to_string() };
+            libraries.push(GivenLibrary { platform: platform.to_string(), path: path.clone(), given_as })
+        }
         (Some(_), Some(path)) if a.add_binary.is_empty() => {
             return Err(input_error(format!(
                 "{} not found: build it first with `cargo build --release --workspace`, or pass --binary FILE",
@@ -186,17 +213,17 @@ fn libraries(a: &PackageArgs) -> Result<Vec<(String, PathBuf)>> {
         }
         _ => {}
     }
-    let mut added: Vec<(String, PathBuf)> = Vec::new();
+    let mut added: Vec<GivenLibrary> = Vec::new();
     for spec in &a.add_binary {
         let (platform, file) = spec
             .split_once('=')
             .ok_or_else(|| input_error(format!("--add-binary {spec}: expected PLATFORM=FILE, e.g. win64=fmu_models.dll")))?;
         fmi_platform(platform).map_err(|e| input_error(format!("--add-binary {spec}: {e}")))?;
-        added.push((platform.to_string(), PathBuf::from(file)));
+        added.push(GivenLibrary { platform: platform.to_string(), path: PathBuf::from(file), given_as: format!("--add-binary {spec}") });
     }
     if let (Some(host_library), false) = (&library, a.host_only) {
         for (platform, path) in cross_built_libraries(host_library) {
-            if added.iter().any(|(p, _)| *p == platform) {
+            if added.iter().any(|l| l.platform == platform) {
                 continue;
             }
             if let (Ok(cross), Ok(own)) = (modified(&path), modified(host_library)) {
@@ -209,11 +236,11 @@ fn libraries(a: &PackageArgs) -> Result<Vec<(String, PathBuf)>> {
                 }
             }
             println!("{platform}: {}", path.display());
-            binaries.push((platform, path));
+            libraries.push(GivenLibrary { platform, given_as: path.display().to_string(), path });
         }
     }
-    binaries.extend(added);
-    Ok(binaries)
+    libraries.extend(added);
+    Ok(libraries)
 }
 
 fn modified(path: &Path) -> std::io::Result<std::time::SystemTime> {
