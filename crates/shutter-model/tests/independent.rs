@@ -561,6 +561,124 @@ fn the_rocking_pair_splits_into_forward_and_backward_whirl_by_the_gyroscopic_ter
     }
 }
 
+/// Undamped, with I₁ ≠ I₂ and J(α) = R diag(I₁, I₂) Rᵀ (G commutes with R), the rocking pair solves
+/// (k − ω² I₁)(k − ω² I₂) = ω² (I_p Ω)²: the mode about the larger inertia (lower at rest) goes down as
+/// backward whirl, the other up as forward whirl. At 1e4 rad/s the forward whirl (670 Hz) passes the
+/// axial mode (571 Hz, left alone by G), so pairing by sort order gave the θy mode the axial frequency.
+#[test]
+fn each_rocking_mode_keeps_its_own_whirl_when_the_forward_whirl_passes_the_axial_mode() {
+    let mut p = Parameters::default();
+    p.bearing.contact_damping = 0.0;
+    let b = &p.bearing;
+    let k = tilt_stiffness_by_hand(b);
+    let k_axial = 2.0 * b.balls as f64 * ball_stiffness_by_hand(b) * b.contact_angle.sin().powi(2);
+    let f_axial = (k_axial / p.rotor.mass).sqrt() / (2.0 * PI);
+    let (i1, i2, ip) = (p.rotor.inertia_radial, p.rotor.inertia_normal, p.rotor.inertia_polar);
+    assert!(i2 > i1, "the defaults put the larger inertia about the blade normal");
+    for (alpha, spin) in [(0.0, 20.0), (0.7, 3e3), (0.0, 1e4), (0.7, 1e4), (0.0, -1e4)] {
+        let analysis = modes::analyse(&p, alpha, spin).unwrap();
+        let g = ip * spin;
+        let (qa, qb, qc) = (i1 * i2, k * (i1 + i2) + g * g, k * k);
+        let high2 = (qb + (qb * qb - 4.0 * qa * qc).sqrt()) / (2.0 * qa);
+        let (low, high) = ((qc / qa / high2).sqrt() / (2.0 * PI), high2.sqrt() / (2.0 * PI));
+        let (lower, upper) = (&analysis.modes[0], &analysis.modes[1]);
+        let near = |x: f64, y: f64| (x - y).abs() <= 1e-9 * y;
+        assert!(near(lower.frequency_hz, (k / i2).sqrt() / (2.0 * PI)) && near(upper.frequency_hz, (k / i1).sqrt() / (2.0 * PI)));
+        assert!(near(lower.damped_frequency_hz, low), "α = {alpha}, Ω = {spin}: {} Hz, closed form {low} Hz", lower.damped_frequency_hz);
+        assert!(near(upper.damped_frequency_hz, high), "α = {alpha}, Ω = {spin}: {} Hz, closed form {high} Hz", upper.damped_frequency_hz);
+        assert_eq!((lower.whirl, upper.whirl), (Some(modes::Whirl::Backward), Some(modes::Whirl::Forward)), "α = {alpha}, Ω = {spin}");
+        let axial = analysis.modes.iter().find(|m| m.kind.contains("axial")).unwrap();
+        assert!(near(axial.damped_frequency_hz, f_axial) && axial.whirl.is_none(), "α = {alpha}, Ω = {spin}: {axial:?}");
+        assert!(analysis.modes.iter().all(|m| m.damping_ratio.abs() <= 1e-9), "undamped: {:?}", analysis.modes);
+        if spin.abs() == 1e4 {
+            assert!(high > f_axial, "the premise: the forward whirl ({high} Hz) passes the axial mode ({f_axial} Hz)");
+        }
+    }
+}
+
+/// With no mounts the contact damping is proportional to the contact stiffness, C = (c_b/k_b) K, and
+/// G couples only θy with θz: the axial and radial modes keep ζ = (c_b/k_b) ωₙ/2 and ω_d = ωₙ √(1 − ζ²)
+/// at any speed, and at rest every mode does. Sorting the damped modes gave the axial mode a rocking
+/// mode's ζ (0.0105 instead of 0.172) at 1e4 rad/s.
+#[test]
+fn each_damping_ratio_belongs_to_its_shape_at_any_speed() {
+    let p = Parameters::default();
+    let b = &p.bearing;
+    let kb = ball_stiffness_by_hand(b);
+    let beta = b.contact_damping / kb;
+    let z = b.balls as f64;
+    let (sa, ca) = (b.contact_angle.sin(), b.contact_angle.cos());
+    let w_axial = (2.0 * z * kb * sa * sa / p.rotor.mass).sqrt();
+    let w_radial = (z * kb * ca * ca / p.rotor.mass).sqrt();
+    let k_tilt = tilt_stiffness_by_hand(b);
+    for spin in [0.0, 50.0, -50.0, 5e3, 1e4, -1e4] {
+        let analysis = modes::analyse(&p, 0.4, spin).unwrap();
+        for m in &analysis.modes {
+            let w = if m.kind.contains("axial") {
+                w_axial
+            } else if m.kind.contains("radial") {
+                w_radial
+            } else if spin == 0.0 {
+                2.0 * PI * m.frequency_hz
+            } else {
+                continue;
+            };
+            let zeta = beta * w / 2.0;
+            assert!((m.damping_ratio - zeta).abs() <= 1e-9 * zeta, "Ω = {spin}, {}: ζ = {} against {zeta}", m.kind, m.damping_ratio);
+            let f_d = w * (1.0 - zeta * zeta).sqrt() / (2.0 * PI);
+            assert!(
+                (m.damped_frequency_hz - f_d).abs() <= 1e-9 * f_d,
+                "Ω = {spin}, {}: {} Hz against {f_d} Hz",
+                m.kind,
+                m.damped_frequency_hz
+            );
+        }
+        // The rocking frequencies at rest, so that the loop above checked the right two.
+        if spin == 0.0 {
+            let f = |i: f64| (k_tilt / i).sqrt() / (2.0 * PI);
+            let rocking: Vec<f64> = analysis.modes.iter().filter(|m| m.kind.contains("rocking")).map(|m| m.frequency_hz).collect();
+            assert!(
+                (rocking[0] - f(p.rotor.inertia_normal)).abs() <= 1e-9 * rocking[0]
+                    && (rocking[1] - f(p.rotor.inertia_radial)).abs() <= 1e-9 * rocking[1]
+            );
+        }
+    }
+}
+
+/// An isotropic rotor (I₁ = I₂ = I) with C = β K: r = θy + i θz obeys I r̈ + (β k − i I_p Ω) ṙ + k r = 0,
+/// so its two roots λ give the rocking pair's ζ = −Re λ/|λ| and ω_d = |Im λ|; a root with Im λ > 0 turns
+/// r, and the axis' tip (θz, −θy), the way +x does: with the spin when Ω > 0.
+#[test]
+fn a_damped_isotropic_rotor_whirls_by_the_complex_closed_form() {
+    use nalgebra::Complex;
+    let mut p = Parameters::default();
+    p.rotor.inertia_normal = p.rotor.inertia_radial;
+    let b = &p.bearing;
+    let (k, beta) = (tilt_stiffness_by_hand(b), b.contact_damping / ball_stiffness_by_hand(b));
+    let (i, ip) = (p.rotor.inertia_radial, p.rotor.inertia_polar);
+    for spin in [30.0, -30.0, 1e4, -1e4] {
+        let analysis = modes::analyse(&p, 1.1, spin).unwrap();
+        let c = Complex::new(beta * k, -ip * spin);
+        let root = (c * c - 4.0 * i * k).sqrt();
+        let expected: Vec<(f64, f64, modes::Whirl)> = [(-c + root) / (2.0 * i), (-c - root) / (2.0 * i)]
+            .iter()
+            .map(|l| {
+                let turns_with_x = l.im > 0.0;
+                let whirl = if turns_with_x == (spin > 0.0) { modes::Whirl::Forward } else { modes::Whirl::Backward };
+                (-l.re / l.norm(), l.im.abs() / (2.0 * PI), whirl)
+            })
+            .collect();
+        let rocking: Vec<&modes::Mode> = analysis.modes.iter().filter(|m| m.kind.contains("rocking")).collect();
+        assert_eq!(rocking.len(), 2);
+        for m in &rocking {
+            let &(zeta, f_d, _) = expected.iter().find(|e| Some(e.2) == m.whirl).unwrap_or_else(|| panic!("Ω = {spin}: {m:?}"));
+            assert!((m.damping_ratio - zeta).abs() <= 1e-7 * zeta, "Ω = {spin}: ζ = {} against {zeta} ({expected:?})", m.damping_ratio);
+            assert!((m.damped_frequency_hz - f_d).abs() <= 1e-7 * f_d, "Ω = {spin}: {} Hz against {f_d} Hz", m.damped_frequency_hz);
+        }
+        assert_ne!(rocking[0].whirl, rocking[1].whirl, "Ω = {spin}: one forward, one backward");
+    }
+}
+
 /// docs/model.md §8: every mode shape solves (K_lin − ωₙ² M(α)) v = 0 with K_lin = Σ k_b NᵀN and M
 /// written here from §2 and §3, is scaled so its largest component is +1, and is named after that
 /// coordinate; at an angle where J(α) is not diagonal, with both arrangements.
@@ -757,5 +875,37 @@ fn an_axial_mount_spring_and_damper_set_the_axial_mode_by_its_closed_form() {
         assert_eq!(zeta > 1.0, mount_damping > 1e4, "the second case is overdamped: ζ = {zeta}");
         // The other four modes stay underdamped and keep their frequencies' count.
         assert_eq!(analysis.modes.len(), 5);
+    }
+}
+
+/// Two overdamped modes at once, the axial (ζ ≈ 9.5) and the repeated radial pair (ζ ≈ 5.7), by their
+/// mount dampers: six real roots, the slow ones of the radial pair faster than the axial's slow one
+/// and slower than its fast one. Each mode's two roots are found by shape: pairing the sorted roots
+/// two by two gave ωₙ and ζ of no mode.
+#[test]
+fn two_overdamped_modes_each_keep_their_closed_form() {
+    let mut p = Parameters::default();
+    (p.mount.axial_damping, p.mount.radial_damping) = (1e5, 1.5e5);
+    let b = &p.bearing;
+    let (z, kb, m) = (b.balls as f64, ball_stiffness_by_hand(b), p.rotor.mass);
+    let (sin2, cos2) = (b.contact_angle.sin().powi(2), b.contact_angle.cos().powi(2));
+    let cases = [
+        ("axial", 2.0 * z * kb * sin2, 2.0 * z * b.contact_damping * sin2 + p.mount.axial_damping),
+        ("radial", z * kb * cos2, z * b.contact_damping * cos2 + p.mount.radial_damping),
+    ];
+    for spin in [0.0, 1e4] {
+        let analysis = modes::analyse(&p, 0.2, spin).unwrap();
+        for (kind, stiffness, damping) in cases {
+            let f = (stiffness / m).sqrt() / (2.0 * PI);
+            let zeta = damping / (2.0 * (stiffness * m).sqrt());
+            assert!(zeta > 5.0, "{kind}: the premise, overdamped: ζ = {zeta}");
+            let found: Vec<_> = analysis.modes.iter().filter(|x| x.kind.contains(kind)).collect();
+            assert_eq!(found.len(), if kind == "axial" { 1 } else { 2 });
+            for mode in found {
+                assert!((mode.frequency_hz - f).abs() <= 1e-9 * f, "Ω = {spin}, {kind}: {} Hz against {f} Hz", mode.frequency_hz);
+                assert!((mode.damping_ratio - zeta).abs() <= 1e-8 * zeta, "Ω = {spin}, {kind}: ζ = {} against {zeta}", mode.damping_ratio);
+                assert_eq!(mode.damped_frequency_hz, 0.0, "{kind}: overdamped");
+            }
+        }
     }
 }

@@ -1,26 +1,45 @@
 //! Linearised modes about the preload state (docs/model.md §8): undamped natural frequencies and shapes from
-//! K v = ω² M v, damping ratios from the eigenvalues of the damped (and gyroscopic) first-order system.
+//! K v = ω² M v, damping ratios, damped frequencies and whirl from the eigenpairs of the damped (and
+//! gyroscopic) first-order system, each damped mode matched to an undamped one by its shape.
 
 use crate::rotor::bearing::{BearingProperties, DOF};
 use crate::rotor::dynamics::{ModelError, ShutterModel};
 use crate::rotor::parameters::Parameters;
-use nalgebra::{SMatrix, Schur, SymmetricEigen};
+use nalgebra::{Complex, SMatrix, SVector, Schur, SymmetricEigen};
 use serde::Serialize;
 use std::f64::consts::PI;
+
+/// Largest |shaft speed| the gyroscopic analysis accepts [rad/s]. The drive runs at ≤ 50 rad/s; a
+/// Campbell diagram may look far beyond it, but at 1e4 rad/s (95,000 rpm, a DN of 1.7e6 mm·rpm on the
+/// default 18 mm pitch circle) a ball bearing is at its speed limit, and the ball centrifugal force
+/// the linearisation leaves out (55 N per ball on the defaults) already exceeds the preload's Q₀.
+/// Larger values are typing errors, not questions this model answers.
+pub const MAX_SPEED_RAD_S: f64 = 1e4;
+
+/// Which way the shaft axis of a rocking mode whirls: with the spin (forward) or against it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Whirl {
+    Forward,
+    Backward,
+}
 
 /// One mode of vibration.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Mode {
-    /// Undamped natural frequency [Hz].
+    /// Undamped natural frequency of the shaft at rest [Hz].
     pub frequency_hz: f64,
-    /// Damping ratio ζ of the matching damped mode (−Re λ / |λ|).
+    /// Damping ratio ζ of the damped mode of this shape (−Re λ / |λ|).
     pub damping_ratio: f64,
-    /// Damped natural frequency Im λ / 2π [Hz].
+    /// Damped natural frequency Im λ / 2π of the damped mode of this shape [Hz], at the analysis' speed.
     pub damped_frequency_hz: f64,
     /// Shape over [x, y, z, θy, θz], scaled so the largest component is +1.
     pub shape: [f64; DOF],
     /// The coordinate that dominates the shape, e.g. "θz (rocking)".
     pub kind: String,
+    /// The whirl of a rocking mode on a spinning shaft; None at rest, for translation and for an orbit
+    /// that is a line to within rounding.
+    pub whirl: Option<Whirl>,
 }
 
 /// Result of `shutter-fmu modes`.
@@ -38,10 +57,44 @@ pub struct ModalAnalysis {
 /// which they stall would hang the caller). Ten-by-ten matrices converge in a few dozen.
 const MAX_EIGEN_ITERATIONS: usize = 10_000;
 
+/// An eigenvalue of the first-order system below this fraction of the system's norm has no digits
+/// left: the Schur form's absolute error is about ε times the norm (2e-8 of such an eigenvalue).
+const RESOLVED_FRACTION: f64 = 1e-8;
+
+/// Roots closer than this fraction of the system's norm have eigenvectors that mix (their error is
+/// about ε times the norm over their distance, here 2e-6): their shapes cannot say which mode is which.
+const CLUSTER_FRACTION: f64 = 1e-10;
+
+/// A tilt orbit flatter than this (minor over major axis, about) is a line to within rounding: no whirl.
+const LEAST_ELLIPTICITY: f64 = 1e-6;
+
 const COORDINATE_NAMES: [&str; DOF] = ["x (axial)", "y (radial)", "z (radial)", "θy (rocking)", "θz (rocking)"];
+
+const STATE: usize = 2 * DOF;
+type Square = SMatrix<f64, DOF, DOF>;
+type ComplexShape = SVector<Complex<f64>, DOF>;
+type ComplexState = SVector<Complex<f64>, STATE>;
+
+/// A mode of the damped, gyroscopic system: a complex pair, or two real roots of one shape (overdamped).
+#[derive(Debug, Clone)]
+struct DampedMode {
+    omega_n: f64,
+    zeta: f64,
+    omega_d: f64,
+    /// Displacement part of the eigenvector of the root with Im λ > 0 (of the slower real root).
+    shape: ComplexShape,
+}
 
 /// Modes of the linearised model at shaft angle `angle` and speed `omega` (gyroscopic term).
 pub fn analyse(params: &Parameters, angle_rad: f64, omega_rad_s: f64) -> Result<ModalAnalysis, ModelError> {
+    if !angle_rad.is_finite() {
+        return Err(ModelError::Modal { why: format!("shaft angle = {angle_rad} rad is out of range: allowed any finite value") });
+    }
+    if !(omega_rad_s.abs() <= MAX_SPEED_RAD_S) {
+        return Err(ModelError::Modal {
+            why: format!("shaft speed = {omega_rad_s} rad/s is out of range: allowed -{MAX_SPEED_RAD_S} ≤ speed ≤ {MAX_SPEED_RAD_S}"),
+        });
+    }
     let model = ShutterModel::new(params)?;
     let cage_angle = model.cage_ratio() * angle_rad;
     let mass = model.mass_matrix(angle_rad);
@@ -71,62 +124,355 @@ pub fn analyse(params: &Parameters, angle_rad: f64, omega_rad_s: f64) -> Result<
         })
         .collect();
     undamped.sort_by(|p, q| p.0.total_cmp(&q.0));
+    let scale = undamped.last().map_or(0.0, |u| u.0);
 
-    let damped = damped_modes(&mass, &stiffness, &(damping + model.gyroscopic_matrix(omega_rad_s)))
-        .ok_or_else(|| modal("the damped first-order system's eigenvalues are not finite or did not converge"))?;
-    let modes = undamped
-        .into_iter()
-        .enumerate()
-        .map(|(i, (omega_n, shape))| {
-            // With the contact damping proportional to the contact stiffness, the damped modes keep the
-            // undamped ωₙ, so sorting both lists pairs them.
-            let (zeta, omega_d) = damped.get(i).map(|d| (d.1, d.2)).unwrap_or((0.0, omega_n));
+    let at_fault = |why: String| ModelError::Modal {
+        why: format!(
+            "{why} (the damping, bearing.contact_damping and mount.*_damping, outweighs the stiffness, bearing.preload \
+             and mount.*_stiffness, by too many orders of magnitude, or rotor.mass and rotor.inertia_* are too far apart)"
+        ),
+    };
+    let (roots, norm) = damped_roots(&mass, &stiffness, &(damping + model.gyroscopic_matrix(omega_rad_s)), scale).map_err(at_fault)?;
+    let damped = damped_modes_by_shape(&undamped, &roots, &mass, norm).map_err(at_fault)?;
+    let modes: Vec<Mode> = undamped
+        .iter()
+        .zip(&damped)
+        .map(|(&(omega_n, shape), d)| {
             let dominant = (0..DOF).max_by(|&p, &q| shape[p].abs().total_cmp(&shape[q].abs())).unwrap_or(0);
             Mode {
                 frequency_hz: omega_n / (2.0 * PI),
-                damping_ratio: zeta,
-                damped_frequency_hz: omega_d / (2.0 * PI),
+                damping_ratio: d.zeta,
+                damped_frequency_hz: d.omega_d / (2.0 * PI),
                 shape,
                 kind: COORDINATE_NAMES[dominant].to_string(),
+                whirl: whirl(d, &mass, omega_rad_s),
             }
         })
         .collect();
+    // A passive system (C ≥ 0, G skew) has ζ ≥ 0; a negative or non-finite figure is rounding, not physics.
+    for m in &modes {
+        let finite = [m.frequency_hz, m.damping_ratio, m.damped_frequency_hz].iter().chain(&m.shape).all(|v| v.is_finite());
+        if !finite || m.damping_ratio < -1e-6 || !(m.frequency_hz > 0.0) {
+            return Err(at_fault(format!(
+                "the {} mode came out at {:e} Hz with ζ = {:e}, lost in rounding",
+                m.kind, m.frequency_hz, m.damping_ratio
+            )));
+        }
+    }
     Ok(ModalAnalysis { modes, derived: model.balls().properties().clone(), shaft_angle_rad: angle_rad, shaft_speed_rad_s: omega_rad_s })
 }
 
-/// (ωₙ, ζ, ω_d) of each mode of ẋ = [[0, I], [−M⁻¹K, −M⁻¹C]] x, in increasing ωₙ. An underdamped
-/// mode is a complex pair λ (ωₙ = |λ|, ζ = −Re λ/|λ|, ω_d = Im λ); an overdamped one two real roots
-/// with λ₁λ₂ = ωₙ² and λ₁ + λ₂ = −2ζωₙ (ω_d = 0). None if the system matrix is not finite or the
-/// Schur iteration does not converge.
-fn damped_modes(
-    mass: &SMatrix<f64, DOF, DOF>,
-    stiffness: &SMatrix<f64, DOF, DOF>,
-    damping: &SMatrix<f64, DOF, DOF>,
-) -> Option<Vec<(f64, f64, f64)>> {
-    let m_inv = mass.try_inverse()?;
-    let mut a = SMatrix::<f64, { 2 * DOF }, { 2 * DOF }>::zeros();
-    let mk = -(m_inv * stiffness);
+/// A root λ (Im λ ≥ 0) of the damped first-order system and the displacement part of its eigenvector.
+#[derive(Debug, Clone)]
+struct Root {
+    lambda: Complex<f64>,
+    shape: ComplexShape,
+}
+
+/// The roots of ẋ = [[0, I], [−M⁻¹K, −M⁻¹C]] x with Im λ ≥ 0 (the others are their conjugates), each
+/// with its shape, and the norm of the system matrix (the scale of its rounding). `scale` > 0 [rad/s]
+/// scales the velocities (state [q, q̇/scale]), so that the matrix's two blocks are of one size.
+fn damped_roots(mass: &Square, stiffness: &Square, damping: &Square, scale: f64) -> Result<(Vec<Root>, f64), String> {
+    let not_finite = || "the damped first-order system is not finite".to_string();
+    if !(scale.is_finite() && scale > 0.0) {
+        return Err(not_finite());
+    }
+    let m_inv = mass.try_inverse().ok_or_else(not_finite)?;
+    let mut a = SMatrix::<f64, STATE, STATE>::zeros();
+    let mk = -(m_inv * stiffness) / scale;
     let mc = -(m_inv * damping);
     for i in 0..DOF {
-        a[(i, DOF + i)] = 1.0;
+        a[(i, DOF + i)] = scale;
         for k in 0..DOF {
             a[(DOF + i, k)] = mk[(i, k)];
             a[(DOF + i, DOF + k)] = mc[(i, k)];
         }
     }
     if !a.iter().all(|v| v.is_finite()) {
-        return None;
+        return Err(not_finite());
     }
-    let eigenvalues = Schur::try_new(a, f64::EPSILON, MAX_EIGEN_ITERATIONS)?.complex_eigenvalues();
-    let mut modes: Vec<(f64, f64, f64)> = eigenvalues.iter().filter(|l| l.im > 0.0).map(|l| (l.norm(), -l.re / l.norm(), l.im)).collect();
-    let mut real: Vec<f64> = eigenvalues.iter().filter(|l| l.im == 0.0).map(|l| l.re).collect();
-    real.sort_by(|p, q| q.total_cmp(p));
-    for pair in real.chunks(2) {
-        if let [l1, l2] = *pair {
-            let omega_n = (l1 * l2).sqrt();
-            modes.push((omega_n, -(l1 + l2) / (2.0 * omega_n), 0.0));
+    let eigenvalues = Schur::try_new(a, f64::EPSILON, MAX_EIGEN_ITERATIONS)
+        .ok_or_else(|| "the Schur iteration on the damped first-order system did not converge".to_string())?
+        .complex_eigenvalues();
+    let norm = a.norm();
+    let smallest = eigenvalues.iter().map(|l| l.norm()).fold(f64::INFINITY, f64::min);
+    if !(smallest >= RESOLVED_FRACTION * norm) {
+        return Err(format!(
+            "the slowest root of the damped system, |λ| = {smallest:.3e} 1/s, is below {RESOLVED_FRACTION:e} of the system's \
+             scale {norm:.3e} 1/s and lost in rounding"
+        ));
+    }
+    let system = a.map(|v| Complex::new(v, 0.0));
+    let mut roots = Vec::new();
+    for (seed, &lambda) in eigenvalues.iter().filter(|l| l.im >= 0.0).enumerate() {
+        let v = eigenvector(&system, lambda, norm, seed)
+            .ok_or_else(|| format!("no eigenvector of the damped system at λ = {lambda:.3e} 1/s"))?;
+        let shape = ComplexShape::from_fn(|k, _| v[k]);
+        if lambda.im > CLUSTER_FRACTION * norm || lambda.im == 0.0 {
+            roots.push(Root { lambda, shape });
+        } else {
+            // A pair closer to the real axis than rounding resolves is a repeated real root split by
+            // rounding (two overdamped modes of one frequency, the radial pair): two real roots.
+            roots.extend([Root { lambda: Complex::new(lambda.re, 0.0), shape }, Root { lambda: Complex::new(lambda.re, 0.0), shape }]);
         }
     }
-    modes.sort_by(|p, q| p.0.total_cmp(&q.0));
-    Some(modes)
+    Ok((roots, norm))
+}
+
+/// The damped mode of each undamped shape (`undamped` in increasing ωₙ), from the roots by shape.
+///
+/// Undamped modes of one frequency (the radial pair; the rocking pair at I₁ = I₂) form a group: any
+/// basis of their plane is as good as another, and so is any basis the eigensolver gives for a
+/// repeated damped root, so a root is matched to a group by the share of its shape in the group's
+/// plane (the sum of its MACs with the group's M-orthogonal shapes), not to a member. A group of g
+/// modes takes g complex roots or 2g real ones (an overdamped mode is two real roots), greedily by the
+/// largest share. Greedy suffices for five modes: the gyroscopic term only couples θy with θz, and
+/// within that pair the matching whirl has a share above ½ (the lower, backward whirl leans to the
+/// larger inertia; docs/model.md §8), while the translations it leaves alone keep a share near 1.
+/// Within a group, real roots pair slowest with fastest (a repeated overdamped mode repeats its two
+/// values), and the group's damped modes go to its shapes by the largest MAC. Two roots of different
+/// groups closer than rounding can tell apart have mixed shapes: that is refused.
+///
+/// Matching at the requested speed directly, instead of following the modes up from rest in steps
+/// (a Campbell tracking), needs no step size, costs one eigensolution, and cannot lose a branch where
+/// two veer: the shape at rest decides, and the share of the right whirl stays above ½ at any speed.
+fn damped_modes_by_shape(undamped: &[(f64, [f64; DOF])], roots: &[Root], mass: &Square, norm: f64) -> Result<Vec<DampedMode>, String> {
+    let phi: Vec<ComplexShape> = undamped.iter().map(|(_, s)| ComplexShape::from_fn(|k, _| Complex::new(s[k], 0.0))).collect();
+    // Frequencies of a repeated mode agree to rounding (1e-15); distinct ones here differ by far more.
+    let mut groups: Vec<Vec<usize>> = Vec::new();
+    for (i, &(w, _)) in undamped.iter().enumerate() {
+        match groups.last_mut() {
+            Some(g) if (w - undamped[g[0]].0).abs() <= 1e-9 * w => g.push(i),
+            _ => groups.push(vec![i]),
+        }
+    }
+    let weight = |r: &Root| if r.lambda.im > 0.0 { 2 } else { 1 };
+    let mut candidates: Vec<(f64, usize, usize)> = Vec::new();
+    for (g, members) in groups.iter().enumerate() {
+        for (r, root) in roots.iter().enumerate() {
+            candidates.push((members.iter().map(|&i| mac(&phi[i], &root.shape, mass)).sum(), g, r));
+        }
+    }
+    candidates.sort_by(|p, q| q.0.total_cmp(&p.0).then(p.1.cmp(&q.1)).then(p.2.cmp(&q.2)));
+    let mut room: Vec<usize> = groups.iter().map(|m| 2 * m.len()).collect();
+    let mut group_of = vec![usize::MAX; roots.len()];
+    for (_, g, r) in candidates {
+        if group_of[r] == usize::MAX && room[g] >= weight(&roots[r]) {
+            group_of[r] = g;
+            room[g] -= weight(&roots[r]);
+        }
+    }
+    if group_of.contains(&usize::MAX) || room.iter().any(|&n| n > 0) {
+        return Err("the damped roots do not make one mode for each undamped shape".to_string());
+    }
+    for (a, ra) in roots.iter().enumerate() {
+        for (b, rb) in roots.iter().enumerate().skip(a + 1) {
+            if group_of[a] != group_of[b] && (ra.lambda - rb.lambda).norm() < CLUSTER_FRACTION * norm {
+                return Err(format!(
+                    "two roots of different shapes, λ = {:.6e} and {:.6e} 1/s, are closer than rounding tells apart",
+                    ra.lambda, rb.lambda
+                ));
+            }
+        }
+    }
+
+    let mut damped: Vec<Option<DampedMode>> = vec![None; undamped.len()];
+    for (g, members) in groups.iter().enumerate() {
+        let mine: Vec<&Root> = (0..roots.len()).filter(|&r| group_of[r] == g).map(|r| &roots[r]).collect();
+        let mut modes: Vec<DampedMode> = mine
+            .iter()
+            .filter(|r| r.lambda.im > 0.0)
+            .map(|r| {
+                let w = r.lambda.norm();
+                DampedMode { omega_n: w, zeta: -r.lambda.re / w, omega_d: r.lambda.im, shape: r.shape }
+            })
+            .collect();
+        let mut real: Vec<&Root> = mine.iter().copied().filter(|r| r.lambda.im == 0.0).collect();
+        real.sort_by(|p, q| p.lambda.re.abs().total_cmp(&q.lambda.re.abs()));
+        for k in 0..real.len() / 2 {
+            let (slow, fast) = (real[k].lambda.re, real[real.len() - 1 - k].lambda.re);
+            let w = (slow * fast).sqrt();
+            modes.push(DampedMode { omega_n: w, zeta: -(slow + fast) / (2.0 * w), omega_d: 0.0, shape: real[k].shape });
+        }
+        modes.sort_by(|p, q| p.omega_n.total_cmp(&q.omega_n));
+        let shapes: Vec<[f64; DOF]> = members.iter().map(|&i| undamped[i].1).collect();
+        for (k, j) in match_by_shape(&shapes, &modes, mass).into_iter().enumerate() {
+            damped[members[k]] = modes.get(j).cloned();
+        }
+    }
+    damped.into_iter().collect::<Option<Vec<_>>>().ok_or_else(|| "a damped mode is missing".to_string())
+}
+
+/// The eigenvector of `a` at its eigenvalue `lambda` by inverse iteration: three solves with
+/// A − μI, μ a hair (1e-14 of the norm, a few times the eigenvalue's own rounding) off λ so that the
+/// factorisation is not exactly singular, each multiplying the wanted component by |λ_other − μ| / |λ − μ|
+/// against every other root's.
+fn eigenvector(a: &SMatrix<Complex<f64>, STATE, STATE>, lambda: Complex<f64>, norm: f64, seed: usize) -> Option<ComplexState> {
+    let shift = lambda + Complex::new(1e-14 * norm, 1e-14 * norm);
+    let lu = (a - SMatrix::<Complex<f64>, STATE, STATE>::identity() * shift).lu();
+    // A fixed start with no zero component and no structure, different for each root.
+    let mut x = ComplexState::from_fn(|k, _| Complex::new((1.0 + (k * 7 + seed * 3) as f64).sin(), (2.0 + (k * 5 + seed) as f64).cos()));
+    for _ in 0..3 {
+        x = lu.solve(&x)?;
+        let n = x.norm();
+        if !(n.is_finite() && n > 0.0) {
+            return None;
+        }
+        x.unscale_mut(n);
+    }
+    Some(x)
+}
+
+/// Modal assurance criterion of two displacement shapes, weighted by the mass matrix:
+/// |φᴴ M ψ|² / ((φᴴ M φ)(ψᴴ M ψ)), 1 for one shape, 0 for shapes of two distinct undamped modes
+/// (which are M-orthogonal). Unweighted, it would depend on the units of translation against tilt.
+fn mac(phi: &ComplexShape, psi: &ComplexShape, mass: &Square) -> f64 {
+    let m = mass.map(|v| Complex::new(v, 0.0));
+    let cross = phi.dotc(&(m * psi)).norm_sqr();
+    let (pp, ss) = (phi.dotc(&(m * phi)).re, psi.dotc(&(m * psi)).re);
+    let value = cross / (pp * ss);
+    if value.is_finite() {
+        value
+    } else {
+        0.0
+    }
+}
+
+/// For each undamped shape, the index of its damped mode: one-to-one, greedily by the largest MAC,
+/// ties going to the lower undamped and the lower damped mode (both lists in increasing ωₙ).
+fn match_by_shape(shapes: &[[f64; DOF]], damped: &[DampedMode], mass: &Square) -> Vec<usize> {
+    let mut candidates: Vec<(f64, usize, usize)> = Vec::new();
+    for (i, s) in shapes.iter().enumerate() {
+        let phi = ComplexShape::from_fn(|k, _| Complex::new(s[k], 0.0));
+        for (j, d) in damped.iter().enumerate() {
+            candidates.push((mac(&phi, &d.shape, mass), i, j));
+        }
+    }
+    candidates.sort_by(|p, q| q.0.total_cmp(&p.0).then(p.1.cmp(&q.1)).then(p.2.cmp(&q.2)));
+    let mut matched = vec![usize::MAX; shapes.len()];
+    let mut taken = vec![false; damped.len()];
+    for (_, i, j) in candidates {
+        if matched[i] == usize::MAX && !taken[j] {
+            matched[i] = j;
+            taken[j] = true;
+        }
+    }
+    matched
+}
+
+/// Forward or backward whirl of a damped mode on a shaft spinning at `omega`. The axis' tip is at
+/// (y, z) = (θz, −θy) (docs/model.md §1 at a = 1), so it turns about +x at θy θ̇z − θz θ̇y; for the motion
+/// Re(ψ e^{iω_d t}) that averages −ω_d Im(ψ̄_θy ψ_θz). Only for a mode mostly in tilt (by kinetic energy)
+/// whose orbit is not flat.
+fn whirl(d: &DampedMode, mass: &Square, omega: f64) -> Option<Whirl> {
+    if omega == 0.0 || d.omega_d <= 0.0 {
+        return None;
+    }
+    let (ty, tz) = (d.shape[3], d.shape[4]);
+    let mut tilt = ComplexShape::zeros();
+    tilt[3] = ty;
+    tilt[4] = tz;
+    let m = mass.map(|v| Complex::new(v, 0.0));
+    let share = tilt.dotc(&(m * tilt)).re / d.shape.dotc(&(m * d.shape)).re;
+    let turning = -2.0 * (ty.conj() * tz).im / (ty.norm_sqr() + tz.norm_sqr());
+    if !(share >= 0.5 && turning.abs() >= LEAST_ELLIPTICITY) {
+        return None;
+    }
+    Some(if turning * omega > 0.0 { Whirl::Forward } else { Whirl::Backward })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn why(result: Result<ModalAnalysis, ModelError>) -> String {
+        match result {
+            Err(ModelError::Modal { why }) => why,
+            other => panic!("expected a modal error, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn a_non_finite_angle_is_refused_by_name_not_blamed_on_the_mass_matrix() {
+        let p = Parameters::default();
+        for angle in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            let why = why(analyse(&p, angle, 0.0));
+            assert!(why.starts_with(&format!("shaft angle = {angle} rad is out of range")), "{why}");
+        }
+        assert!(analyse(&p, 1e6, 0.0).is_ok(), "a large but finite angle is an angle");
+    }
+
+    #[test]
+    fn the_speed_is_refused_beyond_its_stated_limit_and_accepted_on_it() {
+        let p = Parameters::default();
+        for speed in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY, 1.000_001e4, -2e4, 1e300] {
+            let why = why(analyse(&p, 0.0, speed));
+            assert!(why.contains(&format!("shaft speed = {speed} rad/s is out of range: allowed -10000 ≤ speed ≤ 10000")), "{why}");
+        }
+        for speed in [MAX_SPEED_RAD_S, -MAX_SPEED_RAD_S] {
+            assert!(analyse(&p, 0.0, speed).is_ok(), "{speed} rad/s is allowed");
+        }
+    }
+
+    /// bearing.preload = 1e-300 N is > 0, but its k_b ≈ 4e-94 N/m against c_b = 1380 N·s/m puts the slow
+    /// roots (k/c ≈ 1e-97 1/s) 1e-101 below the fast ones: lost in rounding, once printed as ζ = −inf.
+    /// Every preload either gives this error or figures that are right: with C = (c_b/k_b) K (no mounts),
+    /// ζ = (c_b/k_b) ωₙ / 2 for every mode at rest, however overdamped (ζ ≈ 90 at 1e-12 N).
+    #[test]
+    fn a_preload_too_small_to_resolve_is_refused_naming_it_and_every_figure_given_is_right() {
+        let mut p = Parameters::default();
+        p.bearing.preload = 1e-300;
+        let why = why(analyse(&p, 0.0, 0.0));
+        assert!(why.contains("lost in rounding") && why.contains("bearing.preload") && why.contains("bearing.contact_damping"), "{why}");
+        let (mut refused, mut overdamped) = (0, 0);
+        for exponent in (-300..=6).rev() {
+            p.bearing.preload = 10f64.powi(exponent);
+            for speed in [0.0, 1e3] {
+                match analyse(&p, 0.3, speed) {
+                    Ok(a) => {
+                        let beta = p.bearing.contact_damping / a.derived.ball_stiffness_n_per_m;
+                        for m in &a.modes {
+                            let figures = [m.frequency_hz, m.damping_ratio, m.damped_frequency_hz];
+                            assert!(figures.iter().chain(&m.shape).all(|v| v.is_finite()), "preload 1e{exponent} N: {m:?}");
+                            assert!(m.damping_ratio >= 0.0 && m.frequency_hz > 0.0, "preload 1e{exponent} N: {m:?}");
+                            let zeta = beta * 2.0 * PI * m.frequency_hz / 2.0;
+                            if speed == 0.0 {
+                                assert!(
+                                    (m.damping_ratio - zeta).abs() <= 1e-6 * zeta,
+                                    "preload 1e{exponent} N: ζ = {} against {zeta}",
+                                    m.damping_ratio
+                                );
+                                overdamped += usize::from(zeta > 1.0);
+                            }
+                        }
+                    }
+                    Err(e) => {
+                        assert!(e.to_string().contains("bearing.preload"), "preload 1e{exponent} N: {e}");
+                        refused += 1;
+                    }
+                }
+            }
+        }
+        // Refused from 1e-15 N down (572 of 614 today); 1e-12 N is still answered, overdamped in every mode.
+        assert!((540..600).contains(&refused) && overdamped > 0, "{refused} of 614 refused, {overdamped} overdamped modes");
+    }
+
+    /// The greedy assignment is one-to-one and takes the largest MAC first, even where the sort orders differ.
+    #[test]
+    fn shapes_are_matched_one_to_one_by_the_largest_mac() {
+        let mass = Square::identity();
+        let unit = |k: usize| ComplexShape::from_fn(|i, _| Complex::new(if i == k { 1.0 } else { 0.0 }, 0.0));
+        let damped: Vec<DampedMode> = [4usize, 0, 2, 1, 3]
+            .iter()
+            .enumerate()
+            .map(|(n, &k)| DampedMode {
+                omega_n: n as f64,
+                zeta: 0.0,
+                omega_d: 0.0,
+                shape: unit(k) + unit((k + 1) % DOF) * Complex::new(0.3, 0.0),
+            })
+            .collect();
+        let shapes: Vec<[f64; DOF]> = (0..DOF).map(|k| std::array::from_fn(|i| if i == k { 1.0 } else { 0.0 })).collect();
+        assert_eq!(match_by_shape(&shapes, &damped, &mass), vec![1, 3, 2, 4, 0]);
+    }
 }
