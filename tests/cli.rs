@@ -470,6 +470,49 @@ fn modes_follow_set_parameters() {
     fails_cleanly(dir.path(), "unused", &["modes", "--set", "rotor.inertia_normal=0"], &["rotor.inertia_normal"]);
 }
 
+#[test]
+fn modes_refuses_a_non_finite_angle_and_a_speed_out_of_range_naming_the_option() {
+    let dir = tempfile::tempdir().unwrap();
+    for angle in ["nan", "inf", "-inf"] {
+        let value = angle.replace("nan", "NaN");
+        fails_cleanly(
+            dir.path(),
+            "unused",
+            &["modes", "--angle", angle],
+            &[&format!("--angle = {value} is out of range: allowed any finite value [rad]")],
+        );
+    }
+    for (speed, shown) in [("nan", "NaN"), ("inf", "inf"), ("-inf", "-inf"), ("1e5", "100000"), ("-10000.5", "-10000.5")] {
+        fails_cleanly(
+            dir.path(),
+            "unused",
+            &["modes", "--speed", speed],
+            &[&format!("--speed = {shown} is out of range: allowed -10000 ≤ value ≤ 10000 [rad/s]")],
+        );
+    }
+    // A preload > 0 the parameter table allows, but whose modes are lost in rounding: one line naming it.
+    fails_cleanly(dir.path(), "unused", &["modes", "--set", "bearing.preload=1e-300"], &["no modal analysis", "bearing.preload"]);
+}
+
+#[test]
+fn modes_at_the_speed_limit_keep_each_damping_ratio_with_its_shape() {
+    let json = |speed: &str| -> serde_json::Value {
+        let output = cmd().args(["modes", "--json", "--speed", speed]).output().unwrap();
+        assert!(output.status.success(), "--speed {speed}: {}", String::from_utf8_lossy(&output.stderr));
+        serde_json::from_slice(&output.stdout).unwrap()
+    };
+    let (rest, fast) = (json("0"), json("-10000"));
+    // The axial mode is left alone by the gyroscopic term: the same ζ at rest and at −1e4 rad/s.
+    let axial = |v: &serde_json::Value| v["modes"].as_array().unwrap().iter().find(|m| m["kind"] == "x (axial)").unwrap().clone();
+    let (z0, z1) = (axial(&rest)["damping_ratio"].as_f64().unwrap(), axial(&fast)["damping_ratio"].as_f64().unwrap());
+    assert!((z0 - z1).abs() <= 1e-9 * z0, "axial ζ {z0} at rest, {z1} at speed");
+    // The rocking pair whirls backward (the lower) and forward; at rest it does not whirl.
+    let whirl = |v: &serde_json::Value, k: usize| v["modes"][k]["whirl"].clone();
+    assert_eq!((whirl(&fast, 0), whirl(&fast, 1)), (serde_json::json!("backward"), serde_json::json!("forward")));
+    assert!(whirl(&rest, 0).is_null() && whirl(&rest, 1).is_null() && whirl(&fast, 2).is_null());
+    assert_eq!(fast["shaft_speed_rad_s"].as_f64(), Some(-1e4));
+}
+
 // ---------------------------------------------------------------------------------------------------
 // spectrum
 // ---------------------------------------------------------------------------------------------------
