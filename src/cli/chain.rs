@@ -1,7 +1,7 @@
 //! `chain`: the shutter's stroke driving the telescope pointing model in-process, without FMI: the
 //! reference the co-simulations of the two FMUs are checked against.
 
-use super::{check_positive, input_error, ParameterArgs, WindowChoice};
+use super::{check_positive, decimal, input_error, ParameterArgs, WindowChoice};
 use crate::error::Result;
 use crate::io::tables::write_table;
 use crate::plot::{self, check_picture_path, Marker, Series};
@@ -68,7 +68,8 @@ pub(super) fn run(a: ChainArgs) -> Result<()> {
     let last = samples.last().expect("at least the start sample");
     let verdict = |ok: bool| if ok { "pass" } else { "FAIL" };
     report!(
-        "chain over {stop} s: jitter RMS {:.4} mas (x), {:.4} mas (y); PSF R_EE80 {:.5}\" (budget {}\": {}), ellipticity {:.5} (budget {}: {}); wrote {}",
+        "chain over {} s: jitter RMS {:.4} mas (x), {:.4} mas (y); PSF R_EE80 {:.5}\" (budget {}\": {}), ellipticity {:.5} (budget {}: {}); wrote {}",
+        decimal(stop),
         last.rms_arcsec[0] * 1e3,
         last.rms_arcsec[1] * 1e3,
         last.ree80_arcsec,
@@ -96,7 +97,12 @@ fn los_spectra(a: &ChainArgs, pointing: &PointingParameters, inside: &[&chain::C
     let fs = 1.0 / a.dt;
     let names = ["los.x", "los.y"];
     let mut psds = Vec::new();
-    report!("LOS band RMS [arcsec] over the exposure ({start} s to {end} s), {} window, {segment}-sample segments:", window.label());
+    report!(
+        "LOS band RMS [arcsec] over the exposure ({} s to {} s), {} window, {segment}-sample segments:",
+        decimal(start),
+        decimal(end),
+        window.label()
+    );
     report!("          0–10 Hz     10–100 Hz   100–1000 Hz  ≥ 1 kHz     total       time-domain RMS");
     for (axis, name) in names.iter().enumerate() {
         let x: Vec<f64> = inside.iter().map(|s| s.los_arcsec[axis]).collect();

@@ -159,3 +159,22 @@ fn display_unit(unit: &'static str) -> &'static str {
         other => other,
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::decimal;
+
+    #[test]
+    fn decimals_drop_the_noise_of_arithmetic_and_keep_real_digits() {
+        assert_eq!(decimal(2.12 + 0.3), "2.42");
+        assert_eq!(decimal(0.1 + 0.2), "0.3");
+        // Digits that are the value's own stay, however many.
+        assert_eq!(decimal(2.4199999999), "2.4199999999");
+        assert_eq!(decimal(1.0 / 3.0), "0.3333333333333333");
+        assert_eq!(decimal(1e-9), "1e-9");
+        assert_eq!(decimal(2.5e7), "2.5e7");
+        assert_eq!(decimal(-0.75), "-0.75");
+        assert_eq!(decimal(0.0), "0");
+        assert_eq!(decimal(f64::NAN), "NaN");
+    }
+}

@@ -242,3 +242,21 @@ fn plot_plate_channels(path: &Path, title: &str, series: &TimeSeries, markers: &
     plot::plot_time_histories(path, title, &series.time_s, &plotted, markers)?;
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_large_output_needs_force_and_a_huge_one_is_refused_even_with_it() {
+        // 1000 s at 0.1 ms: 1e7 + 1 rows of 16 cells, 3.4 GB.
+        assert!(check_output_size(1000.0, 1e-4, false).is_err());
+        assert!(check_output_size(1000.0, 1e-4, true).is_ok());
+        // Just under 1 GB: (rows) × 16 × 21 B ≤ 1e9 needs rows ≤ 2.976e6.
+        assert!(check_output_size(297.0, 1e-4, false).is_ok());
+        assert!(check_output_size(298.0, 1e-4, false).is_err());
+        // 2e7 rows is the most, --force or not: 2000 s at 0.1 ms is one row more.
+        assert!(check_output_size(1999.9999, 1e-4, true).is_ok());
+        assert!(check_output_size(2000.0, 1e-4, true).is_err());
+    }
+}
