@@ -176,30 +176,20 @@ setter!(set_int32, fmi3Int32, "fmi3SetInt32", |i, f, vr, v| i.set_integers(f, In
 setter!(set_int64, fmi3Int64, "fmi3SetInt64", |i, f, vr, v| i.set_integers(f, IntegerAccess::Enumeration, vr, v));
 setter!(set_boolean, fmi3Boolean, "fmi3SetBoolean", |i, f, vr, v| i.set_booleans(f, vr, v));
 
-/// Reads of a type the models never declare (Float32, Int8 … UInt64 but Int64, String, Binary):
-/// allowed where reads are, an error for any value reference.
-pub unsafe fn get_none(
-    c: fmi3Instance,
-    function: &'static str,
-    type_name: &str,
-    vr: *const fmi3ValueReference,
-    n: usize,
-    n_values: usize,
-) -> fmi3Status {
-    unsafe {
-        with_instance(c, function, |i| {
-            scalar_count(n, n_values)?;
-            let vr = input(vr, n, "valueReferences")?;
-            i.no_variables_of(function, type_name, i.api.allowed.get, vr)
-        })
-    }
+/// Whether a call reads or writes values: it decides the states the call is allowed in.
+#[derive(Debug, Clone, Copy)]
+pub enum Access {
+    Get,
+    Set,
 }
 
-/// Writes of a type the models never declare.
-pub unsafe fn set_none(
+/// Reads and writes of a type the models never declare (Float32, Int8 … UInt64 but Int64, String,
+/// Binary): allowed where reads (or writes) are, an error for any value reference.
+pub unsafe fn no_values(
     c: fmi3Instance,
     function: &'static str,
     type_name: &str,
+    access: Access,
     vr: *const fmi3ValueReference,
     n: usize,
     n_values: usize,
@@ -208,7 +198,11 @@ pub unsafe fn set_none(
         with_instance(c, function, |i| {
             scalar_count(n, n_values)?;
             let vr = input(vr, n, "valueReferences")?;
-            i.no_variables_of(function, type_name, i.api.allowed.set, vr)
+            let allowed = match access {
+                Access::Get => i.api.allowed.get,
+                Access::Set => i.api.allowed.set,
+            };
+            i.no_variables_of(function, type_name, allowed, vr)
         })
     }
 }
@@ -339,10 +333,10 @@ macro_rules! fmi3_export_unsupported {
 macro_rules! fmi3_export_no_values {
     ($get:ident, $get_ty:ident, $set:ident, $set_ty:ident, $t:ty, $type_name:literal) => {
         $crate::fmi3_export!($get, $get_ty, (instance: fmi3Instance, vr: *const fmi3ValueReference, n: usize, _values: *mut $t, n_values: usize) -> fmi3Status {
-            unsafe { $crate::fmi3::get_none(instance, stringify!($get), $type_name, vr, n, n_values) }
+            unsafe { $crate::fmi3::no_values(instance, stringify!($get), $type_name, $crate::fmi3::Access::Get, vr, n, n_values) }
         });
         $crate::fmi3_export!($set, $set_ty, (instance: fmi3Instance, vr: *const fmi3ValueReference, n: usize, _values: *const $t, n_values: usize) -> fmi3Status {
-            unsafe { $crate::fmi3::set_none(instance, stringify!($set), $type_name, vr, n, n_values) }
+            unsafe { $crate::fmi3::no_values(instance, stringify!($set), $type_name, $crate::fmi3::Access::Set, vr, n, n_values) }
         });
     };
 }
@@ -470,10 +464,10 @@ macro_rules! export_fmi3 {
             $crate::fmi3_export_no_values!(fmi3GetUInt64, fmi3GetUInt64TYPE, fmi3SetUInt64, fmi3SetUInt64TYPE, fmi3UInt64, "UInt64");
             $crate::fmi3_export_no_values!(fmi3GetString, fmi3GetStringTYPE, fmi3SetString, fmi3SetStringTYPE, fmi3String, "String");
             $crate::fmi3_export!(fmi3GetBinary, fmi3GetBinaryTYPE, (instance: fmi3Instance, vr: *const fmi3ValueReference, n: usize, _sizes: *mut usize, _values: *mut fmi3Binary, n_values: usize) -> fmi3Status {
-                unsafe { ffi::get_none(instance, "fmi3GetBinary", "Binary", vr, n, n_values) }
+                unsafe { ffi::no_values(instance, "fmi3GetBinary", "Binary", ffi::Access::Get, vr, n, n_values) }
             });
             $crate::fmi3_export!(fmi3SetBinary, fmi3SetBinaryTYPE, (instance: fmi3Instance, vr: *const fmi3ValueReference, n: usize, _sizes: *const usize, _values: *const fmi3Binary, n_values: usize) -> fmi3Status {
-                unsafe { ffi::set_none(instance, "fmi3SetBinary", "Binary", vr, n, n_values) }
+                unsafe { ffi::no_values(instance, "fmi3SetBinary", "Binary", ffi::Access::Set, vr, n, n_values) }
             });
             // Clocks are read and set in Event Mode only, which the FMU does not have.
             $crate::fmi3_export_unsupported!(fmi3GetClock, fmi3GetClockTYPE, "the model has no clocks (and no event mode)",

@@ -13,9 +13,21 @@ use std::ffi::{CStr, CString};
 
 use fmi2_host::standard::fmi3::{Function, State, State::*};
 
-/// The calls of the matrix, with the arguments each is made with.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Call {
+/// Declares the calls of the matrix and `CALLS`, all of them in order: one list, so that a call
+/// added to the enum is in the matrix too.
+macro_rules! calls {
+    ($($(#[$doc:meta])* $call:ident,)*) => {
+        /// The calls of the matrix, with the arguments each is made with.
+        #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+        enum Call {
+            $($(#[$doc])* $call,)*
+        }
+
+        const CALLS: &[Call] = &[$(Call::$call,)*];
+    };
+}
+
+calls! {
     SetDebugLogging,
     EnterInitializationMode,
     ExitInitializationMode,
@@ -47,41 +59,6 @@ enum Call {
     GetNumberOfVariableDependencies,
     SetTime,
 }
-
-const CALLS: [Call; 29] = {
-    use Call::*;
-    [
-        SetDebugLogging,
-        EnterInitializationMode,
-        ExitInitializationMode,
-        EnterEventMode,
-        Terminate,
-        Reset,
-        GetFloat64,
-        GetInt32,
-        GetInt64,
-        GetBoolean,
-        GetStringEmpty,
-        SetFloat64Input,
-        SetInt32Parameter,
-        SetInt64Parameter,
-        SetBooleanEmpty,
-        GetFMUState,
-        SetFMUState,
-        FreeFMUState,
-        SerializedFMUStateSize,
-        SerializeFMUState,
-        DeserializeFMUState,
-        GetOutputDerivatives,
-        DoStep,
-        EnterStepMode,
-        GetClock,
-        UpdateDiscreteStates,
-        EnterConfigurationMode,
-        GetNumberOfVariableDependencies,
-        SetTime,
-    ]
-};
 
 impl Call {
     fn c_name(self) -> String {
@@ -254,7 +231,7 @@ fn call(c: fmi3Instance, call: Call) -> fmi3Status {
             Call::GetInt32 => get_int32(c, &balls, 1, &mut 0, 1),
             Call::GetInt64 => get_int64(c, &method, 1, &mut 0, 1),
             Call::GetBoolean => get_boolean(c, std::ptr::null(), 0, std::ptr::null_mut(), 0),
-            Call::GetStringEmpty => get_none(c, "fmi3GetString", "String", std::ptr::null(), 0, 0),
+            Call::GetStringEmpty => no_values(c, "fmi3GetString", "String", Access::Get, std::ptr::null(), 0, 0),
             Call::SetFloat64Input => set_float64(c, &omega, 1, &0.1, 1),
             Call::SetInt32Parameter => set_int32(c, &balls, 1, &12, 1),
             Call::SetInt64Parameter => set_int64(c, &method, 1, &1, 1),
@@ -312,7 +289,7 @@ fn status_name(s: fmi3Status) -> &'static str {
 fn run_matrix(states: &[State]) -> usize {
     let mut failures = Vec::new();
     let mut cases = 0;
-    for &function in &CALLS {
+    for &function in CALLS {
         for &state in states {
             cases += 1;
             let c = in_state(state);

@@ -193,10 +193,10 @@ fn capabilities_the_fmu_does_not_declare_are_refused_by_name() {
     assert_eq!(unsafe { unsupported(c, "fmi3EnterEventMode", "the FMU has no event mode (hasEventMode = false)") }, fmi3Status_fmi3Error);
     assert!(last_message().contains("fmi3EnterEventMode: not provided: the FMU has no event mode"));
     unsafe { reset(c) };
-    assert_eq!(unsafe { get_none(c, "fmi3GetString", "String", &0, 1, 1) }, fmi3Status_fmi3Error);
+    assert_eq!(unsafe { no_values(c, "fmi3GetString", "String", Access::Get, &0, 1, 1) }, fmi3Status_fmi3Error);
     assert!(last_message().contains("the model has no String variables"));
     unsafe { reset(c) };
-    assert_eq!(unsafe { get_none(c, "fmi3GetString", "String", std::ptr::null(), 0, 0) }, fmi3Status_fmi3OK);
+    assert_eq!(unsafe { no_values(c, "fmi3GetString", "String", Access::Get, std::ptr::null(), 0, 0) }, fmi3Status_fmi3OK);
     let name = CString::new("me").unwrap();
     assert!(unsafe { instantiate_other("fmi3InstantiateModelExchange", name.as_ptr(), std::ptr::null_mut(), Some(log_message)) }.is_null());
     assert!(last_message().contains("Co-Simulation only"));

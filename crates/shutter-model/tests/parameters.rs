@@ -267,12 +267,21 @@ fn unknown_names_are_errors_that_name_them() {
         ("bearing.preloads", Some("bearing.preload")),
         ("bearing.pitch_diametre", Some("bearing.pitch_diameter")),
         ("speed", Some("drive.speed")),
+        // Up to a third of the name's length in edits, at most 3: a long name three edits away is
+        // suggested, a short one is not.
+        ("bearing.preloadxyz", Some("bearing.preload")),
+        ("rotr.ms", None),
         // Two sections have a mass: no single guess for the bare key.
         ("mass", None),
     ];
     for (name, suggestion) in suggestions {
         let e = p.get(name).unwrap_err();
         assert_eq!(e, ParameterError::Unknown { name: name.to_string(), suggestion });
+        let said = e.to_string();
+        match suggestion {
+            Some(s) => assert!(said.contains(&format!("'{name}': did you mean {s}? (run")), "{said}"),
+            None => assert!(!said.contains("did you mean"), "{said}"),
+        }
         assert!(e.to_string().contains(&format!("'{name}'")), "{e}");
         assert!(p.set(name, 1.0).is_err());
     }
@@ -702,4 +711,33 @@ fn allowed_ranges_read_as_the_bounds_say() {
     assert_eq!(with(Bound::Exclusive(0.0), Bound::Unbounded).allowed(), "0 < value");
     assert_eq!(with(Bound::Unbounded, Bound::Inclusive(2.0)).allowed(), "value ≤ 2");
     assert_eq!(with(Bound::Unbounded, Bound::Unbounded).allowed(), "any finite value");
+}
+
+#[test]
+fn a_parameter_file_is_read_through_the_table() {
+    let dir = tempfile::tempdir().unwrap();
+    let read = |name: &str, text: &str| {
+        let path = dir.path().join(name);
+        std::fs::write(&path, text).unwrap();
+        Parameters::from_file(&path)
+    };
+    // Labels and indices of choices, integers for reals, in TOML and JSON alike.
+    let p = read("p.toml", "[bearing]\narrangement = 1\npreload = 80\n[solver]\nmethod = 'rk4'\n").unwrap();
+    assert_eq!((p.bearing.arrangement, p.bearing.preload, p.solver.method), (Arrangement::DF, 80.0, SolverMethod::Rk4));
+    let q = read("p.json", r#"{"bearing": {"arrangement": "DF", "preload": 80.0}, "solver": {"method": 1}}"#).unwrap();
+    assert_eq!(p, q);
+    // Each refusal names the file, the parameter or section, and what is allowed.
+    let refused = |name: &str, text: &str, fragments: &[&str]| {
+        let e = read(name, text).unwrap_err().to_string();
+        for f in fragments {
+            assert!(e.contains(f), "{name}: '{e}' should mention '{f}'");
+        }
+    };
+    refused("s.toml", "[bearings]\npreload = 80\n", &["s.toml", "unknown section [bearings]: did you mean [bearing]?"]);
+    refused("k.toml", "[bearing]\npreloads = 80\n", &["'bearing.preloads': did you mean bearing.preload?"]);
+    refused("v.toml", "[bearing]\npreload = 'fifty'\n", &["bearing.preload: cannot read 'fifty' as a number [N], allowed 0 < value"]);
+    refused("r.toml", "[bearing]\npreload = -5\n", &["bearing.preload = -5 is out of range"]);
+    refused("f.toml", "preload = 80\n", &["'preload' is not a section"]);
+    refused("b.json", r#"{"bearing": {"balls": true}}"#, &["bearing.balls: cannot read 'true' as an integer"]);
+    refused("n.json", "[1, 2]", &["expected an object of sections"]);
 }

@@ -603,3 +603,34 @@ fn the_starting_step_follows_the_published_rule() {
     check("still", Still, [1.0], 1e-6, 1e-6, 1.0);
     check("fast decay: the probe's estimate decides", FastDecay, [1.0, -2.0], 1e-6, 1e-6, 1.0);
 }
+
+/// A run that ends on its sample grid keeps its last sample, though n·Δt rounds past the end
+/// (23000 × 1e-4 = 2.3000000000000003 > 2.3), and it lands on the end exactly; a run that ends
+/// between samples ends where it was asked to, not on the next sample.
+#[test]
+fn the_last_sample_on_the_grid_is_kept_and_the_run_ends_where_asked() {
+    assert!(23000.0 * 1e-4 > 2.3, "the premise: the grid's last point rounds past the end");
+    let count = |adaptive: bool, t_end: f64| {
+        let mut clock = SampleClock::new(0.0, 1e-4);
+        let mut times = Vec::new();
+        let (mut t, mut y) = (0.0, [1.0, 0.0]);
+        let mut emit = |t: f64, _: &[f64; 2]| times.push(t);
+        if adaptive {
+            DormandPrince::<2>::new(1e-8, [1e-10; 2], 0.01).advance(&Oscillator, &mut t, &mut y, t_end, Some(&mut clock), &mut emit)
+        } else {
+            Rk4::<2>::new(1e-3).advance(&Oscillator, &mut t, &mut y, t_end, Some(&mut clock), &mut emit)
+        }
+        .unwrap();
+        (times, t)
+    };
+    for adaptive in [false, true] {
+        let (times, t) = count(adaptive, 2.3);
+        assert_eq!(times.len(), 23001, "adaptive {adaptive}");
+        assert_eq!(*times.last().unwrap(), 2.3, "adaptive {adaptive}: the last sample is at the end");
+        assert_eq!(t, 2.3);
+        // Between samples: no sample past the end, and the state is at the end.
+        let (times, t) = count(adaptive, 0.00025);
+        assert_eq!(times, [0.0, 1e-4, 2e-4], "adaptive {adaptive}");
+        assert_eq!(t, 0.00025, "adaptive {adaptive}");
+    }
+}

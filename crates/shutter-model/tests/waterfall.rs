@@ -208,6 +208,16 @@ fn the_settings_limits_and_the_record_each_speed_gets() {
     assert!(e.contains("= -60") && e.contains("-50 ≤ value ≤ 50"), "{e}");
     let e = check(&p, &[1.0], &WaterfallSettings { settle_s: -1.0, ..resolved }).unwrap_err().to_string();
     assert!(e.contains("settle time [s] = -1 ") && e.contains("0 ≤ value"), "{e}");
+    // Each setting is refused by its own name, at and beyond each end of its range.
+    for record_s in [0.0, -1.0, f64::NAN, 1.0001e4] {
+        let e = check(&p, &[1.0], &WaterfallSettings { record_s, ..resolved }).unwrap_err().to_string();
+        assert!(e.contains("record length [s]") && e.contains("0 < value ≤ 10000"), "{record_s}: {e}");
+    }
+    for sample_rate_hz in [0.0, -64.0, f64::INFINITY, 1.0001e6] {
+        let e = check(&p, &[1.0], &WaterfallSettings { sample_rate_hz, ..resolved }).unwrap_err().to_string();
+        assert!(e.contains("sample rate [Hz]") && e.contains("0 < value ≤ 1e6"), "{sample_rate_hz}: {e}");
+    }
+    assert!(check(&p, &[1.0], &WaterfallSettings { record_s: 1e4, sample_rate_hz: 64.0, ..resolved }).is_ok());
 }
 
 #[test]

@@ -761,6 +761,23 @@ mod ball_loop_tests {
     }
 
     #[test]
+    fn an_elliptical_contact_has_the_pressure_of_its_semi_axes() {
+        // Rx = 2 mm, Ry = 20 mm (a ball in a groove): Brewe–Hamrock's κ = 1.0339 (Ry/Rx)^0.636 and
+        // ε = 1.0003 + 0.5968 Rx/Ry, written out here from the published approximations.
+        let (rx, ry, reduced, load): (f64, f64, f64, f64) = (2e-3, 20e-3, 2.2857e11, 500.0);
+        let r = rx * ry / (rx + ry);
+        let kappa = 1.0339 * 10f64.powf(0.636);
+        let epsilon = 1.0003 + 0.5968 / 10.0;
+        let a = (6.0 * kappa * kappa * epsilon * load * r / (PI * reduced)).powf(1.0 / 3.0);
+        let b = (6.0 * epsilon * load * r / (PI * kappa * reduced)).powf(1.0 / 3.0);
+        // The ellipse is long across the rolling direction: a/b = κ.
+        assert!((a / b / kappa - 1.0).abs() < 1e-12);
+        let expected = 1.5 * load / (PI * a * b);
+        let p = contact_peak_pressure_pa(rx, ry, reduced, load);
+        assert!((p / expected - 1.0).abs() < 1e-12, "{p} against {expected}");
+    }
+
+    #[test]
     fn the_static_limit_load_reaches_the_rated_stress_at_the_inner_contact() {
         let b = crate::rotor::parameters::BearingParameters::default();
         let limit = static_ball_load_limit_n(&b);
@@ -771,6 +788,15 @@ mod ball_loop_tests {
         assert!((inner.max(outer) / STATIC_RATING_CONTACT_STRESS_PA - 1.0).abs() < 1e-12);
         // The inner race's convex curvature makes its contact the smaller, more stressed one.
         assert!(inner > outer);
+        // A close inner groove (its transverse radius 50 D_b) and an open outer one (1.1 D_b) turn
+        // it round: the outer contact decides.
+        let b = crate::rotor::parameters::BearingParameters { inner_conformity: 0.505, outer_conformity: 0.9, ..b };
+        let limit = static_ball_load_limit_n(&b);
+        let groove = |f: f64| f * b.ball_diameter / (2.0 * f - 1.0);
+        let inner = contact_peak_pressure_pa(b.ball_diameter * (1.0 - b.gamma()) / 2.0, groove(b.inner_conformity), reduced, limit);
+        let outer = contact_peak_pressure_pa(b.ball_diameter * (1.0 + b.gamma()) / 2.0, groove(b.outer_conformity), reduced, limit);
+        assert!(outer > inner, "outer {outer}, inner {inner}");
+        assert!((outer / STATIC_RATING_CONTACT_STRESS_PA - 1.0).abs() < 1e-12);
         // p₀ ∝ Q^⅓: eight times the load doubles the pressure.
         let at = |q: f64| contact_peak_pressure_pa(1e-3, 2e-2, reduced, q);
         assert!((at(8.0) / at(1.0) - 2.0).abs() < 1e-12);
