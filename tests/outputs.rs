@@ -108,9 +108,13 @@ fn a_fifo_is_written_in_place() {
 
 #[test]
 fn a_character_device_is_written_in_place() {
-    let run = simulate_into(Path::new("/dev/null"));
+    // Root may replace anything in /dev, so a broken rule would destroy the machine's /dev/null:
+    // root gets a null device of its own (major 1, minor 3) in a temporary folder instead.
+    let dir = tempfile::tempdir().unwrap();
+    let device = own_device(dir.path(), "c", "1", "3").unwrap_or_else(|| std::path::PathBuf::from("/dev/null"));
+    let run = simulate_into(&device);
     assert!(run.status.success(), "{}", stderr(&run));
-    assert!(std::fs::symlink_metadata("/dev/null").unwrap().file_type().is_char_device());
+    assert!(std::fs::symlink_metadata(&device).unwrap().file_type().is_char_device(), "{} was replaced", device.display());
 }
 
 #[test]
@@ -122,17 +126,34 @@ fn a_dash_writes_the_data_to_stdout_and_the_report_to_stderr() {
     assert!(!Path::new("-").exists(), "a file named '-' was written");
 }
 
+/// A node of the given kind ("c" or "b") and numbers in `dir`, made with mknod where the user may
+/// (root); else None. Tests write to these rather than to /dev, which root could damage if a rule
+/// were broken.
+fn own_device(dir: &Path, kind: &str, major: &str, minor: &str) -> Option<std::path::PathBuf> {
+    let node = dir.join(format!("{kind}-{major}-{minor}"));
+    let made = std::process::Command::new("mknod").arg(&node).args([kind, major, minor]).stderr(std::process::Stdio::null()).status();
+    made.is_ok_and(|s| s.success()).then_some(node)
+}
+
 #[test]
 fn a_folder_or_a_block_device_is_refused() {
     let dir = tempfile::tempdir().unwrap();
     let run = simulate_into(dir.path());
     assert!(!run.status.success());
     assert!(stderr(&run).contains("is a folder"), "{}", stderr(&run));
-    if let Some(block) =
-        ["/dev/vda", "/dev/sda", "/dev/loop0"].iter().find(|p| std::fs::metadata(p).is_ok_and(|m| m.file_type().is_block_device()))
-    {
-        let run = simulate_into(Path::new(block));
+    // Major 240 is for local use (Linux's devices.txt) and names no driver here, so even a broken
+    // rule that wrote into it would reach nothing; without root, a system block device, which its
+    // permissions protect.
+    let block = own_device(dir.path(), "b", "240", "0").or_else(|| {
+        ["/dev/loop0", "/dev/vda", "/dev/sda"]
+            .iter()
+            .map(std::path::PathBuf::from)
+            .find(|p| std::fs::metadata(p).is_ok_and(|m| m.file_type().is_block_device()))
+    });
+    if let Some(block) = block {
+        let run = simulate_into(&block);
         assert!(!run.status.success() && stderr(&run).contains("block device"), "{}", stderr(&run));
+        assert!(std::fs::symlink_metadata(&block).unwrap().file_type().is_block_device(), "{} was replaced", block.display());
     }
 }
 
