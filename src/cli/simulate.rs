@@ -21,7 +21,8 @@ pub(super) struct SimulateArgs {
     #[command(flatten)]
     parameters: ParameterArgs,
     /// Speed profile: trapezoid (drive.* parameters), constant (ω = drive.speed from t = 0), or
-    /// table:FILE (CSV of time [s], speed [rad/s], linearly interpolated).
+    /// table:FILE (CSV of time and speed, linearly interpolated; a header time_s|time_ms,
+    /// speed_rad_s|speed_rpm|speed_deg_s names the units, none means s and rad/s).
     #[arg(long, default_value = "trapezoid", value_name = "PROFILE")]
     profile: ProfileChoice,
     /// Set speed [rad/s] (same as --set drive.speed=W).
