@@ -227,3 +227,17 @@ fn a_waterfall_onto_a_file_is_refused_before_it_runs() {
     assert!(said.contains(&out.display().to_string()) && said.contains("is a file") && said.contains("folder"), "{said}");
     assert_eq!(std::fs::read_to_string(&out).unwrap(), "a file\n");
 }
+
+#[test]
+fn a_folder_output_onto_a_file_names_the_path_and_what_was_expected() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("study");
+    std::fs::write(&out, "a file\n").unwrap();
+    let spec = Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/tolerances.toml");
+    let run = cmd().args(["sweep", "--plan-only", "--spec"]).arg(&spec).arg("--out").arg(&out).output().unwrap();
+    assert!(!run.status.success());
+    let said = stderr(&run);
+    assert!(said.contains(&out.display().to_string()) && said.contains("is a file: expected a folder"), "{said}");
+    assert!(!said.contains("os error 17"), "{said}");
+    assert_eq!(std::fs::read_to_string(&out).unwrap(), "a file\n");
+}
