@@ -609,7 +609,8 @@ fn the_starting_step_follows_the_published_rule() {
 /// between samples ends where it was asked to, not on the next sample.
 #[test]
 fn the_last_sample_on_the_grid_is_kept_and_the_run_ends_where_asked() {
-    assert!(23000.0 * 1e-4 > 2.3, "the premise: the grid's last point rounds past the end");
+    let (samples, interval_s) = (std::hint::black_box(23000.0), std::hint::black_box(1e-4));
+    assert!(samples * interval_s > 2.3, "the premise: the grid's last point rounds past the end");
     let count = |adaptive: bool, t_end: f64| {
         let mut clock = SampleClock::new(0.0, 1e-4);
         let mut times = Vec::new();
