@@ -378,7 +378,8 @@ fn whirl(d: &DampedMode, mass: &Square, omega: f64) -> Option<Whirl> {
     if !(share >= 0.5 && turning.abs() >= LEAST_ELLIPTICITY) {
         return None;
     }
-    Some(if turning * omega > 0.0 { Whirl::Forward } else { Whirl::Backward })
+    // By the signs, not by turning·ω > 0: that product underflows to 0 below |ω| ≈ 1e-318 rad/s.
+    Some(if turning.signum() == omega.signum() { Whirl::Forward } else { Whirl::Backward })
 }
 
 #[cfg(test)]
@@ -474,5 +475,59 @@ mod tests {
             .collect();
         let shapes: Vec<[f64; DOF]> = (0..DOF).map(|k| std::array::from_fn(|i| if i == k { 1.0 } else { 0.0 })).collect();
         assert_eq!(match_by_shape(&shapes, &damped, &mass), vec![1, 3, 2, 4, 0]);
+    }
+
+    fn c(re: f64, im: f64) -> Complex<f64> {
+        Complex::new(re, im)
+    }
+
+    /// A damped mode of pure tilt ψ = a (1, i e) at ω_d = 1 (M = I).
+    fn tilting(a: Complex<f64>, e: f64) -> DampedMode {
+        let mut shape = ComplexShape::zeros();
+        shape[3] = a;
+        shape[4] = a * c(0.0, e);
+        DampedMode { omega_n: 1.0, zeta: 0.0, omega_d: 1.0, shape }
+    }
+
+    /// The tip of the axis, (y, z) = (θz, −θy), turns about +x at y ż − z ẏ = θy θ̇z − θz θ̇y, of one sign
+    /// all around an ellipse; at t = 0 of Re(ψ e^{iω_d t}), θ = Re ψ and θ̇ = −ω_d Im ψ.
+    fn tip_turns_positively(d: &DampedMode) -> bool {
+        let (ty, tz) = (d.shape[3], d.shape[4]);
+        let (dty, dtz) = (-d.omega_d * ty.im, -d.omega_d * tz.im);
+        ty.re * dtz - tz.re * dty > 0.0
+    }
+
+    /// Forward when the tip turns with the spin, backward against it, at any speed (down to the least
+    /// subnormal) and for the shape at any complex scale; none for an orbit flatter than the least
+    /// ellipticity (minor over major axis e), however the shape is scaled.
+    #[test]
+    fn whirl_follows_the_turning_of_the_axis_tip_at_any_scale_of_the_shape() {
+        let mass = Square::identity();
+        for a in [c(1.0, 0.0), c(-3e-4, 4e-4), c(0.0, 2e3)] {
+            for e in [1.0, -1.0, 0.2, -0.2, 1e-5, -1e-5] {
+                let d = tilting(a, e);
+                for omega in [50.0, -50.0, 1e4, 5e-324, -5e-324] {
+                    let forward = tip_turns_positively(&d) == (omega > 0.0);
+                    let want = Some(if forward { Whirl::Forward } else { Whirl::Backward });
+                    assert_eq!(whirl(&d, &mass, omega), want, "ψ = {a} (1, {e} i), Ω = {omega:e}");
+                }
+            }
+            for e in [0.0, 1e-7, -1e-7] {
+                for omega in [50.0, -1e4] {
+                    assert_eq!(whirl(&tilting(a, e), &mass, omega), None, "ψ = {a} (1, {e} i) is a line, Ω = {omega}");
+                }
+            }
+        }
+    }
+
+    /// At rest there is no spin to whirl with or against, even for a circular orbit (the repeated
+    /// rocking pair of an isotropic rotor has such shapes); a real root does not go round at all.
+    #[test]
+    fn no_whirl_at_rest_or_for_a_root_that_does_not_oscillate() {
+        let mass = Square::identity();
+        let circle = tilting(c(1.0, 0.0), 1.0);
+        assert_eq!(whirl(&circle, &mass, 0.0), None);
+        assert_eq!(whirl(&circle, &mass, -0.0), None);
+        assert_eq!(whirl(&DampedMode { omega_d: 0.0, ..circle.clone() }, &mass, 50.0), None);
     }
 }
