@@ -481,6 +481,143 @@ mod tests {
         Complex::new(re, im)
     }
 
+    /// A symmetric positive definite matrix with couplings everywhere: diagonally dominant.
+    fn coupled(diagonal: [f64; DOF], coupling: f64) -> Square {
+        Square::from_fn(|i, k| if i == k { diagonal[i] } else { coupling / (1.0 + (i + k) as f64) })
+    }
+
+    /// |φᴴMψ|² / ((φᴴMφ)(ψᴴMψ)) is the squared cosine between φ and ψ in the M inner product: 1 for
+    /// a shape against itself and against any complex multiple of it, 0 against an M-orthogonal shape,
+    /// symmetric, and at most 1 (Cauchy–Schwarz).
+    #[test]
+    fn mac_is_the_squared_cosine_of_two_shapes_in_the_mass_inner_product() {
+        let mass = coupled([2.0, 2.0, 2.0, 3e-3, 5e-3], 1e-4);
+        let phi = ComplexShape::from_fn(|k, _| c(1.0 + k as f64, 0.5 - 0.3 * k as f64));
+        let psi = ComplexShape::from_fn(|k, _| c((k as f64).cos(), 2.0 * (k as f64).sin()));
+        for factor in [c(1.0, 0.0), c(-3e-4, 2e-4), c(0.0, 7e3)] {
+            assert!((mac(&phi, &(phi * factor), &mass) - 1.0).abs() <= 1e-14, "φ against {factor} φ");
+        }
+        let m = mass.map(|v| c(v, 0.0));
+        let orthogonal = psi - phi * (phi.dotc(&(m * psi)) / phi.dotc(&(m * phi)));
+        assert!(mac(&phi, &orthogonal, &mass) <= 1e-26, "φ against a shape M-orthogonal to it");
+        let (forth, back) = (mac(&phi, &psi, &mass), mac(&psi, &phi, &mass));
+        assert!((forth - back).abs() <= 1e-15 && forth > 0.0 && forth < 1.0, "{forth} and {back}");
+        // The same cosine with the shapes scaled apart: the MAC does not see their sizes.
+        assert!((mac(&(phi * c(1e3, 0.0)), &(psi * c(0.0, 1e-3)), &mass) - forth).abs() <= 1e-14);
+    }
+
+    /// ‖(λ²M + λC + K) q‖ against the size of its terms: 0 up to rounding for an eigenpair.
+    fn residual(mass: &Square, damping: &Square, stiffness: &Square, root: &Root) -> f64 {
+        let cm = |a: &Square| a.map(|v| c(v, 0.0));
+        let l = root.lambda;
+        let q = &root.shape;
+        let r = cm(mass) * q * (l * l) + cm(damping) * q * l + cm(stiffness) * q;
+        r.norm() / ((l.norm_sqr() * mass.norm() + l.norm() * damping.norm() + stiffness.norm()) * q.norm())
+    }
+
+    /// Every root solves the quadratic eigenproblem with its shape, the roots count ten with their
+    /// conjugates, and a change of the unit of time (K t², C t: every root times t) changes no shape:
+    /// the inverse iteration's shift must follow the system's scale, or at t = 1e-9 it lands nearer
+    /// another root than its own.
+    #[test]
+    fn each_damped_root_solves_the_quadratic_eigenproblem_in_any_unit_of_time() {
+        let mass = coupled([1.0, 2.0, 3.0, 0.5, 0.7], 0.05);
+        let stiffness = coupled([1.0, 4.0, 9.0, 2.0, 5.0], 0.3);
+        // Damping with a skew (gyroscopic) part, not proportional to M or K.
+        let damping = coupled([0.05, 0.02, 0.1, 0.03, 0.01], 0.004) + Square::from_fn(|i, k| 0.2 * (i as f64 - k as f64));
+        let (reference, _) = damped_roots(&mass, &stiffness, &damping, 3.0).unwrap();
+        for t in [1.0, 1e-9, 1e6] {
+            let (roots, _) = damped_roots(&mass, &(stiffness * (t * t)), &(damping * t), 3.0 * t).unwrap();
+            let count: usize = roots.iter().map(|r| if r.lambda.im > 0.0 { 2 } else { 1 }).sum();
+            assert_eq!(count, STATE, "t = {t}");
+            for root in &roots {
+                let e = residual(&mass, &(damping * t), &(stiffness * (t * t)), root);
+                assert!(e <= 1e-10, "t = {t}: λ = {} leaves a residual of {e:e}", root.lambda);
+                let near = reference.iter().map(|r| (r.lambda * t - root.lambda).norm()).fold(f64::INFINITY, f64::min);
+                assert!(near <= 1e-10 * root.lambda.norm(), "t = {t}: λ = {} is no root at t = 1 times t", root.lambda);
+            }
+        }
+    }
+
+    /// The slowest root is kept at twice the resolved fraction of the system's norm and refused at half
+    /// of it. M = I, C = I, K = diag(k, 1, 2, 3, 4) at scale 1: the slow root of λ² + λ + k = 0 is −r for
+    /// k = r(1 − r), the others have |λ| = √kᵢ ≥ 1, and ‖A‖ = √(5 + k² + 30 + 5) (Frobenius).
+    #[test]
+    fn the_slowest_root_is_refused_below_the_resolved_fraction_of_the_norm_and_kept_above_it() {
+        for (fraction, kept) in [(2.0, true), (0.5, false)] {
+            let r = fraction * RESOLVED_FRACTION * 40f64.sqrt();
+            let k = r * (1.0 - r);
+            let stiffness = Square::from_diagonal(&SVector::from([k, 1.0, 2.0, 3.0, 4.0]));
+            let result = damped_roots(&Square::identity(), &stiffness, &Square::identity(), 1.0);
+            match result {
+                Ok((roots, norm)) => {
+                    assert!(kept, "|λ| = {r:e} is {fraction} of the resolved fraction: refused");
+                    assert!((norm - (40.0 + k * k).sqrt()).abs() <= 1e-14 * norm);
+                    let slowest = roots.iter().map(|x| x.lambda.norm()).fold(f64::INFINITY, f64::min);
+                    assert!((slowest - r).abs() <= 1e-6 * r, "slowest |λ| = {slowest:e} against {r:e}");
+                }
+                Err(why) => assert!(!kept && why.contains("lost in rounding"), "{fraction}: {why}"),
+            }
+        }
+    }
+
+    /// The velocity scale must be a positive number of rad/s; any other is the caller's error.
+    #[test]
+    fn a_velocity_scale_that_is_not_positive_and_finite_is_refused() {
+        let k = Square::from_diagonal(&SVector::from([1.0, 2.0, 3.0, 4.0, 5.0]));
+        assert!(damped_roots(&Square::identity(), &k, &(k * 0.01), 2.0).is_ok());
+        for scale in [-2.0, 0.0, -0.0, f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            assert!(damped_roots(&Square::identity(), &k, &(k * 0.01), scale).is_err(), "scale {scale}");
+        }
+    }
+
+    /// Five undamped modes ωₖ = k + 1 of shapes eₖ (M = I), and a damped root of each shape at
+    /// λ = ωₖ(−ζ + i√(1 − ζ²)).
+    fn unit_modes(zeta: f64) -> (Vec<(f64, [f64; DOF])>, Vec<Root>) {
+        let unit = |k: usize| -> [f64; DOF] { std::array::from_fn(|i| if i == k { 1.0 } else { 0.0 }) };
+        let undamped: Vec<(f64, [f64; DOF])> = (0..DOF).map(|k| ((k + 1) as f64, unit(k))).collect();
+        let roots = undamped
+            .iter()
+            .map(|&(w, s)| Root { lambda: c(-zeta * w, w * (1.0 - zeta * zeta).sqrt()), shape: ComplexShape::from_fn(|i, _| c(s[i], 0.0)) })
+            .collect();
+        (undamped, roots)
+    }
+
+    #[test]
+    fn each_shape_gets_the_damped_root_of_its_shape_with_its_closed_form_figures() {
+        let zeta = 0.05;
+        let (undamped, mut roots) = unit_modes(zeta);
+        roots.reverse(); // the order of the roots is not the order of the modes
+        let damped = damped_modes_by_shape(&undamped, &roots, &Square::identity(), 10.0).unwrap();
+        for (&(w, _), d) in undamped.iter().zip(&damped) {
+            assert!((d.omega_n - w).abs() <= 1e-14 * w && (d.zeta - zeta).abs() <= 1e-14, "{w}: {d:?}");
+            assert!((d.omega_d - w * (1.0 - zeta * zeta).sqrt()).abs() <= 1e-14 * w, "{w}: {d:?}");
+        }
+    }
+
+    /// Four complex roots for five shapes, or six, do not make one mode for each shape.
+    #[test]
+    fn roots_that_do_not_make_one_mode_for_each_shape_are_refused() {
+        let (undamped, roots) = unit_modes(0.05);
+        let few = &roots[..DOF - 1];
+        let many: Vec<Root> = roots.iter().chain(&roots[..1]).cloned().collect();
+        for wrong in [few, &many[..]] {
+            let why = damped_modes_by_shape(&undamped, wrong, &Square::identity(), 10.0).unwrap_err();
+            assert!(why.contains("do not make one mode for each undamped shape"), "{} roots: {why}", wrong.len());
+        }
+    }
+
+    /// Two roots of different shapes 1e-12 of the norm apart are closer than rounding resolves (their
+    /// computed shapes would mix): refused, though here their shapes are exact.
+    #[test]
+    fn roots_of_two_shapes_closer_than_rounding_resolves_are_refused() {
+        let (undamped, mut roots) = unit_modes(0.05);
+        let norm = 10.0;
+        roots[1].lambda = roots[0].lambda + c(1e-12 * norm, 0.0);
+        let why = damped_modes_by_shape(&undamped, &roots, &Square::identity(), norm).unwrap_err();
+        assert!(why.contains("closer than rounding tells apart"), "{why}");
+    }
+
     /// A damped mode of pure tilt ψ = a (1, i e) at ω_d = 1 (M = I).
     fn tilting(a: Complex<f64>, e: f64) -> DampedMode {
         let mut shape = ComplexShape::zeros();
