@@ -9,15 +9,69 @@ use std::f64::consts::PI;
 /// Number of generalised coordinates q = [x, y, z, θy, θz].
 pub const DOF: usize = 5;
 
-/// Hertz load–deflection constant of one elliptical contact, Q = K δ^1.5 [N/m^1.5]: Brewe–Hamrock
-/// approximations of the ellipticity and elliptic integrals (docs/model.md §2, eq. 11–12).
+/// One elliptical contact between a ball and a race, in the Brewe–Hamrock approximations of its
+/// ellipticity κ and elliptic integrals ℰ, ℱ (docs/model.md §2, eq. 11–12).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EllipticalContact {
+    /// Effective radius R = (1/Rx + 1/Ry)⁻¹ [m].
+    pub radius_m: f64,
+    /// Ellipticity κ = a/b.
+    pub kappa: f64,
+    /// Elliptic integral of the second kind ℰ.
+    pub e_integral: f64,
+    /// Elliptic integral of the first kind ℱ.
+    pub f_integral: f64,
+    /// E′ = E / (1 − ν²) [Pa].
+    pub reduced_modulus_pa: f64,
+}
+
+impl EllipticalContact {
+    pub fn new(rx_m: f64, ry_m: f64, reduced_modulus_pa: f64) -> Self {
+        let ratio = ry_m / rx_m;
+        Self {
+            radius_m: 1.0 / (1.0 / rx_m + 1.0 / ry_m),
+            kappa: 1.0339 * ratio.powf(0.636),
+            e_integral: 1.0003 + 0.5968 / ratio,
+            f_integral: 1.5277 + 0.6023 * ratio.ln(),
+            reduced_modulus_pa,
+        }
+    }
+
+    /// Hertz load–deflection constant, Q = K δ^1.5 [N/m^1.5].
+    pub fn hertz_constant(&self) -> f64 {
+        PI * self.kappa * self.reduced_modulus_pa * (2.0 * self.e_integral * self.radius_m / (9.0 * self.f_integral.powi(3))).sqrt()
+    }
+
+    /// Largest Hertz pressure p₀ = 3Q / (2π a b) under the load `load_n`, with the semi-axes
+    /// a = (6κ²ℰQR/πE′)^⅓ and b = (6ℰQR/πκE′)^⅓ [Pa].
+    pub fn peak_pressure_pa(&self, load_n: f64) -> f64 {
+        let common = 6.0 * self.e_integral * load_n * self.radius_m / (PI * self.reduced_modulus_pa);
+        let a = (self.kappa * self.kappa * common).cbrt();
+        let b = (common / self.kappa).cbrt();
+        3.0 * load_n / (2.0 * PI * a * b)
+    }
+}
+
+/// Hertz load–deflection constant of one elliptical contact, Q = K δ^1.5 [N/m^1.5].
 pub fn contact_hertz_constant(rx_m: f64, ry_m: f64, reduced_modulus_pa: f64) -> f64 {
-    let r = 1.0 / (1.0 / rx_m + 1.0 / ry_m);
-    let ratio = ry_m / rx_m;
-    let kappa = 1.0339 * ratio.powf(0.636);
-    let e_integral = 1.0003 + 0.5968 / ratio;
-    let f_integral = 1.5277 + 0.6023 * ratio.ln();
-    PI * kappa * reduced_modulus_pa * (2.0 * e_integral * r / (9.0 * f_integral.powi(3))).sqrt()
+    EllipticalContact::new(rx_m, ry_m, reduced_modulus_pa).hertz_constant()
+}
+
+/// Largest Hertz pressure of one elliptical contact under the load `load_n` [Pa].
+pub fn contact_peak_pressure_pa(rx_m: f64, ry_m: f64, reduced_modulus_pa: f64, load_n: f64) -> f64 {
+    EllipticalContact::new(rx_m, ry_m, reduced_modulus_pa).peak_pressure_pa(load_n)
+}
+
+/// A ball's contacts with its inner and outer race: rolling radii D_b(1 ∓ γ)/2, groove radii
+/// f D_b / (2f − 1).
+pub fn ball_contacts(b: &BearingParameters) -> [EllipticalContact; 2] {
+    let gamma = b.gamma();
+    let reduced_modulus = b.youngs_modulus / (1.0 - b.poisson_ratio.powi(2));
+    let groove = |f: f64| f * b.ball_diameter / (2.0 * f - 1.0);
+    [
+        EllipticalContact::new(b.ball_diameter * (1.0 - gamma) / 2.0, groove(b.inner_conformity), reduced_modulus),
+        EllipticalContact::new(b.ball_diameter * (1.0 + gamma) / 2.0, groove(b.outer_conformity), reduced_modulus),
+    ]
 }
 
 /// The contact stress at which a ball bearing's static load rating is defined (ISO 76: 4200 MPa
@@ -25,29 +79,11 @@ pub fn contact_hertz_constant(rx_m: f64, ry_m: f64, reduced_modulus_pa: f64) -> 
 /// 1e-4 of the ball diameter.
 pub const STATIC_RATING_CONTACT_STRESS_PA: f64 = 4.2e9;
 
-/// Largest Hertz pressure p₀ = 3Q / (2π a b) of one elliptical contact under the load `load_n`, with
-/// the semi-axes a = (6κ²εQR/πE′)^⅓ and b = (6εQR/πκE′)^⅓ of the same Brewe–Hamrock approximations
-/// as [`contact_hertz_constant`].
-pub fn contact_peak_pressure_pa(rx_m: f64, ry_m: f64, reduced_modulus_pa: f64, load_n: f64) -> f64 {
-    let r = 1.0 / (1.0 / rx_m + 1.0 / ry_m);
-    let ratio = ry_m / rx_m;
-    let kappa = 1.0339 * ratio.powf(0.636);
-    let e_integral = 1.0003 + 0.5968 / ratio;
-    let common = 6.0 * e_integral * load_n * r / (PI * reduced_modulus_pa);
-    let a = (kappa * kappa * common).cbrt();
-    let b = (common / kappa).cbrt();
-    3.0 * load_n / (2.0 * PI * a * b)
-}
-
 /// The ball load at which the more loaded of a ball's two contacts reaches the static rating's
 /// stress [N]. p₀ grows as Q^⅓, so Q = (p_rated / p₀(1 N))³ N.
 pub fn static_ball_load_limit_n(b: &BearingParameters) -> f64 {
-    let gamma = b.gamma();
-    let reduced_modulus = b.youngs_modulus / (1.0 - b.poisson_ratio.powi(2));
-    let groove = |f: f64| f * b.ball_diameter / (2.0 * f - 1.0);
-    let inner = contact_peak_pressure_pa(b.ball_diameter * (1.0 - gamma) / 2.0, groove(b.inner_conformity), reduced_modulus, 1.0);
-    let outer = contact_peak_pressure_pa(b.ball_diameter * (1.0 + gamma) / 2.0, groove(b.outer_conformity), reduced_modulus, 1.0);
-    (STATIC_RATING_CONTACT_STRESS_PA / inner.max(outer)).powi(3)
+    let [inner, outer] = ball_contacts(b);
+    (STATIC_RATING_CONTACT_STRESS_PA / inner.peak_pressure_pa(1.0).max(outer.peak_pressure_pa(1.0))).powi(3)
 }
 
 /// Hertz constants of a ball between its two races.
@@ -63,11 +99,7 @@ pub struct HertzConstants {
 
 impl HertzConstants {
     pub fn from_geometry(b: &BearingParameters) -> Self {
-        let gamma = b.gamma();
-        let reduced_modulus = b.youngs_modulus / (1.0 - b.poisson_ratio.powi(2));
-        let groove = |f: f64| f * b.ball_diameter / (2.0 * f - 1.0);
-        let inner = contact_hertz_constant(b.ball_diameter * (1.0 - gamma) / 2.0, groove(b.inner_conformity), reduced_modulus);
-        let outer = contact_hertz_constant(b.ball_diameter * (1.0 + gamma) / 2.0, groove(b.outer_conformity), reduced_modulus);
+        let [inner, outer] = ball_contacts(b).map(|c| c.hertz_constant());
         Self { inner, outer, ball: series_hertz_constant(inner, outer) }
     }
 
