@@ -173,14 +173,7 @@ where
     E: From<FileError>,
 {
     match destination(path)? {
-        Destination::Replace { target, mode } => {
-            let dir = parent_dir(&target);
-            create_folder(&dir)?;
-            let temp = temporary_file(path, &dir, mode)?;
-            produce(temp.path())?;
-            temp.persist(&target).map_err(|e| FileError::new(path, e.error))?;
-            Ok(())
-        }
+        Destination::Replace { target, mode } => replace_via_temp(path, &target, mode, produce),
         streamed => {
             // Made whole in a private temporary file first, then copied in one piece.
             let temp = temporary_file(path, &std::env::temp_dir(), None)?;
@@ -189,6 +182,19 @@ where
             Ok(write_in_place(path, &streamed, &bytes)?)
         }
     }
+}
+
+/// Produces the output in a temporary file beside `target`, then renames it over `target`.
+fn replace_via_temp<E>(path: &Path, target: &Path, mode: Option<u32>, produce: impl FnOnce(&Path) -> Result<(), E>) -> Result<(), E>
+where
+    E: From<FileError>,
+{
+    let dir = parent_dir(target);
+    create_folder(&dir)?;
+    let temp = temporary_file(path, &dir, mode)?;
+    produce(temp.path())?;
+    temp.persist(target).map_err(|e| FileError::new(path, e.error))?;
+    Ok(())
 }
 
 fn temporary_file(path: &Path, dir: &Path, mode: Option<u32>) -> Result<tempfile::NamedTempFile, FileError> {
@@ -225,7 +231,7 @@ fn write_in_place(path: &Path, destination: &Destination, bytes: &[u8]) -> Resul
 /// Writes `bytes` to `path` (see the module's rules).
 pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), FileError> {
     match destination(path)? {
-        Destination::Replace { .. } => write_via_temp_path(path, |temp| {
+        Destination::Replace { target, mode } => replace_via_temp(path, &target, mode, |temp| {
             let mut file = std::fs::File::create(temp).map_err(|e| FileError::new(path, e))?;
             file.write_all(bytes).map_err(|e| FileError::new(path, e))?;
             file.sync_all().map_err(|e| FileError::new(path, e))
