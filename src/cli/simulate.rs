@@ -187,8 +187,8 @@ pub(super) fn run(a: SimulateArgs) -> Result<()> {
             })
             .fold(0.0, f64::max)
     };
-    let min_deflection = series.samples.iter().map(|s| s.min_deflection_m).fold(f64::INFINITY, f64::min);
-    warn_of_bearing_limits(&p, &series);
+    let smallest_deflection = worst_sample(&series, |s| s.min_deflection_m, |a, b| a < b);
+    warn_of_bearing_limits(&p, &series, smallest_deflection);
     report!(
         "simulated {} s ({} samples) in {wall:.3} s wall ({}× real time); peak |F| = {:.4e} N, \
          peak |(My, Mz)| = {:.4e} N·m, smallest ball deflection {:.3e} m; wrote {}",
@@ -201,7 +201,7 @@ pub(super) fn run(a: SimulateArgs) -> Result<()> {
         },
         peak(0..3),
         peak(4..6),
-        min_deflection,
+        smallest_deflection.map_or(f64::INFINITY, |(_, d)| d),
         a.out.display()
     );
     Ok(())
@@ -210,11 +210,8 @@ pub(super) fn run(a: SimulateArgs) -> Result<()> {
 /// The run's results stand, but a real bearing would not have followed them: say so when a ball
 /// lost contact (it would rattle, and the cage would skid) or carried more than its static capacity
 /// (the races would dent).
-fn warn_of_bearing_limits(p: &Parameters, series: &TimeSeries) {
-    let at_time = |pick: fn(&Outputs) -> f64, worst: fn(f64, f64) -> bool| {
-        series.time_s.iter().zip(&series.samples).map(|(t, s)| (*t, pick(s))).reduce(|a, b| if worst(b.1, a.1) { b } else { a })
-    };
-    if let Some((t, deflection)) = at_time(|s| s.min_deflection_m, |a, b| a < b) {
+fn warn_of_bearing_limits(p: &Parameters, series: &TimeSeries, smallest_deflection: Option<(f64, f64)>) {
+    if let Some((t, deflection)) = smallest_deflection {
         if deflection <= 0.0 {
             eprintln!(
                 "warning: balls lost contact (smallest ball deflection {deflection:.3e} m, at t = {} s): the preload does not \
@@ -224,7 +221,7 @@ fn warn_of_bearing_limits(p: &Parameters, series: &TimeSeries) {
         }
     }
     let limit = static_ball_load_limit_n(&p.bearing);
-    if let Some((t, load)) = at_time(|s| s.max_ball_load_n, |a, b| a > b) {
+    if let Some((t, load)) = worst_sample(series, |s| s.max_ball_load_n, |a, b| a > b) {
         if load > limit {
             eprintln!(
                 "warning: the largest ball load {load:.4e} N (at t = {} s) exceeds the balls' static capacity {limit:.4e} N \
@@ -234,6 +231,11 @@ fn warn_of_bearing_limits(p: &Parameters, series: &TimeSeries) {
             );
         }
     }
+}
+
+/// The (time, value) of the sample whose `pick` is the worst, `worse(a, b)` saying a is worse than b.
+fn worst_sample(series: &TimeSeries, pick: fn(&Outputs) -> f64, worse: fn(f64, f64) -> bool) -> Option<(f64, f64)> {
+    series.time_s.iter().zip(&series.samples).map(|(t, s)| (*t, pick(s))).reduce(|a, b| if worse(b.1, a.1) { b } else { a })
 }
 
 fn plot_plate_channels(path: &Path, title: &str, series: &TimeSeries, markers: &[Marker]) -> Result<()> {
