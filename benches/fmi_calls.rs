@@ -225,7 +225,7 @@ struct SolverSetting {
 }
 
 /// Today's default, and the Rosenbrock method at the tolerance that keeps a constant-speed run
-/// within 1e-4 of m_p r ω² (README, "Solvers and performance").
+/// within 1e-4 of m_p r ω² (docs/solvers.md).
 const SOLVERS: [SolverSetting; 2] = [
     SolverSetting { label: "adaptive", method: 0, tolerance: 1e-9, max_step_s: 1e-3 },
     SolverSetting { label: "rosenbrock", method: 2, tolerance: 1e-7, max_step_s: 0.1 },

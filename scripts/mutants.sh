@@ -19,7 +19,7 @@
 #                                                    # mutant then links 5 test binaries, not 12
 # Results go to target/mutants/mutants.out/: caught.txt, missed.txt, timeout.txt, unviable.txt and
 # outcomes.json. A missed mutant is a change to the code that no test notices: kill it with a test,
-# or add it with its reason to the table of equivalent mutants in README ("Mutation testing").
+# or add it with its reason to the table of equivalent mutants in docs/mutation-testing.md.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 version=27.1.0

@@ -1,4 +1,4 @@
-//! README's tables are generated from the variable and parameter tables, and kept current here
+//! The book's tables are generated from the variable and parameter tables, and kept current here
 //! (`SHUTTER_FMU_BLESS=1 cargo test --test generated` rewrites them). The committed modelDescription
 //! files are checked where the interfaces are built, in `crates/shutter-fmi/tests/model_description.rs`.
 
@@ -36,8 +36,8 @@ fn check_section(file: &str, name: &str, generated: &str) {
 }
 
 #[test]
-fn readme_tables_are_current() {
-    check_section("README.md", "fmu-variables", &export::fmu::variable_table_markdown(fmu::model_info()));
-    check_section("README.md", "pointing-variables", &export::fmu::variable_table_markdown(pointing::model_info()));
-    check_section("README.md", "parameters", &cli::parameter_listing(true));
+fn book_tables_are_current() {
+    check_section("docs/fmu.md", "fmu-variables", &export::fmu::variable_table_markdown(fmu::model_info()));
+    check_section("docs/chain.md", "pointing-variables", &export::fmu::variable_table_markdown(pointing::model_info()));
+    check_section("docs/cli.md", "parameters", &cli::parameter_listing(true));
 }

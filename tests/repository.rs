@@ -1,6 +1,6 @@
 //! The repository's own cross-references: every `docs/model.md §n` (or `§n.m`) the code and tests cite
 //! names a section of docs/model.md that exists (`## n.` heading; `m`, item m of its numbered list),
-//! and README's "Repository structure" names the folders and crates there are, and only those.
+//! and the book's "Repository structure" (docs/architecture.md) names the folders and crates there are, and only those.
 
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -62,11 +62,11 @@ fn every_model_section_the_code_cites_exists() {
     assert!(cited > 50, "only {cited} citations found: is the search looking in the right place?");
 }
 
-/// The paths README's "Repository structure" tree names: the first column of each line of its first
-/// `text` block; a path indented by two is inside the last unindented one, deeper indents carry a
-/// description on, and "a/, b/" names two.
-fn structure_paths(readme: &str) -> Vec<String> {
-    let section = readme.split("\n## Repository structure\n").nth(1).expect("README has a 'Repository structure' section");
+/// The paths the book's architecture chapter's tree names: the first column of each line of its
+/// first `text` block; a path indented by two is inside the last unindented one, deeper indents
+/// carry a description on, and "a/, b/" names two.
+fn structure_paths(chapter: &str) -> Vec<String> {
+    let section = chapter.split("# Repository structure\n").nth(1).expect("docs/architecture.md has a 'Repository structure' heading");
     let block = section.split("```text\n").nth(1).and_then(|b| b.split("```").next()).expect("the section has a text block");
     let mut paths = Vec::new();
     let mut parent = String::new();
@@ -91,13 +91,13 @@ fn structure_paths(readme: &str) -> Vec<String> {
 }
 
 #[test]
-fn the_readme_structure_matches_the_tree() {
+fn the_documented_structure_matches_the_tree() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let readme = fs::read_to_string(root.join("README.md")).unwrap();
-    let named = structure_paths(&readme);
+    let chapter = fs::read_to_string(root.join("docs/architecture.md")).unwrap();
+    let named = structure_paths(&chapter);
     assert!(named.len() >= 15, "the tree names too little: {named:?}");
     for path in &named {
-        assert!(root.join(path).exists(), "README's structure names {path}, which does not exist");
+        assert!(root.join(path).exists(), "docs/architecture.md names {path}, which does not exist");
     }
     // Every crate, and every folder of the crates' and the command's sources, has its line.
     let folders_of = |dir: &str| -> Vec<String> {
@@ -114,7 +114,7 @@ fn the_readme_structure_matches_the_tree() {
     expected.extend(folders_of("src"));
     expected.extend(folders_of("crates/shutter-model/src"));
     for folder in expected {
-        assert!(named.contains(&folder), "{folder} has no line in README's structure: {named:?}");
+        assert!(named.contains(&folder), "{folder} has no line in docs/architecture.md: {named:?}");
     }
 }
 

@@ -199,7 +199,7 @@ fn format_real(v: Option<f64>) -> String {
     v.map(|v| format!("{v}")).unwrap_or_default()
 }
 
-/// Markdown table of the variables (README and documentation share the same rows).
+/// Markdown table of the variables (the book and the FMU's documentation share the same rows).
 pub fn variable_table_markdown(info: &ModelInfo) -> String {
     let mut s =
         String::from("| name | vr | causality | type | unit | start | min | max | description |\n|---|---|---|---|---|---|---|---|---|\n");

@@ -14,7 +14,7 @@ use std::path::Path;
 /// Most samples a study may plan (draws times grid points): a million runs is days of work.
 pub const MAX_SAMPLES: usize = 1_000_000;
 /// Default coupling (and load sampling) step [s]: within 1e-4 of the 10 µs reference chain's jitter
-/// for the default stroke (README "Parameter studies" gives the measurement).
+/// for the default stroke (docs/studies.md gives the measurement).
 pub const DEFAULT_STEP_S: f64 = 2.5e-4;
 /// Default settle time of constant-speed runs [s] (the waterfall's).
 pub const DEFAULT_SETTLE_S: f64 = 1.0;

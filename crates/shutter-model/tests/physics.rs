@@ -498,12 +498,12 @@ fn check_7_radial_gravity_load_shows_the_varying_compliance_line() {
     let (f_peak, a_peak) = loaded.peak_in(0.05, 5.0).unwrap();
     assert!((f_peak - f_bpfo).abs() < 0.5 * loaded.resolution_hz, "peak at {f_peak} Hz, BPFO {f_bpfo} Hz");
     // Ten orders of magnitude above the round-off of a 1e-7 m displacement (1e-23 m), and the size
-    // README states: the quasi-static equilibrium of the ball set of docs/model.md §2, solved here ball by ball
+    // docs/model-notes.md states: the quasi-static equilibrium of the ball set of docs/model.md §2, solved here ball by ball
     // for the cage positions over one ball pass (f_BPFO = 0.5 Hz is 1e-4 of the lowest mode, so the
     // dynamic response is static to 1e-7). 1e-4 (measured 5e-6): the on-bin Hann reading, the solver.
     let static_line = varying_compliance_line_by_hand(&p, 64);
     assert!((a_peak - static_line).abs() <= 1e-4 * static_line, "line amplitude {a_peak} m, quasi-static {static_line} m");
-    assert!((1.45e-14..1.55e-14).contains(&a_peak), "README states 1.5e-14 m: {a_peak} m");
+    assert!((1.45e-14..1.55e-14).contains(&a_peak), "docs/model-notes.md states 1.5e-14 m: {a_peak} m");
     let unloaded = line(&light(0.0, 5.0));
     assert!(unloaded.amplitude_at(f_bpfo) < 1e-6 * a_peak, "no line without a radial load");
     let stiff = line(&light(-9.81, 50.0));

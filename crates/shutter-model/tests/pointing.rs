@@ -715,7 +715,7 @@ fn the_default_stroke_gives_milliarcsecond_jitter_within_budget() {
     for (axis, (got, want)) in [(j.rms_x_arcsec, reference[0]), (j.rms_y_arcsec, reference[1])].into_iter().enumerate() {
         assert!((got - want).abs() <= 1e-8 * want, "axis {axis}: rms {got}″ against {want}″ integrated independently");
     }
-    // README's word for it: milliarcsecond jitter (1–10 mas per axis), peaks under 30 mas.
+    // docs/chain.md's word for it: milliarcsecond jitter (1–10 mas per axis), peaks under 30 mas.
     for rms in [j.rms_x_arcsec, j.rms_y_arcsec] {
         assert!((1e-3..1e-2).contains(&rms), "rms {rms}″");
     }

@@ -7,7 +7,7 @@ use shutter_model::rotor::parameters::{Parameters, SolverMethod};
 use shutter_model::rotor::simulation::SimulationSnapshot;
 use shutter_model::Simulation;
 
-/// The stiff solver's recommended setting (README, "Solvers and performance").
+/// The stiff solver's recommended setting (docs/solvers.md).
 fn rosenbrock(tolerance: f64) -> Parameters {
     let mut p = Parameters::default();
     p.solver.method = SolverMethod::Rosenbrock;

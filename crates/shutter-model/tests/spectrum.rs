@@ -62,7 +62,7 @@ fn off_bin_flat_top_within_0p05_percent_hann_within_scalloping_loss() {
     let (f_peak, a_peak) = flat.peak_in(190.0, 210.0).unwrap();
     assert!(f_peak == 200.0 || f_peak == 201.0, "flat-top peak at {f_peak} Hz");
     // HFT90D scalloping loss is within ±0.0039 dB (±0.045 %); the image at −200.5 Hz is 400 bins away
-    // under −90 dB side lobes. README promises 0.05 % off-bin: that is the bound.
+    // under −90 dB side lobes. docs/cli.md promises 0.05 % off-bin: that is the bound.
     assert!(rel_err(a_peak, a) < 5e-4, "flat-top reads {a_peak}, want {a}");
     // And at every offset from on-bin to the next bin, in twentieths of a bin.
     let worst = (0..=20)

@@ -149,7 +149,7 @@ pub fn machine_state(fmu: &Instance) -> State {
     }
 }
 
-/// Notes how many cases a check tried (shown with `--nocapture`; README's fault table quotes them).
+/// Notes how many cases a check tried (shown with `--nocapture`; docs/hardening.md's fault table quotes them).
 pub fn report(check: &str, cases: usize) {
     eprintln!("hardening: {check}: {cases} cases");
 }
