@@ -39,7 +39,7 @@ case "${1:-}" in
         shift
         ;;
     sweep)
-        cargo bench --bench sweep
+        cargo bench --locked --bench sweep
         exit 0
         ;;
 esac
@@ -47,7 +47,7 @@ bench=solvers
 [[ "$suite" == fmi ]] && bench=fmi_calls
 
 # Build first (not timed, output kept out of the summary), then run the benchmark binary.
-cargo bench --bench "$bench" --no-run
+cargo bench --locked --bench "$bench" --no-run
 
 pin=()
 if [[ -n "${BENCH_CPU:-}" ]]; then
@@ -58,12 +58,12 @@ if [[ -n "${BENCH_CPU:-}" ]]; then
     fi
 fi
 touch "$stamp"
-${pin[@]+"${pin[@]}"} cargo bench --bench "$bench" -- "$@" | tee "$log"
+${pin[@]+"${pin[@]}"} cargo bench --locked --bench "$bench" -- "$@" | tee "$log"
 
 # Where criterion wrote its estimates.
 target_dir="${CARGO_TARGET_DIR:-}"
 if [[ -z "$target_dir" ]]; then
-    target_dir="$(cargo metadata --format-version 1 --no-deps 2>/dev/null \
+    target_dir="$(cargo metadata --locked --format-version 1 --no-deps 2>/dev/null \
         | sed -n 's/.*"target_directory":"\([^"]*\)".*/\1/p')"
 fi
 target_dir="${target_dir:-target}"

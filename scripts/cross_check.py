@@ -20,7 +20,7 @@ entry's files, and compared with the reference, once with the built-in stroke an
 _in.csv through the input.
 
 Usage: .venv/bin/python scripts/cross_check.py [--out DIR] [--fmu FILE] [--cli FILE]
-(build first: cargo build --release --workspace && target/release/shutter-fmu package).
+(build first: cargo build --release --locked --workspace && target/release/shutter-fmu package).
 Exit status 0 when no problem was found, 1 otherwise.
 """
 
@@ -221,7 +221,7 @@ def replay(model_dir, model_name):
 
 def main(argv=None):
     args = parse_args(sys.argv[1:] if argv is None else argv)
-    for path, hint in [(args.fmu, "target/release/shutter-fmu package"), (args.cli, "cargo build --release --workspace")]:
+    for path, hint in [(args.fmu, "target/release/shutter-fmu package"), (args.cli, "cargo build --release --locked --workspace")]:
         if not path.is_file():
             print(f"{path} not found: run `{hint}` first (or pass --fmu / --cli)", file=sys.stderr)
             return 2

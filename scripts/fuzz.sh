@@ -37,6 +37,9 @@ if ! "$cargo_fuzz" --version 2>/dev/null | grep -q " 0\.13\.2"; then
 fi
 
 cd fuzz
+# cargo-fuzz has no --locked of its own: check here that fuzz/Cargo.lock is current, so that a stale
+# lock fails the run instead of being rewritten by the build below.
+cargo metadata --locked --format-version 1 >/dev/null
 "$cargo_fuzz" build --sanitizer none
 for target in "${targets[@]}"; do
     case "$target" in

@@ -428,7 +428,7 @@ def _default_cli():
 
 def _check_cli(cli):
     if not cli.is_file() or not os.access(cli, os.X_OK):
-        hint = "build it with `cargo build --release`" if cli == _default_cli() else "check --cli"
+        hint = "build it with `cargo build --release --locked`" if cli == _default_cli() else "check --cli"
         raise SweepError(f"the shutter-fmu command is not at {cli}: {hint}, or give its path with --cli")
 
 

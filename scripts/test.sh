@@ -2,6 +2,13 @@
 # Runs every test of the project on a fresh machine: what it needs is installed here, not by hand.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+# The tracked files as they are before the run (a commit object of the work tree, made without
+# touching it; none when it is clean), so the end can check that the run changed none of them.
+tracked_before=
+if git rev-parse --is-inside-work-tree >/dev/null 2>&1; then
+    tracked_before="$(git stash create)"
+    tracked_before="${tracked_before:-$(git rev-parse HEAD)}"
+fi
 
 scripts/deps.sh
 # The formatting (rustfmt.toml) and every lint, before the long builds: quick, and a failure here
@@ -17,3 +24,15 @@ scripts/venv.sh
 .venv/bin/python -m pytest -q tests/python
 # A bounded fuzzing campaign of the FMI surface (45 s per target); scripts/fuzz.sh alone runs long ones.
 scripts/fuzz.sh 45
+
+# A test run leaves the checkout as it found it: no tracked file (a lock file, a committed
+# modelDescription, a corpus) may be rewritten by a build or a test.
+if [ -n "$tracked_before" ]; then
+    changed="$(git diff --name-only "$tracked_before" --)"
+    if [ -n "$changed" ]; then
+        echo "test.sh: the run changed tracked files (a stale lock file or a generated file not committed?):" >&2
+        echo "$changed" | sed 's/^/  /' >&2
+        git diff --stat "$tracked_before" -- >&2
+        exit 1
+    fi
+fi

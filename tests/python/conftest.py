@@ -40,7 +40,7 @@ def cli() -> Path:
     """The release `shutter-fmu` binary, built (with the FMU library) once per session."""
     if shutil.which("cargo") is None:
         pytest.fail("cargo is not on PATH: the FMU tests build the FMU themselves", pytrace=False)
-    _run(["cargo", "build", "--release", "--workspace"], "cargo build")
+    _run(["cargo", "build", "--release", "--locked", "--workspace"], "cargo build")
     exe = _target_dir() / "release" / "shutter-fmu"
     assert exe.is_file(), f"{exe} missing after cargo build"
     return exe

@@ -366,15 +366,16 @@ pub struct Artifact {
     pub path: PathBuf,
 }
 
-/// Runs `cargo build --release` of `packages` (none: `--workspace`, which keeps the feature set,
-/// and so the artifacts, those of the project's own build) in the workspace at `workspace` (cargo
-/// decides what is stale) and returns what cargo reports having built, so `CARGO_TARGET_DIR` and
-/// `build.target-dir` are respected. Tests call it to get the shared libraries and executables
-/// they load or run.
+/// Runs `cargo build --release --locked` of `packages` (none: `--workspace`, which keeps the
+/// feature set, and so the artifacts, those of the project's own build) in the workspace at
+/// `workspace` (cargo decides what is stale) and returns what cargo reports having built, so
+/// `CARGO_TARGET_DIR` and `build.target-dir` are respected. Tests call it to get the shared
+/// libraries and executables they load or run. `--locked`: a stale Cargo.lock fails the build
+/// instead of being rewritten by a test.
 pub fn build_release(workspace: &Path, packages: &[&str]) -> Result<Vec<Artifact>, String> {
     let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
     let mut command = std::process::Command::new(cargo);
-    command.current_dir(workspace).args(["build", "--release"]);
+    command.current_dir(workspace).args(["build", "--release", "--locked"]);
     if packages.is_empty() {
         command.arg("--workspace");
     }
