@@ -33,12 +33,14 @@ import textwrap
 from pathlib import Path
 
 import fmpy
-import fmpy.simulation
 import numpy as np
 from fmpy.cross_check.validate_vendor_repo import validate_repo
 from fmpy.util import read_csv, read_ref_opt_file
 
 REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO / "scripts"))
+from shutter_fmpy import fmpy_input_derivatives  # noqa: E402  (fmpy 0.3.32's input-derivative buffer)
+
 TOOL_ID = "shutter-fmu"
 # Agreement of the replays with the reference, relative to each channel's peak. The FMU lands on
 # every communication point while `simulate` samples the adaptive solver's dense output, so the two
@@ -151,28 +153,6 @@ def readme(md, cmd, opt, tool):
         """)
 
 
-class _InputDerivativeBuffer:
-    """fmpy 0.3.32 allocates the input-derivative buffer with 9 entries whatever the number of inputs,
-    so simulate_fmu(set_input_derivatives=True) with one input fails ("Can only assign sequence of same
-    size"). While active, the buffer is sized to the inputs."""
-
-    def __enter__(self):
-        self.original = fmpy.simulation.Input.__init__
-        original = self.original
-
-        def init(inp, *args, **kwargs):
-            original(inp, *args, **kwargs)
-            if getattr(inp, "t", None) is not None:
-                inp.continuous = [c._replace(derivatives=(type(c.values)._type_ * len(c.vrs))()) for c in inp.continuous]
-
-        fmpy.simulation.Input.__init__ = init
-        return self
-
-    def __exit__(self, *exc):
-        fmpy.simulation.Input.__init__ = self.original
-        return False
-
-
 # Mx = −I_p ω̇ jumps at the stroke's corners. At a corner instant the FMU reports the value of the
 # interval that starts there, `simulate` the value of the interval that ends there: both are limits
 # of the same signal, so Mx is not compared at those instants.
@@ -198,7 +178,7 @@ def replay(model_dir, model_name):
     report = {}
     for label, kwargs in runs.items():
         try:
-            with _InputDerivativeBuffer():
+            with fmpy_input_derivatives():
                 result = fmpy.simulate_fmu(str(fmu), **kwargs)
         except Exception as e:  # a failing FMU is a finding, not a crash of the script
             problems.append(f"{fmu}: {label}: simulate_fmu failed: {e}")

@@ -7,15 +7,18 @@ import ctypes
 import os
 import shutil
 import subprocess
+import sys
 from pathlib import Path
 
 import fmpy
 import fmpy.fmi2
 import fmpy.logging
-import fmpy.simulation
 import pytest
 
 REPO = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(REPO / "scripts"))
+import shutter_fmpy  # noqa: E402  (scripts/shutter_fmpy.py, the fmpy work-arounds users import too)
+
 MODEL_IDENTIFIER = "ShutterMicrovibration"
 
 
@@ -70,25 +73,14 @@ def model_description(fmu):
 
 # --- fmpy 0.3.32 work-arounds ----------------------------------------------------------------------
 
-@pytest.fixture(scope="session")
+@pytest.fixture
 def fmpy_input_derivatives():
-    """fmpy 0.3.32's Input allocates the input-derivative buffer with 9 entries whatever the number
-    of continuous inputs (`derivatives=(value_type * 9)()` in fmpy/simulation.py), so
-    simulate_fmu(..., set_input_derivatives=True) with our single input fails with
-    "ValueError: Can only assign sequence of same size". Resize the buffer to the number of inputs;
-    nothing else of fmpy's input handling changes."""
-    original = fmpy.simulation.Input.__init__
-
-    def init(self, *args, **kwargs):
-        original(self, *args, **kwargs)
-        if getattr(self, "t", None) is not None:
-            self.continuous = [
-                c._replace(derivatives=(type(c.values)._type_ * len(c.vrs))()) for c in self.continuous
-            ]
-
-    fmpy.simulation.Input.__init__ = init
-    yield
-    fmpy.simulation.Input.__init__ = original
+    """simulate_fmu(..., set_input_derivatives=True) working with our single input during the test:
+    fmpy 0.3.32 sizes the input-derivative buffer for 9 inputs (scripts/shutter_fmpy.py says where),
+    and shutter_fmpy.fmpy_input_derivatives() sizes it to the inputs while it is active. Per test,
+    so that tests of fmpy's own behaviour (test_fmpy_quickstart.py) see it unpatched."""
+    with shutter_fmpy.fmpy_input_derivatives():
+        yield
 
 
 # fmpy routes every FMU log message through one native proxy (fmpy/logging, `static fmi2CallbackLogger
