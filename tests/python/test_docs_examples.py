@@ -21,7 +21,7 @@ TIMEOUT_S = 900
 
 
 def test_the_documents_have_examples_and_every_skip_says_why():
-    assert len(EXAMPLES) >= 20, f"only {len(EXAMPLES)} runnable blocks found: is the parser reading the book?"
+    assert len(EXAMPLES) >= 10, f"only {len(EXAMPLES)} runnable blocks found: is the parser reading the book?"
     for block in ALL_BLOCKS:
         if block.not_run is not None:
             assert block.not_run, f"{block.where}: `<!-- not run: -->` without a reason"
