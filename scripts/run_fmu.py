@@ -1,7 +1,9 @@
 """Simulates an FMU with fmpy over its default experiment and writes every output as CSV.
 
-Usage: run_fmu.py FMU --out FILE.csv [--start NAME=VALUE ...]
-Prints the peak plate loads so the run can be judged at a glance.
+Usage: run_fmu.py FMU --out FILE.csv [--step H] [--start NAME=VALUE ...]
+Prints the peak plate loads so the run can be judged at a glance. The communication step is the
+FMU's DefaultExperiment stepSize unless --step gives one: at the default 1 ms the impacts' force
+crests read a third low (docs/step-sizes.md), so the main job asks for 0.1 ms.
 """
 import argparse
 import csv
@@ -16,6 +18,7 @@ def main() -> int:
     parser.add_argument("fmu")
     parser.add_argument("--out", required=True)
     parser.add_argument("--start", action="append", default=[], metavar="NAME=VALUE")
+    parser.add_argument("--step", type=float, help="communication and output step [s] (default: the FMU's DefaultExperiment)")
     args = parser.parse_args()
 
     md = read_model_description(args.fmu)
@@ -24,8 +27,10 @@ def main() -> int:
         name, _, value = item.partition("=")
         start_values[name] = float(value)
     outputs = [v.name for v in md.modelVariables if v.causality == "output"]
-    step = float(md.defaultExperiment.stepSize)
-    result = simulate_fmu(args.fmu, start_values=start_values, output=outputs, output_interval=step)
+    step = args.step if args.step is not None else float(md.defaultExperiment.stepSize)
+    if not (step > 0 and step < float("inf")):
+        parser.error(f"--step {args.step}: must be a positive number of seconds")
+    result = simulate_fmu(args.fmu, start_values=start_values, output=outputs, output_interval=step, step_size=step)
 
     with open(args.out, "w", newline="") as f:
         writer = csv.writer(f)
