@@ -11,7 +11,8 @@ DOCS = REPO / "docs"
 # The languages whose blocks are examples a reader runs; every other fence is shown, not run.
 RUNNABLE = {"sh": "sh", "bash": "sh", "python": "python"}
 NOT_RUN = re.compile(r"^<!--\s*not run:\s*(?P<reason>.*?)\s*-->$")
-FENCE = re.compile(r"^(?P<fence>```+|~~~+)\s*(?P<info>[^`]*)$")
+# A fence may be indented (a block inside a list item); its code is then dedented by as much.
+FENCE = re.compile(r"^(?P<indent> *)(?P<fence>```+|~~~+)\s*(?P<info>[^`]*)$")
 
 
 @dataclass
@@ -51,15 +52,16 @@ def blocks(path: Path) -> list[Block]:
         if not opening:
             i += 1
             continue
-        fence, info = opening.group("fence"), opening.group("info").strip()
+        indent, fence, info = len(opening.group("indent")), opening.group("fence"), opening.group("info").strip()
         language = re.split(r"[\s,]", info, maxsplit=1)[0].lower() if info else ""
         previous = next((lines[j].strip() for j in range(i - 1, -1, -1) if lines[j].strip()), "")
         marker = NOT_RUN.match(previous)
         end = i + 1
-        while end < len(lines) and not lines[end].startswith(fence[0] * len(fence)):
+        while end < len(lines) and not lines[end].lstrip(" ").startswith(fence[0] * len(fence)):
             end += 1
         if end == len(lines):
             raise AssertionError(f"{path.relative_to(REPO)}:{i + 1}: a code fence that is never closed")
-        found.append(Block(path, i + 1, language, "\n".join(lines[i + 1 : end]) + "\n", marker.group("reason") if marker else None))
+        code = "\n".join(line[indent:] if line[:indent].isspace() else line.lstrip(" ") for line in lines[i + 1 : end])
+        found.append(Block(path, i + 1, language, code + "\n", marker.group("reason") if marker else None))
         i = end + 1
     return found

@@ -25,6 +25,9 @@ def test_the_documents_have_examples_and_every_skip_says_why():
     for block in ALL_BLOCKS:
         if block.not_run is not None:
             assert block.not_run, f"{block.where}: `<!-- not run: -->` without a reason"
+    # A shell or Python block under another name would be shown and never run.
+    disguised = [b.where for b in ALL_BLOCKS if b.language in {"shell", "console", "zsh", "bash-session", "py", "python3", "pycon"}]
+    assert disguised == [], f"fence these as sh or python (run) or text (shown): {disguised}"
     assert EXAMPLES[0].path.name == "README.md" and "scripts/main.sh" in EXAMPLES[0].code, (
         "README's first runnable block must be the main job, which builds what the examples use"
     )
