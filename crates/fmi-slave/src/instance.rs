@@ -582,6 +582,7 @@ impl Instance {
         self.check_state(self.api.names.exit_initialization_mode, self.api.allowed.exit_init)?;
         self.slave.exit_initialization_mode().map_err(|m| (Status::Error, m))?;
         self.state = FsmState::StepComplete;
+        self.log_model_warnings(self.api.names.exit_initialization_mode);
         Ok(Status::Ok)
     }
 
@@ -799,7 +800,9 @@ impl Instance {
                 ));
             }
         }
-        match self.slave.do_step(self.time, h) {
+        let outcome = self.slave.do_step(self.time, h);
+        self.log_model_warnings(self.api.names.do_step);
+        match outcome {
             Ok(()) => {
                 self.time = t + h;
                 self.last_successful_time = self.time;
@@ -810,6 +813,17 @@ impl Instance {
                 Err((Status::Discard, format!("step from {t} s by {h} s discarded, the instance stays at {t} s: {m}")))
             }
             Err(StepFailure::Error(m)) => Err((Status::Error, m)),
+        }
+    }
+
+    /// Logs the warnings the model has ([`Slave::take_warning`]) under `function`'s name. A warning
+    /// is information for the person wiring the system, not a failed call: the call still returns
+    /// OK (fmpy raises on statuses above Warning, but the Reference FMUs' fmusim stops at any status
+    /// above OK), and the message goes out with status Warning in `logStatusWarning`.
+    #[inline]
+    fn log_model_warnings(&mut self, function: &str) {
+        while let Some(message) = self.slave.take_warning() {
+            self.logger.log(Status::Warning, &format!("{function}: {message}"));
         }
     }
 

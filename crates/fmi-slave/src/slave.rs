@@ -66,6 +66,14 @@ pub trait Slave {
     fn do_step(&mut self, t: f64, h: f64) -> Result<(), StepFailure>;
     /// Back to the state right after instantiation (start values).
     fn reset(&mut self);
+    /// A warning the model has for the importer, taken (each is handed over once). The layer asks
+    /// after fmiExitInitializationMode and after each fmiDoStep, the calls where a model uses the
+    /// values it was given, and logs each as a Warning (category `logStatusWarning`) prefixed with the
+    /// call's name; the call's own status is not changed by it (docs/warnings.md says why). A model
+    /// judges there, not in the setters, so that the order in which values were set does not matter.
+    fn take_warning(&mut self) -> Option<String> {
+        None
+    }
     /// Units of work this instance has done so far (a model's right-hand-side evaluations, say),
     /// never decreasing until a reset: a test or fuzzer bounds an input's cost by it, the same on
     /// every machine, where a wall-clock limit would depend on the machine and its load.

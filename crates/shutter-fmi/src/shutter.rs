@@ -13,6 +13,7 @@ use shutter_model::rotor::bearing::BallSet;
 use shutter_model::rotor::drive::{Segment, SpeedProfile};
 use shutter_model::rotor::outputs::{CHANNELS, CHANNEL_COUNT};
 use shutter_model::rotor::parameters::{ParameterSpec, Parameters, ValueKind, PARAMETER_TABLE};
+use shutter_model::rotor::reads::{unread_parameters, NominalSource, Unread};
 use shutter_model::rotor::simulation::{Simulation, SimulationSnapshot};
 use std::any::Any;
 
@@ -201,6 +202,23 @@ pub struct ShutterSlave {
     /// The outputs at the current communication point, computed at their first read after a step,
     /// an input, a parameter or a restored state changed them; reading them again is a copy.
     outputs: Option<[f64; CHANNEL_COUNT]>,
+    /// The tolerance of fmi2SetupExperiment (fmi3EnterInitializationMode), when one was given.
+    experiment_tolerance: Option<f64>,
+    /// Whether the importer set omega or its derivative since instantiation or reset.
+    input_set: bool,
+    /// What was already warned of, and the warnings not yet handed to the layer.
+    warnings: Warnings,
+}
+
+/// The warnings of an instance (docs/warnings.md): each rule warns once per instance, and a reset
+/// re-arms it, since a reset starts a new run from the start values, where the same mistake
+/// deserves the same warning. Restoring an FMU state does not: a master that rolls back has already
+/// been told. None of this is part of the FMU state.
+#[derive(Debug, Default)]
+struct Warnings {
+    ignored_input: bool,
+    input_never_set: bool,
+    pending: std::collections::VecDeque<String>,
 }
 
 impl ShutterSlave {
@@ -215,6 +233,68 @@ impl ShutterSlave {
             preview: None,
             evaluations: 0,
             outputs: None,
+            experiment_tolerance: None,
+            input_set: false,
+            warnings: Warnings::default(),
+        }
+    }
+
+    /// At fmi2ExitInitializationMode, where the parameters and the speed source are final: the
+    /// parameters set to a value the run does not read, and a tolerance of the experiment that the
+    /// solver does not take.
+    fn check_setup(&mut self) {
+        let source = if self.source == SOURCE_INPUT { NominalSource::External } else { NominalSource::Trapezoid };
+        for (name, value, why) in unread_parameters(&self.parameters, source) {
+            let because = match why {
+                Unread::NotTheStroke => {
+                    "drive.source = 0 (the input omega drives the shaft) and only the built-in stroke (drive.source = 1) reads it"
+                        .to_string()
+                }
+                Unread::NoRipple => "drive.ripple_amplitude = 0: there is no ripple to shape".to_string(),
+                Unread::FixedStep => format!(
+                    "solver.method = rk4 steps by solver.max_step = {} s and reads no tolerance (adaptive or rosenbrock do)",
+                    self.parameters.solver.max_step
+                ),
+            };
+            self.warnings.pending.push_back(format!("{name} = {value} is not used: {because}"));
+        }
+        if let Some(tolerance) = self.experiment_tolerance.filter(|t| *t != self.parameters.solver.tolerance) {
+            self.warnings.pending.push_back(format!(
+                "the experiment's tolerance {tolerance:e} is not used: the solver's relative tolerance is the parameter \
+                 solver.tolerance = {:e}; set that instead",
+                self.parameters.solver.tolerance
+            ));
+        }
+    }
+
+    /// Where the input is used, at fmi2ExitInitializationMode and before each step: judged on the
+    /// values in place then, so that the order in which an importer applies its start values does
+    /// not matter (fmpy sets them in no fixed order). The input counts as set when it differs from
+    /// its start (0 rad/s, slope 0): a master that writes an unconnected input's start value has not
+    /// wired anything.
+    #[inline]
+    fn check_input(&mut self, stepping: bool) {
+        let away_from_start = self.omega != 0.0 || self.omega_slope != 0.0;
+        if self.source != SOURCE_INPUT && away_from_start && !self.warnings.ignored_input {
+            self.warnings.ignored_input = true;
+            let what = if self.omega != 0.0 {
+                format!("the input omega = {} rad/s", self.omega)
+            } else {
+                format!("the derivative of the input omega ({} rad/s²)", self.omega_slope)
+            };
+            self.warnings.pending.push_back(format!(
+                "{what} is ignored: drive.source = 1, the built-in trapezoid stroke of the drive.* parameters drives the \
+                 shaft and does not read the input; to drive the shaft from omega, set drive.source = 0"
+            ));
+        }
+        // Only once stepping: a master sets its inputs after initialisation, before the first step.
+        if stepping && self.source == SOURCE_INPUT && !(self.input_set || away_from_start) && !self.warnings.input_never_set {
+            self.warnings.input_never_set = true;
+            self.warnings.pending.push_back(
+                "drive.source = 0 (the input omega drives the shaft), but omega has never been set: the shaft stays at \
+                 omega's start value, 0 rad/s; connect omega, or set drive.source = 1 for the built-in stroke"
+                    .to_string(),
+            );
         }
     }
 
@@ -292,6 +372,7 @@ impl ShutterSlave {
         // A new value without a new derivative is held over the step.
         self.omega = value;
         self.omega_slope = 0.0;
+        self.input_set = true;
         self.input_changed();
         Ok(())
     }
@@ -388,6 +469,7 @@ impl Slave for ShutterSlave {
         match (Self::role(vr)?, order) {
             (Role::Input, 1) => {
                 self.omega_slope = value;
+                self.input_set = true;
                 self.input_changed();
                 Ok(())
             }
@@ -396,8 +478,9 @@ impl Slave for ShutterSlave {
         }
     }
 
-    fn setup_experiment(&mut self, start_time: f64, _stop: Option<f64>, _tolerance: Option<f64>) -> Result<(), String> {
+    fn setup_experiment(&mut self, start_time: f64, _stop: Option<f64>, tolerance: Option<f64>) -> Result<(), String> {
         self.start_time = start_time;
+        self.experiment_tolerance = tolerance;
         self.setup_changed();
         Ok(())
     }
@@ -406,11 +489,14 @@ impl Slave for ShutterSlave {
         self.parameters.validate().map_err(|e| e.to_string())?;
         self.simulation = Some(self.build()?);
         self.setup_changed();
+        self.check_setup();
+        self.check_input(false);
         Ok(())
     }
 
     fn do_step(&mut self, t: f64, h: f64) -> Result<(), StepFailure> {
         check_step_budget(h, self.parameters.solver.max_step).map_err(StepFailure::Error)?;
+        self.check_input(true);
         let sim = self.simulation.as_mut().ok_or_else(|| StepFailure::Error("not initialised".into()))?;
         // The layer's time and the model's agree unless an FMU state from outside said otherwise;
         // integrating the gap would be unbounded work for a step of any size.
@@ -439,6 +525,10 @@ impl Slave for ShutterSlave {
 
     fn reset(&mut self) {
         *self = Self::new();
+    }
+
+    fn take_warning(&mut self) -> Option<String> {
+        self.warnings.pending.pop_front()
     }
 
     fn work(&self) -> u64 {

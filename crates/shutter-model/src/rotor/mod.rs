@@ -8,4 +8,5 @@ pub mod dynamics;
 pub mod excitation;
 pub mod outputs;
 pub mod parameters;
+pub mod reads;
 pub mod simulation;
