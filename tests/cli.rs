@@ -984,6 +984,117 @@ fn bearing_limits_are_warned_of() {
     assert!(ok && !said.contains("warning"), "{said}");
 }
 
+/// Runs `simulate` with `args` (a short run unless they say otherwise) and returns standard error;
+/// the run must succeed.
+fn simulate_stderr(dir: &Path, args: &[&str]) -> String {
+    let out = dir.join("F.csv").display().to_string();
+    let mut all = vec!["simulate"];
+    all.extend_from_slice(args);
+    all.extend_from_slice(&["--dt", "1e-3", "--out", &out]);
+    let (ok, _, said) = run(&all);
+    assert!(ok, "{args:?}: {said}");
+    said
+}
+
+#[test]
+fn a_speed_table_whose_numbers_look_like_ms_or_rpm_is_warned_of() {
+    let dir = tempfile::tempdir().unwrap();
+    let table = |name: &str, text: &str| {
+        let path = dir.path().join(name);
+        std::fs::write(&path, text).unwrap();
+        format!("table:{}", path.display())
+    };
+    // The default stroke in milliseconds under the generic header: it would run for 2120 s.
+    let ms = table("ms.csv", "time,speed\n0,0\n100,0\n110,0.75\n2110,0.75\n2120,0\n");
+    let said = simulate_stderr(dir.path(), &["--profile", &ms, "--duration", "0.01"]);
+    assert!(
+        said.contains(&format!(
+            "warning: {}: the time column 'time' ends at 2120 s and every step is 1 s or more: that looks like milliseconds \
+             (a stroke takes about 2 s); if it is, name the column time_ms, and if it is seconds, name it time_s",
+            dir.path().join("ms.csv").display()
+        )),
+        "{said}"
+    );
+    assert_eq!(said.matches("warning").count(), 1, "{said}");
+    // The operating speed in rpm without a header: read as 7.2 rad/s.
+    let rpm = table("rpm.csv", "0,0\n0.1,7.2\n0.2,7.2\n");
+    let said = simulate_stderr(dir.path(), &["--profile", &rpm, "--duration", "0.01"]);
+    assert!(
+        said.contains(
+            "the speed column (no header: read as rad/s) peaks at 7.2 rad/s, above 5 rad/s (the shutter runs at 0.75 rad/s, \
+             7.2 rpm): that looks like rpm; if it is, name the column speed_rpm, and if it is rad/s, name it speed_rad_s"
+        ),
+        "{said}"
+    );
+    assert_eq!(said.matches("warning").count(), 1, "{said}");
+    // The same numbers under headers that name their units, and a plain stroke in s and rad/s: quiet.
+    for good in [
+        table("named.csv", "time_ms,speed_rpm\n0,0\n100,0\n110,7.2\n2110,7.2\n2120,0\n"),
+        table("seconds.csv", "time_s,speed_rad_s\n0,0\n100,0\n110,7.2\n2110,7.2\n2120,0\n"),
+        table("stroke.csv", "time,speed\n0,0\n0.1,0\n0.11,0.75\n2.11,0.75\n2.12,0\n"),
+        table("bare.csv", "0,0\n0.1,2\n0.2,-2\n"),
+    ] {
+        let said = simulate_stderr(dir.path(), &["--profile", &good, "--duration", "0.01"]);
+        assert!(!said.contains("warning"), "{good}: {said}");
+    }
+    // Beyond the speed range a table is refused; a generic header gets the rpm hint.
+    let inputs = tempfile::tempdir().unwrap();
+    let fast = inputs.path().join("fast.csv");
+    std::fs::write(&fast, "time,speed\n0,0\n0.02,72\n").unwrap();
+    let profile = format!("table:{}", fast.display());
+    fails_cleanly(
+        dir.path(),
+        "G.csv",
+        &["simulate", "--profile", &profile, "--out", "{OUT}"],
+        &["72", "if the column is in rpm, name it speed_rpm"],
+    );
+}
+
+#[test]
+fn parameters_the_profile_does_not_read_are_warned_of() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let said = simulate_stderr(d, &["--profile", "constant", "--set", "drive.accel_time=0.02", "--duration", "0.01"]);
+    assert!(
+        said.contains("warning: drive.accel_time = 0.02 is not used: --profile constant does not read it, only --profile trapezoid does"),
+        "{said}"
+    );
+    let table = d.join("t.csv");
+    std::fs::write(&table, "time,speed\n0,0\n0.01,0.5\n").unwrap();
+    let profile = format!("table:{}", table.display());
+    let said = simulate_stderr(d, &["--profile", &profile, "--speed", "1", "--set", "drive.hold_time=1"]);
+    assert!(said.contains(&format!("warning: drive.speed = 1 is not used: --profile {profile} takes its speeds from the table")), "{said}");
+    assert!(
+        said.contains(&format!("warning: drive.hold_time = 1 is not used: --profile {profile} takes its speeds from the table")),
+        "{said}"
+    );
+    let rk4 = ["--set", "solver.method=rk4", "--set", "solver.max_step=1e-4"];
+    let said = simulate_stderr(d, &[&rk4[..], &["--profile", "constant", "--duration", "0.01", "--set", "solver.tolerance=1e-7"]].concat());
+    assert!(
+        said.contains(
+            "warning: solver.tolerance = 1e-7 is not used: solver.method = rk4 steps by solver.max_step and reads no tolerance \
+             (adaptive or rosenbrock do)"
+        ),
+        "{said}"
+    );
+    let said = simulate_stderr(d, &["--set", "drive.ripple_phase=0.5", "--duration", "0.01"]);
+    assert!(
+        said.contains("warning: drive.ripple_phase = 0.5 is not used: drive.ripple_amplitude = 0: there is no ripple to shape"),
+        "{said}"
+    );
+    // What each profile reads, set: nothing to tell.
+    for args in [
+        &["--profile", "constant", "--set", "drive.speed=1", "--duration", "0.01"][..],
+        &["--profile", "constant", "--speed", "1", "--duration", "0.01"],
+        &["--set", "drive.accel_time=0.02", "--set", "drive.speed=1", "--duration", "0.01"],
+        &["--set", "drive.ripple_amplitude=0.01", "--set", "drive.ripple_order=3", "--duration", "0.01"],
+        &[&rk4[..], &["--profile", "constant", "--duration", "0.01"]].concat(),
+    ] {
+        let said = simulate_stderr(d, args);
+        assert!(!said.contains("warning"), "{args:?}: {said}");
+    }
+}
+
 #[test]
 fn the_last_sample_of_a_run_that_ends_on_the_grid_is_kept() {
     let dir = tempfile::tempdir().unwrap();

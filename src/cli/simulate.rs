@@ -10,6 +10,7 @@ use shutter_model::rotor::bearing::{static_ball_load_limit_n, STATIC_RATING_CONT
 use shutter_model::rotor::drive::SpeedProfile;
 use shutter_model::rotor::outputs::{Outputs, CHANNELS, PLATE_CHANNELS};
 use shutter_model::rotor::parameters::Parameters;
+use shutter_model::rotor::reads::{unread_parameters, NominalSource, Unread};
 use shutter_model::{Simulation, TimeSeries};
 use std::fmt;
 use std::path::{Path, PathBuf};
@@ -132,12 +133,37 @@ impl fmt::Display for ProfileChoice {
 }
 
 impl ProfileChoice {
-    fn profile(&self, p: &Parameters) -> Result<SpeedProfile> {
+    /// The profile, and the warnings of a table that looks like it is in other units.
+    fn profile(&self, p: &Parameters) -> Result<(SpeedProfile, Vec<String>)> {
         match self {
-            Self::Trapezoid => Ok(SpeedProfile::trapezoid(&p.drive)),
-            Self::Constant => Ok(SpeedProfile::Constant { speed_rad_s: p.drive.speed }),
-            Self::Table(path) => read_speed_table(path),
+            Self::Trapezoid => Ok((SpeedProfile::trapezoid(&p.drive), vec![])),
+            Self::Constant => Ok((SpeedProfile::Constant { speed_rad_s: p.drive.speed }, vec![])),
+            Self::Table(path) => read_speed_table(path).map(|t| (t.profile, t.warnings)),
         }
+    }
+
+    /// Warnings for parameters set (by `--set`, `--config` or `--speed`) to a value this profile's
+    /// run does not read ([`unread_parameters`]).
+    fn unread_warnings(&self, p: &Parameters) -> Vec<String> {
+        let source = match self {
+            Self::Trapezoid => NominalSource::Trapezoid,
+            Self::Constant => NominalSource::Constant,
+            Self::Table(_) => NominalSource::External,
+        };
+        unread_parameters(p, source)
+            .into_iter()
+            .map(|(name, value, why)| {
+                let because = match (why, self) {
+                    (Unread::NotTheStroke, Self::Table(_)) => format!("--profile {self} takes its speeds from the table"),
+                    (Unread::NotTheStroke, _) => format!("--profile {self} does not read it, only --profile trapezoid does"),
+                    (Unread::NoRipple, _) => "drive.ripple_amplitude = 0: there is no ripple to shape".to_string(),
+                    (Unread::FixedStep, _) => {
+                        "solver.method = rk4 steps by solver.max_step and reads no tolerance (adaptive or rosenbrock do)".to_string()
+                    }
+                };
+                format!("warning: {name} = {} is not used: {because}", decimal(value))
+            })
+            .collect()
     }
 }
 
@@ -149,7 +175,8 @@ pub(super) fn run(a: SimulateArgs) -> Result<()> {
     if let Some(w) = a.speed {
         p.set("drive.speed", w)?;
     }
-    let profile = a.profile.profile(&p)?;
+    let (profile, mut warnings) = a.profile.profile(&p)?;
+    warnings.extend(a.profile.unread_warnings(&p));
     let duration = match a.duration {
         Some(d) => {
             check_positive("--duration", d, MAX_DURATION_S)?;
@@ -165,6 +192,10 @@ pub(super) fn run(a: SimulateArgs) -> Result<()> {
     let series = sim.run_sampled(duration, a.dt)?;
     let wall = started.elapsed().as_secs_f64();
     write_time_series(&a.out, &series)?;
+    // Once the run is written: a run that fails says one line, its error.
+    for warning in &warnings {
+        eprintln!("{warning}");
+    }
     if let Some(plot_path) = &a.plot {
         // Label only where the stroke starts and where it starts to stop: the ramps are too short
         // for four readable labels.

@@ -93,17 +93,75 @@ fn column_names(columns: &[(&str, f64)]) -> String {
     columns.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", ")
 }
 
+/// A speed table read: its profile, and what looks wrong in it but is not refused (each warning
+/// one line, for standard error).
+pub struct SpeedTable {
+    pub profile: SpeedProfile,
+    pub warnings: Vec<String>,
+}
+
+/// A table without a header, or with the generic `time`, that ends after this long [s] and whose
+/// every step is 1 or more looks like milliseconds: a shutter stroke takes about 2 s (the default
+/// 2.12 s), so a table in seconds this long is fifty strokes with not one row closer than a second
+/// to the next, while the same stroke in milliseconds (0, 100, 110, 2110, 2120) is exactly that.
+const MS_LOOKING_END_S: f64 = 100.0;
+/// A table without a header, or with the generic `speed`, whose |speed| peaks above this [rad/s]
+/// looks like rpm: the shutter runs at 0.75 rad/s and the paper's speeds span 0.25–2 rad/s, which
+/// in rpm are 2.4–19; 5 rad/s is 2.5 times the fastest of them, and an rpm table of the operating
+/// speed (7.2 rpm) is above it. Beyond 50 rad/s the table is refused anyway (the speed range).
+const RPM_LOOKING_PEAK_RAD_S: f64 = 5.0;
+
+/// Whether a column's header leaves its unit to be guessed: none, or the generic `name`.
+fn generic(header: Option<&str>, name: &str) -> bool {
+    match header {
+        None => true,
+        Some(h) => h.eq_ignore_ascii_case(name),
+    }
+}
+
+/// Warnings for a table whose generic or missing header leaves its units to be guessed and whose
+/// numbers look like the other unit: `time` (`None`: no header) that looks like ms, `speed` that
+/// looks like rpm. A header that names its unit (`time_s`, `speed_rad_s` …) is taken at its word.
+fn unit_warnings(path: &Path, time: Option<&str>, speed: Option<&str>, points: &[(f64, f64)]) -> Vec<String> {
+    let column = |header: Option<&str>, name: &str, unit: &str| match header {
+        Some(h) => format!("the {name} column '{h}'"),
+        None => format!("the {name} column (no header: read as {unit})"),
+    };
+    let mut warnings = Vec::new();
+    let end = points.last().map_or(0.0, |p| p.0);
+    if generic(time, "time") && end > MS_LOOKING_END_S && points.windows(2).all(|w| w[1].0 - w[0].0 >= 1.0) {
+        warnings.push(format!(
+            "warning: {}: {} ends at {end} s and every step is 1 s or more: that looks like milliseconds (a stroke takes \
+             about 2 s); if it is, name the column time_ms, and if it is seconds, name it time_s",
+            path.display(),
+            column(time, "time", "seconds")
+        ));
+    }
+    let peak = points.iter().map(|p| p.1.abs()).fold(0.0, f64::max);
+    if generic(speed, "speed") && peak > RPM_LOOKING_PEAK_RAD_S {
+        warnings.push(format!(
+            "warning: {}: {} peaks at {peak} rad/s, above {RPM_LOOKING_PEAK_RAD_S} rad/s (the shutter runs at 0.75 rad/s, \
+             7.2 rpm): that looks like rpm; if it is, name the column speed_rpm, and if it is rad/s, name it speed_rad_s",
+            path.display(),
+            column(speed, "speed", "rad/s")
+        ));
+    }
+    warnings
+}
+
 /// A speed table: rows of time and speed, linearly interpolated; `#` starts a comment. A header
 /// line names the units, and the values are converted to SI: time in `time_s` (or `time`) or
 /// `time_ms`, speed in `speed_rad_s` (or `speed`), `speed_rpm` or `speed_deg_s`. Without a header
 /// the columns are seconds and rad/s. Any other header is refused: a table in milliseconds read
-/// as seconds would run a thousand times too long.
-pub fn read_speed_table(path: &Path) -> Result<SpeedProfile> {
+/// as seconds would run a thousand times too long. A generic or missing header whose numbers look
+/// like milliseconds or rpm is read as asked, with a warning ([`unit_warnings`]).
+pub fn read_speed_table(path: &Path) -> Result<SpeedTable> {
     let text = std::fs::read_to_string(path).map_err(|e| FileError::new(path, e))?;
     let mut points = Vec::new();
     let mut reader =
         csv::ReaderBuilder::new().has_headers(false).comment(Some(b'#')).trim(csv::Trim::All).flexible(true).from_reader(text.as_bytes());
     let (mut time_factor, mut speed_factor) = (1.0, 1.0);
+    let mut header: Option<(String, String)> = None;
     for (i, record) in reader.records().enumerate() {
         let record = record.map_err(|e| csv_error(path, e))?;
         let row = record.iter().collect::<Vec<_>>().join(",");
@@ -119,6 +177,7 @@ pub fn read_speed_table(path: &Path) -> Result<SpeedProfile> {
                 speed_factor = column_factor(SPEED_COLUMNS, speed).ok_or_else(|| {
                     csv_error(path, format!("line {line}: unknown speed column '{speed}': allowed {}", column_names(SPEED_COLUMNS)))
                 })?;
+                header = Some((time.to_string(), speed.to_string()));
             }
             _ => {
                 return Err(csv_error(path, format!("line {line}: expected two numbers, time and speed (e.g. 0.1,0.75), found '{row}'")));
@@ -132,5 +191,51 @@ pub fn read_speed_table(path: &Path) -> Result<SpeedProfile> {
              --profile constant --speed W)",
         ));
     }
-    SpeedProfile::table(points).map_err(|e| csv_error(path, e))
+    let (time, speed) = (header.as_ref().map(|h| h.0.as_str()), header.as_ref().map(|h| h.1.as_str()));
+    let warnings = unit_warnings(path, time, speed, &points);
+    let profile = SpeedProfile::table(points).map_err(|e| {
+        // A speed out of range under a header that does not name its unit is most likely rpm.
+        let hint = if generic(speed, "speed") && e.to_string().contains("out of range") {
+            "; if the column is in rpm, name it speed_rpm"
+        } else {
+            ""
+        };
+        csv_error(path, format!("{e}{hint}"))
+    })?;
+    Ok(SpeedTable { profile, warnings })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn warnings(time: Option<&str>, speed: Option<&str>, points: &[(f64, f64)]) -> Vec<String> {
+        unit_warnings(Path::new("t.csv"), time, speed, points)
+    }
+
+    #[test]
+    fn milliseconds_are_suspected_past_100_s_with_no_step_under_1() {
+        let stroke_ms = [(0.0, 0.0), (100.0, 0.0), (110.0, 0.75), (2110.0, 0.75), (2120.0, 0.0)];
+        for header in [None, Some("time"), Some("TIME")] {
+            let w = warnings(header, Some("speed"), &stroke_ms);
+            assert!(w.len() == 1 && w[0].contains("time_ms") && w[0].contains("ends at 2120 s"), "{w:?}");
+        }
+        // Named as seconds, or in ms already: taken at its word.
+        assert!(warnings(Some("time_s"), None, &stroke_ms).is_empty());
+        assert!(warnings(Some("time_ms"), None, &stroke_ms).is_empty());
+        // A long table in seconds with a row closer than 1 s, or one that ends by 100 s: no warning.
+        assert!(warnings(None, None, &[(0.0, 0.0), (0.5, 0.75), (200.0, 0.75)]).is_empty());
+        assert!(warnings(None, None, &[(0.0, 0.0), (100.0, 0.75)]).is_empty());
+        assert_eq!(warnings(None, None, &[(0.0, 0.0), (100.5, 0.75)]).len(), 1);
+    }
+
+    #[test]
+    fn rpm_is_suspected_above_5_rad_s() {
+        let rpm = [(0.0, 0.0), (0.1, -7.2), (2.1, 0.0)];
+        let w = warnings(Some("time"), Some("speed"), &rpm);
+        assert!(w.len() == 1 && w[0].contains("speed_rpm") && w[0].contains("peaks at 7.2 rad/s"), "{w:?}");
+        assert_eq!(warnings(None, None, &rpm).len(), 1);
+        assert!(warnings(None, Some("speed_rad_s"), &rpm).is_empty());
+        assert!(warnings(None, None, &[(0.0, 0.0), (0.1, 5.0), (2.0, 2.0)]).is_empty(), "5 rad/s is a fast stroke, no more");
+    }
 }
