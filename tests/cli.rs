@@ -1051,6 +1051,29 @@ fn a_speed_table_whose_numbers_look_like_ms_or_rpm_is_warned_of() {
 }
 
 #[test]
+fn waterfall_warns_of_the_parameters_its_runs_replace_or_do_not_read() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |extra: &[&str]| {
+        let out = dir.path().join("wf");
+        let base = ["waterfall", "--speeds", "0.5", "--settle", "0", "--record", "14", "--sample-rate", "512", "--quiet", "--out"];
+        let o = cmd().args(base).arg(&out).args(extra).output().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8(o.stderr).unwrap()
+    };
+    let said = run(&["--set", "drive.speed=1", "--set", "drive.accel_time=0.02"]);
+    assert!(said.contains("warning: drive.speed = 1 is not used: waterfall runs at each speed of --speeds"), "{said}");
+    assert!(
+        said.contains("warning: drive.accel_time = 0.02 is not used: --run constant runs at constant speed and does not read it"),
+        "{said}"
+    );
+    // Strokes read the stroke's times; the speed still comes from --speeds.
+    let said = run(&["--run", "stroke", "--set", "drive.speed=1", "--set", "drive.accel_time=0.02"]);
+    assert!(said.contains("warning: drive.speed = 1 is not used"), "{said}");
+    assert!(!said.contains("drive.accel_time"), "{said}");
+    assert!(!run(&[]).contains("warning"), "the defaults leave nothing unread");
+}
+
+#[test]
 fn parameters_the_profile_does_not_read_are_warned_of() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();

@@ -11,6 +11,8 @@ use clap::{Args, ValueEnum};
 use shutter_model::analysis::spectrum::Window;
 use shutter_model::analysis::waterfall::{self, WaterfallRun, WaterfallSettings, PAPER_SPEEDS_RAD_S};
 use shutter_model::rotor::outputs::{CHANNELS, PLATE_CHANNELS};
+use shutter_model::rotor::parameters::Parameters;
+use shutter_model::rotor::reads::{unread_parameters, NominalSource, Unread};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -56,6 +58,36 @@ enum RunChoice {
     Stroke,
 }
 
+/// Warnings for parameters set to a value the waterfall's runs do not read: `drive.speed`, which each
+/// run replaces by its speed of `--speeds`, and what the run's profile leaves unread
+/// (shutter-model's `rotor::reads`).
+fn unread_warnings(p: &Parameters, run: WaterfallRun) -> Vec<String> {
+    let (source, profile) = match run {
+        WaterfallRun::Constant => (NominalSource::Constant, "--run constant"),
+        WaterfallRun::Stroke => (NominalSource::Trapezoid, "--run stroke"),
+    };
+    let mut warnings = Vec::new();
+    let default_speed = Parameters::default().drive.speed;
+    if p.drive.speed != default_speed {
+        warnings.push(format!(
+            "warning: drive.speed = {} is not used: waterfall runs at each speed of --speeds (default the paper's eight); \
+             give the speed there",
+            super::decimal(p.drive.speed)
+        ));
+    }
+    for (name, value, why) in unread_parameters(p, source) {
+        let because = match why {
+            Unread::NotTheStroke => format!("{profile} runs at constant speed and does not read it, only --run stroke does"),
+            Unread::NoRipple => "drive.ripple_amplitude = 0: there is no ripple to shape".to_string(),
+            Unread::FixedStep => {
+                "solver.method = rk4 steps by solver.max_step and reads no tolerance (adaptive or rosenbrock do)".to_string()
+            }
+        };
+        warnings.push(format!("warning: {name} = {} is not used: {because}", super::decimal(value)));
+    }
+    warnings
+}
+
 #[derive(Debug, Clone, Copy, ValueEnum)]
 enum PictureFormat {
     Png,
@@ -83,6 +115,9 @@ pub(super) fn run(a: WaterfallArgs) -> Result<()> {
     // Before the long computation: bad settings, and an --out that cannot be a folder, are said
     // now, not after it.
     waterfall::check(&p, &speeds, &settings)?;
+    for warning in unread_warnings(&p, run) {
+        eprintln!("{warning}");
+    }
     if a.out.exists() && !a.out.is_dir() {
         return Err(Error::Input(format!(
             "--out {}: is a file; waterfall writes a folder (waterfall_<channel>.{} pictures and orders.csv)",
