@@ -21,7 +21,8 @@ cargo clippy --locked --workspace --all-targets -- -D warnings
 scripts/build.sh --require-win64 -- -p fmi2-host -p fmu-faults --lib --bin fmu-run --bin panic-sites
 cargo test --release --locked --workspace
 scripts/venv.sh
-.venv/bin/python -m pytest -q tests/python
+# The slowest tests are listed, so a run that grows past the CI budget says where.
+.venv/bin/python -m pytest -q --durations=15 tests/python
 # A bounded fuzzing campaign of the FMI surface (45 s per target); scripts/fuzz.sh alone runs long ones.
 scripts/fuzz.sh 45
 
