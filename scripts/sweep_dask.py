@@ -23,7 +23,9 @@ inputs over [(k-1)h, kh] the straight line from the loads at (k-1)h to those at 
 first derivatives), "stroke" samples the shutter's loads alone, "constant" runs the shutter at
 constant drive.speed (drive.source = 0, input omega) and reads the loads after the settle time.
 The shutter is stepped to exactly k*h (its step size is k*h - (k-1)*h, which sums back to k*h
-without rounding), so its solver sees the same end points as the native run's.
+without rounding), so its solver sees the same end points as the native run's. A chain sample's h is
+its own (`coupling_step`: the study's step, or the reference step for short ramps and light
+preloads). The numerical-error check and the per-cell statistics are the native --merge's work.
 
 Only the standard library is imported at the top: the scheduler imports this file too (upload_file)
 and needs neither numpy nor fmpy.
@@ -276,6 +278,9 @@ class _Engine:
             s.set_value("drive.source", 0)
         s.initialise()
         h = job["step_s"]
+        if kind == "chain" and job.get("step_rule"):
+            accel, decel, preload = s.get_reals(["drive.accel_time", "drive.decel_time", "bearing.preload"])
+            h = coupling_step(h, job["check_step_s"], job["step_rule"], accel, decel, preload)
         if job["duration_s"] is not None:
             steps = round(job["duration_s"] / h)
         else:
@@ -382,6 +387,21 @@ def _engine(fmus):
     if engine is None:
         engine = _ENGINES[fmus["digest"]] = _Engine(fmus)
     return engine
+
+
+def coupling_step(step, reference, rule, accel, decel, preload):
+    """A chain sample's coupling step, as Study::coupling_step computes it (src/study/spec.rs): the
+    study's step where both ramps are at least rule["smooth_ramp_s"] long and the preload at least
+    rule["smooth_preload_n"], otherwise the step divided by the whole number that brings it to the
+    check's reference step (the same floating-point operations, so the same bits)."""
+    ramp = min(accel, decel)
+    if ramp >= rule["smooth_ramp_s"] * (1.0 - 1e-9) and preload >= rule["smooth_preload_n"]:
+        return step
+    if not reference < step:
+        return step
+    most = max(float(math.floor(step / reference)), 1.0)
+    m = min(float(math.ceil(step / reference)), most)
+    return step / m
 
 
 def run_chunk(fmus, job, chunk):
@@ -585,7 +605,8 @@ def sweep(args):
             paths, blob = _fmus(cli, out, args.fmus)
             _check_names(paths, names, study["fixed"])
             job = {"run": run, "step_s": study["step_s"], "duration_s": study["duration_s"], "settle_s": study["settle_s"],
-                   "names": names, "fixed": study["fixed"]}
+                   "names": names, "fixed": study["fixed"], "check_step_s": study.get("check_step_s"),
+                   "step_rule": study.get("step_rule")}
             throughput = _distribute(args, blob, job, missing, fd, done, len(FIGURE_COLUMNS[run]))
     finally:
         os.close(fd)

@@ -46,6 +46,13 @@ fn bad_specs_are_refused_before_anything_runs_with_the_name_and_the_allowed_rang
         ("[sweep]\nsamples = 4\n[parameters]\n\"blade.mass\" = { distribution = \"normal\", mean = 1, std = 0.1 }\n[budgets]\njitter = 0.2", &["jitter", "jitter_rms_x"]),
         ("[sweep]\nsamples = 4\n[parameters]\n\"blade.mass\" = { distribution = \"normal\", mean = 1, std = 0.1 }\n[fixed]\n\"blade.mass\" = 2", &["blade.mass", "both"]),
         ("[sweep]\nsamples = 4\nsettle = 1\n[parameters]\n\"blade.mass\" = { distribution = \"normal\", mean = 1, std = 0.1 }", &["settle", "constant"]),
+        ("[sweep]\nsamples = 4\nrun = \"stroke\"\ncheck_samples = 3\n[parameters]\n\"blade.mass\" = { distribution = \"normal\", mean = 1, std = 0.1 }", &["check_samples", "chain", "no coupling step"]),
+        ("[sweep]\nsamples = 4\ncheck_step = 5e-4\n[parameters]\n\"blade.mass\" = { distribution = \"normal\", mean = 1, std = 0.1 }", &["check_step = 0.0005", "coarser"]),
+        ("[sweep]\nsamples = 4\ncheck_step = 3e-5\nduration = 0.3001\nstep = 1e-4\n[parameters]\n\"blade.mass\" = { distribution = \"normal\", mean = 1, std = 0.1 }", &["check_step = 0.00003", "whole number"]),
+        ("[sweep]\nsamples = 4\ntolerance = 0\n[parameters]\n\"blade.mass\" = { distribution = \"normal\", mean = 1, std = 0.1 }", &["tolerance = 0", "0 < tolerance < 1"]),
+        ("[sweep]\nsamples = 4\non_exceeded = \"ignore\"\n[parameters]\n\"blade.mass\" = { distribution = \"normal\", mean = 1, std = 0.1 }", &["ignore", "\"warn\" or \"fail\""]),
+        ("[sweep]\nsamples = 4\npooled = 1\n[parameters]\n\"blade.mass\" = { distribution = \"normal\", mean = 1, std = 0.1 }", &["pooled = 1", "true or false"]),
+        ("[sweep]\nsamples = 4\ncheck_samples = -1\n[parameters]\n\"blade.mass\" = { distribution = \"normal\", mean = 1, std = 0.1 }", &["check_samples = -1"]),
         // Consistency between parameters is checked per sample: 20 balls of 4.76 mm need π·D_m > 95 mm.
         ("[sweep]\nsampling = \"grid\"\n[parameters]\n\"bearing.balls\" = { values = [10, 20] }", &["sample 1", "do not fit"]),
     ];
@@ -454,7 +461,7 @@ fn the_end_of_a_study_takes_the_first_run_of_each_sample_and_ignores_runs_outsid
     let plan = Plan::draw(&s).unwrap();
     let dir = tempfile::tempdir().unwrap();
     let runs = [Run::ok(0, vec![1.0, 2.0]), Run::ok(0, vec![9.0, 9.0]), Run::ok(1, vec![3.0, 4.0]), Run::ok(2, vec![7.0, 7.0])];
-    let summary = shutter_fmu::study::finish(dir.path(), &s, &plan, &runs).unwrap();
+    let summary = shutter_fmu::study::finish(dir.path(), &s, &plan, &runs, 1).unwrap();
     assert_eq!(summary.samples, 2);
     let results = std::fs::read_to_string(dir.path().join("results.csv")).unwrap();
     let rows: Vec<&str> = results.lines().skip(1).collect();

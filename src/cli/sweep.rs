@@ -112,7 +112,7 @@ pub(super) fn run(a: SweepArgs) -> Result<()> {
         bar.finish_and_clear();
     }
     let ran = runs.len() - before;
-    let summary = study::finish(&a.out, &study, &plan, &runs)?;
+    let summary = study::finish(&a.out, &study, &plan, &runs, jobs)?;
     let wall = started.elapsed().as_secs_f64();
     let mut report = format!("{} samples ({ran} run now", summary.samples);
     if ran > 0 {
@@ -120,9 +120,9 @@ pub(super) fn run(a: SweepArgs) -> Result<()> {
     }
     report += &format!("), {} failed", summary.failed.len());
     report!("{report}");
-    for b in &summary.budgets {
-        report!(
-            "  {} > {}{}: {} of {} samples, P = {:.4} (95 % interval {:.4} – {:.4})",
+    let budget_line = |b: &study::BudgetSummary| {
+        format!(
+            "{} > {}{}: {} of {} samples, P = {:.4} (95 % interval {:.4} – {:.4})",
             b.figure,
             b.limit,
             if b.unit == "1" { String::new() } else { format!(" {}", b.unit) },
@@ -131,8 +131,87 @@ pub(super) fn run(a: SweepArgs) -> Result<()> {
             b.probability,
             b.interval95[0],
             b.interval95[1]
+        )
+    };
+    let cells = !summary.grid.is_empty();
+    for cell in &summary.cells {
+        match &cell.content {
+            study::CellContent::Statistics(s) => {
+                let indent = if cells {
+                    report!("  cell {}: {} samples, {} finished", cell.grid.describe(), s.samples, s.finished);
+                    "    "
+                } else {
+                    "  "
+                };
+                for b in &s.budgets {
+                    report!("{indent}{}", budget_line(b));
+                }
+            }
+            study::CellContent::Point(p) => {
+                let verdicts: Vec<String> =
+                    p.budgets.iter().map(|v| format!("{} {}", v.figure, if v.ok { "within budget" } else { "OVER budget" })).collect();
+                report!(
+                    "  {}: {}{}",
+                    cell.grid.describe(),
+                    p.status,
+                    if verdicts.is_empty() { String::new() } else { format!(", {}", verdicts.join(", ")) }
+                );
+            }
+        }
+    }
+    if let Some(note) = &summary.note {
+        report!("  ({note})");
+    }
+    if let Some(p) = &summary.pooled {
+        report!("  POOLED ({}):", p.label);
+        for b in &p.statistics.budgets {
+            report!("    {}", budget_line(b));
+        }
+    }
+    let mut exceeded = None;
+    if let Some(e) = &summary.numerical_error {
+        let at_reference = if e.at_reference_step > 0 {
+            format!("; {} samples ran at the reference step itself (short ramps, light preloads)", e.at_reference_step)
+        } else {
+            String::new()
+        };
+        report!(
+            "numerical error: {} samples at coupling step {:e} s re-run at the reference {:e} s{at_reference}; largest relative deviation:",
+            e.samples.len(),
+            e.step_s,
+            e.reference_step_s,
         );
+        for f in &e.figures {
+            let sample = f.sample.map(|id| format!(" (sample {id})")).unwrap_or_default();
+            let held = if f.held { format!("tolerance {:e}", e.tolerance) } else { "reported, not held".to_string() };
+            report!("  {:<13} {:.2e}{sample}, {held}", f.figure.key(), f.largest_relative);
+        }
+        if !e.failed.is_empty() {
+            report!("  {} reference runs failed (check.csv says why)", e.failed.len());
+        }
+        if e.exceeded {
+            let worst = e
+                .figures
+                .iter()
+                .filter(|f| f.held && f.largest_relative > e.tolerance)
+                .map(|f| format!("{} {:.2e} at sample {}", f.figure, f.largest_relative, f.sample.unwrap_or_default()))
+                .collect::<Vec<_>>()
+                .join(", ");
+            exceeded = Some(format!(
+                "the study's numerical error exceeds its tolerance {:e}: {worst} (relative to the {:e} s reference; check.csv). \
+                 Set a smaller [sweep] step, or raise [sweep] tolerance",
+                e.tolerance, e.reference_step_s
+            ));
+        }
     }
     report!("wrote {}/results.csv, summary.json and pictures", a.out.display());
+    if let Some(message) = exceeded {
+        match study.on_exceeded {
+            study::OnExceeded::Warn => eprintln!("WARNING: {message} ([sweep] on_exceeded = \"warn\": the study's files are written)"),
+            study::OnExceeded::Fail => {
+                return Err(Error::Input(format!("{message} ([sweep] on_exceeded = \"fail\"; the study's files are written, flagged)")))
+            }
+        }
+    }
     Ok(())
 }

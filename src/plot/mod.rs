@@ -32,7 +32,7 @@ mod time;
 mod waterfall;
 
 pub use spectra::{plot_cumulative_rms, plot_psd, plot_spectra};
-pub use study::{plot_distribution, plot_sensitivity, Distribution};
+pub use study::{plot_distribution, plot_sensitivity, Distribution, DistributionPanel, SensitivityBlock, MAX_CELL_PANELS};
 pub use style::{viridis, MAX_PANELS};
 pub use time::plot_time_histories;
 pub use waterfall::plot_waterfall;

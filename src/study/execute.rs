@@ -28,7 +28,7 @@ pub fn run_sample(study: &Study, plan: &Plan, id: usize) -> Run {
     let figures = study.run.figures().len();
     let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| -> Result<Vec<f64>> {
         let p = plan.parameters(study, id)?;
-        measure(study, &p)
+        measure(study, &p, None)
     }));
     match outcome {
         Ok(Ok(values)) => Run::ok(id, values),
@@ -46,9 +46,23 @@ fn magnitudes(sim: &Simulation) -> (f64, f64) {
     (norm(o.force_n), norm(o.moment_n_m))
 }
 
-/// The run kind's figures for one parameter set.
-fn measure(study: &Study, p: &Parameters) -> Result<Vec<f64>> {
-    let step = study.step_s;
+/// Sample `id` of a chain study re-run at the check's reference step: its figures, or the error.
+pub fn run_reference(study: &Study, plan: &Plan, id: usize) -> std::result::Result<Vec<f64>, String> {
+    let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| -> Result<Vec<f64>> {
+        let p = plan.parameters(study, id)?;
+        measure(study, &p, Some(study.check_step_s))
+    }));
+    match outcome {
+        Ok(Ok(values)) if values.iter().all(|v| v.is_finite()) => Ok(values),
+        Ok(Ok(values)) => Err(format!("a figure is not finite: {values:?}")),
+        Ok(Err(e)) => Err(e.to_string()),
+        Err(_) => Err("internal error (a bug; please report it)".into()),
+    }
+}
+
+/// The run kind's figures for one parameter set, at the sample's own coupling step or at `step`.
+fn measure(study: &Study, p: &Parameters, step: Option<f64>) -> Result<Vec<f64>> {
+    let step = step.unwrap_or_else(|| if study.run == RunKind::Chain { study.coupling_step(p) } else { study.step_s });
     match study.run {
         RunKind::Chain => {
             let stop = study.duration_s.expect("chain runs have a stop time");

@@ -11,23 +11,29 @@
 //! | `samples.csv` | first, atomically | the plan: `id` and one column per varied parameter |
 //! | `runs.csv` | one line per finished sample, appended | the runners' journal: id, status, figures, error |
 //! | `results.csv` | at the end, atomically | the plan joined with the runs, and the budget verdicts |
-//! | `summary.json`, pictures | at the end, atomically | statistics, exceedance, sensitivity |
+//! | `check.csv` | at the end, atomically | chain runs: the samples re-run at the reference step, their deviations |
+//! | `summary.json`, pictures | at the end, atomically | statistics per grid cell, exceedance, sensitivity, numerical error |
 //!
 //! `runs.csv` is the only file written piece by piece: each line is appended whole, so an interrupted
 //! sweep keeps every finished sample and `--resume` runs only the others. Other runners (the Dask
 //! script) append to it in the same format and leave the rest to the same code ([`finish`]).
 
+mod check;
 mod execute;
 mod journal;
 mod plan;
 mod spec;
 mod summary;
 
-pub use execute::{run_plan, run_sample, RunOptions};
+pub use check::{check_ids, FigureDeviation, NumericalError, CHECK_FILE, HELD};
+pub use execute::{run_plan, run_reference, run_sample, RunOptions};
 pub use journal::{read_runs, Journal, Run, RunStatus, RUNS_FILE};
 pub use plan::{read_plan, write_plan, Distribution, Plan, SAMPLES_FILE};
-pub use spec::{Budget, RunKind, Sampling, Study, Variation, VariedParameter};
-pub use summary::{clopper_pearson, percentile, spearman, summarize, FigureStatistics, Summary, SUMMARY_FILE};
+pub use spec::{refined_step, Budget, OnExceeded, RunKind, Sampling, Study, Variation, VariedParameter};
+pub use summary::{
+    clopper_pearson, percentile, spearman, summarize, BudgetSummary, Cell, CellContent, FigureStatistics, GridValues, Statistics, Summary,
+    COUPLING_STEP_COLUMN, SUMMARY_FILE,
+};
 
 use std::fmt;
 
@@ -107,13 +113,14 @@ impl fmt::Display for Figure {
     }
 }
 
-/// Writes the end of a study from its plan and its journal: `results.csv`, `summary.json` and the
-/// pictures. Every sample of the plan must have a run; the native sweep and the Dask script both
-/// end here.
-pub fn finish(dir: &std::path::Path, study: &Study, plan: &Plan, runs: &[Run]) -> crate::Result<Summary> {
+/// Writes the end of a study from its plan and its journal: `results.csv`, the numerical-error
+/// check (`check.csv`, chain runs: its re-runs on `jobs` threads), `summary.json` and the pictures.
+/// Every sample of the plan must have a run; the native sweep and the Dask script both end here.
+pub fn finish(dir: &std::path::Path, study: &Study, plan: &Plan, runs: &[Run], jobs: usize) -> crate::Result<Summary> {
     let results = summary::Results::join(study, plan, runs)?;
     results.write_csv(&dir.join(summary::RESULTS_FILE))?;
-    let summary = summarize(study, &results);
+    let numerical_error = check::check(dir, study, plan, &results.runs, jobs)?;
+    let summary = summarize(study, &results, numerical_error);
     crate::io::write_atomically(
         &dir.join(SUMMARY_FILE),
         (serde_json::to_string_pretty(&summary).expect("the summary serialises") + "\n").as_bytes(),

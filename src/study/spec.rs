@@ -13,9 +13,21 @@ use std::path::Path;
 
 /// Most samples a study may plan (draws times grid points): a million runs is days of work.
 pub const MAX_SAMPLES: usize = 1_000_000;
-/// Default coupling (and load sampling) step [s]: within 1e-4 of the 10 µs reference chain's jitter
-/// for the default stroke (docs/studies.md gives the measurement).
+/// Default coupling (and load sampling) step [s]: the largest a chain sample takes. Within 1e-4 of
+/// the 10 µs reference chain's jitter for the default stroke; samples with shorter ramps or lighter
+/// preloads take a fraction of it ([`Study::coupling_step`]; docs/studies.md gives the measurements).
 pub const DEFAULT_STEP_S: f64 = 2.5e-4;
+/// Default reference step of the numerical-error check [s]: the chain's 10 µs reference.
+pub const DEFAULT_CHECK_STEP_S: f64 = 1e-5;
+/// Default number of chain samples re-run at the reference step.
+pub const DEFAULT_CHECK_SAMPLES: usize = 20;
+/// Default tolerance of the check: largest relative deviation of a held figure from the reference.
+pub const DEFAULT_TOLERANCE: f64 = 1e-3;
+/// The coupling step rule: a chain sample runs at `step` when both its ramps are at least this
+/// long [s] and its preload at least [`SMOOTH_PRELOAD_N`]; otherwise at the check's reference step.
+pub const SMOOTH_RAMP_S: f64 = 0.01;
+/// See [`SMOOTH_RAMP_S`] [N].
+pub const SMOOTH_PRELOAD_N: f64 = 40.0;
 /// Default settle time of constant-speed runs [s] (the waterfall's).
 pub const DEFAULT_SETTLE_S: f64 = 1.0;
 /// Default length of the record after the settle time, constant-speed runs [s].
@@ -79,6 +91,23 @@ pub struct VariedParameter {
     pub variation: Variation,
 }
 
+/// The coupling step rule's thresholds ([`Study::coupling_step`]), for other runners.
+#[derive(Debug, Clone, Serialize)]
+pub struct StepRule {
+    pub smooth_ramp_s: f64,
+    pub smooth_preload_n: f64,
+}
+
+/// What a study does when its numerical-error check finds a held figure off by more than the tolerance.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum OnExceeded {
+    /// Warn on stderr and flag it in summary.json; the study ends normally.
+    Warn,
+    /// Write everything, flag it, and end with an error (exit status 1).
+    Fail,
+}
+
 /// A figure's upper limit: a run passes when its figure is at most `limit`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Budget {
@@ -94,8 +123,21 @@ pub struct Study {
     pub draws: usize,
     pub seed: u64,
     pub run: RunKind,
-    /// Coupling step of the chain, sampling step of the plate loads [s].
+    /// Largest coupling step of the chain (each sample's: [`Study::coupling_step`]), sampling step
+    /// of the plate loads [s].
     pub step_s: f64,
+    /// Chain runs: re-run this many samples at `check_step_s` (0: no check).
+    pub check_samples: usize,
+    /// Reference step of the check [s].
+    pub check_step_s: f64,
+    /// Largest relative deviation of a held figure (jitter x/y, R_EE80) the check accepts.
+    pub tolerance: f64,
+    pub on_exceeded: OnExceeded,
+    /// Also report statistics pooled over every grid cell.
+    pub pooled: bool,
+    /// Chain runs: what [`Study::coupling_step`] reads, for other runners (scripts/sweep_dask.py).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub step_rule: Option<StepRule>,
     /// Stop time [s]; `None`: the stroke's end plus its ring-down, per sample (stroke runs).
     pub duration_s: Option<f64>,
     /// Constant-speed runs: the loads before this time are not read [s].
@@ -131,7 +173,24 @@ impl Study {
         let table: toml::Table = text.parse().map_err(|e: toml::de::Error| bad(one_line(&e.to_string())))?;
         check_keys("the spec", &table, &["sweep", "parameters", "fixed", "budgets"])?;
         let sweep = section(&table, "sweep")?;
-        check_keys("[sweep]", &sweep, &["samples", "seed", "sampling", "run", "step", "duration", "settle"])?;
+        check_keys(
+            "[sweep]",
+            &sweep,
+            &[
+                "samples",
+                "seed",
+                "sampling",
+                "run",
+                "step",
+                "duration",
+                "settle",
+                "pooled",
+                "check_samples",
+                "check_step",
+                "tolerance",
+                "on_exceeded",
+            ],
+        )?;
 
         let sampling = match sweep.get("sampling") {
             None => Sampling::Lhs,
@@ -187,6 +246,46 @@ impl Study {
             return Err(bad(format!("[sweep] settle applies to run = \"constant\" only, not run = \"{}\"", run.name())));
         }
         let settle_s = settle.unwrap_or(DEFAULT_SETTLE_S);
+        let pooled = match sweep.get("pooled") {
+            None => false,
+            Some(v) => v.as_bool().ok_or_else(|| bad(format!("[sweep] pooled = {v}: allowed true or false")))?,
+        };
+        let check_step_s = positive("check_step", 0.1)?;
+        let check_keys_given = ["check_samples", "check_step", "tolerance", "on_exceeded"].iter().find(|k| sweep.contains_key(**k));
+        if let (Some(k), false) = (check_keys_given, run == RunKind::Chain) {
+            return Err(bad(format!(
+                "[sweep] {k} applies to run = \"chain\" only: {} runs have no coupling step (their peaks are read on the sampling grid)",
+                run.name()
+            )));
+        }
+        let check_step_s = check_step_s.unwrap_or(DEFAULT_CHECK_STEP_S);
+        if check_step_s > step_s {
+            return Err(bad(format!(
+                "[sweep] check_step = {check_step_s} s is coarser than step = {step_s} s: the reference must be finer"
+            )));
+        }
+        let check_samples = match sweep.get("check_samples") {
+            None => DEFAULT_CHECK_SAMPLES,
+            Some(v) => v
+                .as_integer()
+                .filter(|n| *n >= 0 && *n as usize <= MAX_SAMPLES)
+                .ok_or_else(|| bad(format!("[sweep] check_samples = {v}: allowed an integer 0 ≤ check_samples ≤ {MAX_SAMPLES}")))?
+                as usize,
+        };
+        let tolerance = match sweep.get("tolerance") {
+            None => DEFAULT_TOLERANCE,
+            Some(v) => number_of(v)
+                .filter(|x| x.is_finite() && *x > 0.0 && *x < 1.0)
+                .ok_or_else(|| bad(format!("[sweep] tolerance = {v}: allowed a relative deviation 0 < tolerance < 1")))?,
+        };
+        let on_exceeded = match sweep.get("on_exceeded") {
+            None => OnExceeded::Warn,
+            Some(v) => match v.as_str() {
+                Some("warn") => OnExceeded::Warn,
+                Some("fail") => OnExceeded::Fail,
+                _ => return Err(bad(format!("[sweep] on_exceeded = {v}: allowed \"warn\" or \"fail\""))),
+            },
+        };
         let pointing = PointingParameters::default();
         let duration_s = match run {
             RunKind::Chain => Some(duration_s.unwrap_or(pointing.exposure_start_s + pointing.exposure_duration_s)),
@@ -203,6 +302,15 @@ impl Study {
             }
             if steps > 1e8 {
                 return Err(bad(format!("[sweep] duration = {d} s / step = {step_s} s = {steps:e} steps per sample: allowed ≤ 1e8")));
+            }
+            if run == RunKind::Chain {
+                let fine = (d / check_step_s).round();
+                if (fine * check_step_s - d).abs() > 1e-9 * d {
+                    return Err(bad(format!("[sweep] duration = {d} s is not a whole number of steps of check_step = {check_step_s} s")));
+                }
+                if fine > 1e8 {
+                    return Err(bad(format!("[sweep] duration = {d} s / check_step = {check_step_s} s = {fine:e} steps: allowed ≤ 1e8")));
+                }
             }
         }
 
@@ -293,7 +401,56 @@ impl Study {
                 }
             }
         }
-        Ok(Study { sampling, draws, seed, run, step_s, duration_s, settle_s, parameters, fixed, budgets, base, pointing })
+        let step_rule = (run == RunKind::Chain).then_some(StepRule { smooth_ramp_s: SMOOTH_RAMP_S, smooth_preload_n: SMOOTH_PRELOAD_N });
+        Ok(Study {
+            step_rule,
+            sampling,
+            draws,
+            seed,
+            run,
+            step_s,
+            check_samples,
+            check_step_s,
+            tolerance,
+            on_exceeded,
+            pooled,
+            duration_s,
+            settle_s,
+            parameters,
+            fixed,
+            budgets,
+            base,
+            pointing,
+        })
+    }
+
+    /// The coupling step of one chain sample [s]: `step` (0.25 ms by default) where the loads are
+    /// smooth enough for straight lines between coupling points, else the check's reference step
+    /// (10 µs by default; `step` divided by a whole number). Ramps shorter than 10 ms, or a preload
+    /// under 40 N, set off contact transients in the bearings; straight lines follow them badly and
+    /// without a steady order of convergence (at 0.25 ms a 7 ms ramp is off by 1e-3 to 5e-3, a 3 ms
+    /// ramp by 2e-2, and halving the step does not reliably halve that), so those samples take the
+    /// reference step itself (docs/studies.md, "How accurate a study is", has the measurements).
+    ///
+    /// scripts/sweep_dask.py computes the same step from study.json's `step_rule` (`coupling_step`).
+    pub fn coupling_step(&self, p: &Parameters) -> f64 {
+        let ramp = p.drive.accel_time.min(p.drive.decel_time);
+        let smooth = ramp >= SMOOTH_RAMP_S * (1.0 - 1e-9) && p.bearing.preload >= SMOOTH_PRELOAD_N;
+        if smooth {
+            self.step_s
+        } else {
+            refined_step(self.step_s, self.check_step_s, self.check_step_s)
+        }
+    }
+
+    /// The drawn (not grid) parameters' columns.
+    pub fn drawn_columns(&self) -> Vec<usize> {
+        self.parameters.iter().enumerate().filter(|(_, p)| matches!(p.variation, Variation::Draw(_))).map(|(i, _)| i).collect()
+    }
+
+    /// The grid axes' columns.
+    pub fn grid_columns(&self) -> Vec<usize> {
+        self.parameters.iter().enumerate().filter(|(_, p)| matches!(p.variation, Variation::Axis(_))).map(|(i, _)| i).collect()
     }
 
     /// The normalised study as JSON (`study.json`).
@@ -302,6 +459,17 @@ impl Study {
         s.push('\n');
         s
     }
+}
+
+/// `step` divided by the smallest whole m that brings it to `target` or below, but not below
+/// `floor` (where the floor is finer than `step`, by the largest m that stays at or above it).
+pub fn refined_step(step: f64, target: f64, floor: f64) -> f64 {
+    if target >= step || target.is_nan() {
+        return step;
+    }
+    let most = (step / floor).floor().max(1.0);
+    let m = (step / target).ceil().min(most);
+    step / m
 }
 
 fn one_line(message: &str) -> String {

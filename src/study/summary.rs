@@ -24,6 +24,8 @@ use std::path::Path;
 
 pub const RESULTS_FILE: &str = "results.csv";
 pub const SUMMARY_FILE: &str = "summary.json";
+/// results.csv's column of each chain sample's own coupling step.
+pub const COUPLING_STEP_COLUMN: &str = "coupling_step_s";
 /// Percentiles reported for every figure [%].
 pub const PERCENTILES: [f64; 5] = [1.0, 5.0, 50.0, 95.0, 99.0];
 
@@ -68,6 +70,10 @@ impl<'a> Results<'a> {
         let figures = self.study.run.figures();
         let mut header: Vec<String> = vec!["id".into()];
         header.extend(self.plan.names.iter().cloned());
+        let chain = self.study.run == super::RunKind::Chain;
+        if chain {
+            header.push(COUPLING_STEP_COLUMN.to_string());
+        }
         header.extend(figures.iter().map(|f| f.column().to_string()));
         header.extend(self.study.budgets.iter().map(|b| format!("{}_ok", b.figure.key())));
         header.extend(["status".to_string(), "error".to_string()]);
@@ -77,6 +83,10 @@ impl<'a> Results<'a> {
             let ok = r.status == RunStatus::Ok;
             let mut record = vec![r.id.to_string()];
             record.extend(self.plan.rows[r.id].iter().map(|&x| super::number(x)));
+            if chain {
+                let step = self.plan.parameters(self.study, r.id).map(|p| self.study.coupling_step(&p));
+                record.push(step.map(super::number).unwrap_or_default());
+            }
             record.extend(r.figures.iter().map(|&x| if ok { super::number(x) } else { String::new() }));
             for b in &self.study.budgets {
                 let k = figures.iter().position(|f| *f == b.figure).expect("budgets are on the run's figures");
@@ -144,15 +154,110 @@ pub struct FailedSample {
     pub error: String,
 }
 
+/// A grid cell's values of the grid axes, as a JSON object in the spec's order.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GridValues(pub Vec<(String, f64)>);
+
+impl Serialize for GridValues {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        use serde::ser::SerializeMap;
+        let mut map = s.serialize_map(Some(self.0.len()))?;
+        for (k, v) in &self.0 {
+            map.serialize_entry(k, v)?;
+        }
+        map.end()
+    }
+}
+
+impl GridValues {
+    /// "drive.speed = 0.5, bearing.arrangement = 1" ("" without grid axes).
+    pub fn describe(&self) -> String {
+        self.0.iter().map(|(k, v)| format!("{k} = {v}")).collect::<Vec<_>>().join(", ")
+    }
+}
+
+/// The statistics of a set of samples: a grid cell, or the whole study pooled.
+#[derive(Debug, Clone, Serialize)]
+pub struct Statistics {
+    pub samples: usize,
+    pub finished: usize,
+    pub figures: Vec<FigureStatistics>,
+    pub budgets: Vec<BudgetSummary>,
+    pub sensitivity: Sensitivity,
+}
+
+/// One grid cell (the whole study when the spec has no grid axes): its grid values and the
+/// statistics over its draws. A pure grid's cell holds one sample: its values, not statistics.
+#[derive(Debug, Clone, Serialize)]
+pub struct Cell {
+    pub grid: GridValues,
+    /// Sample ids of the cell: first..first + samples.
+    pub first_id: usize,
+    #[serde(flatten)]
+    pub content: CellContent,
+}
+
+#[derive(Debug, Clone, Serialize)]
+#[serde(untagged)]
+pub enum CellContent {
+    Statistics(Statistics),
+    /// A pure grid's point: one sample.
+    Point(Point),
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct Point {
+    pub status: &'static str,
+    /// Figure key → value (absent for a failed sample).
+    pub values: GridValues,
+    /// Per budget: figure, limit, within it.
+    pub budgets: Vec<Verdict>,
+    #[serde(skip_serializing_if = "String::is_empty")]
+    pub error: String,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct Verdict {
+    pub figure: Figure,
+    pub limit: f64,
+    pub ok: bool,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct Pooled {
+    /// Says what it is: statistics over every grid cell together.
+    pub label: String,
+    #[serde(flatten)]
+    pub statistics: Statistics,
+}
+
 #[derive(Debug, Clone, Serialize)]
 pub struct Summary {
     pub run: &'static str,
     pub samples: usize,
     pub finished: usize,
     pub failed: Vec<FailedSample>,
-    pub figures: Vec<FigureStatistics>,
-    pub budgets: Vec<BudgetSummary>,
-    pub sensitivity: Sensitivity,
+    /// The grid axes (empty: one cell, the whole study).
+    pub grid: Vec<String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub note: Option<String>,
+    pub cells: Vec<Cell>,
+    /// Only where the spec asks for it (`[sweep] pooled = true`) and the study has grid axes.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub pooled: Option<Pooled>,
+    /// Chain runs: the numerical-error check (`[sweep] check_samples`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub numerical_error: Option<super::check::NumericalError>,
+}
+
+impl Summary {
+    /// The cells that hold statistics (not a pure grid's points), with their grid values.
+    pub fn statistics(&self) -> impl Iterator<Item = (&GridValues, &Statistics)> {
+        self.cells.iter().filter_map(|c| match &c.content {
+            CellContent::Statistics(s) => Some((&c.grid, s)),
+            CellContent::Point(_) => None,
+        })
+    }
 }
 
 /// Percentile `percent` ∈ [0, 100] of sorted values, linear between order statistics (type 7).
@@ -253,23 +358,16 @@ fn budget_summary(b: &Budget, values: &[f64]) -> BudgetSummary {
     }
 }
 
-/// The statistics of a joined study.
-pub fn summarize(study: &Study, results: &Results) -> Summary {
+/// The statistics of the finished runs among `ids`, with Spearman's ρ over the parameter columns
+/// `columns`.
+fn statistics_of(study: &Study, results: &Results, ids: &[usize], columns: &[usize]) -> Statistics {
     let figures = study.run.figures();
-    let finished: Vec<&Run> = results.runs.iter().filter(|r| r.status == RunStatus::Ok).collect();
+    let finished: Vec<&Run> = ids.iter().map(|&id| &results.runs[id]).filter(|r| r.status == RunStatus::Ok).collect();
     let column = |k: usize| -> Vec<f64> { finished.iter().map(|r| r.figures[k]).collect() };
-    let parameter_columns: Vec<Vec<f64>> =
-        (0..results.plan.names.len()).map(|j| finished.iter().map(|r| results.plan.rows[r.id][j]).collect()).collect();
-    Summary {
-        run: study.run.name(),
-        samples: results.runs.len(),
+    let parameter_columns: Vec<Vec<f64>> = columns.iter().map(|&j| finished.iter().map(|r| results.plan.rows[r.id][j]).collect()).collect();
+    Statistics {
+        samples: ids.len(),
         finished: finished.len(),
-        failed: results
-            .runs
-            .iter()
-            .filter(|r| r.status == RunStatus::Failed)
-            .map(|r| FailedSample { id: r.id, error: r.error.clone() })
-            .collect(),
         figures: figures.iter().enumerate().map(|(k, &f)| statistics(f, &column(k))).collect(),
         budgets: study
             .budgets
@@ -278,7 +376,7 @@ pub fn summarize(study: &Study, results: &Results) -> Summary {
             .collect(),
         sensitivity: Sensitivity {
             method: "Spearman rank correlation",
-            parameters: results.plan.names.clone(),
+            parameters: columns.iter().map(|&j| results.plan.names[j].clone()).collect(),
             figures: figures
                 .iter()
                 .enumerate()
@@ -291,11 +389,88 @@ pub fn summarize(study: &Study, results: &Results) -> Summary {
     }
 }
 
-/// One histogram-and-CDF picture per figure, and the sensitivity chart.
+/// Samples per grid cell: the draws, or one for a pure grid. Cell c holds ids c·n .. (c + 1)·n.
+fn per_cell(study: &Study) -> usize {
+    study.draws.max(1)
+}
+
+/// The statistics of a joined study: per grid cell, pooled where the spec asks.
+pub fn summarize(study: &Study, results: &Results, numerical_error: Option<super::check::NumericalError>) -> Summary {
+    let figures = study.run.figures();
+    let n = per_cell(study);
+    let grid_columns = study.grid_columns();
+    let drawn = study.drawn_columns();
+    let cells: Vec<Cell> = (0..results.runs.len() / n)
+        .map(|c| {
+            let ids: Vec<usize> = (c * n..(c + 1) * n).collect();
+            let grid = GridValues(grid_columns.iter().map(|&j| (results.plan.names[j].clone(), results.plan.rows[c * n][j])).collect());
+            let content = if study.draws == 0 {
+                let r = &results.runs[c * n];
+                let ok = r.status == RunStatus::Ok;
+                CellContent::Point(Point {
+                    status: if ok { "ok" } else { "failed" },
+                    values: GridValues(if ok {
+                        figures.iter().zip(&r.figures).map(|(f, &v)| (f.key().to_string(), v)).collect()
+                    } else {
+                        vec![]
+                    }),
+                    budgets: if ok {
+                        study
+                            .budgets
+                            .iter()
+                            .map(|b| {
+                                let v = r.figures[figures.iter().position(|f| *f == b.figure).expect("a figure of the run")];
+                                Verdict { figure: b.figure, limit: b.limit, ok: v <= b.limit }
+                            })
+                            .collect()
+                    } else {
+                        vec![]
+                    },
+                    error: r.error.clone(),
+                })
+            } else {
+                CellContent::Statistics(statistics_of(study, results, &ids, &drawn))
+            };
+            Cell { grid, first_id: c * n, content }
+        })
+        .collect();
+    let finished = results.runs.iter().filter(|r| r.status == RunStatus::Ok).count();
+    let all: Vec<usize> = (0..results.runs.len()).collect();
+    let every: Vec<usize> = (0..results.plan.names.len()).collect();
+    let pooled = (study.pooled && !grid_columns.is_empty()).then(|| Pooled {
+        label: format!("pooled over all {} grid cells: a mixture of the cells, not a distribution of any one of them", cells.len()),
+        statistics: statistics_of(study, results, &all, &every),
+    });
+    let note = (study.draws == 0).then(|| {
+        "a pure grid has one sample per cell: each cell gives that sample's values; statistics need draws \
+         (a distribution in [parameters] and [sweep] samples)"
+            .to_string()
+    });
+    Summary {
+        run: study.run.name(),
+        samples: results.runs.len(),
+        finished,
+        failed: results
+            .runs
+            .iter()
+            .filter(|r| r.status == RunStatus::Failed)
+            .map(|r| FailedSample { id: r.id, error: r.error.clone() })
+            .collect(),
+        grid: grid_columns.iter().map(|&j| results.plan.names[j].clone()).collect(),
+        note,
+        cells,
+        pooled,
+        numerical_error,
+    }
+}
+
+/// One histogram-and-CDF picture per figure (a row per grid cell, and the pooled row where the spec
+/// asks for it), and the sensitivity chart (a block per cell). A pure grid draws only what is
+/// pooled: one sample per cell has no distribution.
 pub(super) fn draw_pictures(dir: &Path, study: &Study, results: &Results, summary: &Summary) -> Result<()> {
-    use crate::plot::{plot_distribution, plot_sensitivity, Distribution as Shown};
+    use crate::plot::{plot_distribution, plot_sensitivity, Distribution as Shown, DistributionPanel, SensitivityBlock};
     let subtitle = format!(
-        "{} samples ({} {}), {} finished; run = {}",
+        "{} samples ({} {}{}), {} finished; run = {}",
         summary.samples,
         match study.sampling {
             super::Sampling::Random => "Monte Carlo",
@@ -303,26 +478,55 @@ pub(super) fn draw_pictures(dir: &Path, study: &Study, results: &Results, summar
             super::Sampling::Grid => "grid",
         },
         if study.draws > 0 { format!("{} draws", study.draws) } else { "points".to_string() },
+        if summary.cells.len() > 1 { format!(" in each of {} grid cells", summary.cells.len()) } else { String::new() },
         summary.finished,
         study.run.name()
     );
-    for stats in &summary.figures {
-        let values: Vec<f64> = results.values(stats.figure).into_iter().map(|(_, v)| v).collect();
-        if values.is_empty() {
+    // (label, ids, statistics) of every block drawn.
+    let n = per_cell(study);
+    let mut blocks: Vec<(String, Vec<usize>, &Statistics)> = summary
+        .cells
+        .iter()
+        .filter_map(|c| match &c.content {
+            CellContent::Statistics(s) => Some((c.grid.describe(), (c.first_id..c.first_id + n).collect(), s)),
+            CellContent::Point(_) => None,
+        })
+        .collect();
+    if let Some(p) = &summary.pooled {
+        blocks.push((format!("POOLED: {}", p.label), (0..results.runs.len()).collect(), &p.statistics));
+    }
+    if blocks.is_empty() {
+        return Ok(());
+    }
+    let figures = study.run.figures();
+    for (k, &figure) in figures.iter().enumerate() {
+        let panels: Vec<DistributionPanel> = blocks
+            .iter()
+            .map(|(label, ids, stats)| {
+                let budget = stats.budgets.iter().find(|b| b.figure == figure);
+                DistributionPanel {
+                    label: label.clone(),
+                    values: ids.iter().map(|&id| &results.runs[id]).filter(|r| r.status == RunStatus::Ok).map(|r| r.figures[k]).collect(),
+                    budget: budget.map(|b| (b.limit, b.exceedances, b.of, b.interval95)),
+                }
+            })
+            .collect();
+        if panels.iter().all(|p| p.values.is_empty()) {
             // Every sample failed: summary.json lists why; there is no distribution to draw.
             continue;
         }
-        let budget = summary.budgets.iter().find(|b| b.figure == stats.figure);
-        let shown = Shown {
-            title: stats.figure.description(),
-            unit: stats.unit,
-            values: &values,
-            budget: budget.map(|b| (b.limit, b.exceedances, b.of, b.interval95)),
-        };
-        plot_distribution(&dir.join(format!("distribution_{}.png", stats.figure.key())), &subtitle, &shown)?;
+        let shown = Shown { title: figure.description(), unit: figure.unit(), panels };
+        plot_distribution(&dir.join(format!("distribution_{}.png", figure.key())), &subtitle, &shown)?;
     }
-    let rho: Vec<Vec<Option<f64>>> = summary.sensitivity.figures.iter().map(|f| f.rho.clone()).collect();
-    let figure_names: Vec<&str> = summary.sensitivity.figures.iter().map(|f| f.figure.description()).collect();
-    plot_sensitivity(&dir.join("sensitivity.png"), &subtitle, &summary.sensitivity.parameters, &figure_names, &rho)?;
+    let figure_names: Vec<&str> = figures.iter().map(|f| f.description()).collect();
+    let sensitivity: Vec<SensitivityBlock> = blocks
+        .iter()
+        .map(|(label, _, stats)| SensitivityBlock {
+            label: label.clone(),
+            parameters: stats.sensitivity.parameters.clone(),
+            rho: stats.sensitivity.figures.iter().map(|f| f.rho.clone()).collect(),
+        })
+        .collect();
+    plot_sensitivity(&dir.join("sensitivity.png"), &subtitle, &figure_names, &sensitivity)?;
     Ok(())
 }

@@ -33,16 +33,19 @@ SCRIPT = REPO / "scripts" / "sweep_dask.py"
 RTOL = 1e-12
 CHAIN_FIGURES = ["peak_force_N", "peak_moment_N_m", "jitter_rms_x_arcsec", "jitter_rms_y_arcsec", "ree80_arcsec", "ellipticity"]
 
+# Preloads below 40 N run at the reference step (Study::coupling_step): the script must choose the
+# same step per sample. Two samples re-run for the numerical-error check at the merge.
 CHAIN_STUDY = """
 [sweep]
 samples = 32
 seed = 20240607
 sampling = "lhs"
 run = "chain"
+check_samples = 2
 
 [parameters]
 "blade.mass" = { distribution = "normal", mean = 1.0, std = 0.02 }
-"bearing.preload" = { distribution = "uniform", low = 40.0, high = 60.0 }
+"bearing.preload" = { distribution = "uniform", low = 37.0, high = 60.0 }
 "bearing.cage_imbalance" = { distribution = "lognormal", median = 1e-7, sigma = 0.5 }
 """
 
@@ -131,7 +134,8 @@ def _compare(native_dir, dask_dir, figures):
 
 def _budgets(path):
     summary = json.loads(path.read_text())
-    return summary["finished"], [(b["figure"], b["limit"], b["exceedances"], b["of"]) for b in summary["budgets"]]
+    return summary["finished"], [[(b["figure"], b["limit"], b["exceedances"], b["of"]) for b in cell.get("budgets", [])]
+                                 for cell in summary["cells"]]
 
 
 def test_the_dask_sweep_of_a_chain_study_is_the_native_one_and_resumes(cli, tmp_path):
@@ -148,7 +152,10 @@ def test_the_dask_sweep_of_a_chain_study_is_the_native_one_and_resumes(cli, tmp_
     journal = _rows(dask / "runs.csv")
     assert sorted(int(r["id"]) for r in journal) == list(range(32)) and all(r["status"] == "ok" for r in journal)
     _compare(native, dask, CHAIN_FIGURES)
+    steps = [float(r["coupling_step_s"]) for r in _rows(native / "results.csv")]
+    assert 0 < steps.count(1e-5) < 32 and steps.count(2.5e-4) == 32 - steps.count(1e-5), steps
     assert _budgets(dask / "summary.json") == _budgets(native / "summary.json")
+    assert (dask / "summary.json").read_bytes() == (native / "summary.json").read_bytes()
 
     # Run again on the same folder: every sample is in runs.csv, nothing runs, no cluster starts.
     runs = (dask / "runs.csv").read_bytes()
