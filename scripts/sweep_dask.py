@@ -24,8 +24,7 @@ first derivatives), "stroke" samples the shutter's loads alone, "constant" runs 
 constant drive.speed (drive.source = 0, input omega) and reads the loads after the settle time.
 The shutter is stepped to exactly k*h (its step size is k*h - (k-1)*h, which sums back to k*h
 without rounding), so its solver sees the same end points as the native run's. A chain sample's h is
-its own (`coupling_step`: the study's step, or the reference step for short ramps and light
-preloads). The numerical-error check and the per-cell statistics are the native --merge's work.
+its own (`coupling_step`: the study's step, or the reference step for short or hard ramps). The numerical-error check and the per-cell statistics are the native --merge's work.
 
 Only the standard library is imported at the top: the scheduler imports this file too (upload_file)
 and needs neither numpy nor fmpy.
@@ -279,8 +278,8 @@ class _Engine:
         s.initialise()
         h = job["step_s"]
         if kind == "chain" and job.get("step_rule"):
-            accel, decel, preload = s.get_reals(["drive.accel_time", "drive.decel_time", "bearing.preload"])
-            h = coupling_step(h, job["check_step_s"], job["step_rule"], accel, decel, preload)
+            values = s.get_reals(["drive.accel_time", "drive.decel_time", "bearing.preload", "blade.mass", "blade.radius", "drive.speed"])
+            h = coupling_step(h, job["check_step_s"], job["step_rule"], *values)
         if job["duration_s"] is not None:
             steps = round(job["duration_s"] / h)
         else:
@@ -389,13 +388,15 @@ def _engine(fmus):
     return engine
 
 
-def coupling_step(step, reference, rule, accel, decel, preload):
+def coupling_step(step, reference, rule, accel, decel, preload, mass, radius, speed):
     """A chain sample's coupling step, as Study::coupling_step computes it (src/study/spec.rs): the
-    study's step where both ramps are at least rule["smooth_ramp_s"] long and the preload at least
-    rule["smooth_preload_n"], otherwise the step divided by the whole number that brings it to the
-    check's reference step (the same floating-point operations, so the same bits)."""
+    study's step where both ramps are at least rule["smooth_ramp_s"] long and the ramp load ratio
+    m_b r_b |ω| / (t_ramp F_pre) at most rule["smooth_load_ratio"], otherwise the step divided by the
+    whole number that brings it to the check's reference step (the same floating-point operations,
+    so the same bits)."""
     ramp = min(accel, decel)
-    if ramp >= rule["smooth_ramp_s"] * (1.0 - 1e-9) and preload >= rule["smooth_preload_n"]:
+    ratio = mass * radius * abs(speed) / (ramp * preload)
+    if ramp >= rule["smooth_ramp_s"] * (1.0 - 1e-9) and ratio <= rule["smooth_load_ratio"]:
         return step
     if not reference < step:
         return step

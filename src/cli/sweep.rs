@@ -171,7 +171,7 @@ pub(super) fn run(a: SweepArgs) -> Result<()> {
     let mut exceeded = None;
     if let Some(e) = &summary.numerical_error {
         let at_reference = if e.at_reference_step > 0 {
-            format!("; {} samples ran at the reference step itself (short ramps, light preloads)", e.at_reference_step)
+            format!("; {} samples ran at the reference step itself (short or hard ramps)", e.at_reference_step)
         } else {
             String::new()
         };

@@ -2,15 +2,16 @@
 //! the reference coupling step (`[sweep] check_step`, 10 µs by default), and the largest relative
 //! deviation of each figure from it is reported, with the sample where it was found.
 //!
-//! The subset holds the samples at the extremes of every varied parameter (where the step rule is
-//! most likely to be wrong: the shortest ramps, the lightest preloads), then seeded random samples
-//! up to `[sweep] check_samples`. The jitter RMS (x, y) and R_EE80 are held to `[sweep] tolerance`;
-//! the others are reported only:
+//! The subset is drawn from the samples that ran coarser than the reference step (the others ran at
+//! it, short or hard ramps: [`Study::coupling_step`]): the extremes of every varied parameter among
+//! them, where the step rule is most likely to be wrong, then seeded random ones up to
+//! `[sweep] check_samples`. The jitter RMS (x, y) and R_EE80 are held to `[sweep] tolerance`; the
+//! others are reported only:
 //! - the peaks |F| and |M| are read on the coupling grid: a finer grid reads more of an impact's
 //!   crest. That is sampling, not an error of the figures the chain integrates;
-//! - the ellipticity is a ratio of the difference of the two axes' variances to their sum, so its
-//!   relative deviation is the jitter's magnified by about (σx² + σy²)/|σx² − σy²| (about 10³ with the
-//!   default pointing modes); its absolute deviation, also given, is what its 0.15 budget sees.
+//! - the ellipticity is a ratio of the difference of the two axes' variances to their sum, so the
+//!   jitter's relative error enters it magnified (about twice, measured); it is small (6e-4 against
+//!   its 0.15 budget), and its absolute deviation, also given, is what that budget sees.
 
 #![allow(clippy::neg_cmp_op_on_partial_ord)] // NaN-aware comparisons reject NaN too
 
@@ -36,7 +37,7 @@ fn reason(figure: Figure) -> Option<&'static str> {
             Some("a peak read on the coupling grid: a finer grid reads more of an impact's crest (sampling, not integration)")
         }
         Figure::Ellipticity => Some(
-            "the difference of the axes' variances over their sum magnifies their relative error about (σx²+σy²)/|σx²−σy²| times; \
+            "a ratio of the difference of the axes' variances to their sum: the jitter's relative error enters it magnified; \
              its absolute deviation is what its budget sees",
         ),
         _ => None,
@@ -69,7 +70,7 @@ pub struct NumericalError {
     pub on_exceeded: OnExceeded,
     /// The checked samples' ids.
     pub samples: Vec<usize>,
-    /// Finished samples that ran at the reference step itself (short ramps, light preloads): not
+    /// Finished samples that ran at the reference step itself (short or hard ramps): not
     /// re-run, their deviation from the reference is 0 by construction.
     pub at_reference_step: usize,
     /// Checked samples whose reference run failed: (id, error).

@@ -29,7 +29,7 @@ pub use check::{check_ids, FigureDeviation, NumericalError, CHECK_FILE, HELD};
 pub use execute::{run_plan, run_reference, run_sample, RunOptions};
 pub use journal::{read_runs, Journal, Run, RunStatus, RUNS_FILE};
 pub use plan::{read_plan, write_plan, Distribution, Plan, SAMPLES_FILE};
-pub use spec::{refined_step, Budget, OnExceeded, RunKind, Sampling, Study, Variation, VariedParameter};
+pub use spec::{ramp_is_smooth, refined_step, Budget, OnExceeded, RunKind, Sampling, Study, Variation, VariedParameter};
 pub use summary::{
     clopper_pearson, percentile, spearman, summarize, BudgetSummary, Cell, CellContent, FigureStatistics, GridValues, Statistics, Summary,
     COUPLING_STEP_COLUMN, SUMMARY_FILE,

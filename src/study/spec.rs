@@ -24,10 +24,12 @@ pub const DEFAULT_CHECK_SAMPLES: usize = 20;
 /// Default tolerance of the check: largest relative deviation of a held figure from the reference.
 pub const DEFAULT_TOLERANCE: f64 = 1e-3;
 /// The coupling step rule: a chain sample runs at `step` when both its ramps are at least this
-/// long [s] and its preload at least [`SMOOTH_PRELOAD_N`]; otherwise at the check's reference step.
+/// long [s] and its ramp load ratio at most [`SMOOTH_LOAD_RATIO`]; otherwise at the check's
+/// reference step.
 pub const SMOOTH_RAMP_S: f64 = 0.01;
-/// See [`SMOOTH_RAMP_S`] [N].
-pub const SMOOTH_PRELOAD_N: f64 = 40.0;
+/// Largest ramp load ratio m_b r_b |ω| / (t_ramp F_pre) at `step`: the blade's tangential inertia
+/// force in the shorter ramp over the preload (0.175 for the defaults).
+pub const SMOOTH_LOAD_RATIO: f64 = 0.25;
 /// Default settle time of constant-speed runs [s] (the waterfall's).
 pub const DEFAULT_SETTLE_S: f64 = 1.0;
 /// Default length of the record after the settle time, constant-speed runs [s].
@@ -95,7 +97,7 @@ pub struct VariedParameter {
 #[derive(Debug, Clone, Serialize)]
 pub struct StepRule {
     pub smooth_ramp_s: f64,
-    pub smooth_preload_n: f64,
+    pub smooth_load_ratio: f64,
 }
 
 /// What a study does when its numerical-error check finds a held figure off by more than the tolerance.
@@ -401,7 +403,7 @@ impl Study {
                 }
             }
         }
-        let step_rule = (run == RunKind::Chain).then_some(StepRule { smooth_ramp_s: SMOOTH_RAMP_S, smooth_preload_n: SMOOTH_PRELOAD_N });
+        let step_rule = (run == RunKind::Chain).then_some(StepRule { smooth_ramp_s: SMOOTH_RAMP_S, smooth_load_ratio: SMOOTH_LOAD_RATIO });
         Ok(Study {
             step_rule,
             sampling,
@@ -426,17 +428,16 @@ impl Study {
 
     /// The coupling step of one chain sample [s]: `step` (0.25 ms by default) where the loads are
     /// smooth enough for straight lines between coupling points, else the check's reference step
-    /// (10 µs by default; `step` divided by a whole number). Ramps shorter than 10 ms, or a preload
-    /// under 40 N, set off contact transients in the bearings; straight lines follow them badly and
-    /// without a steady order of convergence (at 0.25 ms a 7 ms ramp is off by 1e-3 to 5e-3, a 3 ms
-    /// ramp by 2e-2, and halving the step does not reliably halve that), so those samples take the
-    /// reference step itself (docs/studies.md, "How accurate a study is", has the measurements).
+    /// (10 µs by default; `step` divided by a whole number). A ramp shorter than 10 ms, or a ramp
+    /// whose blade inertia force m_b r_b |ω| / t_ramp exceeds a quarter of the preload, sets off
+    /// contact transients in the bearings that straight lines follow badly and without a steady
+    /// order of convergence (at 0.25 ms: a 7 ms ramp 2.6e-3 off in jitter, a 5 ms ramp 4.7e-3, a
+    /// 20 N preload 9e-4, and halving the step does not reliably halve that), so those samples take
+    /// the reference step itself. docs/studies.md ("How accurate a study is") has the measurements.
     ///
     /// scripts/sweep_dask.py computes the same step from study.json's `step_rule` (`coupling_step`).
     pub fn coupling_step(&self, p: &Parameters) -> f64 {
-        let ramp = p.drive.accel_time.min(p.drive.decel_time);
-        let smooth = ramp >= SMOOTH_RAMP_S * (1.0 - 1e-9) && p.bearing.preload >= SMOOTH_PRELOAD_N;
-        if smooth {
+        if ramp_is_smooth(p) {
             self.step_s
         } else {
             refined_step(self.step_s, self.check_step_s, self.check_step_s)
@@ -459,6 +460,14 @@ impl Study {
         s.push('\n');
         s
     }
+}
+
+/// Whether a chain sample's ramps are long and gentle enough for the study's `step`
+/// ([`Study::coupling_step`]).
+pub fn ramp_is_smooth(p: &Parameters) -> bool {
+    let ramp = p.drive.accel_time.min(p.drive.decel_time);
+    let ratio = p.blade.mass * p.blade.radius * p.drive.speed.abs() / (ramp * p.bearing.preload);
+    ramp >= SMOOTH_RAMP_S * (1.0 - 1e-9) && ratio <= SMOOTH_LOAD_RATIO
 }
 
 /// `step` divided by the smallest whole m that brings it to `target` or below, but not below

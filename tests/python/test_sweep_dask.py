@@ -33,8 +33,8 @@ SCRIPT = REPO / "scripts" / "sweep_dask.py"
 RTOL = 1e-12
 CHAIN_FIGURES = ["peak_force_N", "peak_moment_N_m", "jitter_rms_x_arcsec", "jitter_rms_y_arcsec", "ree80_arcsec", "ellipticity"]
 
-# Preloads below 40 N run at the reference step (Study::coupling_step): the script must choose the
-# same step per sample. Two samples re-run for the numerical-error check at the merge.
+# Preloads below about 35 N make the default ramp too hard for the study's step: those samples run at
+# the reference step (Study::coupling_step), and the script must choose the same step per sample. Two samples re-run for the numerical-error check at the merge.
 CHAIN_STUDY = """
 [sweep]
 samples = 32
@@ -45,7 +45,7 @@ check_samples = 2
 
 [parameters]
 "blade.mass" = { distribution = "normal", mean = 1.0, std = 0.02 }
-"bearing.preload" = { distribution = "uniform", low = 37.0, high = 60.0 }
+"bearing.preload" = { distribution = "uniform", low = 30.0, high = 60.0 }
 "bearing.cage_imbalance" = { distribution = "lognormal", median = 1e-7, sigma = 0.5 }
 """
 
