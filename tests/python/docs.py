@@ -43,6 +43,14 @@ def documents() -> list[Path]:
     return [REPO / "README.md", *chapters()]
 
 
+def _dedent(line: str, indent: int) -> str:
+    """A line of a block whose fence is indented by `indent`, without that indentation (and no more:
+    the code's own indentation stays)."""
+    if indent == 0:
+        return line
+    return line[indent:] if line[:indent].strip(" ") == "" else line.lstrip(" ")
+
+
 def blocks(path: Path) -> list[Block]:
     found = []
     lines = path.read_text(encoding="utf-8").split("\n")
@@ -61,7 +69,7 @@ def blocks(path: Path) -> list[Block]:
             end += 1
         if end == len(lines):
             raise AssertionError(f"{path.relative_to(REPO)}:{i + 1}: a code fence that is never closed")
-        code = "\n".join(line[indent:] if line[:indent].isspace() else line.lstrip(" ") for line in lines[i + 1 : end])
+        code = "\n".join(_dedent(line, indent) for line in lines[i + 1 : end])
         found.append(Block(path, i + 1, language, code + "\n", marker.group("reason") if marker else None))
         i = end + 1
     return found
