@@ -14,8 +14,9 @@ use std::path::Path;
 /// Most samples a study may plan (draws times grid points): a million runs is days of work.
 pub const MAX_SAMPLES: usize = 1_000_000;
 /// Default coupling (and load sampling) step [s]: the largest a chain sample takes. Within 1e-4 of
-/// the 10 µs reference chain's jitter for the default stroke; samples with shorter ramps or lighter
-/// preloads take a fraction of it ([`Study::coupling_step`]; docs/studies.md gives the measurements).
+/// the 10 µs reference chain's jitter for the default stroke; samples with short or hard ramps take
+/// the check's reference step instead ([`Study::coupling_step`]; docs/studies.md gives the
+/// measurements).
 pub const DEFAULT_STEP_S: f64 = 2.5e-4;
 /// Default reference step of the numerical-error check [s]: the chain's 10 µs reference.
 pub const DEFAULT_CHECK_STEP_S: f64 = 1e-5;
