@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="ShutterMicrovibration" guid="{6e70c57a-9ab9-5f7e-ad34-8f9ec767235b}" description="Micro-vibration of the CSST survey-camera shutter: a rigid 5-DOF shaft on a preloaded pair of angular-contact ball bearings with Hertzian contacts, blade and cage imbalance; outputs the loads a force plate under the housing reads" author="shutter-fmu developers" version="0.1.0" license="MIT OR Apache-2.0" generationTool="shutter-fmu 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="ShutterMicrovibration" guid="{24b8224d-05ff-54f4-8fc6-a633edb09212}" description="Micro-vibration of the CSST survey-camera shutter: a rigid 5-DOF shaft on a preloaded pair of angular-contact ball bearings with Hertzian contacts, blade and cage imbalance; outputs the loads a force plate under the housing reads" author="shutter-fmu developers" version="0.1.0" license="MIT OR Apache-2.0" generationTool="shutter-fmu 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="ShutterMicrovibration" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="true" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="1">
@@ -138,19 +138,19 @@
     <ScalarVariable name="drive.ripple_phase" valueReference="23" description="ripple phase ψ_r" causality="parameter" variability="fixed" initial="exact">
       <Real unit="rad" min="-1000" max="1000" start="0"/>
     </ScalarVariable>
-    <ScalarVariable name="rotor.mass" valueReference="24" description="translating mass m of shaft, hub and blade" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="kg" min="0" max="10000" start="1.5"/>
+    <ScalarVariable name="shaft.mass" valueReference="24" description="mass m_s of the shaft part (shaft, hub, motor rotor: all that turns but the blade)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg" min="0" max="10000" start="0.5"/>
     </ScalarVariable>
-    <ScalarVariable name="rotor.inertia_radial" valueReference="25" description="tilt inertia I₁ about the blade's radial direction, about O" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="kg.m2" min="0" max="10000" start="0.0365"/>
+    <ScalarVariable name="shaft.center_x" valueReference="25" description="axial position x_s of the shaft part's centre of mass from O" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" min="-10" max="10" start="0"/>
     </ScalarVariable>
-    <ScalarVariable name="rotor.inertia_normal" valueReference="26" description="tilt inertia I₂ about the blade's normal (tangential) direction, about O" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="kg.m2" min="0" max="10000" start="0.0547"/>
+    <ScalarVariable name="shaft.inertia_transverse" valueReference="26" description="transverse inertia I_st of the shaft part about its own centre" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg.m2" min="0" max="10000" start="0.0076"/>
     </ScalarVariable>
-    <ScalarVariable name="rotor.inertia_polar" valueReference="27" description="polar inertia I_p about the shaft axis" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="kg.m2" min="0" max="10000" start="0.0183"/>
+    <ScalarVariable name="shaft.inertia_polar" valueReference="27" description="polar inertia I_sp of the shaft part about the shaft axis" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg.m2" min="0" max="10000" start="0.004611"/>
     </ScalarVariable>
-    <ScalarVariable name="blade.mass" valueReference="28" description="blade eccentric mass m_p" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="blade.mass" valueReference="28" description="blade mass m_p (its centre at axial offset d, radius r)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="kg" min="0" max="10000" start="1"/>
     </ScalarVariable>
     <ScalarVariable name="blade.radius" valueReference="29" description="radial eccentricity r of the blade's mass centre" causality="parameter" variability="fixed" initial="exact">
@@ -159,130 +159,157 @@
     <ScalarVariable name="blade.axial_offset" valueReference="30" description="axial offset d of the blade's mass centre from O" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" min="-10" max="10" start="0.17"/>
     </ScalarVariable>
-    <ScalarVariable name="bearing.balls" valueReference="31" description="number of balls Z per bearing" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="blade.inertia_axial" valueReference="31" description="blade's own inertia J_bx about the axis direction through its centre" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg.m2" min="0" max="10000" start="0"/>
+    </ScalarVariable>
+    <ScalarVariable name="blade.inertia_radial" valueReference="32" description="blade's own inertia J_be about its radial direction e(α) through its centre" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg.m2" min="0" max="10000" start="0"/>
+    </ScalarVariable>
+    <ScalarVariable name="blade.inertia_normal" valueReference="33" description="blade's own inertia J_bt about its normal t(α) through its centre" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg.m2" min="0" max="10000" start="0.004511"/>
+    </ScalarVariable>
+    <ScalarVariable name="bearing.balls" valueReference="34" description="number of balls Z per bearing" causality="parameter" variability="fixed" initial="exact">
       <Integer min="3" max="200" start="10"/>
     </ScalarVariable>
-    <ScalarVariable name="bearing.ball_diameter" valueReference="32" description="ball diameter D_b" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="bearing.ball_diameter" valueReference="35" description="ball diameter D_b" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" min="0" max="1" start="0.0047625"/>
     </ScalarVariable>
-    <ScalarVariable name="bearing.pitch_diameter" valueReference="33" description="pitch diameter D_m" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="bearing.pitch_diameter" valueReference="36" description="pitch diameter D_m" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" min="0" max="10" start="0.018"/>
     </ScalarVariable>
-    <ScalarVariable name="bearing.contact_angle" valueReference="34" description="nominal contact angle α_c" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="bearing.contact_angle" valueReference="37" description="nominal contact angle α_c" causality="parameter" variability="fixed" initial="exact">
       <Real unit="rad" displayUnit="deg" min="0" max="1.5707963267948966" start="0.2617993877991494"/>
     </ScalarVariable>
-    <ScalarVariable name="bearing.inner_conformity" valueReference="35" description="inner groove conformity f_i = groove radius / D_b" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="bearing.inner_conformity" valueReference="38" description="inner groove conformity f_i = groove radius / D_b" causality="parameter" variability="fixed" initial="exact">
       <Real unit="1" min="0.5" max="1" start="0.52"/>
     </ScalarVariable>
-    <ScalarVariable name="bearing.outer_conformity" valueReference="36" description="outer groove conformity f_o = groove radius / D_b" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="bearing.outer_conformity" valueReference="39" description="outer groove conformity f_o = groove radius / D_b" causality="parameter" variability="fixed" initial="exact">
       <Real unit="1" min="0.5" max="1" start="0.53"/>
     </ScalarVariable>
-    <ScalarVariable name="bearing.youngs_modulus" valueReference="37" description="Young's modulus E of balls and races" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="bearing.youngs_modulus" valueReference="40" description="Young's modulus E of balls and races" causality="parameter" variability="fixed" initial="exact">
       <Real unit="Pa" min="0" max="10000000000000" start="208000000000"/>
     </ScalarVariable>
-    <ScalarVariable name="bearing.poisson_ratio" valueReference="38" description="Poisson's ratio ν of balls and races" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="bearing.poisson_ratio" valueReference="41" description="Poisson's ratio ν of balls and races" causality="parameter" variability="fixed" initial="exact">
       <Real unit="1" min="0" max="0.5" start="0.3"/>
     </ScalarVariable>
-    <ScalarVariable name="bearing.hertz_constant" valueReference="39" description="ball Hertz constant K_b; 0 derives it from the geometry (Brewe–Hamrock)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="bearing.hertz_constant" valueReference="42" description="ball Hertz constant K_b; 0 derives it from the geometry (Brewe–Hamrock)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="N/m1.5" min="0" max="1000000000000000" start="0"/>
     </ScalarVariable>
-    <ScalarVariable name="bearing.preload" valueReference="40" description="axial preload F_pre carried by each bearing of the pair" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="bearing.preload" valueReference="43" description="axial preload F_pre carried by each bearing of the pair" causality="parameter" variability="fixed" initial="exact">
       <Real unit="N" min="0" max="1000000" start="50"/>
     </ScalarVariable>
-    <ScalarVariable name="bearing.span" valueReference="41" description="distance L between the two bearing stations" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="bearing.span" valueReference="44" description="distance L between the two bearing stations" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" min="0" max="10" start="0.02"/>
     </ScalarVariable>
-    <ScalarVariable name="bearing.arrangement" valueReference="42" description="duplex arrangement: DB back-to-back, DF face-to-face (0 = DB, 1 = DF)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="bearing.arrangement" valueReference="45" description="duplex arrangement: DB back-to-back, DF face-to-face (0 = DB, 1 = DF)" causality="parameter" variability="fixed" initial="exact">
       <Integer min="0" max="1" start="0"/>
     </ScalarVariable>
-    <ScalarVariable name="bearing.contact_damping" valueReference="43" description="contact damping c_b per ball along its contact normal" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="bearing.contact_damping" valueReference="46" description="contact damping c_b per ball along its contact normal" causality="parameter" variability="fixed" initial="exact">
       <Real unit="N.s/m" min="0" max="1000000000" start="1380"/>
     </ScalarVariable>
-    <ScalarVariable name="bearing.cage_imbalance" valueReference="44" description="cage imbalance U_b per bearing" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="bearing.cage_imbalance" valueReference="47" description="cage imbalance U_b per bearing" causality="parameter" variability="fixed" initial="exact">
       <Real unit="kg.m" min="0" max="1" start="0.0000001"/>
     </ScalarVariable>
-    <ScalarVariable name="bearing.cage_formula" valueReference="45" description="cage speed ratio: standard ½(1 − γ) (inner ring turning) or the paper's ½(1 + γ) (0 = standard, 1 = paper)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="bearing.cage_formula" valueReference="48" description="cage speed ratio: standard ½(1 − γ) (inner ring turning) or the paper's ½(1 + γ) (0 = standard, 1 = paper)" causality="parameter" variability="fixed" initial="exact">
       <Integer min="0" max="1" start="0"/>
     </ScalarVariable>
-    <ScalarVariable name="mount.axial_stiffness" valueReference="46" description="optional linear axial mount stiffness, parallel to the bearings" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="mount.axial_stiffness" valueReference="49" description="optional linear axial mount stiffness, parallel to the bearings" causality="parameter" variability="fixed" initial="exact">
       <Real unit="N/m" min="0" max="10000000000000" start="0"/>
     </ScalarVariable>
-    <ScalarVariable name="mount.radial_stiffness" valueReference="47" description="optional linear radial mount stiffness (each of y, z)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="mount.radial_stiffness" valueReference="50" description="optional linear radial mount stiffness (each of y, z)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="N/m" min="0" max="10000000000000" start="0"/>
     </ScalarVariable>
-    <ScalarVariable name="mount.tilt_stiffness" valueReference="48" description="optional linear tilt mount stiffness (each of θy, θz)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="mount.tilt_stiffness" valueReference="51" description="optional linear tilt mount stiffness (each of θy, θz)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="N.m/rad" min="0" max="10000000000000" start="0"/>
     </ScalarVariable>
-    <ScalarVariable name="mount.axial_damping" valueReference="49" description="optional linear axial mount damping" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="mount.axial_damping" valueReference="52" description="optional linear axial mount damping" causality="parameter" variability="fixed" initial="exact">
       <Real unit="N.s/m" min="0" max="1000000000" start="0"/>
     </ScalarVariable>
-    <ScalarVariable name="mount.radial_damping" valueReference="50" description="optional linear radial mount damping" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="mount.radial_damping" valueReference="53" description="optional linear radial mount damping" causality="parameter" variability="fixed" initial="exact">
       <Real unit="N.s/m" min="0" max="1000000000" start="0"/>
     </ScalarVariable>
-    <ScalarVariable name="mount.tilt_damping" valueReference="51" description="optional linear tilt mount damping" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="mount.tilt_damping" valueReference="54" description="optional linear tilt mount damping" causality="parameter" variability="fixed" initial="exact">
       <Real unit="N.m.s/rad" min="0" max="1000000000" start="0"/>
     </ScalarVariable>
-    <ScalarVariable name="plate.offset_x" valueReference="52" description="x of the force plate's reference point P relative to O" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="plate.offset_x" valueReference="55" description="x of the force plate's reference point P relative to O" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" min="-100" max="100" start="0"/>
     </ScalarVariable>
-    <ScalarVariable name="plate.offset_y" valueReference="53" description="y of the force plate's reference point P relative to O" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="plate.offset_y" valueReference="56" description="y of the force plate's reference point P relative to O" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" min="-100" max="100" start="0"/>
     </ScalarVariable>
-    <ScalarVariable name="plate.offset_z" valueReference="54" description="z of the force plate's reference point P relative to O" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="plate.offset_z" valueReference="57" description="z of the force plate's reference point P relative to O" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" min="-100" max="100" start="0"/>
     </ScalarVariable>
-    <ScalarVariable name="environment.gravity_x" valueReference="55" description="gravity along x (0 in orbit; ground tests)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="environment.gravity_x" valueReference="58" description="gravity along x (0 in orbit; ground tests)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m/s2" min="-100" max="100" start="0"/>
     </ScalarVariable>
-    <ScalarVariable name="environment.gravity_y" valueReference="56" description="gravity along y" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="environment.gravity_y" valueReference="59" description="gravity along y" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m/s2" min="-100" max="100" start="0"/>
     </ScalarVariable>
-    <ScalarVariable name="environment.gravity_z" valueReference="57" description="gravity along z" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="environment.gravity_z" valueReference="60" description="gravity along z" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m/s2" min="-100" max="100" start="0"/>
     </ScalarVariable>
-    <ScalarVariable name="initial.angle" valueReference="58" description="initial shaft angle α₀ (blade along e(α₀))" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="initial.angle" valueReference="61" description="initial shaft angle α₀ (blade along e(α₀))" causality="parameter" variability="fixed" initial="exact">
       <Real unit="rad" displayUnit="deg" min="-1000" max="1000" start="0"/>
     </ScalarVariable>
-    <ScalarVariable name="solver.method" valueReference="59" description="time integration: adaptive Dormand–Prince 5(4), fixed-step classical RK4, or the stiff Rosenbrock method RODAS4 (0 = adaptive, 1 = rk4, 2 = rosenbrock)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="solver.method" valueReference="62" description="time integration: adaptive Dormand–Prince 5(4), fixed-step classical RK4, or the stiff Rosenbrock method RODAS4 (0 = adaptive, 1 = rk4, 2 = rosenbrock)" causality="parameter" variability="fixed" initial="exact">
       <Integer min="0" max="2" start="0"/>
     </ScalarVariable>
-    <ScalarVariable name="solver.tolerance" valueReference="60" description="relative error tolerance of the adaptive solvers (on states scaled by the preload deflection)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="solver.tolerance" valueReference="63" description="relative error tolerance of the adaptive solvers (on states scaled by the preload deflection)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="1" min="0.0000000000001" max="0.01" start="0.000000001"/>
     </ScalarVariable>
-    <ScalarVariable name="solver.max_step" valueReference="61" description="largest step of the adaptive solvers; the fixed step of RK4" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="solver.max_step" valueReference="64" description="largest step of the adaptive solvers; the fixed step of RK4" causality="parameter" variability="fixed" initial="exact">
       <Real unit="s" min="0.00000001" max="1" start="0.001"/>
     </ScalarVariable>
-    <ScalarVariable name="drive.source" valueReference="62" description="source of ω_nom: 0 = the input omega, 1 = the built-in trapezoid stroke (drive.* parameters)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="drive.source" valueReference="65" description="source of ω_nom: 0 = the input omega, 1 = the built-in trapezoid stroke (drive.* parameters)" causality="parameter" variability="fixed" initial="exact">
       <Integer min="0" max="1" start="1"/>
     </ScalarVariable>
-    <ScalarVariable name="derived.hertz_constant" valueReference="63" description="ball Hertz constant K_b in use" causality="calculatedParameter" variability="fixed" initial="calculated">
+    <ScalarVariable name="derived.hertz_constant" valueReference="66" description="ball Hertz constant K_b in use" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="N/m1.5"/>
     </ScalarVariable>
-    <ScalarVariable name="derived.preload_ball_load" valueReference="64" description="ball load Q₀ at the preload" causality="calculatedParameter" variability="fixed" initial="calculated">
+    <ScalarVariable name="derived.preload_ball_load" valueReference="67" description="ball load Q₀ at the preload" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
-    <ScalarVariable name="derived.preload_deflection" valueReference="65" description="ball deflection δ₀ at the preload" causality="calculatedParameter" variability="fixed" initial="calculated">
+    <ScalarVariable name="derived.preload_deflection" valueReference="68" description="ball deflection δ₀ at the preload" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <ScalarVariable name="derived.ball_stiffness" valueReference="66" description="linearised ball stiffness k_b at the preload" causality="calculatedParameter" variability="fixed" initial="calculated">
+    <ScalarVariable name="derived.ball_stiffness" valueReference="69" description="linearised ball stiffness k_b at the preload" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="N/m"/>
     </ScalarVariable>
-    <ScalarVariable name="derived.cage_ratio" valueReference="67" description="cage speed over shaft speed κ_c" causality="calculatedParameter" variability="fixed" initial="calculated">
+    <ScalarVariable name="derived.cage_ratio" valueReference="70" description="cage speed over shaft speed κ_c" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="1"/>
     </ScalarVariable>
-    <ScalarVariable name="derived.natural_frequency[1]" valueReference="68" description="undamped natural frequency of linearised mode 1 (ascending)" causality="calculatedParameter" variability="fixed" initial="calculated">
+    <ScalarVariable name="derived.rotor_mass" valueReference="71" description="rotor mass m = m_s + m_p, composed from shaft.* and blade.*" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real unit="kg"/>
+    </ScalarVariable>
+    <ScalarVariable name="derived.first_moment_x" valueReference="72" description="axial first moment S_x = m_s x_s + m_p d about O" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real unit="kg.m"/>
+    </ScalarVariable>
+    <ScalarVariable name="derived.first_moment_radial" valueReference="73" description="radial first moment m_p r about the axis, along the blade" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real unit="kg.m"/>
+    </ScalarVariable>
+    <ScalarVariable name="derived.inertia_radial" valueReference="74" description="tilt inertia I₁ about the blade's radial direction, about O, composed" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real unit="kg.m2"/>
+    </ScalarVariable>
+    <ScalarVariable name="derived.inertia_normal" valueReference="75" description="tilt inertia I₂ about the blade's normal direction, about O, composed" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real unit="kg.m2"/>
+    </ScalarVariable>
+    <ScalarVariable name="derived.inertia_polar" valueReference="76" description="polar inertia I_p about the shaft axis, composed" causality="calculatedParameter" variability="fixed" initial="calculated">
+      <Real unit="kg.m2"/>
+    </ScalarVariable>
+    <ScalarVariable name="derived.natural_frequency[1]" valueReference="77" description="undamped natural frequency of linearised mode 1 (ascending)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="Hz"/>
     </ScalarVariable>
-    <ScalarVariable name="derived.natural_frequency[2]" valueReference="69" description="undamped natural frequency of linearised mode 2 (ascending)" causality="calculatedParameter" variability="fixed" initial="calculated">
+    <ScalarVariable name="derived.natural_frequency[2]" valueReference="78" description="undamped natural frequency of linearised mode 2 (ascending)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="Hz"/>
     </ScalarVariable>
-    <ScalarVariable name="derived.natural_frequency[3]" valueReference="70" description="undamped natural frequency of linearised mode 3 (ascending)" causality="calculatedParameter" variability="fixed" initial="calculated">
+    <ScalarVariable name="derived.natural_frequency[3]" valueReference="79" description="undamped natural frequency of linearised mode 3 (ascending)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="Hz"/>
     </ScalarVariable>
-    <ScalarVariable name="derived.natural_frequency[4]" valueReference="71" description="undamped natural frequency of linearised mode 4 (ascending)" causality="calculatedParameter" variability="fixed" initial="calculated">
+    <ScalarVariable name="derived.natural_frequency[4]" valueReference="80" description="undamped natural frequency of linearised mode 4 (ascending)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="Hz"/>
     </ScalarVariable>
-    <ScalarVariable name="derived.natural_frequency[5]" valueReference="72" description="undamped natural frequency of linearised mode 5 (ascending)" causality="calculatedParameter" variability="fixed" initial="calculated">
+    <ScalarVariable name="derived.natural_frequency[5]" valueReference="81" description="undamped natural frequency of linearised mode 5 (ascending)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="Hz"/>
     </ScalarVariable>
   </ModelVariables>
@@ -320,9 +347,6 @@
       <Unknown index="14"/>
       <Unknown index="15"/>
       <Unknown index="16"/>
-      <Unknown index="64"/>
-      <Unknown index="65"/>
-      <Unknown index="66"/>
       <Unknown index="67"/>
       <Unknown index="68"/>
       <Unknown index="69"/>
@@ -330,6 +354,15 @@
       <Unknown index="71"/>
       <Unknown index="72"/>
       <Unknown index="73"/>
+      <Unknown index="74"/>
+      <Unknown index="75"/>
+      <Unknown index="76"/>
+      <Unknown index="77"/>
+      <Unknown index="78"/>
+      <Unknown index="79"/>
+      <Unknown index="80"/>
+      <Unknown index="81"/>
+      <Unknown index="82"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

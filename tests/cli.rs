@@ -438,19 +438,22 @@ fn modes_json_has_modes_and_derived_values_consistent_with_the_inertias() {
     assert!((k_axial / (2.0 * 10.0 * kb * alpha.sin().powi(2)) - 1.0).abs() < 1e-9);
     assert!((k_radial / (10.0 * kb * alpha.cos().powi(2)) - 1.0).abs() < 1e-9);
 
-    // The rocking pair: uncoupled from translation, so f = sqrt(k_tilt / I) / 2π with I₂ = 0.0547 (the
-    // lower, about the blade normal) and I₁ = 0.0365 (the higher), at the default angle α₀ = 0.
+    // The rocking pair: just below the rotor pinned at O, f = sqrt(k_tilt / I) / 2π with I₂ = 0.0547
+    // (the lower, about the blade normal) and I₁ = 0.0365 (the higher), at the default angle α₀ = 0:
+    // the first moment S couples each with a stiff translation (docs/model.md §3), by 0.2–0.4 %.
     let f_low = (k_tilt / 0.0547).sqrt() / (2.0 * PI);
     let f_high = (k_tilt / 0.0365).sqrt() / (2.0 * PI);
-    assert!((frequencies[0] / f_low - 1.0).abs() < 1e-6, "{} vs {f_low}", frequencies[0]);
-    assert!((frequencies[1] / f_high - 1.0).abs() < 1e-6, "{} vs {f_high}", frequencies[1]);
-    near(frequencies[0], 98.0, 0.005, "lower rocking mode");
-    near(frequencies[1], 120.0, 0.005, "upper rocking mode");
-    near(frequencies[2], 571.0, 0.005, "axial mode");
-    near(frequencies[3], 1507.0, 0.005, "radial mode");
-    near(frequencies[4], 1507.0, 0.005, "radial mode");
-    // The axial mode: sqrt(k_axial / m).
-    assert!((frequencies[2] / ((k_axial / 1.5).sqrt() / (2.0 * PI)) - 1.0).abs() < 1e-6);
+    assert!(frequencies[0] < f_low && (frequencies[0] / f_low - 1.0).abs() < 5e-3, "{} vs {f_low}", frequencies[0]);
+    assert!(frequencies[1] < f_high && (frequencies[1] / f_high - 1.0).abs() < 5e-3, "{} vs {f_high}", frequencies[1]);
+    near(frequencies[0], 97.64, 2e-4, "lower rocking mode");
+    near(frequencies[1], 119.71, 2e-4, "upper rocking mode");
+    near(frequencies[2], 622.8, 1e-3, "axial mode");
+    near(frequencies[3], 1999.2, 1e-3, "radial mode");
+    near(frequencies[4], 2197.0, 1e-3, "radial mode");
+    // The axial mode couples with the tilt about t through m_p r: above sqrt(k_axial / m), below
+    // sqrt(k_axial / (m − (m_p r)²/I₂)) (the tilt free).
+    let (pinned, free) = ((k_axial / 1.5).sqrt() / (2.0 * PI), (k_axial / (1.5 - 0.117f64.powi(2) / 0.0547)).sqrt() / (2.0 * PI));
+    assert!(pinned < frequencies[2] && frequencies[2] < free, "{} outside [{pinned}, {free}]", frequencies[2]);
     // Rocking damping ratios ≈ 0.029 and 0.036 (docs/model.md §10).
     let z0 = modes[0]["damping_ratio"].as_f64().unwrap();
     let z1 = modes[1]["damping_ratio"].as_f64().unwrap();
@@ -459,16 +462,27 @@ fn modes_json_has_modes_and_derived_values_consistent_with_the_inertias() {
 
 #[test]
 fn modes_follow_set_parameters() {
-    // Doubling I₂ moves the lower rocking mode by 1/√2; the text output names the frequency too.
-    let output = cmd().args(["modes", "--json", "--set", "rotor.inertia_normal=0.1094"]).output().unwrap();
+    // A 3 kg blade composes I₂ = I_st + J_bt + m_p (d² + r²) = 0.1399 kg m² (docs/model.md §3): the
+    // lower rocking mode drops to just below sqrt(k_tilt / I₂), from 97.6 Hz.
+    let output = cmd().args(["modes", "--json", "--set", "blade.mass=3"]).output().unwrap();
     assert!(output.status.success());
     let v: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
     let k_tilt = v["derived"]["pair_tilt_stiffness_n_m_per_rad"].as_f64().unwrap();
     let f = v["modes"][0]["frequency_hz"].as_f64().unwrap();
-    assert!((f / ((k_tilt / 0.1094).sqrt() / (2.0 * PI)) - 1.0).abs() < 1e-6, "{f}");
+    let i2 = 0.0076 + 0.004511 + 3.0 * (0.17f64.powi(2) + 0.117f64.powi(2));
+    let pinned = (k_tilt / i2).sqrt() / (2.0 * PI);
+    assert!(f < pinned && (f / pinned - 1.0).abs() < 0.01, "{f} Hz against {pinned} Hz");
+    assert!(f < 70.0, "a 3 kg blade moves the mode from 97.6 Hz: {f} Hz");
 
     let dir = tempfile::tempdir().unwrap();
-    fails_cleanly(dir.path(), "unused", &["modes", "--set", "rotor.inertia_normal=0"], &["rotor.inertia_normal"]);
+    fails_cleanly(dir.path(), "unused", &["modes", "--set", "shaft.inertia_transverse=0"], &["shaft.inertia_transverse"]);
+    // The rotor's old totals are refused, naming the parts that replace them.
+    fails_cleanly(
+        dir.path(),
+        "renamed",
+        &["modes", "--set", "rotor.inertia_normal=0.1"],
+        &["rotor.inertia_normal", "blade.inertia_normal", "shaft.inertia_transverse", "derived.inertia_normal"],
+    );
 }
 
 #[test]
@@ -497,8 +511,14 @@ fn modes_refuses_a_non_finite_angle_and_a_speed_out_of_range_naming_the_option()
 
 #[test]
 fn modes_at_the_speed_limit_keep_each_damping_ratio_with_its_shape() {
+    // The blade's centre on the axis (r = 0) leaves the axial translation coupled to no tilt (C's
+    // first row is m_p r [sin α, −cos α], docs/model.md §3), and the shaft part's polar inertia
+    // keeps I_p at the default 0.0183 kg·m², so the forward whirl of the rocking pair still passes
+    // the axial mode at 1e4 rad/s (670 against 571 Hz): where sorting both lists handed the axial
+    // mode's ζ to a rocking mode.
     let json = |speed: &str| -> serde_json::Value {
-        let output = cmd().args(["modes", "--json", "--speed", speed]).output().unwrap();
+        let decoupled = ["--set", "blade.radius=0", "--set", "shaft.inertia_polar=0.0183"];
+        let output = cmd().args(["modes", "--json", "--speed", speed]).args(decoupled).output().unwrap();
         assert!(output.status.success(), "--speed {speed}: {}", String::from_utf8_lossy(&output.stderr));
         serde_json::from_slice(&output.stdout).unwrap()
     };

@@ -356,7 +356,11 @@ fn lifecycle_matches_the_library_simulation() {
     for c in 0..CHANNEL_COUNT {
         let peak = reference.iter().map(|s| s[c].abs()).fold(0.0, f64::max);
         let worst = samples.iter().zip(&reference).map(|(a, b)| (a[c] - b[c]).abs()).fold(0.0, f64::max);
-        assert!(worst <= 1e-9 * peak.max(f64::MIN_POSITIVE), "{}: FMU and library differ by {worst:e} (peak {peak:e})", CHANNELS[c].name);
+        // Both runs control the error of the states at 1e-9 of their scales (δ₀ for displacements),
+        // along different step sequences; an output whose peak is a small share of its scale (Fx
+        // here: 2.5 mN, against k_axial δ₀ ≈ 39 N, through the axial–tilt coupling m_p r) sees that
+        // error relative to its peak grown by as much, hence 1e-8.
+        assert!(worst <= 1e-8 * peak.max(f64::MIN_POSITIVE), "{}: FMU and library differ by {worst:e} (peak {peak:e})", CHANNELS[c].name);
     }
     // The run is not trivial: the blade force is there, and the ramps show in Mx = −I_p ω̇.
     let fy = channel_index("Fy").unwrap();
@@ -364,7 +368,8 @@ fn lifecycle_matches_the_library_simulation() {
     let speed = channel_index("shaft.speed").unwrap();
     let peak_fy = samples.iter().map(|s| s[fy].abs()).fold(0.0, f64::max);
     assert!(peak_fy > 0.04, "peak Fy {peak_fy}");
-    let ip = Parameters::default().rotor.inertia_polar;
+    // I_p is composed with the setup's blade (0.8 kg), not the default one.
+    let ip = setup.parameters().rotor().inertia_polar;
     let ramp_up = 0.75 / times[40];
     assert!((samples[10][mx] + ip * ramp_up).abs() < 1e-12, "Mx during the ramp: {}", samples[10][mx]);
     assert!((samples[40][speed] - 0.75).abs() < 1e-12, "speed at the end of the ramp: {}", samples[40][speed]);
@@ -384,7 +389,7 @@ fn output_follows_a_new_input_before_the_step() {
     ok(fmu.set_real("omega", 0.6), &fmu, "fmi2SetReal(omega)");
     assert_eq!(fmu.get_real("shaft.speed"), 0.6, "shaft.speed after a new input, before the step");
     ok(fmu.set_derivative("omega", 1, 2.0), &fmu, "fmi2SetRealInputDerivatives");
-    let ip = Parameters::default().rotor.inertia_polar;
+    let ip = setup.parameters().rotor().inertia_polar;
     assert!((fmu.get_real("Mx") + ip * 2.0).abs() < 1e-15, "Mx = {}", fmu.get_real("Mx"));
     ok(fmu.do_step(0.01, 0.01), &fmu, "fmi2DoStep");
     assert!((fmu.get_real("shaft.speed") - 0.62).abs() < 1e-14);

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="3.0" modelName="ShutterMicrovibration" instantiationToken="{6e70c57a-9ab9-5f7e-ad34-8f9ec767235b}" description="Micro-vibration of the CSST survey-camera shutter: a rigid 5-DOF shaft on a preloaded pair of angular-contact ball bearings with Hertzian contacts, blade and cage imbalance; outputs the loads a force plate under the housing reads" author="shutter-fmu developers" version="0.1.0" license="MIT OR Apache-2.0" generationTool="shutter-fmu 0.1.0" variableNamingConvention="structured">
+<fmiModelDescription fmiVersion="3.0" modelName="ShutterMicrovibration" instantiationToken="{24b8224d-05ff-54f4-8fc6-a633edb09212}" description="Micro-vibration of the CSST survey-camera shutter: a rigid 5-DOF shaft on a preloaded pair of angular-contact ball bearings with Hertzian contacts, blade and cage imbalance; outputs the loads a force plate under the housing reads" author="shutter-fmu developers" version="0.1.0" license="MIT OR Apache-2.0" generationTool="shutter-fmu 0.1.0" variableNamingConvention="structured">
   <CoSimulation modelIdentifier="ShutterMicrovibration" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUState="true" canSerializeFMUState="true" providesDirectionalDerivatives="false" providesAdjointDerivatives="false" providesPerElementDependencies="false" canHandleVariableCommunicationStepSize="true" maxOutputDerivativeOrder="0" providesIntermediateUpdate="false" mightReturnEarlyFromDoStep="false" hasEventMode="false" providesEvaluateDiscreteStates="false"/>
   <UnitDefinitions>
     <Unit name="1">
@@ -85,7 +85,7 @@
   </LogCategories>
   <DefaultExperiment startTime="0" stopTime="2.42" stepSize="0.001"/>
   <ModelVariables>
-    <Float64 name="time" valueReference="73" description="simulation time" causality="independent" variability="continuous" unit="s"/>
+    <Float64 name="time" valueReference="82" description="simulation time" causality="independent" variability="continuous" unit="s"/>
     <Float64 name="omega" valueReference="0" description="nominal shaft speed ω_nom (used when drive.source = 0); constant, or (FMI 2.0) linear from the instant fmi2SetRealInputDerivatives sets its slope, until set again" causality="input" variability="continuous" unit="rad/s" min="-50" max="50" start="0"/>
     <Float64 name="Fx" valueReference="1" description="axial force on the plate (along the shaft)" causality="output" variability="continuous" unit="N"/>
     <Float64 name="Fy" valueReference="2" description="radial force on the plate along y" causality="output" variability="continuous" unit="N"/>
@@ -110,55 +110,64 @@
     <Float64 name="drive.ripple_amplitude" valueReference="21" description="relative speed ripple ε of the drive" causality="parameter" variability="fixed" initial="exact" unit="1" min="0" max="1" start="0"/>
     <Float64 name="drive.ripple_order" valueReference="22" description="ripple order n_r (cycles per shaft revolution)" causality="parameter" variability="fixed" initial="exact" unit="1" min="0" max="1000" start="1"/>
     <Float64 name="drive.ripple_phase" valueReference="23" description="ripple phase ψ_r" causality="parameter" variability="fixed" initial="exact" unit="rad" min="-1000" max="1000" start="0"/>
-    <Float64 name="rotor.mass" valueReference="24" description="translating mass m of shaft, hub and blade" causality="parameter" variability="fixed" initial="exact" unit="kg" min="0" max="10000" start="1.5"/>
-    <Float64 name="rotor.inertia_radial" valueReference="25" description="tilt inertia I₁ about the blade's radial direction, about O" causality="parameter" variability="fixed" initial="exact" unit="kg.m2" min="0" max="10000" start="0.0365"/>
-    <Float64 name="rotor.inertia_normal" valueReference="26" description="tilt inertia I₂ about the blade's normal (tangential) direction, about O" causality="parameter" variability="fixed" initial="exact" unit="kg.m2" min="0" max="10000" start="0.0547"/>
-    <Float64 name="rotor.inertia_polar" valueReference="27" description="polar inertia I_p about the shaft axis" causality="parameter" variability="fixed" initial="exact" unit="kg.m2" min="0" max="10000" start="0.0183"/>
-    <Float64 name="blade.mass" valueReference="28" description="blade eccentric mass m_p" causality="parameter" variability="fixed" initial="exact" unit="kg" min="0" max="10000" start="1"/>
+    <Float64 name="shaft.mass" valueReference="24" description="mass m_s of the shaft part (shaft, hub, motor rotor: all that turns but the blade)" causality="parameter" variability="fixed" initial="exact" unit="kg" min="0" max="10000" start="0.5"/>
+    <Float64 name="shaft.center_x" valueReference="25" description="axial position x_s of the shaft part's centre of mass from O" causality="parameter" variability="fixed" initial="exact" unit="m" min="-10" max="10" start="0"/>
+    <Float64 name="shaft.inertia_transverse" valueReference="26" description="transverse inertia I_st of the shaft part about its own centre" causality="parameter" variability="fixed" initial="exact" unit="kg.m2" min="0" max="10000" start="0.0076"/>
+    <Float64 name="shaft.inertia_polar" valueReference="27" description="polar inertia I_sp of the shaft part about the shaft axis" causality="parameter" variability="fixed" initial="exact" unit="kg.m2" min="0" max="10000" start="0.004611"/>
+    <Float64 name="blade.mass" valueReference="28" description="blade mass m_p (its centre at axial offset d, radius r)" causality="parameter" variability="fixed" initial="exact" unit="kg" min="0" max="10000" start="1"/>
     <Float64 name="blade.radius" valueReference="29" description="radial eccentricity r of the blade's mass centre" causality="parameter" variability="fixed" initial="exact" unit="m" min="0" max="10" start="0.117"/>
     <Float64 name="blade.axial_offset" valueReference="30" description="axial offset d of the blade's mass centre from O" causality="parameter" variability="fixed" initial="exact" unit="m" min="-10" max="10" start="0.17"/>
-    <Int32 name="bearing.balls" valueReference="31" description="number of balls Z per bearing" causality="parameter" variability="fixed" initial="exact" min="3" max="200" start="10"/>
-    <Float64 name="bearing.ball_diameter" valueReference="32" description="ball diameter D_b" causality="parameter" variability="fixed" initial="exact" unit="m" min="0" max="1" start="0.0047625"/>
-    <Float64 name="bearing.pitch_diameter" valueReference="33" description="pitch diameter D_m" causality="parameter" variability="fixed" initial="exact" unit="m" min="0" max="10" start="0.018"/>
-    <Float64 name="bearing.contact_angle" valueReference="34" description="nominal contact angle α_c" causality="parameter" variability="fixed" initial="exact" unit="rad" displayUnit="deg" min="0" max="1.5707963267948966" start="0.2617993877991494"/>
-    <Float64 name="bearing.inner_conformity" valueReference="35" description="inner groove conformity f_i = groove radius / D_b" causality="parameter" variability="fixed" initial="exact" unit="1" min="0.5" max="1" start="0.52"/>
-    <Float64 name="bearing.outer_conformity" valueReference="36" description="outer groove conformity f_o = groove radius / D_b" causality="parameter" variability="fixed" initial="exact" unit="1" min="0.5" max="1" start="0.53"/>
-    <Float64 name="bearing.youngs_modulus" valueReference="37" description="Young's modulus E of balls and races" causality="parameter" variability="fixed" initial="exact" unit="Pa" min="0" max="10000000000000" start="208000000000"/>
-    <Float64 name="bearing.poisson_ratio" valueReference="38" description="Poisson's ratio ν of balls and races" causality="parameter" variability="fixed" initial="exact" unit="1" min="0" max="0.5" start="0.3"/>
-    <Float64 name="bearing.hertz_constant" valueReference="39" description="ball Hertz constant K_b; 0 derives it from the geometry (Brewe–Hamrock)" causality="parameter" variability="fixed" initial="exact" unit="N/m1.5" min="0" max="1000000000000000" start="0"/>
-    <Float64 name="bearing.preload" valueReference="40" description="axial preload F_pre carried by each bearing of the pair" causality="parameter" variability="fixed" initial="exact" unit="N" min="0" max="1000000" start="50"/>
-    <Float64 name="bearing.span" valueReference="41" description="distance L between the two bearing stations" causality="parameter" variability="fixed" initial="exact" unit="m" min="0" max="10" start="0.02"/>
-    <Enumeration name="bearing.arrangement" valueReference="42" description="duplex arrangement: DB back-to-back, DF face-to-face (0 = DB, 1 = DF)" causality="parameter" variability="fixed" initial="exact" declaredType="bearing.arrangement.choices" start="0"/>
-    <Float64 name="bearing.contact_damping" valueReference="43" description="contact damping c_b per ball along its contact normal" causality="parameter" variability="fixed" initial="exact" unit="N.s/m" min="0" max="1000000000" start="1380"/>
-    <Float64 name="bearing.cage_imbalance" valueReference="44" description="cage imbalance U_b per bearing" causality="parameter" variability="fixed" initial="exact" unit="kg.m" min="0" max="1" start="0.0000001"/>
-    <Enumeration name="bearing.cage_formula" valueReference="45" description="cage speed ratio: standard ½(1 − γ) (inner ring turning) or the paper's ½(1 + γ) (0 = standard, 1 = paper)" causality="parameter" variability="fixed" initial="exact" declaredType="bearing.cage_formula.choices" start="0"/>
-    <Float64 name="mount.axial_stiffness" valueReference="46" description="optional linear axial mount stiffness, parallel to the bearings" causality="parameter" variability="fixed" initial="exact" unit="N/m" min="0" max="10000000000000" start="0"/>
-    <Float64 name="mount.radial_stiffness" valueReference="47" description="optional linear radial mount stiffness (each of y, z)" causality="parameter" variability="fixed" initial="exact" unit="N/m" min="0" max="10000000000000" start="0"/>
-    <Float64 name="mount.tilt_stiffness" valueReference="48" description="optional linear tilt mount stiffness (each of θy, θz)" causality="parameter" variability="fixed" initial="exact" unit="N.m/rad" min="0" max="10000000000000" start="0"/>
-    <Float64 name="mount.axial_damping" valueReference="49" description="optional linear axial mount damping" causality="parameter" variability="fixed" initial="exact" unit="N.s/m" min="0" max="1000000000" start="0"/>
-    <Float64 name="mount.radial_damping" valueReference="50" description="optional linear radial mount damping" causality="parameter" variability="fixed" initial="exact" unit="N.s/m" min="0" max="1000000000" start="0"/>
-    <Float64 name="mount.tilt_damping" valueReference="51" description="optional linear tilt mount damping" causality="parameter" variability="fixed" initial="exact" unit="N.m.s/rad" min="0" max="1000000000" start="0"/>
-    <Float64 name="plate.offset_x" valueReference="52" description="x of the force plate's reference point P relative to O" causality="parameter" variability="fixed" initial="exact" unit="m" min="-100" max="100" start="0"/>
-    <Float64 name="plate.offset_y" valueReference="53" description="y of the force plate's reference point P relative to O" causality="parameter" variability="fixed" initial="exact" unit="m" min="-100" max="100" start="0"/>
-    <Float64 name="plate.offset_z" valueReference="54" description="z of the force plate's reference point P relative to O" causality="parameter" variability="fixed" initial="exact" unit="m" min="-100" max="100" start="0"/>
-    <Float64 name="environment.gravity_x" valueReference="55" description="gravity along x (0 in orbit; ground tests)" causality="parameter" variability="fixed" initial="exact" unit="m/s2" min="-100" max="100" start="0"/>
-    <Float64 name="environment.gravity_y" valueReference="56" description="gravity along y" causality="parameter" variability="fixed" initial="exact" unit="m/s2" min="-100" max="100" start="0"/>
-    <Float64 name="environment.gravity_z" valueReference="57" description="gravity along z" causality="parameter" variability="fixed" initial="exact" unit="m/s2" min="-100" max="100" start="0"/>
-    <Float64 name="initial.angle" valueReference="58" description="initial shaft angle α₀ (blade along e(α₀))" causality="parameter" variability="fixed" initial="exact" unit="rad" displayUnit="deg" min="-1000" max="1000" start="0"/>
-    <Enumeration name="solver.method" valueReference="59" description="time integration: adaptive Dormand–Prince 5(4), fixed-step classical RK4, or the stiff Rosenbrock method RODAS4 (0 = adaptive, 1 = rk4, 2 = rosenbrock)" causality="parameter" variability="fixed" initial="exact" declaredType="solver.method.choices" start="0"/>
-    <Float64 name="solver.tolerance" valueReference="60" description="relative error tolerance of the adaptive solvers (on states scaled by the preload deflection)" causality="parameter" variability="fixed" initial="exact" unit="1" min="0.0000000000001" max="0.01" start="0.000000001"/>
-    <Float64 name="solver.max_step" valueReference="61" description="largest step of the adaptive solvers; the fixed step of RK4" causality="parameter" variability="fixed" initial="exact" unit="s" min="0.00000001" max="1" start="0.001"/>
-    <Enumeration name="drive.source" valueReference="62" description="source of ω_nom: 0 = the input omega, 1 = the built-in trapezoid stroke (drive.* parameters)" causality="parameter" variability="fixed" initial="exact" declaredType="drive.source.choices" start="1"/>
-    <Float64 name="derived.hertz_constant" valueReference="63" description="ball Hertz constant K_b in use" causality="calculatedParameter" variability="fixed" initial="calculated" unit="N/m1.5"/>
-    <Float64 name="derived.preload_ball_load" valueReference="64" description="ball load Q₀ at the preload" causality="calculatedParameter" variability="fixed" initial="calculated" unit="N"/>
-    <Float64 name="derived.preload_deflection" valueReference="65" description="ball deflection δ₀ at the preload" causality="calculatedParameter" variability="fixed" initial="calculated" unit="m"/>
-    <Float64 name="derived.ball_stiffness" valueReference="66" description="linearised ball stiffness k_b at the preload" causality="calculatedParameter" variability="fixed" initial="calculated" unit="N/m"/>
-    <Float64 name="derived.cage_ratio" valueReference="67" description="cage speed over shaft speed κ_c" causality="calculatedParameter" variability="fixed" initial="calculated" unit="1"/>
-    <Float64 name="derived.natural_frequency[1]" valueReference="68" description="undamped natural frequency of linearised mode 1 (ascending)" causality="calculatedParameter" variability="fixed" initial="calculated" unit="Hz"/>
-    <Float64 name="derived.natural_frequency[2]" valueReference="69" description="undamped natural frequency of linearised mode 2 (ascending)" causality="calculatedParameter" variability="fixed" initial="calculated" unit="Hz"/>
-    <Float64 name="derived.natural_frequency[3]" valueReference="70" description="undamped natural frequency of linearised mode 3 (ascending)" causality="calculatedParameter" variability="fixed" initial="calculated" unit="Hz"/>
-    <Float64 name="derived.natural_frequency[4]" valueReference="71" description="undamped natural frequency of linearised mode 4 (ascending)" causality="calculatedParameter" variability="fixed" initial="calculated" unit="Hz"/>
-    <Float64 name="derived.natural_frequency[5]" valueReference="72" description="undamped natural frequency of linearised mode 5 (ascending)" causality="calculatedParameter" variability="fixed" initial="calculated" unit="Hz"/>
+    <Float64 name="blade.inertia_axial" valueReference="31" description="blade's own inertia J_bx about the axis direction through its centre" causality="parameter" variability="fixed" initial="exact" unit="kg.m2" min="0" max="10000" start="0"/>
+    <Float64 name="blade.inertia_radial" valueReference="32" description="blade's own inertia J_be about its radial direction e(α) through its centre" causality="parameter" variability="fixed" initial="exact" unit="kg.m2" min="0" max="10000" start="0"/>
+    <Float64 name="blade.inertia_normal" valueReference="33" description="blade's own inertia J_bt about its normal t(α) through its centre" causality="parameter" variability="fixed" initial="exact" unit="kg.m2" min="0" max="10000" start="0.004511"/>
+    <Int32 name="bearing.balls" valueReference="34" description="number of balls Z per bearing" causality="parameter" variability="fixed" initial="exact" min="3" max="200" start="10"/>
+    <Float64 name="bearing.ball_diameter" valueReference="35" description="ball diameter D_b" causality="parameter" variability="fixed" initial="exact" unit="m" min="0" max="1" start="0.0047625"/>
+    <Float64 name="bearing.pitch_diameter" valueReference="36" description="pitch diameter D_m" causality="parameter" variability="fixed" initial="exact" unit="m" min="0" max="10" start="0.018"/>
+    <Float64 name="bearing.contact_angle" valueReference="37" description="nominal contact angle α_c" causality="parameter" variability="fixed" initial="exact" unit="rad" displayUnit="deg" min="0" max="1.5707963267948966" start="0.2617993877991494"/>
+    <Float64 name="bearing.inner_conformity" valueReference="38" description="inner groove conformity f_i = groove radius / D_b" causality="parameter" variability="fixed" initial="exact" unit="1" min="0.5" max="1" start="0.52"/>
+    <Float64 name="bearing.outer_conformity" valueReference="39" description="outer groove conformity f_o = groove radius / D_b" causality="parameter" variability="fixed" initial="exact" unit="1" min="0.5" max="1" start="0.53"/>
+    <Float64 name="bearing.youngs_modulus" valueReference="40" description="Young's modulus E of balls and races" causality="parameter" variability="fixed" initial="exact" unit="Pa" min="0" max="10000000000000" start="208000000000"/>
+    <Float64 name="bearing.poisson_ratio" valueReference="41" description="Poisson's ratio ν of balls and races" causality="parameter" variability="fixed" initial="exact" unit="1" min="0" max="0.5" start="0.3"/>
+    <Float64 name="bearing.hertz_constant" valueReference="42" description="ball Hertz constant K_b; 0 derives it from the geometry (Brewe–Hamrock)" causality="parameter" variability="fixed" initial="exact" unit="N/m1.5" min="0" max="1000000000000000" start="0"/>
+    <Float64 name="bearing.preload" valueReference="43" description="axial preload F_pre carried by each bearing of the pair" causality="parameter" variability="fixed" initial="exact" unit="N" min="0" max="1000000" start="50"/>
+    <Float64 name="bearing.span" valueReference="44" description="distance L between the two bearing stations" causality="parameter" variability="fixed" initial="exact" unit="m" min="0" max="10" start="0.02"/>
+    <Enumeration name="bearing.arrangement" valueReference="45" description="duplex arrangement: DB back-to-back, DF face-to-face (0 = DB, 1 = DF)" causality="parameter" variability="fixed" initial="exact" declaredType="bearing.arrangement.choices" start="0"/>
+    <Float64 name="bearing.contact_damping" valueReference="46" description="contact damping c_b per ball along its contact normal" causality="parameter" variability="fixed" initial="exact" unit="N.s/m" min="0" max="1000000000" start="1380"/>
+    <Float64 name="bearing.cage_imbalance" valueReference="47" description="cage imbalance U_b per bearing" causality="parameter" variability="fixed" initial="exact" unit="kg.m" min="0" max="1" start="0.0000001"/>
+    <Enumeration name="bearing.cage_formula" valueReference="48" description="cage speed ratio: standard ½(1 − γ) (inner ring turning) or the paper's ½(1 + γ) (0 = standard, 1 = paper)" causality="parameter" variability="fixed" initial="exact" declaredType="bearing.cage_formula.choices" start="0"/>
+    <Float64 name="mount.axial_stiffness" valueReference="49" description="optional linear axial mount stiffness, parallel to the bearings" causality="parameter" variability="fixed" initial="exact" unit="N/m" min="0" max="10000000000000" start="0"/>
+    <Float64 name="mount.radial_stiffness" valueReference="50" description="optional linear radial mount stiffness (each of y, z)" causality="parameter" variability="fixed" initial="exact" unit="N/m" min="0" max="10000000000000" start="0"/>
+    <Float64 name="mount.tilt_stiffness" valueReference="51" description="optional linear tilt mount stiffness (each of θy, θz)" causality="parameter" variability="fixed" initial="exact" unit="N.m/rad" min="0" max="10000000000000" start="0"/>
+    <Float64 name="mount.axial_damping" valueReference="52" description="optional linear axial mount damping" causality="parameter" variability="fixed" initial="exact" unit="N.s/m" min="0" max="1000000000" start="0"/>
+    <Float64 name="mount.radial_damping" valueReference="53" description="optional linear radial mount damping" causality="parameter" variability="fixed" initial="exact" unit="N.s/m" min="0" max="1000000000" start="0"/>
+    <Float64 name="mount.tilt_damping" valueReference="54" description="optional linear tilt mount damping" causality="parameter" variability="fixed" initial="exact" unit="N.m.s/rad" min="0" max="1000000000" start="0"/>
+    <Float64 name="plate.offset_x" valueReference="55" description="x of the force plate's reference point P relative to O" causality="parameter" variability="fixed" initial="exact" unit="m" min="-100" max="100" start="0"/>
+    <Float64 name="plate.offset_y" valueReference="56" description="y of the force plate's reference point P relative to O" causality="parameter" variability="fixed" initial="exact" unit="m" min="-100" max="100" start="0"/>
+    <Float64 name="plate.offset_z" valueReference="57" description="z of the force plate's reference point P relative to O" causality="parameter" variability="fixed" initial="exact" unit="m" min="-100" max="100" start="0"/>
+    <Float64 name="environment.gravity_x" valueReference="58" description="gravity along x (0 in orbit; ground tests)" causality="parameter" variability="fixed" initial="exact" unit="m/s2" min="-100" max="100" start="0"/>
+    <Float64 name="environment.gravity_y" valueReference="59" description="gravity along y" causality="parameter" variability="fixed" initial="exact" unit="m/s2" min="-100" max="100" start="0"/>
+    <Float64 name="environment.gravity_z" valueReference="60" description="gravity along z" causality="parameter" variability="fixed" initial="exact" unit="m/s2" min="-100" max="100" start="0"/>
+    <Float64 name="initial.angle" valueReference="61" description="initial shaft angle α₀ (blade along e(α₀))" causality="parameter" variability="fixed" initial="exact" unit="rad" displayUnit="deg" min="-1000" max="1000" start="0"/>
+    <Enumeration name="solver.method" valueReference="62" description="time integration: adaptive Dormand–Prince 5(4), fixed-step classical RK4, or the stiff Rosenbrock method RODAS4 (0 = adaptive, 1 = rk4, 2 = rosenbrock)" causality="parameter" variability="fixed" initial="exact" declaredType="solver.method.choices" start="0"/>
+    <Float64 name="solver.tolerance" valueReference="63" description="relative error tolerance of the adaptive solvers (on states scaled by the preload deflection)" causality="parameter" variability="fixed" initial="exact" unit="1" min="0.0000000000001" max="0.01" start="0.000000001"/>
+    <Float64 name="solver.max_step" valueReference="64" description="largest step of the adaptive solvers; the fixed step of RK4" causality="parameter" variability="fixed" initial="exact" unit="s" min="0.00000001" max="1" start="0.001"/>
+    <Enumeration name="drive.source" valueReference="65" description="source of ω_nom: 0 = the input omega, 1 = the built-in trapezoid stroke (drive.* parameters)" causality="parameter" variability="fixed" initial="exact" declaredType="drive.source.choices" start="1"/>
+    <Float64 name="derived.hertz_constant" valueReference="66" description="ball Hertz constant K_b in use" causality="calculatedParameter" variability="fixed" initial="calculated" unit="N/m1.5"/>
+    <Float64 name="derived.preload_ball_load" valueReference="67" description="ball load Q₀ at the preload" causality="calculatedParameter" variability="fixed" initial="calculated" unit="N"/>
+    <Float64 name="derived.preload_deflection" valueReference="68" description="ball deflection δ₀ at the preload" causality="calculatedParameter" variability="fixed" initial="calculated" unit="m"/>
+    <Float64 name="derived.ball_stiffness" valueReference="69" description="linearised ball stiffness k_b at the preload" causality="calculatedParameter" variability="fixed" initial="calculated" unit="N/m"/>
+    <Float64 name="derived.cage_ratio" valueReference="70" description="cage speed over shaft speed κ_c" causality="calculatedParameter" variability="fixed" initial="calculated" unit="1"/>
+    <Float64 name="derived.rotor_mass" valueReference="71" description="rotor mass m = m_s + m_p, composed from shaft.* and blade.*" causality="calculatedParameter" variability="fixed" initial="calculated" unit="kg"/>
+    <Float64 name="derived.first_moment_x" valueReference="72" description="axial first moment S_x = m_s x_s + m_p d about O" causality="calculatedParameter" variability="fixed" initial="calculated" unit="kg.m"/>
+    <Float64 name="derived.first_moment_radial" valueReference="73" description="radial first moment m_p r about the axis, along the blade" causality="calculatedParameter" variability="fixed" initial="calculated" unit="kg.m"/>
+    <Float64 name="derived.inertia_radial" valueReference="74" description="tilt inertia I₁ about the blade's radial direction, about O, composed" causality="calculatedParameter" variability="fixed" initial="calculated" unit="kg.m2"/>
+    <Float64 name="derived.inertia_normal" valueReference="75" description="tilt inertia I₂ about the blade's normal direction, about O, composed" causality="calculatedParameter" variability="fixed" initial="calculated" unit="kg.m2"/>
+    <Float64 name="derived.inertia_polar" valueReference="76" description="polar inertia I_p about the shaft axis, composed" causality="calculatedParameter" variability="fixed" initial="calculated" unit="kg.m2"/>
+    <Float64 name="derived.natural_frequency[1]" valueReference="77" description="undamped natural frequency of linearised mode 1 (ascending)" causality="calculatedParameter" variability="fixed" initial="calculated" unit="Hz"/>
+    <Float64 name="derived.natural_frequency[2]" valueReference="78" description="undamped natural frequency of linearised mode 2 (ascending)" causality="calculatedParameter" variability="fixed" initial="calculated" unit="Hz"/>
+    <Float64 name="derived.natural_frequency[3]" valueReference="79" description="undamped natural frequency of linearised mode 3 (ascending)" causality="calculatedParameter" variability="fixed" initial="calculated" unit="Hz"/>
+    <Float64 name="derived.natural_frequency[4]" valueReference="80" description="undamped natural frequency of linearised mode 4 (ascending)" causality="calculatedParameter" variability="fixed" initial="calculated" unit="Hz"/>
+    <Float64 name="derived.natural_frequency[5]" valueReference="81" description="undamped natural frequency of linearised mode 5 (ascending)" causality="calculatedParameter" variability="fixed" initial="calculated" unit="Hz"/>
   </ModelVariables>
   <ModelStructure>
     <Output valueReference="1" dependencies=""/>
@@ -191,9 +200,6 @@
     <InitialUnknown valueReference="13"/>
     <InitialUnknown valueReference="14"/>
     <InitialUnknown valueReference="15"/>
-    <InitialUnknown valueReference="63"/>
-    <InitialUnknown valueReference="64"/>
-    <InitialUnknown valueReference="65"/>
     <InitialUnknown valueReference="66"/>
     <InitialUnknown valueReference="67"/>
     <InitialUnknown valueReference="68"/>
@@ -201,5 +207,14 @@
     <InitialUnknown valueReference="70"/>
     <InitialUnknown valueReference="71"/>
     <InitialUnknown valueReference="72"/>
+    <InitialUnknown valueReference="73"/>
+    <InitialUnknown valueReference="74"/>
+    <InitialUnknown valueReference="75"/>
+    <InitialUnknown valueReference="76"/>
+    <InitialUnknown valueReference="77"/>
+    <InitialUnknown valueReference="78"/>
+    <InitialUnknown valueReference="79"/>
+    <InitialUnknown valueReference="80"/>
+    <InitialUnknown valueReference="81"/>
   </ModelStructure>
 </fmiModelDescription>

@@ -33,6 +33,12 @@ def start_value(model_description, name):
     return float(variable.start)
 
 
+def polar_inertia(model_description):
+    """I_p = I_sp + J_bx + m_p r² from the start values."""
+    v = lambda name: start_value(model_description, name)
+    return v("shaft.inertia_polar") + v("blade.inertia_axial") + v("blade.mass") * v("blade.radius") ** 2
+
+
 def readme_ramp():
     """The quick start's table as a user writes it for plain fmpy."""
     return np.array([(0.0, 0.0), (RAMP_END, SET_SPEED), (STOP, SET_SPEED)], dtype=[("time", float), ("omega", float)])
@@ -40,8 +46,8 @@ def readme_ramp():
 
 @pytest.fixture(scope="module")
 def expected_mx(model_description):
-    """−I_p ω̇ on the ramp, I_p from the FMU's own start value of rotor.inertia_polar."""
-    return -start_value(model_description, "rotor.inertia_polar") * SET_SPEED / RAMP_END
+    """−I_p ω̇ on the ramp, I_p composed from the FMU's own start values of its parts (docs/model.md §3)."""
+    return -polar_inertia(model_description) * SET_SPEED / RAMP_END
 
 
 @pytest.fixture(scope="module")
@@ -91,7 +97,7 @@ def test_helper_takes_an_off_grid_corner(fmu, model_description):
     t = r["time"]
     assert len(t) == round(0.3 / DT) + 2 and np.any(np.isclose(t, corner, rtol=0, atol=1e-12))
     np.testing.assert_allclose(r["shaft.speed"], np.interp(t, [0.0, corner, 0.3], [0.0, SET_SPEED, SET_SPEED]), rtol=0, atol=1e-12)
-    mx = -start_value(model_description, "rotor.inertia_polar") * SET_SPEED / corner
+    mx = -polar_inertia(model_description) * SET_SPEED / corner
     inside = (t > DT / 2) & (t < corner + 1e-9)
     assert np.max(np.abs(r["Mx"][inside] - mx)) < MX_TOLERANCE
     assert np.max(np.abs(r["Mx"][t > corner + 1e-9])) < MX_TOLERANCE

@@ -324,7 +324,7 @@ def test_calculated_parameters(fmu_dir, model_description, reals, integers):
     gamma = p["bearing.ball_diameter"] / p["bearing.pitch_diameter"] * math.cos(alpha)
     assert p["derived.cage_ratio"] == pytest.approx(0.5 * (1 - gamma), rel=1e-12)
 
-    # §8 closed forms (the pair is symmetric: translations and tilts decouple exactly).
+    # §8: the pair's stiffness is diagonal (the pair is symmetric); the rotor's mass matrix is not.
     if p["bearing.arrangement"] == 0:  # DB
         lam = rho * math.sin(alpha) + L / 2 * math.cos(alpha)
     else:  # DF: λ_n = s_n ρ sin α_c − a_n cos α_c with s_n = +sign(a_n)
@@ -332,12 +332,24 @@ def test_calculated_parameters(fmu_dir, model_description, reals, integers):
     k_tilt = Z * k_b * lam**2
     k_axial = 2 * Z * k_b * math.sin(alpha) ** 2
     k_radial = Z * k_b * math.cos(alpha) ** 2
-    m = p["rotor.mass"]
-    hz = lambda k, inertia: math.sqrt(k / inertia) / (2 * math.pi)
-    rocking = sorted([hz(k_tilt, p["rotor.inertia_radial"]), hz(k_tilt, p["rotor.inertia_normal"])])
-    assert p["derived.natural_frequency[1]"] == pytest.approx(rocking[0], rel=1e-9)
-    assert p["derived.natural_frequency[2]"] == pytest.approx(rocking[1], rel=1e-9)
-    expected = sorted(rocking + [hz(k_axial, m), hz(k_radial, m), hz(k_radial, m)])
+    # The rotor composed from its parts (docs/model.md §3), by hand, against the FMU's derived values.
+    ms, xs, mp, r, d = p["shaft.mass"], p["shaft.center_x"], p["blade.mass"], p["blade.radius"], p["blade.axial_offset"]
+    m = ms + mp
+    sx, u = ms * xs + mp * d, mp * r
+    i1 = p["shaft.inertia_transverse"] + ms * xs**2 + p["blade.inertia_radial"] + mp * d**2
+    i2 = p["shaft.inertia_transverse"] + ms * xs**2 + p["blade.inertia_normal"] + mp * (d**2 + r**2)
+    ip = p["shaft.inertia_polar"] + p["blade.inertia_axial"] + mp * r**2
+    for name, value in [("rotor_mass", m), ("first_moment_x", sx), ("first_moment_radial", u),
+                        ("inertia_radial", i1), ("inertia_normal", i2), ("inertia_polar", ip)]:
+        assert p[f"derived.{name}"] == pytest.approx(value, rel=1e-12), name
+    # M(α) = [[m I, C], [Cᵀ, J]], C = [[S_z, −S_y], [0, S_x], [−S_x, 0]], on the pair's diagonal K.
+    a = p["initial.angle"]
+    ca, sa = math.cos(a), math.sin(a)
+    sy, sz = u * ca, u * sa
+    jyy, jyz, jzz = i1 * ca**2 + i2 * sa**2, (i1 - i2) * ca * sa, i1 * sa**2 + i2 * ca**2
+    M = np.array([[m, 0, 0, sz, -sy], [0, m, 0, 0, sx], [0, 0, m, -sx, 0], [sz, 0, -sx, jyy, jyz], [-sy, sx, 0, jyz, jzz]])
+    K = np.diag([k_axial, k_radial, k_radial, k_tilt, k_tilt])
+    expected = sorted(math.sqrt(abs(lam.real)) / (2 * math.pi) for lam in np.linalg.eigvals(np.linalg.solve(M, K)))
     actual = [p[f"derived.natural_frequency[{k}]"] for k in range(1, 6)]
     assert actual == pytest.approx(expected, rel=1e-9)
 
@@ -347,7 +359,7 @@ def test_calculated_parameters(fmu_dir, model_description, reals, integers):
         assert Q0 == pytest.approx(19.3, rel=2e-3)
         assert p["derived.preload_deflection"] == pytest.approx(2.01e-6, rel=2e-3)
         assert k_b == pytest.approx(1.44e7, rel=2e-3)
-        assert actual == pytest.approx([98.0, 120.0, 571, 1507, 1507], rel=1e-3)
+        assert actual == pytest.approx([97.637, 119.714, 622.83, 1999.2, 2197.0], rel=1e-4)
         assert p["drive.source"] == 1
 
 

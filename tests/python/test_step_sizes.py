@@ -1,7 +1,8 @@
 """What the communication step costs a master (docs/step-sizes.md): the FMU lands exactly on each
 communication point, so the values there do not depend on the step; a coarse step loses what lies
-between the points. The default stroke's start impact rings the radial modes (1.5 kHz) above the
-Nyquist frequency of a 1 ms sample, and its peak falls between the points.
+between the points. The default stroke's start impact rings the axial mode (623 Hz) above the
+Nyquist frequency of a 1 ms sample, and its crest in Fx falls between the points; the radial
+forces' crest is the rocking line S_x θ̈ at 120 Hz (docs/model.md §11.9), which 1 ms resolves.
 
 Through the packaged FMU with fmpy, like scripts/step_sizes.py (whose functions these are): four
 runs of the 2.42 s stroke and two of the chain with TelescopePointing, a few seconds in all.
@@ -57,16 +58,20 @@ def test_values_at_the_communication_points_do_not_depend_on_the_step(script, ru
     assert error.max() <= 1e-6, dict(zip(script.LOADS, error))
 
 
-def test_a_1_ms_sample_misses_the_impact_peak(script, runs):
-    """The peak |Fz| of the start impact rides on the radial modes (1343 Hz damped): a 1 ms sample
-    (Nyquist 500 Hz) reads the tangential load's plateau, more than 10 % short of the peak that a
-    0.1 ms sample reads. Mx = −I_p ω̇, constant over each ramp, is read exactly by both."""
-    fz, mx = script.LOADS.index("Fz"), script.LOADS.index("Mx")
+def test_a_1_ms_sample_misses_the_axial_crest_and_keeps_the_radial_one(script, runs):
+    """The start impact rings the axial mode (623 Hz, about 612 Hz damped) in Fx: a 1 ms sample
+    (Nyquist 500 Hz) reads its crest more than 10 % short of what a 0.1 ms sample reads (measured
+    0.70). The radial crest is the blade's first moment carrying the 120 Hz rocking, S_x θ̈: 1 ms
+    reads |Fz| within 1 % (measured 0.998); with the centre of mass taken at O it rode on the
+    1.5 kHz radial modes and read 0.78. Mx = −I_p ω̇, constant over each ramp, is read exactly by
+    both."""
+    fx, fz, mx = (script.LOADS.index(name) for name in ("Fx", "Fz", "Mx"))
     peak = {h: np.abs(x).max(axis=0) for h, (_, x, _) in runs.items()}
-    ratio = peak[1e-3][fz] / peak[1e-4][fz]
-    print(f"peak |Fz|: {peak[1e-3][fz]:.4g} N at 1 ms, {peak[1e-4][fz]:.4g} N at 0.1 ms (ratio {ratio:.3f})")
-    assert ratio < 0.9, ratio
-    assert abs(peak[1e-3][mx] / peak[1e-4][mx] - 1) < 1e-6
+    ratio = {c: peak[1e-3][c] / peak[1e-4][c] for c in (fx, fz, mx)}
+    print(f"peak ratios 1 ms / 0.1 ms: Fx {ratio[fx]:.3f}, Fz {ratio[fz]:.3f} ({peak[1e-4][fz]:.4g} N)")
+    assert ratio[fx] < 0.9, ratio
+    assert ratio[fz] > 0.99, ratio
+    assert abs(ratio[mx] - 1) < 1e-6
 
 
 def test_a_1_ms_sample_reads_the_120_hz_rocking_line(script, runs, cli):

@@ -106,7 +106,7 @@ mod tests {
 
     #[test]
     fn the_state_table_decides_what_can_never_be_set() {
-        let (input, parameter, output) = (shutter("omega"), shutter("rotor.mass"), shutter("shaft.speed"));
+        let (input, parameter, output) = (shutter("omega"), shutter("shaft.mass"), shutter("shaft.speed"));
         let calculated = shutter("derived.cage_ratio");
         assert!(never_settable(output, State::Instantiated) && never_settable(calculated, State::InitializationMode));
         // A fixed parameter is set before or during initialisation, never while stepping.

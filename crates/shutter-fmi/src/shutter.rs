@@ -58,6 +58,12 @@ enum Calculated {
     PreloadDeflection,
     BallStiffness,
     CageRatio,
+    RotorMass,
+    FirstMomentX,
+    FirstMomentRadial,
+    InertiaRadial,
+    InertiaNormal,
+    InertiaPolar,
     NaturalFrequency(usize),
 }
 
@@ -144,6 +150,22 @@ fn definition() -> Definition<Role> {
         (Calculated::PreloadDeflection, "derived.preload_deflection", "m", "ball deflection δ₀ at the preload"),
         (Calculated::BallStiffness, "derived.ball_stiffness", "N/m", "linearised ball stiffness k_b at the preload"),
         (Calculated::CageRatio, "derived.cage_ratio", "1", "cage speed over shaft speed κ_c"),
+        (Calculated::RotorMass, "derived.rotor_mass", "kg", "rotor mass m = m_s + m_p, composed from shaft.* and blade.*"),
+        (Calculated::FirstMomentX, "derived.first_moment_x", "kg.m", "axial first moment S_x = m_s x_s + m_p d about O"),
+        (Calculated::FirstMomentRadial, "derived.first_moment_radial", "kg.m", "radial first moment m_p r about the axis, along the blade"),
+        (
+            Calculated::InertiaRadial,
+            "derived.inertia_radial",
+            "kg.m2",
+            "tilt inertia I₁ about the blade's radial direction, about O, composed",
+        ),
+        (
+            Calculated::InertiaNormal,
+            "derived.inertia_normal",
+            "kg.m2",
+            "tilt inertia I₂ about the blade's normal direction, about O, composed",
+        ),
+        (Calculated::InertiaPolar, "derived.inertia_polar", "kg.m2", "polar inertia I_p about the shaft axis, composed"),
     ];
     for (d, name, unit, description) in derived {
         rows.push(Row::calculated(Role::Calculated(d), name, description, real(unit, None, None, None, None)));
@@ -357,6 +379,12 @@ impl ShutterSlave {
             Calculated::PreloadDeflection => values.preload_deflection_m,
             Calculated::BallStiffness => values.ball_stiffness_n_per_m,
             Calculated::CageRatio => values.cage_ratio,
+            Calculated::RotorMass => self.parameters.rotor().mass_kg,
+            Calculated::FirstMomentX => self.parameters.rotor().first_moment_x_kg_m,
+            Calculated::FirstMomentRadial => self.parameters.rotor().first_moment_radial_kg_m,
+            Calculated::InertiaRadial => self.parameters.rotor().inertia_radial,
+            Calculated::InertiaNormal => self.parameters.rotor().inertia_normal,
+            Calculated::InertiaPolar => self.parameters.rotor().inertia_polar,
             Calculated::NaturalFrequency(k) => {
                 let analysis = modes::analyse(&self.parameters, self.parameters.initial.angle, 0.0).map_err(|e| e.to_string())?;
                 analysis.modes[k].frequency_hz

@@ -186,7 +186,7 @@ fn the_shutter_table_is_the_input_the_channels_and_the_parameters() {
         assert_eq!(variable(info, c.name).output_dependencies, expected, "{}", c.name);
     }
     let calculated = info.variables.iter().filter(|v| v.causality == Causality::CalculatedParameter).count();
-    assert_eq!(calculated, 10, "five bearing figures and five natural frequencies");
+    assert_eq!(calculated, 16, "five bearing figures, six composed rotor figures and five natural frequencies");
 }
 
 /// With the built-in stroke (the default source) the adapter's outputs at every communication point
@@ -289,7 +289,7 @@ fn the_input_line_sets_the_speed_and_a_new_value_drops_the_old_slope() {
     slave.set_real(omega, w0).unwrap();
     slave.set_real_input_derivative(omega, 1, slope).unwrap();
     assert_eq!(slave.get_real(speed).unwrap(), w0, "the speed follows the input before the step");
-    assert_eq!(slave.get_real(mx).unwrap(), -p.rotor.inertia_polar * slope, "Mx follows the input's derivative before the step");
+    assert_eq!(slave.get_real(mx).unwrap(), -p.rotor().inertia_polar * slope, "Mx follows the input's derivative before the step");
     step(&mut *slave, 0.0, h);
     let w1 = w0 + slope * h;
     assert!(
@@ -332,9 +332,10 @@ fn an_input_line_set_once_lasts_over_the_steps_that_follow() {
     }
 }
 
-/// The calculated parameters are the bearing figures of docs/model.md §2 by hand for the parameters set,
-/// and the natural frequencies are the modal analysis' in ascending order, the axial one at
-/// √(2 Z k_b sin²α_c / m)/2π.
+/// The calculated parameters are the bearing figures of docs/model.md §2 and the rotor's composition
+/// of §3 by hand for the parameters set, and the natural frequencies are the modal analysis' in
+/// ascending order. With the blade's centre on the axis (r = 0) the axial translation couples to no
+/// tilt (C's first row is [m_p r sin α, −m_p r cos α]), so one mode is at √(2 Z k_b sin²α_c / m)/2π.
 #[test]
 fn calculated_parameters_are_the_bearing_figures_by_hand() {
     let info = shutter_info();
@@ -342,7 +343,11 @@ fn calculated_parameters_are_the_bearing_figures_by_hand() {
     p.bearing.preload = 120.0;
     p.bearing.balls = 11;
     p.bearing.contact_angle = 20f64.to_radians();
+    p.blade.radius = 0.0;
+    p.blade.axial_offset = 0.12;
     let mut slave = instantiate(shutter::guid());
+    slave.set_real(vr(info, "blade.radius"), p.blade.radius).unwrap();
+    slave.set_real(vr(info, "blade.axial_offset"), p.blade.axial_offset).unwrap();
     slave.set_real(vr(info, "bearing.preload"), p.bearing.preload).unwrap();
     slave.set_integer(vr(info, "bearing.balls"), p.bearing.balls as i32).unwrap();
     slave.set_real(vr(info, "bearing.contact_angle"), p.bearing.contact_angle).unwrap();
@@ -356,6 +361,14 @@ fn calculated_parameters_are_the_bearing_figures_by_hand() {
     close("derived.preload_deflection", preload_deflection_by_hand(b));
     close("derived.ball_stiffness", ball_stiffness_by_hand(b));
     close("derived.cage_ratio", cage_ratio_by_hand(b));
+    // §3: the parts composed about O (the defaults' shaft part, this blade).
+    let (s, bl) = (&p.shaft, &p.blade);
+    close("derived.rotor_mass", s.mass + bl.mass);
+    close("derived.first_moment_x", s.mass * s.center_x + bl.mass * bl.axial_offset);
+    let offset_inertia = s.inertia_transverse + s.mass * s.center_x.powi(2);
+    close("derived.inertia_radial", offset_inertia + bl.inertia_radial + bl.mass * bl.axial_offset.powi(2));
+    close("derived.inertia_normal", offset_inertia + bl.inertia_normal + bl.mass * (bl.axial_offset.powi(2) + bl.radius.powi(2)));
+    close("derived.inertia_polar", s.inertia_polar + bl.inertia_axial + bl.mass * bl.radius.powi(2));
 
     let analysis = modes::analyse(&p, p.initial.angle, 0.0).unwrap();
     let frequencies: Vec<f64> = (1..=5).map(|k| read(&mut *slave, info, &format!("derived.natural_frequency[{k}]"))).collect();
@@ -363,7 +376,7 @@ fn calculated_parameters_are_the_bearing_figures_by_hand() {
     let mut expected: Vec<f64> = analysis.modes.iter().map(|m| m.frequency_hz).collect();
     expected.sort_by(f64::total_cmp);
     assert_eq!(frequencies, expected);
-    let axial = (2.0 * b.balls as f64 * ball_stiffness_by_hand(b) * b.contact_angle.sin().powi(2) / p.rotor.mass).sqrt() / (2.0 * PI);
+    let axial = (2.0 * b.balls as f64 * ball_stiffness_by_hand(b) * b.contact_angle.sin().powi(2) / p.rotor().mass_kg).sqrt() / (2.0 * PI);
     assert!(frequencies.iter().any(|f| (f - axial).abs() <= 1e-9 * axial), "no mode at the axial {axial} Hz: {frequencies:?}");
 }
 

@@ -10,7 +10,8 @@ mod common;
 
 use common::{
     ball_constant_by_hand, ball_stiffness_by_hand, bearing_force_by_hand, bearing_potential_by_hand, cage_ratio_by_hand, hertz_by_hand,
-    imbalance_force_by_hand, preload_deflection_by_hand, stations_by_hand, tilt_inertia_by_hand, tilt_stiffness_by_hand, SplitMix,
+    imbalance_force_by_hand, mass_matrix_by_hand, preload_deflection_by_hand, rotor_at_o, rotor_by_hand, stations_by_hand,
+    tilt_inertia_by_hand, tilt_stiffness_by_hand, SplitMix,
 };
 use shutter_model::analysis::modes;
 use shutter_model::analysis::spectrum::{amplitude_spectrum, Window};
@@ -20,6 +21,10 @@ use shutter_model::rotor::outputs::channel_index;
 use shutter_model::rotor::parameters::{Arrangement, BearingParameters, Parameters};
 use shutter_model::{Simulation, TimeSeries};
 use std::f64::consts::PI;
+
+fn matrix(rows: [[f64; 5]; 5]) -> nalgebra::Matrix5<f64> {
+    nalgebra::Matrix5::from_fn(|i, j| rows[i][j])
+}
 
 fn run(p: &Parameters, profile: SpeedProfile, t_end: f64, dt: f64) -> TimeSeries {
     Simulation::new(p, profile).expect("valid parameters").run_sampled(t_end, dt).expect("integration succeeds")
@@ -168,8 +173,13 @@ fn the_energy_is_kinetic_plus_mount_plus_hertz_by_hand() {
     let mut rng = SplitMix(99);
     for k in 0..200 {
         let (y, q, qd, alpha) = random_shaft_state(&mut rng, 1.5, b);
-        let j = tilt_inertia_by_hand(p.rotor.inertia_radial, p.rotor.inertia_normal, alpha);
-        let kinetic = 0.5 * p.rotor.mass * (qd[0] * qd[0] + qd[1] * qd[1] + qd[2] * qd[2])
+        // ½ q̇ᵀ M(α) q̇ with the translation–tilt coupling u̇ · (θ̇ × S(α)) written out.
+        let r = rotor_by_hand(&p);
+        let j = tilt_inertia_by_hand(r.i1, r.i2, alpha);
+        let s_ = [r.sx, r.u * alpha.cos(), r.u * alpha.sin()];
+        let theta_cross_s = [qd[3] * s_[2] - qd[4] * s_[1], qd[4] * s_[0], -qd[3] * s_[0]];
+        let kinetic = 0.5 * r.m * (qd[0] * qd[0] + qd[1] * qd[1] + qd[2] * qd[2])
+            + (qd[0] * theta_cross_s[0] + qd[1] * theta_cross_s[1] + qd[2] * theta_cross_s[2])
             + 0.5 * (j[0][0] * qd[3] * qd[3] + 2.0 * j[0][1] * qd[3] * qd[4] + j[1][1] * qd[4] * qd[4]);
         let m = &p.mount;
         let mount = 0.5
@@ -188,7 +198,8 @@ fn the_energy_is_kinetic_plus_mount_plus_hertz_by_hand() {
 // ---- the excitation ------------------------------------------------------------------------------
 
 /// docs/model.md §4 written out: the blade's F_b = m_p r (ω² e(α) − ω̇ t(α)) at axial offset d, each
-/// cage's F_c = U_b (Ω_c² e(φ_c) − Ω̇_c t(φ_c)) at its station a_n, gravity m g; at random kinematics,
+/// cage's F_c = U_b (Ω_c² e(φ_c) − Ω̇_c t(φ_c)) at its station a_n, gravity m g at the centre of mass
+/// (its moment S(α) × g about O); at random kinematics,
 /// with stations off-centre and a cage imbalance as large as the blade's so every term shows.
 #[test]
 fn the_external_load_is_model_md_blade_cage_and_gravity() {
@@ -215,13 +226,19 @@ fn the_external_load_is_model_md_blade_cage_and_gravity() {
         let blade = imbalance_force_by_hand(p.blade.mass * p.blade.radius, alpha, w, w_dot);
         let cage = imbalance_force_by_hand(p.bearing.cage_imbalance, phi_c, kappa * w, kappa * w_dot);
         let d = p.blade.axial_offset;
-        let m = p.rotor.mass;
+        let m = rotor_by_hand(&p).m;
+        // Gravity on each part at its centre: Σ p_i × m_i g, the shaft part on the axis at x_s.
+        let g = [p.environment.gravity_x, p.environment.gravity_y, p.environment.gravity_z];
+        let centre = [d, p.blade.radius * alpha.cos(), p.blade.radius * alpha.sin()];
+        let (mb, ms, xs) = (p.blade.mass, p.shaft.mass, p.shaft.center_x);
+        let gravity_my = mb * (centre[2] * g[0] - centre[0] * g[2]) - ms * xs * g[2];
+        let gravity_mz = mb * (centre[0] * g[1] - centre[1] * g[0]) + ms * xs * g[1];
         let mut want = [
             m * p.environment.gravity_x,
             blade[0] + m * p.environment.gravity_y,
             blade[1] + m * p.environment.gravity_z,
-            -d * blade[1],
-            d * blade[0],
+            -d * blade[1] + gravity_my,
+            d * blade[0] + gravity_mz,
         ];
         for a in stations {
             want[1] += cage[0];
@@ -276,23 +293,25 @@ fn the_equations_of_motion_are_model_md_section_6_at_random_states() {
         }
         let blade = imbalance_force_by_hand(p.blade.mass * p.blade.radius, alpha, w, w_dot);
         let cage = imbalance_force_by_hand(b.cage_imbalance, kappa * alpha, kappa * w, kappa * w_dot);
-        let mass = p.rotor.mass;
-        total[1] += blade[0] + 2.0 * cage[0] + mass * p.environment.gravity_y;
-        total[2] += blade[1] + 2.0 * cage[1] + mass * p.environment.gravity_z;
-        total[3] -= p.blade.axial_offset * blade[1];
-        total[4] += p.blade.axial_offset * blade[0];
+        let r = rotor_by_hand(&p);
+        let mass = r.m;
+        let s_ = [r.sx, r.u * alpha.cos(), r.u * alpha.sin()];
+        let g = [p.environment.gravity_x, p.environment.gravity_y, p.environment.gravity_z];
+        total[0] += mass * g[0];
+        total[1] += blade[0] + 2.0 * cage[0] + mass * g[1];
+        total[2] += blade[1] + 2.0 * cage[1] + mass * g[2];
+        total[3] += -p.blade.axial_offset * blade[1] + (s_[2] * g[0] - s_[0] * g[2]);
+        total[4] += p.blade.axial_offset * blade[0] + (s_[0] * g[1] - s_[1] * g[0]);
         for (a, _, _) in stations_by_hand(b) {
             total[3] -= a * cage[1];
             total[4] += a * cage[0];
         }
-        // Translations: m q̈ = Q. Tilts: J(α) θ̈ = Q − G θ̇, G = I_p ω [[0, 1], [−1, 0]].
-        let mut want = [total[0] / mass, total[1] / mass, total[2] / mass, 0.0, 0.0];
-        let ip = p.rotor.inertia_polar;
-        let rhs = [total[3] - ip * w * qd[4], total[4] + ip * w * qd[3]];
-        let j = tilt_inertia_by_hand(p.rotor.inertia_radial, p.rotor.inertia_normal, alpha);
-        let det = j[0][0] * j[1][1] - j[0][1] * j[1][0];
-        want[3] = (j[1][1] * rhs[0] - j[0][1] * rhs[1]) / det;
-        want[4] = (j[0][0] * rhs[1] - j[1][0] * rhs[0]) / det;
+        // M(α) q̈ = Q − G q̇, G = I_p ω [[0, 1], [−1, 0]] on the tilts, by a general LU of the
+        // hand-written 5×5 M (no block elimination here).
+        let ip = r.ip;
+        let rhs = nalgebra::Vector5::new(total[0], total[1], total[2], total[3] - ip * w * qd[4], total[4] + ip * w * qd[3]);
+        let solved = matrix(mass_matrix_by_hand(&p, alpha)).lu().solve(&rhs).expect("M is positive definite");
+        let want: [f64; 5] = std::array::from_fn(|i| solved[i]);
         let mut dydt = [0.0; STATE_LEN];
         model.derivative(t, &y, &mut dydt);
         assert_eq!(&dydt[..5], &qd, "case {k}: q̇");
@@ -349,10 +368,15 @@ fn the_plate_moment_at_p_is_the_moment_at_o_minus_p_cross_f() {
 fn static_equilibrium_by_hand(p: &Parameters, increments: usize) -> [f64; 5] {
     let b = &p.bearing;
     let cage = cage_ratio_by_hand(b) * p.initial.angle;
-    let weight = [p.environment.gravity_x, p.environment.gravity_y, p.environment.gravity_z].map(|g| p.rotor.mass * g);
+    let r = rotor_by_hand(p);
+    let g = [p.environment.gravity_x, p.environment.gravity_y, p.environment.gravity_z];
+    let s_ = [r.sx, r.u * p.initial.angle.cos(), r.u * p.initial.angle.sin()];
+    // m g and the tilt components of S(α₀) × g.
+    let load = [r.m * g[0], r.m * g[1], r.m * g[2], s_[2] * g[0] - s_[0] * g[2], s_[0] * g[1] - s_[1] * g[0]];
+    let weight = [load[0], load[1], load[2]];
     let residual = |q: &[f64; 5], share: f64| -> nalgebra::Vector5<f64> {
         let f = bearing_force_by_hand(b, q, &[0.0; 5], cage).force;
-        nalgebra::Vector5::from_fn(|i, _| f[i] + share * if i < 3 { weight[i] } else { 0.0 })
+        nalgebra::Vector5::from_fn(|i, _| f[i] + share * load[i])
     };
     // The length the contacts work at: δ₀, or the sag of one ball carrying the whole weight.
     let weight_norm = weight.iter().map(|w| w * w).sum::<f64>().sqrt();
@@ -391,13 +415,14 @@ fn static_equilibrium_by_hand(p: &Parameters, increments: usize) -> [f64; 5] {
 #[test]
 fn a_shaft_on_unpreloaded_bearings_settles_where_the_hand_written_ball_set_holds_its_weight() {
     let mut p = Parameters::default();
-    p.blade.mass = 0.0;
+    // No imbalance, the default totals with the centre of mass at O.
+    rotor_at_o(&mut p, 1.5, 0.0365, 0.0547, 0.0183);
     p.bearing.cage_imbalance = 0.0;
     p.bearing.preload = 1e-10;
     p.environment.gravity_y = -9.81;
     p.initial.angle = 0.4;
     let b = &p.bearing;
-    let weight = p.rotor.mass * p.environment.gravity_y;
+    let weight = rotor_by_hand(&p).m * p.environment.gravity_y;
     let k_radial = b.balls as f64 * ball_stiffness_by_hand(b) * b.contact_angle.cos().powi(2);
     let limit = 0.1 * b.ball_diameter;
     assert!((weight / k_radial).abs() > limit, "the whole Newton step, {} m, stays inside the races", weight / k_radial);
@@ -419,12 +444,12 @@ fn a_shaft_on_unpreloaded_bearings_settles_where_the_hand_written_ball_set_holds
 #[test]
 fn a_load_beyond_the_bearings_is_refused_with_the_load_and_the_reason() {
     let mut p = Parameters::default();
-    p.rotor.mass = 1.0e4;
+    p.shaft.mass = 1.0e4 - p.blade.mass;
     p.environment.gravity_z = -100.0;
     // A single ball carrying the whole weight at the limit sag Δ = 0.1 D_b needs K_b = m g/Δ^1.5;
     // with a tenth of that K_b every ball together cannot hold the shaft inside the limit.
     let limit = 0.1 * p.bearing.ball_diameter;
-    p.bearing.hertz_constant = 0.1 * (p.rotor.mass * 100.0) / limit.powf(1.5);
+    p.bearing.hertz_constant = 0.1 * (rotor_by_hand(&p).m * 100.0) / limit.powf(1.5);
     let err = match shutter_model::rotor::dynamics::ShutterModel::new(&p).and_then(|m| m.initial_state(0.0)) {
         Ok(q) => panic!("a start at {:?} m was accepted", &q[..3]),
         Err(e) => e.to_string(),
@@ -447,7 +472,7 @@ fn a_radial_mount_shares_the_static_load_and_the_shaft_stays_at_that_equilibrium
     p.mount.radial_stiffness = 1.0e8;
     let b = &p.bearing;
     let k_radial = b.balls as f64 * ball_stiffness_by_hand(b) * b.contact_angle.cos().powi(2);
-    let expected = p.rotor.mass * p.environment.gravity_y / (k_radial + p.mount.radial_stiffness);
+    let expected = rotor_by_hand(&p).m * p.environment.gravity_y / (k_radial + p.mount.radial_stiffness);
     let series = run(&p, SpeedProfile::Constant { speed_rad_s: 0.0 }, 0.05, 1e-4);
     let y = column(&series, "shaft.y");
     // The radial approach is a few percent of δ₀; the first-order change of the ball stiffnesses
@@ -460,7 +485,7 @@ fn a_radial_mount_shares_the_static_load_and_the_shaft_stays_at_that_equilibrium
     assert!(drift <= 1e-7 * preload_deflection_by_hand(b), "the shaft moved {drift} m from its equilibrium");
     // And the plate carries the weight, to the force of that drift on both supports.
     let fy = column(&series, "Fy");
-    let weight = p.rotor.mass * p.environment.gravity_y;
+    let weight = rotor_by_hand(&p).m * p.environment.gravity_y;
     let allowed = 1e-7 * preload_deflection_by_hand(b) * (k_radial + p.mount.radial_stiffness);
     assert!(
         fy.iter().all(|f| (f - weight).abs() <= allowed),
@@ -478,8 +503,8 @@ fn a_tilt_mount_stiffens_the_rocking_mode_the_stroke_rings() {
     let k_tilt = tilt_stiffness_by_hand(b);
     p.mount.tilt_stiffness = k_tilt;
     p.drive.hold_time = 1.0;
-    let f_mounted = ((k_tilt + p.mount.tilt_stiffness) / p.rotor.inertia_radial).sqrt() / (2.0 * PI);
-    let f_bare = (k_tilt / p.rotor.inertia_radial).sqrt() / (2.0 * PI);
+    let f_mounted = ((k_tilt + p.mount.tilt_stiffness) / rotor_by_hand(&p).i1).sqrt() / (2.0 * PI);
+    let f_bare = (k_tilt / rotor_by_hand(&p).i1).sqrt() / (2.0 * PI);
     let dt = 2e-4;
     let series = run(&p, SpeedProfile::trapezoid(&p.drive), 1.11, dt);
     // One second of ringing after the start ramp, 1 Hz bins.
@@ -506,7 +531,7 @@ fn the_ripple_gives_the_speed_and_drive_torque_of_its_closed_form() {
     let dt = 1e-3;
     let series = run(&p, SpeedProfile::Constant { speed_rad_s: w_nom }, 2.0, dt);
     let (alpha, omega, mx) = (column(&series, "shaft.angle"), column(&series, "shaft.speed"), column(&series, "Mx"));
-    let ip = p.rotor.inertia_polar;
+    let ip = rotor_by_hand(&p).ip;
     let mx_peak = ip * w_nom * eps * order * w_nom * (1.0 + eps);
     for k in 0..alpha.len() {
         let arg = order * alpha[k] + phase;
@@ -537,11 +562,12 @@ fn the_ripple_gives_the_speed_and_drive_torque_of_its_closed_form() {
 #[test]
 fn the_rocking_pair_splits_into_forward_and_backward_whirl_by_the_gyroscopic_term() {
     let mut p = Parameters::default();
-    p.rotor.inertia_normal = p.rotor.inertia_radial;
+    // The rotor with its centre of mass at O (C = 0): the closed form below is of that rotor.
+    rotor_at_o(&mut p, 1.5, 0.0365, 0.0365, 0.0183);
     p.bearing.contact_damping = 0.0;
     let b = &p.bearing;
     let k_tilt = tilt_stiffness_by_hand(b);
-    let (i, ip) = (p.rotor.inertia_radial, p.rotor.inertia_polar);
+    let (i, ip) = (rotor_by_hand(&p).i1, rotor_by_hand(&p).ip);
     for spin in [0.0, 20.0, -50.0] {
         let analysis = modes::analyse(&p, 0.3, spin).unwrap();
         let mut rocking: Vec<f64> = analysis.modes.iter().filter(|m| m.kind.contains("rocking")).map(|m| m.damped_frequency_hz).collect();
@@ -568,12 +594,14 @@ fn the_rocking_pair_splits_into_forward_and_backward_whirl_by_the_gyroscopic_ter
 #[test]
 fn each_rocking_mode_keeps_its_own_whirl_when_the_forward_whirl_passes_the_axial_mode() {
     let mut p = Parameters::default();
+    // The rotor with its centre of mass at O (C = 0): the closed form below is of that rotor.
+    rotor_at_o(&mut p, 1.5, 0.0365, 0.0547, 0.0183);
     p.bearing.contact_damping = 0.0;
     let b = &p.bearing;
     let k = tilt_stiffness_by_hand(b);
     let k_axial = 2.0 * b.balls as f64 * ball_stiffness_by_hand(b) * b.contact_angle.sin().powi(2);
-    let f_axial = (k_axial / p.rotor.mass).sqrt() / (2.0 * PI);
-    let (i1, i2, ip) = (p.rotor.inertia_radial, p.rotor.inertia_normal, p.rotor.inertia_polar);
+    let f_axial = (k_axial / rotor_by_hand(&p).m).sqrt() / (2.0 * PI);
+    let (i1, i2, ip) = (rotor_by_hand(&p).i1, rotor_by_hand(&p).i2, rotor_by_hand(&p).ip);
     assert!(i2 > i1, "the defaults put the larger inertia about the blade normal");
     for (alpha, spin) in [(0.0, 20.0), (0.7, 3e3), (0.0, 1e4), (0.7, 1e4), (0.0, -1e4)] {
         let analysis = modes::analyse(&p, alpha, spin).unwrap();
@@ -602,14 +630,16 @@ fn each_rocking_mode_keeps_its_own_whirl_when_the_forward_whirl_passes_the_axial
 /// mode's ζ (0.0105 instead of 0.172) at 1e4 rad/s.
 #[test]
 fn each_damping_ratio_belongs_to_its_shape_at_any_speed() {
-    let p = Parameters::default();
+    let mut p = Parameters::default();
+    // The rotor with its centre of mass at O (C = 0): the closed form below is of that rotor.
+    rotor_at_o(&mut p, 1.5, 0.0365, 0.0547, 0.0183);
     let b = &p.bearing;
     let kb = ball_stiffness_by_hand(b);
     let beta = b.contact_damping / kb;
     let z = b.balls as f64;
     let (sa, ca) = (b.contact_angle.sin(), b.contact_angle.cos());
-    let w_axial = (2.0 * z * kb * sa * sa / p.rotor.mass).sqrt();
-    let w_radial = (z * kb * ca * ca / p.rotor.mass).sqrt();
+    let w_axial = (2.0 * z * kb * sa * sa / rotor_by_hand(&p).m).sqrt();
+    let w_radial = (z * kb * ca * ca / rotor_by_hand(&p).m).sqrt();
     let k_tilt = tilt_stiffness_by_hand(b);
     for spin in [0.0, 50.0, -50.0, 5e3, 1e4, -1e4] {
         let analysis = modes::analyse(&p, 0.4, spin).unwrap();
@@ -638,8 +668,8 @@ fn each_damping_ratio_belongs_to_its_shape_at_any_speed() {
             let f = |i: f64| (k_tilt / i).sqrt() / (2.0 * PI);
             let rocking: Vec<f64> = analysis.modes.iter().filter(|m| m.kind.contains("rocking")).map(|m| m.frequency_hz).collect();
             assert!(
-                (rocking[0] - f(p.rotor.inertia_normal)).abs() <= 1e-9 * rocking[0]
-                    && (rocking[1] - f(p.rotor.inertia_radial)).abs() <= 1e-9 * rocking[1]
+                (rocking[0] - f(rotor_by_hand(&p).i2)).abs() <= 1e-9 * rocking[0]
+                    && (rocking[1] - f(rotor_by_hand(&p).i1)).abs() <= 1e-9 * rocking[1]
             );
         }
     }
@@ -652,10 +682,11 @@ fn each_damping_ratio_belongs_to_its_shape_at_any_speed() {
 fn a_damped_isotropic_rotor_whirls_by_the_complex_closed_form() {
     use nalgebra::Complex;
     let mut p = Parameters::default();
-    p.rotor.inertia_normal = p.rotor.inertia_radial;
+    // The rotor with its centre of mass at O (C = 0): the closed form below is of that rotor.
+    rotor_at_o(&mut p, 1.5, 0.0365, 0.0365, 0.0183);
     let b = &p.bearing;
     let (k, beta) = (tilt_stiffness_by_hand(b), b.contact_damping / ball_stiffness_by_hand(b));
-    let (i, ip) = (p.rotor.inertia_radial, p.rotor.inertia_polar);
+    let (i, ip) = (rotor_by_hand(&p).i1, rotor_by_hand(&p).ip);
     for spin in [30.0, -30.0, 1e4, -1e4] {
         let analysis = modes::analyse(&p, 1.1, spin).unwrap();
         let c = Complex::new(beta * k, -ip * spin);
@@ -680,8 +711,8 @@ fn a_damped_isotropic_rotor_whirls_by_the_complex_closed_form() {
 }
 
 /// docs/model.md §8: every mode shape solves (K_lin − ωₙ² M(α)) v = 0 with K_lin = Σ k_b NᵀN and M
-/// written here from §2 and §3, is scaled so its largest component is +1, and is named after that
-/// coordinate; at an angle where J(α) is not diagonal, with both arrangements.
+/// written here from §2 and §3 (with the coupling C(α)), is scaled so its largest component is +1, and
+/// is named after the coordinate of the largest kinetic energy; at an angle where J(α) is not diagonal, with both arrangements.
 #[test]
 fn every_mode_shape_is_an_eigenvector_of_the_hand_written_stiffness_and_mass() {
     for arrangement in [Arrangement::DB, Arrangement::DF] {
@@ -699,12 +730,7 @@ fn every_mode_shape_is_an_eigenvector_of_the_hand_written_stiffness_and_mass() {
                 k += kb * n * n.transpose();
             }
         }
-        let j = tilt_inertia_by_hand(p.rotor.inertia_radial, p.rotor.inertia_normal, alpha);
-        let m = p.rotor.mass;
-        let mass = nalgebra::Matrix5::new(
-            m, 0.0, 0.0, 0.0, 0.0, 0.0, m, 0.0, 0.0, 0.0, 0.0, 0.0, m, 0.0, 0.0, 0.0, 0.0, 0.0, j[0][0], j[0][1], 0.0, 0.0, 0.0, j[1][0],
-            j[1][1],
-        );
+        let mass = matrix(mass_matrix_by_hand(&p, alpha));
         let names = ["x (axial)", "y (radial)", "z (radial)", "θy (rocking)", "θz (rocking)"];
         let analysis = modes::analyse(&p, alpha, 0.0).unwrap();
         for mode in &analysis.modes {
@@ -719,7 +745,10 @@ fn every_mode_shape_is_an_eigenvector_of_the_hand_written_stiffness_and_mass() {
             );
             let largest = (0..5).max_by(|&a, &c| mode.shape[a].abs().total_cmp(&mode.shape[c].abs())).unwrap();
             assert_eq!(mode.shape[largest], 1.0, "{arrangement:?}: {:?}", mode.shape);
-            assert_eq!(mode.kind, names[largest]);
+            // Named by kinetic energy M_ii v_i² (the components are in m and rad).
+            let energy = |i: usize| mass[(i, i)] * mode.shape[i].powi(2);
+            let dominant = (0..5).max_by(|&a, &c| energy(a).total_cmp(&energy(c))).unwrap();
+            assert_eq!(mode.kind, names[dominant]);
         }
     }
 }
@@ -853,6 +882,8 @@ fn the_ripple_applies_model_md_on_ramps_as_on_holds() {
 fn an_axial_mount_spring_and_damper_set_the_axial_mode_by_its_closed_form() {
     for mount_damping in [900.0, 5.0e4] {
         let mut p = Parameters::default();
+        // The rotor with its centre of mass at O (C = 0): the closed form below is of that rotor.
+        rotor_at_o(&mut p, 1.5, 0.0365, 0.0547, 0.0183);
         (p.mount.axial_stiffness, p.mount.axial_damping) = (1.2e7, mount_damping);
         let b = &p.bearing;
         let sin2 = b.contact_angle.sin().powi(2);
@@ -862,8 +893,8 @@ fn an_axial_mount_spring_and_damper_set_the_axial_mode_by_its_closed_form() {
         let axial: Vec<_> = analysis.modes.iter().filter(|m| m.kind.contains("axial")).collect();
         assert_eq!(axial.len(), 1, "one axial mode: {:?}", analysis.modes);
         let axial = axial[0];
-        let f = (stiffness / p.rotor.mass).sqrt() / (2.0 * PI);
-        let zeta = damping / (2.0 * (stiffness * p.rotor.mass).sqrt());
+        let f = (stiffness / rotor_by_hand(&p).m).sqrt() / (2.0 * PI);
+        let zeta = damping / (2.0 * (stiffness * rotor_by_hand(&p).m).sqrt());
         assert!((axial.frequency_hz - f).abs() <= 1e-9 * f, "axial mode at {} Hz, closed form {f} Hz", axial.frequency_hz);
         assert!((axial.damping_ratio - zeta).abs() <= 1e-9 * zeta, "axial damping ratio {}, closed form {zeta}", axial.damping_ratio);
         let damped = if zeta < 1.0 { f * (1.0 - zeta * zeta).sqrt() } else { 0.0 };
@@ -885,9 +916,11 @@ fn an_axial_mount_spring_and_damper_set_the_axial_mode_by_its_closed_form() {
 #[test]
 fn two_overdamped_modes_each_keep_their_closed_form() {
     let mut p = Parameters::default();
+    // The rotor with its centre of mass at O (C = 0): the closed form below is of that rotor.
+    rotor_at_o(&mut p, 1.5, 0.0365, 0.0547, 0.0183);
     (p.mount.axial_damping, p.mount.radial_damping) = (1e5, 1.5e5);
     let b = &p.bearing;
-    let (z, kb, m) = (b.balls as f64, ball_stiffness_by_hand(b), p.rotor.mass);
+    let (z, kb, m) = (b.balls as f64, ball_stiffness_by_hand(b), rotor_by_hand(&p).m);
     let (sin2, cos2) = (b.contact_angle.sin().powi(2), b.contact_angle.cos().powi(2));
     let cases = [
         ("axial", 2.0 * z * kb * sin2, 2.0 * z * b.contact_damping * sin2 + p.mount.axial_damping),
@@ -907,5 +940,128 @@ fn two_overdamped_modes_each_keep_their_closed_form() {
                 assert_eq!(mode.damped_frequency_hz, 0.0, "{kind}: overdamped");
             }
         }
+    }
+}
+
+// ---- the rotor as a rigid body of parts (docs/model.md §3) ------------------------------------------
+
+/// Newton for each part, by point kinematics and no mass matrix: at rest in spin (ω = 0), the centre
+/// c_i of each part accelerates at ü + θ̈ × c_i, so Σ m_i (ü + θ̈ × c_i) = F_support + m g and, about O,
+/// Σ c_i × m_i (ü + θ̈ × c_i) + I_st θ̈ = M_support + Σ c_i × m_i g (tilt components), with the blade a
+/// point mass (no own inertia) and the shaft part off O. A model that leaves the first moment out of
+/// M (C = 0) puts the blade's centre where its acceleration does not match the force.
+#[test]
+fn each_part_obeys_newton_by_the_point_kinematics_of_its_centre() {
+    use shutter_model::rotor::dynamics::ShutterModel;
+    let mut p = Parameters::default();
+    p.shaft.center_x = -0.02;
+    (p.blade.inertia_axial, p.blade.inertia_radial, p.blade.inertia_normal) = (0.0, 0.0, 0.0);
+    (p.environment.gravity_x, p.environment.gravity_y, p.environment.gravity_z) = (1.0, 2.0, -9.81);
+    p.mount.tilt_stiffness = 3e3;
+    let model = ShutterModel::new(&p).unwrap();
+    let g = [p.environment.gravity_x, p.environment.gravity_y, p.environment.gravity_z];
+    let cross = |a: [f64; 3], b: [f64; 3]| [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]];
+    let mut rng = SplitMix(77);
+    for k in 0..200 {
+        let (y, _, _, alpha) = random_shaft_state(&mut rng, 1.2, &p.bearing);
+        let e = model.evaluate(0.0, &y);
+        let a = e.acceleration;
+        let (u_dd, theta_dd) = ([a[0], a[1], a[2]], [0.0, a[3], a[4]]);
+        let parts = [
+            (p.shaft.mass, [p.shaft.center_x, 0.0, 0.0]),
+            (p.blade.mass, [p.blade.axial_offset, p.blade.radius * alpha.cos(), p.blade.radius * alpha.sin()]),
+        ];
+        let (mut force, mut moment) = ([0.0; 3], [0.0; 3]);
+        for (m, c) in parts {
+            let turn = cross(theta_dd, c);
+            let acc: [f64; 3] = std::array::from_fn(|i| u_dd[i] + turn[i]);
+            // m a − m g: what the supports must give this part.
+            let need: [f64; 3] = std::array::from_fn(|i| m * (acc[i] - g[i]));
+            let lever = cross(c, need);
+            for i in 0..3 {
+                force[i] += need[i];
+                moment[i] += lever[i];
+            }
+        }
+        moment[1] += p.shaft.inertia_transverse * a[3];
+        moment[2] += p.shaft.inertia_transverse * a[4];
+        let s = e.support_force;
+        let scale = s.iter().take(3).fold(0.0f64, |m, v| m.max(v.abs()));
+        for i in 0..3 {
+            assert!((force[i] - s[i]).abs() <= 1e-9 * scale, "case {k}: Σ m a − m g [{i}] = {} against the support {}", force[i], s[i]);
+        }
+        let scale = s[3].abs().max(s[4].abs()).max(0.05 * scale);
+        for i in 1..3 {
+            assert!(
+                (moment[i] - s[2 + i]).abs() <= 1e-9 * scale,
+                "case {k}: moment [{i}] = {} against the support {}",
+                moment[i],
+                s[2 + i]
+            );
+        }
+    }
+}
+
+/// The rigid body's momenta (docs/model.md §3): P = ∂T/∂u̇ = m u̇ + θ̇ × S(α) and p_θ = ∂T/∂θ̇ = Cᵀ u̇ +
+/// J θ̇. At ω = 0 with no forcing, T does not depend on q, so each changes by the impulse of the
+/// supports: P(t) − P(0) = −∫ F dt and p_θ(t) − p_θ(0) = −∫ (M_y, M_z) dt, F and M the loads on the
+/// plate. Checked over 20 ms of free vibration from a random start, with the shaft part off O.
+#[test]
+fn the_rigid_bodys_momenta_change_by_the_impulse_of_the_supports() {
+    let mut p = Parameters::default();
+    p.shaft.center_x = 0.015;
+    p.bearing.cage_imbalance = 0.0;
+    p.solver.tolerance = 1e-12;
+    let r = rotor_by_hand(&p);
+    let alpha = 0.6;
+    p.initial.angle = alpha;
+    let s_ = [r.sx, r.u * alpha.cos(), r.u * alpha.sin()];
+    let j = tilt_inertia_by_hand(r.i1, r.i2, alpha);
+    let momenta = |y: &[f64; 11]| -> [f64; 5] {
+        let (ud, td) = ([y[5], y[6], y[7]], [0.0, y[8], y[9]]);
+        let turn = [td[1] * s_[2] - td[2] * s_[1], td[2] * s_[0] - td[0] * s_[2], td[0] * s_[1] - td[1] * s_[0]];
+        // p_θ = Cᵀ u̇ + J θ̇ with Cᵀ u̇ = S × u̇ (tilt components): u̇ · (θ̇ × S) = θ̇ · (S × u̇).
+        let s_cross_u = [s_[1] * ud[2] - s_[2] * ud[1], s_[2] * ud[0] - s_[0] * ud[2], s_[0] * ud[1] - s_[1] * ud[0]];
+        [
+            r.m * ud[0] + turn[0],
+            r.m * ud[1] + turn[1],
+            r.m * ud[2] + turn[2],
+            s_cross_u[1] + j[0][0] * y[8] + j[0][1] * y[9],
+            s_cross_u[2] + j[1][0] * y[8] + j[1][1] * y[9],
+        ]
+    };
+    let mut sim = Simulation::new(&p, SpeedProfile::Constant { speed_rad_s: 0.0 }).unwrap();
+    let mut rng = SplitMix(5);
+    let (y0, _, _, _) = random_shaft_state(&mut rng, 0.5, &p.bearing);
+    let mut y0 = y0;
+    y0[10] = alpha;
+    sim.set_state(0.0, y0);
+    let start = momenta(sim.state());
+    let h = 2e-6;
+    let mut impulse = [0.0; 5];
+    let mut last = sim.outputs();
+    let mut peak = [0.0f64; 5];
+    for k in 1..=10_000 {
+        sim.advance_to(k as f64 * h).unwrap();
+        let o = sim.outputs();
+        let loads =
+            |o: &shutter_model::rotor::outputs::Outputs| [o.force_n[0], o.force_n[1], o.force_n[2], o.moment_n_m[1], o.moment_n_m[2]];
+        let (a, b) = (loads(&last), loads(&o));
+        for i in 0..5 {
+            impulse[i] -= 0.5 * h * (a[i] + b[i]);
+            peak[i] = peak[i].max(b[i].abs());
+        }
+        last = o;
+    }
+    let end = momenta(sim.state());
+    for i in 0..5 {
+        // The trapezoid rule on a 2 µs grid: error ~ (ωh)²/12 ≈ 1e-4 of the impulse of one cycle.
+        let scale = peak[i] * 1e-3;
+        assert!(
+            (end[i] - start[i] - impulse[i]).abs() <= 1e-3 * scale,
+            "momentum [{i}]: changed by {} against the support impulse {} (scale {scale})",
+            end[i] - start[i],
+            impulse[i]
+        );
     }
 }

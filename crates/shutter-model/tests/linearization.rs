@@ -62,9 +62,12 @@ fn cases() -> Vec<Case> {
     p.drive.ripple_amplitude = 0.05;
     p.drive.ripple_order = 3.0;
     p.drive.ripple_phase = 0.4;
-    p.rotor.inertia_normal = 3.0 * p.rotor.inertia_radial;
+    p.blade.inertia_normal = 0.06;
     p.bearing.cage_imbalance = 1e-5;
     p.environment.gravity_z = -9.81;
+    // Gravity with an axial part: the moment S(α) × g turns with the blade's first moment.
+    p.environment.gravity_x = 3.0;
+    p.environment.gravity_y = 2.0;
     // Mounts in every direction (none by default): their springs and dampers enter f and J.
     p.mount.axial_stiffness = 2e6;
     p.mount.radial_stiffness = 3e6;
@@ -87,6 +90,25 @@ fn cases() -> Vec<Case> {
         segment: fast_ramp,
         t: 0.8,
         state: state(&model, 3.0, 4.0, &mut seed),
+    });
+
+    // The translation–tilt coupling C(α) strong and all of its entries live: the shaft part's centre
+    // off O, a heavy blade far out, so that d(M⁻¹)/dα has every term (docs/model.md §3).
+    let mut p = defaults.clone();
+    p.shaft.center_x = -0.03;
+    p.blade.mass = 2.0;
+    p.blade.radius = 0.2;
+    p.blade.inertia_axial = 1e-3;
+    p.blade.inertia_radial = 2e-3;
+    p.environment.gravity_x = -4.0;
+    p.environment.gravity_y = 9.0;
+    let model = ShutterModel::new(&p).unwrap();
+    out.push(Case {
+        name: "strong translation–tilt coupling, fast ramp",
+        parameters: p.clone(),
+        segment: fast_ramp,
+        t: 0.3,
+        state: state(&model, 0.4, 0.9, &mut seed),
     });
 
     // An odd ball count: the ninth ball runs in the masked lane of the two-ball loop.

@@ -28,13 +28,16 @@ fn defaults_are_the_reference_set_of_model_md_section_10() {
     let p = Parameters::default();
     // (name, value typed from the table of docs/model.md §10)
     let expected: &[(&str, f64)] = &[
-        ("rotor.mass", 1.5),
-        ("rotor.inertia_radial", 0.0365),
-        ("rotor.inertia_normal", 0.0547),
-        ("rotor.inertia_polar", 0.0183),
+        ("shaft.mass", 0.5),
+        ("shaft.center_x", 0.0),
+        ("shaft.inertia_transverse", 0.0076),
+        ("shaft.inertia_polar", 0.004611),
         ("blade.mass", 1.0),
         ("blade.radius", 0.117),
         ("blade.axial_offset", 0.170),
+        ("blade.inertia_axial", 0.0),
+        ("blade.inertia_radial", 0.0),
+        ("blade.inertia_normal", 0.004511),
         ("bearing.balls", 10.0),
         ("bearing.ball_diameter", 4.7625e-3),
         ("bearing.pitch_diameter", 18e-3),
@@ -74,10 +77,17 @@ fn defaults_are_the_reference_set_of_model_md_section_10() {
         assert_relative_eq!(got, value, max_relative = 1e-12, epsilon = 1e-300);
     }
     // The same values through the typed fields (not only through the table's getters).
-    assert_eq!(p.rotor.mass, 1.5);
-    assert_eq!(p.rotor.inertia_radial, 0.0365);
-    assert_eq!(p.rotor.inertia_normal, 0.0547);
-    assert_eq!(p.rotor.inertia_polar, 0.0183);
+    assert_eq!(p.shaft.mass, 0.5);
+    assert_eq!(p.shaft.inertia_transverse, 0.0076);
+    assert_eq!(p.blade.inertia_normal, 0.004511);
+    // The parts compose to the totals of §10: m = 1.5 kg, I₁ = 0.0365, I₂ = 0.0547, I_p = 0.0183 kg m².
+    let r = p.rotor();
+    assert_relative_eq!(r.mass_kg, 1.5, max_relative = 1e-15);
+    assert_relative_eq!(r.inertia_radial, 0.0365, max_relative = 1e-12);
+    assert_relative_eq!(r.inertia_normal, 0.0547, max_relative = 1e-12);
+    assert_relative_eq!(r.inertia_polar, 0.0183, max_relative = 1e-12);
+    assert_relative_eq!(r.first_moment_x_kg_m, 0.17, max_relative = 1e-15);
+    assert_relative_eq!(r.first_moment_radial_kg_m, 0.117, max_relative = 1e-15);
     assert_eq!(p.blade.mass, 1.0);
     assert_eq!(p.blade.radius, 0.117);
     assert_eq!(p.blade.axial_offset, 0.170);
@@ -305,7 +315,7 @@ fn modified() -> Parameters {
     p.bearing.hertz_constant = 7.1e9;
     p.solver.method = SolverMethod::Rk4;
     p.solver.max_step = 2e-5;
-    p.rotor.inertia_normal = 0.06;
+    p.blade.inertia_normal = 0.006;
     p.mount.tilt_stiffness = 1.5e3;
     p.environment.gravity_y = -9.81;
     p.plate.offset_x = 0.05;
@@ -368,9 +378,9 @@ fn partial_files_keep_defaults_for_absent_keys() {
     let path = write(dir.path(), "empty.toml", "");
     assert_eq!(Parameters::from_file(&path).unwrap(), Parameters::default());
 
-    let path = write(dir.path(), "partial.json", r#"{ "rotor": { "mass": 2.5 } }"#);
+    let path = write(dir.path(), "partial.json", r#"{ "shaft": { "mass": 2.5 } }"#);
     let mut expected = Parameters::default();
-    expected.rotor.mass = 2.5;
+    expected.shaft.mass = 2.5;
     assert_eq!(Parameters::from_file(&path).unwrap(), expected);
 }
 
@@ -609,12 +619,19 @@ fn the_issue_s_specific_cases() {
         ok(name, 0.5 + 1e-6);
     }
     // positive masses and inertias
-    for name in ["rotor.mass", "rotor.inertia_radial", "rotor.inertia_normal"] {
+    for name in ["shaft.mass", "shaft.inertia_transverse"] {
         bad(name, 0.0);
         bad(name, -1.0);
         ok(name, 1e-6);
     }
-    for name in ["blade.mass", "rotor.inertia_polar", "bearing.cage_imbalance"] {
+    for name in [
+        "blade.mass",
+        "shaft.inertia_polar",
+        "blade.inertia_axial",
+        "blade.inertia_radial",
+        "blade.inertia_normal",
+        "bearing.cage_imbalance",
+    ] {
         bad(name, -1e-9);
         ok(name, 0.0); // no imbalance / no gyroscopic term are admissible
     }
@@ -740,4 +757,35 @@ fn a_parameter_file_is_read_through_the_table() {
     refused("f.toml", "preload = 80\n", &["'preload' is not a section"]);
     refused("b.json", r#"{"bearing": {"balls": true}}"#, &["bearing.balls: cannot read 'true' as an integer"]);
     refused("n.json", "[1, 2]", &["expected an object of sections"]);
+}
+
+/// The rotor's totals gave way to its parts (docs/model.md §3): each old name is refused on a
+/// command line and in a file, naming the parameters that replace it, not guessed at by spelling.
+#[test]
+fn the_rotor_totals_are_refused_naming_the_parts_that_replace_them() {
+    let cases = [
+        ("rotor.mass", &["shaft.mass", "blade.mass", "derived.rotor_mass"][..]),
+        ("rotor.inertia_radial", &["shaft.inertia_transverse", "blade.inertia_radial", "derived.inertia_radial"][..]),
+        ("rotor.inertia_normal", &["shaft.inertia_transverse", "blade.inertia_normal", "blade.radius", "derived.inertia_normal"][..]),
+        ("rotor.inertia_polar", &["shaft.inertia_polar", "blade.inertia_axial", "derived.inertia_polar"][..]),
+    ];
+    let dir = tempfile::tempdir().unwrap();
+    for (old, new) in cases {
+        let mut p = Parameters::default();
+        let e = p.apply_assignment(&format!("{old}=1.5")).unwrap_err().to_string();
+        assert!(e.contains(old) && e.contains("no more"), "{e}");
+        for n in new {
+            assert!(e.contains(n), "{old}: '{e}' names {n}");
+        }
+        assert!(!e.contains("did you mean"), "{e}");
+        let (section, key) = old.split_once('.').unwrap();
+        let path = write(dir.path(), "old.toml", &format!("[{section}]\n{key} = 1.5\n"));
+        let e = file_error(&path);
+        assert!(e.contains(old) && new.iter().all(|n| e.contains(n)), "file: {e}");
+    }
+    assert_eq!(p_default_rotor_mass(), 1.5);
+}
+
+fn p_default_rotor_mass() -> f64 {
+    Parameters::default().rotor().mass_kg
 }

@@ -29,7 +29,9 @@ fn relative(a: f64, b: f64) -> f64 {
 /// Model parameters with every forcing switched off (no blade, cage imbalance or gravity).
 fn unforced() -> Parameters {
     let mut p = Parameters::default();
-    p.blade.mass = 0.0;
+    // The default totals m, I₁, I₂, I_p with the centre of mass at O: no blade mass to be out of
+    // balance (docs/model.md §3).
+    common::rotor_at_o(&mut p, 1.5, 0.0365, 0.0547, 0.0183);
     p.bearing.cage_imbalance = 0.0;
     p
 }
@@ -122,11 +124,17 @@ fn face_to_face_pair_is_softer_in_tilt_by_the_lever_ratio() {
     let m_db = modes::analyse(&db, 0.0, 0.0).unwrap();
     let m_df = modes::analyse(&df, 0.0, 0.0).unwrap();
     let ratio = (lambda_df / lambda_db).abs();
-    for k in 0..2 {
-        assert!(relative(m_df.modes[k].frequency_hz, m_db.modes[k].frequency_hz * ratio) < 1e-9);
+    // With C the rocking pair is not exactly √ratio apart (the radial mode repels each a little);
+    // each follows the coupled closed form on its own tilt stiffness, and the ratio holds to 0.5 %.
+    let d = BallSet::new(&df.bearing).properties().clone();
+    let expected = common::modes_by_hand(&df, d.pair_axial_stiffness_n_per_m, d.pair_radial_stiffness_n_per_m, kt_df);
+    for ((df_mode, db_mode), by_hand) in m_df.modes.iter().zip(&m_db.modes).zip(&expected).take(2) {
+        assert!(relative(df_mode.frequency_hz, *by_hand) < 1e-9, "{} vs {by_hand} Hz", df_mode.frequency_hz);
+        assert!(relative(df_mode.frequency_hz, db_mode.frequency_hz * ratio) < 5e-3);
     }
     let axial = |m: &modes::ModalAnalysis| m.modes.iter().find(|x| x.kind.starts_with('x')).unwrap().frequency_hz;
-    assert!(relative(axial(&m_df), axial(&m_db)) < 1e-9);
+    // The axial mode couples with the tilt about t through m_p r: it moves a little with k_t.
+    assert!(relative(axial(&m_df), expected[2]) < 1e-9 && relative(axial(&m_df), axial(&m_db)) < 0.02);
 }
 
 #[test]
@@ -134,22 +142,19 @@ fn modes_match_the_closed_forms_and_model_md() {
     let p = Parameters::default();
     let a = modes::analyse(&p, 0.0, 0.0).unwrap();
     let d = &a.derived;
-    let f = |k: f64, m: f64| (k / m).sqrt() / (2.0 * PI);
-    let expected = [
-        f(d.pair_tilt_stiffness_n_m_per_rad, p.rotor.inertia_normal),
-        f(d.pair_tilt_stiffness_n_m_per_rad, p.rotor.inertia_radial),
-        f(d.pair_axial_stiffness_n_per_m, p.rotor.mass),
-        f(d.pair_radial_stiffness_n_per_m, p.rotor.mass),
-        f(d.pair_radial_stiffness_n_per_m, p.rotor.mass),
-    ];
+    // The rigid rotor of §3 with its translation–tilt coupling, in closed form (common::modes_by_hand).
+    let expected =
+        common::modes_by_hand(&p, d.pair_axial_stiffness_n_per_m, d.pair_radial_stiffness_n_per_m, d.pair_tilt_stiffness_n_m_per_rad);
     for (m, e) in a.modes.iter().zip(expected) {
         assert!(relative(m.frequency_hz, e) < 1e-9, "{} vs {e}", m.frequency_hz);
     }
-    // docs/model.md §10: 98.0 and 120.0 Hz (±0.1), 571 and 1507 Hz (±1), ζ ≈ 0.029 and 0.036 (±0.0005).
-    assert!((a.modes[0].frequency_hz - 98.0).abs() < 0.1);
-    assert!((a.modes[1].frequency_hz - 120.0).abs() < 0.1);
-    assert!((a.modes[2].frequency_hz - 571.0).abs() < 1.0);
-    assert!((a.modes[3].frequency_hz - 1507.0).abs() < 1.0);
+    // docs/model.md §10: 97.64 and 119.71 Hz (±0.02), 622.8 Hz (±0.5), 1999 and 2197 Hz (±1),
+    // ζ ≈ 0.029 and 0.036 (±0.0008).
+    assert!((a.modes[0].frequency_hz - 97.64).abs() < 0.02, "{}", a.modes[0].frequency_hz);
+    assert!((a.modes[1].frequency_hz - 119.71).abs() < 0.02, "{}", a.modes[1].frequency_hz);
+    assert!((a.modes[2].frequency_hz - 622.8).abs() < 0.5, "{}", a.modes[2].frequency_hz);
+    assert!((a.modes[3].frequency_hz - 1999.0).abs() < 1.0, "{}", a.modes[3].frequency_hz);
+    assert!((a.modes[4].frequency_hz - 2197.0).abs() < 1.0, "{}", a.modes[4].frequency_hz);
     assert!((a.modes[0].damping_ratio - 0.029).abs() < 0.0008, "ζ₁ = {}", a.modes[0].damping_ratio);
     assert!((a.modes[1].damping_ratio - 0.036).abs() < 0.0008, "ζ₂ = {}", a.modes[1].damping_ratio);
     // Proportional contact damping: ζ = c ω / (2k) with c/k = c_b/k_b for every mode.
@@ -285,8 +290,9 @@ fn check_3_newton_invariant_at_every_sample() {
         states.push((t, *sim.state()));
         outs.push(sim.outputs());
     }
-    let (mp, r, d, m) = (p.blade.mass, p.blade.radius, p.blade.axial_offset, p.rotor.mass);
-    let (i1, i2, ip) = (p.rotor.inertia_radial, p.rotor.inertia_normal, p.rotor.inertia_polar);
+    let (mp, r, d) = (p.blade.mass, p.blade.radius, p.blade.axial_offset);
+    let rotor = common::rotor_by_hand(&p);
+    let (m, sx, i1, i2, ip) = (rotor.m, rotor.sx, rotor.i1, rotor.i2, rotor.ip);
     let u_b = p.bearing.cage_imbalance;
     let kappa = cage_ratio(&p.bearing);
     let profile = SpeedProfile::trapezoid(&p.drive);
@@ -316,16 +322,21 @@ fn check_3_newton_invariant_at_every_sample() {
         let fcz = 2.0 * u_b * (wc * wc * sc - kappa * omega_dot * cc);
         let ext = [0.0, fby + fcy, fbz + fcz, -d * fbz, d * fby];
         let o = &outs[k];
+        // docs/model.md §7: F = Q_ext − (m ü + C θ̈), C = [[S_z, −S_y], [0, S_x], [−S_x, 0]].
+        let (sy, sz) = (mp * r * ca, mp * r * sa);
+        let c_theta = [sz * acc[3] - sy * acc[4], sx * acc[4], -sx * acc[3]];
         for i in 0..3 {
-            let newton = ext[i] - m * acc[i];
+            let newton = ext[i] - (m * acc[i] + c_theta[i]);
             worst_force = worst_force.max((o.force_n[i] - newton).abs());
             peak_force = peak_force.max(o.force_n[i].abs());
         }
         let jyy = i1 * ca * ca + i2 * sa * sa;
         let jyz = (i1 - i2) * ca * sa;
         let jzz = i1 * sa * sa + i2 * ca * ca;
-        let my = ext[3] - (jyy * acc[3] + jyz * acc[4]) - ip * omega * y[9];
-        let mz = ext[4] - (jyz * acc[3] + jzz * acc[4]) + ip * omega * y[8];
+        // (M_y, M_z) = Q_ext − (Cᵀ ü + J θ̈) − G θ̇, Cᵀ = [[S_z, 0, −S_x], [−S_y, S_x, 0]].
+        let ct_u = [sz * acc[0] - sx * acc[2], -sy * acc[0] + sx * acc[1]];
+        let my = ext[3] - (ct_u[0] + jyy * acc[3] + jyz * acc[4]) - ip * omega * y[9];
+        let mz = ext[4] - (ct_u[1] + jyz * acc[3] + jzz * acc[4]) + ip * omega * y[8];
         worst_moment = worst_moment.max((o.moment_n_m[1] - my).abs()).max((o.moment_n_m[2] - mz).abs());
         peak_moment = peak_moment.max(o.moment_n_m[1].abs()).max(o.moment_n_m[2].abs());
         assert!((o.moment_n_m[0] + ip * omega_dot).abs() < 1e-12, "Mx = −I_p ω̇");
@@ -478,7 +489,7 @@ fn check_7_radial_gravity_load_shows_the_varying_compliance_line() {
     let f_bpfo = p.bearing.balls as f64 * kappa * omega / (2.0 * PI);
     // Start from the static equilibrium: the plate carries m g from t = 0, no drop transient.
     let mut sim = Simulation::new(&p, SpeedProfile::Constant { speed_rad_s: 0.0 }).unwrap();
-    let weight = p.rotor.mass * 9.81;
+    let weight = common::rotor_by_hand(&p).m * 9.81;
     for _ in 0..100 {
         let t = sim.time_s() + 1e-3;
         sim.advance_to(t).unwrap();
@@ -565,7 +576,7 @@ fn check_8_start_impact_and_rocking_ring() {
 /// the shaft's z over that period.
 fn varying_compliance_line_by_hand(p: &Parameters, points: usize) -> f64 {
     let b = &p.bearing;
-    let weight = [p.environment.gravity_x, p.environment.gravity_y, p.environment.gravity_z].map(|g| p.rotor.mass * g);
+    let weight = [p.environment.gravity_x, p.environment.gravity_y, p.environment.gravity_z].map(|g| common::rotor_by_hand(p).m * g);
     let residual = |q: &[f64; 5], cage: f64| -> [f64; 5] {
         let f = bearing_force_by_hand(b, q, &[0.0; 5], cage).force;
         [f[0] + weight[0], f[1] + weight[1], f[2] + weight[2], f[3], f[4]]
@@ -627,7 +638,8 @@ fn the_solver_weights_are_the_preload_deflection_and_its_rates() {
     for tilt in &scales[3..5] {
         close(*tilt, delta0 / lever, "tilt");
     }
-    let axial_rate = (2.0 * b.balls as f64 * common::ball_stiffness_by_hand(b) * b.contact_angle.sin().powi(2) / p.rotor.mass).sqrt();
+    let axial_rate =
+        (2.0 * b.balls as f64 * common::ball_stiffness_by_hand(b) * b.contact_angle.sin().powi(2) / common::rotor_by_hand(&p).m).sqrt();
     close(scales[5], delta0 * axial_rate, "axial velocity");
     assert_eq!(scales[ANGLE], 1.0, "the shaft angle");
 }
@@ -648,5 +660,89 @@ fn the_equilibrium_under_micro_gravity_is_linear_in_g() {
     for g in [1e-5, 1e-7, 1e-9] {
         let c = deflection(g) / g;
         assert!((c - compliance).abs() <= 1e-4 * compliance, "g = {g} m/s²: {c} m per m/s², at 1e-3 m/s² {compliance}");
+    }
+}
+
+/// docs/model.md §11.9: after the default start, the 120 Hz rocking line (the rocking about the
+/// blade's radial direction e, I₁) is in the plate's radial force as S_x θ̈: |Fz| ≈ S_x |My| / I₁ at
+/// that line, to within the small translation of O. Read off the spectra of 0.5 s of ring-down
+/// after the ramp (α turns by 0.37 rad in it: e stays within 22° of y), and off the ring's envelope
+/// in its first 20 ms. With C = 0 the force would carry only the translation's m ü, ≈ 0.
+#[test]
+fn check_9_the_rocking_lines_are_in_the_radial_forces() {
+    let p = Parameters::default();
+    let d = &p.drive;
+    let fs = 8192.0;
+    let from = d.start_time + d.accel_time;
+    let s = run(&p, SpeedProfile::trapezoid(d), from + 0.5, 1.0 / fs);
+    let after = |name: &str| -> Vec<f64> {
+        s.time_s.iter().zip(column(&s, name)).filter(|(t, _)| **t >= from).map(|(_, v)| v).take(4096).collect()
+    };
+    let analysis = modes::analyse(&p, 0.0, 0.0).unwrap();
+    let f_mode = analysis.modes[1].damped_frequency_hz;
+    let line = |name: &str| {
+        let spectrum = amplitude_spectrum(&after(name), fs, Window::FlatTop).unwrap();
+        let (f, a) = spectrum.peak_in(f_mode - 8.0, f_mode + 8.0).unwrap();
+        assert!((f - f_mode).abs() <= 2.0 * spectrum.resolution_hz, "{name}: line at {f} Hz, mode at {f_mode} Hz");
+        a
+    };
+    let (fz, my) = (line("Fz"), line("My"));
+    let r = common::rotor_by_hand(&p);
+    let rigid = r.sx * my / r.i1;
+    assert!(relative(fz, rigid) < 0.05, "Fz at the rocking line {fz} N; S_x |My| / I₁ = {rigid} N (|My| = {my} N·m)");
+    // The ring's own size, in the time domain just after the ramp (the radial modes settled, 2 ms):
+    // the envelope of |Fz| and of |My| over the first 20 ms, where the 120 Hz ring dominates both.
+    let early = |name: &str| {
+        s.time_s
+            .iter()
+            .zip(column(&s, name))
+            .filter(|(t, _)| **t >= from + 0.002 && **t <= from + 0.022)
+            .fold(0.0f64, |m, (_, v)| m.max(v.abs()))
+    };
+    let (fz_ring, my_ring) = (early("Fz"), early("My"));
+    assert!(relative(fz_ring, r.sx * my_ring / r.i1) < 0.05, "ring |Fz| {fz_ring} N against S_x |My| / I₁ = {} N", r.sx * my_ring / r.i1);
+    // Measured 5.9 N and 1.27 N·m (the line over this window: 0.031 N, 6.6e-3 N·m). The absolute
+    // figure depends on the window a reading takes (the ring decays in 37 ms); the ratio does not.
+    // With C = 0 the line would be the leakage of the old model, 1.7e-4 N.
+    assert!((4.0..8.0).contains(&fz_ring) && fz > 100.0 * 1.7e-4, "ring |Fz| {fz_ring} N, line {fz} N");
+}
+
+/// docs/model.md §11.10: the blade's mass moves the rocking modes as the composed rotor says. At
+/// several blade masses, the modal analysis gives the closed form of the rigid rotor on the pair's
+/// stiffness (common::modes_by_hand, with the coupling C through the characteristic equation), and
+/// the rocking mode about e sits just below the rotor pinned at O, √(k_t/I₁), by the first-order
+/// coupling through S_x. (The free–free limit k_r → 0 would instead give √(k_t/I_G), I_G = I₁ − S_x²/m
+/// the Schur complement J − CᵀC/m, the inertia about the centre of mass.)
+#[test]
+fn check_10_the_blade_mass_moves_the_rocking_modes_by_the_composed_inertias() {
+    let mut previous = [f64::INFINITY; 2];
+    for mass in [0.25, 0.5, 1.0, 2.0, 3.0] {
+        let mut p = Parameters::default();
+        p.blade.mass = mass;
+        let a = modes::analyse(&p, 0.0, 0.0).unwrap();
+        let d = &a.derived;
+        let (ka, kr, kt) = (d.pair_axial_stiffness_n_per_m, d.pair_radial_stiffness_n_per_m, d.pair_tilt_stiffness_n_m_per_rad);
+        let expected = common::modes_by_hand(&p, ka, kr, kt);
+        for (m, e) in a.modes.iter().zip(expected) {
+            assert!(relative(m.frequency_hz, e) < 1e-9, "blade {mass} kg: {} Hz vs {e} Hz by hand", m.frequency_hz);
+        }
+        let r = common::rotor_by_hand(&p);
+        let hz = |k: f64, i: f64| (k / i).sqrt() / (2.0 * PI);
+        // Rocking about e (θy at α = 0, I₁) couples with z only, through S_x: the pair's stiff
+        // radial support all but pins O, and the coupling pushes the rocking mode below the pinned
+        // rotor's √(k_t/I₁) (by the Rayleigh quotient of a pure tilt) by (S_x² / (m I₁)) (ω_t/ω_r)²
+        // to first order: 0.2 % with the defaults.
+        let pinned = hz(kt, r.i1);
+        let (wt2, wr2) = (kt / r.i1, kr / r.m);
+        let first_order = pinned * (1.0 - 0.5 * r.sx * r.sx / (r.m * r.i1) * wt2 / (wr2 - wt2));
+        let rocking_e = a.modes[1].frequency_hz;
+        assert!(rocking_e < pinned, "blade {mass} kg: {rocking_e} Hz above the pinned rotor's {pinned} Hz");
+        assert!(
+            (rocking_e - first_order).abs() < 0.05 * (pinned - first_order),
+            "blade {mass} kg: {rocking_e} Hz; pinned {pinned} Hz, to first order in the coupling {first_order} Hz"
+        );
+        let rocking = [a.modes[0].frequency_hz, a.modes[1].frequency_hz];
+        assert!(rocking[0] < previous[0] && rocking[1] < previous[1], "a heavier blade lowers both: {rocking:?} after {previous:?}");
+        previous = rocking;
     }
 }

@@ -82,10 +82,12 @@ fn an_integration_that_cannot_be_followed_is_discarded_with_a_message_and_finite
 
 #[test]
 fn extreme_but_valid_inertias_give_an_error_from_the_modal_analysis_not_a_hang() {
-    // Found by the fuzzer: rotor.inertia_radial = 5e-324 kg·m² is inside (0, 1e4], but makes the
+    // Found by the fuzzer: a tilt inertia of 5e-324 kg·m² (then rotor.inertia_radial, now composed:
+    // a massless blade and a shaft part of that transverse inertia) is inside (0, 1e4], but makes the
     // mass-normalised stiffness infinite, and the eigenvalue iteration on it never returned.
     let fmu = instantiate(shutter(), "modal-extreme");
-    expect(fmu.set_real(&[vr("rotor.inertia_radial")], &[5e-324]), OK, &fmu, "a sub-normal inertia");
+    let names = [vr("blade.mass"), vr("blade.inertia_normal"), vr("shaft.inertia_transverse")];
+    expect(fmu.set_real(&names, &[0.0, 0.0, 5e-324]), OK, &fmu, "a sub-normal inertia");
     expect(fmu.setup_experiment(None, 0.0, None), OK, &fmu, "setup");
     expect(fmu.enter_initialization_mode(), OK, &fmu, "enter");
     let (status, _) = fmu.get_real(&[vr("derived.natural_frequency[1]")]);

@@ -35,7 +35,7 @@ pub struct Mode {
     pub damped_frequency_hz: f64,
     /// Shape over [x, y, z, θy, θz], scaled so the largest component is +1.
     pub shape: [f64; DOF],
-    /// The coordinate that dominates the shape, e.g. "θz (rocking)".
+    /// The coordinate that dominates the shape by kinetic energy (M_ii φ_i²), e.g. "θz (rocking)".
     pub kind: String,
     /// The whirl of a rocking mode on a spinning shaft; None at rest, for translation and for an orbit
     /// that is a line to within rounding.
@@ -103,8 +103,10 @@ pub fn analyse(params: &Parameters, angle_rad: f64, omega_rad_s: f64) -> Result<
     // Symmetric form: with M = L Lᵀ, A = L⁻¹ K L⁻ᵀ has eigenvalues ω² and eigenvectors Lᵀ v.
     // Masses and inertias that are valid but extreme (5e-324 kg·m² is > 0) can still make these
     // matrices singular or non-finite in floating point: that is an error, never a panic or a hang.
-    let modal = |why: &str| ModelError::Modal {
-        why: format!("{why} (rotor.mass, rotor.inertia_* and the bearing stiffness differ by too many orders of magnitude)"),
+    let modal = |why: &str| {
+        ModelError::Modal {
+        why: format!("{why} (the rotor's mass and inertias, composed from shaft.* and blade.*, and the bearing stiffness differ by too many orders of magnitude)"),
+    }
     };
     let chol = mass.cholesky().ok_or_else(|| modal("the mass matrix is not positive definite in floating point"))?;
     let l_inv = chol.l().try_inverse().ok_or_else(|| modal("the mass matrix's Cholesky factor is singular"))?;
@@ -129,7 +131,7 @@ pub fn analyse(params: &Parameters, angle_rad: f64, omega_rad_s: f64) -> Result<
     let at_fault = |why: String| ModelError::Modal {
         why: format!(
             "{why} (the damping, bearing.contact_damping and mount.*_damping, outweighs the stiffness, bearing.preload \
-             and mount.*_stiffness, by too many orders of magnitude, or rotor.mass and rotor.inertia_* are too far apart)"
+             and mount.*_stiffness, by too many orders of magnitude, or the rotor's mass and inertias (shaft.*, blade.*) are too far apart)"
         ),
     };
     let (roots, norm) = damped_roots(&mass, &stiffness, &(damping + model.gyroscopic_matrix(omega_rad_s)), scale).map_err(at_fault)?;
@@ -138,7 +140,10 @@ pub fn analyse(params: &Parameters, angle_rad: f64, omega_rad_s: f64) -> Result<
         .iter()
         .zip(&damped)
         .map(|(&(omega_n, shape), d)| {
-            let dominant = (0..DOF).max_by(|&p, &q| shape[p].abs().total_cmp(&shape[q].abs())).unwrap_or(0);
+            // By kinetic energy, M_ii φ_i²: the shape's components are in m and rad, and with the
+            // translation–tilt coupling C(α) the translation modes carry tilt of a larger number.
+            let energy = |i: usize| mass[(i, i)] * shape[i] * shape[i];
+            let dominant = (0..DOF).max_by(|&p, &q| energy(p).total_cmp(&energy(q))).unwrap_or(0);
             Mode {
                 frequency_hz: omega_n / (2.0 * PI),
                 damping_ratio: d.zeta,

@@ -8,7 +8,7 @@ use crate::rotor::bearing::{BallSet, BallSetLoad, DOF};
 use crate::rotor::drive::{Ripple, Segment};
 use crate::rotor::excitation::{Excitation, Kinematics};
 use crate::rotor::outputs::Outputs;
-use crate::rotor::parameters::{ParameterError, Parameters};
+use crate::rotor::parameters::{ParameterError, Parameters, RotorComposition};
 use nalgebra::{Matrix5, Vector5};
 
 /// State length: q (5), q̇ (5), α.
@@ -35,9 +35,9 @@ pub enum ModelError {
 pub struct ShutterModel {
     balls: BallSet,
     excitation: Excitation,
+    /// m, S, I₁, I₂, I_p composed from the shaft part and the blade (docs/model.md §3).
+    rotor: RotorComposition,
     mass_kg: f64,
-    inertia_radial: f64,
-    inertia_normal: f64,
     inertia_polar: f64,
     mount_stiffness: [f64; DOF],
     mount_damping: [f64; DOF],
@@ -85,10 +85,9 @@ impl ShutterModel {
         Ok(Self {
             balls,
             excitation,
-            mass_kg: p.rotor.mass,
-            inertia_radial: p.rotor.inertia_radial,
-            inertia_normal: p.rotor.inertia_normal,
-            inertia_polar: p.rotor.inertia_polar,
+            rotor: p.rotor(),
+            mass_kg: p.rotor().mass_kg,
+            inertia_polar: p.rotor().inertia_polar,
             mount_stiffness,
             mount_damping: [m.axial_damping, m.radial_damping, m.radial_damping, m.tilt_damping, m.tilt_damping],
             cage_ratio: derived.cage_ratio,
@@ -123,28 +122,28 @@ impl ShutterModel {
         self.ripple.apply(self.segment.nominal(t), angle)
     }
 
-    /// Tilt inertia J(α) = R(α) diag(I₁, I₂) R(α)ᵀ as [[j_yy, j_yz], [j_yz, j_zz]].
-    #[inline]
-    fn tilt_inertia(&self, cos_a: f64, sin_a: f64) -> [f64; 3] {
-        let (i1, i2) = (self.inertia_radial, self.inertia_normal);
-        [i1 * cos_a * cos_a + i2 * sin_a * sin_a, (i1 - i2) * cos_a * sin_a, i1 * sin_a * sin_a + i2 * cos_a * cos_a]
+    /// The composed rotor: m, S, I₁, I₂, I_p about O.
+    pub fn rotor(&self) -> &RotorComposition {
+        &self.rotor
     }
 
-    /// J(α)⁻¹ m for a tilt moment m = (m_y, m_z): R(α) diag(1/I₁, 1/I₂) R(α)ᵀ m, no matrix inverse.
-    #[inline(always)]
-    fn tilt_acceleration(&self, [my, mz]: [f64; 2], cos_a: f64, sin_a: f64) -> [f64; 2] {
-        let along_radial = (cos_a * my + sin_a * mz) / self.inertia_radial;
-        let along_normal = (-sin_a * my + cos_a * mz) / self.inertia_normal;
-        [cos_a * along_radial - sin_a * along_normal, sin_a * along_radial + cos_a * along_normal]
-    }
-
-    /// Mass matrix M(α) (docs/model.md §3).
+    /// Mass matrix M(α) = [[m I₃, C(α)], [C(α)ᵀ, J(α)]] (docs/model.md §3), C(α) = [[S_z, −S_y],
+    /// [0, S_x], [−S_x, 0]] the translation–tilt coupling by the first moment S(α), J(α) =
+    /// R(α) diag(I₁, I₂) R(α)ᵀ.
     pub fn mass_matrix(&self, angle: f64) -> Matrix5<f64> {
         let (s, c) = angle.sin_cos();
-        let [jyy, jyz, jzz] = self.tilt_inertia(c, s);
+        let [jyy, jyz, jzz] = tilt_inertia(&self.rotor, c, s);
+        let [sx, sy, sz] = self.rotor.first_moment(angle);
         let mut m = Matrix5::zeros();
         for i in 0..3 {
-            m[(i, i)] = self.mass_kg;
+            m[(i, i)] = self.rotor.mass_kg;
+        }
+        let coupling = [[sz, -sy], [0.0, sx], [-sx, 0.0]];
+        for (i, row) in coupling.iter().enumerate() {
+            for (j, value) in row.iter().enumerate() {
+                m[(i, 3 + j)] = *value;
+                m[(3 + j, i)] = *value;
+            }
         }
         m[(3, 3)] = jyy;
         m[(3, 4)] = jyz;
@@ -198,15 +197,12 @@ impl ShutterModel {
         for i in 0..DOF {
             support[i] -= self.mount_stiffness[i] * q[i] + self.mount_damping[i] * qd[i];
         }
-        let mut acceleration = [0.0; DOF];
-        for i in 0..3 {
-            acceleration[i] = (support[i] + external[i]) / self.mass_kg;
-        }
-        // J θ̈ = Q_tilt − G θ̇, with J⁻¹ = R diag(1/I₁, 1/I₂) Rᵀ (no matrix inverse in the hot loop).
+        // M(α) q̈ = Q − G θ̇, solved by block elimination (no matrix inverse in the hot loop).
         let gyro = self.inertia_polar * omega;
-        let my = support[3] + external[3] - gyro * qd[4];
-        let mz = support[4] + external[4] + gyro * qd[3];
-        [acceleration[3], acceleration[4]] = self.tilt_acceleration([my, mz], cos_a, sin_a);
+        let mut total: [f64; DOF] = std::array::from_fn(|i| support[i] + external[i]);
+        total[3] -= gyro * qd[4];
+        total[4] += gyro * qd[3];
+        let acceleration = MassSolver::new(&self.rotor, cos_a, sin_a).solve(total);
         Evaluation { acceleration, bearing, support_force: support, omega_rad_s: omega, omega_dot_rad_s2: omega_dot }
     }
 
@@ -250,13 +246,8 @@ impl ShutterModel {
         let delta0 = self.balls.properties().preload_deflection_m;
         let lever = self.balls.properties().stations[0].tilt_lever_m.abs().max(1e-6);
         let (k, _) = self.linear_stiffness_damping(0.0);
-        let inertia = [
-            self.mass_kg,
-            self.mass_kg,
-            self.mass_kg,
-            self.inertia_radial.min(self.inertia_normal),
-            self.inertia_radial.min(self.inertia_normal),
-        ];
+        let tilt = self.rotor.inertia_radial.min(self.rotor.inertia_normal);
+        let inertia = [self.mass_kg, self.mass_kg, self.mass_kg, tilt, tilt];
         let mut scales = [1.0; STATE_LEN];
         for i in 0..DOF {
             let position = if i < 3 { delta0 } else { delta0 / lever };
@@ -276,7 +267,9 @@ impl ShutterModel {
         }
         let cage_angle = self.cage_ratio * initial_angle;
         let (cage_sin, cage_cos) = cage_angle.sin_cos();
-        let load = Vector5::new(gravity[0], gravity[1], gravity[2], 0.0, 0.0);
+        // m g on the translations and S(α₀) × g about O on the tilts: the shaft settles tilted.
+        let (sin_a, cos_a) = initial_angle.sin_cos();
+        let load = Vector5::from(self.excitation.gravity(cos_a, sin_a));
         let zero = [0.0; DOF];
         let mut q = [0.0; DOF];
         let residual = |q: &[f64; DOF]| {
@@ -378,19 +371,9 @@ impl StiffSystem<STATE_LEN> for ShutterModel {
             omega_dot_rad_s2: omega_dot,
         });
         // Accelerations from a generalised force (its tilt part already net of the gyroscopic
-        // term), with the reciprocals taken once: this map is applied to twelve columns.
-        let (per_mass, per_radial, per_normal) = (1.0 / self.mass_kg, 1.0 / self.inertia_radial, 1.0 / self.inertia_normal);
-        let accelerate = |force: [f64; DOF]| -> [f64; DOF] {
-            let along_radial = (cos_a * force[3] + sin_a * force[4]) * per_radial;
-            let along_normal = (-sin_a * force[3] + cos_a * force[4]) * per_normal;
-            [
-                force[0] * per_mass,
-                force[1] * per_mass,
-                force[2] * per_mass,
-                cos_a * along_radial - sin_a * along_normal,
-                sin_a * along_radial + cos_a * along_normal,
-            ]
-        };
+        // term), M(α)⁻¹ factored once: this map is applied to twelve columns.
+        let solver = MassSolver::new(&self.rotor, cos_a, sin_a);
+        let accelerate = |force: [f64; DOF]| -> [f64; DOF] { solver.solve(force) };
         let gyro = self.inertia_polar * omega;
         let mut total = [0.0; DOF];
         for i in 0..DOF {
@@ -400,11 +383,7 @@ impl StiffSystem<STATE_LEN> for ShutterModel {
         total[3] -= gyro * qd[4];
         total[4] += gyro * qd[3];
         // f itself exactly as `derivative` computes it.
-        let mut acceleration = [0.0; DOF];
-        for i in 0..3 {
-            acceleration[i] = total[i] / self.mass_kg;
-        }
-        [acceleration[3], acceleration[4]] = self.tilt_acceleration([total[3], total[4]], cos_a, sin_a);
+        let acceleration = accelerate(total);
         dydt[..5].copy_from_slice(qd);
         dydt[5..10].copy_from_slice(&acceleration);
         dydt[ANGLE] = omega;
@@ -426,8 +405,7 @@ impl StiffSystem<STATE_LEN> for ShutterModel {
             }
         }
         // By α: the cage angle turns with κ_c α, the excitation with α and through ω and ω̇, the
-        // gyroscopic moment through ω; and J⁻¹ itself turns, d(J⁻¹)/dα m = (1/I₁ − 1/I₂) S(2α) m
-        // with S(2α) = [[−sin 2α, cos 2α], [cos 2α, sin 2α]].
+        // gyroscopic moment through ω; and M itself turns: d(M⁻¹)/dα Q = −M⁻¹ (dM/dα) a.
         let polar_rate = self.inertia_polar * speed.d_omega_d_angle;
         let mut by_angle: [f64; DOF] = std::array::from_fn(|i| {
             self.cage_ratio * bearing.d_force_d_cage_angle[i]
@@ -437,11 +415,12 @@ impl StiffSystem<STATE_LEN> for ShutterModel {
         });
         by_angle[3] -= polar_rate * qd[4];
         by_angle[4] += polar_rate * qd[3];
-        let mut a_angle = accelerate(by_angle);
         let (sin_2a, cos_2a) = (2.0 * angle).sin_cos();
-        let turning = per_radial - per_normal;
-        a_angle[3] += turning * (-sin_2a * total[3] + cos_2a * total[4]);
-        a_angle[4] += turning * (cos_2a * total[3] + sin_2a * total[4]);
+        let turning = solver.turning_times(&self.rotor, sin_2a, cos_2a, &acceleration);
+        for i in 0..DOF {
+            by_angle[i] -= turning[i];
+        }
+        let a_angle = accelerate(by_angle);
         for (i, a) in a_angle.iter().enumerate() {
             jacobian.a_z[(i, 0)] = *a;
         }
@@ -471,5 +450,61 @@ mod tests {
         assert_eq!(damped_step_length(|t| 1.0 - 0.5 * t, 1.0), 1.0);
         // No length lowers it: the first power of two below 1e-6 is taken, not halved to 0.
         assert_eq!(damped_step_length(|_| 2.0, 1.0), 0.5f64.powi(20));
+    }
+}
+
+/// Tilt inertia J(α) = R(α) diag(I₁, I₂) R(α)ᵀ as [[j_yy, j_yz], [j_yz, j_zz]].
+#[inline(always)]
+fn tilt_inertia(rotor: &RotorComposition, cos_a: f64, sin_a: f64) -> [f64; 3] {
+    let (i1, i2) = (rotor.inertia_radial, rotor.inertia_normal);
+    [i1 * cos_a * cos_a + i2 * sin_a * sin_a, (i1 - i2) * cos_a * sin_a, i1 * sin_a * sin_a + i2 * cos_a * cos_a]
+}
+
+/// M(α)⁻¹ by block elimination (docs/model.md §6): with M = [[m I₃, C], [Cᵀ, J]], the tilt
+/// accelerations solve the 2×2 Schur complement (J − CᵀC/m) θ̈ = Q_tilt − Cᵀ Q_trans/m, then
+/// q̈_trans = (Q_trans − C θ̈)/m. The Schur complement is the tilt inertia about the centre of
+/// mass, positive definite for any admissible parts. No allocation, no general inverse.
+#[derive(Debug, Clone, Copy)]
+struct MassSolver {
+    per_mass: f64,
+    sx: f64,
+    sy: f64,
+    sz: f64,
+    /// (J − CᵀC/m)⁻¹ as [yy, yz, zz].
+    schur_inverse: [f64; 3],
+}
+
+impl MassSolver {
+    #[inline(always)]
+    fn new(rotor: &RotorComposition, cos_a: f64, sin_a: f64) -> Self {
+        let per_mass = 1.0 / rotor.mass_kg;
+        let (sx, sy, sz) = (rotor.first_moment_x_kg_m, rotor.first_moment_radial_kg_m * cos_a, rotor.first_moment_radial_kg_m * sin_a);
+        let [jyy, jyz, jzz] = tilt_inertia(rotor, cos_a, sin_a);
+        let ayy = jyy - (sz * sz + sx * sx) * per_mass;
+        let ayz = jyz + sy * sz * per_mass;
+        let azz = jzz - (sy * sy + sx * sx) * per_mass;
+        let per_det = 1.0 / (ayy * azz - ayz * ayz);
+        Self { per_mass, sx, sy, sz, schur_inverse: [azz * per_det, -ayz * per_det, ayy * per_det] }
+    }
+
+    /// q̈ = M(α)⁻¹ f.
+    #[inline(always)]
+    fn solve(&self, f: [f64; DOF]) -> [f64; DOF] {
+        let Self { per_mass, sx, sy, sz, schur_inverse: [iyy, iyz, izz] } = *self;
+        // Q_tilt − Cᵀ Q_trans / m, Cᵀ = [[S_z, 0, −S_x], [−S_y, S_x, 0]].
+        let ty = f[3] - (sz * f[0] - sx * f[2]) * per_mass;
+        let tz = f[4] - (sx * f[1] - sy * f[0]) * per_mass;
+        let (ay, az) = (iyy * ty + iyz * tz, iyz * ty + izz * tz);
+        // (Q_trans − C θ̈)/m, C θ̈ = (S_z θ̈y − S_y θ̈z, S_x θ̈z, −S_x θ̈y).
+        [(f[0] - (sz * ay - sy * az)) * per_mass, (f[1] - sx * az) * per_mass, (f[2] + sx * ay) * per_mass, ay, az]
+    }
+
+    /// dM/dα times an acceleration a: the first moment's radial part and J turn with the shaft,
+    /// dC/dα = [[S_y, S_z], [0, 0], [0, 0]] and dJ/dα = (I₂ − I₁) [[sin 2α, −cos 2α], [−cos 2α, −sin 2α]].
+    #[inline(always)]
+    fn turning_times(&self, rotor: &RotorComposition, sin_2a: f64, cos_2a: f64, a: &[f64; DOF]) -> [f64; DOF] {
+        let (sy, sz) = (self.sy, self.sz);
+        let k = rotor.inertia_normal - rotor.inertia_radial;
+        [sy * a[3] + sz * a[4], 0.0, 0.0, sy * a[0] + k * (sin_2a * a[3] - cos_2a * a[4]), sz * a[0] + k * (-cos_2a * a[3] - sin_2a * a[4])]
     }
 }

@@ -70,32 +70,71 @@ impl Default for DriveParameters {
     }
 }
 
+/// The shaft part of the rotor (docs/model.md §3): shaft, hub and motor rotor, everything that turns
+/// but the blade. Axisymmetric, its centre on the axis.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
-pub struct RotorParameters {
+pub struct ShaftParameters {
+    /// m_s [kg].
     pub mass: f64,
-    pub inertia_radial: f64,
-    pub inertia_normal: f64,
+    /// x_s: axial position of the part's centre of mass from O [m].
+    pub center_x: f64,
+    /// I_st: transverse inertia about the part's own centre [kg m²].
+    pub inertia_transverse: f64,
+    /// I_sp: polar inertia about the axis [kg m²].
     pub inertia_polar: f64,
 }
 
-impl Default for RotorParameters {
+impl Default for ShaftParameters {
     fn default() -> Self {
-        Self { mass: 1.5, inertia_radial: 0.0365, inertia_normal: 0.0547, inertia_polar: 0.0183 }
+        Self { mass: 0.5, center_x: 0.0, inertia_transverse: 0.0076, inertia_polar: 0.004611 }
     }
 }
 
+/// The blade part (docs/model.md §3, §4): mass m_p with its centre at (d, r e(α)), and its own
+/// inertia about that centre in the body axes (x, e, t).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct BladeParameters {
     pub mass: f64,
     pub radius: f64,
     pub axial_offset: f64,
+    /// J_bx: about the axis direction through the blade's centre [kg m²].
+    pub inertia_axial: f64,
+    /// J_be: about the blade's radial direction e(α) through its centre [kg m²].
+    pub inertia_radial: f64,
+    /// J_bt: about the blade's normal t(α) through its centre [kg m²].
+    pub inertia_normal: f64,
 }
 
 impl Default for BladeParameters {
     fn default() -> Self {
-        Self { mass: 1.0, radius: 0.117, axial_offset: 0.170 }
+        Self { mass: 1.0, radius: 0.117, axial_offset: 0.170, inertia_axial: 0.0, inertia_radial: 0.0, inertia_normal: 0.004511 }
+    }
+}
+
+/// The rotor composed from its parts, about O (docs/model.md §3).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RotorComposition {
+    /// m = m_s + m_p [kg].
+    pub mass_kg: f64,
+    /// S_x = m_s x_s + m_p d: the axial first moment [kg m].
+    pub first_moment_x_kg_m: f64,
+    /// m_p r: the magnitude of the radial first moment, along e(α) [kg m].
+    pub first_moment_radial_kg_m: f64,
+    /// I₁ = I_st + m_s x_s² + J_be + m_p d², about e(α) through O [kg m²].
+    pub inertia_radial: f64,
+    /// I₂ = I_st + m_s x_s² + J_bt + m_p (d² + r²), about t(α) through O [kg m²].
+    pub inertia_normal: f64,
+    /// I_p = I_sp + J_bx + m_p r² [kg m²].
+    pub inertia_polar: f64,
+}
+
+impl RotorComposition {
+    /// The first moment S(α) = (S_x, m_p r cos α, m_p r sin α) [kg m].
+    pub fn first_moment(&self, angle: f64) -> [f64; 3] {
+        let (s, c) = angle.sin_cos();
+        [self.first_moment_x_kg_m, self.first_moment_radial_kg_m * c, self.first_moment_radial_kg_m * s]
     }
 }
 
@@ -203,7 +242,7 @@ impl Default for SolverParameters {
 #[serde(default, deny_unknown_fields)]
 pub struct Parameters {
     pub drive: DriveParameters,
-    pub rotor: RotorParameters,
+    pub shaft: ShaftParameters,
     pub blade: BladeParameters,
     pub bearing: BearingParameters,
     pub mount: MountParameters,
@@ -218,6 +257,8 @@ pub struct Parameters {
 pub enum ParameterError {
     #[error("unknown parameter '{name}'{} (run `shutter-fmu params` for the list)", did_you_mean(.suggestion))]
     Unknown { name: String, suggestion: Option<&'static str> },
+    #[error("parameter '{name}' is no more: the rotor is composed from its parts (docs/model.md §3); set {replacement} instead")]
+    Replaced { name: String, replacement: &'static str },
     #[error("{name} = {value} is out of range: allowed {allowed}")]
     OutOfRange { name: &'static str, value: String, allowed: String },
     #[error("{name}: cannot read '{text}' as {expected}")]
@@ -415,13 +456,16 @@ pub static PARAMETER_TABLE: &[ParameterSpec] = &[
     real!(drive.ripple_amplitude, "1", In(0.0), Ex(1.0), "relative speed ripple ε of the drive"),
     real!(drive.ripple_order, "1", Ex(0.0), In(1e3), "ripple order n_r (cycles per shaft revolution)"),
     real!(drive.ripple_phase, "rad", In(-1e3), In(1e3), "ripple phase ψ_r"),
-    real!(rotor.mass, "kg", Ex(0.0), In(1e4), "translating mass m of shaft, hub and blade"),
-    real!(rotor.inertia_radial, "kg.m2", Ex(0.0), In(1e4), "tilt inertia I₁ about the blade's radial direction, about O"),
-    real!(rotor.inertia_normal, "kg.m2", Ex(0.0), In(1e4), "tilt inertia I₂ about the blade's normal (tangential) direction, about O"),
-    real!(rotor.inertia_polar, "kg.m2", In(0.0), In(1e4), "polar inertia I_p about the shaft axis"),
-    real!(blade.mass, "kg", In(0.0), In(1e4), "blade eccentric mass m_p"),
+    real!(shaft.mass, "kg", Ex(0.0), In(1e4), "mass m_s of the shaft part (shaft, hub, motor rotor: all that turns but the blade)"),
+    real!(shaft.center_x, "m", In(-10.0), In(10.0), "axial position x_s of the shaft part's centre of mass from O"),
+    real!(shaft.inertia_transverse, "kg.m2", Ex(0.0), In(1e4), "transverse inertia I_st of the shaft part about its own centre"),
+    real!(shaft.inertia_polar, "kg.m2", In(0.0), In(1e4), "polar inertia I_sp of the shaft part about the shaft axis"),
+    real!(blade.mass, "kg", In(0.0), In(1e4), "blade mass m_p (its centre at axial offset d, radius r)"),
     real!(blade.radius, "m", In(0.0), In(10.0), "radial eccentricity r of the blade's mass centre"),
     real!(blade.axial_offset, "m", In(-10.0), In(10.0), "axial offset d of the blade's mass centre from O"),
+    real!(blade.inertia_axial, "kg.m2", In(0.0), In(1e4), "blade's own inertia J_bx about the axis direction through its centre"),
+    real!(blade.inertia_radial, "kg.m2", In(0.0), In(1e4), "blade's own inertia J_be about its radial direction e(α) through its centre"),
+    real!(blade.inertia_normal, "kg.m2", In(0.0), In(1e4), "blade's own inertia J_bt about its normal t(α) through its centre"),
     ParameterSpec {
         name: "bearing.balls",
         unit: "1",
@@ -503,15 +547,56 @@ pub static PARAMETER_TABLE: &[ParameterSpec] = &[
     real!(solver.max_step, "s", In(1e-8), In(1.0), "largest step of the adaptive solvers; the fixed step of RK4"),
 ];
 
+/// Parameters that are no more, and what replaced them: the rotor's totals gave way to its parts
+/// (docs/model.md §3), of which the totals are composed (the FMU publishes them as `derived.*`).
+pub static RENAMED_PARAMETERS: &[(&str, &str)] = &[
+    ("rotor.mass", "shaft.mass and blade.mass (their sum is derived.rotor_mass)"),
+    (
+        "rotor.inertia_radial",
+        "shaft.inertia_transverse, shaft.mass, shaft.center_x, blade.inertia_radial, blade.mass and blade.axial_offset \
+         (the composed I₁ is derived.inertia_radial)",
+    ),
+    (
+        "rotor.inertia_normal",
+        "shaft.inertia_transverse, shaft.mass, shaft.center_x, blade.inertia_normal, blade.mass, blade.axial_offset and \
+         blade.radius (the composed I₂ is derived.inertia_normal)",
+    ),
+    (
+        "rotor.inertia_polar",
+        "shaft.inertia_polar, blade.inertia_axial, blade.mass and blade.radius (the composed I_p is derived.inertia_polar)",
+    ),
+];
+
+/// What replaced a parameter that is no more, if `name` is one.
+pub fn renamed_parameter(name: &str) -> Option<&'static str> {
+    RENAMED_PARAMETERS.iter().find(|(old, _)| old.eq_ignore_ascii_case(name)).map(|(_, new)| *new)
+}
+
 /// Looks a parameter up by its structured name.
 pub fn find_parameter(name: &str) -> Result<&'static ParameterSpec, ParameterError> {
-    PARAMETER_TABLE.iter().find(|s| s.name == name).ok_or_else(|| ParameterError::Unknown {
-        name: name.to_string(),
-        suggestion: closest_name(name, PARAMETER_TABLE.iter().map(|s| s.name)),
+    PARAMETER_TABLE.iter().find(|s| s.name == name).ok_or_else(|| match renamed_parameter(name) {
+        Some(replacement) => ParameterError::Replaced { name: name.to_string(), replacement },
+        None => ParameterError::Unknown { name: name.to_string(), suggestion: closest_name(name, PARAMETER_TABLE.iter().map(|s| s.name)) },
     })
 }
 
 impl Parameters {
+    /// The rotor composed from its parts about O (docs/model.md §3).
+    pub fn rotor(&self) -> RotorComposition {
+        let (s, b) = (&self.shaft, &self.blade);
+        let shaft_tilt = s.inertia_transverse + s.mass * s.center_x * s.center_x;
+        let blade_axial = b.mass * b.axial_offset * b.axial_offset;
+        let blade_radial = b.mass * b.radius * b.radius;
+        RotorComposition {
+            mass_kg: s.mass + b.mass,
+            first_moment_x_kg_m: s.mass * s.center_x + b.mass * b.axial_offset,
+            first_moment_radial_kg_m: b.mass * b.radius,
+            inertia_radial: shaft_tilt + b.inertia_radial + blade_axial,
+            inertia_normal: shaft_tilt + b.inertia_normal + blade_axial + blade_radial,
+            inertia_polar: s.inertia_polar + b.inertia_axial + blade_radial,
+        }
+    }
+
     /// Value of a parameter by structured name (choices as their index).
     pub fn get(&self, name: &str) -> Result<f64, ParameterError> {
         Ok((find_parameter(name)?.get)(self))
@@ -545,6 +630,21 @@ impl Parameters {
             return Err(ParameterError::Inconsistent(format!(
                 "bearing.ball_diameter = {} must be smaller than bearing.pitch_diameter = {}",
                 b.ball_diameter, b.pitch_diameter
+            )));
+        }
+        // The tilt inertias about the centre of mass, J − CᵀC/m (the Schur complement the equations
+        // of motion solve; its eigenvalues do not turn with α), must be resolvable in floating point.
+        let r = self.rotor();
+        let about_center = [
+            r.inertia_radial - r.first_moment_x_kg_m.powi(2) / r.mass_kg,
+            r.inertia_normal - (r.first_moment_x_kg_m.powi(2) + r.first_moment_radial_kg_m.powi(2)) / r.mass_kg,
+        ];
+        if about_center.iter().any(|i| !(*i > 1e-9 * r.inertia_radial.max(r.inertia_normal))) {
+            return Err(ParameterError::Inconsistent(format!(
+                "the rotor's tilt inertias about its centre of mass ({:.3e}, {:.3e} kg m², composed from shaft.* and \
+                 blade.*) are not resolvable against its inertias about O ({:.3e}, {:.3e} kg m²): raise \
+                 shaft.inertia_transverse or shaft.mass",
+                about_center[0], about_center[1], r.inertia_radial, r.inertia_normal
             )));
         }
         // Two balls may not overlap on the pitch circle: Z·D_b < π·D_m.
@@ -590,6 +690,10 @@ impl Parameters {
             let FileValue::Section(entries) = entries else {
                 return Err(file_error(format!("'{section}' is not a section: write [{section}] and then name = value lines")));
             };
+            // A section of names that are no more ([rotor]) names what replaced its first entry.
+            if let Some(gone) = entries.iter().map(|(key, _)| format!("{section}.{key}")).find(|name| renamed_parameter(name).is_some()) {
+                return Err(file_error(find_parameter(&gone).expect_err("a replaced name is in no table").to_string()));
+            }
             if !PARAMETER_TABLE.iter().any(|s| s.name.split('.').next() == Some(section.as_str())) {
                 let sections = PARAMETER_TABLE.iter().map(|s| s.name.split('.').next().unwrap_or(s.name));
                 let hint = closest_name(&section, sections).map(|s| format!(": did you mean [{s}]?")).unwrap_or_default();

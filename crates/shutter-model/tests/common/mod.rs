@@ -3,7 +3,7 @@
 
 #![allow(dead_code)] // each test file uses a part
 
-use shutter_model::rotor::parameters::{Arrangement, BearingParameters};
+use shutter_model::rotor::parameters::{Arrangement, BearingParameters, Parameters};
 use std::f64::consts::PI;
 
 /// Brewe–Hamrock constants of docs/model.md §2: (k_ii, k_io, K_b) [N/m^1.5].
@@ -67,6 +67,64 @@ pub fn tilt_stiffness_by_hand(b: &BearingParameters) -> f64 {
 /// κ_c = ½(1 − (D_b/D_m) cos α_c), inner ring turning (docs/model.md §2).
 pub fn cage_ratio_by_hand(b: &BearingParameters) -> f64 {
     0.5 * (1.0 - b.ball_diameter * b.contact_angle.cos() / b.pitch_diameter)
+}
+
+/// The rotor composed from its parts about O, by hand (docs/model.md §3).
+#[derive(Debug, Clone, Copy)]
+pub struct RotorByHand {
+    /// m = m_s + m_p.
+    pub m: f64,
+    /// S_x = m_s x_s + m_p d.
+    pub sx: f64,
+    /// m_p r: the radial first moment, along e(α).
+    pub u: f64,
+    /// I₁ = I_st + m_s x_s² + J_be + m_p d².
+    pub i1: f64,
+    /// I₂ = I_st + m_s x_s² + J_bt + m_p (d² + r²).
+    pub i2: f64,
+    /// I_p = I_sp + J_bx + m_p r².
+    pub ip: f64,
+}
+
+pub fn rotor_by_hand(p: &Parameters) -> RotorByHand {
+    let (s, b) = (&p.shaft, &p.blade);
+    RotorByHand {
+        m: s.mass + b.mass,
+        sx: s.mass * s.center_x + b.mass * b.axial_offset,
+        u: b.mass * b.radius,
+        i1: s.inertia_transverse + s.mass * s.center_x.powi(2) + b.inertia_radial + b.mass * b.axial_offset.powi(2),
+        i2: s.inertia_transverse + s.mass * s.center_x.powi(2) + b.inertia_normal + b.mass * (b.axial_offset.powi(2) + b.radius.powi(2)),
+        ip: s.inertia_polar + b.inertia_axial + b.mass * b.radius.powi(2),
+    }
+}
+
+/// M(α) = [[m I₃, C], [Cᵀ, J]] with C = [[S_z, −S_y], [0, S_x], [−S_x, 0]] (docs/model.md §3).
+pub fn mass_matrix_by_hand(p: &Parameters, alpha: f64) -> [[f64; 5]; 5] {
+    let r = rotor_by_hand(p);
+    let (sx, sy, sz) = (r.sx, r.u * alpha.cos(), r.u * alpha.sin());
+    let j = tilt_inertia_by_hand(r.i1, r.i2, alpha);
+    [
+        [r.m, 0.0, 0.0, sz, -sy],
+        [0.0, r.m, 0.0, 0.0, sx],
+        [0.0, 0.0, r.m, -sx, 0.0],
+        [sz, 0.0, -sx, j[0][0], j[0][1]],
+        [-sy, sx, 0.0, j[1][0], j[1][1]],
+    ]
+}
+
+/// Sets the parts so the rotor has the totals m, I₁, I₂, I_p with its centre of mass at O (S = 0,
+/// C = 0: no blade mass, the shaft part at O carrying it all, the blade's own inertias the
+/// asymmetry): the rigid body the closed forms of the uncoupled model hold for.
+pub fn rotor_at_o(p: &mut Parameters, m: f64, i1: f64, i2: f64, ip: f64) {
+    let transverse = i1.min(i2);
+    p.shaft.mass = m;
+    p.shaft.center_x = 0.0;
+    p.shaft.inertia_transverse = transverse;
+    p.shaft.inertia_polar = ip;
+    p.blade.mass = 0.0;
+    p.blade.inertia_axial = 0.0;
+    p.blade.inertia_radial = i1 - transverse;
+    p.blade.inertia_normal = i2 - transverse;
 }
 
 /// J(α) = R(α) diag(I₁, I₂) R(α)ᵀ (docs/model.md §3).
@@ -159,4 +217,49 @@ impl SplitMix {
     pub fn symmetric(&mut self) -> f64 {
         (self.next_u64() >> 11) as f64 / (1u64 << 52) as f64 - 1.0
     }
+}
+
+/// The undamped natural frequencies [Hz, ascending] of the rigid rotor of docs/model.md §3 at α = 0
+/// on a pair of diagonal stiffness (k_axial, k_radial, k_radial, k_tilt, k_tilt), in closed form. At
+/// α = 0, S = (S_x, m_p r, 0): C couples z with θy (−S_x) and x, y with θz (−m_p r, S_x), so
+/// det(K − λM) = 0 splits into the quadratic of {z, θy},
+///   (k_r − λm)(k_t − λI₁) − λ² S_x² = 0,
+/// and the cubic of {x, y, θz},
+///   (k_a − λm)(k_r − λm)(k_t − λI₂) − λ² S_x² (k_a − λm) − λ² (m_p r)² (k_r − λm) = 0,
+/// whose roots are found here by bisection between its sign changes.
+pub fn modes_by_hand(p: &Parameters, k_axial: f64, k_radial: f64, k_tilt: f64) -> [f64; 5] {
+    let r = rotor_by_hand(p);
+    let (a, b, c) = (r.m * r.i1 - r.sx * r.sx, -(k_radial * r.i1 + k_tilt * r.m), k_radial * k_tilt);
+    let root = (b * b - 4.0 * a * c).sqrt();
+    let mut lambdas = vec![(-b - root) / (2.0 * a), (-b + root) / (2.0 * a)];
+    let cubic = |l: f64| {
+        (k_axial - l * r.m) * (k_radial - l * r.m) * (k_tilt - l * r.i2)
+            - l * l * r.sx * r.sx * (k_axial - l * r.m)
+            - l * l * r.u * r.u * (k_radial - l * r.m)
+    };
+    // Scan λ on a geometric grid up to beyond the largest root (the Gershgorin bound of M⁻¹K is far
+    // above), bisecting each sign change.
+    let top =
+        1e3 * (k_axial.max(k_radial) / r.m).max(k_tilt / r.i1.min(r.i2)).max(k_tilt * r.m / (r.m * r.i2 - r.sx.powi(2) - r.u.powi(2)));
+    let steps = 20_000;
+    let at = |k: usize| top * 1e-12f64.powf(1.0 - k as f64 / steps as f64);
+    for k in 0..steps {
+        let (mut lo, mut hi) = (at(k), at(k + 1));
+        if cubic(lo).signum() == cubic(hi).signum() {
+            continue;
+        }
+        for _ in 0..200 {
+            let mid = 0.5 * (lo + hi);
+            if cubic(mid).signum() == cubic(lo).signum() {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        lambdas.push(0.5 * (lo + hi));
+    }
+    assert_eq!(lambdas.len(), 5, "the cubic has three positive roots: {lambdas:?}");
+    let mut f: Vec<f64> = lambdas.iter().map(|l| l.sqrt() / (2.0 * PI)).collect();
+    f.sort_by(f64::total_cmp);
+    [f[0], f[1], f[2], f[3], f[4]]
 }
