@@ -10,9 +10,12 @@ communication point, and compares with the run at the finest step (1e-5 s):
   (a) peak |Fx| … |Mz| of the sampled record;
   (b) RMS of each channel over the stroke and the ring-down (0.1 s to the end);
   (c) the 98 Hz and 120 Hz rocking lines over the ring after the start impact (0.11 s to 2.1 s,
-      before the stop): initial amplitude of a least-squares fit of damped sinusoids at the damped
-      frequencies and decay rates of `shutter-fmu modes --json`, with the quasi-static load rotating
-      at the shaft's speed (a constant, cos and sin of ω_set t) as the other basis functions;
+      before the stop) in My, Mz and in the radial forces Fy, Fz, which carry them as S_x θ̈ (the
+      blade's first moment, docs/model.md §3): amplitude at 0.11 s of a least-squares fit of damped
+      sinusoids at the damped frequencies and decay rates of `shutter-fmu modes --json`, with the
+      quasi-static load rotating at the shaft's speed (a constant, cos and sin of ω_set t) as the
+      other basis functions; the forces fitted from 0.12 s on, once the radial rings (time
+      constants 0.13 and 0.11 ms) and the axial one (1.4 ms) have died out;
   (d) the values at the communication points against the reference at the same instants: the
       largest difference, relative to the channel's reference peak;
   (e) the chain: shutter and TelescopePointing coupled by a fixed-step Jacobi master (loads at t
@@ -52,8 +55,14 @@ STEPS = [1e-5, 2e-5, 5e-5, 1e-4, 2.5e-4, 5e-4, 1e-3, 2e-3, 4e-3]
 QUICK_STEPS = [1e-4, 1e-3, 4e-3]
 RMS_FROM = 0.1                # the stroke starts at drive.start_time
 RING = (0.11, 2.1)            # after the start ramp's end, before the stop ramp (2.11 s)
-LINE_CHANNELS = ["My", "Mz"]  # the rocking modes are tilts about O: they put no net force on the plate
-FORCE_CHECK_FROM = 0.13       # Fy, Fz checked for the lines once the radial and axial rings have died out
+# The rocking modes ring in the moments and, through the blade's first moment (S_x θ̈, docs/model.md
+# §3, §11.9), in the radial forces.
+LINE_CHANNELS = ["My", "Mz", "Fy", "Fz"]
+# Start of each channel's fit window (default RING[0]). Fy and Fz also hold the fast rings the ramp's
+# end at 0.11 s sets off: the radial modes (time constants 0.13 and 0.11 ms) and the axial one (1.4 ms,
+# coupled with the tilt about t, whose S_x θ̈z reaches Fy). 10 ms on, 7 axial time constants, they are
+# gone; fitted from 0.11 s, the 1 ms run's 97.6 Hz line in Fz read 5.3 times the reference's.
+FIT_FROM = {"Fy": 0.12, "Fz": 0.12}
 
 
 def grid(step, stop):
@@ -99,12 +108,13 @@ def rocking_modes(cli):
 
 
 def line_amplitudes(t, x, modes, omega, start=None):
-    """Initial amplitudes (at the window's start, RING[0] unless `start`) of damped sinusoids at the
-    rocking modes, fitted by least squares over the window together with the quasi-static load
-    turning with the shaft."""
+    """Amplitudes at RING[0] of damped sinusoids at the rocking modes, fitted by least squares
+    together with the quasi-static load turning with the shaft over the window from `start`
+    (RING[0] unless given) to RING[1]; a later start is extrapolated back to RING[0] along each
+    mode's decay."""
     start = RING[0] if start is None else start
     inside = (t >= start - 1e-12) & (t <= RING[1] + 1e-12)
-    tau, y = t[inside] - start, x[inside]
+    tau, y = t[inside] - RING[0], x[inside]
     columns = [np.ones_like(tau), np.cos(omega * t[inside]), np.sin(omega * t[inside])]
     for _, zeta, fd in modes:
         # λ = −σ ± iω_d with ζ = σ/|λ|: σ = ζ ω_d / √(1 − ζ²).
@@ -119,7 +129,8 @@ def measure(t, x, modes, omega):
     return {
         "peak": np.abs(x).max(axis=0),
         "rms": np.sqrt((x[rms_part] ** 2).mean(axis=0)),
-        "lines": {c: line_amplitudes(t, x[:, LOADS.index(c)], modes, omega) for c in LINE_CHANNELS},
+        "lines": {c: line_amplitudes(t, x[:, LOADS.index(c)], modes, omega, FIT_FROM.get(c))
+                  for c in LINE_CHANNELS},
     }
 
 
@@ -158,7 +169,7 @@ def g(v, digits=4):
     return f"{v:.{digits}g}"
 
 
-def tables(steps, runs, ref_step, modes, omega, chains, cli_line, quick, corners, cli_chain=None):
+def tables(steps, runs, ref_step, modes, omega, chains, cli_line, quick, corners, cli_chain=None, inertia=None):
     ref_t, ref_x, _ = runs[ref_step]
     ref = measure(ref_t, ref_x, modes, omega)
     meas = {h: measure(*runs[h][:2], modes, omega) for h in steps}
@@ -203,18 +214,27 @@ def tables(steps, runs, ref_step, modes, omega, chains, cli_line, quick, corners
     out.append("")
     names = [f"{f:.1f} Hz" for f, _, _ in modes]
     heads = [f"{c} {n}" for c in LINE_CHANNELS for n in names]
-    out.append(f"**(c) Rocking lines over {RING[0]}–{RING[1]} s: initial amplitude of the fitted damped sinusoid, "
+    out.append(f"**(c) Rocking lines over {RING[0]}–{RING[1]} s: amplitude at {RING[0]} s of the fitted damped sinusoid, "
                "ratio to the reference** (reference: "
-               + ", ".join(f"{c} {n} {g(ref['lines'][c][j], 3)}" for c in LINE_CHANNELS for j, n in enumerate(names)) + ")")
+               + ", ".join(f"{c} {n} {g(ref['lines'][c][j], 3)} {'N' if c[0] == 'F' else 'N·m'}"
+                           for c in LINE_CHANNELS for j, n in enumerate(names)) + ")")
     out.append("")
-    forces = []
-    for c in ("Fy", "Fz"):
-        amplitudes = line_amplitudes(ref_t, ref_x[:, LOADS.index(c)], modes, omega, start=FORCE_CHECK_FROM)
-        forces.append(f"{c} ≤ {g(max(amplitudes) / ref['peak'][LOADS.index(c)], 2)}")
-    out.append(f"Fy and Fz do not carry the lines: fitted from {FORCE_CHECK_FROM} s on, once the radial and axial rings "
-               f"have died out, their amplitudes relative to the channel's peak are {', '.join(forces)} (the rocking "
-               "modes tilt the shaft about O and put no net force on the plate); from 0.11 s a fit of Fy or Fz reads "
-               "the tail of those fast rings, which its basis does not hold.")
+    late = sorted(set(FIT_FROM.values()))
+    text = (f"Fy and Fz carry the lines as S_x θ̈ (the blade's first moment, docs/model.md §3): they are fitted from "
+            f"{', '.join(f'{v:g}' for v in late)} s on, once the fast rings the ramp's end sets off (radial, time "
+            "constants about 0.1 ms; axial, 1.4 ms) have died out, and their amplitudes extrapolated back to "
+            f"{RING[0]} s along each mode's decay")
+    if 1e-3 in meas:
+        fz = LOADS.index("Fz")
+        early = [line_amplitudes(runs[h][0], runs[h][1][:, fz], modes, omega) for h in (ref_step, 1e-3)]
+        text += (f"; fitted from {RING[0]} s, the 1 ms run's {names[0]} line in Fz reads {early[1][0] / early[0][0]:.2f} "
+                 "times the reference's: its first samples hold the fast rings, which the fit's basis does not")
+    if inertia:
+        sx, i1 = inertia
+        my = ref["lines"]["My"][1]
+        text += (f". The {names[1]} line in Fz is S_x/I₁ times My's: {ref['lines']['Fz'][1]:.2f} N against "
+                 f"{g(sx, 3)} kg·m × {my:.3f} N·m / {g(i1, 3)} kg·m² = {sx * my / i1:.2f} N")
+    out.append(text + ".")
     out.append("")
     out.append("| step | " + " | ".join(heads) + " |")
     out.append("|---|" + "---|" * len(heads))
@@ -275,6 +295,11 @@ def main() -> int:
     steps = QUICK_STEPS if args.quick else STEPS
     ref_step = steps[0]
     modes = rocking_modes(args.cli)
+    from fmpy import simulate_fmu
+
+    derived = simulate_fmu(args.fmu, stop_time=1e-3, step_size=1e-3,
+                           output=["derived.first_moment_x", "derived.inertia_radial"])
+    inertia = (float(derived["derived.first_moment_x"][0]), float(derived["derived.inertia_radial"][0]))
 
     runs = {}
     for h in steps:
@@ -295,7 +320,7 @@ def main() -> int:
     start = lambda name: float(next(v.start for v in md.modelVariables if v.name == name))
     corners = np.cumsum([start("drive.start_time"), start("drive.accel_time"), start("drive.hold_time"),
                          start("drive.decel_time")])
-    text, _, _ = tables(steps, runs, ref_step, modes, omega, chains, cli_line, args.quick, list(corners), cli_chain)
+    text, _, _ = tables(steps, runs, ref_step, modes, omega, chains, cli_line, args.quick, list(corners), cli_chain, inertia)
     print(text, end="")
     if args.out:
         os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)

@@ -89,7 +89,7 @@ def test_a_1_ms_sample_reads_the_120_hz_rocking_line(script, runs, cli):
 def test_a_1_ms_coupling_gives_the_jitter_of_a_0_1_ms_one(script, cli, tmp_path_factory):
     """Coupled to TelescopePointing (whose modes lie at 2–300 Hz) with the one-step lag of
     scripts/chain.py, the jitter RMS over the exposure moves by less than 0.2 % from 0.1 ms to 1 ms
-    (measured 0.08 %), and by more at 4 ms (measured 1.2 %): the coupling error grows with the step."""
+    (measured 0.08 %), and by more at 4 ms (measured 0.27 %): the coupling error grows with the step."""
     out = tmp_path_factory.mktemp("step-sizes-chain")
     _run([cli, "package", "--chain", "--host-only", "--out", out], "shutter-fmu package --chain")
     shutter, pointing = str(out / "ShutterMicrovibration.fmu"), str(out / "TelescopePointing.fmu")
