@@ -63,7 +63,8 @@ const CONFIGS: [(SolverMethod, f64, f64); 6] = [
     (SolverMethod::Rosenbrock, 1e-5, 1e-1),
     (SolverMethod::Rosenbrock, 1e-7, 1e-1),
     (SolverMethod::Rosenbrock, 1e-9, 1e-1),
-    (SolverMethod::Rk4, 1e-9, 2e-4),
+    // RK4 within its stability limit on the radial modes (2.2 kHz, ζ ≈ 0.66: about 1.9e-4 s).
+    (SolverMethod::Rk4, 1e-9, 1.5e-4),
 ];
 
 impl Config {

@@ -2,8 +2,8 @@
 
 Usage: run_fmu.py FMU --out FILE.csv [--step H] [--start NAME=VALUE ...]
 Prints the peak plate loads so the run can be judged at a glance. The communication step is the
-FMU's DefaultExperiment stepSize unless --step gives one: at the default 1 ms the impacts' force
-crests read a third low (docs/step-sizes.md), so the main job asks for 0.1 ms.
+FMU's DefaultExperiment stepSize unless --step gives one: at the default 1 ms the axial force's
+crest reads 30 % low (docs/step-sizes.md), so the main job asks for 0.1 ms.
 """
 import argparse
 import csv
