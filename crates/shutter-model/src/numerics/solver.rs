@@ -82,7 +82,8 @@ pub struct SolverStats {
 }
 
 /// What to do when a fixed-step RK4 run diverges: its step, not the model, is the likely cause.
-pub(crate) const RK4_ADVICE: &str = "; with solver.method = rk4 keep solver.max_step ≤ 1.5e-4 s (the radial modes' stability limit, about 1.9e-4 s)";
+pub(crate) const RK4_ADVICE: &str =
+    "; with solver.method = rk4 keep solver.max_step ≤ 1.5e-4 s (the radial modes' stability limit, about 1.9e-4 s)";
 /// What to do when an error-controlled run diverges: the step follows the solution, so the model's
 /// inputs (loads, speeds, preload) are the likely cause.
 pub(crate) const MODEL_ADVICE: &str = "; the loads or speed steps are more than the preload holds: check the parameters and the profile";
