@@ -113,7 +113,8 @@ fn value_references(d: &ModelDescription, names: &[&str]) -> Vec<u32> {
 /// Builds the release library (cargo decides what is stale) and packages both models.
 fn project_subjects(out_dir: &Path) -> Vec<Subject> {
     let workspace = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let built = fmi2_host::build_release(workspace, &["fmu-binary"]).unwrap_or_else(|e| panic!("{e}"));
+    // The whole workspace, as scripts/build.sh builds it (one package alone recompiles shared crates).
+    let built = fmi2_host::build_release(workspace, &[]).unwrap_or_else(|e| panic!("{e}"));
     let library = fmi2_host::find_artifact(&built, "fmu_models", "cdylib").unwrap_or_else(|e| panic!("{e}")).path.clone();
     let platform = shutter_fmu::export::fmu::host_platform().expect("a platform FMI 2.0 names").to_string();
     let binaries = vec![(platform, library)];

@@ -12,17 +12,19 @@ fn cmd() -> Command {
     Command::cargo_bin("shutter-fmu").unwrap()
 }
 
-/// The release build of a cdylib of the workspace, built once per test process.
-fn built_library(package: &str, target: &str) -> PathBuf {
+/// The release build of a cdylib of the workspace, built once per test process. The whole
+/// workspace, as scripts/build.sh builds it: a build of one package unifies the features of the
+/// crates it shares otherwise and recompiles them (about 30 s a time on 2 cores).
+fn built_library(target: &str) -> PathBuf {
     let workspace = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let built = fmi2_host::build_release(workspace, &[package]).unwrap_or_else(|e| panic!("{e}"));
+    let built = fmi2_host::build_release(workspace, &[]).unwrap_or_else(|e| panic!("{e}"));
     fmi2_host::find_artifact(&built, target, "cdylib").unwrap_or_else(|e| panic!("{e}")).path.clone()
 }
 
 /// The product's library for this machine (the host's library of every FMU below).
 fn models_library() -> &'static Path {
     static LIBRARY: OnceLock<PathBuf> = OnceLock::new();
-    LIBRARY.get_or_init(|| built_library("fmu-binary", "fmu_models"))
+    LIBRARY.get_or_init(|| built_library("fmu_models"))
 }
 
 /// This machine's FMI platform; None skips a test that needs one.
@@ -198,7 +200,7 @@ fn a_windows_dll_is_not_the_linux_library() {
 #[test]
 fn the_fault_injection_library_does_not_instantiate_the_shutter_guid() {
     let Some(platform) = host_platform() else { return };
-    let faults = built_library("fmu-faults", "fmu_faults");
+    let faults = built_library("fmu_faults");
     let dir = tempfile::tempdir().unwrap();
     let stderr = refused(&dir.path().join("fmu"), &["--binary".as_ref(), faults.as_os_str()]);
     let guid = shutter_fmi::shutter::model_info().guid();

@@ -104,7 +104,9 @@ fn the_packaged_fmus_carry_the_version() {
         eprintln!("skipped: no FMI platform folder for this host");
         return;
     };
-    let built = fmi2_host::build_release(root(), &["fmu-binary"]).unwrap_or_else(|e| panic!("{e}"));
+    // The whole workspace, as scripts/build.sh builds it: one package alone would unify other
+    // features and recompile what it shares.
+    let built = fmi2_host::build_release(root(), &[]).unwrap_or_else(|e| panic!("{e}"));
     let library: PathBuf = fmi2_host::find_artifact(&built, "fmu_models", "cdylib").unwrap_or_else(|e| panic!("{e}")).path.clone();
     let dir = tempfile::tempdir().unwrap();
     let output = Command::cargo_bin("shutter-fmu")

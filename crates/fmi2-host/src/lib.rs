@@ -367,7 +367,8 @@ pub struct Artifact {
 }
 
 /// Runs `cargo build --release --locked` of `packages` (none: `--workspace`, which keeps the
-/// feature set, and so the artifacts, those of the project's own build) in the workspace at
+/// feature set, and so the artifacts, those of the project's own build; prefer it: one package
+/// alone unifies other features and recompiles what it shares, about 30 s a time here) in the workspace at
 /// `workspace` (cargo decides what is stale) and returns what cargo reports having built, so
 /// `CARGO_TARGET_DIR` and `build.target-dir` are respected. Tests call it to get the shared
 /// libraries and executables they load or run. `--locked`: a stale Cargo.lock fails the build
