@@ -37,8 +37,9 @@ pub struct ShutterModel {
     excitation: Excitation,
     /// m, S, I₁, I₂, I_p composed from the shaft part and the blade (docs/model.md §3).
     rotor: RotorComposition,
-    mass_kg: f64,
-    inertia_polar: f64,
+    /// 1/m and the reciprocal tilt inertias about the centre of mass: the parts of M(α)⁻¹ that do
+    /// not turn with α, taken once rather than at every evaluation.
+    mass_inverse: MassInverse,
     mount_stiffness: [f64; DOF],
     mount_damping: [f64; DOF],
     cage_ratio: f64,
@@ -80,14 +81,14 @@ impl ShutterModel {
                 ),
             });
         }
+        let rotor = p.rotor();
         let stations = derived.stations;
         let excitation = Excitation::new(p, derived.cage_ratio, [stations[0].axial_position_m, stations[1].axial_position_m]);
         Ok(Self {
             balls,
             excitation,
-            rotor: p.rotor(),
-            mass_kg: p.rotor().mass_kg,
-            inertia_polar: p.rotor().inertia_polar,
+            rotor,
+            mass_inverse: MassInverse::new(&rotor),
             mount_stiffness,
             mount_damping: [m.axial_damping, m.radial_damping, m.radial_damping, m.tilt_damping, m.tilt_damping],
             cage_ratio: derived.cage_ratio,
@@ -155,8 +156,8 @@ impl ShutterModel {
     /// Gyroscopic matrix G(ω) on (θ̇y, θ̇z), embedded in 5×5.
     pub fn gyroscopic_matrix(&self, omega: f64) -> Matrix5<f64> {
         let mut g = Matrix5::zeros();
-        g[(3, 4)] = self.inertia_polar * omega;
-        g[(4, 3)] = -self.inertia_polar * omega;
+        g[(3, 4)] = self.rotor.inertia_polar * omega;
+        g[(4, 3)] = -self.rotor.inertia_polar * omega;
         g
     }
 
@@ -198,11 +199,11 @@ impl ShutterModel {
             support[i] -= self.mount_stiffness[i] * q[i] + self.mount_damping[i] * qd[i];
         }
         // M(α) q̈ = Q − G θ̇, solved by block elimination (no matrix inverse in the hot loop).
-        let gyro = self.inertia_polar * omega;
+        let gyro = self.rotor.inertia_polar * omega;
         let mut total: [f64; DOF] = std::array::from_fn(|i| support[i] + external[i]);
         total[3] -= gyro * qd[4];
         total[4] += gyro * qd[3];
-        let acceleration = MassSolver::new(&self.rotor, cos_a, sin_a).solve(total);
+        let acceleration = MassSolver::new(&self.rotor, &self.mass_inverse, cos_a, sin_a).solve(total);
         Evaluation { acceleration, bearing, support_force: support, omega_rad_s: omega, omega_dot_rad_s2: omega_dot }
     }
 
@@ -215,7 +216,7 @@ impl ShutterModel {
     pub fn outputs(&self, t: f64, y: &State) -> Outputs {
         let e = self.evaluate(t, y);
         let f = [-e.support_force[0], -e.support_force[1], -e.support_force[2]];
-        let m_o = [-self.inertia_polar * e.omega_dot_rad_s2, -e.support_force[3], -e.support_force[4]];
+        let m_o = [-self.rotor.inertia_polar * e.omega_dot_rad_s2, -e.support_force[3], -e.support_force[4]];
         let p = self.plate_offset_m;
         // M_P = M_O − p × F.
         let moment = [m_o[0] - (p[1] * f[2] - p[2] * f[1]), m_o[1] - (p[2] * f[0] - p[0] * f[2]), m_o[2] - (p[0] * f[1] - p[1] * f[0])];
@@ -247,7 +248,8 @@ impl ShutterModel {
         let lever = self.balls.properties().stations[0].tilt_lever_m.abs().max(1e-6);
         let (k, _) = self.linear_stiffness_damping(0.0);
         let tilt = self.rotor.inertia_radial.min(self.rotor.inertia_normal);
-        let inertia = [self.mass_kg, self.mass_kg, self.mass_kg, tilt, tilt];
+        let m = self.rotor.mass_kg;
+        let inertia = [m, m, m, tilt, tilt];
         let mut scales = [1.0; STATE_LEN];
         for i in 0..DOF {
             let position = if i < 3 { delta0 } else { delta0 / lever };
@@ -372,9 +374,8 @@ impl StiffSystem<STATE_LEN> for ShutterModel {
         });
         // Accelerations from a generalised force (its tilt part already net of the gyroscopic
         // term), M(α)⁻¹ factored once: this map is applied to twelve columns.
-        let solver = MassSolver::new(&self.rotor, cos_a, sin_a);
-        let accelerate = |force: [f64; DOF]| -> [f64; DOF] { solver.solve(force) };
-        let gyro = self.inertia_polar * omega;
+        let solver = MassSolver::new(&self.rotor, &self.mass_inverse, cos_a, sin_a);
+        let gyro = self.rotor.inertia_polar * omega;
         let mut total = [0.0; DOF];
         for i in 0..DOF {
             // In the order `derivative` adds them, so that f is bit-identical.
@@ -383,7 +384,7 @@ impl StiffSystem<STATE_LEN> for ShutterModel {
         total[3] -= gyro * qd[4];
         total[4] += gyro * qd[3];
         // f itself exactly as `derivative` computes it.
-        let acceleration = accelerate(total);
+        let acceleration = solver.solve(total);
         dydt[..5].copy_from_slice(qd);
         dydt[5..10].copy_from_slice(&acceleration);
         dydt[ANGLE] = omega;
@@ -398,7 +399,7 @@ impl StiffSystem<STATE_LEN> for ShutterModel {
                 4 => by_qd[3] -= gyro,
                 _ => {}
             }
-            let (a_q, a_qd) = (accelerate(by_q), accelerate(by_qd));
+            let (a_q, a_qd) = (solver.solve(by_q), solver.solve(by_qd));
             for i in 0..DOF {
                 jacobian.a_x[(i, j)] = a_q[i];
                 jacobian.a_v[(i, j)] = a_qd[i];
@@ -406,7 +407,7 @@ impl StiffSystem<STATE_LEN> for ShutterModel {
         }
         // By α: the cage angle turns with κ_c α, the excitation with α and through ω and ω̇, the
         // gyroscopic moment through ω; and M itself turns: d(M⁻¹)/dα Q = −M⁻¹ (dM/dα) a.
-        let polar_rate = self.inertia_polar * speed.d_omega_d_angle;
+        let polar_rate = self.rotor.inertia_polar * speed.d_omega_d_angle;
         let mut by_angle: [f64; DOF] = std::array::from_fn(|i| {
             self.cage_ratio * bearing.d_force_d_cage_angle[i]
                 + excitation.d_angle[i]
@@ -420,20 +421,20 @@ impl StiffSystem<STATE_LEN> for ShutterModel {
         for i in 0..DOF {
             by_angle[i] -= turning[i];
         }
-        let a_angle = accelerate(by_angle);
+        let a_angle = solver.solve(by_angle);
         for (i, a) in a_angle.iter().enumerate() {
             jacobian.a_z[(i, 0)] = *a;
         }
         jacobian.g_z[(0, 0)] = speed.d_omega_d_angle;
 
         // By t: only through the nominal speed line.
-        let polar_rate = self.inertia_polar * speed.d_omega_d_time;
+        let polar_rate = self.rotor.inertia_polar * speed.d_omega_d_time;
         let mut by_time: [f64; DOF] =
             std::array::from_fn(|i| excitation.d_omega[i] * speed.d_omega_d_time + excitation.d_omega_dot[i] * speed.d_omega_dot_d_time);
         by_time[3] -= polar_rate * qd[4];
         by_time[4] += polar_rate * qd[3];
         dfdt[..5].fill(0.0);
-        dfdt[5..10].copy_from_slice(&accelerate(by_time));
+        dfdt[5..10].copy_from_slice(&solver.solve(by_time));
         dfdt[ANGLE] = speed.d_omega_d_time;
     }
 }
@@ -460,10 +461,26 @@ fn tilt_inertia(rotor: &RotorComposition, cos_a: f64, sin_a: f64) -> [f64; 3] {
     [i1 * cos_a * cos_a + i2 * sin_a * sin_a, (i1 - i2) * cos_a * sin_a, i1 * sin_a * sin_a + i2 * cos_a * cos_a]
 }
 
+/// The parts of M(α)⁻¹ that do not depend on α: 1/m, and the reciprocals of the tilt inertias about
+/// the centre of mass, the principal values of the Schur complement J − CᵀC/m along e(α), t(α).
+#[derive(Debug, Clone, Copy)]
+struct MassInverse {
+    per_mass: f64,
+    per_tilt_about_center: [f64; 2],
+}
+
+impl MassInverse {
+    fn new(rotor: &RotorComposition) -> Self {
+        let [a1, a2] = rotor.tilt_inertia_about_center();
+        Self { per_mass: 1.0 / rotor.mass_kg, per_tilt_about_center: [1.0 / a1, 1.0 / a2] }
+    }
+}
+
 /// M(α)⁻¹ by block elimination (docs/model.md §6): with M = [[m I₃, C], [Cᵀ, J]], the tilt
 /// accelerations solve the 2×2 Schur complement (J − CᵀC/m) θ̈ = Q_tilt − Cᵀ Q_trans/m, then
 /// q̈_trans = (Q_trans − C θ̈)/m. The Schur complement is the tilt inertia about the centre of
-/// mass, positive definite for any admissible parts. No allocation, no general inverse.
+/// mass, R(α) diag(a₁, a₂) R(α)ᵀ, positive definite for any admissible parts: its inverse is
+/// R(α) diag(1/a₁, 1/a₂) R(α)ᵀ. No allocation, no division, no general inverse.
 #[derive(Debug, Clone, Copy)]
 struct MassSolver {
     per_mass: f64,
@@ -476,15 +493,11 @@ struct MassSolver {
 
 impl MassSolver {
     #[inline(always)]
-    fn new(rotor: &RotorComposition, cos_a: f64, sin_a: f64) -> Self {
-        let per_mass = 1.0 / rotor.mass_kg;
+    fn new(rotor: &RotorComposition, inverse: &MassInverse, cos_a: f64, sin_a: f64) -> Self {
         let (sx, sy, sz) = (rotor.first_moment_x_kg_m, rotor.first_moment_radial_kg_m * cos_a, rotor.first_moment_radial_kg_m * sin_a);
-        let [jyy, jyz, jzz] = tilt_inertia(rotor, cos_a, sin_a);
-        let ayy = jyy - (sz * sz + sx * sx) * per_mass;
-        let ayz = jyz + sy * sz * per_mass;
-        let azz = jzz - (sy * sy + sx * sx) * per_mass;
-        let per_det = 1.0 / (ayy * azz - ayz * ayz);
-        Self { per_mass, sx, sy, sz, schur_inverse: [azz * per_det, -ayz * per_det, ayy * per_det] }
+        let [p1, p2] = inverse.per_tilt_about_center;
+        let schur_inverse = [p1 * cos_a * cos_a + p2 * sin_a * sin_a, (p1 - p2) * cos_a * sin_a, p1 * sin_a * sin_a + p2 * cos_a * cos_a];
+        Self { per_mass: inverse.per_mass, sx, sy, sz, schur_inverse }
     }
 
     /// q̈ = M(α)⁻¹ f.

@@ -136,6 +136,14 @@ impl RotorComposition {
         let (s, c) = angle.sin_cos();
         [self.first_moment_x_kg_m, self.first_moment_radial_kg_m * c, self.first_moment_radial_kg_m * s]
     }
+
+    /// The tilt inertias about the centre of mass along e(α) and t(α), the principal values of
+    /// J − CᵀC/m (docs/model.md §3): I₁ − S_x²/m and I₂ − (S_x² + (m_p r)²)/m. They do not turn
+    /// with α, since S's radial part turns with the blade [kg m²].
+    pub fn tilt_inertia_about_center(&self) -> [f64; 2] {
+        let (sx, sr, m) = (self.first_moment_x_kg_m, self.first_moment_radial_kg_m, self.mass_kg);
+        [self.inertia_radial - sx * sx / m, self.inertia_normal - (sx * sx + sr * sr) / m]
+    }
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -632,13 +640,10 @@ impl Parameters {
                 b.ball_diameter, b.pitch_diameter
             )));
         }
-        // The tilt inertias about the centre of mass, J − CᵀC/m (the Schur complement the equations
-        // of motion solve; its eigenvalues do not turn with α), must be resolvable in floating point.
+        // The tilt inertias about the centre of mass (the Schur complement the equations of motion
+        // solve) must be resolvable in floating point.
         let r = self.rotor();
-        let about_center = [
-            r.inertia_radial - r.first_moment_x_kg_m.powi(2) / r.mass_kg,
-            r.inertia_normal - (r.first_moment_x_kg_m.powi(2) + r.first_moment_radial_kg_m.powi(2)) / r.mass_kg,
-        ];
+        let about_center = r.tilt_inertia_about_center();
         if about_center.iter().any(|i| !(*i > 1e-9 * r.inertia_radial.max(r.inertia_normal))) {
             return Err(ParameterError::Inconsistent(format!(
                 "the rotor's tilt inertias about its centre of mass ({:.3e}, {:.3e} kg m², composed from shaft.* and \
