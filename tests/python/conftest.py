@@ -4,6 +4,7 @@ Run with `scripts/venv.sh && .venv/bin/python -m pytest tests/python -q`.
 """
 
 import ctypes
+import importlib.util
 import os
 import shutil
 import subprocess
@@ -25,6 +26,14 @@ MODEL_IDENTIFIER = "ShutterMicrovibration"
 def _target_dir() -> Path:
     target = os.environ.get("CARGO_TARGET_DIR")
     return Path(target) if target else REPO / "target"
+
+
+def load_script(name):
+    """scripts/<name>.py as a module, so a test calls the functions a user's command runs."""
+    spec = importlib.util.spec_from_file_location(name, REPO / "scripts" / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
 
 
 def _run(cmd, what):

@@ -13,16 +13,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from conftest import REPO, _run
+from conftest import REPO, _run, load_script
 
 SCHEMA = Path(importlib.util.find_spec("fmpy").origin).parent / "ssp" / "schema" / "SystemStructureDescription.xsd"
-
-
-def load_chain_script():
-    spec = importlib.util.spec_from_file_location("chain", REPO / "scripts" / "chain.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 @pytest.fixture(scope="session")
@@ -76,7 +69,7 @@ def test_libcosim_runs_the_parameter_set_the_system_carries(cli, chain_dir, tmp_
     changes as the library's chain predicts."""
     heavy = tmp_path / "heavy"
     _run([cli, "package", "--chain", "--host-only", "--out", heavy, "--set", "blade.mass=2"], "package --chain --set")
-    chain = load_chain_script()
+    chain = load_script("chain")
     step, stop = 1e-3, 2.42
     ssp = chain.run_ssp(str(heavy), step, stop)
     osp = chain.run_osp(str(heavy), step, stop)
@@ -101,7 +94,7 @@ def test_libcosim_runs_the_parameter_set_the_system_carries(cli, chain_dir, tmp_
 
 
 def test_engines_agree_with_the_reference_within_the_coupling_lag(chain_dir, reference):
-    chain = load_chain_script()
+    chain = load_script("chain")
     stop = 0.5  # the start impact and its ring-down: where the lag matters most
     errors = {}
     for step in (2e-3, 1e-3, 5e-4):

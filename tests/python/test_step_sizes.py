@@ -8,30 +8,22 @@ Through the packaged FMU with fmpy, like scripts/step_sizes.py (whose functions 
 runs of the 2.42 s stroke and two of the chain with TelescopePointing, a few seconds in all.
 """
 
-import importlib.util
 import json
 import subprocess
 
 import numpy as np
 import pytest
 
-from conftest import REPO, _run
+from conftest import _run, load_script
 
 STOP = 2.42
 # Start values of both runs (the FMU's defaults: the built-in stroke, the adaptive solver).
 PARAMETERS = {}
 
 
-def load_script():
-    spec = importlib.util.spec_from_file_location("step_sizes", REPO / "scripts" / "step_sizes.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
 @pytest.fixture(scope="module")
 def script():
-    return load_script()
+    return load_script("step_sizes")
 
 
 @pytest.fixture(scope="module")
