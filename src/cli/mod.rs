@@ -33,6 +33,7 @@ use crate::error::{Error, Result};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use shutter_model::analysis::spectrum::Window;
 use shutter_model::rotor::parameters::Parameters;
+use shutter_model::rotor::reads::{unread_parameters, NominalSource, Unread};
 use std::path::PathBuf;
 
 #[derive(Debug, Parser)]
@@ -137,6 +138,23 @@ fn check_positive(name: &str, value: f64, max: f64) -> Result<()> {
     } else {
         Err(input_error(format!("{name} = {value} is out of range: allowed 0 < value ≤ {max}")))
     }
+}
+
+/// Warnings for the parameters of `p` set to a value that a run whose speed comes from `source` does
+/// not read (shutter-model's `rotor::reads`); `not_the_stroke` says why for the stroke's parameters,
+/// in the words of the command's own options.
+fn unread_warnings(p: &Parameters, source: NominalSource, not_the_stroke: &str) -> Vec<String> {
+    unread_parameters(p, source)
+        .into_iter()
+        .map(|(name, value, why)| {
+            let because = match why {
+                Unread::NotTheStroke => not_the_stroke,
+                Unread::NoRipple => "drive.ripple_amplitude = 0: there is no ripple to shape",
+                Unread::FixedStep => "solver.method = rk4 steps by solver.max_step and reads no tolerance (adaptive or rosenbrock do)",
+            };
+            format!("warning: {name} = {} is not used: {because}", decimal(value))
+        })
+        .collect()
 }
 
 /// A number as a person would write it: the shortest decimal within a few ulps of `x`, so that the

@@ -10,7 +10,7 @@ use shutter_model::rotor::bearing::{static_ball_load_limit_n, STATIC_RATING_CONT
 use shutter_model::rotor::drive::SpeedProfile;
 use shutter_model::rotor::outputs::{Outputs, CHANNELS, PLATE_CHANNELS};
 use shutter_model::rotor::parameters::Parameters;
-use shutter_model::rotor::reads::{unread_parameters, NominalSource, Unread};
+use shutter_model::rotor::reads::NominalSource;
 use shutter_model::{Simulation, TimeSeries};
 use std::fmt;
 use std::path::{Path, PathBuf};
@@ -150,20 +150,11 @@ impl ProfileChoice {
             Self::Constant => NominalSource::Constant,
             Self::Table(_) => NominalSource::External,
         };
-        unread_parameters(p, source)
-            .into_iter()
-            .map(|(name, value, why)| {
-                let because = match (why, self) {
-                    (Unread::NotTheStroke, Self::Table(_)) => format!("--profile {self} takes its speeds from the table"),
-                    (Unread::NotTheStroke, _) => format!("--profile {self} does not read it, only --profile trapezoid does"),
-                    (Unread::NoRipple, _) => "drive.ripple_amplitude = 0: there is no ripple to shape".to_string(),
-                    (Unread::FixedStep, _) => {
-                        "solver.method = rk4 steps by solver.max_step and reads no tolerance (adaptive or rosenbrock do)".to_string()
-                    }
-                };
-                format!("warning: {name} = {} is not used: {because}", decimal(value))
-            })
-            .collect()
+        let not_the_stroke = match self {
+            Self::Table(_) => format!("--profile {self} takes its speeds from the table"),
+            _ => format!("--profile {self} does not read it, only --profile trapezoid does"),
+        };
+        super::unread_warnings(p, source, &not_the_stroke)
     }
 }
 

@@ -12,7 +12,7 @@ use shutter_model::analysis::spectrum::Window;
 use shutter_model::analysis::waterfall::{self, WaterfallRun, WaterfallSettings, PAPER_SPEEDS_RAD_S};
 use shutter_model::rotor::outputs::{CHANNELS, PLATE_CHANNELS};
 use shutter_model::rotor::parameters::Parameters;
-use shutter_model::rotor::reads::{unread_parameters, NominalSource, Unread};
+use shutter_model::rotor::reads::NominalSource;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -75,16 +75,11 @@ fn unread_warnings(p: &Parameters, run: WaterfallRun) -> Vec<String> {
             super::decimal(p.drive.speed)
         ));
     }
-    for (name, value, why) in unread_parameters(p, source) {
-        let because = match why {
-            Unread::NotTheStroke => format!("{profile} runs at constant speed and does not read it, only --run stroke does"),
-            Unread::NoRipple => "drive.ripple_amplitude = 0: there is no ripple to shape".to_string(),
-            Unread::FixedStep => {
-                "solver.method = rk4 steps by solver.max_step and reads no tolerance (adaptive or rosenbrock do)".to_string()
-            }
-        };
-        warnings.push(format!("warning: {name} = {} is not used: {because}", super::decimal(value)));
-    }
+    warnings.extend(super::unread_warnings(
+        p,
+        source,
+        &format!("{profile} runs at constant speed and does not read it, only --run stroke does"),
+    ));
     warnings
 }
 
