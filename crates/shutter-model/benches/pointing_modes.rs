@@ -1,6 +1,7 @@
 //! TelescopePointing's cost against its number of modes (`cargo bench -p shutter-model --bench
 //! pointing_modes`, or `scripts/bench.sh pointing`). Measured in one run, each the median of
-//! `POINTING_BENCH_REPEATS` (default 5) timings:
+//! `POINTING_BENCH_REPEATS` (default 5) timings (`POINTING_BENCH_MODES=1000` runs one count alone, for
+//! a profile):
 //!
 //! 1. the pointing model alone, stepped at 1 ms through a 2.42 s exposure with loads linear over each
 //!    step (what the FMU's fmi2DoStep does), N = 4, 100, 1,000 modes;
@@ -70,7 +71,8 @@ fn main() {
         "modes", "pointing s/s", "× real", "÷ N=4", "chain s/s", "× real", "÷ N=4"
     );
     let mut base: Option<(f64, f64)> = None;
-    for n in COUNTS {
+    let only: Option<usize> = std::env::var("POINTING_BENCH_MODES").ok().and_then(|v| v.parse().ok());
+    for n in COUNTS.into_iter().filter(|&n| only.map_or(true, |m| m == n)) {
         let p = structure(n);
         let pointing = median(
             (0..repeats)

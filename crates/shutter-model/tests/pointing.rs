@@ -885,7 +885,7 @@ fn non_finite_states_and_moments_are_refused_and_the_state_kept() {
     let mut m = PointingModel::new(&fast).unwrap();
     m.restore(&at_state(0.0, vec![[1e307, 0.0]])).unwrap();
     assert!(matches!(m.step(1e-9, &[0.0; 6], &[0.0; 6]), Err(PointingError::NonFiniteState { .. })));
-    assert_eq!((m.time_s(), m.modal_state()), (0.0, &[[1e307, 0.0]][..]));
+    assert_eq!((m.time_s(), m.modal_state()), (0.0, vec![[1e307, 0.0]]));
     // Moments that overflow while the state and the mean stay finite: a LOS of 1e200 arcsec moving
     // by 2e197 over the step squares past f64's range.
     let wide = one_mode(1.0, 0.0, 0, 1.0, [1e200, 0.0], 0.0, 1.0);

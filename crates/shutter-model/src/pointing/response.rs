@@ -54,26 +54,32 @@ fn response_closed_form(omega: f64, zeta: f64, tau: f64) -> [f64; 4] {
     [g, gp, g1, g2]
 }
 
-/// The exact one-step map of one mode: x(τ) = Φ x(0) + Γ₀ f₀ + Γ₁ f₁.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub(super) struct Propagator {
-    phi: [[f64; 2]; 2],
-    gamma0: [f64; 2],
-    gamma1: [f64; 2],
+/// The exact one-step maps of many modes, x(τ) = Φ x(0) + Γ₀ f₀ + Γ₁ f₁, by entry: each a run over the
+/// modes (padded with zero maps to a whole number of SIMD lanes), so a step advances lanes of modes.
+#[derive(Debug, Clone, PartialEq)]
+pub(super) struct Propagators {
+    /// Φ₀₀, Φ₀₁, Γ₀[0], Γ₁[0]: the rows that give η.
+    pub(super) eta: [Vec<f64>; 4],
+    /// Φ₁₀, Φ₁₁, Γ₀[1], Γ₁[1]: the rows that give η̇.
+    pub(super) rate: [Vec<f64>; 4],
 }
 
-impl Propagator {
-    pub(super) fn new(omega: f64, zeta: f64, tau: f64) -> Self {
-        let [g, gp, g1, g2] = response_functions(omega, zeta, tau);
-        let sigma = zeta * omega;
-        Self { phi: [[gp + 2.0 * sigma * g, g], [-omega * omega * g, gp]], gamma0: [g1, g], gamma1: [g2, g1] }
-    }
-
-    pub(super) fn advance(&self, x: [f64; 2], f0: f64, f1: f64) -> [f64; 2] {
-        [
-            self.phi[0][0] * x[0] + self.phi[0][1] * x[1] + self.gamma0[0] * f0 + self.gamma1[0] * f1,
-            self.phi[1][0] * x[0] + self.phi[1][1] * x[1] + self.gamma0[1] * f0 + self.gamma1[1] * f1,
-        ]
+impl Propagators {
+    /// The maps over τ of modes (ω, ζ), padded to `padded` entries.
+    pub(super) fn new(modes: impl ExactSizeIterator<Item = (f64, f64)>, tau: f64, padded: usize) -> Self {
+        let mut eta: [Vec<f64>; 4] = std::array::from_fn(|_| vec![0.0; padded]);
+        let mut rate: [Vec<f64>; 4] = std::array::from_fn(|_| vec![0.0; padded]);
+        for (k, (omega, zeta)) in modes.enumerate() {
+            let [g, gp, g1, g2] = response_functions(omega, zeta, tau);
+            let sigma = zeta * omega;
+            for (row, v) in eta.iter_mut().zip([gp + 2.0 * sigma * g, g, g1, g2]) {
+                row[k] = v;
+            }
+            for (row, v) in rate.iter_mut().zip([-omega * omega * g, gp, g, g1]) {
+                row[k] = v;
+            }
+        }
+        Self { eta, rate }
     }
 }
 
