@@ -9,10 +9,10 @@ use crate::{bound, real};
 use fmi_slave::{Slave, Snapshot, StepFailure, VariableType};
 use serde::{Deserialize, Serialize};
 use shutter_model::analysis::modes;
-use shutter_model::rotor::bearing::BallSet;
+use shutter_model::rotor::bearing::{BallSet, BearingProperties};
 use shutter_model::rotor::drive::{Segment, SpeedProfile};
 use shutter_model::rotor::outputs::{CHANNELS, CHANNEL_COUNT};
-use shutter_model::rotor::parameters::{ParameterSpec, Parameters, ValueKind, PARAMETER_TABLE};
+use shutter_model::rotor::parameters::{ParameterSpec, Parameters, RotorComposition, ValueKind, PARAMETER_TABLE};
 use shutter_model::rotor::reads::{unread_parameters, NominalSource, Unread};
 use shutter_model::rotor::simulation::{Simulation, SimulationSnapshot};
 use std::any::Any;
@@ -65,6 +65,18 @@ enum Calculated {
     InertiaNormal,
     InertiaPolar,
     NaturalFrequency(usize),
+}
+
+/// The calculated parameters of one parameter set, computed together at the first read of any of
+/// them and kept while the parameters stay the same (the modal analysis behind the natural
+/// frequencies costs a linearisation and an eigenproblem; a read should cost a lookup).
+#[derive(Debug, Clone)]
+struct DerivedValues {
+    parameters: Parameters,
+    bearing: BearingProperties,
+    rotor: RotorComposition,
+    /// Ascending, or why the modal analysis failed.
+    natural_frequencies_hz: Result<Vec<f64>, String>,
 }
 
 /// What a value reference stands for.
@@ -229,6 +241,8 @@ pub struct ShutterSlave {
     experiment_tolerance: Option<f64>,
     /// Whether the importer set omega or its derivative since instantiation or reset.
     input_set: bool,
+    /// The calculated parameters of the last parameter set they were read for.
+    derived: Option<Box<DerivedValues>>,
     /// What was already warned of, and the warnings not yet handed to the layer.
     warnings: Warnings,
 }
@@ -258,6 +272,7 @@ impl ShutterSlave {
             outputs: None,
             experiment_tolerance: None,
             input_set: false,
+            derived: None,
             warnings: Warnings::default(),
         }
     }
@@ -370,27 +385,36 @@ impl ShutterSlave {
         self.outputs = None;
     }
 
-    fn derived(&self, d: Calculated) -> Result<f64, String> {
+    fn derived(&mut self, d: Calculated) -> Result<f64, String> {
         self.parameters.validate().map_err(|e| e.to_string())?;
-        let set = BallSet::new(&self.parameters.bearing);
-        let values = set.properties();
-        Ok(match d {
-            Calculated::HertzConstant => values.hertz.ball,
-            Calculated::PreloadBallLoad => values.ball_preload_n,
-            Calculated::PreloadDeflection => values.preload_deflection_m,
-            Calculated::BallStiffness => values.ball_stiffness_n_per_m,
-            Calculated::CageRatio => values.cage_ratio,
-            Calculated::RotorMass => self.parameters.rotor().mass_kg,
-            Calculated::FirstMomentX => self.parameters.rotor().first_moment_x_kg_m,
-            Calculated::FirstMomentRadial => self.parameters.rotor().first_moment_radial_kg_m,
-            Calculated::InertiaRadial => self.parameters.rotor().inertia_radial,
-            Calculated::InertiaNormal => self.parameters.rotor().inertia_normal,
-            Calculated::InertiaPolar => self.parameters.rotor().inertia_polar,
-            Calculated::NaturalFrequency(k) => {
-                let analysis = modes::analyse(&self.parameters, self.parameters.initial.angle, 0.0).map_err(|e| e.to_string())?;
-                analysis.modes[k].frequency_hz
-            }
-        })
+        let values = match self.derived.take() {
+            Some(values) if values.parameters == self.parameters => values,
+            _ => Box::new(DerivedValues {
+                parameters: self.parameters.clone(),
+                bearing: BallSet::new(&self.parameters.bearing).properties().clone(),
+                rotor: self.parameters.rotor(),
+                natural_frequencies_hz: modes::analyse(&self.parameters, self.parameters.initial.angle, 0.0)
+                    .map(|a| a.modes.iter().map(|m| m.frequency_hz).collect())
+                    .map_err(|e| e.to_string()),
+            }),
+        };
+        let (b, r) = (&values.bearing, &values.rotor);
+        let value = match d {
+            Calculated::HertzConstant => Ok(b.hertz.ball),
+            Calculated::PreloadBallLoad => Ok(b.ball_preload_n),
+            Calculated::PreloadDeflection => Ok(b.preload_deflection_m),
+            Calculated::BallStiffness => Ok(b.ball_stiffness_n_per_m),
+            Calculated::CageRatio => Ok(b.cage_ratio),
+            Calculated::RotorMass => Ok(r.mass_kg),
+            Calculated::FirstMomentX => Ok(r.first_moment_x_kg_m),
+            Calculated::FirstMomentRadial => Ok(r.first_moment_radial_kg_m),
+            Calculated::InertiaRadial => Ok(r.inertia_radial),
+            Calculated::InertiaNormal => Ok(r.inertia_normal),
+            Calculated::InertiaPolar => Ok(r.inertia_polar),
+            Calculated::NaturalFrequency(k) => values.natural_frequencies_hz.as_ref().map(|f| f[k]).map_err(Clone::clone),
+        };
+        self.derived = Some(values);
+        value
     }
 
     #[inline]

@@ -334,7 +334,7 @@ fn an_input_line_set_once_lasts_over_the_steps_that_follow() {
 
 /// The calculated parameters are the bearing figures of docs/model.md §2 and the rotor's composition
 /// of §3 by hand for the parameters set, and the natural frequencies are the modal analysis' in
-/// ascending order. With the blade's centre on the axis (r = 0) the axial translation couples to no
+/// ascending order, whichever parameter set they were read for before. With the blade's centre on the axis (r = 0) the axial translation couples to no
 /// tilt (C's first row is [m_p r sin α, −m_p r cos α]), so one mode is at √(2 Z k_b sin²α_c / m)/2π.
 #[test]
 fn calculated_parameters_are_the_bearing_figures_by_hand() {
@@ -346,6 +346,13 @@ fn calculated_parameters_are_the_bearing_figures_by_hand() {
     p.blade.radius = 0.0;
     p.blade.axial_offset = 0.12;
     let mut slave = instantiate(shutter::guid());
+    // Read at the defaults first: the values are computed once per parameter set, and the set below
+    // must replace them.
+    let defaults = Parameters::default();
+    let default_modes = modes::analyse(&defaults, defaults.initial.angle, 0.0).unwrap();
+    assert_eq!(read(&mut *slave, info, "derived.natural_frequency[1]"), default_modes.modes[0].frequency_hz);
+    let (got, by_hand) = (read(&mut *slave, info, "derived.hertz_constant"), ball_constant_by_hand(&defaults.bearing));
+    assert!((got - by_hand).abs() <= 1e-12 * by_hand, "derived.hertz_constant at the defaults = {got}, by hand {by_hand}");
     slave.set_real(vr(info, "blade.radius"), p.blade.radius).unwrap();
     slave.set_real(vr(info, "blade.axial_offset"), p.blade.axial_offset).unwrap();
     slave.set_real(vr(info, "bearing.preload"), p.bearing.preload).unwrap();
