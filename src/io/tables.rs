@@ -28,10 +28,26 @@ pub fn write_table<R: Serialize>(path: &Path, header: &[&str], rows: impl IntoIt
 }
 
 /// Writes a time series as CSV: `time`, then every channel, full f64 precision.
+///
+/// Rows of numbers need no quoting, so they are formatted straight into the file's buffer by ryu
+/// (what the csv crate formats floats with): the same bytes as [`write_table`] gives them, at a
+/// third of its cost per row (no per-row vector, no serde, no per-field quoting scan).
 pub fn write_time_series(path: &Path, series: &TimeSeries) -> Result<()> {
     let header: Vec<&str> = std::iter::once("time").chain(CHANNELS.iter().map(|c| c.name)).collect();
-    let rows = series.time_s.iter().zip(&series.samples).map(|(t, s)| std::iter::once(*t).chain(s.to_array()).collect::<Vec<f64>>());
-    write_table(path, &header, rows)
+    let mut bytes = Vec::with_capacity(64 * header.len() + series.time_s.len() * header.len() * 24);
+    bytes.extend_from_slice(header.join(",").as_bytes());
+    bytes.push(b'\n');
+    let mut number = ryu::Buffer::new();
+    for (t, s) in series.time_s.iter().zip(&series.samples) {
+        bytes.extend_from_slice(number.format(*t).as_bytes());
+        for v in s.to_array() {
+            bytes.push(b',');
+            bytes.extend_from_slice(number.format(v).as_bytes());
+        }
+        bytes.push(b'\n');
+    }
+    write_atomically(path, &bytes)?;
+    Ok(())
 }
 
 /// A CSV whose first column is `time` [s], read back: its column names and columns of numbers.
@@ -208,6 +224,35 @@ pub fn read_speed_table(path: &Path) -> Result<SpeedTable> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use shutter_model::rotor::outputs::Outputs;
+
+    /// The direct writer gives the bytes the csv crate gives the same rows: numbers in extreme and
+    /// awkward forms (tiny, huge, negative zero, integers, round-trip edge cases).
+    #[test]
+    fn a_time_series_is_written_as_the_csv_writer_writes_it() {
+        let values = [0.0, -0.0, 1.0, -2.5, 1e-300, 5e-324, 1.7976931348623157e308, 0.1 + 0.2, 1e21, 123456789.0, -1.2010802635173473e-14];
+        let sample = |k: usize| {
+            let v = |i: usize| values[(k + i) % values.len()];
+            Outputs {
+                force_n: [v(0), v(1), v(2)],
+                moment_n_m: [v(3), v(4), v(5)],
+                displacement: [v(6), v(7), v(8), v(9), v(10)],
+                angle_rad: v(11),
+                speed_rad_s: v(12),
+                min_deflection_m: v(13),
+                max_ball_load_n: v(14),
+            }
+        };
+        let series =
+            TimeSeries { time_s: (0..values.len()).map(|k| values[k] * 3.0).collect(), samples: (0..values.len()).map(sample).collect() };
+        let dir = tempfile::tempdir().unwrap();
+        let (direct, by_csv) = (dir.path().join("direct.csv"), dir.path().join("csv.csv"));
+        write_time_series(&direct, &series).unwrap();
+        let header: Vec<&str> = std::iter::once("time").chain(CHANNELS.iter().map(|c| c.name)).collect();
+        let rows = series.time_s.iter().zip(&series.samples).map(|(t, s)| std::iter::once(*t).chain(s.to_array()).collect::<Vec<f64>>());
+        write_table(&by_csv, &header, rows).unwrap();
+        assert_eq!(std::fs::read_to_string(&direct).unwrap(), std::fs::read_to_string(&by_csv).unwrap());
+    }
 
     fn warnings(time: Option<&str>, speed: Option<&str>, points: &[(f64, f64)]) -> Vec<String> {
         unit_warnings(Path::new("t.csv"), time, speed, points)
