@@ -15,7 +15,7 @@
 //! and prints the largest plate-force error relative to the imbalance force m_p r ω² (constant
 //! speed; the largest over the speeds for the waterfall) or to the peak plate force (strokes), with
 //! steps, evaluations, a quick wall time per simulated second, the real-time factor, and the speed
-//! ratio against today's default (adaptive, tolerance 1e-9) in the same run. Lines starting with
+//! ratio against the previous default (adaptive, tolerance 1e-9, max step 1 ms) in the same run. Lines starting with
 //! `accuracy:` are machine-readable (scripts/bench.sh reads them).
 //!
 //! Run: `scripts/bench.sh` for a summary table, or `cargo bench --bench solvers`. Criterion's ids
@@ -50,11 +50,13 @@ struct Config {
     max_step: f64,
 }
 
-/// Today's default, the baseline of the ratios.
+/// The previous default (Dormand–Prince alone), the baseline of the ratios.
 const BASELINE_ID: &str = "adaptive_tol1e-9_h1e-3";
 
 /// The configurations compared: (method, tolerance, max_step).
-const CONFIGS: [(SolverMethod, f64, f64); 6] = [
+const CONFIGS: [(SolverMethod, f64, f64); 7] = [
+    // The default: Dormand–Prince while the bearing modes ring, RODAS4 where it steps longer.
+    (SolverMethod::Automatic, 1e-9, 1e-1),
     (SolverMethod::Adaptive, 1e-9, 1e-3),
     // Dormand–Prince is held at its stability limit: a looser tolerance buys almost nothing.
     (SolverMethod::Adaptive, 1e-6, 1e-3),
@@ -73,6 +75,7 @@ impl Config {
             SolverMethod::Adaptive => "adaptive",
             SolverMethod::Rk4 => "rk4",
             SolverMethod::Rosenbrock => "rosenbrock",
+            SolverMethod::Automatic => "automatic",
         };
         let id =
             if method == SolverMethod::Rk4 { format!("{name}_h{max_step:e}") } else { format!("{name}_tol{tolerance:e}_h{max_step:e}") };
@@ -86,6 +89,7 @@ impl Config {
             "adaptive" => SolverMethod::Adaptive,
             "rk4" => SolverMethod::Rk4,
             "rosenbrock" => SolverMethod::Rosenbrock,
+            "automatic" => SolverMethod::Automatic,
             _ => return None,
         };
         let tolerance = parts.next()?.parse().ok()?;
@@ -305,7 +309,7 @@ fn accuracy_pass(configs: &[Config]) {
         let base = rows.iter().find(|r| r.config.id == BASELINE_ID).map(|r| r.wall_s).unwrap_or(f64::NAN);
         println!(
             "{:<28} {:>8} {:>8} {:>6} {:>12} {:>8} {:>10} {:>10}",
-            "configuration", "steps", "evals", "jacs", "wall/sim-s", "RTF", "error", "vs default"
+            "configuration", "steps", "evals", "jacs", "wall/sim-s", "RTF", "error", "vs previous"
         );
         for r in &rows {
             let per_s = r.wall_s / simulated;

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="ShutterMicrovibration" guid="{24b8224d-05ff-54f4-8fc6-a633edb09212}" description="Micro-vibration of the CSST survey-camera shutter: a rigid 5-DOF shaft on a preloaded pair of angular-contact ball bearings with Hertzian contacts, blade and cage imbalance; outputs the loads a force plate under the housing reads" author="shutter-fmu developers" version="0.1.0" license="MIT OR Apache-2.0" generationTool="shutter-fmu 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="ShutterMicrovibration" guid="{45e3ac92-01b1-594d-afd4-b22510ce220f}" description="Micro-vibration of the CSST survey-camera shutter: a rigid 5-DOF shaft on a preloaded pair of angular-contact ball bearings with Hertzian contacts, blade and cage imbalance; outputs the loads a force plate under the housing reads" author="shutter-fmu developers" version="0.1.0" license="MIT OR Apache-2.0" generationTool="shutter-fmu 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="ShutterMicrovibration" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="true" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="1">
@@ -252,14 +252,14 @@
     <ScalarVariable name="initial.angle" valueReference="61" description="initial shaft angle α₀ (blade along e(α₀))" causality="parameter" variability="fixed" initial="exact">
       <Real unit="rad" displayUnit="deg" min="-1000" max="1000" start="0"/>
     </ScalarVariable>
-    <ScalarVariable name="solver.method" valueReference="62" description="time integration: adaptive Dormand–Prince 5(4), fixed-step classical RK4, or the stiff Rosenbrock method RODAS4 (0 = adaptive, 1 = rk4, 2 = rosenbrock)" causality="parameter" variability="fixed" initial="exact">
-      <Integer min="0" max="2" start="0"/>
+    <ScalarVariable name="solver.method" valueReference="62" description="time integration: adaptive Dormand–Prince 5(4), fixed-step classical RK4, the stiff Rosenbrock method RODAS4, or automatic (Dormand–Prince while the bearing modes ring, RODAS4 where it takes longer steps) (0 = adaptive, 1 = rk4, 2 = rosenbrock, 3 = automatic)" causality="parameter" variability="fixed" initial="exact">
+      <Integer min="0" max="3" start="3"/>
     </ScalarVariable>
     <ScalarVariable name="solver.tolerance" valueReference="63" description="relative error tolerance of the adaptive solvers (on states scaled by the preload deflection)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="1" min="0.0000000000001" max="0.01" start="0.000000001"/>
     </ScalarVariable>
     <ScalarVariable name="solver.max_step" valueReference="64" description="largest step of the adaptive solvers; the fixed step of RK4" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="s" min="0.00000001" max="1" start="0.001"/>
+      <Real unit="s" min="0.00000001" max="1" start="0.1"/>
     </ScalarVariable>
     <ScalarVariable name="drive.source" valueReference="65" description="source of ω_nom: 0 = the input omega, 1 = the built-in trapezoid stroke (drive.* parameters)" causality="parameter" variability="fixed" initial="exact">
       <Integer min="0" max="1" start="1"/>

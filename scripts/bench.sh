@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
-# Benchmarks with a summary table. Three suites:
+# Benchmarks with a summary table. Four suites:
 #   scripts/bench.sh [solvers] [criterion options]   the solvers (below)
+#   scripts/bench.sh defaults                         the default settings end to end through the
+#       command line, against the previous default and a 1e-12 reference (scripts/bench_defaults.py)
 #   scripts/bench.sh sweep                            a 1000-sample parameter study (benches/sweep.rs):
 #       per-sample cost and accuracy against the 10 µs reference chain, and the whole study's wall
 #       time on every core (it prints its own table; BENCH_CPU does not apply: it uses all cores)
@@ -40,6 +42,12 @@ case "${1:-}" in
         ;;
     sweep)
         cargo bench --locked --bench sweep
+        exit 0
+        ;;
+    defaults)
+        cargo build --release --locked --bin shutter-fmu
+        [[ -x .venv/bin/python ]] || scripts/venv.sh
+        .venv/bin/python scripts/bench_defaults.py target/release/shutter-fmu
         exit 0
         ;;
 esac
@@ -147,7 +155,7 @@ echo "== summary per scenario (criterion medians; error and work from the accura
         for (s = 1; s <= n; s++) {
             sc = order[s]
             printf "-- %s (%s simulated s)\n", sc, sim[sc]
-            printf "%-28s %8s %14s %10s %11s %10s\n", "configuration", "steps", "wall/sim-s", "RTF", "error", "vs default"
+            printf "%-28s %8s %14s %10s %11s %10s\n", "configuration", "steps", "wall/sim-s", "RTF", "error", "vs previous"
             b = ns[sc, base]
             m = split(rows[sc], ids, " ")
             for (i = 1; i <= m; i++) {
@@ -163,7 +171,7 @@ for part in single linearize factor solve; do
     [[ "$v" != "-" ]] && awk -v part="$part" -v ns="$v" 'BEGIN { printf "derivative/%-10s %8.1f ns\n", part, ns }'
 done
 echo "(single: one right-hand-side evaluation; linearize: f, its Jacobian and df/dt; factor: c·I − J for one"
-echo " Rosenbrock step; solve: one of its six stage solves. RTF = simulated s per wall s; vs default = wall"
-echo " of the baseline / wall. Errors: the largest plate-force error on a 1 ms grid against Dormand-Prince"
+echo " Rosenbrock step; solve: one of its six stage solves. RTF = simulated s per wall s; vs previous = wall"
+echo " of the previous default (adaptive_tol1e-9_h1e-3) / wall. Errors: the largest plate-force error on a 1 ms grid against Dormand-Prince"
 echo " at tolerance 1e-12, relative to m_p r w^2 at constant speed and to the peak force on strokes."
 echo " On a shared machine set BENCH_CPU=<cpu> and rerun to confirm.)"

@@ -217,6 +217,7 @@ fn grid(steps: &[f64], n: usize) -> Vec<f64> {
 
 /// A piecewise-linear speed signal whose corners are communication points: value and slope of
 /// the piece that starts at t.
+#[derive(Clone)]
 struct Signal {
     corners: Vec<(f64, f64)>,
 }
@@ -238,6 +239,7 @@ impl Signal {
 }
 
 /// Parameter start values of an experiment (Real and Integer by name) and its speed input.
+#[derive(Clone)]
 struct Setup {
     reals: Vec<(&'static str, f64)>,
     integers: Vec<(&'static str, i32)>,
@@ -322,6 +324,19 @@ fn reference_setup() -> (Setup, Vec<f64>) {
     (setup, times)
 }
 
+fn assert_agrees_with_library(samples: &[Sample], reference: &[Sample], relative: f64, what: &str) {
+    assert_eq!(samples.len(), reference.len());
+    for c in 0..CHANNEL_COUNT {
+        let peak = reference.iter().map(|s| s[c].abs()).fold(0.0, f64::max);
+        let worst = samples.iter().zip(reference).map(|(a, b)| (a[c] - b[c]).abs()).fold(0.0, f64::max);
+        assert!(
+            worst <= relative * peak.max(f64::MIN_POSITIVE),
+            "{what}, {}: FMU and library differ by {worst:e} (peak {peak:e})",
+            CHANNELS[c].name
+        );
+    }
+}
+
 fn assert_bit_identical(a: &[Sample], b: &[Sample], what: &str) {
     assert_eq!(a.len(), b.len(), "{what}: sample counts");
     for (k, (x, y)) in a.iter().zip(b).enumerate() {
@@ -351,17 +366,19 @@ fn lifecycle_matches_the_library_simulation() {
     assert_eq!(fmu.outputs(), *samples.last().unwrap());
     drop(fmu); // fmi2FreeInstance
 
-    let reference = run_library(&setup, &times);
-    assert_eq!(samples.len(), reference.len());
-    for c in 0..CHANNEL_COUNT {
-        let peak = reference.iter().map(|s| s[c].abs()).fold(0.0, f64::max);
-        let worst = samples.iter().zip(&reference).map(|(a, b)| (a[c] - b[c]).abs()).fold(0.0, f64::max);
-        // Both runs control the error of the states at 1e-9 of their scales (δ₀ for displacements),
-        // along different step sequences; an output whose peak is a small share of its scale (Fx
-        // here: 2.5 mN, against k_axial δ₀ ≈ 39 N, through the axial–tilt coupling m_p r) sees that
-        // error relative to its peak grown by as much, hence 1e-8.
-        assert!(worst <= 1e-8 * peak.max(f64::MIN_POSITIVE), "{}: FMU and library differ by {worst:e} (peak {peak:e})", CHANNELS[c].name);
-    }
+    // The default solver: the two runs may hand over between Dormand–Prince and RODAS4 at other
+    // instants, the FMU's steps ending on every communication point. Each controls the error of
+    // the states at 1e-9 of their scales (δ₀ for displacements); an output whose peak is a small
+    // share of its scale (Fx here: 2.5 mN, against k_axial δ₀ ≈ 39 N, through the axial–tilt
+    // coupling m_p r) may see that error grown relative to its peak by as much, up to 1.6e-5;
+    // measured 4.3e-7, bounded at 1e-6.
+    assert_agrees_with_library(&samples, &run_library(&setup, &times), 1e-6, "default solver");
+    // Dormand–Prince alone steps alike in both runs but for the communication points: 1e-8.
+    let mut adaptive = setup.clone();
+    adaptive.reals.push(("solver.max_step", 1e-3));
+    adaptive.integers.push(("solver.method", 0));
+    let samples_adaptive = full_run("lifecycle-adaptive", &adaptive, &times);
+    assert_agrees_with_library(&samples_adaptive, &run_library(&adaptive, &times), 1e-8, "adaptive");
     // The run is not trivial: the blade force is there, and the ramps show in Mx = −I_p ω̇.
     let fy = channel_index("Fy").unwrap();
     let mx = channel_index("Mx").unwrap();

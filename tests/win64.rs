@@ -276,11 +276,12 @@ fn the_default_stroke_with_rk4_agrees_with_linux64_at_round_off() {
 }
 
 #[test]
-fn the_default_stroke_with_the_adaptive_solver_agrees_with_linux64_to_the_tolerance() {
-    // The step-size controller's accept/reject decisions turn last-bit differences of libm into
-    // differences of the order of the local error tolerance (1e-9 on states scaled by δ₀).
-    let (linux, windows) = both_platforms("ShutterMicrovibration.fmu", &[], "adaptive");
-    assert_within(&linux, &windows, 1e-6, "adaptive, tol 1e-9");
+fn the_default_stroke_with_the_default_solver_agrees_with_linux64_to_the_tolerance() {
+    // The step-size controllers' accept/reject decisions, and the automatic method's hand-overs
+    // between Dormand–Prince and RODAS4, turn last-bit differences of libm into differences of the
+    // order of the local error tolerance (1e-9 on states scaled by δ₀).
+    let (linux, windows) = both_platforms("ShutterMicrovibration.fmu", &[], "default");
+    assert_within(&linux, &windows, 1e-6, "default (automatic, tol 1e-9)");
 }
 
 #[test]

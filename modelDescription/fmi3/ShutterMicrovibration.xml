@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="3.0" modelName="ShutterMicrovibration" instantiationToken="{24b8224d-05ff-54f4-8fc6-a633edb09212}" description="Micro-vibration of the CSST survey-camera shutter: a rigid 5-DOF shaft on a preloaded pair of angular-contact ball bearings with Hertzian contacts, blade and cage imbalance; outputs the loads a force plate under the housing reads" author="shutter-fmu developers" version="0.1.0" license="MIT OR Apache-2.0" generationTool="shutter-fmu 0.1.0" variableNamingConvention="structured">
+<fmiModelDescription fmiVersion="3.0" modelName="ShutterMicrovibration" instantiationToken="{45e3ac92-01b1-594d-afd4-b22510ce220f}" description="Micro-vibration of the CSST survey-camera shutter: a rigid 5-DOF shaft on a preloaded pair of angular-contact ball bearings with Hertzian contacts, blade and cage imbalance; outputs the loads a force plate under the housing reads" author="shutter-fmu developers" version="0.1.0" license="MIT OR Apache-2.0" generationTool="shutter-fmu 0.1.0" variableNamingConvention="structured">
   <CoSimulation modelIdentifier="ShutterMicrovibration" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUState="true" canSerializeFMUState="true" providesDirectionalDerivatives="false" providesAdjointDerivatives="false" providesPerElementDependencies="false" canHandleVariableCommunicationStepSize="true" maxOutputDerivativeOrder="0" providesIntermediateUpdate="false" mightReturnEarlyFromDoStep="false" hasEventMode="false" providesEvaluateDiscreteStates="false"/>
   <UnitDefinitions>
     <Unit name="1">
@@ -70,6 +70,7 @@
       <Item name="adaptive" value="0"/>
       <Item name="rk4" value="1"/>
       <Item name="rosenbrock" value="2"/>
+      <Item name="automatic" value="3"/>
     </EnumerationType>
     <EnumerationType name="drive.source.choices">
       <Item name="input" value="0"/>
@@ -148,9 +149,9 @@
     <Float64 name="environment.gravity_y" valueReference="59" description="gravity along y" causality="parameter" variability="fixed" initial="exact" unit="m/s2" min="-100" max="100" start="0"/>
     <Float64 name="environment.gravity_z" valueReference="60" description="gravity along z" causality="parameter" variability="fixed" initial="exact" unit="m/s2" min="-100" max="100" start="0"/>
     <Float64 name="initial.angle" valueReference="61" description="initial shaft angle α₀ (blade along e(α₀))" causality="parameter" variability="fixed" initial="exact" unit="rad" displayUnit="deg" min="-1000" max="1000" start="0"/>
-    <Enumeration name="solver.method" valueReference="62" description="time integration: adaptive Dormand–Prince 5(4), fixed-step classical RK4, or the stiff Rosenbrock method RODAS4 (0 = adaptive, 1 = rk4, 2 = rosenbrock)" causality="parameter" variability="fixed" initial="exact" declaredType="solver.method.choices" start="0"/>
+    <Enumeration name="solver.method" valueReference="62" description="time integration: adaptive Dormand–Prince 5(4), fixed-step classical RK4, the stiff Rosenbrock method RODAS4, or automatic (Dormand–Prince while the bearing modes ring, RODAS4 where it takes longer steps) (0 = adaptive, 1 = rk4, 2 = rosenbrock, 3 = automatic)" causality="parameter" variability="fixed" initial="exact" declaredType="solver.method.choices" start="3"/>
     <Float64 name="solver.tolerance" valueReference="63" description="relative error tolerance of the adaptive solvers (on states scaled by the preload deflection)" causality="parameter" variability="fixed" initial="exact" unit="1" min="0.0000000000001" max="0.01" start="0.000000001"/>
-    <Float64 name="solver.max_step" valueReference="64" description="largest step of the adaptive solvers; the fixed step of RK4" causality="parameter" variability="fixed" initial="exact" unit="s" min="0.00000001" max="1" start="0.001"/>
+    <Float64 name="solver.max_step" valueReference="64" description="largest step of the adaptive solvers; the fixed step of RK4" causality="parameter" variability="fixed" initial="exact" unit="s" min="0.00000001" max="1" start="0.1"/>
     <Enumeration name="drive.source" valueReference="65" description="source of ω_nom: 0 = the input omega, 1 = the built-in trapezoid stroke (drive.* parameters)" causality="parameter" variability="fixed" initial="exact" declaredType="drive.source.choices" start="1"/>
     <Float64 name="derived.hertz_constant" valueReference="66" description="ball Hertz constant K_b in use" causality="calculatedParameter" variability="fixed" initial="calculated" unit="N/m1.5"/>
     <Float64 name="derived.preload_ball_load" valueReference="67" description="ball load Q₀ at the preload" causality="calculatedParameter" variability="fixed" initial="calculated" unit="N"/>

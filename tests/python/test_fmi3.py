@@ -54,7 +54,7 @@ def test_choices_are_enumerations_set_as_int64(both):
     md = fmpy.read_model_description(str(both / "ShutterMicrovibration-fmi3.fmu"))
     method = next(v for v in md.modelVariables if v.name == "solver.method")
     assert method.type == "Enumeration"
-    assert [i.name for i in method.declaredType.items] == ["adaptive", "rk4", "rosenbrock"]
+    assert [i.name for i in method.declaredType.items] == ["adaptive", "rk4", "rosenbrock", "automatic"]
     time = [v for v in md.modelVariables if v.causality == "independent"]
     assert [(v.name, v.type) for v in time] == [("time", "Float64")]
 

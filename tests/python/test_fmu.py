@@ -128,13 +128,17 @@ def ramp_input(dt, stop):
         # equal steps ≤ solver.max_step), so they agree to rounding.
         # RK4 needs a step below the radial modes' stability limit (~2.9e-4 s).
         ({"solver.method": 1, "solver.max_step": 1e-4}, 1e-9),
-        # Adaptive Dormand–Prince (the default): the FMU must land on every communication point, the
-        # CLI samples its dense output, so the step sequences differ and the results agree to the
-        # solver tolerance (1e-9 on states; Fx, a small difference of 20 N ball loads, shows ~6e-7
-        # of its 0.8 mN peak).
+        # Adaptive Dormand–Prince: the FMU must land on every communication point, the CLI samples
+        # its dense output, so the step sequences differ and the results agree to the solver
+        # tolerance (1e-9 on states; Fx, a small difference of 20 N ball loads, shows ~6e-7 of its
+        # 0.8 mN peak).
+        ({"solver.method": 0, "solver.max_step": 1e-3}, 1e-5),
+        # The default, automatic: as adaptive, and the two runs may also hand over to RODAS4 and
+        # back at other instants, since the FMU's steps end on every communication point (the CLI run
+        # alone is within 9.4e-6 of Fx's peak of a Dormand–Prince run at tolerance 1e-12).
         ({}, 1e-5),
     ],
-    ids=["rk4", "adaptive"],
+    ids=["rk4", "adaptive", "automatic"],
 )
 def test_input_ramp_matches_library(fmu, cli, tmp_path, model_description, fmpy_input_derivatives, solver, tolerance):
     dt, stop = 1e-3, 0.5

@@ -212,3 +212,61 @@ fn a_snapshot_from_outside_is_checked_field_by_field() {
         assert!(message.contains(words), "{message:?} should name {words:?}");
     }
 }
+
+/// The default method on a stroke with a 3 s hold: Dormand–Prince while the start impact rings,
+/// RODAS4 through the rest of the hold, Dormand–Prince again from the stop ramp's corner on; within
+/// 1e-6 of each channel's peak of Dormand–Prince at tolerance 1e-12, in under half the steps
+/// Dormand–Prince alone takes at the same tolerance.
+#[test]
+fn the_automatic_method_runs_rodas4_in_the_hold_and_dormand_prince_after_a_corner() {
+    let mut p = Parameters::default();
+    p.drive.hold_time = 3.0;
+    assert_eq!(p.solver.method, SolverMethod::Automatic, "the default");
+    let stop_ramp = p.drive.start_time + p.drive.accel_time + p.drive.hold_time;
+    let mut sim = Simulation::new(&p, SpeedProfile::trapezoid(&p.drive)).unwrap();
+    let mut reference_parameters = p.clone();
+    reference_parameters.solver.method = SolverMethod::Adaptive;
+    reference_parameters.solver.tolerance = 1e-12;
+    reference_parameters.solver.max_step = 1e-4;
+    let mut reference = Simulation::new(&reference_parameters, SpeedProfile::trapezoid(&p.drive)).unwrap();
+    let mut previous_parameters = p.clone();
+    previous_parameters.solver.method = SolverMethod::Adaptive;
+    previous_parameters.solver.max_step = 1e-3;
+    let mut previous = Simulation::new(&previous_parameters, SpeedProfile::trapezoid(&p.drive)).unwrap();
+    // Every 10 ms, and 0.1 ms after the stop ramp's corner: RODAS4 would still be taking its first
+    // few steps on the ramp there had the corner not handed over at once.
+    let just_after_corner = stop_ramp + 1e-4;
+    let mut grid: Vec<f64> = (1..=((stop_ramp + 0.3) / 0.01).round() as usize).map(|k| k as f64 * 0.01).collect();
+    grid.push(just_after_corner);
+    grid.sort_by(f64::total_cmp);
+    let (mut worst, mut peak) = ([0.0f64; 6], [0.0f64; 6]);
+    let mut phases = Vec::new();
+    for &t in &grid {
+        sim.advance_to(t).unwrap();
+        reference.advance_to(t).unwrap();
+        previous.advance_to(t).unwrap();
+        let (a, b) = (sim.outputs().to_array(), reference.outputs().to_array());
+        for c in 0..6 {
+            worst[c] = worst[c].max((a[c] - b[c]).abs());
+            peak[c] = peak[c].max(b[c].abs());
+        }
+        phases.push((t, sim.snapshot().switch.expect("the automatic method's switch").stiff, sim.stats().jacobians));
+    }
+    let at = |t: f64| *phases.iter().find(|(s, ..)| (s - t).abs() < 1e-9).unwrap();
+    let stiff_at = |t: f64| at(t).1;
+    assert!(!stiff_at(0.12), "explicit while the start impact rings");
+    assert!(stiff_at(2.0) && stiff_at(stop_ramp - 0.01), "RODAS4 through the hold");
+    assert!(!stiff_at(just_after_corner), "explicit again from the stop ramp's corner on");
+    // At once: not one RODAS4 step on the ramp.
+    let before_corner = phases.iter().rev().find(|(t, ..)| *t < just_after_corner).unwrap();
+    assert_eq!(at(just_after_corner).2, before_corner.2, "RODAS4 steps between {} s and the corner's first 0.1 ms", before_corner.0);
+    for c in 0..6 {
+        assert!(worst[c] <= 1e-6 * peak[c].max(1e-300), "channel {c}: {:e} of its peak {:e}", worst[c] / peak[c], peak[c]);
+    }
+    let (steps, explicit_steps) = (sim.stats().steps, previous.stats().steps);
+    let jacobians = sim.stats().jacobians;
+    assert!(
+        jacobians > 0 && 2 * steps < explicit_steps,
+        "{steps} steps ({jacobians} stiff) against Dormand–Prince's {explicit_steps} at the same tolerance"
+    );
+}

@@ -11,7 +11,7 @@
 use crate::numerics::linear::Jacobian;
 use crate::numerics::solver::{
     check_state, emit_due_samples, error_norm, starting_step, ControllerState, OdeSystem, SampleClock, SolverError, SolverStats,
-    MODEL_ADVICE,
+    FRESH_ERROR, MODEL_ADVICE,
 };
 
 /// A system that can also give its linearisation: the Jacobian ∂f/∂y and the explicit time
@@ -77,6 +77,9 @@ pub struct Rosenbrock<const N: usize, J: Jacobian<N>> {
     pub rtol: f64,
     pub atol: [f64; N],
     pub max_step_s: f64,
+    /// Accepted steps after which `advance` returns early, short of its end (0: none): lets a caller
+    /// look at the steps every few of them.
+    pub step_budget: u64,
     pub stats: SolverStats,
     h_next: f64,
     previous_error: f64,
@@ -93,9 +96,10 @@ impl<const N: usize, J: Jacobian<N>> Rosenbrock<N, J> {
             rtol,
             atol,
             max_step_s,
+            step_budget: 0,
             stats: SolverStats::default(),
             h_next: 0.0,
-            previous_error: 1e-4,
+            previous_error: FRESH_ERROR,
             jacobian: J::zero(),
             f0: [0.0; N],
             dfdt: [0.0; N],
@@ -140,6 +144,7 @@ impl<const N: usize, J: Jacobian<N>> Rosenbrock<N, J> {
         // The linearisation belongs to (t, y): a rejected step is retried shorter from the same
         // point with the same Jacobian, only refactored.
         let mut linearized = false;
+        let mut taken = 0;
         let mut stage = [0.0; N];
         let mut f = [0.0; N];
         let mut y_new = [0.0; N];
@@ -257,7 +262,8 @@ impl<const N: usize, J: Jacobian<N>> Rosenbrock<N, J> {
             }
             *y = y_new;
             *t = t_new;
-            if last {
+            taken += 1;
+            if last || taken == self.step_budget {
                 return Ok(());
             }
             linearized = false;

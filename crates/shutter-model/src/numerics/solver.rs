@@ -81,6 +81,19 @@ pub struct SolverStats {
     pub factorizations: u64,
 }
 
+impl SolverStats {
+    /// The counts of two integrators together.
+    pub fn plus(&self, other: &Self) -> Self {
+        Self {
+            steps: self.steps + other.steps,
+            rejected: self.rejected + other.rejected,
+            evaluations: self.evaluations + other.evaluations,
+            jacobians: self.jacobians + other.jacobians,
+            factorizations: self.factorizations + other.factorizations,
+        }
+    }
+}
+
 /// What to do when a fixed-step RK4 run diverges: its step, not the model, is the likely cause.
 pub(crate) const RK4_ADVICE: &str =
     "; with solver.method = rk4 keep solver.max_step ≤ 1.5e-4 s (the radial modes' stability limit, about 1.9e-4 s)";
@@ -305,6 +318,9 @@ pub struct DormandPrince<const N: usize> {
     pub rtol: f64,
     pub atol: [f64; N],
     pub max_step_s: f64,
+    /// Accepted steps after which `advance` returns early, short of its end (0: none): lets a caller
+    /// look at the steps every few of them.
+    pub step_budget: u64,
     pub stats: SolverStats,
     /// Step size proposed for the next step (kept across `advance` calls).
     h_next: f64,
@@ -319,9 +335,10 @@ impl<const N: usize> DormandPrince<N> {
             rtol,
             atol,
             max_step_s,
+            step_budget: 0,
             stats: SolverStats::default(),
             h_next: 0.0,
-            previous_error: 1e-4,
+            previous_error: FRESH_ERROR,
             k: [[0.0; N]; 7],
             dense: [[0.0; N]; 5],
         }
@@ -363,6 +380,7 @@ impl<const N: usize> DormandPrince<N> {
         let mut stage = [0.0; N];
         let mut y_new = [0.0; N];
         let mut err = [0.0; N];
+        let mut taken = 0;
         loop {
             let proposal = self.h_next.min(self.max_step_s);
             let mut h = proposal;
@@ -441,7 +459,8 @@ impl<const N: usize> DormandPrince<N> {
             }
             *y = y_new;
             *t = t_new;
-            if last {
+            taken += 1;
+            if last || taken == self.step_budget {
                 return Ok(());
             }
             self.k[0] = self.k[6];
@@ -471,6 +490,10 @@ impl<const N: usize> DormandPrince<N> {
         out
     }
 }
+
+/// The error a step controller starts from: a fresh integrator's, which lets the first steps grow
+/// only with their own errors.
+pub const FRESH_ERROR: f64 = 1e-4;
 
 /// What the step-size controller remembers between steps: saving and restoring it lets a run that is
 /// rolled back (an FMU state) continue bit-identically.

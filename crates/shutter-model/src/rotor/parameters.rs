@@ -33,13 +33,16 @@ pub enum CageFormula {
 #[serde(rename_all = "lowercase")]
 pub enum SolverMethod {
     /// Dormand–Prince 5(4) with error control and dense output.
-    #[default]
     Adaptive,
     /// Classical fixed-step Runge–Kutta 4 (the paper's method), step `solver.max_step`.
     Rk4,
     /// RODAS4, an L-stable Rosenbrock method with the model's analytic Jacobian: steps set by the
     /// solution, not by the stiff, heavily damped bearing modes.
     Rosenbrock,
+    /// Dormand–Prince while the bearing modes ring, RODAS4 where the solution lets it take the
+    /// longer steps (numerics::switching): the fastest of the two as the run goes on.
+    #[default]
+    Automatic,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -239,9 +242,11 @@ pub struct SolverParameters {
 
 impl Default for SolverParameters {
     fn default() -> Self {
-        // The adaptive step is stability-limited near 0.35 ms by the 1.5 kHz radial modes; 1 ms leaves it
-        // free, and 1e-9 keeps plate forces within 4e-6 of the imbalance force (benches/solvers.rs).
-        Self { method: SolverMethod::Adaptive, tolerance: 1e-9, max_step: 1e-3 }
+        // Dormand–Prince is stability-limited near 0.24 ms by the radial modes while they ring; where
+        // they have decayed the automatic method hands over to RODAS4, whose steps follow the
+        // solution: 0.1 s leaves them free. 1e-9 keeps plate forces within 3e-6 of their peak
+        // against a 1e-12 reference on the long stroke and at constant speed (docs/solvers.md).
+        Self { method: SolverMethod::Automatic, tolerance: 1e-9, max_step: 0.1 }
     }
 }
 
@@ -435,7 +440,7 @@ impl ParameterSpec {
 
 const ARRANGEMENTS: &[&str] = &["DB", "DF"];
 const CAGE_FORMULAS: &[&str] = &["standard", "paper"];
-const SOLVER_METHODS: &[&str] = &["adaptive", "rk4", "rosenbrock"];
+const SOLVER_METHODS: &[&str] = &["adaptive", "rk4", "rosenbrock", "automatic"];
 
 use Bound::{Exclusive as Ex, Inclusive as In, Unbounded as Any};
 
@@ -532,7 +537,7 @@ pub static PARAMETER_TABLE: &[ParameterSpec] = &[
     ParameterSpec {
         name: "solver.method",
         unit: "",
-        description: "time integration: adaptive Dormand–Prince 5(4), fixed-step classical RK4, or the stiff Rosenbrock method RODAS4",
+        description: "time integration: adaptive Dormand–Prince 5(4), fixed-step classical RK4, the stiff Rosenbrock method RODAS4, or automatic (Dormand–Prince while the bearing modes ring, RODAS4 where it takes longer steps)",
         kind: ValueKind::Choice(SOLVER_METHODS),
         min: Any,
         max: Any,
@@ -541,6 +546,7 @@ pub static PARAMETER_TABLE: &[ParameterSpec] = &[
             p.solver.method = match v as u8 {
                 1 => SolverMethod::Rk4,
                 2 => SolverMethod::Rosenbrock,
+                3 => SolverMethod::Automatic,
                 _ => SolverMethod::Adaptive,
             }
         },

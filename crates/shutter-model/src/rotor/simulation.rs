@@ -3,7 +3,8 @@
 //! command line and a co-simulation step need.
 
 use crate::numerics::rosenbrock::{Rosenbrock, StiffSystem};
-use crate::numerics::solver::{ControllerState, DormandPrince, Rk4, SampleClock, SolverError, SolverStats};
+use crate::numerics::solver::{ControllerState, DormandPrince, Rk4, SampleClock, SolverError, SolverStats, FRESH_ERROR};
+use crate::numerics::switching::{MethodSwitch, STRETCH_STEPS};
 use crate::rotor::drive::SpeedProfile;
 use crate::rotor::dynamics::{ModelError, ShutterModel, State, STATE_LEN};
 use crate::rotor::outputs::Outputs;
@@ -15,7 +16,83 @@ use crate::rotor::parameters::{Parameters, SolverMethod};
 enum Integrator {
     Rk4(Rk4<STATE_LEN>),
     Adaptive(DormandPrince<STATE_LEN>),
-    Rosenbrock(Rosenbrock<STATE_LEN, <ShutterModel as StiffSystem<STATE_LEN>>::Jacobian>),
+    Rosenbrock(StiffIntegrator),
+    Automatic(Automatic),
+}
+
+type StiffIntegrator = Rosenbrock<STATE_LEN, <ShutterModel as StiffSystem<STATE_LEN>>::Jacobian>;
+
+/// Dormand–Prince and RODAS4 under a [`MethodSwitch`]: explicit while the bearing modes ring, stiff
+/// once the solution is smooth enough for steps the explicit method's stability limit forbids.
+#[derive(Debug, Clone)]
+struct Automatic {
+    explicit: DormandPrince<STATE_LEN>,
+    stiff: StiffIntegrator,
+    switch: MethodSwitch,
+}
+
+impl Automatic {
+    /// Advances to exactly `t_end` in stretches of the active method, the switch deciding between them.
+    fn advance(
+        &mut self,
+        model: &ShutterModel,
+        t: &mut f64,
+        y: &mut State,
+        t_end: f64,
+        mut clock: Option<&mut SampleClock>,
+        emit: &mut dyn FnMut(f64, &State),
+    ) -> Result<(), SolverError> {
+        let line = |t: f64| {
+            let (speed, slope) = model.segment().nominal(t);
+            [speed, slope]
+        };
+        if self.switch.go_on(line(*t)) {
+            self.resume_explicit();
+        }
+        loop {
+            let from = *t;
+            let steps_before = self.stats().steps;
+            if self.switch.stiff {
+                match self.stiff.advance(model, t, y, t_end, clock.as_deref_mut(), emit) {
+                    // (t, y) are at its last accepted step: the explicit method goes on from there.
+                    Err(SolverError::StepTooSmall { .. } | SolverError::NonFinite { .. }) => {
+                        self.switch.stiff_failed();
+                        self.resume_explicit();
+                        continue;
+                    }
+                    result => result?,
+                }
+            } else {
+                self.explicit.advance(model, t, y, t_end, clock.as_deref_mut(), emit)?;
+            }
+            if let Some(step) = self.switch.record(self.stats().steps - steps_before, *t - from) {
+                if self.switch.stiff {
+                    let c = self.stiff.controller_state();
+                    self.stiff.set_controller_state(ControllerState { proposed_step_s: step, ..c });
+                } else {
+                    self.resume_explicit();
+                }
+            }
+            if *t >= t_end {
+                self.switch.ended_at(line(*t));
+                return Ok(());
+            }
+        }
+    }
+
+    /// The explicit method takes over: at no more than its measured mean step, and with its step
+    /// controller's memory of the last error cleared. The error it remembers is from before it was
+    /// left; with it, the first steps grow past the stability limit and the radial modes build up.
+    fn resume_explicit(&mut self) {
+        let c = self.explicit.controller_state();
+        let mean = self.switch.explicit_mean_step_s;
+        let proposed_step_s = if mean > 0.0 { c.proposed_step_s.min(mean) } else { c.proposed_step_s };
+        self.explicit.set_controller_state(ControllerState { proposed_step_s, previous_error: FRESH_ERROR });
+    }
+
+    fn stats(&self) -> SolverStats {
+        self.explicit.stats.plus(&self.stiff.stats)
+    }
 }
 
 #[derive(Debug, Clone)]
@@ -33,6 +110,12 @@ pub struct SimulationSnapshot {
     pub time_s: f64,
     pub state: State,
     pub controller: Option<ControllerState>,
+    /// The automatic method's: the stiff method's controller and the switch (the explicit method's
+    /// controller is `controller`).
+    #[serde(default)]
+    pub stiff_controller: Option<ControllerState>,
+    #[serde(default)]
+    pub switch: Option<MethodSwitch>,
 }
 
 impl SimulationSnapshot {
@@ -45,7 +128,7 @@ impl SimulationSnapshot {
         if let Some(i) = self.state.iter().position(|v| !v.is_finite()) {
             return Err(format!("snapshot state component {i} = {} is not finite", self.state[i]));
         }
-        if let Some(c) = self.controller {
+        for c in self.controller.iter().chain(&self.stiff_controller) {
             if !(c.proposed_step_s.is_finite() && c.proposed_step_s >= 0.0) {
                 return Err(format!("snapshot proposed step {} s: allowed finite, ≥ 0", c.proposed_step_s));
             }
@@ -53,7 +136,10 @@ impl SimulationSnapshot {
                 return Err(format!("snapshot step error {}: allowed finite, > 0", c.previous_error));
             }
         }
-        Ok(())
+        match &self.switch {
+            Some(switch) => switch.validate(),
+            None => Ok(()),
+        }
     }
 }
 
@@ -78,13 +164,21 @@ impl Simulation {
         let state = model.initial_state(params.initial.angle)?;
         let integrator = match params.solver.method {
             SolverMethod::Rk4 => Integrator::Rk4(Rk4::new(params.solver.max_step)),
-            SolverMethod::Adaptive | SolverMethod::Rosenbrock => {
+            method => {
                 let tol = params.solver.tolerance;
                 let atol = model.state_scales().map(|s| s * tol);
-                if params.solver.method == SolverMethod::Adaptive {
-                    Integrator::Adaptive(DormandPrince::new(tol, atol, params.solver.max_step))
-                } else {
-                    Integrator::Rosenbrock(Rosenbrock::new(tol, atol, params.solver.max_step))
+                let max_step = params.solver.max_step;
+                match method {
+                    SolverMethod::Adaptive => Integrator::Adaptive(DormandPrince::new(tol, atol, max_step)),
+                    SolverMethod::Rosenbrock => Integrator::Rosenbrock(Rosenbrock::new(tol, atol, max_step)),
+                    _ => {
+                        // Each advance returns after a stretch of steps, for the switch to look at.
+                        let mut explicit = DormandPrince::new(tol, atol, max_step);
+                        let mut stiff = Rosenbrock::new(tol, atol, max_step);
+                        explicit.step_budget = STRETCH_STEPS;
+                        stiff.step_budget = STRETCH_STEPS;
+                        Integrator::Automatic(Automatic { explicit, stiff, switch: MethodSwitch::new() })
+                    }
                 }
             }
         };
@@ -123,12 +217,13 @@ impl Simulation {
     }
 
     pub fn snapshot(&self) -> SimulationSnapshot {
-        let controller = match &self.integrator {
-            Integrator::Rk4(_) => None,
-            Integrator::Adaptive(s) => Some(s.controller_state()),
-            Integrator::Rosenbrock(s) => Some(s.controller_state()),
+        let (controller, stiff_controller, switch) = match &self.integrator {
+            Integrator::Rk4(_) => (None, None, None),
+            Integrator::Adaptive(s) => (Some(s.controller_state()), None, None),
+            Integrator::Rosenbrock(s) => (Some(s.controller_state()), None, None),
+            Integrator::Automatic(a) => (Some(a.explicit.controller_state()), Some(a.stiff.controller_state()), Some(a.switch)),
         };
-        SimulationSnapshot { time_s: self.time_s, state: self.state, controller }
+        SimulationSnapshot { time_s: self.time_s, state: self.state, controller, stiff_controller, switch }
     }
 
     /// Continues from a snapshot of a simulation with the same parameters.
@@ -136,6 +231,15 @@ impl Simulation {
         match (&mut self.integrator, snapshot.controller) {
             (Integrator::Adaptive(s), Some(c)) => s.set_controller_state(c),
             (Integrator::Rosenbrock(s), Some(c)) => s.set_controller_state(c),
+            (Integrator::Automatic(a), Some(c)) => {
+                a.explicit.set_controller_state(c);
+                if let Some(c) = snapshot.stiff_controller {
+                    a.stiff.set_controller_state(c);
+                }
+                if let Some(switch) = snapshot.switch {
+                    a.switch = switch;
+                }
+            }
             _ => {}
         }
         self.set_state(snapshot.time_s, snapshot.state);
@@ -146,6 +250,7 @@ impl Simulation {
             Integrator::Rk4(s) => s.stats,
             Integrator::Adaptive(s) => s.stats,
             Integrator::Rosenbrock(s) => s.stats,
+            Integrator::Automatic(a) => a.stats(),
         }
     }
 
@@ -193,6 +298,7 @@ impl Simulation {
                 Integrator::Rk4(s) => s.advance(model, t, y, stop, clock.as_deref_mut(), &mut emit)?,
                 Integrator::Adaptive(s) => s.advance(model, t, y, stop, clock.as_deref_mut(), &mut emit)?,
                 Integrator::Rosenbrock(s) => s.advance(model, t, y, stop, clock.as_deref_mut(), &mut emit)?,
+                Integrator::Automatic(a) => a.advance(model, t, y, stop, clock.as_deref_mut(), &mut emit)?,
             }
             if self.time_s >= t_end {
                 // Outputs read between calls belong to the interval that starts now.

@@ -1,0 +1,92 @@
+"""The speed and accuracy a user gets by default, command line end to end (`scripts/bench.sh defaults`).
+
+Runs `shutter-fmu simulate` as a user does, CSV every 10 ms, on the runs where the default solver
+matters most: the long stroke (a 20 s hold) and 60 s at constant speed, plus the default stroke at its
+default 0.1 ms output. Each with the default settings, with the previous default (Dormand–Prince at
+`solver.max_step` = 1 ms) and with the reference (Dormand–Prince at tolerance 1e-12, steps ≤ 0.1 ms).
+Times are the fastest of REPEATS whole processes; ratios are against the previous default of the
+same run. The error is the largest plate-load error against the reference at the output samples,
+relative to each channel's peak on strokes and to the imbalance force m_p r ω² at constant speed.
+"""
+
+import os
+import subprocess
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+BINARY = sys.argv[1] if len(sys.argv) > 1 else "target/release/shutter-fmu"
+REPEATS = int(os.environ.get("DEFAULTS_BENCH_REPEATS", "5"))
+CHANNELS = ["Fx", "Fy", "Fz", "Mx", "My", "Mz"]
+
+RUNS = [
+    ("long stroke (20 s hold), 20.42 s, CSV every 10 ms", ["--set", "drive.hold_time=20", "--duration", "20.42", "--dt", "0.01"], 20.42, "peak"),
+    ("constant 0.75 rad/s, 60 s, CSV every 10 ms", ["--profile", "constant", "--duration", "60", "--dt", "0.01"], 60.0, "imbalance"),
+    ("default stroke, 2.42 s, CSV every 0.1 ms", [], 2.42, "peak"),
+    ("default stroke, 2.42 s, CSV every 10 ms", ["--dt", "0.01"], 2.42, "peak"),
+]
+# The cost of a CSV row: the default stroke's two output intervals, the difference of their times
+# over the difference of their rows (24 201 against 243): each row is one sample of the solver's dense
+# output, its plate loads and 16 numbers written.
+ROW_RUNS = (2, 3)
+CONFIGS = [
+    ("default", []),
+    ("previous default (adaptive, max_step 1 ms)", ["--set", "solver.method=adaptive", "--set", "solver.max_step=0.001"]),
+]
+REFERENCE = ["--set", "solver.method=adaptive", "--set", "solver.tolerance=1e-12", "--set", "solver.max_step=1e-4"]
+
+
+def parameter(name):
+    """A parameter's default, from `shutter-fmu params` (its third column)."""
+    out = subprocess.run([BINARY, "params"], check=True, capture_output=True, text=True).stdout
+    for line in out.splitlines():
+        fields = line.split()
+        if fields and fields[0] == name:
+            return float(fields[2])
+    raise SystemExit(f"bench_defaults: no parameter {name} in `shutter-fmu params`")
+
+
+def simulate(args, out):
+    start = time.perf_counter()
+    subprocess.run([BINARY, "simulate", *args, "--out", out], check=True, capture_output=True)
+    return time.perf_counter() - start
+
+
+def loads(path):
+    data = np.genfromtxt(path, delimiter=",", names=True)
+    return {c: data[c] for c in CHANNELS}
+
+
+def main():
+    imbalance = parameter("blade.mass") * parameter("blade.radius") * parameter("drive.speed") ** 2
+    print(f"Defaults end to end: fastest of {REPEATS} processes, ratios to the previous default of this run")
+    print(f"{'run':<52} {'configuration':<44} {'wall ms':>8} {'× real':>7} {'÷ previous':>10} {'error':>9}")
+    default_walls = []
+    with tempfile.TemporaryDirectory() as folder:
+        for title, args, duration, scale in RUNS:
+            reference_csv = os.path.join(folder, "reference.csv")
+            simulate(args + REFERENCE, reference_csv)
+            reference = loads(reference_csv)
+            rows = []
+            for name, config in CONFIGS:
+                csv = os.path.join(folder, "run.csv")
+                wall = min(simulate(args + config, csv) for _ in range(REPEATS))
+                run = loads(csv)
+                norms = {c: imbalance if scale == "imbalance" else np.abs(reference[c]).max() for c in CHANNELS}
+                error = max(np.abs(run[c] - reference[c]).max() / norms[c] for c in CHANNELS if norms[c] > 0)
+                rows.append((name, wall, error))
+            previous = rows[1][1]
+            default_walls.append(rows[0][1])
+            for name, wall, error in rows:
+                print(f"{title:<52} {name:<44} {wall * 1e3:8.1f} {duration / wall:7.0f} {previous / wall:10.2f} {error:9.1e}")
+                title = ""
+    fine, coarse = (default_walls[i] for i in ROW_RUNS)
+    row_count = (round(2.42 / 1e-4) + 1) - (round(2.42 / 1e-2) + 1)
+    print(f"a CSV row (sample, plate loads, 16 numbers), default settings: {(fine - coarse) / row_count * 1e9:.0f} ns")
+    print(f"error: of the peak of each channel on strokes, of m_p r ω² = {imbalance:.4g} N at constant speed")
+
+
+if __name__ == "__main__":
+    main()
