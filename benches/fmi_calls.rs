@@ -17,8 +17,9 @@
 //! (the model's DefaultExperiment, 2.62 s) with drive.source = 0, the master setting ω_nom and its
 //! slope from the trapezoid at every communication point, stepping and reading the six plate loads;
 //! beside it the library's Simulation driven with the same lines and steps. One iteration is the whole
-//! run (instantiation and the equilibrium included in both). Each runs with today's default solver
-//! (adaptive, ids `cosim/<step>/fmu` and `…/direct`) and with the Rosenbrock method at tolerance 1e-7,
+//! run (instantiation and the equilibrium included in both). Each runs with the previous default
+//! solver (adaptive, ids `cosim/<step>/fmu` and `…/direct`), with today's (automatic, tolerance 1e-9,
+//! max_step 0.1 s, ids suffixed `_automatic`) and with the Rosenbrock method at tolerance 1e-7,
 //! max_step 0.1 s (ids suffixed `_rosenbrock`), set through the FMU's solver.* parameters.
 //!
 //! Run: `scripts/bench.sh fmi` for a summary table, or `cargo bench --bench fmi_calls`. To profile,
@@ -219,16 +220,17 @@ fn line_at(profile: &SpeedProfile, t: f64) -> (f64, f64) {
 #[derive(Clone, Copy)]
 struct SolverSetting {
     label: &'static str,
-    /// solver.method (0 = adaptive, 2 = rosenbrock), solver.tolerance, solver.max_step.
+    /// solver.method (0 = adaptive, 2 = rosenbrock, 3 = automatic), solver.tolerance, solver.max_step.
     method: i32,
     tolerance: f64,
     max_step_s: f64,
 }
 
-/// Today's default, and the Rosenbrock method at the tolerance that keeps a constant-speed run
-/// within 1e-4 of m_p r ω² (docs/solvers.md).
-const SOLVERS: [SolverSetting; 2] = [
+/// The previous default (Dormand–Prince alone), today's (automatic), and the Rosenbrock method at the
+/// tolerance that keeps a constant-speed run within 1e-4 of m_p r ω² (docs/solvers.md).
+const SOLVERS: [SolverSetting; 3] = [
     SolverSetting { label: "adaptive", method: 0, tolerance: 1e-9, max_step_s: 1e-3 },
+    SolverSetting { label: "automatic", method: 3, tolerance: 1e-9, max_step_s: 0.1 },
     SolverSetting { label: "rosenbrock", method: 2, tolerance: 1e-7, max_step_s: 0.1 },
 ];
 
@@ -327,7 +329,7 @@ fn bench_cosimulation(c: &mut Criterion, shutter: &Subject) {
                 solver.label
             );
             println!("cosim: step={label} solver={} sim_s={stop}", solver.label);
-            // Today's default keeps its historical ids (cosim/<step>/fmu), the others are suffixed.
+            // The previous default keeps its historical ids (cosim/<step>/fmu), the others are suffixed.
             let suffix = if solver.method == 0 { String::new() } else { format!("_{}", solver.label) };
             group.bench_function(format!("{label}/fmu{suffix}"), |b| b.iter(|| stroke_through_fmu(shutter, &v, solver, h, stop)));
             group.bench_function(format!("{label}/direct{suffix}"), |b| b.iter(|| stroke_direct(solver, black_box(h), stop)));

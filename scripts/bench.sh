@@ -138,7 +138,7 @@ if [[ "$suite" == fmi ]]; then
 fi
 
 echo
-echo "== summary per scenario (criterion medians; error and work from the accuracy pass above; baseline adaptive_tol1e-9_h1e-3, today's default) =="
+echo "== summary per scenario (criterion medians; error and work from the accuracy pass above; baseline adaptive_tol1e-9_h1e-3, the previous default) =="
 {
     grep '^scenario: ' "$log" | while read -r _ scenario sim; do echo "S $scenario ${sim#sim_s=}"; done
     grep '^accuracy: .*err_rel=' "$log" | while read -r _ scenario id rest; do

@@ -80,6 +80,9 @@ pub struct Rosenbrock<const N: usize, J: Jacobian<N>> {
     /// Accepted steps after which `advance` returns early, short of its end (0: none): lets a caller
     /// look at the steps every few of them.
     pub step_budget: u64,
+    /// A step below this fails with [`SolverError::StepTooSmall`] (0: only round-off's floor): lets a
+    /// caller with another method at hand give up early instead of rejecting down to round-off.
+    pub step_floor_s: f64,
     pub stats: SolverStats,
     h_next: f64,
     previous_error: f64,
@@ -97,6 +100,7 @@ impl<const N: usize, J: Jacobian<N>> Rosenbrock<N, J> {
             atol,
             max_step_s,
             step_budget: 0,
+            step_floor_s: 0.0,
             stats: SolverStats::default(),
             h_next: 0.0,
             previous_error: FRESH_ERROR,
@@ -140,7 +144,7 @@ impl<const N: usize, J: Jacobian<N>> Rosenbrock<N, J> {
             }
             return Ok(());
         }
-        let floor = 1e-13 * t_end.abs().max(1.0);
+        let floor = (1e-13 * t_end.abs().max(1.0)).max(self.step_floor_s);
         // The linearisation belongs to (t, y): a rejected step is retried shorter from the same
         // point with the same Jacobian, only refactored.
         let mut linearized = false;

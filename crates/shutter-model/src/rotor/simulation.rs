@@ -53,6 +53,8 @@ impl Automatic {
             let from = *t;
             let steps_before = self.stats().steps;
             if self.switch.stiff {
+                // Steps the explicit method would take eight of for one are not worth refining to.
+                self.stiff.step_floor_s = self.switch.explicit_mean_step_s / 8.0;
                 match self.stiff.advance(model, t, y, t_end, clock.as_deref_mut(), emit) {
                     // (t, y) are at its last accepted step: the explicit method goes on from there.
                     Err(SolverError::StepTooSmall { .. } | SolverError::NonFinite { .. }) => {
