@@ -6,7 +6,10 @@ default 0.1 ms output. Each with the default settings, with the previous default
 `solver.max_step` = 1 ms) and with the reference (Dormand–Prince at tolerance 1e-12, steps ≤ 0.1 ms).
 Times are the fastest of REPEATS whole processes; ratios are against the previous default of the
 same run. The error is the largest plate-load error against the reference at the output samples,
-relative to each channel's peak on strokes and to the imbalance force m_p r ω² at constant speed.
+relative to each channel's peak on strokes and to the imbalance force m_p r ω² at constant speed;
+beside it, the same error relative to the largest peak of the three forces or of the three moments
+(a channel whose peak is a small share of the others', as Fx is, carries the solver's error at the
+others' scale).
 """
 
 import os
@@ -21,11 +24,15 @@ BINARY = sys.argv[1] if len(sys.argv) > 1 else "target/release/shutter-fmu"
 REPEATS = int(os.environ.get("DEFAULTS_BENCH_REPEATS", "5"))
 CHANNELS = ["Fx", "Fy", "Fz", "Mx", "My", "Mz"]
 
+# Each run: title, arguments, simulated time [s], what the error is relative to.
 RUNS = [
     ("long stroke (20 s hold), 20.42 s, CSV every 10 ms", ["--set", "drive.hold_time=20", "--duration", "20.42", "--dt", "0.01"], 20.42, "peak"),
     ("constant 0.75 rad/s, 60 s, CSV every 10 ms", ["--profile", "constant", "--duration", "60", "--dt", "0.01"], 60.0, "imbalance"),
     ("default stroke, 2.42 s, CSV every 0.1 ms", [], 2.42, "peak"),
     ("default stroke, 2.42 s, CSV every 10 ms", ["--dt", "0.01"], 2.42, "peak"),
+    # Edges of the parameter space: the balls losing contact at 10 rad/s; contacts stiffened 100×.
+    ("stroke at 10 rad/s (contact loss), CSV every 1 ms", ["--speed", "10", "--dt", "0.001"], 2.42, "peak"),
+    ("stroke at preload 5000 N, CSV every 1 ms", ["--set", "bearing.preload=5000", "--dt", "0.001"], 2.42, "peak"),
 ]
 # The cost of a CSV row: the default stroke's two output intervals, the difference of their times
 # over the difference of their rows (24 201 against 243): each row is one sample of the solver's dense
@@ -62,7 +69,7 @@ def loads(path):
 def main():
     imbalance = parameter("blade.mass") * parameter("blade.radius") * parameter("drive.speed") ** 2
     print(f"Defaults end to end: fastest of {REPEATS} processes, ratios to the previous default of this run")
-    print(f"{'run':<52} {'configuration':<44} {'wall ms':>8} {'× real':>7} {'÷ previous':>10} {'error':>9}")
+    print(f"{'run':<52} {'configuration':<44} {'wall ms':>8} {'× real':>7} {'÷ previous':>10} {'error':>9} {'of F, M':>9}")
     default_walls = []
     with tempfile.TemporaryDirectory() as folder:
         for title, args, duration, scale in RUNS:
@@ -76,16 +83,19 @@ def main():
                 run = loads(csv)
                 norms = {c: imbalance if scale == "imbalance" else np.abs(reference[c]).max() for c in CHANNELS}
                 error = max(np.abs(run[c] - reference[c]).max() / norms[c] for c in CHANNELS if norms[c] > 0)
-                rows.append((name, wall, error))
+                group_peak = {c: max(norms[d] for d in CHANNELS if d[0] == c[0]) for c in CHANNELS}
+                group_error = max(np.abs(run[c] - reference[c]).max() / group_peak[c] for c in CHANNELS if group_peak[c] > 0)
+                rows.append((name, wall, error, group_error))
             previous = rows[1][1]
             default_walls.append(rows[0][1])
-            for name, wall, error in rows:
-                print(f"{title:<52} {name:<44} {wall * 1e3:8.1f} {duration / wall:7.0f} {previous / wall:10.2f} {error:9.1e}")
+            for name, wall, error, group_error in rows:
+                print(f"{title:<52} {name:<44} {wall * 1e3:8.1f} {duration / wall:7.0f} {previous / wall:10.2f} {error:9.1e} {group_error:9.1e}")
                 title = ""
     fine, coarse = (default_walls[i] for i in ROW_RUNS)
     row_count = (round(2.42 / 1e-4) + 1) - (round(2.42 / 1e-2) + 1)
     print(f"a CSV row (sample, plate loads, 16 numbers), default settings: {(fine - coarse) / row_count * 1e9:.0f} ns")
-    print(f"error: of the peak of each channel on strokes, of m_p r ω² = {imbalance:.4g} N at constant speed")
+    print(f"error: of the peak of each channel on strokes, of m_p r ω² = {imbalance:.4g} N at constant speed;")
+    print("of F, M: of the largest peak of the forces (moments) on strokes")
 
 
 if __name__ == "__main__":
