@@ -321,10 +321,13 @@ fn bench_cosimulation(c: &mut Criterion, shutter: &Subject) {
     group.sample_size(10).warm_up_time(Duration::from_secs(1)).measurement_time(Duration::from_secs(8));
     for (label, h) in [("1ms", 1e-3), ("0.1ms", 1e-4)] {
         for solver in &SOLVERS {
-            // Both paths compute the same run: the last load agrees to the solver's round-off.
+            // Both paths compute the same run: the last load agrees as tests/fmu_importer.rs bounds
+            // the two (1e-8 of Fx's mN-scale peak; 1e-6 where the automatic method may hand over
+            // between its methods at other instants).
             let (through, direct) = (stroke_through_fmu(shutter, &v, solver, h, stop), stroke_direct(solver, h, stop));
+            let bound = if solver.method == 3 { 1e-6 } else { 1e-8 };
             assert!(
-                (through - direct).abs() <= 1e-9 * direct.abs().max(1e-3),
+                (through - direct).abs() <= bound * direct.abs().max(1e-3),
                 "{}: Fx at the end: FMU {through}, direct {direct}",
                 solver.label
             );
