@@ -34,6 +34,12 @@ struct StepQuadrature {
 
 /// Lanes of the sums over modes.
 const LANES: usize = 4;
+/// The [`LANES`] values of `s` from `k` on, as one SIMD value.
+#[inline(always)]
+fn lane(s: &[f64], k: usize) -> f64x4 {
+    f64x4::from(<[f64; LANES]>::try_from(&s[k..k + LANES]).expect("padded to LANES"))
+}
+
 /// Nodes summed in one pass over the modes (each mode's state and gains loaded once for all of them).
 const NODE_BLOCK: usize = 4;
 
@@ -179,7 +185,6 @@ impl PointingModel {
     /// LOS = Σₖ Cₖ ηₖ [arcsec], x and y.
     pub fn los_arcsec(&self) -> [f64; 2] {
         let eta = &self.state[..self.padded];
-        let lane = |s: &[f64], k: usize| f64x4::from(<[f64; LANES]>::try_from(&s[k..k + LANES]).expect("padded to LANES"));
         let dot =
             |gains: &[f64]| (0..self.padded).step_by(LANES).fold(f64x4::ZERO, |sum, k| sum + lane(gains, k) * lane(eta, k)).reduce_add();
         [dot(&self.los_x), dot(&self.los_y)]
@@ -278,7 +283,9 @@ impl PointingModel {
             let sums = StepSums { padded: np, start: &self.state, los_x: &self.los_x, los_y: &self.los_y, loads: &self.loads };
             self.node_los.resize(quad.weights.len(), [0.0; 2]);
             sums.node_los(quad, &mut self.node_los);
-            moments = accumulate(&self.moments, &quad.weights, &self.node_los, self.los_arcsec(), hi - lo);
+            // The LOS at the start (a sum over the modes) only for the window's first piece.
+            let shift = if self.moments.duration_s > 0.0 { self.moments.mean } else { self.los_arcsec() };
+            moments = accumulate(&self.moments, &quad.weights, &self.node_los, shift, hi - lo);
         }
 
         // State at t1.
@@ -399,7 +406,6 @@ fn advance(p: &Propagators, input_gains: &[Vec<f64>; 6], u0: &[f64; 6], u1: &[f6
 
 fn advance_baseline(p: &Propagators, input_gains: &[Vec<f64>; 6], u0: &[f64; 6], u1: &[f64; 6], state: &[f64], next: &mut [f64]) -> bool {
     let np = state.len() / 2;
-    let lane = |s: &[f64], k: usize| f64x4::from(<[f64; LANES]>::try_from(&s[k..k + LANES]).expect("padded to LANES"));
     let (eta, rate) = state.split_at(np);
     let (next_eta, next_rate) = next.split_at_mut(np);
     // x·0 is 0 for a finite x and NaN for ±∞ or NaN: one sum tells whether all are finite.
@@ -495,7 +501,6 @@ impl StepSums<'_> {
     fn block_los(&self, coefficients: &[f64]) -> [[f64; 2]; NODE_BLOCK] {
         let np = self.padded;
         let (eta, rate) = self.start.split_at(np);
-        let lane = |s: &[f64], k: usize| f64x4::from(<[f64; LANES]>::try_from(&s[k..k + LANES]).expect("padded to LANES"));
         let mut x = [f64x4::ZERO; NODE_BLOCK];
         let mut y = [f64x4::ZERO; NODE_BLOCK];
         for k in (0..np).step_by(LANES) {
@@ -569,8 +574,7 @@ impl StepSums<'_> {
             for ((los, state), per_load) in los.iter_mut().zip(state).zip(forced) {
                 for axis in 0..2 {
                     // Three lanes of the twelve loads: a sum in sequence would wait on each add.
-                    let lane = |s: &[f64; 12], i: usize| f64x4::from(<[f64; LANES]>::try_from(&s[i..i + LANES]).expect("12 = 3 lanes"));
-                    let (g, u) = (&per_load[axis], self.loads);
+                    let (g, u) = (&per_load[axis][..], &self.loads[..]);
                     los[axis] = state[axis] + (lane(g, 0) * lane(u, 0) + lane(g, 4) * lane(u, 4) + lane(g, 8) * lane(u, 8)).reduce_add();
                 }
             }
@@ -588,13 +592,13 @@ fn has_avx2_fma() -> bool {
 }
 
 /// Adds the quadrature of one step's covered part to the running moments, from the LOS at its nodes.
-fn accumulate(old: &Moments, weights: &[f64], node_los: &[[f64; 2]], los_start: [f64; 2], duration: f64) -> Moments {
-    // Shift: the running mean, or the LOS at the step start for the first piece.
-    let k = if old.duration_s > 0.0 { old.mean } else { los_start };
+/// `shift` is what the node values are taken relative to, for round-off: the running mean, or the LOS
+/// at the start of the first piece.
+fn accumulate(old: &Moments, weights: &[f64], node_los: &[[f64; 2]], shift: [f64; 2], duration: f64) -> Moments {
     let mut s1 = [0.0; 2];
     let mut s2 = [[0.0; 2]; 2];
     for (w, los) in weights.iter().zip(node_los) {
-        let d = [los[0] - k[0], los[1] - k[1]];
+        let d = [los[0] - shift[0], los[1] - shift[1]];
         s1[0] += w * d[0];
         s1[1] += w * d[1];
         s2[0][0] += w * d[0] * d[0];
@@ -602,7 +606,7 @@ fn accumulate(old: &Moments, weights: &[f64], node_los: &[[f64; 2]], los_start: 
         s2[1][1] += w * d[1] * d[1];
     }
     s2[1][0] = s2[0][1];
-    // Step mean relative to k, centred step moment, then Chan's merge.
+    // Step mean relative to the shift, centred step moment, then Chan's merge.
     let m = [s1[0] / duration, s1[1] / duration];
     let mut m2s = [[0.0; 2]; 2];
     for i in 0..2 {
@@ -610,7 +614,7 @@ fn accumulate(old: &Moments, weights: &[f64], node_los: &[[f64; 2]], los_start: 
             m2s[i][j] = s2[i][j] - duration * m[i] * m[j];
         }
     }
-    let delta = [k[0] + m[0] - old.mean[0], k[1] + m[1] - old.mean[1]];
+    let delta = [shift[0] + m[0] - old.mean[0], shift[1] + m[1] - old.mean[1]];
     let total = old.duration_s + duration;
     let mut out = Moments { duration_s: total, mean: old.mean, m2: old.m2 };
     let f = duration / total;
