@@ -117,7 +117,7 @@ impl MethodSwitch {
                 self.restart();
                 return None;
             }
-            self.back_off();
+            self.stiff_failed();
             return Some(self.explicit_mean_step_s);
         }
         // The explicit mean of the latest evidence: the one the stiff method must beat.
@@ -135,10 +135,6 @@ impl MethodSwitch {
     /// ball's loss of contact): the explicit method goes on from where the stiff one stopped, and the
     /// next trial waits as after any failed one.
     pub fn stiff_failed(&mut self) {
-        self.back_off();
-    }
-
-    fn back_off(&mut self) {
         self.stiff = false;
         self.wait_steps = self.next_wait_steps;
         self.next_wait_steps = (2 * self.next_wait_steps).min(LONGEST_WAIT_STEPS);

@@ -164,24 +164,19 @@ impl Simulation {
     pub fn new(params: &Parameters, profile: SpeedProfile) -> Result<Self, ModelError> {
         let model = ShutterModel::new(params)?;
         let state = model.initial_state(params.initial.angle)?;
+        let (tol, max_step) = (params.solver.tolerance, params.solver.max_step);
+        let atol = model.state_scales().map(|s| s * tol);
         let integrator = match params.solver.method {
-            SolverMethod::Rk4 => Integrator::Rk4(Rk4::new(params.solver.max_step)),
-            method => {
-                let tol = params.solver.tolerance;
-                let atol = model.state_scales().map(|s| s * tol);
-                let max_step = params.solver.max_step;
-                match method {
-                    SolverMethod::Adaptive => Integrator::Adaptive(DormandPrince::new(tol, atol, max_step)),
-                    SolverMethod::Rosenbrock => Integrator::Rosenbrock(Rosenbrock::new(tol, atol, max_step)),
-                    _ => {
-                        // Each advance returns after a stretch of steps, for the switch to look at.
-                        let mut explicit = DormandPrince::new(tol, atol, max_step);
-                        let mut stiff = Rosenbrock::new(tol, atol, max_step);
-                        explicit.step_budget = STRETCH_STEPS;
-                        stiff.step_budget = STRETCH_STEPS;
-                        Integrator::Automatic(Automatic { explicit, stiff, switch: MethodSwitch::new() })
-                    }
-                }
+            SolverMethod::Rk4 => Integrator::Rk4(Rk4::new(max_step)),
+            SolverMethod::Adaptive => Integrator::Adaptive(DormandPrince::new(tol, atol, max_step)),
+            SolverMethod::Rosenbrock => Integrator::Rosenbrock(Rosenbrock::new(tol, atol, max_step)),
+            SolverMethod::Automatic => {
+                // Each advance returns after a stretch of steps, for the switch to look at.
+                let mut explicit = DormandPrince::new(tol, atol, max_step);
+                let mut stiff = Rosenbrock::new(tol, atol, max_step);
+                explicit.step_budget = STRETCH_STEPS;
+                stiff.step_budget = STRETCH_STEPS;
+                Integrator::Automatic(Automatic { explicit, stiff, switch: MethodSwitch::new() })
             }
         };
         let mut sim = Self { model, profile, integrator, time_s: 0.0, state };
