@@ -386,17 +386,20 @@ impl ShutterSlave {
     }
 
     fn derived(&mut self, d: Calculated) -> Result<f64, String> {
-        self.parameters.validate().map_err(|e| e.to_string())?;
         let values = match self.derived.take() {
+            // Kept values were computed from these parameters once they validated.
             Some(values) if values.parameters == self.parameters => values,
-            _ => Box::new(DerivedValues {
-                parameters: self.parameters.clone(),
-                bearing: BallSet::new(&self.parameters.bearing).properties().clone(),
-                rotor: self.parameters.rotor(),
-                natural_frequencies_hz: modes::analyse(&self.parameters, self.parameters.initial.angle, 0.0)
-                    .map(|a| a.modes.iter().map(|m| m.frequency_hz).collect())
-                    .map_err(|e| e.to_string()),
-            }),
+            _ => {
+                self.parameters.validate().map_err(|e| e.to_string())?;
+                Box::new(DerivedValues {
+                    parameters: self.parameters.clone(),
+                    bearing: BallSet::new(&self.parameters.bearing).properties().clone(),
+                    rotor: self.parameters.rotor(),
+                    natural_frequencies_hz: modes::analyse(&self.parameters, self.parameters.initial.angle, 0.0)
+                        .map(|a| a.modes.iter().map(|m| m.frequency_hz).collect())
+                        .map_err(|e| e.to_string()),
+                })
+            }
         };
         let (b, r) = (&values.bearing, &values.rotor);
         let value = match d {
