@@ -45,14 +45,14 @@ CONFIGS = [
 REFERENCE = ["--set", "solver.method=adaptive", "--set", "solver.tolerance=1e-12", "--set", "solver.max_step=1e-4"]
 
 
-def parameter(name):
-    """A parameter's default, from `shutter-fmu params` (its third column)."""
+def parameters(*names):
+    """Parameters' defaults, from one `shutter-fmu params` (its third column)."""
     out = subprocess.run([BINARY, "params"], check=True, capture_output=True, text=True).stdout
-    for line in out.splitlines():
-        fields = line.split()
-        if fields and fields[0] == name:
-            return float(fields[2])
-    raise SystemExit(f"bench_defaults: no parameter {name} in `shutter-fmu params`")
+    defaults = {fields[0]: fields[2] for fields in map(str.split, out.splitlines()) if len(fields) > 2}
+    missing = [n for n in names if n not in defaults]
+    if missing:
+        raise SystemExit(f"bench_defaults: no parameter {', '.join(missing)} in `shutter-fmu params`")
+    return [float(defaults[n]) for n in names]
 
 
 def simulate(args, out):
@@ -67,7 +67,8 @@ def loads(path):
 
 
 def main():
-    imbalance = parameter("blade.mass") * parameter("blade.radius") * parameter("drive.speed") ** 2
+    mass, radius, speed = parameters("blade.mass", "blade.radius", "drive.speed")
+    imbalance = mass * radius * speed**2
     print(f"Defaults end to end: fastest of {REPEATS} processes, ratios to the previous default of this run")
     print(f"{'run':<52} {'configuration':<44} {'wall ms':>8} {'× real':>7} {'÷ previous':>10} {'error':>9} {'of F, M':>9}")
     default_walls = []

@@ -287,20 +287,23 @@ fn the_default_stroke_with_the_default_solver_agrees_with_linux64_to_the_toleran
 #[test]
 fn the_pointing_model_agrees_with_linux64_at_round_off() {
     // Constant loads held over the run: the modal response of the exact discretisation.
-    let (linux, windows) = both_platforms("TelescopePointing.fmu", &["Fy=0.5", "My=0.2", "Mz=-0.1"], "pointing");
+    pointing_agrees_at_round_off("TelescopePointing.fmu", "pointing", "TelescopePointing");
+}
+
+/// A pointing FMU under constant loads (Fy, My, Mz) on both platforms: the loads move the line of
+/// sight, and the two agree at round-off.
+fn pointing_agrees_at_round_off(fmu: &str, label: &str, what: &str) {
+    let (linux, windows) = both_platforms(fmu, &["Fy=0.5", "My=0.2", "Mz=-0.1"], label);
     let peak_los = linux.rows.iter().map(|r| r[1].abs()).fold(0.0, f64::max);
     assert!(peak_los > 1e-6, "the loads must move the line of sight (peak {peak_los} arcsec)");
-    assert_within(&linux, &windows, 1e-12, "TelescopePointing");
+    assert_within(&linux, &windows, 1e-12, what);
 }
 
 #[test]
 fn a_packaged_structure_is_read_from_its_resources_on_win64_and_agrees_with_linux64() {
     // The FMU is refused at instantiation unless its binary reads resources/structure.json and
     // builds the interface of the modelDescription: running at all shows the resource was read.
-    let (linux, windows) = both_platforms("../structure/TelescopePointing.fmu", &["Fy=0.5", "My=0.2", "Mz=-0.1"], "structure");
-    let peak_los = linux.rows.iter().map(|r| r[1].abs()).fold(0.0, f64::max);
-    assert!(peak_los > 1e-6, "the loads must move the line of sight (peak {peak_los} arcsec)");
-    assert_within(&linux, &windows, 1e-12, "TelescopePointing with a structure");
+    pointing_agrees_at_round_off("../structure/TelescopePointing.fmu", "structure", "TelescopePointing with a structure");
 }
 
 #[test]
