@@ -284,8 +284,9 @@ fn stroke_through_fmu(s: &Subject, v: &CosimVariables, solver: &SolverSetting, h
     values[0]
 }
 
-/// The same run with the library alone: the same lines, steps and outputs.
-fn stroke_direct(solver: &SolverSetting, h: f64, stop: f64) -> f64 {
+/// The same run with the library alone: the same lines, steps and outputs, and with `means` the
+/// loads' step means the FMU integrates at every step (without, what they cost shows).
+fn stroke_direct(solver: &SolverSetting, h: f64, stop: f64, means: bool) -> f64 {
     let p = solver.parameters();
     let profile = SpeedProfile::trapezoid(&p.drive);
     let line = |t: f64| {
@@ -299,7 +300,11 @@ fn stroke_direct(solver: &SolverSetting, h: f64, stop: f64) -> f64 {
     for k in 0..steps {
         let t = k as f64 * h;
         sim.set_profile(line(t));
-        sim.advance_to(t + h).expect("the stroke integrates");
+        if means {
+            black_box(sim.advance_to_with_impulse(t + h).expect("the stroke integrates"));
+        } else {
+            sim.advance_to(t + h).expect("the stroke integrates");
+        }
         last = sim.outputs().to_array()[fx];
     }
     last
@@ -324,7 +329,7 @@ fn bench_cosimulation(c: &mut Criterion, shutter: &Subject) {
             // Both paths compute the same run: the last load agrees as tests/fmu_importer.rs bounds
             // the two (1e-8 of Fx's mN-scale peak; 1e-6 where the automatic method may hand over
             // between its methods at other instants).
-            let (through, direct) = (stroke_through_fmu(shutter, &v, solver, h, stop), stroke_direct(solver, h, stop));
+            let (through, direct) = (stroke_through_fmu(shutter, &v, solver, h, stop), stroke_direct(solver, h, stop, true));
             let bound = if solver.method == 3 { 1e-6 } else { 1e-8 };
             assert!(
                 (through - direct).abs() <= bound * direct.abs().max(1e-3),
@@ -335,7 +340,10 @@ fn bench_cosimulation(c: &mut Criterion, shutter: &Subject) {
             // The previous default keeps its historical ids (cosim/<step>/fmu), the others are suffixed.
             let suffix = if solver.method == 0 { String::new() } else { format!("_{}", solver.label) };
             group.bench_function(format!("{label}/fmu{suffix}"), |b| b.iter(|| stroke_through_fmu(shutter, &v, solver, h, stop)));
-            group.bench_function(format!("{label}/direct{suffix}"), |b| b.iter(|| stroke_direct(solver, black_box(h), stop)));
+            group.bench_function(format!("{label}/direct{suffix}"), |b| b.iter(|| stroke_direct(solver, black_box(h), stop, true)));
+            group.bench_function(format!("{label}/direct_no_means{suffix}"), |b| {
+                b.iter(|| stroke_direct(solver, black_box(h), stop, false))
+            });
         }
     }
     group.finish();

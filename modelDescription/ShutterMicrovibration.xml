@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="ShutterMicrovibration" guid="{45e3ac92-01b1-594d-afd4-b22510ce220f}" description="Micro-vibration of the CSST survey-camera shutter: a rigid 5-DOF shaft on a preloaded pair of angular-contact ball bearings with Hertzian contacts, blade and cage imbalance; outputs the loads a force plate under the housing reads" author="shutter-fmu developers" version="0.1.0" license="MIT OR Apache-2.0" generationTool="shutter-fmu 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="ShutterMicrovibration" guid="{2717f0a1-8963-547a-8402-0100e17d24e2}" description="Micro-vibration of the CSST survey-camera shutter: a rigid 5-DOF shaft on a preloaded pair of angular-contact ball bearings with Hertzian contacts, blade and cage imbalance; outputs the loads a force plate under the housing reads" author="shutter-fmu developers" version="0.1.0" license="MIT OR Apache-2.0" generationTool="shutter-fmu 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="ShutterMicrovibration" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="true" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="1">
@@ -312,6 +312,24 @@
     <ScalarVariable name="derived.natural_frequency[5]" valueReference="81" description="undamped natural frequency of linearised mode 5 (ascending)" causality="calculatedParameter" variability="fixed" initial="calculated">
       <Real unit="Hz"/>
     </ScalarVariable>
+    <ScalarVariable name="Fx_mean" valueReference="82" description="Fx averaged over the last communication step: its integral over the step (by the solver, along its own steps) divided by the step; Fx itself before the first step. A master that steps this FMU first (Gauss–Seidel) and holds it over the same step passes on the step's impulse exactly" causality="output" variability="continuous">
+      <Real unit="N"/>
+    </ScalarVariable>
+    <ScalarVariable name="Fy_mean" valueReference="83" description="Fy averaged over the last communication step: its integral over the step (by the solver, along its own steps) divided by the step; Fy itself before the first step. A master that steps this FMU first (Gauss–Seidel) and holds it over the same step passes on the step's impulse exactly" causality="output" variability="continuous">
+      <Real unit="N"/>
+    </ScalarVariable>
+    <ScalarVariable name="Fz_mean" valueReference="84" description="Fz averaged over the last communication step: its integral over the step (by the solver, along its own steps) divided by the step; Fz itself before the first step. A master that steps this FMU first (Gauss–Seidel) and holds it over the same step passes on the step's impulse exactly" causality="output" variability="continuous">
+      <Real unit="N"/>
+    </ScalarVariable>
+    <ScalarVariable name="Mx_mean" valueReference="85" description="Mx averaged over the last communication step: its integral over the step (by the solver, along its own steps) divided by the step; Mx itself before the first step. A master that steps this FMU first (Gauss–Seidel) and holds it over the same step passes on the step's impulse exactly" causality="output" variability="continuous">
+      <Real unit="N.m"/>
+    </ScalarVariable>
+    <ScalarVariable name="My_mean" valueReference="86" description="My averaged over the last communication step: its integral over the step (by the solver, along its own steps) divided by the step; My itself before the first step. A master that steps this FMU first (Gauss–Seidel) and holds it over the same step passes on the step's impulse exactly" causality="output" variability="continuous">
+      <Real unit="N.m"/>
+    </ScalarVariable>
+    <ScalarVariable name="Mz_mean" valueReference="87" description="Mz averaged over the last communication step: its integral over the step (by the solver, along its own steps) divided by the step; Mz itself before the first step. A master that steps this FMU first (Gauss–Seidel) and holds it over the same step passes on the step's impulse exactly" causality="output" variability="continuous">
+      <Real unit="N.m"/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
@@ -330,6 +348,12 @@
       <Unknown index="14" dependencies="1"/>
       <Unknown index="15" dependencies=""/>
       <Unknown index="16" dependencies=""/>
+      <Unknown index="83" dependencies=""/>
+      <Unknown index="84" dependencies=""/>
+      <Unknown index="85" dependencies=""/>
+      <Unknown index="86" dependencies=""/>
+      <Unknown index="87" dependencies=""/>
+      <Unknown index="88" dependencies=""/>
     </Outputs>
     <InitialUnknowns>
       <Unknown index="2"/>
@@ -363,6 +387,12 @@
       <Unknown index="80"/>
       <Unknown index="81"/>
       <Unknown index="82"/>
+      <Unknown index="83"/>
+      <Unknown index="84"/>
+      <Unknown index="85"/>
+      <Unknown index="86"/>
+      <Unknown index="87"/>
+      <Unknown index="88"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -9,6 +9,11 @@
 #   scripts/bench.sh fmi [criterion options]         the FMI layer per call and the co-simulation
 #       throughput, through the packaged FMU (benches/fmi_calls.rs); REFERENCE_FMUS=<folder of .fmu>
 #       adds the Reference FMUs to the same run and the summary gives our figures as ratios to them.
+#   scripts/bench.sh summary [criterion options]     the default path in one run and one table
+#       (scripts/bench_summary.py): the command line's real-time factors end to end, the FMU's in
+#       co-simulation and its ratio to the library, and the FMI calls beside the Reference FMUs
+#       (built by scripts/reference_fmus.sh unless REFERENCE_FMUS is set); BENCH_SUMMARY_OUT=FILE.md
+#       also writes the table to a file.
 #
 # Solver benchmark (benches/solvers.rs): four scenarios (10 s at constant speed, the default stroke,
 # the paper's eight-speed waterfall, the stroke stepped at 1 ms as a co-simulation master steps the
@@ -36,7 +41,7 @@ trap 'rm -f "$log" "$stamp"' EXIT
 
 suite=solvers
 case "${1:-}" in
-    fmi | solvers)
+    fmi | solvers | summary)
         suite="$1"
         shift
         ;;
@@ -52,7 +57,18 @@ case "${1:-}" in
         ;;
 esac
 bench=solvers
-[[ "$suite" == fmi ]] && bench=fmi_calls
+[[ "$suite" == fmi || "$suite" == summary ]] && bench=fmi_calls
+if [[ "$suite" == summary ]]; then
+    cargo build --release --locked --bin shutter-fmu
+    [[ -x .venv/bin/python ]] || scripts/venv.sh
+    if [[ -z "${REFERENCE_FMUS:-}" ]]; then
+        if REFERENCE_FMUS="$(scripts/reference_fmus.sh)"; then
+            export REFERENCE_FMUS
+        else
+            echo "bench.sh: the Reference FMUs could not be built; the table goes without them" >&2
+        fi
+    fi
+fi
 
 # Build first (not timed, output kept out of the summary), then run the benchmark binary.
 cargo bench --locked --bench "$bench" --no-run
@@ -87,6 +103,17 @@ median_ns() {
     fi
 }
 
+if [[ "$suite" == summary ]]; then
+    defaults="$(mktemp "${TMPDIR:-/tmp}/shutter-bench-defaults.XXXXXX")"
+    ${pin[@]+"${pin[@]}"} .venv/bin/python scripts/bench_defaults.py target/release/shutter-fmu --runs long,constant --json "$defaults"
+    echo
+    echo "== the default path, one run =="
+    .venv/bin/python scripts/bench_summary.py --defaults "$defaults" --criterion "$criterion_dir" --since "$stamp" \
+        ${BENCH_SUMMARY_OUT:+--out "$BENCH_SUMMARY_OUT"}
+    rm -f "$defaults"
+    exit 0
+fi
+
 if [[ "$suite" == fmi ]]; then
     echo
     echo "== summary: ns per call (criterion medians); ratio = ours / the fastest Reference FMU of the same run =="
@@ -119,7 +146,7 @@ if [[ "$suite" == fmi ]]; then
     done
     echo
     echo "== co-simulation: the default stroke, set ω and dω/dt, fmi2DoStep, get the six loads; beside the library alone =="
-    printf "%-8s %-11s %12s %12s %10s %10s %12s %16s\n" "step" "solver" "FMU" "direct" "RTF FMU" "RTF dir." "FMU/direct" "per step"
+    printf "%-8s %-11s %12s %12s %10s %10s %12s %16s %12s\n" "step" "solver" "FMU" "direct" "RTF FMU" "RTF dir." "FMU/direct" "per step" "means cost"
     grep '^cosim: ' "$log" | while read -r _ step solver sim; do
         step="${step#step=}"
         solver="${solver#solver=}"
@@ -128,12 +155,15 @@ if [[ "$suite" == fmi ]]; then
         [[ "$solver" != adaptive ]] && suffix="_$solver"
         fmu="$(median_ns "cosim/${step}_fmu${suffix}")"
         direct="$(median_ns "cosim/${step}_direct${suffix}")"
+        pointwise="$(median_ns "cosim/${step}_direct_no_means${suffix}")"
         [[ "$fmu" == "-" || "$direct" == "-" ]] && continue
-        awk -v step="$step" -v solver="$solver" -v sim="$sim" -v fmu="$fmu" -v dir="$direct" 'BEGIN {
+        awk -v step="$step" -v solver="$solver" -v sim="$sim" -v fmu="$fmu" -v dir="$direct" -v pw="$pointwise" 'BEGIN {
             h = (step == "1ms") ? 1e-3 : 1e-4; n = sim / h
-            printf "%-8s %-11s %9.2f ms %9.2f ms %9.0fx %9.0fx %11.3f %13.0f ns\n", step, solver, fmu / 1e6, dir / 1e6, sim * 1e9 / fmu, sim * 1e9 / dir, fmu / dir, (fmu - dir) / n }'
+            means = (pw == "-") ? "-" : sprintf("%.3f", dir / pw)
+            printf "%-8s %-11s %9.2f ms %9.2f ms %9.0fx %9.0fx %11.3f %13.0f ns %12s\n", step, solver, fmu / 1e6, dir / 1e6, sim * 1e9 / fmu, sim * 1e9 / dir, fmu / dir, (fmu - dir) / n, means }'
     done
-    echo "(per step = (FMU − direct) / steps: what the FMI calls of one communication step add to the physics.)"
+    echo "(direct: the library with the loads' step means, the FMU's work; per step = (FMU − direct) / steps: what the FMI"
+    echo " calls of one communication step add to the physics; means cost = direct / the library without the step means.)"
     exit 0
 fi
 

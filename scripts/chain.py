@@ -91,6 +91,13 @@ class FmpySlave:
         put = self.slave.setFloat64 if self.fmi3 else self.slave.setReal
         put([self.vr[c] for c in names], values)
 
+    def set_slopes(self, names, values):
+        """First time derivatives of Real inputs, held until set again."""
+        if self.fmi3:
+            raise ValueError("FMI 3.0 co-simulation has no input derivatives: lines need the FMI 2.0 FMUs")
+        vrs = [self.vr[c] for c in names]
+        self.slave.setRealInputDerivatives(vrs, [1] * len(vrs), values)
+
     def get_booleans(self, names):
         return self.slave.getBoolean([self.vr[c] for c in names])
 
@@ -102,24 +109,57 @@ class FmpySlave:
         self.slave.freeInstance()
 
 
-def run_fmpy(shutter_fmu, pointing_fmu, step, stop, parameters=None):
-    """A fixed-step Jacobi master: the outputs at t feed the other FMU over the step [t, t + h].
-    `parameters` maps "shutter" or "pointing" to {name: value}, set before initialisation. The FMUs
-    may be FMI 2.0 or FMI 3.0 ones."""
+MEANS = [f"{load}_mean" for load in LOADS]
+
+
+def run_fmpy(shutter_fmu, pointing_fmu, step, stop, parameters=None, loads="point", order="jacobi", lines=False):
+    """A fixed-step master. `order="jacobi"`: both FMUs step [t, t + h] from the outputs at t (a
+    one-step lag). `order="gauss-seidel"`: the shutter steps first, and its outputs at t + h drive the
+    pointing model over [t, t + h]. `loads="point"` passes the loads Fx … Mz, which stand for the
+    instant they are read at; `loads="mean"` their means over the shutter's last step Fx_mean …
+    Mz_mean, which stand for its midpoint and carry its impulse. Without `lines` each value is held
+    over the pointing model's step; with `lines` the pointing model gets the straight line through
+    the last two values at their instants (fmi2SetRealInputDerivatives), which it integrates
+    exactly: with Gauss–Seidel and point samples the loads' linear interpolation, as the library's
+    chain does. `parameters` maps "shutter" or "pointing" to {name: value}, set before
+    initialisation. The FMUs may be FMI 2.0 or FMI 3.0 ones. Each row: t, the loads last passed to
+    the pointing model (their value at the start of its step), its outputs at t."""
+    if loads not in ("point", "mean") or order not in ("jacobi", "gauss-seidel"):
+        raise ValueError(f"loads={loads!r}, order={order!r}: allowed 'point' or 'mean', 'jacobi' or 'gauss-seidel'")
+    sent = LOADS if loads == "point" else MEANS
     shutter, pointing = (FmpySlave(path, name, stop, (parameters or {}).get(name, {}))
                          for name, path in (("shutter", shutter_fmu), ("pointing", pointing_fmu)))
+    # How far the instant a value stands for lies after the start of the step it drives.
+    late = (step if order == "gauss-seidel" else 0.0) - (step / 2 if loads == "mean" else 0.0)
+    previous = None
+
+    def feed():
+        nonlocal previous
+        value = np.array(shutter.get_reals(sent))
+        # The first value has no predecessor: held, as without lines.
+        slope = (value - previous) / step if lines and previous is not None else np.zeros(len(LOADS))
+        previous = value
+        start = value - slope * late
+        pointing.set_reals(LOADS, list(start))
+        if lines:
+            pointing.set_slopes(LOADS, list(slope))
+        return start
+
     rows = []
     n = int(round(stop / step))
+    held = feed()
     for k in range(n + 1):
         t = k * step
-        loads = shutter.get_reals(LOADS)
-        pointing.set_reals(LOADS, loads)
+        if order == "jacobi" and k > 0:
+            held = feed()
         values = pointing.get_reals(POINTING)
         verdicts = pointing.get_booleans(VERDICTS)
-        rows.append([t] + list(loads) + list(values) + [float(v) for v in verdicts])
+        rows.append([t] + list(held) + list(values) + [float(v) for v in verdicts])
         if k == n:
             break
         shutter.do_step(t, step)
+        if order == "gauss-seidel":
+            held = feed()
         pointing.do_step(t, step)
     shutter.close()
     pointing.close()

@@ -102,7 +102,7 @@ def reference(cli, md, start, stop, step, work):
     if start != 0.0:
         raise SystemExit(f"StartTime = {start}: `shutter-fmu simulate` starts at 0")
     out = work / "simulate.csv"
-    cmd = [str(cli), "simulate", "--profile", "trapezoid", "--dt", repr(step), "--duration", repr(stop - start),
+    cmd = [str(cli), "simulate", "--profile", "trapezoid", "--step-means", "--dt", repr(step), "--duration", repr(stop - start),
            "--out", str(out)]
     proc = subprocess.run(cmd, capture_output=True, text=True)
     if proc.returncode != 0:

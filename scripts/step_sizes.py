@@ -20,7 +20,10 @@ communication point, and compares with the run at the finest step (1e-5 s):
       largest difference, relative to the channel's reference peak;
   (e) the chain: shutter and TelescopePointing coupled by a fixed-step Jacobi master (loads at t
       drive the pointing model over [t, t + h], the loop of scripts/chain.py), jitter RMS x and y
-      at the end of the exposure, against the coupling at 1e-5 s.
+      at the end of the exposure, against the coupling at 1e-5 s;
+  (f) the chain at 1, 2 and 4 ms coupled eight ways (point samples or step means, held or as lines,
+      Jacobi or Gauss–Seidel master), against the CLI's chain at 10 µs without FMI: the largest LOS
+      difference and the jitter RMS error.
 
 (b) also gives, from the reference's Fourier transform (uniform window over the same part), the
 share of each channel's RMS above each step's Nyquist frequency: what that step cannot represent.
@@ -146,6 +149,59 @@ def cli_check(cli, t, x, step):
     n = min(len(y), len(x))
     error = (np.abs(y[:n] - x[:n]).max(axis=0) / np.abs(x).max(axis=0)).max()
     return error, wall, np.abs(data["time"][:n] - t[:n]).max()
+
+
+COUPLING_STEPS = [1e-3, 2e-3, 4e-3]
+# (loads passed, master's order): point samples or step means, Jacobi or Gauss–Seidel (scripts/chain.py).
+COUPLINGS = [(loads, order, lines) for order in ("jacobi", "gauss-seidel") for lines in (False, True)
+             for loads in ("point", "mean")]
+
+
+def cli_chain(cli):
+    """`shutter-fmu chain --dt 1e-3 --inner-dt 1e-5`: the chain without FMI and without a lag, the
+    loads as straight lines between 10 µs points. Returns (t, LOS x and y [arcsec], jitter RMS x, y)."""
+    with tempfile.TemporaryDirectory() as d:
+        path = os.path.join(d, "chain.csv")
+        subprocess.run([cli, "chain", "--dt", "1e-3", "--inner-dt", "1e-5", "--out", path], capture_output=True, check=True)
+        rows = np.genfromtxt(path, delimiter=",", names=True)
+    return rows["time"], np.column_stack([rows["losx"], rows["losy"]]), (float(rows["jitterrms_x"][-1]),
+                                                                         float(rows["jitterrms_y"][-1]))
+
+
+def coupling_errors(cli, shutter_path, pointing_path, stop, steps=COUPLING_STEPS):
+    """The chain's error against the 10 µs reference for each coupling step and each way of coupling
+    (COUPLINGS): the largest LOS difference on the step's grid relative to the LOS peak, and the
+    relative error of the jitter RMS x and y. Returns {(step, loads, order): (los, jitter x, jitter y)}."""
+    t_ref, los_ref, jitter_ref = cli_chain(cli)
+    peak = np.abs(los_ref).max()
+    column = 1 + len(chain.LOADS)
+    errors = {}
+    for h in steps:
+        every = int(round(h / 1e-3))
+        for loads, order, lines in COUPLINGS:
+            rows = chain.run_fmpy(shutter_path, pointing_path, h, stop, loads=loads, order=order, lines=lines)
+            assert np.abs(rows[:, 0] - t_ref[::every][: len(rows)]).max() < 1e-9, "the grids line up"
+            los = rows[:, column:column + 2]
+            deviation = np.abs(los - los_ref[::every][: len(rows)]).max() / peak
+            jx, jy = (rows[-1][column + chain.POINTING.index(name)] for name in ("jitter.rms_x", "jitter.rms_y"))
+            errors[(h, loads, order, lines)] = (deviation, jx / jitter_ref[0] - 1, jy / jitter_ref[1] - 1)
+    return errors
+
+
+def coupling_table(errors, steps=COUPLING_STEPS):
+    out = ["**(f) The chain's error against the 10 µs reference, by coupling** (`chain --inner-dt 1e-5`, no lag): the "
+           "largest LOS difference on the coupling grid relative to the LOS peak, and the jitter RMS error; point "
+           "samples `Fx … Mz` or step means `Fx_mean … Mz_mean`, with a Jacobi master (the loads at t held over "
+           "[t, t + h]) or a Gauss–Seidel one (the shutter steps first, its outputs at t + h held over [t, t + h])", ""]
+    out.append("| step | master | loads | over the step | LOS error / peak | jitter RMS x error | jitter RMS y error |")
+    out.append("|---|---|---|---|---|---|---|")
+    for h in steps:
+        for key in COUPLINGS:
+            loads, order, lines = key
+            los, jx, jy = errors[(h, *key)]
+            name = "point samples" if loads == "point" else "step means"
+            out.append(f"| {h * 1e3:g} ms | {order} | {name} | {'lines' if lines else 'held'} | {los:.2e} | {jx:+.1e} | {jy:+.1e} |")
+    return "\n".join(out) + "\n"
 
 
 def cli_chain_jitter(cli):
@@ -321,6 +377,8 @@ def main() -> int:
     corners = np.cumsum([start("drive.start_time"), start("drive.accel_time"), start("drive.hold_time"),
                          start("drive.decel_time")])
     text, _, _ = tables(steps, runs, ref_step, modes, omega, chains, cli_line, args.quick, list(corners), cli_chain, inertia)
+    if not args.quick:
+        text += "\n" + coupling_table(coupling_errors(args.cli, args.fmu, args.pointing, stop))
     print(text, end="")
     if args.out:
         os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)

@@ -161,6 +161,34 @@ fn simulate_default_profile_is_the_trapezoid_of_the_drive_parameters() {
     assert_eq!(mx[k], 0.0);
 }
 
+/// `simulate --step-means`: the CSV gains Fx_mean … Mz_mean, each load averaged over the interval
+/// ending at the row. Mx = −I_p ω̇ (docs/model.md §7) gives their reference: −I_p times the speed
+/// gained over the interval, divided by it. On a 3 ms grid the ramp (0.1 to 0.11 s) starts and
+/// ends inside an interval, which takes 2 ms of it.
+#[test]
+fn simulate_step_means_average_each_interval_across_the_drive_corners() {
+    let dir = tempfile::tempdir().unwrap();
+    let dt = 3e-3;
+    let t = simulate(dir.path(), &["--duration", "0.3", "--dt", "3e-3", "--step-means"]);
+    let means: Vec<String> = ["Fx", "Fy", "Fz", "Mx", "My", "Mz"].iter().map(|c| format!("{c}_mean")).collect();
+    assert_eq!(&t.headers[t.headers.len() - 6..], &means[..], "the six means come last");
+    for (load, mean) in ["Fx", "Fy", "Fz", "Mx", "My", "Mz"].iter().zip(&means) {
+        assert_eq!(t.column(mean)[0], t.column(load)[0], "before the first interval, {mean} is {load}");
+    }
+    let inertia_polar = Parameters::default().rotor().inertia_polar;
+    let (time, mx) = (t.column("time"), t.column("Mx_mean"));
+    for k in 1..t.rows() {
+        let gained = trapezoid(time[k], 0.75, 0.1, 0.01, 2.0, 0.01) - trapezoid(time[k - 1], 0.75, 0.1, 0.01, 2.0, 0.01);
+        let expected = -inertia_polar * gained / dt;
+        assert!((mx[k] - expected).abs() <= 1e-9, "Mx_mean {} at {} s, expected {expected}", mx[k], time[k]);
+    }
+    let straddling = time.iter().position(|x| (x - 0.102).abs() < 1e-9).unwrap();
+    assert!((mx[straddling] + inertia_polar * 75.0 * 2.0 / 3.0).abs() < 1e-9, "two thirds of the ramp: {}", mx[straddling]);
+    // Without the flag the CSV has the channels only.
+    let plain = simulate(dir.path(), &["--duration", "0.01", "--dt", "1e-3"]);
+    assert!(!plain.headers.iter().any(|h| h.ends_with("_mean")), "{:?}", plain.headers);
+}
+
 #[test]
 fn simulate_trapezoid_follows_set_drive_parameters_including_the_ramp_down() {
     let dir = tempfile::tempdir().unwrap();

@@ -11,7 +11,7 @@ use fmi2_host::sys::*;
 use fmi2_host::{Instance, Instantiation, Library};
 use shutter_fmi::shutter::{guid, value_reference};
 use shutter_model::rotor::drive::SpeedProfile;
-use shutter_model::rotor::outputs::{channel_index, CHANNELS, CHANNEL_COUNT};
+use shutter_model::rotor::outputs::{channel_index, CHANNELS, CHANNEL_COUNT, PLATE_CHANNELS};
 use shutter_model::{Parameters, Simulation};
 use std::ffi::c_char;
 use std::path::{Path, PathBuf};
@@ -391,6 +391,50 @@ fn lifecycle_matches_the_library_simulation() {
     assert!((samples[10][mx] + ip * ramp_up).abs() < 1e-12, "Mx during the ramp: {}", samples[10][mx]);
     assert!((samples[40][speed] - 0.75).abs() < 1e-12, "speed at the end of the ramp: {}", samples[40][speed]);
     assert!((samples[200][speed] - 0.4).abs() < 1e-12);
+}
+
+/// The step means through the C API, as a master reads them after each fmi2DoStep: before the
+/// first step they are the loads themselves; after each step they are the library's impulse over
+/// the same step divided by it (docs/model.md §7; the impulse itself is checked against the momentum
+/// and a fine quadrature in crates/shutter-model/tests/impulse.rs); an FMU state brings them back.
+#[test]
+fn step_means_are_the_impulse_of_each_step_over_its_length() {
+    let names: Vec<String> = CHANNELS[..PLATE_CHANNELS].iter().map(|c| format!("{}_mean", c.name)).collect();
+    let mean_vrs: Vec<u32> = names.iter().map(|n| vr(n)).collect();
+    let fmu = Fmu::new("step-means");
+    ok(fmu.setup(0.0, Some(0.2)), &fmu, "fmi2SetupExperiment");
+    ok(fmu.enter_init(), &fmu, "fmi2EnterInitializationMode");
+    ok(fmu.exit_init(), &fmu, "fmi2ExitInitializationMode");
+    let means = |fmu: &Fmu| {
+        let (status, v) = fmu.get_reals(&mean_vrs);
+        ok(status, fmu, "fmi2GetReal(step means)");
+        v
+    };
+    assert_eq!(means(&fmu), fmu.outputs()[..PLATE_CHANNELS].to_vec(), "before the first step");
+
+    // The built-in stroke (the default drive.source) across its first corners at 0.1 and 0.11 s, in
+    // steps of 1, 2.5 and 4 ms that a master sums.
+    let times = grid(&[1e-3, 2.5e-3, 4e-3], 60);
+    let p = Parameters::default();
+    let mut sim = Simulation::new(&p, SpeedProfile::trapezoid(&p.drive)).unwrap();
+    let mut state: fmi2FMUstate = std::ptr::null_mut();
+    let mut kept = Vec::new();
+    for (k, w) in times.windows(2).enumerate() {
+        let h = w[1] - w[0];
+        ok(fmu.do_step(w[0], h), &fmu, "fmi2DoStep");
+        let expected: Vec<f64> = sim.advance_to_with_impulse(w[1]).unwrap().iter().map(|j| j / h).collect();
+        assert_eq!(means(&fmu), expected, "step {k} to {} s", w[1]);
+        if k == 30 {
+            ok(fmu.get_state(&mut state), &fmu, "fmi2GetFMUstate");
+            kept = expected;
+        }
+    }
+    // The means are not the loads at the point: the fast rings average out over a step.
+    let at_end = fmu.outputs();
+    assert!(means(&fmu).iter().zip(&at_end).any(|(m, v)| (m - v).abs() > 1e-3 * v.abs()), "{:?}", means(&fmu));
+    ok(fmu.set_state(state), &fmu, "fmi2SetFMUstate");
+    assert_eq!(means(&fmu), kept, "the means restored with the state");
+    ok(fmu.free_state(&mut state), &fmu, "fmi2FreeFMUstate");
 }
 
 #[test]

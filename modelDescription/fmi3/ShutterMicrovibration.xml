@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="3.0" modelName="ShutterMicrovibration" instantiationToken="{45e3ac92-01b1-594d-afd4-b22510ce220f}" description="Micro-vibration of the CSST survey-camera shutter: a rigid 5-DOF shaft on a preloaded pair of angular-contact ball bearings with Hertzian contacts, blade and cage imbalance; outputs the loads a force plate under the housing reads" author="shutter-fmu developers" version="0.1.0" license="MIT OR Apache-2.0" generationTool="shutter-fmu 0.1.0" variableNamingConvention="structured">
+<fmiModelDescription fmiVersion="3.0" modelName="ShutterMicrovibration" instantiationToken="{2717f0a1-8963-547a-8402-0100e17d24e2}" description="Micro-vibration of the CSST survey-camera shutter: a rigid 5-DOF shaft on a preloaded pair of angular-contact ball bearings with Hertzian contacts, blade and cage imbalance; outputs the loads a force plate under the housing reads" author="shutter-fmu developers" version="0.1.0" license="MIT OR Apache-2.0" generationTool="shutter-fmu 0.1.0" variableNamingConvention="structured">
   <CoSimulation modelIdentifier="ShutterMicrovibration" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUState="true" canSerializeFMUState="true" providesDirectionalDerivatives="false" providesAdjointDerivatives="false" providesPerElementDependencies="false" canHandleVariableCommunicationStepSize="true" maxOutputDerivativeOrder="0" providesIntermediateUpdate="false" mightReturnEarlyFromDoStep="false" hasEventMode="false" providesEvaluateDiscreteStates="false"/>
   <UnitDefinitions>
     <Unit name="1">
@@ -86,7 +86,7 @@
   </LogCategories>
   <DefaultExperiment startTime="0" stopTime="2.42" stepSize="0.001"/>
   <ModelVariables>
-    <Float64 name="time" valueReference="82" description="simulation time" causality="independent" variability="continuous" unit="s"/>
+    <Float64 name="time" valueReference="88" description="simulation time" causality="independent" variability="continuous" unit="s"/>
     <Float64 name="omega" valueReference="0" description="nominal shaft speed ω_nom (used when drive.source = 0); constant, or (FMI 2.0) linear from the instant fmi2SetRealInputDerivatives sets its slope, until set again" causality="input" variability="continuous" unit="rad/s" min="-50" max="50" start="0"/>
     <Float64 name="Fx" valueReference="1" description="axial force on the plate (along the shaft)" causality="output" variability="continuous" unit="N"/>
     <Float64 name="Fy" valueReference="2" description="radial force on the plate along y" causality="output" variability="continuous" unit="N"/>
@@ -169,6 +169,12 @@
     <Float64 name="derived.natural_frequency[3]" valueReference="79" description="undamped natural frequency of linearised mode 3 (ascending)" causality="calculatedParameter" variability="fixed" initial="calculated" unit="Hz"/>
     <Float64 name="derived.natural_frequency[4]" valueReference="80" description="undamped natural frequency of linearised mode 4 (ascending)" causality="calculatedParameter" variability="fixed" initial="calculated" unit="Hz"/>
     <Float64 name="derived.natural_frequency[5]" valueReference="81" description="undamped natural frequency of linearised mode 5 (ascending)" causality="calculatedParameter" variability="fixed" initial="calculated" unit="Hz"/>
+    <Float64 name="Fx_mean" valueReference="82" description="Fx averaged over the last communication step: its integral over the step (by the solver, along its own steps) divided by the step; Fx itself before the first step. A master that steps this FMU first (Gauss–Seidel) and holds it over the same step passes on the step's impulse exactly" causality="output" variability="continuous" unit="N"/>
+    <Float64 name="Fy_mean" valueReference="83" description="Fy averaged over the last communication step: its integral over the step (by the solver, along its own steps) divided by the step; Fy itself before the first step. A master that steps this FMU first (Gauss–Seidel) and holds it over the same step passes on the step's impulse exactly" causality="output" variability="continuous" unit="N"/>
+    <Float64 name="Fz_mean" valueReference="84" description="Fz averaged over the last communication step: its integral over the step (by the solver, along its own steps) divided by the step; Fz itself before the first step. A master that steps this FMU first (Gauss–Seidel) and holds it over the same step passes on the step's impulse exactly" causality="output" variability="continuous" unit="N"/>
+    <Float64 name="Mx_mean" valueReference="85" description="Mx averaged over the last communication step: its integral over the step (by the solver, along its own steps) divided by the step; Mx itself before the first step. A master that steps this FMU first (Gauss–Seidel) and holds it over the same step passes on the step's impulse exactly" causality="output" variability="continuous" unit="N.m"/>
+    <Float64 name="My_mean" valueReference="86" description="My averaged over the last communication step: its integral over the step (by the solver, along its own steps) divided by the step; My itself before the first step. A master that steps this FMU first (Gauss–Seidel) and holds it over the same step passes on the step's impulse exactly" causality="output" variability="continuous" unit="N.m"/>
+    <Float64 name="Mz_mean" valueReference="87" description="Mz averaged over the last communication step: its integral over the step (by the solver, along its own steps) divided by the step; Mz itself before the first step. A master that steps this FMU first (Gauss–Seidel) and holds it over the same step passes on the step's impulse exactly" causality="output" variability="continuous" unit="N.m"/>
   </ModelVariables>
   <ModelStructure>
     <Output valueReference="1" dependencies=""/>
@@ -186,6 +192,12 @@
     <Output valueReference="13" dependencies="0"/>
     <Output valueReference="14" dependencies=""/>
     <Output valueReference="15" dependencies=""/>
+    <Output valueReference="82" dependencies=""/>
+    <Output valueReference="83" dependencies=""/>
+    <Output valueReference="84" dependencies=""/>
+    <Output valueReference="85" dependencies=""/>
+    <Output valueReference="86" dependencies=""/>
+    <Output valueReference="87" dependencies=""/>
     <InitialUnknown valueReference="1"/>
     <InitialUnknown valueReference="2"/>
     <InitialUnknown valueReference="3"/>
@@ -217,5 +229,11 @@
     <InitialUnknown valueReference="79"/>
     <InitialUnknown valueReference="80"/>
     <InitialUnknown valueReference="81"/>
+    <InitialUnknown valueReference="82"/>
+    <InitialUnknown valueReference="83"/>
+    <InitialUnknown valueReference="84"/>
+    <InitialUnknown valueReference="85"/>
+    <InitialUnknown valueReference="86"/>
+    <InitialUnknown valueReference="87"/>
   </ModelStructure>
 </fmiModelDescription>

@@ -38,6 +38,11 @@ pub(super) struct SimulateArgs {
     /// CSV output: time,Fx,Fy,Fz,Mx,My,Mz, then the shaft and bearing channels (SI units).
     #[arg(long, value_name = "FILE")]
     out: PathBuf,
+    /// Land on every sample as a co-simulation master steps the FMU, and add the columns
+    /// Fx_mean … Mz_mean: each load averaged over the interval that ends at the sample, integrated
+    /// by the solver (the FMU's outputs of the same names at a communication step of --dt).
+    #[arg(long)]
+    step_means: bool,
     /// Picture of the six plate channels (.png or .svg).
     #[arg(long, value_name = "FILE")]
     plot: Option<PathBuf>,
@@ -75,9 +80,9 @@ fn default_duration(choice: &ProfileChoice, profile: &SpeedProfile) -> Result<f6
 }
 
 /// Refuses a run whose CSV would be larger than 1 GB (unless --force) or 2e7 rows, before it starts.
-fn check_output_size(duration: f64, dt: f64, force: bool) -> Result<()> {
+fn check_output_size(duration: f64, dt: f64, columns: usize, force: bool) -> Result<()> {
     let rows = (duration / dt).floor() + 1.0;
-    let bytes = rows * (1 + CHANNELS.len()) as f64 * BYTES_PER_CELL;
+    let bytes = rows * columns as f64 * BYTES_PER_CELL;
     let size = format!("--duration {} / --dt {} = {rows:.3e} rows, about {}", decimal(duration), decimal(dt), human_bytes(bytes));
     if rows > MAX_ROWS {
         return Err(input_error(format!("{size}: too many, allowed ≤ {MAX_ROWS:.0e} rows; use a larger --dt or a shorter --duration")));
@@ -176,11 +181,12 @@ pub(super) fn run(a: SimulateArgs) -> Result<()> {
         None => default_duration(&a.profile, &profile)?,
     };
     check_positive("--dt", a.dt, duration)?;
-    check_output_size(duration, a.dt, a.force)?;
+    let columns = 1 + CHANNELS.len() + if a.step_means { PLATE_CHANNELS } else { 0 };
+    check_output_size(duration, a.dt, columns, a.force)?;
     let corners = profile.corners();
     let started = Instant::now();
     let mut sim = Simulation::new(&p, profile)?;
-    let series = sim.run_sampled(duration, a.dt)?;
+    let series = if a.step_means { sim.run_stepped(duration, a.dt)? } else { sim.run_sampled(duration, a.dt)? };
     let wall = started.elapsed().as_secs_f64();
     write_time_series(&a.out, &series)?;
     // Once the run is written: a run that fails says one line, its error.
@@ -274,14 +280,18 @@ mod tests {
 
     #[test]
     fn a_large_output_needs_force_and_a_huge_one_is_refused_even_with_it() {
+        let columns = 1 + CHANNELS.len();
         // 1000 s at 0.1 ms: 1e7 + 1 rows of 16 cells, 3.4 GB.
-        assert!(check_output_size(1000.0, 1e-4, false).is_err());
-        assert!(check_output_size(1000.0, 1e-4, true).is_ok());
+        assert!(check_output_size(1000.0, 1e-4, columns, false).is_err());
+        assert!(check_output_size(1000.0, 1e-4, columns, true).is_ok());
         // Just under 1 GB: (rows) × 16 × 21 B ≤ 1e9 needs rows ≤ 2.976e6.
-        assert!(check_output_size(297.0, 1e-4, false).is_ok());
-        assert!(check_output_size(298.0, 1e-4, false).is_err());
+        assert!(check_output_size(297.0, 1e-4, columns, false).is_ok());
+        assert!(check_output_size(298.0, 1e-4, columns, false).is_err());
+        // With the six step means, 22 cells a row: rows ≤ 2.164e6.
+        assert!(check_output_size(216.0, 1e-4, columns + 6, false).is_ok());
+        assert!(check_output_size(217.0, 1e-4, columns + 6, false).is_err());
         // 2e7 rows is the most, --force or not: 2000 s at 0.1 ms is one row more.
-        assert!(check_output_size(1999.9999, 1e-4, true).is_ok());
-        assert!(check_output_size(2000.0, 1e-4, true).is_err());
+        assert!(check_output_size(1999.9999, 1e-4, columns, true).is_ok());
+        assert!(check_output_size(2000.0, 1e-4, columns, true).is_err());
     }
 }

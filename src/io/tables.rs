@@ -7,7 +7,7 @@ use crate::error::{Error, Result};
 use crate::io::{write_atomically, FileError};
 use serde::Serialize;
 use shutter_model::rotor::drive::SpeedProfile;
-use shutter_model::rotor::outputs::CHANNELS;
+use shutter_model::rotor::outputs::{CHANNELS, PLATE_CHANNELS};
 use shutter_model::TimeSeries;
 use std::path::Path;
 
@@ -27,20 +27,25 @@ pub fn write_table<R: Serialize>(path: &Path, header: &[&str], rows: impl IntoIt
     Ok(())
 }
 
-/// Writes a time series as CSV: `time`, then every channel, full f64 precision.
+/// Writes a time series as CSV: `time`, then every channel, and the plate loads' step means
+/// `Fx_mean` … `Mz_mean` where the series has them; full f64 precision.
 ///
 /// Rows of numbers need no quoting, so they are formatted straight into the file's buffer by ryu
 /// (what the csv crate formats floats with): the same bytes as [`write_table`] gives them, at a
 /// third of its cost per row (no per-row vector, no serde, no per-field quoting scan).
 pub fn write_time_series(path: &Path, series: &TimeSeries) -> Result<()> {
-    let header: Vec<&str> = std::iter::once("time").chain(CHANNELS.iter().map(|c| c.name)).collect();
+    let means: &[[f64; PLATE_CHANNELS]] = &series.step_means;
+    let mut header: Vec<String> = std::iter::once("time").chain(CHANNELS.iter().map(|c| c.name)).map(String::from).collect();
+    if !means.is_empty() {
+        header.extend(CHANNELS[..PLATE_CHANNELS].iter().map(|c| format!("{}_mean", c.name)));
+    }
     let mut bytes = Vec::with_capacity(64 * header.len() + series.time_s.len() * header.len() * 24);
     bytes.extend_from_slice(header.join(",").as_bytes());
     bytes.push(b'\n');
     let mut number = ryu::Buffer::new();
-    for (t, s) in series.time_s.iter().zip(&series.samples) {
+    for (k, (t, s)) in series.time_s.iter().zip(&series.samples).enumerate() {
         bytes.extend_from_slice(number.format(*t).as_bytes());
-        for v in s.to_array() {
+        for v in s.to_array().into_iter().chain(means.get(k).into_iter().flatten().copied()) {
             bytes.push(b',');
             bytes.extend_from_slice(number.format(v).as_bytes());
         }
@@ -243,8 +248,11 @@ mod tests {
                 max_ball_load_n: v(14),
             }
         };
-        let series =
-            TimeSeries { time_s: (0..values.len()).map(|k| values[k] * 3.0).collect(), samples: (0..values.len()).map(sample).collect() };
+        let series = TimeSeries {
+            time_s: (0..values.len()).map(|k| values[k] * 3.0).collect(),
+            samples: (0..values.len()).map(sample).collect(),
+            step_means: vec![],
+        };
         let dir = tempfile::tempdir().unwrap();
         let (direct, by_csv) = (dir.path().join("direct.csv"), dir.path().join("csv.csv"));
         write_time_series(&direct, &series).unwrap();

@@ -91,3 +91,36 @@ def test_the_chain_runs_on_the_fmi3_fmus_through_fmpy(both):
     assert v2.shape == v3.shape == (3001, 15)
     np.testing.assert_allclose(v3, v2, rtol=1e-12, atol=0)
     assert np.max(np.abs(v3[:, 1:7])) > 0.1, "the loads reach the pointing model"
+
+
+LOADS = ("Fx", "Fy", "Fz", "Mx", "My", "Mz")
+
+
+@pytest.mark.parametrize("version", ("fmi2", "fmi3"))
+def test_step_means_integrate_the_loads_over_each_step(both, version):
+    """`Fx_mean … Mz_mean` at 2 ms steps, against Simpson's rule on the loads read every 10 µs from the
+    FMI 2.0 FMU: over the ring after the start impact (0.12–0.2 s, past the stroke's corners, where
+    the loads do not jump), the mean of each step is the loads' integral over it divided by it."""
+    name = "ShutterMicrovibration" + ("-fmi3" if version == "fmi3" else "")
+    coarse, fine, start, stop = 2e-3, 1e-5, 0.12, 0.2
+    means = fmpy.simulate_fmu(str(both / f"{name}.fmu"), stop_time=stop, output_interval=coarse,
+                              output=[f"{load}_mean" for load in LOADS] + list(LOADS))
+    points = fmpy.simulate_fmu(str(both / "ShutterMicrovibration.fmu"), stop_time=stop, output_interval=fine,
+                               output=list(LOADS))
+    per_step = int(round(coarse / fine))
+    simpson = np.ones(per_step + 1)
+    simpson[1:-1:2], simpson[2:-1:2] = 4.0, 2.0
+    first = int(round(start / coarse))
+    for load in LOADS:
+        x = points[load]
+        peak = np.max(np.abs(x))
+        for k in range(first, int(round(stop / coarse))):
+            window = x[k * per_step:(k + 1) * per_step + 1]
+            expected = np.dot(simpson, window) * fine / 3 / coarse
+            # The row at the step's end holds the mean over the step.
+            got = means[f"{load}_mean"][k + 1]
+            assert abs(got - expected) <= 1e-7 * peak, f"{version} {load}_mean over step {k}: {got} against {expected}"
+    # Before the first step the means read the loads themselves.
+    for load in LOADS:
+        assert means[f"{load}_mean"][0] == means[load][0]
+    assert np.max(np.abs(means["Fz_mean"][first:])) > 1.0, "the rocking ring is there to average"

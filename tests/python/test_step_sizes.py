@@ -90,3 +90,22 @@ def test_a_1_ms_coupling_gives_the_jitter_of_a_0_1_ms_one(script, cli, tmp_path_
     print("jitter [mas]:", {h: jitter[h] * 1e3 for h in jitter}, "relative change:", error)
     assert error[1e-3] < 2e-3, error
     assert error[4e-3] > 2 * error[1e-3], error
+
+
+def test_step_means_with_a_gauss_seidel_master_pass_the_shutter_s_impulse_on(script, cli, tmp_path_factory):
+    """The chain at a 1 ms coupling against the 10 µs reference (table (f) of docs/step-sizes.md).
+    Step means carry each step's impulse: with a Gauss–Seidel master (the shutter steps first) they
+    cut the LOS error of the point samples that a Jacobi master holds over the step by more than 5×
+    (measured 9×), and as lines through the last two means by more than 10× (measured 23×). With a
+    Jacobi master they come a step late and do worse than point samples (measured 2×)."""
+    out = tmp_path_factory.mktemp("step-means-chain")
+    _run([cli, "package", "--chain", "--host-only", "--out", out], "shutter-fmu package --chain")
+    shutter, pointing = str(out / "ShutterMicrovibration.fmu"), str(out / "TelescopePointing.fmu")
+    errors = script.coupling_errors(cli, shutter, pointing, STOP, steps=[1e-3])
+    los = {key[1:]: value[0] for key, value in errors.items()}
+    print("LOS error / peak at 1 ms:", los)
+    baseline = los[("point", "jacobi", False)]
+    assert baseline > 0.05, "the 1 ms Jacobi coupling's error is there to cut"
+    assert los[("mean", "gauss-seidel", False)] < baseline / 5
+    assert los[("mean", "gauss-seidel", True)] < baseline / 10
+    assert los[("mean", "jacobi", False)] > baseline

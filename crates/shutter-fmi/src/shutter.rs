@@ -11,7 +11,7 @@ use serde::{Deserialize, Serialize};
 use shutter_model::analysis::modes;
 use shutter_model::rotor::bearing::{BallSet, BearingProperties};
 use shutter_model::rotor::drive::{Segment, SpeedProfile};
-use shutter_model::rotor::outputs::{CHANNELS, CHANNEL_COUNT};
+use shutter_model::rotor::outputs::{CHANNELS, CHANNEL_COUNT, PLATE_CHANNELS};
 use shutter_model::rotor::parameters::{ParameterSpec, Parameters, RotorComposition, ValueKind, PARAMETER_TABLE};
 use shutter_model::rotor::reads::{unread_parameters, NominalSource, Unread};
 use shutter_model::rotor::simulation::{Simulation, SimulationSnapshot};
@@ -87,6 +87,8 @@ enum Role {
     Parameter(&'static ParameterSpec),
     DriveSource,
     Calculated(Calculated),
+    /// The mean of plate load i over the last communication step.
+    StepMean(usize),
 }
 
 /// Labels of `drive.source`, by value.
@@ -190,6 +192,21 @@ fn definition() -> Definition<Role> {
             real("Hz", None, None, None, None),
         ));
     }
+    // Last, so that adding them kept every other value reference.
+    for (i, c) in CHANNELS.iter().take(PLATE_CHANNELS).enumerate() {
+        rows.push(Row::output(
+            Role::StepMean(i),
+            format!("{}_mean", c.name),
+            format!(
+                "{} averaged over the last communication step: its integral over the step (by the solver, along its own \
+                 steps) divided by the step; {} itself before the first step. A master that steps this FMU first \
+                 (Gauss–Seidel) and holds it over the same step passes on the step's impulse exactly",
+                c.name, c.name
+            ),
+            real(c.unit, None, None, None, None),
+            vec![],
+        ));
+    }
     let d = defaults.drive;
     Definition {
         identifier: MODEL_IDENTIFIER,
@@ -219,6 +236,9 @@ struct SavedState {
     /// the profile is not stored as such because its open end (t = ∞) has no JSON form.
     line_start: Option<f64>,
     simulation: Option<SimulationSnapshot>,
+    /// The mean plate loads over the last communication step (`None` before the first).
+    #[serde(default)]
+    step_means: Option<[f64; PLATE_CHANNELS]>,
 }
 
 /// One instance of the shutter FMU.
@@ -237,6 +257,10 @@ pub struct ShutterSlave {
     /// The outputs at the current communication point, computed at their first read after a step,
     /// an input, a parameter or a restored state changed them; reading them again is a copy.
     outputs: Option<[f64; CHANNEL_COUNT]>,
+    /// The mean plate loads over the last communication step; before the first (or after an empty
+    /// one) there is none, and the mean outputs read the loads themselves, the limit of a mean over a
+    /// step that shrinks to nothing.
+    step_means: Option<[f64; PLATE_CHANNELS]>,
     /// The tolerance of fmi2SetupExperiment (fmi3EnterInitializationMode), when one was given.
     experiment_tolerance: Option<f64>,
     /// Whether the importer set omega or its derivative since instantiation or reset.
@@ -270,6 +294,7 @@ impl ShutterSlave {
             preview: None,
             evaluations: 0,
             outputs: None,
+            step_means: None,
             experiment_tolerance: None,
             input_set: false,
             derived: None,
@@ -385,6 +410,13 @@ impl ShutterSlave {
         self.outputs = None;
     }
 
+    fn step_mean(&mut self, i: usize) -> Result<f64, String> {
+        match self.step_means {
+            Some(means) => Ok(means[i]),
+            None => Ok(self.outputs()?[i]),
+        }
+    }
+
     fn derived(&mut self, d: Calculated) -> Result<f64, String> {
         let values = match self.derived.take() {
             // Kept values were computed from these parameters once they validated.
@@ -462,6 +494,7 @@ impl Slave for ShutterSlave {
             Role::Output(i) => Ok(self.outputs()?[i]),
             Role::Parameter(spec) => Ok((spec.get)(&self.parameters)),
             Role::Calculated(d) => self.derived(d),
+            Role::StepMean(i) => self.step_mean(i),
             Role::DriveSource => Err("drive.source is an Integer".into()),
         }
     }
@@ -471,8 +504,9 @@ impl Slave for ShutterSlave {
     fn get_reals(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<(), (usize, String)> {
         let table = INTERFACE.table();
         for (k, (vr, out)) in vrs.iter().zip(values.iter_mut()).enumerate() {
-            *out = match (table.role(*vr), &self.outputs) {
-                (Some(Role::Output(i)), Some(outputs)) => outputs[*i],
+            *out = match (table.role(*vr), &self.outputs, &self.step_means) {
+                (Some(Role::Output(i)), Some(outputs), _) => outputs[*i],
+                (Some(Role::StepMean(i)), _, Some(means)) => means[*i],
                 _ => self.get_real(*vr).map_err(|m| (k, m))?,
             };
         }
@@ -544,6 +578,7 @@ impl Slave for ShutterSlave {
     fn exit_initialization_mode(&mut self) -> Result<(), String> {
         self.parameters.validate().map_err(|e| e.to_string())?;
         self.simulation = Some(self.build()?);
+        self.step_means = None;
         self.setup_changed();
         self.check_setup();
         self.check_input(false);
@@ -567,11 +602,15 @@ impl Slave for ShutterSlave {
         // as the importer makes without setting it again.
         let before = sim.snapshot();
         let evaluations = sim.stats().evaluations;
-        let outcome = sim.advance_to(t + h);
+        let outcome = sim.advance_to_with_impulse(t + h);
         self.evaluations += sim.stats().evaluations.saturating_sub(evaluations);
         self.outputs = None;
         match outcome {
-            Ok(()) => Ok(()),
+            Ok(impulse) => {
+                // A step of no length has no mean but the loads themselves.
+                self.step_means = (h > 0.0).then(|| impulse.map(|j| j / h));
+                Ok(())
+            }
             Err(e) => {
                 sim.restore(&before);
                 Err(StepFailure::Discard(e.to_string()))
@@ -647,6 +686,9 @@ fn check_saved_state(saved: &SavedState) -> Result<(), String> {
     if let Some(snapshot) = &saved.simulation {
         snapshot.validate()?;
     }
+    if let Some(means) = saved.step_means.filter(|m| m.iter().any(|v| !v.is_finite())) {
+        return Err(format!("the step means in the state must be finite: {means:?}"));
+    }
     Ok(())
 }
 
@@ -663,6 +705,7 @@ impl ShutterSlave {
                 _ => None,
             }),
             simulation: self.simulation.as_ref().map(|s| s.snapshot()),
+            step_means: self.step_means,
         }
     }
 
@@ -685,6 +728,7 @@ impl ShutterSlave {
         self.omega = saved.omega;
         self.omega_slope = saved.omega_slope;
         self.start_time = saved.start_time;
+        self.step_means = saved.step_means;
         let previous = self.simulation.take();
         self.simulation = saved.simulation.as_ref().map(|snapshot| {
             let mut sim = rebuilt.or(previous).expect("reused when not rebuilt");

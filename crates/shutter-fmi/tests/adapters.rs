@@ -16,7 +16,7 @@ use shutter_fmi::{pointing, shutter, MODELS};
 use shutter_model::analysis::modes;
 use shutter_model::pointing::{PointingModel, PointingParameters, LOAD_NAMES};
 use shutter_model::rotor::drive::SpeedProfile;
-use shutter_model::rotor::outputs::CHANNELS;
+use shutter_model::rotor::outputs::{CHANNELS, PLATE_CHANNELS};
 use shutter_model::rotor::parameters::{ParameterSpec, Parameters, ValueKind, PARAMETER_TABLE};
 use shutter_model::Simulation;
 use std::f64::consts::PI;
@@ -169,7 +169,8 @@ fn every_parameter_row_writes_and_reads_its_own_parameter() {
 }
 
 /// The rows an importer sees: value reference = position, one row per name, the input first, every
-/// output channel in the library's order, the speed output depending on the input.
+/// output channel in the library's order, the speed output depending on the input, and last the
+/// plate loads' step means, which depend on no input (they are means over the step just taken).
 #[test]
 fn the_shutter_table_is_the_input_the_channels_and_the_parameters() {
     let info = shutter_info();
@@ -180,10 +181,17 @@ fn the_shutter_table_is_the_input_the_channels_and_the_parameters() {
     let omega = variable(info, "omega");
     assert_eq!(omega.causality, Causality::Input);
     let outputs: Vec<&str> = info.variables.iter().filter(|v| v.causality == Causality::Output).map(|v| v.name.as_str()).collect();
-    assert_eq!(outputs, CHANNELS.iter().map(|c| c.name).collect::<Vec<_>>());
+    let means: Vec<String> = CHANNELS[..PLATE_CHANNELS].iter().map(|c| format!("{}_mean", c.name)).collect();
+    let expected: Vec<&str> = CHANNELS.iter().map(|c| c.name).chain(means.iter().map(String::as_str)).collect();
+    assert_eq!(outputs, expected);
     for c in CHANNELS {
         let expected = if c.name == "shaft.speed" { vec![omega.value_reference] } else { vec![] };
         assert_eq!(variable(info, c.name).output_dependencies, expected, "{}", c.name);
+    }
+    let last = info.variables.len() - PLATE_CHANNELS;
+    for (v, (name, load)) in info.variables[last..].iter().zip(means.iter().zip(&CHANNELS)) {
+        assert_eq!((&v.name, &v.output_dependencies), (name, &vec![]));
+        assert!(matches!(&v.var_type, VariableType::Real { unit: Some(u), .. } if u == load.unit), "{}: {:?}", v.name, v.var_type);
     }
     let calculated = info.variables.iter().filter(|v| v.causality == Causality::CalculatedParameter).count();
     assert_eq!(calculated, 16, "five bearing figures, six composed rotor figures and five natural frequencies");
@@ -206,7 +214,9 @@ fn the_stroke_through_the_adapter_is_the_library_simulation() {
     for k in 0..150 {
         let t = k as f64 * STEP_S;
         step(&mut *slave, t, STEP_S);
-        library.advance_to(t + STEP_S).unwrap();
+        // The adapter integrates the loads' step means as it goes, the library does so when asked:
+        // only the work differs (the stiff method's quadrature points), never the solution.
+        library.advance_to_with_impulse(t + STEP_S).unwrap();
         assert_eq!(shutter_outputs(&mut *slave), library.outputs().to_array().to_vec(), "at t = {} s", t + STEP_S);
     }
     assert!(slave.work() >= 6 * 150, "at least one six-stage step per communication step: {}", slave.work());
@@ -269,7 +279,9 @@ fn the_experiment_start_time_is_where_the_simulation_starts() {
     for k in 0..20 {
         let t = t0 + k as f64 * STEP_S;
         step(&mut *slave, t, STEP_S);
-        library.advance_to(t + STEP_S).unwrap();
+        // The adapter integrates the loads' step means as it goes, the library does so when asked:
+        // only the work differs (the stiff method's quadrature points), never the solution.
+        library.advance_to_with_impulse(t + STEP_S).unwrap();
         assert_eq!(shutter_outputs(&mut *slave), library.outputs().to_array().to_vec(), "at t = {} s", t + STEP_S);
     }
 }

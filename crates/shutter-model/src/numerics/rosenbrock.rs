@@ -10,8 +10,8 @@
 
 use crate::numerics::linear::Jacobian;
 use crate::numerics::solver::{
-    check_state, emit_due_samples, error_norm, starting_step, ControllerState, OdeSystem, SampleClock, SolverError, SolverStats,
-    FRESH_ERROR, MODEL_ADVICE,
+    add_weighted, check_state, emit_due_samples, error_norm, starting_step, ControllerState, NoQuadrature, OdeSystem, Quadrature,
+    SampleClock, SolverError, SolverStats, FRESH_ERROR, MODEL_ADVICE,
 };
 
 /// A system that can also give its linearisation: the Jacobian ∂f/∂y and the explicit time
@@ -22,6 +22,21 @@ pub trait StiffSystem<const N: usize>: OdeSystem<N> {
     /// f, ∂f/∂y and ∂f/∂t at (t, y), together because they share the work.
     fn linearize(&self, t: f64, y: &[f64; N], dydt: &mut [f64; N], dfdt: &mut [f64; N], jacobian: &mut Self::Jacobian);
 }
+
+impl<const N: usize, S: StiffSystem<N>> StiffSystem<N> for NoQuadrature<'_, S> {
+    type Jacobian = S::Jacobian;
+
+    #[inline(always)]
+    fn linearize(&self, t: f64, y: &[f64; N], dydt: &mut [f64; N], dfdt: &mut [f64; N], jacobian: &mut Self::Jacobian) {
+        self.0.linearize(t, y, dydt, dfdt, jacobian);
+    }
+}
+
+/// Gauss–Legendre nodes (on [0, 1]) and weights of order 4, for quadratures over a step's dense
+/// output: the stages of a Rosenbrock method are not a quadrature rule of the method's order (the
+/// integrand's Jacobian would have to enter the stages), its dense output of order 3 is, and a rule
+/// exact for cubics loses nothing of it.
+const GAUSS_2: [(f64, f64); 2] = [(0.5 - 0.288_675_134_594_812_9, 0.5), (0.5 + 0.288_675_134_594_812_9, 0.5)];
 
 // RODAS4 in the form of Hairer's code, with the stages solved as g_i:
 //   (I/(γh) − J) g_i = f(t + αᵢh, y + Σⱼ aᵢⱼ gⱼ) + Σⱼ (cᵢⱼ/h) gⱼ + γᵢ h ∂f/∂t,
@@ -129,8 +144,22 @@ impl<const N: usize, J: Jacobian<N>> Rosenbrock<N, J> {
         t: &mut f64,
         y: &mut [f64; N],
         t_end: f64,
+        clock: Option<&mut SampleClock>,
+        emit: &mut dyn FnMut(f64, &[f64; N]),
+    ) -> Result<(), SolverError> {
+        self.advance_integrating(&NoQuadrature(sys), (t, y), t_end, clock, emit, &mut [])
+    }
+
+    /// [`Self::advance`], adding the integral of the system's quadratures over the accepted steps to
+    /// `integral`: two Gauss–Legendre points on each step's dense output, two evaluations a step.
+    pub fn advance_integrating<S: StiffSystem<N, Jacobian = J> + Quadrature<N, Q>, const Q: usize>(
+        &mut self,
+        sys: &S,
+        (t, y): (&mut f64, &mut [f64; N]),
+        t_end: f64,
         mut clock: Option<&mut SampleClock>,
         emit: &mut dyn FnMut(f64, &[f64; N]),
+        integral: &mut [f64; Q],
     ) -> Result<(), SolverError> {
         if !(t_end.is_finite() && t_end >= *t) {
             return Err(SolverError::BadInterval { from_s: *t, to_s: t_end });
@@ -257,12 +286,21 @@ impl<const N: usize, J: Jacobian<N>> Rosenbrock<N, J> {
             }
             check_state(sys, t_new, h, &y_new, MODEL_ADVICE)?;
             self.stats.steps += 1;
-            if let Some(c) = clock.as_deref_mut() {
-                if c.due_by(t_new) {
-                    self.prepare_dense();
-                    let y0 = *y;
-                    emit_due_samples(c, (*t, h, t_new), &y_new, |theta| self.dense_at(theta, &y0, &y_new), emit);
+            let due = clock.as_deref().is_some_and(|c| c.due_by(t_new));
+            if due || Q > 0 {
+                self.prepare_dense();
+            }
+            if Q > 0 {
+                let mut g = [[0.0; Q]; 2];
+                for ((theta, _), g) in GAUSS_2.iter().zip(&mut g) {
+                    sys.derivative_and_integrand(*t + theta * h, &self.dense_at(*theta, y, &y_new), &mut f, g);
                 }
+                self.stats.evaluations += 2;
+                add_weighted(integral, h, &[(GAUSS_2[0].1, &g[0]), (GAUSS_2[1].1, &g[1])]);
+            }
+            if let Some(c) = clock.as_deref_mut().filter(|_| due) {
+                let y0 = *y;
+                emit_due_samples(c, (*t, h, t_new), &y_new, |theta| self.dense_at(theta, &y0, &y_new), emit);
             }
             *y = y_new;
             *t = t_new;

@@ -14,6 +14,51 @@ pub trait OdeSystem<const N: usize> {
     }
 }
 
+/// A system with quadratures: Q quantities g(t, y) integrated along its solution that do not feed
+/// back into it (CVODES's quadrature variables, without error control of their own). The integrand
+/// comes with the derivative, from the same evaluation, so that integrating it costs no evaluation.
+///
+/// An explicit Runge–Kutta method integrates it with its own weights, ∫g ≈ h Σᵢ bᵢ g(tᵢ, Yᵢ): what the
+/// method would give for z' = g(t, y) appended to the state, at the method's order.
+pub trait Quadrature<const N: usize, const Q: usize>: OdeSystem<N> {
+    fn derivative_and_integrand(&self, t: f64, y: &[f64; N], dydt: &mut [f64; N], integrand: &mut [f64; Q]);
+}
+
+/// A system integrated without quadratures: what the plain `advance` of each method runs on, so
+/// that one stepping loop serves both and the plain one does no quadrature work at all (Q = 0).
+#[derive(Debug, Clone, Copy)]
+pub struct NoQuadrature<'a, S>(pub &'a S);
+
+impl<const N: usize, S: OdeSystem<N>> OdeSystem<N> for NoQuadrature<'_, S> {
+    #[inline(always)]
+    fn derivative(&self, t: f64, y: &[f64; N], dydt: &mut [f64; N]) {
+        self.0.derivative(t, y, dydt);
+    }
+
+    fn admissible(&self, y: &[f64; N]) -> Result<(), String> {
+        self.0.admissible(y)
+    }
+}
+
+impl<const N: usize, S: OdeSystem<N>> Quadrature<N, 0> for NoQuadrature<'_, S> {
+    #[inline(always)]
+    fn derivative_and_integrand(&self, t: f64, y: &[f64; N], dydt: &mut [f64; N], _: &mut [f64; 0]) {
+        self.0.derivative(t, y, dydt);
+    }
+}
+
+/// Adds h Σᵢ wᵢ gᵢ to `integral`: a step's quadrature from the integrands at its stages.
+#[inline(always)]
+pub(crate) fn add_weighted<const Q: usize>(integral: &mut [f64; Q], h: f64, weighted: &[(f64, &[f64; Q])]) {
+    for (j, sum) in integral.iter_mut().enumerate() {
+        let mut step = 0.0;
+        for (w, g) in weighted {
+            step += w * g[j];
+        }
+        *sum += h * step;
+    }
+}
+
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SolverError {
     #[error("the state became non-finite at t = {t_s} s (step {step_s:.3e} s): the integration diverged; reduce solver.max_step or check the parameters")]
@@ -127,30 +172,36 @@ impl<const N: usize> Rk4<N> {
         Self { max_step_s, stats: SolverStats::default() }
     }
 
-    fn step<S: OdeSystem<N>>(&mut self, sys: &S, t: f64, h: f64, y: &mut [f64; N]) {
+    /// One step; the quadrature's integral over it is added to `integral` only once the caller
+    /// keeps the step, so it is returned apart.
+    fn step<S: Quadrature<N, Q>, const Q: usize>(&mut self, sys: &S, t: f64, h: f64, y: &mut [f64; N]) -> [f64; Q] {
         let mut k1 = [0.0; N];
         let mut k2 = [0.0; N];
         let mut k3 = [0.0; N];
         let mut k4 = [0.0; N];
+        let mut g = [[0.0; Q]; 4];
         let mut tmp = [0.0; N];
-        sys.derivative(t, y, &mut k1);
+        sys.derivative_and_integrand(t, y, &mut k1, &mut g[0]);
         for i in 0..N {
             tmp[i] = y[i] + 0.5 * h * k1[i];
         }
-        sys.derivative(t + 0.5 * h, &tmp, &mut k2);
+        sys.derivative_and_integrand(t + 0.5 * h, &tmp, &mut k2, &mut g[1]);
         for i in 0..N {
             tmp[i] = y[i] + 0.5 * h * k2[i];
         }
-        sys.derivative(t + 0.5 * h, &tmp, &mut k3);
+        sys.derivative_and_integrand(t + 0.5 * h, &tmp, &mut k3, &mut g[2]);
         for i in 0..N {
             tmp[i] = y[i] + h * k3[i];
         }
-        sys.derivative(t + h, &tmp, &mut k4);
+        sys.derivative_and_integrand(t + h, &tmp, &mut k4, &mut g[3]);
         for i in 0..N {
             y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
         }
         self.stats.steps += 1;
         self.stats.evaluations += 4;
+        let mut step_integral = [0.0; Q];
+        add_weighted(&mut step_integral, h, &[(1.0 / 6.0, &g[0]), (1.0 / 3.0, &g[1]), (1.0 / 3.0, &g[2]), (1.0 / 6.0, &g[3])]);
+        step_integral
     }
 
     /// Advances (t, y) to `t_end`, calling `emit` at each due sample time (landing on it exactly).
@@ -160,8 +211,22 @@ impl<const N: usize> Rk4<N> {
         t: &mut f64,
         y: &mut [f64; N],
         t_end: f64,
+        clock: Option<&mut SampleClock>,
+        emit: &mut dyn FnMut(f64, &[f64; N]),
+    ) -> Result<(), SolverError> {
+        self.advance_integrating(&NoQuadrature(sys), (t, y), t_end, clock, emit, &mut [])
+    }
+
+    /// [`Self::advance`], adding the integral of the system's quadratures over the steps taken to
+    /// `integral`.
+    pub fn advance_integrating<S: Quadrature<N, Q>, const Q: usize>(
+        &mut self,
+        sys: &S,
+        (t, y): (&mut f64, &mut [f64; N]),
+        t_end: f64,
         mut clock: Option<&mut SampleClock>,
         emit: &mut dyn FnMut(f64, &[f64; N]),
+        integral: &mut [f64; Q],
     ) -> Result<(), SolverError> {
         if !(t_end.is_finite() && t_end >= *t) {
             return Err(SolverError::BadInterval { from_s: *t, to_s: t_end });
@@ -180,9 +245,12 @@ impl<const N: usize> Rk4<N> {
                     let t_step = t0 + k as f64 * h;
                     // Only a checked state is kept: on failure (t, y) stay at the last good step.
                     let mut next = *y;
-                    self.step(sys, t_step, h, &mut next);
+                    let step_integral = self.step(sys, t_step, h, &mut next);
                     check_state(sys, t_step + h, h, &next, RK4_ADVICE)?;
                     *y = next;
+                    for (sum, part) in integral.iter_mut().zip(step_integral) {
+                        *sum += part;
+                    }
                     *t = t_step + h;
                 }
             }
@@ -352,8 +420,22 @@ impl<const N: usize> DormandPrince<N> {
         t: &mut f64,
         y: &mut [f64; N],
         t_end: f64,
+        clock: Option<&mut SampleClock>,
+        emit: &mut dyn FnMut(f64, &[f64; N]),
+    ) -> Result<(), SolverError> {
+        self.advance_integrating(&NoQuadrature(sys), (t, y), t_end, clock, emit, &mut [])
+    }
+
+    /// [`Self::advance`], adding the integral of the system's quadratures over the accepted steps to
+    /// `integral`, with the 5th-order weights of the solution itself.
+    pub fn advance_integrating<S: Quadrature<N, Q>, const Q: usize>(
+        &mut self,
+        sys: &S,
+        (t, y): (&mut f64, &mut [f64; N]),
+        t_end: f64,
         mut clock: Option<&mut SampleClock>,
         emit: &mut dyn FnMut(f64, &[f64; N]),
+        integral: &mut [f64; Q],
     ) -> Result<(), SolverError> {
         if !(t_end.is_finite() && t_end >= *t) {
             return Err(SolverError::BadInterval { from_s: *t, to_s: t_end });
@@ -370,7 +452,9 @@ impl<const N: usize> DormandPrince<N> {
         // The right-hand side may have changed since the last call (a drive corner, a new input), so
         // the first stage is evaluated afresh instead of reusing the last step's FSAL stage.
         let mut f0 = [0.0; N];
-        sys.derivative(*t, y, &mut f0);
+        // The integrand at each stage, the last one carried over with the derivative.
+        let mut g = [[0.0; Q]; 7];
+        sys.derivative_and_integrand(*t, y, &mut f0, &mut g[0]);
         self.stats.evaluations += 1;
         self.k[0] = f0;
         if self.h_next <= 0.0 {
@@ -395,28 +479,28 @@ impl<const N: usize> DormandPrince<N> {
             for i in 0..N {
                 stage[i] = y[i] + h * A21 * k[0][i];
             }
-            sys.derivative(*t + C2 * h, &stage, &mut k[1]);
+            sys.derivative_and_integrand(*t + C2 * h, &stage, &mut k[1], &mut g[1]);
             for i in 0..N {
                 stage[i] = y[i] + h * (A31 * k[0][i] + A32 * k[1][i]);
             }
-            sys.derivative(*t + C3 * h, &stage, &mut k[2]);
+            sys.derivative_and_integrand(*t + C3 * h, &stage, &mut k[2], &mut g[2]);
             for i in 0..N {
                 stage[i] = y[i] + h * (A41 * k[0][i] + A42 * k[1][i] + A43 * k[2][i]);
             }
-            sys.derivative(*t + C4 * h, &stage, &mut k[3]);
+            sys.derivative_and_integrand(*t + C4 * h, &stage, &mut k[3], &mut g[3]);
             for i in 0..N {
                 stage[i] = y[i] + h * (A51 * k[0][i] + A52 * k[1][i] + A53 * k[2][i] + A54 * k[3][i]);
             }
-            sys.derivative(*t + C5 * h, &stage, &mut k[4]);
+            sys.derivative_and_integrand(*t + C5 * h, &stage, &mut k[4], &mut g[4]);
             for i in 0..N {
                 stage[i] = y[i] + h * (A61 * k[0][i] + A62 * k[1][i] + A63 * k[2][i] + A64 * k[3][i] + A65 * k[4][i]);
             }
             let t_new = if last { t_end } else { *t + h };
-            sys.derivative(t_new, &stage, &mut k[5]);
+            sys.derivative_and_integrand(t_new, &stage, &mut k[5], &mut g[5]);
             for i in 0..N {
                 y_new[i] = y[i] + h * (A71 * k[0][i] + A73 * k[2][i] + A74 * k[3][i] + A75 * k[4][i] + A76 * k[5][i]);
             }
-            sys.derivative(t_new, &y_new, &mut k[6]);
+            sys.derivative_and_integrand(t_new, &y_new, &mut k[6], &mut g[6]);
             self.stats.evaluations += 6;
             for i in 0..N {
                 err[i] = h * (E1 * k[0][i] + E3 * k[2][i] + E4 * k[3][i] + E5 * k[4][i] + E6 * k[5][i] + E7 * k[6][i]);
@@ -451,6 +535,7 @@ impl<const N: usize> DormandPrince<N> {
             }
             check_state(sys, t_new, h, &y_new, MODEL_ADVICE)?;
             self.stats.steps += 1;
+            add_weighted(integral, h, &[(A71, &g[0]), (A73, &g[2]), (A74, &g[3]), (A75, &g[4]), (A76, &g[5])]);
             if let Some(c) = clock.as_deref_mut() {
                 if c.due_by(t_new) {
                     self.prepare_dense(y, &y_new, h);
@@ -464,6 +549,7 @@ impl<const N: usize> DormandPrince<N> {
                 return Ok(());
             }
             self.k[0] = self.k[6];
+            g[0] = g[6];
         }
     }
 

@@ -3,11 +3,11 @@
 
 use crate::numerics::linear::SecondOrderJacobian;
 use crate::numerics::rosenbrock::StiffSystem;
-use crate::numerics::solver::OdeSystem;
+use crate::numerics::solver::{OdeSystem, Quadrature};
 use crate::rotor::bearing::{BallSet, BallSetLoad, DOF};
 use crate::rotor::drive::{Ripple, Segment};
 use crate::rotor::excitation::{Excitation, Kinematics};
-use crate::rotor::outputs::Outputs;
+use crate::rotor::outputs::{Outputs, PLATE_CHANNELS};
 use crate::rotor::parameters::{ParameterError, Parameters, RotorComposition};
 use nalgebra::{Matrix5, Vector5};
 
@@ -212,17 +212,25 @@ impl ShutterModel {
         self.evaluate_with::<true>(t, y)
     }
 
-    /// The plate outputs of docs/model.md §7 at (t, y).
-    pub fn outputs(&self, t: f64, y: &State) -> Outputs {
-        let e = self.evaluate(t, y);
+    /// The plate loads of docs/model.md §7 behind an evaluation: (Fx, Fy, Fz) [N] and (Mx, My, Mz)
+    /// [N·m] at the plate reference point.
+    #[inline(always)]
+    fn plate_loads(&self, e: &Evaluation) -> ([f64; 3], [f64; 3]) {
         let f = [-e.support_force[0], -e.support_force[1], -e.support_force[2]];
         let m_o = [-self.rotor.inertia_polar * e.omega_dot_rad_s2, -e.support_force[3], -e.support_force[4]];
         let p = self.plate_offset_m;
         // M_P = M_O − p × F.
         let moment = [m_o[0] - (p[1] * f[2] - p[2] * f[1]), m_o[1] - (p[2] * f[0] - p[0] * f[2]), m_o[2] - (p[0] * f[1] - p[1] * f[0])];
+        (f, moment)
+    }
+
+    /// The plate outputs of docs/model.md §7 at (t, y).
+    pub fn outputs(&self, t: f64, y: &State) -> Outputs {
+        let e = self.evaluate(t, y);
+        let (force_n, moment_n_m) = self.plate_loads(&e);
         Outputs {
-            force_n: f,
-            moment_n_m: moment,
+            force_n,
+            moment_n_m,
             displacement: [y[0], y[1], y[2], y[3], y[4]],
             angle_rad: y[ANGLE],
             speed_rad_s: e.omega_rad_s,
@@ -344,6 +352,21 @@ impl OdeSystem<STATE_LEN> for ShutterModel {
             ));
         }
         Ok(())
+    }
+}
+
+/// The plate loads as the solution's quadratures: their integral over a step is the impulse the
+/// plate takes, (Fx, Fy, Fz, Mx, My, Mz) in the order of the output channels.
+impl Quadrature<STATE_LEN, PLATE_CHANNELS> for ShutterModel {
+    #[inline]
+    fn derivative_and_integrand(&self, t: f64, y: &State, dydt: &mut State, loads: &mut [f64; PLATE_CHANNELS]) {
+        let e = self.evaluate_with::<false>(t, y);
+        dydt[..5].copy_from_slice(&y[5..10]);
+        dydt[5..10].copy_from_slice(&e.acceleration);
+        dydt[ANGLE] = e.omega_rad_s;
+        let (f, m) = self.plate_loads(&e);
+        loads[..3].copy_from_slice(&f);
+        loads[3..].copy_from_slice(&m);
     }
 }
 

@@ -3,11 +3,13 @@
 //! command line and a co-simulation step need.
 
 use crate::numerics::rosenbrock::{Rosenbrock, StiffSystem};
-use crate::numerics::solver::{ControllerState, DormandPrince, Rk4, SampleClock, SolverError, SolverStats, FRESH_ERROR};
+use crate::numerics::solver::{
+    ControllerState, DormandPrince, NoQuadrature, Quadrature, Rk4, SampleClock, SolverError, SolverStats, FRESH_ERROR,
+};
 use crate::numerics::switching::{MethodSwitch, STRETCH_STEPS};
 use crate::rotor::drive::SpeedProfile;
 use crate::rotor::dynamics::{ModelError, ShutterModel, State, STATE_LEN};
-use crate::rotor::outputs::Outputs;
+use crate::rotor::outputs::{Outputs, PLATE_CHANNELS};
 use crate::rotor::parameters::{Parameters, SolverMethod};
 
 // One per simulation, matched once per advance: a box would only add an indirection.
@@ -22,6 +24,37 @@ enum Integrator {
 
 type StiffIntegrator = Rosenbrock<STATE_LEN, <ShutterModel as StiffSystem<STATE_LEN>>::Jacobian>;
 
+/// What the integrators run on: the model with its plate loads as quadratures (Q = 6), or the
+/// model without them (Q = 0).
+trait Integrable<const Q: usize>:
+    StiffSystem<STATE_LEN, Jacobian = <ShutterModel as StiffSystem<STATE_LEN>>::Jacobian> + Quadrature<STATE_LEN, Q>
+{
+}
+
+impl<const Q: usize, S> Integrable<Q> for S where
+    S: StiffSystem<STATE_LEN, Jacobian = <ShutterModel as StiffSystem<STATE_LEN>>::Jacobian> + Quadrature<STATE_LEN, Q>
+{
+}
+
+impl Integrator {
+    fn advance<S: Integrable<Q>, const Q: usize>(
+        &mut self,
+        (model, sys): (&ShutterModel, &S),
+        (t, y): (&mut f64, &mut State),
+        t_end: f64,
+        clock: Option<&mut SampleClock>,
+        emit: &mut dyn FnMut(f64, &State),
+        integral: &mut [f64; Q],
+    ) -> Result<(), SolverError> {
+        match self {
+            Integrator::Rk4(s) => s.advance_integrating(sys, (t, y), t_end, clock, emit, integral),
+            Integrator::Adaptive(s) => s.advance_integrating(sys, (t, y), t_end, clock, emit, integral),
+            Integrator::Rosenbrock(s) => s.advance_integrating(sys, (t, y), t_end, clock, emit, integral),
+            Integrator::Automatic(a) => a.advance((model, sys), (t, y), t_end, clock, emit, integral),
+        }
+    }
+}
+
 /// Dormand–Prince and RODAS4 under a [`MethodSwitch`]: explicit while the bearing modes ring, stiff
 /// once the solution is smooth enough for steps the explicit method's stability limit forbids.
 #[derive(Debug, Clone)]
@@ -32,15 +65,16 @@ struct Automatic {
 }
 
 impl Automatic {
-    /// Advances to exactly `t_end` in stretches of the active method, the switch deciding between them.
-    fn advance(
+    /// Advances to exactly `t_end` in stretches of the active method, the switch deciding between
+    /// them, integrating the quadratures of `sys` (the model, or the model without them).
+    fn advance<S: Integrable<Q>, const Q: usize>(
         &mut self,
-        model: &ShutterModel,
-        t: &mut f64,
-        y: &mut State,
+        (model, sys): (&ShutterModel, &S),
+        (t, y): (&mut f64, &mut State),
         t_end: f64,
         mut clock: Option<&mut SampleClock>,
         emit: &mut dyn FnMut(f64, &State),
+        integral: &mut [f64; Q],
     ) -> Result<(), SolverError> {
         let line = |t: f64| {
             let (speed, slope) = model.segment().nominal(t);
@@ -55,7 +89,7 @@ impl Automatic {
             if self.switch.stiff {
                 // Steps the explicit method would take eight of for one are not worth refining to.
                 self.stiff.step_floor_s = self.switch.explicit_mean_step_s / 8.0;
-                match self.stiff.advance(model, t, y, t_end, clock.as_deref_mut(), emit) {
+                match self.stiff.advance_integrating(sys, (t, y), t_end, clock.as_deref_mut(), emit, integral) {
                     // (t, y) are at its last accepted step: the explicit method goes on from there.
                     Err(SolverError::StepTooSmall { .. } | SolverError::NonFinite { .. }) => {
                         self.switch.stiff_failed();
@@ -65,7 +99,7 @@ impl Automatic {
                     result => result?,
                 }
             } else {
-                self.explicit.advance(model, t, y, t_end, clock.as_deref_mut(), emit)?;
+                self.explicit.advance_integrating(sys, (t, y), t_end, clock.as_deref_mut(), emit, integral)?;
             }
             if let Some(step) = self.switch.record(self.stats().steps - steps_before, *t - from) {
                 if self.switch.stiff {
@@ -145,11 +179,15 @@ impl SimulationSnapshot {
     }
 }
 
-/// A sampled run: time and every output channel at each sample.
+/// A sampled run: time and every output channel at each sample, and for a run that lands on each
+/// sample ([`Simulation::run_stepped`]) the plate loads' means over the interval ending there.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct TimeSeries {
     pub time_s: Vec<f64>,
     pub samples: Vec<Outputs>,
+    /// (Fx, Fy, Fz, Mx, My, Mz) averaged over the interval that ends at each sample (at the first
+    /// sample, the loads there); empty for a run sampled from the dense output.
+    pub step_means: Vec<[f64; PLATE_CHANNELS]>,
 }
 
 impl TimeSeries {
@@ -262,7 +300,17 @@ impl Simulation {
 
     /// Advances to exactly `t_end`, never stepping across a corner of the speed profile.
     pub fn advance_to(&mut self, t_end: f64) -> Result<(), SolverError> {
-        self.run(t_end, None, &mut |_, _| {})
+        self.run(t_end, None, &mut |_, _| {}, None)
+    }
+
+    /// [`Self::advance_to`], returning the impulse of the plate loads over the interval: the integral
+    /// of (Fx, Fy, Fz) [N·s] and (Mx, My, Mz) [N·m·s], integrated by the solver along its own steps
+    /// (docs/model.md §7), so that divided by the interval it is the loads' mean over it. On an
+    /// empty interval it is zero.
+    pub fn advance_to_with_impulse(&mut self, t_end: f64) -> Result<[f64; PLATE_CHANNELS], SolverError> {
+        let mut impulse = [0.0; PLATE_CHANNELS];
+        self.run(t_end, None, &mut |_, _| {}, Some(&mut impulse))?;
+        Ok(impulse)
     }
 
     /// Advances to `t_end`, emitting the outputs every `interval_s` from the current time on
@@ -270,14 +318,56 @@ impl Simulation {
     pub fn run_sampled(&mut self, t_end: f64, interval_s: f64) -> Result<TimeSeries, SolverError> {
         let mut series = TimeSeries::default();
         let mut clock = SampleClock::new(self.time_s, interval_s);
-        self.run(t_end, Some(&mut clock), &mut |t, outputs| {
-            series.time_s.push(t);
-            series.samples.push(outputs);
-        })?;
+        self.run(
+            t_end,
+            Some(&mut clock),
+            &mut |t, outputs| {
+                series.time_s.push(t);
+                series.samples.push(outputs);
+            },
+            None,
+        )?;
         Ok(series)
     }
 
-    fn run(&mut self, t_end: f64, mut clock: Option<&mut SampleClock>, sink: &mut dyn FnMut(f64, Outputs)) -> Result<(), SolverError> {
+    /// Advances to `t_end` landing on every `interval_s` from the current time on, as a co-simulation
+    /// master steps the FMU (the grid as [`Self::run_sampled`]'s), and records the outputs at each
+    /// point with the plate loads' mean over the interval that ends there, integrated by the solver
+    /// ([`Self::advance_to_with_impulse`]); at the first point, the loads themselves.
+    pub fn run_stepped(&mut self, t_end: f64, interval_s: f64) -> Result<TimeSeries, SolverError> {
+        if !(t_end.is_finite() && t_end >= self.time_s) {
+            return Err(SolverError::BadInterval { from_s: self.time_s, to_s: t_end });
+        }
+        let origin = self.time_s;
+        let slack = SampleClock::new(origin, interval_s).slack_s();
+        let mut series = TimeSeries::default();
+        let first = self.outputs();
+        series.time_s.push(origin);
+        series.samples.push(first);
+        series.step_means.push([first.force_n, first.moment_n_m].concat().try_into().expect("six loads"));
+        for k in 1u64.. {
+            // From the index, so the points do not drift; the last may lie a few ulps beyond t_end.
+            let t = origin + k as f64 * interval_s;
+            if t > t_end + slack {
+                break;
+            }
+            let (from, to) = (self.time_s, t.min(t_end));
+            let impulse = self.advance_to_with_impulse(to)?;
+            series.time_s.push(to);
+            series.samples.push(self.outputs());
+            series.step_means.push(impulse.map(|j| j / (to - from)));
+        }
+        Ok(series)
+    }
+
+    /// Advances to `t_end` segment by segment, adding the plate loads' impulse to `impulse` if given.
+    fn run(
+        &mut self,
+        t_end: f64,
+        mut clock: Option<&mut SampleClock>,
+        sink: &mut dyn FnMut(f64, Outputs),
+        mut impulse: Option<&mut [f64; PLATE_CHANNELS]>,
+    ) -> Result<(), SolverError> {
         if !(t_end.is_finite() && t_end >= self.time_s) {
             return Err(SolverError::BadInterval { from_s: self.time_s, to_s: t_end });
         }
@@ -291,11 +381,10 @@ impl Simulation {
             let model = &self.model;
             let mut emit = |t: f64, y: &State| sink(t, model.outputs(t, y));
             let (t, y) = (&mut self.time_s, &mut self.state);
-            match &mut self.integrator {
-                Integrator::Rk4(s) => s.advance(model, t, y, stop, clock.as_deref_mut(), &mut emit)?,
-                Integrator::Adaptive(s) => s.advance(model, t, y, stop, clock.as_deref_mut(), &mut emit)?,
-                Integrator::Rosenbrock(s) => s.advance(model, t, y, stop, clock.as_deref_mut(), &mut emit)?,
-                Integrator::Automatic(a) => a.advance(model, t, y, stop, clock.as_deref_mut(), &mut emit)?,
+            let clock = clock.as_deref_mut();
+            match impulse.as_deref_mut() {
+                Some(impulse) => self.integrator.advance((model, model), (t, y), stop, clock, &mut emit, impulse)?,
+                None => self.integrator.advance((model, &NoQuadrature(model)), (t, y), stop, clock, &mut emit, &mut [])?,
             }
             if self.time_s >= t_end {
                 // Outputs read between calls belong to the interval that starts now.
