@@ -35,13 +35,15 @@ FMI2_ERROR = 3
 
 
 def cli_simulate(cli, tmp_path, *, profile, dt, duration, start_values, name="cli.csv"):
-    """`shutter-fmu simulate` with the FMU's start values as --set (drive.source is the FMU's own)."""
+    """`shutter-fmu simulate` with the FMU's start values as --set (drive.source is the FMU's own),
+    landing on every dt as a master steps the FMU, with the loads' step means beside the channels."""
     sets = []
     for key, value in start_values.items():
         if key != "drive.source":
             sets += ["--set", f"{key}={value!r}"]
     out = tmp_path / name
-    cmd = [str(cli), "simulate", "--profile", profile, "--dt", repr(dt), "--duration", repr(duration), "--out", str(out), *sets]
+    cmd = [str(cli), "simulate", "--profile", profile, "--step-means", "--dt", repr(dt), "--duration", repr(duration), "--out",
+           str(out), *sets]
     proc = subprocess.run(cmd, capture_output=True, text=True)
     assert proc.returncode == 0, f"{' '.join(cmd)} failed: {proc.stderr}"
     return np.genfromtxt(out, delimiter=",", names=True, deletechars="")
