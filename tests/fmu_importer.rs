@@ -293,13 +293,13 @@ fn run_fmu(fmu: &Fmu, signal: &Signal, times: &[f64]) -> Vec<Sample> {
 }
 
 /// The same experiment in the library itself: a speed table through the signal's corners,
-/// advanced to the same communication points.
+/// advanced to the same communication points with the loads' step means, as the FMU advances.
 fn run_library(setup: &Setup, times: &[f64]) -> Vec<Sample> {
     let profile = SpeedProfile::table(setup.signal.corners.clone()).unwrap();
     let mut sim = Simulation::new(&setup.parameters(), profile).unwrap();
     let mut samples = vec![sim.outputs().to_array()];
     for &t in &times[1..] {
-        sim.advance_to(t).unwrap();
+        sim.advance_to_with_impulse(t).unwrap();
         samples.push(sim.outputs().to_array());
     }
     samples
@@ -366,13 +366,12 @@ fn lifecycle_matches_the_library_simulation() {
     assert_eq!(fmu.outputs(), *samples.last().unwrap());
     drop(fmu); // fmi2FreeInstance
 
-    // The default solver: the two runs may hand over between Dormand–Prince and RODAS4 at other
-    // instants, the FMU's steps ending on every communication point. Each controls the error of
-    // the states at 1e-9 of their scales (δ₀ for displacements); an output whose peak is a small
-    // share of its scale (Fx here: 2.5 mN, against k_axial δ₀ ≈ 39 N, through the axial–tilt
-    // coupling m_p r) may see that error grown relative to its peak by as much, up to 1.6e-5;
-    // measured 4.3e-7, bounded at 1e-6.
-    assert_agrees_with_library(&samples, &run_library(&setup, &times), 1e-6, "default solver");
+    // The default solver, the library integrating the step means as the FMU does: both hand over
+    // between Dormand–Prince and RODAS4 at the same instants, and the runs differ only where the
+    // FMU's speed lines (one per step, from the input and its derivative) and the library's table
+    // round differently: 1e-8, as for Dormand–Prince alone (measured 9.5e-9). Without the means the
+    // library would weigh a stiff step as cheaper and hand over elsewhere (1.3e-6 of Fx's peak).
+    assert_agrees_with_library(&samples, &run_library(&setup, &times), 1e-8, "default solver");
     // Dormand–Prince alone steps alike in both runs but for the communication points: 1e-8.
     let mut adaptive = setup.clone();
     adaptive.reals.push(("solver.max_step", 1e-3));
