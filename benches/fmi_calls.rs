@@ -37,7 +37,7 @@ use shutter_model::rotor::outputs::channel_index;
 use shutter_model::{Parameters, Simulation};
 use std::ffi::CString;
 use std::path::{Path, PathBuf};
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 const OK: fmi2Status = fmi2Status_fmi2OK;
 const LOADS: [&str; 6] = ["Fx", "Fy", "Fz", "Mx", "My", "Mz"];
@@ -310,6 +310,50 @@ fn stroke_direct(solver: &SolverSetting, h: f64, stop: f64, means: bool) -> f64 
     last
 }
 
+/// Rounds of the paired FMU/library measurement: enough for quartiles of the ratio.
+const PAIRED_ROUNDS: usize = 21;
+
+/// The FMU over the library alone, measured in pairs: each round times one FMU run and one library
+/// run back to back, in alternating order, and the ratio is taken per round. A shared host's load
+/// drifts over the seconds a criterion group takes; within a pair it hardly does, so the pairs'
+/// median ratio is steadier than the ratio of two medians taken minutes apart. Prints a
+/// `cosim-paired:` line (read by scripts/bench_summary.py).
+fn paired_ratio(shutter: &Subject, v: &CosimVariables, solver: &SolverSetting, (label, h): (&str, f64), stop: f64) {
+    let time = |f: &mut dyn FnMut() -> f64| {
+        let started = Instant::now();
+        black_box(f());
+        started.elapsed().as_secs_f64()
+    };
+    let (mut ratios, mut fmu_s, mut library_s) = (Vec::new(), Vec::new(), Vec::new());
+    for round in 0..PAIRED_ROUNDS {
+        let mut through = || stroke_through_fmu(shutter, v, solver, h, stop);
+        let mut direct = || stroke_direct(solver, h, stop, true);
+        let (a, b) = if round % 2 == 0 {
+            let a = time(&mut through);
+            (a, time(&mut direct))
+        } else {
+            let b = time(&mut direct);
+            (time(&mut through), b)
+        };
+        ratios.push(a / b);
+        fmu_s.push(a);
+        library_s.push(b);
+    }
+    let quantile = |x: &mut Vec<f64>, q: f64| {
+        x.sort_by(f64::total_cmp);
+        x[((x.len() - 1) as f64 * q).round() as usize]
+    };
+    println!(
+        "cosim-paired: step={label} solver={} rounds={PAIRED_ROUNDS} ratio_median={:.4} ratio_q1={:.4} ratio_q3={:.4} fmu_s={:.6} library_s={:.6}",
+        solver.label,
+        quantile(&mut ratios, 0.5),
+        quantile(&mut ratios, 0.25),
+        quantile(&mut ratios, 0.75),
+        quantile(&mut fmu_s, 0.5),
+        quantile(&mut library_s, 0.5)
+    );
+}
+
 fn bench_cosimulation(c: &mut Criterion, shutter: &Subject) {
     let d = &shutter._unpacked.description;
     let stop = d.default_experiment.stop_s.expect("the shutter FMU states its stop time");
@@ -337,6 +381,7 @@ fn bench_cosimulation(c: &mut Criterion, shutter: &Subject) {
                 solver.label
             );
             println!("cosim: step={label} solver={} sim_s={stop}", solver.label);
+            paired_ratio(shutter, &v, solver, (label, h), stop);
             // The previous default keeps its historical ids (cosim/<step>/fmu), the others are suffixed.
             let suffix = if solver.method == 0 { String::new() } else { format!("_{}", solver.label) };
             group.bench_function(format!("{label}/fmu{suffix}"), |b| b.iter(|| stroke_through_fmu(shutter, &v, solver, h, stop)));

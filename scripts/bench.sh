@@ -108,7 +108,7 @@ if [[ "$suite" == summary ]]; then
     ${pin[@]+"${pin[@]}"} .venv/bin/python scripts/bench_defaults.py target/release/shutter-fmu --runs long,constant --json "$defaults"
     echo
     echo "== the default path, one run =="
-    .venv/bin/python scripts/bench_summary.py --defaults "$defaults" --criterion "$criterion_dir" --since "$stamp" \
+    .venv/bin/python scripts/bench_summary.py --defaults "$defaults" --criterion "$criterion_dir" --since "$stamp" --log "$log" \
         ${BENCH_SUMMARY_OUT:+--out "$BENCH_SUMMARY_OUT"}
     rm -f "$defaults"
     exit 0
@@ -164,6 +164,8 @@ if [[ "$suite" == fmi ]]; then
     done
     echo "(direct: the library with the loads' step means, the FMU's work; per step = (FMU − direct) / steps: what the FMI"
     echo " calls of one communication step add to the physics; means cost = direct / the library without the step means.)"
+    echo "FMU/library in paired rounds (one FMU run and one library run back to back; median and quartiles of the ratios):"
+    grep '^cosim-paired: ' "$log" | sed 's/^cosim-paired: /  /' || true
     exit 0
 fi
 

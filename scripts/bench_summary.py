@@ -5,7 +5,12 @@ criterion's medians of `benches/fmi_calls.rs` (the FMU in co-simulation beside t
 the FMI calls beside the Reference FMUs). Only estimates written after `--since` count, so every
 figure and ratio comes from the same run.
 
-Usage: bench_summary.py --defaults FILE.json --criterion DIR --since STAMP [--out FILE.md]
+The FMU's ratio to the library comes from the benchmark's paired rounds (`cosim-paired:` lines of
+its log: one FMU run and one library run back to back, the median of the per-round ratios with its
+quartiles), which a shared host's drifting load disturbs far less than two criterion medians taken
+minutes apart.
+
+Usage: bench_summary.py --defaults FILE.json --criterion DIR --since STAMP --log BENCH.log [--out FILE.md]
 """
 
 import argparse
@@ -50,7 +55,18 @@ def references(criterion, since):
     return names
 
 
-def table(defaults, criterion, since):
+def paired(log):
+    """{(step label, solver): {field: value}} from the benchmark log's `cosim-paired:` lines."""
+    rows = {}
+    with open(log) as f:
+        for line in f:
+            if line.startswith("cosim-paired:"):
+                fields = dict(item.split("=", 1) for item in line.split()[1:])
+                rows[(fields["step"], fields["solver"])] = fields
+    return rows
+
+
+def table(defaults, criterion, since, pairs):
     out = ["| what | measured | ratio | against |", "|---|---|---|---|"]
     for run in defaults:
         if run["configuration"] == "default":
@@ -59,15 +75,21 @@ def table(defaults, criterion, since):
                        f"error {run['error']:.1e} of peak |")
     for label, key, steps in COSIM:
         fmu = median_ns(criterion, f"cosim/{key}_fmu_automatic", since)
-        library = median_ns(criterion, f"cosim/{key}_direct_automatic", since)
-        if fmu is None or library is None:
+        previous = median_ns(criterion, f"cosim/{key}_fmu", since)
+        pair = pairs.get((key, "automatic"))
+        if fmu is None or pair is None:
             continue
-        out.append(f"| FMU, default stroke at {label} steps (set ω, fmi2DoStep, get the loads) | "
-                   f"{STROKE_S * 1e9 / fmu:.0f}× real time | {fmu / library:.3f} | the library alone, same steps "
-                   f"({(fmu - library) / steps:.0f} ns a step more) |")
+        vs_previous = f"{previous / fmu:.2f}×" if previous else "–"
+        out.append(f"| FMU, default stroke at {label} steps (set ω and dω/dt, fmi2DoStep, get the loads) | "
+                   f"{STROKE_S * 1e9 / fmu:.0f}× real time | {vs_previous} | the previous default through the FMU |")
+        per_step = (float(pair["fmu_s"]) - float(pair["library_s"])) / steps * 1e9
+        out.append(f"| … over the library alone, same steps and step means | | {float(pair['ratio_median']):.3f} "
+                   f"({pair['ratio_q1']}–{pair['ratio_q3']}) | median (quartiles) of {pair['rounds']} paired rounds; "
+                   f"{per_step:.0f} ns a step more |")
+        library = median_ns(criterion, f"cosim/{key}_direct_automatic", since)
         plain = median_ns(criterion, f"cosim/{key}_direct_no_means_automatic", since)
-        if plain is not None:
-            out.append(f"| … the step means' share of it (library) | | {library / plain:.3f} | the library without them |")
+        if library is not None and plain is not None:
+            out.append(f"| … the step means' share of the library's time | | {library / plain:.3f} | the library without them |")
     others = references(criterion, since)
     for call, what in CALLS:
         ours = [median_ns(criterion, f"fmi_{call}_{m}", since) for m in OURS]
@@ -91,6 +113,7 @@ def main():
     parser.add_argument("--defaults", required=True)
     parser.add_argument("--criterion", required=True)
     parser.add_argument("--since", required=True, help="a file written when the run started")
+    parser.add_argument("--log", required=True, help="the benchmark's output, with its cosim-paired lines")
     parser.add_argument("--out")
     args = parser.parse_args()
     with open(args.defaults) as f:
@@ -98,7 +121,7 @@ def main():
     since = os.path.getmtime(args.since)
     head = (f"Measured {datetime.date.today()} on {platform.node()} ({platform.machine()}, {os.cpu_count()} cores), "
             f"one run of `scripts/bench.sh summary`; criterion medians, command lines the fastest of their repeats.\n\n")
-    text = head + table(defaults, args.criterion, since)
+    text = head + table(defaults, args.criterion, since, paired(args.log))
     print(text, end="")
     if args.out:
         with open(args.out, "w") as f:
