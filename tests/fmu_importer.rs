@@ -369,8 +369,7 @@ fn lifecycle_matches_the_library_simulation() {
     // The default solver, the library integrating the step means as the FMU does: both hand over
     // between Dormand–Prince and RODAS4 at the same instants, and the runs differ only where the
     // FMU's speed lines (one per step, from the input and its derivative) and the library's table
-    // round differently: 1e-8, as for Dormand–Prince alone (measured 9.5e-9). Without the means the
-    // library would weigh a stiff step as cheaper and hand over elsewhere (1.3e-6 of Fx's peak).
+    // round differently: 1e-8, as for Dormand–Prince alone (measured 9.5e-9).
     assert_agrees_with_library(&samples, &run_library(&setup, &times), 1e-8, "default solver");
     // Dormand–Prince alone steps alike in both runs but for the communication points: 1e-8.
     let mut adaptive = setup.clone();

@@ -11,13 +11,13 @@
 
 /// Cost of a stiff step (a Jacobian, a factorisation, six stages) over an explicit one (six stages):
 /// measured for the shutter by `cargo bench -p shutter-model --bench solvers` (RODAS4 over
-/// Dormand–Prince at the same step, ~1.8), rounded up so that a tie stays explicit.
-pub const STIFF_STEP_COST: f64 = 2.0;
-/// What integrating quadratures adds to a stiff step's cost, in explicit steps: two evaluations
-/// (Gauss points on its dense output) against the six of an explicit step, which integrates them
-/// from its own stages at no extra evaluation. Without it a tie on a short communication grid (one
-/// stiff step against two explicit ones) would go to the dearer stiff method.
-pub const STIFF_QUADRATURE_COST: f64 = 2.0 / 6.0;
+/// Dormand–Prince at the same step, ~1.8), rounded up to 2, plus a third for the two evaluations
+/// of its Gauss points where the step means are integrated (the FMU), which the explicit method
+/// takes from its own stages. One value for every run, so that the FMU and the library hand over at
+/// the same instants. It also settles the tie that a short communication grid makes: at 0.1 ms the
+/// explicit method takes two steps a point (its stability limit and the landing) and the stiff one
+/// takes one, and the explicit method keeps it.
+pub const STIFF_STEP_COST: f64 = 2.0 + 1.0 / 3.0;
 /// Accepted steps of a stretch, after which the active method hands back for a look: few enough to
 /// turn back early (a failed trial costs as many stiff steps), as many as a decision takes.
 pub const STRETCH_STEPS: u64 = 8;
@@ -105,11 +105,10 @@ impl MethodSwitch {
         Ok(())
     }
 
-    /// Records a stretch the active method ran: `steps` accepted steps covering `covered_s`, a stiff
-    /// step costing `stiff_step_cost` explicit ones. Returns the proposed step to start the other
-    /// method with when it is switched to now (the stiff one starts at the step that would make it
-    /// worthwhile), or None to go on as before.
-    pub fn record(&mut self, steps: u64, covered_s: f64, stiff_step_cost: f64) -> Option<f64> {
+    /// Records a stretch the active method ran: `steps` accepted steps covering `covered_s`. Returns
+    /// the proposed step to start the other method with when it is switched to now (the stiff one
+    /// starts at the step that would make it worthwhile), or None to go on as before.
+    pub fn record(&mut self, steps: u64, covered_s: f64) -> Option<f64> {
         self.steps += steps;
         self.covered_s += covered_s;
         if self.steps < EVIDENCE_STEPS {
@@ -117,7 +116,7 @@ impl MethodSwitch {
         }
         let mean = self.covered_s / self.steps as f64;
         if self.stiff {
-            if mean >= stiff_step_cost * self.explicit_mean_step_s {
+            if mean >= STIFF_STEP_COST * self.explicit_mean_step_s {
                 // Worth it: the trial succeeded, so the next wait after a failure starts afresh.
                 self.next_wait_steps = 2 * FIRST_WAIT_STEPS;
                 self.restart();
@@ -134,7 +133,7 @@ impl MethodSwitch {
             return None;
         }
         self.stiff = true;
-        Some(1.5 * stiff_step_cost * mean)
+        Some(1.5 * STIFF_STEP_COST * mean)
     }
 
     /// The stiff method gave up (its step fell below the floor or its state diverged, as across a
@@ -162,37 +161,37 @@ mod tests {
         let mut s = MethodSwitch::new();
         // Explicit at 0.35 ms: no trial before the wait is over.
         let e = EVIDENCE_STEPS;
-        assert_eq!(s.record(FIRST_WAIT_STEPS - e, (FIRST_WAIT_STEPS - e) as f64 * 3.5e-4, STIFF_STEP_COST), None);
+        assert_eq!(s.record(FIRST_WAIT_STEPS - e, (FIRST_WAIT_STEPS - e) as f64 * 3.5e-4), None);
         assert!(!s.stiff && s.wait_steps == e);
-        let start = s.record(e, e as f64 * 3.5e-4, STIFF_STEP_COST).expect("the wait is over: a trial");
+        let start = s.record(e, e as f64 * 3.5e-4).expect("the wait is over: a trial");
         assert!(s.stiff && (start - 1.5 * STIFF_STEP_COST * 3.5e-4).abs() < 1e-15);
-        // Stiff steps of 0.5 ms do not pay for their cost (2 × 0.35 ms): back, and twice the wait.
-        assert_eq!(s.record(e, e as f64 * 5e-4, STIFF_STEP_COST), Some(3.5e-4));
+        // Stiff steps of 0.5 ms do not pay for their cost (2⅓ × 0.35 ms): back, and twice the wait.
+        assert_eq!(s.record(e, e as f64 * 5e-4), Some(3.5e-4));
         assert!(!s.stiff && s.wait_steps == 2 * FIRST_WAIT_STEPS);
-        assert_eq!(s.record(2 * FIRST_WAIT_STEPS - e, (2 * FIRST_WAIT_STEPS - e) as f64 * 3.5e-4, STIFF_STEP_COST), None);
-        assert!(s.record(e, e as f64 * 3.5e-4, STIFF_STEP_COST).is_some() && s.stiff);
+        assert_eq!(s.record(2 * FIRST_WAIT_STEPS - e, (2 * FIRST_WAIT_STEPS - e) as f64 * 3.5e-4), None);
+        assert!(s.record(e, e as f64 * 3.5e-4).is_some() && s.stiff);
         // 10 ms steps do: it stays stiff for as long as they last, and a failure later waits the first
         // wait's double again, not the grown one.
         for _ in 0..5 {
-            assert_eq!(s.record(EVIDENCE_STEPS, EVIDENCE_STEPS as f64 * 1e-2, STIFF_STEP_COST), None);
+            assert_eq!(s.record(EVIDENCE_STEPS, EVIDENCE_STEPS as f64 * 1e-2), None);
             assert!(s.stiff);
         }
-        assert_eq!(s.record(EVIDENCE_STEPS, EVIDENCE_STEPS as f64 * 1e-4, STIFF_STEP_COST), Some(3.5e-4));
+        assert_eq!(s.record(EVIDENCE_STEPS, EVIDENCE_STEPS as f64 * 1e-4), Some(3.5e-4));
         assert_eq!(s.wait_steps, 2 * FIRST_WAIT_STEPS);
     }
 
     /// On a grid of 0.1 ms communication points an explicit method at its 70 µs stability limit takes
-    /// two steps a point (mean 50 µs), the stiff one a single step: a tie at a stiff step's cost of
-    /// two explicit ones, which the quadratures' two evaluations tip to the explicit method.
+    /// two steps a point (mean 50 µs), the stiff one a single step (100 µs): the explicit one keeps
+    /// the run, and a stiff method with three times the explicit mean takes it.
     #[test]
-    fn a_stiff_method_that_only_ties_goes_back_when_it_integrates_quadratures() {
-        let tie = |cost: f64| {
+    fn one_stiff_step_against_two_explicit_ones_stays_explicit() {
+        let after_trial = |stiff_mean_s: f64| {
             let mut s = MethodSwitch { stiff: true, explicit_mean_step_s: 5e-5, wait_steps: 0, ..MethodSwitch::new() };
-            s.record(EVIDENCE_STEPS, EVIDENCE_STEPS as f64 * 1e-4, cost);
+            s.record(EVIDENCE_STEPS, EVIDENCE_STEPS as f64 * stiff_mean_s);
             s.stiff
         };
-        assert!(tie(STIFF_STEP_COST), "without quadratures a tie stays as it is");
-        assert!(!tie(STIFF_STEP_COST + STIFF_QUADRATURE_COST), "with them the explicit method takes over");
+        assert!(!after_trial(1e-4), "a tie at twice the explicit mean");
+        assert!(after_trial(1.5e-4), "three times the explicit mean pays");
     }
 
     #[test]
@@ -202,8 +201,8 @@ mod tests {
         for _ in 0..20 {
             let wait = s.wait_steps;
             waits.push(wait);
-            assert!(s.record(wait, wait as f64 * 1e-4, STIFF_STEP_COST).is_some() && s.stiff);
-            assert!(s.record(EVIDENCE_STEPS, EVIDENCE_STEPS as f64 * 1e-4, STIFF_STEP_COST).is_some() && !s.stiff);
+            assert!(s.record(wait, wait as f64 * 1e-4).is_some() && s.stiff);
+            assert!(s.record(EVIDENCE_STEPS, EVIDENCE_STEPS as f64 * 1e-4).is_some() && !s.stiff);
         }
         assert!(waits.windows(2).all(|w| w[1] == (2 * w[0]).min(LONGEST_WAIT_STEPS)), "{waits:?}");
         assert_eq!(*waits.last().unwrap(), LONGEST_WAIT_STEPS);
@@ -213,7 +212,7 @@ mod tests {
     fn a_corner_of_the_drive_hands_over_to_the_explicit_method_and_a_smooth_line_does_not() {
         let mut s = MethodSwitch { stiff: true, explicit_mean_step_s: 2.4e-4, wait_steps: 0, next_wait_steps: 1024, ..MethodSwitch::new() };
         // Seven long stiff steps at rest, not yet a decision.
-        assert_eq!(s.record(EVIDENCE_STEPS - 1, 0.14, STIFF_STEP_COST), None);
+        assert_eq!(s.record(EVIDENCE_STEPS - 1, 0.14), None);
         s.ended_at([0.0, 0.0]);
         // The same line goes on (a held input, a new communication step): nothing changes.
         assert!(!s.go_on([0.0, 0.0]));

@@ -6,7 +6,7 @@ use crate::numerics::rosenbrock::{Rosenbrock, StiffSystem};
 use crate::numerics::solver::{
     ControllerState, DormandPrince, NoQuadrature, Quadrature, Rk4, SampleClock, SolverError, SolverStats, FRESH_ERROR,
 };
-use crate::numerics::switching::{MethodSwitch, STIFF_QUADRATURE_COST, STIFF_STEP_COST, STRETCH_STEPS};
+use crate::numerics::switching::{MethodSwitch, STRETCH_STEPS};
 use crate::rotor::drive::SpeedProfile;
 use crate::rotor::dynamics::{ModelError, ShutterModel, State, STATE_LEN};
 use crate::rotor::outputs::{Outputs, PLATE_CHANNELS};
@@ -101,8 +101,7 @@ impl Automatic {
             } else {
                 self.explicit.advance_integrating(sys, (t, y), t_end, clock.as_deref_mut(), emit, integral)?;
             }
-            let cost = STIFF_STEP_COST + if Q > 0 { STIFF_QUADRATURE_COST } else { 0.0 };
-            if let Some(step) = self.switch.record(self.stats().steps - steps_before, *t - from, cost) {
+            if let Some(step) = self.switch.record(self.stats().steps - steps_before, *t - from) {
                 if self.switch.stiff {
                     let c = self.stiff.controller_state();
                     self.stiff.set_controller_state(ControllerState { proposed_step_s: step, ..c });
