@@ -250,6 +250,10 @@ pub struct ShutterSlave {
     start_time: f64,
     /// Built at fmi2ExitInitializationMode.
     simulation: Option<Simulation>,
+    /// The input changed since its line last went into the simulation. A master sets the value and
+    /// its derivative in two calls before each step: the line (from now on) is built once, when the
+    /// step or a read of the outputs needs it.
+    line_pending: bool,
     /// The start state, built on demand for outputs read during initialisation.
     preview: Option<Simulation>,
     /// Right-hand-side evaluations of every step so far ([`Slave::work`]).
@@ -291,6 +295,7 @@ impl ShutterSlave {
             omega_slope: 0.0,
             start_time: 0.0,
             simulation: None,
+            line_pending: false,
             preview: None,
             evaluations: 0,
             outputs: None,
@@ -396,6 +401,7 @@ impl ShutterSlave {
     #[inline(never)]
     #[cold]
     fn compute_outputs(&mut self) -> Result<&[f64; CHANNEL_COUNT], String> {
+        self.apply_line();
         if self.simulation.is_none() && self.preview.is_none() {
             self.preview = Some(self.build()?);
         }
@@ -466,17 +472,22 @@ impl ShutterSlave {
     }
 
     /// A new input line applies from now on: outputs read before the next step (shaft.speed depends
-    /// on omega in the ModelStructure, Mx on its derivative) follow it at once.
+    /// on omega in the ModelStructure, Mx on its derivative) follow it at once ([`Self::apply_line`]).
     fn input_changed(&mut self) {
         self.setup_changed();
-        if self.source != SOURCE_INPUT {
+        self.line_pending = self.source == SOURCE_INPUT && self.simulation.is_some();
+    }
+
+    /// Puts a pending input line into the simulation, starting now.
+    #[inline]
+    fn apply_line(&mut self) {
+        if !std::mem::take(&mut self.line_pending) {
             return;
         }
-        if let Some(now) = self.simulation.as_ref().map(|s| s.time_s()) {
-            let line = self.profile(now);
-            if let Some(sim) = self.simulation.as_mut() {
-                sim.set_profile(line);
-            }
+        let Some(now) = self.simulation.as_ref().map(Simulation::time_s) else { return };
+        let line = self.profile(now);
+        if let Some(sim) = self.simulation.as_mut() {
+            sim.set_profile(line);
         }
     }
 
@@ -578,6 +589,7 @@ impl Slave for ShutterSlave {
     fn exit_initialization_mode(&mut self) -> Result<(), String> {
         self.parameters.validate().map_err(|e| e.to_string())?;
         self.simulation = Some(self.build()?);
+        self.line_pending = false;
         self.step_means = None;
         self.setup_changed();
         self.check_setup();
@@ -588,6 +600,7 @@ impl Slave for ShutterSlave {
     fn do_step(&mut self, t: f64, h: f64) -> Result<(), StepFailure> {
         check_step_budget(h, self.parameters.solver.max_step).map_err(StepFailure::Error)?;
         self.check_input(true);
+        self.apply_line();
         let sim = self.simulation.as_mut().ok_or_else(|| StepFailure::Error("not initialised".into()))?;
         // The layer's time and the model's agree unless an FMU state from outside said otherwise;
         // integrating the gap would be unbounded work for a step of any size.
@@ -700,7 +713,9 @@ impl ShutterSlave {
             omega: self.omega,
             omega_slope: self.omega_slope,
             start_time: self.start_time,
+            // A line not yet applied starts now, where it will be applied.
             line_start: self.simulation.as_ref().and_then(|s| match s.profile() {
+                _ if self.line_pending => Some(s.time_s()),
                 SpeedProfile::External { segment } => Some(segment.start_s),
                 _ => None,
             }),
@@ -736,6 +751,7 @@ impl ShutterSlave {
             sim.restore(snapshot);
             sim
         });
+        self.line_pending = false;
         self.setup_changed();
         Ok(())
     }

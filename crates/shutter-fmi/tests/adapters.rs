@@ -344,6 +344,38 @@ fn an_input_line_set_once_lasts_over_the_steps_that_follow() {
     }
 }
 
+/// A state taken right after a master set a new line, before it stepped or read anything, holds
+/// that line from that instant: restored (from bytes or from memory), the speed reads the new value
+/// at once and value + slope·h after the next step, as without the round trip.
+#[test]
+fn a_state_taken_after_a_new_line_restores_the_line_from_that_instant() {
+    let info = shutter_info();
+    let (speed, omega) = (vr(info, "shaft.speed"), vr(info, "omega"));
+    let mut slave = instantiate(shutter::guid());
+    slave.set_integer(vr(info, "drive.source"), shutter::SOURCE_INPUT).unwrap();
+    initialise(&mut *slave);
+    let h = 2e-3;
+    slave.set_real(omega, 1.0).unwrap();
+    slave.set_real_input_derivative(omega, 1, 10.0).unwrap();
+    step(&mut *slave, 0.0, h);
+    let (w1, slope) = (3.0, -50.0);
+    slave.set_real(omega, w1).unwrap();
+    slave.set_real_input_derivative(omega, 1, slope).unwrap();
+    let (saved, snapshot) = (slave.save_state(), slave.snapshot());
+    let w2 = w1 + slope * h;
+    for from_bytes in [true, false] {
+        let restore = |s: &mut dyn Slave| if from_bytes { s.restore_state(&saved) } else { s.restore_snapshot(&*snapshot) };
+        // Moved on first, so that the restore has something to undo.
+        step(&mut *slave, h, h);
+        restore(&mut *slave).unwrap();
+        assert_eq!(slave.get_real(speed).unwrap(), w1, "the new value at once after the restore");
+        step(&mut *slave, h, h);
+        let w = slave.get_real(speed).unwrap();
+        assert!((w - w2).abs() <= 1e-12 * w2.abs(), "after the step: speed {w}, the line {w2}");
+        restore(&mut *slave).unwrap();
+    }
+}
+
 /// The calculated parameters are the bearing figures of docs/model.md §2 and the rotor's composition
 /// of §3 by hand for the parameters set, and the natural frequencies are the modal analysis' in
 /// ascending order, whichever parameter set they were read for before. With the blade's centre on the axis (r = 0) the axial translation couples to no
