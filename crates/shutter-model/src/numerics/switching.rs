@@ -105,10 +105,11 @@ impl MethodSwitch {
         Ok(())
     }
 
-    /// Records a stretch the active method ran: `steps` accepted steps covering `covered_s`. Returns
-    /// the proposed step to start the other method with when it is switched to now (the stiff one
-    /// starts at the step that would make it worthwhile), or None to go on as before.
-    pub fn record(&mut self, steps: u64, covered_s: f64) -> Option<f64> {
+    /// Records a stretch the active method ran: `steps` accepted steps covering `covered_s`, in an
+    /// advance over `span_s` (the interval to the next point the run must land on, which caps every
+    /// step). Returns the proposed step to start the other method with when it is switched to now
+    /// (the stiff one starts at the step that would make it worthwhile), or None to go on as before.
+    pub fn record(&mut self, steps: u64, covered_s: f64, span_s: f64) -> Option<f64> {
         self.steps += steps;
         self.covered_s += covered_s;
         if self.steps < EVIDENCE_STEPS {
@@ -130,6 +131,13 @@ impl MethodSwitch {
         self.wait_steps = self.wait_steps.saturating_sub(self.steps);
         self.restart();
         if self.wait_steps > 0 {
+            return None;
+        }
+        // Points closer together than the step the stiff method must beat the explicit mean by (a
+        // master's 0.1 ms grid) cap its steps below it: such a trial cannot pay, so it is not made,
+        // and the next look waits as after a failed one.
+        if span_s < STIFF_STEP_COST * mean {
+            self.stiff_failed();
             return None;
         }
         self.stiff = true;
@@ -161,22 +169,22 @@ mod tests {
         let mut s = MethodSwitch::new();
         // Explicit at 0.35 ms: no trial before the wait is over.
         let e = EVIDENCE_STEPS;
-        assert_eq!(s.record(FIRST_WAIT_STEPS - e, (FIRST_WAIT_STEPS - e) as f64 * 3.5e-4), None);
+        assert_eq!(s.record(FIRST_WAIT_STEPS - e, (FIRST_WAIT_STEPS - e) as f64 * 3.5e-4, f64::INFINITY), None);
         assert!(!s.stiff && s.wait_steps == e);
-        let start = s.record(e, e as f64 * 3.5e-4).expect("the wait is over: a trial");
+        let start = s.record(e, e as f64 * 3.5e-4, f64::INFINITY).expect("the wait is over: a trial");
         assert!(s.stiff && (start - 1.5 * STIFF_STEP_COST * 3.5e-4).abs() < 1e-15);
         // Stiff steps of 0.5 ms do not pay for their cost (2⅓ × 0.35 ms): back, and twice the wait.
-        assert_eq!(s.record(e, e as f64 * 5e-4), Some(3.5e-4));
+        assert_eq!(s.record(e, e as f64 * 5e-4, f64::INFINITY), Some(3.5e-4));
         assert!(!s.stiff && s.wait_steps == 2 * FIRST_WAIT_STEPS);
-        assert_eq!(s.record(2 * FIRST_WAIT_STEPS - e, (2 * FIRST_WAIT_STEPS - e) as f64 * 3.5e-4), None);
-        assert!(s.record(e, e as f64 * 3.5e-4).is_some() && s.stiff);
+        assert_eq!(s.record(2 * FIRST_WAIT_STEPS - e, (2 * FIRST_WAIT_STEPS - e) as f64 * 3.5e-4, f64::INFINITY), None);
+        assert!(s.record(e, e as f64 * 3.5e-4, f64::INFINITY).is_some() && s.stiff);
         // 10 ms steps do: it stays stiff for as long as they last, and a failure later waits the first
         // wait's double again, not the grown one.
         for _ in 0..5 {
-            assert_eq!(s.record(EVIDENCE_STEPS, EVIDENCE_STEPS as f64 * 1e-2), None);
+            assert_eq!(s.record(EVIDENCE_STEPS, EVIDENCE_STEPS as f64 * 1e-2, f64::INFINITY), None);
             assert!(s.stiff);
         }
-        assert_eq!(s.record(EVIDENCE_STEPS, EVIDENCE_STEPS as f64 * 1e-4), Some(3.5e-4));
+        assert_eq!(s.record(EVIDENCE_STEPS, EVIDENCE_STEPS as f64 * 1e-4, f64::INFINITY), Some(3.5e-4));
         assert_eq!(s.wait_steps, 2 * FIRST_WAIT_STEPS);
     }
 
@@ -187,11 +195,29 @@ mod tests {
     fn one_stiff_step_against_two_explicit_ones_stays_explicit() {
         let after_trial = |stiff_mean_s: f64| {
             let mut s = MethodSwitch { stiff: true, explicit_mean_step_s: 5e-5, wait_steps: 0, ..MethodSwitch::new() };
-            s.record(EVIDENCE_STEPS, EVIDENCE_STEPS as f64 * stiff_mean_s);
+            s.record(EVIDENCE_STEPS, EVIDENCE_STEPS as f64 * stiff_mean_s, f64::INFINITY);
             s.stiff
         };
         assert!(!after_trial(1e-4), "a tie at twice the explicit mean");
         assert!(after_trial(1.5e-4), "three times the explicit mean pays");
+    }
+
+    /// Points 0.1 ms apart cap every step at 0.1 ms: against an explicit mean of 0.1 ms (one step a
+    /// point) the stiff method could at best tie, so no trial is made and the wait doubles as after
+    /// a failed one; 1 ms apart leaves it room, and the trial starts.
+    #[test]
+    fn no_trial_where_the_points_leave_the_stiff_method_no_room_to_pay() {
+        let ready = || MethodSwitch { explicit_mean_step_s: 1e-4, wait_steps: 0, ..MethodSwitch::new() };
+        let mut s = ready();
+        assert_eq!(s.record(EVIDENCE_STEPS, EVIDENCE_STEPS as f64 * 1e-4, 1e-4), None);
+        assert!(!s.stiff && s.wait_steps == 2 * FIRST_WAIT_STEPS && s.next_wait_steps == 4 * FIRST_WAIT_STEPS);
+        // Just short of the cost ratio is still no room; at it, the trial is worth making.
+        let mut s = ready();
+        assert_eq!(s.record(EVIDENCE_STEPS, EVIDENCE_STEPS as f64 * 1e-4, (STIFF_STEP_COST * 1e-4).next_down()), None);
+        let mut s = ready();
+        assert!(s.record(EVIDENCE_STEPS, EVIDENCE_STEPS as f64 * 1e-4, STIFF_STEP_COST * 1e-4).is_some() && s.stiff);
+        let mut s = ready();
+        assert!(s.record(EVIDENCE_STEPS, EVIDENCE_STEPS as f64 * 1e-4, 1e-3).is_some() && s.stiff);
     }
 
     #[test]
@@ -201,8 +227,8 @@ mod tests {
         for _ in 0..20 {
             let wait = s.wait_steps;
             waits.push(wait);
-            assert!(s.record(wait, wait as f64 * 1e-4).is_some() && s.stiff);
-            assert!(s.record(EVIDENCE_STEPS, EVIDENCE_STEPS as f64 * 1e-4).is_some() && !s.stiff);
+            assert!(s.record(wait, wait as f64 * 1e-4, f64::INFINITY).is_some() && s.stiff);
+            assert!(s.record(EVIDENCE_STEPS, EVIDENCE_STEPS as f64 * 1e-4, f64::INFINITY).is_some() && !s.stiff);
         }
         assert!(waits.windows(2).all(|w| w[1] == (2 * w[0]).min(LONGEST_WAIT_STEPS)), "{waits:?}");
         assert_eq!(*waits.last().unwrap(), LONGEST_WAIT_STEPS);
@@ -212,7 +238,7 @@ mod tests {
     fn a_corner_of_the_drive_hands_over_to_the_explicit_method_and_a_smooth_line_does_not() {
         let mut s = MethodSwitch { stiff: true, explicit_mean_step_s: 2.4e-4, wait_steps: 0, next_wait_steps: 1024, ..MethodSwitch::new() };
         // Seven long stiff steps at rest, not yet a decision.
-        assert_eq!(s.record(EVIDENCE_STEPS - 1, 0.14), None);
+        assert_eq!(s.record(EVIDENCE_STEPS - 1, 0.14, f64::INFINITY), None);
         s.ended_at([0.0, 0.0]);
         // The same line goes on (a held input, a new communication step): nothing changes.
         assert!(!s.go_on([0.0, 0.0]));

@@ -83,6 +83,7 @@ impl Automatic {
         if self.switch.go_on(line(*t)) {
             self.resume_explicit();
         }
+        let span_s = t_end - *t;
         loop {
             let from = *t;
             let steps_before = self.stats().steps;
@@ -101,7 +102,7 @@ impl Automatic {
             } else {
                 self.explicit.advance_integrating(sys, (t, y), t_end, clock.as_deref_mut(), emit, integral)?;
             }
-            if let Some(step) = self.switch.record(self.stats().steps - steps_before, *t - from) {
+            if let Some(step) = self.switch.record(self.stats().steps - steps_before, *t - from, span_s) {
                 if self.switch.stiff {
                     let c = self.stiff.controller_state();
                     self.stiff.set_controller_state(ControllerState { proposed_step_s: step, ..c });
