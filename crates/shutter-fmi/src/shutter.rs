@@ -396,17 +396,24 @@ impl ShutterSlave {
         }
     }
 
-    /// Out of line: building the start state needs kilobytes of stack, which a cached read
-    /// should not set up.
+    /// Out of line: the first read after every step comes here, a cached read should not.
     #[inline(never)]
-    #[cold]
     fn compute_outputs(&mut self) -> Result<&[f64; CHANNEL_COUNT], String> {
         self.apply_line();
         if self.simulation.is_none() && self.preview.is_none() {
-            self.preview = Some(self.build()?);
+            self.build_preview()?;
         }
         let sim = self.simulation.as_ref().or(self.preview.as_ref()).expect("one of them was just built");
         Ok(self.outputs.insert(sim.outputs().to_array()))
+    }
+
+    /// Out of line and cold: building the start state needs kilobytes of stack, which the read after
+    /// a step should not set up.
+    #[inline(never)]
+    #[cold]
+    fn build_preview(&mut self) -> Result<(), String> {
+        self.preview = Some(self.build()?);
+        Ok(())
     }
 
     /// The parameters, speed source or start time changed: the start state is no longer the one
