@@ -517,14 +517,17 @@ impl Slave for ShutterSlave {
         }
     }
 
-    /// Outputs at a communication point where they are already computed are copied straight from
-    /// the cache: the read a master makes after every step.
+    /// Outputs are computed at the first read after a step and copied from the cache after it: the
+    /// read a master makes after every step goes through no per-value dispatch.
     fn get_reals(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<(), (usize, String)> {
         let table = INTERFACE.table();
         for (k, (vr, out)) in vrs.iter().zip(values.iter_mut()).enumerate() {
-            *out = match (table.role(*vr), &self.outputs, &self.step_means) {
-                (Some(Role::Output(i)), Some(outputs), _) => outputs[*i],
-                (Some(Role::StepMean(i)), _, Some(means)) => means[*i],
+            *out = match (table.role(*vr), &self.step_means) {
+                (Some(Role::Output(i)), _) => match &self.outputs {
+                    Some(outputs) => outputs[*i],
+                    None => self.compute_outputs().map_err(|m| (k, m))?[*i],
+                },
+                (Some(Role::StepMean(i)), Some(means)) => means[*i],
                 _ => self.get_real(*vr).map_err(|m| (k, m))?,
             };
         }
