@@ -5,6 +5,7 @@
 pub mod bearing;
 pub mod drive;
 pub mod dynamics;
+pub mod exchange;
 pub mod excitation;
 pub mod outputs;
 pub mod parameters;
