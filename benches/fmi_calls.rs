@@ -24,7 +24,8 @@
 //!
 //! Run: `scripts/bench.sh fmi` for a summary table, or `cargo bench --bench fmi_calls`. To profile,
 //! `FMI_BENCH_KEEP=1 perf record target/release/deps/fmi_calls-… --bench <filter>`: the unpacked
-//! FMUs are then kept for perf to read their symbols.
+//! FMUs are then kept for perf to read their symbols (`FMI_BENCH_PAIRED=0.1ms/automatic` keeps the
+//! paired rounds to that configuration).
 
 #![allow(non_upper_case_globals)]
 
@@ -366,6 +367,9 @@ fn bench_cosimulation(c: &mut Criterion, shutter: &Subject) {
         tolerance: one("solver.tolerance"),
         max_step: one("solver.max_step"),
     };
+    // FMI_BENCH_PAIRED=<step>/<solver> (say 0.1ms/automatic) runs the paired rounds of that one
+    // configuration only: a profile (perf, callgrind) of one path then takes seconds, not minutes.
+    let paired = std::env::var("FMI_BENCH_PAIRED").ok();
     let mut group = c.benchmark_group("cosim");
     group.sample_size(10).warm_up_time(Duration::from_secs(1)).measurement_time(Duration::from_secs(8));
     for (label, h) in [("1ms", 1e-3), ("0.1ms", 1e-4)] {
@@ -381,7 +385,9 @@ fn bench_cosimulation(c: &mut Criterion, shutter: &Subject) {
                 solver.label
             );
             println!("cosim: step={label} solver={} sim_s={stop}", solver.label);
-            paired_ratio(shutter, &v, solver, (label, h), stop);
+            if paired.as_deref().map_or(true, |only| only == format!("{label}/{}", solver.label)) {
+                paired_ratio(shutter, &v, solver, (label, h), stop);
+            }
             // The previous default keeps its historical ids (cosim/<step>/fmu), the others are suffixed.
             let suffix = if solver.method == 0 { String::new() } else { format!("_{}", solver.label) };
             group.bench_function(format!("{label}/fmu{suffix}"), |b| b.iter(|| stroke_through_fmu(shutter, &v, solver, h, stop)));

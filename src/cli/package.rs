@@ -232,7 +232,7 @@ fn parameter_overrides(assignments: &[String], models: &[Packaged]) -> Result<Ve
             continue;
         }
         let info = model.info;
-        let context = InstantiateContext { instance_name: "package --set".into(), resource_dir: None };
+        let context = InstantiateContext { instance_name: "package --set".into(), resource_dir: None, model_exchange: false };
         let mut slave = (model.create)(&context).map_err(input_error)?;
         for (name, value) in values {
             let vr = info.variable_by_name(name).expect("found above").value_reference;

@@ -153,8 +153,12 @@ pub(crate) fn instantiate(request: Request) -> *mut c_void {
         if let Some(message) = resource_problem {
             logger.log(Status::Warning, &format!("{function}: {message}; continuing without resources"));
         }
-        let context = InstantiateContext { instance_name: name.clone(), resource_dir };
-        match chosen.create(&context) {
+        let context = InstantiateContext { instance_name: name.clone(), resource_dir, model_exchange: api.model_exchange };
+        let created = chosen.create(&context).and_then(|mut slave| match api.model_exchange && slave.exchange().is_none() {
+            true => Err(format!("{} implements Co-Simulation only", info.model_identifier)),
+            false => Ok(slave),
+        });
+        match created {
             Ok(slave) => {
                 let instance = Box::new(Instance::new(api, info, guid, logger, slave));
                 if instance.logger.is_on(Status::Ok) {

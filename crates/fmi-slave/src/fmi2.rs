@@ -5,12 +5,12 @@
 // the argument lists are the C signatures.
 #![allow(clippy::missing_safety_doc, clippy::too_many_arguments)]
 
-//! The C side: every fmi2* function of a Co-Simulation slave, as safe-as-possible wrappers that check
-//! pointers, catch panics, log, and dispatch to an [`Instance`]. [`export_fmi2!`](crate::export_fmi2)
+//! The C side: every fmi2* function of a Co-Simulation slave and of a Model Exchange model, as
+//! safe-as-possible wrappers that check pointers, catch panics, log, and dispatch to an [`Instance`]. [`export_fmi2!`](crate::export_fmi2)
 //! turns them into the binary's exported symbols.
 
 use crate::boundary::{self, input, output, text};
-use crate::instance::{Instance, IntegerAccess, Outcome, Sink, Status, FMI2};
+use crate::instance::{Instance, IntegerAccess, Outcome, Sink, Status, FMI2, FMI2_ME};
 use crate::slave::ModelFactory;
 use fmi_sys::fmi2::*;
 use std::ffi::c_char;
@@ -54,13 +54,14 @@ pub unsafe fn instantiate(
     let name = unsafe { text(instance_name) }.unwrap_or_default();
     let precondition = if name.is_empty() {
         Err("instanceName must be a non-empty string".to_string())
-    } else if kind != fmi2Type_fmi2CoSimulation {
-        Err("this FMU implements Co-Simulation only (fmuType must be fmi2CoSimulation)".to_string())
+    } else if kind != fmi2Type_fmi2CoSimulation && kind != fmi2Type_fmi2ModelExchange {
+        Err(format!("fmuType = {kind}: allowed fmi2ModelExchange (0) or fmi2CoSimulation (1)"))
     } else {
         Ok(())
     };
+    // Whether the model offers Model Exchange is the model's to say, once it is created.
     boundary::instantiate(boundary::Request {
-        api: &FMI2,
+        api: if kind == fmi2Type_fmi2ModelExchange { &FMI2_ME } else { &FMI2 },
         registry,
         sink: Sink::Fmi2 { callback: callbacks.logger, environment: callbacks.componentEnvironment },
         name,
@@ -589,4 +590,80 @@ macro_rules! export_fmi2 {
             }
         }
     };
+}
+
+// Model Exchange.
+
+pub unsafe fn enter_event_mode(c: fmi2Component) -> fmi2Status {
+    unsafe { with_instance(c, "fmi2EnterEventMode", |i| i.enter_event_mode("fmi2EnterEventMode")) }
+}
+
+pub unsafe fn new_discrete_states(c: fmi2Component, info: *mut fmi2EventInfo) -> fmi2Status {
+    const NAME: &str = "fmi2NewDiscreteStates";
+    unsafe {
+        with_instance(c, NAME, |i| {
+            let out = output(info, 1, "eventInfo")?;
+            let update = i.update_discrete_states(NAME)?;
+            out[0] = fmi2EventInfo {
+                newDiscreteStatesNeeded: fmi2False as fmi2Boolean,
+                terminateSimulation: update.terminate_simulation as fmi2Boolean,
+                nominalsOfContinuousStatesChanged: update.nominals_of_continuous_states_changed as fmi2Boolean,
+                valuesOfContinuousStatesChanged: update.values_of_continuous_states_changed as fmi2Boolean,
+                nextEventTimeDefined: update.next_time_event_s.is_some() as fmi2Boolean,
+                nextEventTime: update.next_time_event_s.unwrap_or(0.0),
+            };
+            Ok(Status::Ok)
+        })
+    }
+}
+
+pub unsafe fn enter_continuous_time_mode(c: fmi2Component) -> fmi2Status {
+    unsafe { with_instance(c, "fmi2EnterContinuousTimeMode", |i| i.enter_continuous_time_mode("fmi2EnterContinuousTimeMode")) }
+}
+
+pub unsafe fn completed_integrator_step(
+    c: fmi2Component,
+    _no_set_fmu_state_prior: fmi2Boolean,
+    enter_event_mode: *mut fmi2Boolean,
+    terminate_simulation: *mut fmi2Boolean,
+) -> fmi2Status {
+    const NAME: &str = "fmi2CompletedIntegratorStep";
+    unsafe {
+        with_instance(c, NAME, |i| {
+            let enter = output(enter_event_mode, 1, "enterEventMode")?;
+            let terminate = output(terminate_simulation, 1, "terminateSimulation")?;
+            let (e, t) = i.completed_integrator_step(NAME)?;
+            (enter[0], terminate[0]) = (e as fmi2Boolean, t as fmi2Boolean);
+            Ok(Status::Ok)
+        })
+    }
+}
+
+pub unsafe fn set_time(c: fmi2Component, time: fmi2Real) -> fmi2Status {
+    unsafe { with_instance(c, "fmi2SetTime", |i| i.set_time("fmi2SetTime", time)) }
+}
+
+pub unsafe fn set_continuous_states(c: fmi2Component, x: *const fmi2Real, nx: usize) -> fmi2Status {
+    const NAME: &str = "fmi2SetContinuousStates";
+    unsafe { with_instance(c, NAME, |i| i.set_continuous_states(NAME, input(x, nx, "x")?)) }
+}
+
+pub unsafe fn get_derivatives(c: fmi2Component, derivatives: *mut fmi2Real, nx: usize) -> fmi2Status {
+    const NAME: &str = "fmi2GetDerivatives";
+    unsafe { with_instance(c, NAME, |i| i.get_derivatives(NAME, output(derivatives, nx, "derivatives")?)) }
+}
+
+pub unsafe fn get_event_indicators(c: fmi2Component, indicators: *mut fmi2Real, ni: usize) -> fmi2Status {
+    const NAME: &str = "fmi2GetEventIndicators";
+    unsafe { with_instance(c, NAME, |i| i.get_event_indicators(NAME, output(indicators, ni, "eventIndicators")?)) }
+}
+
+pub unsafe fn get_continuous_states(c: fmi2Component, x: *mut fmi2Real, nx: usize) -> fmi2Status {
+    const NAME: &str = "fmi2GetContinuousStates";
+    unsafe { with_instance(c, NAME, |i| i.get_continuous_states(NAME, output(x, nx, "x")?)) }
+}
+
+pub unsafe fn get_nominals_of_continuous_states(c: fmi2Component, nominals: *mut fmi2Real, nx: usize) -> fmi2Status {
+    const NAME: &str = "fmi2GetNominalsOfContinuousStates";
+    unsafe { with_instance(c, NAME, |i| i.get_nominals(NAME, output(nominals, nx, "x_nominal")?)) }
 }

@@ -5,7 +5,7 @@
 
 use crate::description::{BaseType, Causality, LogCategory, ModelInfo, Phase, VariableType};
 use crate::lookup::VariableLookup;
-use crate::slave::{Slave, Snapshot, StepFailure};
+use crate::slave::{EventUpdate, Exchange, Slave, Snapshot, StepFailure};
 use crate::state::{self, LayerState};
 use fmi_sys::{fmi2, fmi3};
 // An ordered set: its behaviour does not depend on a random hash seed, which keeps fuzzing coverage
@@ -34,10 +34,11 @@ impl Status {
     }
 }
 
-/// States of the co-simulation state machine. FMI 3.0 calls StepComplete "Step Mode" and has no
-/// StepFailed; its error state is Terminated, which lets through what Error lets through here. A
-/// slave that never runs asynchronously never enters stepInProgress or stepCanceled (FMI 2.0), one
-/// without event mode, clocks or intermediate update never enters those modes (FMI 3.0).
+/// States of the state machine. FMI 3.0 calls StepComplete "Step Mode" and has no StepFailed; its
+/// error state is Terminated, which lets through what Error lets through here. A slave that never
+/// runs asynchronously never enters stepInProgress or stepCanceled (FMI 2.0), one without event
+/// mode, clocks or intermediate update never enters those modes (FMI 3.0 Co-Simulation). Event Mode
+/// and Continuous-Time Mode are Model Exchange's, where the importer's solver integrates.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[repr(u8)]
 pub enum FsmState {
@@ -48,6 +49,8 @@ pub enum FsmState {
     Terminated = 4,
     Error = 5,
     Fatal = 6,
+    EventMode = 7,
+    ContinuousTimeMode = 8,
 }
 
 impl FsmState {
@@ -60,11 +63,13 @@ impl FsmState {
             4 => Self::Terminated,
             5 => Self::Error,
             6 => Self::Fatal,
+            7 => Self::EventMode,
+            8 => Self::ContinuousTimeMode,
             _ => return None,
         })
     }
 
-    fn bit(self) -> u8 {
+    fn bit(self) -> u16 {
         1 << (self as u8)
     }
 }
@@ -73,20 +78,32 @@ impl FsmState {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Allowed {
     /// Everything but the fatal state: logging, reset, FMU states.
-    pub not_fatal: u8,
+    pub not_fatal: u16,
     /// Setting up the experiment and entering initialization.
-    pub setup: u8,
-    pub exit_init: u8,
-    pub terminate: u8,
-    pub get: u8,
-    pub set: u8,
-    pub do_step: u8,
-    pub output_derivatives: u8,
+    pub setup: u16,
+    pub exit_init: u16,
+    pub terminate: u16,
+    pub get: u16,
+    pub set: u16,
+    pub do_step: u16,
+    pub output_derivatives: u16,
     /// FMI 2.0's fmi2Get*Status.
-    pub status: u8,
+    pub status: u16,
+    /// Model Exchange: fmiEnterEventMode, the event update, fmiEnterContinuousTimeMode,
+    /// fmiCompletedIntegratorStep, fmiSetTime, fmiSetContinuousStates.
+    pub enter_event_mode: u16,
+    pub update_discrete_states: u16,
+    pub enter_continuous_time_mode: u16,
+    pub completed_integrator_step: u16,
+    pub set_time: u16,
+    pub set_continuous_states: u16,
+    /// Reading the continuous states and the event indicators; the derivatives; the nominals.
+    pub get_continuous_states: u16,
+    pub get_derivatives: u16,
+    pub get_nominals: u16,
 }
 
-const fn mask(states: &[FsmState]) -> u8 {
+const fn mask(states: &[FsmState]) -> u16 {
     let mut m = 0;
     let mut i = 0;
     while i < states.len() {
@@ -132,6 +149,8 @@ pub struct Api {
     /// FMI 3.0 reads and writes Enumerations with fmi3Get/SetInt64 and Int32s with fmi3Get/SetInt32;
     /// FMI 2.0 has Integers for both.
     pub typed_enumerations: bool,
+    /// Model Exchange: initialization ends in Event Mode, and the importer integrates.
+    pub model_exchange: bool,
 }
 
 /// FMI 2.0 Co-Simulation.
@@ -167,10 +186,53 @@ pub const FMI2: Api = {
             do_step: mask(&[StepComplete]),
             output_derivatives: mask(&[StepComplete, StepFailed, Terminated, Error]),
             status: mask(&[StepComplete, StepFailed, Terminated]),
+            enter_event_mode: 0,
+            update_discrete_states: 0,
+            enter_continuous_time_mode: 0,
+            completed_integrator_step: 0,
+            set_time: 0,
+            set_continuous_states: 0,
+            get_continuous_states: 0,
+            get_derivatives: 0,
+            get_nominals: 0,
         },
         discard_state: StepFailed,
         has_time_variable: false,
         typed_enumerations: false,
+        model_exchange: false,
+    }
+};
+
+/// FMI 2.0 Model Exchange (FMI 2.0 §3.2.3's table of the calls allowed in each state).
+pub const FMI2_ME: Api = {
+    use FsmState::*;
+    Api {
+        version: "2.0",
+        names: FMI2.names,
+        allowed: Allowed {
+            not_fatal: mask(&[Instantiated, InitializationMode, EventMode, ContinuousTimeMode, Terminated, Error]),
+            setup: mask(&[Instantiated]),
+            exit_init: mask(&[InitializationMode]),
+            terminate: mask(&[EventMode, ContinuousTimeMode]),
+            get: mask(&[InitializationMode, EventMode, ContinuousTimeMode, Terminated, Error]),
+            set: mask(&[Instantiated, InitializationMode, EventMode, ContinuousTimeMode]),
+            do_step: 0,
+            output_derivatives: 0,
+            status: 0,
+            enter_event_mode: mask(&[EventMode, ContinuousTimeMode]),
+            update_discrete_states: mask(&[EventMode]),
+            enter_continuous_time_mode: mask(&[EventMode]),
+            completed_integrator_step: mask(&[ContinuousTimeMode]),
+            set_time: mask(&[EventMode, ContinuousTimeMode]),
+            set_continuous_states: mask(&[ContinuousTimeMode]),
+            get_continuous_states: mask(&[InitializationMode, EventMode, ContinuousTimeMode, Terminated, Error]),
+            get_derivatives: mask(&[EventMode, ContinuousTimeMode, Terminated, Error]),
+            get_nominals: mask(&[Instantiated, EventMode, ContinuousTimeMode, Terminated, Error]),
+        },
+        discard_state: EventMode,
+        has_time_variable: false,
+        typed_enumerations: false,
+        model_exchange: true,
     }
 };
 
@@ -209,10 +271,20 @@ pub const FMI3: Api = {
             do_step: mask(&[StepComplete]),
             output_derivatives: mask(&[StepComplete, Terminated, Error]),
             status: 0,
+            enter_event_mode: 0,
+            update_discrete_states: 0,
+            enter_continuous_time_mode: 0,
+            completed_integrator_step: 0,
+            set_time: 0,
+            set_continuous_states: 0,
+            get_continuous_states: 0,
+            get_derivatives: 0,
+            get_nominals: 0,
         },
         discard_state: StepComplete,
         has_time_variable: true,
         typed_enumerations: true,
+        model_exchange: false,
     }
 };
 
@@ -229,6 +301,8 @@ impl Api {
             (_, FsmState::Terminated) => "Terminated",
             (_, FsmState::Error) => "Error",
             (_, FsmState::Fatal) => "Fatal",
+            (_, FsmState::EventMode) => "EventMode",
+            (_, FsmState::ContinuousTimeMode) => "ContinuousTimeMode",
         }
     }
 }
@@ -443,7 +517,7 @@ impl Instance {
 
     /// Checks that `function` may be called in the current state.
     #[inline]
-    pub fn check_state(&self, function: &str, mask: u8) -> Result<(), (Status, String)> {
+    pub fn check_state(&self, function: &str, mask: u16) -> Result<(), (Status, String)> {
         if mask & self.state.bit() != 0 {
             Ok(())
         } else {
@@ -581,7 +655,7 @@ impl Instance {
     pub fn exit_initialization_mode(&mut self) -> Outcome {
         self.check_state(self.api.names.exit_initialization_mode, self.api.allowed.exit_init)?;
         self.slave.exit_initialization_mode().map_err(|m| (Status::Error, m))?;
-        self.state = FsmState::StepComplete;
+        self.state = if self.api.model_exchange { FsmState::EventMode } else { FsmState::StepComplete };
         self.log_model_warnings(self.api.names.exit_initialization_mode);
         Ok(Status::Ok)
     }
@@ -673,7 +747,7 @@ impl Instance {
     /// A read or write of a type the models never declare (FMI 3.0's Float32, Int8 … UInt64 but
     /// Int64, String, Binary, Clock; FMI 2.0's String): allowed where reads or writes are, and an
     /// error for any value reference.
-    pub fn no_variables_of(&self, function: &'static str, type_name: &str, mask: u8, vrs: &[u32]) -> Outcome {
+    pub fn no_variables_of(&self, function: &'static str, type_name: &str, mask: u16, vrs: &[u32]) -> Outcome {
         self.check_state(function, mask)?;
         match vrs.first() {
             Some(vr) => Err((Status::Error, format!("unknown {type_name} value reference {vr}: the model has no {type_name} variables"))),
@@ -814,6 +888,104 @@ impl Instance {
             }
             Err(StepFailure::Error(m)) => Err((Status::Error, m)),
         }
+    }
+
+    /// The model's Model Exchange side.
+    fn exchange(&mut self, function: &str) -> Result<&mut dyn Exchange, (Status, String)> {
+        self.slave.exchange().ok_or_else(|| (Status::Error, format!("{function}: the instance was not instantiated for Model Exchange")))
+    }
+
+    /// The model's Model Exchange side, with `n` (the importer's array length) checked against its
+    /// number of continuous states: a solver set up for another model must not be read past.
+    fn exchange_of(&mut self, function: &str, n: usize) -> Result<&mut dyn Exchange, (Status, String)> {
+        let exchange = self.exchange(function)?;
+        let count = exchange.continuous_state_count();
+        if n != count {
+            return Err((Status::Error, format!("{function}: nx = {n}, but the model has {count} continuous states")));
+        }
+        Ok(exchange)
+    }
+
+    pub fn enter_event_mode(&mut self, function: &str) -> Outcome {
+        self.check_state(function, self.api.allowed.enter_event_mode)?;
+        self.state = FsmState::EventMode;
+        Ok(Status::Ok)
+    }
+
+    /// The event at the current time is handled by the model (FMI 2.0 fmi2NewDiscreteStates).
+    pub fn update_discrete_states(&mut self, function: &str) -> Result<EventUpdate, (Status, String)> {
+        self.check_state(function, self.api.allowed.update_discrete_states)?;
+        let update = self.exchange(function)?.update_discrete_states().map_err(|m| (Status::Error, m))?;
+        self.log_model_warnings(function);
+        if let Some(t) = update.next_time_event_s.filter(|t| !(t.is_finite() && *t > self.time)) {
+            return Err((Status::Error, format!("{function}: the model's next time event {t} s is not after the time {} s", self.time)));
+        }
+        Ok(update)
+    }
+
+    pub fn enter_continuous_time_mode(&mut self, function: &str) -> Outcome {
+        self.check_state(function, self.api.allowed.enter_continuous_time_mode)?;
+        self.state = FsmState::ContinuousTimeMode;
+        Ok(Status::Ok)
+    }
+
+    /// An integrator step was completed: returns (enter Event Mode, terminate). The models hosted
+    /// here have no step events, so neither.
+    pub fn completed_integrator_step(&mut self, function: &str) -> Result<(bool, bool), (Status, String)> {
+        self.check_state(function, self.api.allowed.completed_integrator_step)?;
+        self.last_successful_time = self.time;
+        Ok((false, false))
+    }
+
+    pub fn set_time(&mut self, function: &str, time: f64) -> Outcome {
+        self.check_state(function, self.api.allowed.set_time)?;
+        if !time.is_finite() {
+            return Err((Status::Error, format!("{function}: time = {time}: allowed a finite value")));
+        }
+        self.exchange(function)?.set_time(time).map_err(|m| (Status::Error, m))?;
+        self.time = time;
+        Ok(Status::Ok)
+    }
+
+    pub fn set_continuous_states(&mut self, function: &str, states: &[f64]) -> Outcome {
+        self.check_state(function, self.api.allowed.set_continuous_states)?;
+        let exchange = self.exchange_of(function, states.len())?;
+        if let Some(k) = states.iter().position(|v| !v.is_finite()) {
+            return Err((Status::Error, format!("{function}: x[{k}] = {}: values must be finite", states[k])));
+        }
+        exchange.set_continuous_states(states).map_err(|m| (Status::Error, format!("{function}: {m}")))?;
+        Ok(Status::Ok)
+    }
+
+    pub fn get_continuous_states(&mut self, function: &str, states: &mut [f64]) -> Outcome {
+        self.check_state(function, self.api.allowed.get_continuous_states)?;
+        self.exchange_of(function, states.len())?.get_continuous_states(states).map_err(|m| (Status::Error, m))?;
+        finite_out(function, "x", states)
+    }
+
+    pub fn get_derivatives(&mut self, function: &str, derivatives: &mut [f64]) -> Outcome {
+        self.check_state(function, self.api.allowed.get_derivatives)?;
+        self.exchange_of(function, derivatives.len())?.get_derivatives(derivatives).map_err(|m| (Status::Error, m))?;
+        finite_out(function, "der(x)", derivatives)
+    }
+
+    pub fn get_nominals(&mut self, function: &str, nominals: &mut [f64]) -> Outcome {
+        self.check_state(function, self.api.allowed.get_nominals)?;
+        self.exchange_of(function, nominals.len())?.get_nominals(nominals).map_err(|m| (Status::Error, m))?;
+        finite_out(function, "nominal", nominals)?;
+        match nominals.iter().position(|v| *v <= 0.0) {
+            Some(k) => Err((Status::Error, format!("{function}: nominal[{k}] = {}: nominals must be positive", nominals[k]))),
+            None => Ok(Status::Ok),
+        }
+    }
+
+    /// The models hosted here have no state events: no event indicators.
+    pub fn get_event_indicators(&mut self, function: &str, indicators: &mut [f64]) -> Outcome {
+        self.check_state(function, self.api.allowed.get_continuous_states)?;
+        if !indicators.is_empty() {
+            return Err((Status::Error, format!("{function}: ni = {}, but the model has no event indicators", indicators.len())));
+        }
+        Ok(Status::Ok)
     }
 
     /// Logs the warnings the model has ([`Slave::take_warning`]) under `function`'s name. A warning
@@ -987,6 +1159,14 @@ fn article(name: &str) -> &'static str {
 }
 
 /// The machine state an FMU state may put an instance into: any but fatal.
+/// What the model wrote must be finite: a NaN handed to the importer's solver would spread silently.
+fn finite_out(function: &str, what: &str, values: &[f64]) -> Outcome {
+    match values.iter().position(|v| !v.is_finite()) {
+        Some(k) => Err((Status::Error, format!("{function}: {what}[{k}] = {} is not finite; the model state is invalid", values[k]))),
+        None => Ok(Status::Ok),
+    }
+}
+
 fn restorable_machine_state(api: &Api, byte: u8) -> Result<FsmState, (Status, String)> {
     // Any state of this version but fatal: an FMI 2.0 state in stepFailed has no FMI 3.0 meaning.
     FsmState::from_u8(byte)

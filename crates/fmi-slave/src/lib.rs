@@ -15,4 +15,6 @@ pub mod state;
 
 pub use description::*;
 pub use fmi_sys;
-pub use slave::{Configured, ConfiguredBy, CreateSlave, InstantiateContext, ModelFactory, Slave, Snapshot, StepFailure};
+pub use slave::{
+    Configured, ConfiguredBy, CreateSlave, EventUpdate, Exchange, InstantiateContext, ModelFactory, Slave, Snapshot, StepFailure,
+};

@@ -18,6 +18,35 @@ pub enum StepFailure {
     Error(String),
 }
 
+/// What the model says when an event has been handled (fmi2NewDiscreteStates'
+/// fmi2EventInfo, fmi3UpdateDiscreteStates' outputs).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct EventUpdate {
+    /// The next instant the model's equations change (a corner of a profile): the importer's solver
+    /// must stop there and enter Event Mode.
+    pub next_time_event_s: Option<f64>,
+    /// The event changed the continuous states: the importer must read them again.
+    pub values_of_continuous_states_changed: bool,
+    pub nominals_of_continuous_states_changed: bool,
+    /// The model cannot go on (the importer terminates).
+    pub terminate_simulation: bool,
+}
+
+/// A model's side of Model Exchange: the importer's solver owns the time and the continuous states,
+/// sets them and asks for their derivatives. The layer has checked the calling sequence and that
+/// every array has [`Exchange::continuous_state_count`] elements and every value set is finite.
+pub trait Exchange {
+    fn continuous_state_count(&self) -> usize;
+    fn set_time(&mut self, time_s: f64) -> Result<(), String>;
+    fn set_continuous_states(&mut self, states: &[f64]) -> Result<(), String>;
+    fn get_continuous_states(&mut self, states: &mut [f64]) -> Result<(), String>;
+    fn get_derivatives(&mut self, derivatives: &mut [f64]) -> Result<(), String>;
+    fn get_nominals(&mut self, nominals: &mut [f64]) -> Result<(), String>;
+    /// The event at the current time is handled (entered Event Mode, or initialization ended): the
+    /// model updates its discrete states and says what changed and when the next time event is.
+    fn update_discrete_states(&mut self) -> Result<EventUpdate, String>;
+}
+
 /// One model instance. The layer has already checked the calling sequence, the value reference and
 /// its type, the causality rules, and that Reals are finite; the model checks its own value ranges.
 pub trait Slave {
@@ -80,6 +109,11 @@ pub trait Slave {
     fn work(&self) -> u64 {
         0
     }
+    /// The model's Model Exchange side, for a model that offers it ([`InstantiateContext::model_exchange`]
+    /// says which interface the importer instantiated).
+    fn exchange(&mut self) -> Option<&mut dyn Exchange> {
+        None
+    }
     /// Everything needed to continue bit-identically, as bytes: the model's part of a serialized FMU
     /// state (fmi2SerializeFMUstate).
     fn save_state(&self) -> Vec<u8>;
@@ -116,6 +150,8 @@ pub struct InstantiateContext {
     pub instance_name: String,
     /// `resources/` of the unpacked FMU, when the importer gave a file URI.
     pub resource_dir: Option<PathBuf>,
+    /// Instantiated for Model Exchange (the importer integrates), not Co-Simulation.
+    pub model_exchange: bool,
 }
 
 /// A model the binary can host, selected by the GUID passed to fmi2Instantiate.

@@ -203,9 +203,10 @@ pub fn mutate(bytes: &mut Vec<u8>, input: &mut Input) -> bool {
     changed
 }
 
-/// The standard's name for a machine state the layer keeps in its FMU states.
-pub fn standard_state(s: FsmState) -> State {
-    match s {
+/// The standard's name for a machine state the layer keeps in its FMU states; None for Model
+/// Exchange's modes, which a Co-Simulation instance refuses to restore.
+pub fn standard_state(s: FsmState) -> Option<State> {
+    Some(match s {
         FsmState::Instantiated => State::Instantiated,
         FsmState::InitializationMode => State::InitializationMode,
         FsmState::StepComplete => State::StepComplete,
@@ -213,7 +214,8 @@ pub fn standard_state(s: FsmState) -> State {
         FsmState::Terminated => State::Terminated,
         FsmState::Error => State::Error,
         FsmState::Fatal => State::Fatal,
-    }
+        FsmState::EventMode | FsmState::ContinuousTimeMode => return None,
+    })
 }
 
 /// What a serialized state holds, read with the layer's own format (documented in
@@ -221,8 +223,9 @@ pub fn standard_state(s: FsmState) -> State {
 pub fn decoded_record(model: &Model, bytes: &[u8]) -> Option<Record> {
     let (layer, _) = fmi_slave::state::decode(model.guid, bytes).ok()?;
     Some(Record {
-        // The layer refuses to restore Fatal, and a byte that is no state at all.
-        state: FsmState::from_u8(layer.fsm_state).filter(|s| *s != FsmState::Fatal).map(standard_state),
+        // The layer refuses to restore Fatal, Model Exchange's modes into Co-Simulation, and a byte
+        // that is no state at all.
+        state: FsmState::from_u8(layer.fsm_state).filter(|s| *s != FsmState::Fatal).and_then(standard_state),
         time: layer.time,
         last_ok: Some(layer.last_successful_time),
         stop: layer.stop_time,

@@ -28,7 +28,7 @@ fn factory(guid: &str) -> &'static ModelFactory {
 }
 
 fn instantiate(guid: &str) -> Box<dyn Slave> {
-    let context = InstantiateContext { instance_name: "adapter test".into(), resource_dir: None };
+    let context = InstantiateContext { instance_name: "adapter test".into(), resource_dir: None, model_exchange: false };
     (factory(guid).create)(&context).unwrap_or_else(|e| panic!("instantiate: {e}"))
 }
 
@@ -928,7 +928,7 @@ fn a_configured_structure_runs_as_the_library_model_of_its_modes() {
     let count = variable(info, "structure.mode_count");
     assert_eq!(count.causality, Causality::CalculatedParameter);
 
-    let context = InstantiateContext { instance_name: "structure".into(), resource_dir: None };
+    let context = InstantiateContext { instance_name: "structure".into(), resource_dir: None, model_exchange: false };
     let mut slave = (configured.create)(&context).unwrap();
     assert_eq!(slave.get_integer(count.value_reference).unwrap(), 3);
     let frequency = vr(info, "structure.mode[3].frequency");

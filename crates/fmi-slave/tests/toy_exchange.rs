@@ -1,0 +1,302 @@
+//! FMI 2.0 Model Exchange through the layer's C entry points, with a model of the tests' own: one
+//! continuous state that decays, x' = −k·x, whose rate k steps from 1/s to 2/s at a time event at
+//! t = 1 s. A host that stops at the event integrates it to the closed form; the calls are refused
+//! outside the states FMI 2.0 allows them in, and arrays of the wrong length are refused.
+
+mod toy;
+
+use fmi_slave::fmi_sys::fmi2::*;
+use fmi_slave::{
+    fmi2, Capabilities, Causality, EventUpdate, Exchange, Initial, InstantiateContext, LogCategory, ModelFactory, ModelInfo, Slave,
+    StepFailure, Variability, Variable, VariableType,
+};
+use std::ffi::CString;
+use std::sync::OnceLock;
+
+const X: u32 = 0;
+const EVENT_S: f64 = 1.0;
+
+fn info() -> &'static ModelInfo {
+    static INFO: OnceLock<ModelInfo> = OnceLock::new();
+    INFO.get_or_init(|| ModelInfo {
+        model_name: "Decay".into(),
+        model_identifier: "Decay".into(),
+        description: "x' = -k x, k from 1/s to 2/s at t = 1 s".into(),
+        author: String::new(),
+        version: "1".into(),
+        generation_tool: "test".into(),
+        license: String::new(),
+        variables: vec![Variable {
+            name: "x".into(),
+            value_reference: X,
+            description: String::new(),
+            causality: Causality::Output,
+            variability: Variability::Continuous,
+            initial: Some(Initial::Exact),
+            var_type: VariableType::Real { unit: None, display_unit: None, min: None, max: None, start: Some(1.0) },
+            output_dependencies: vec![],
+        }],
+        units: vec![],
+        log_categories: ["logStatusError", "logStatusFatal"]
+            .iter()
+            .map(|n| LogCategory { name: n.to_string(), description: String::new() })
+            .collect(),
+        default_experiment: None,
+        capabilities: Capabilities::default(),
+    })
+}
+
+fn guid() -> &'static str {
+    static GUID: OnceLock<String> = OnceLock::new();
+    GUID.get_or_init(|| info().guid())
+}
+
+#[derive(Default)]
+struct Decay {
+    time_s: f64,
+    x: f64,
+    /// The rate in use: the model's discrete state, changed only at the event.
+    rate_per_s: f64,
+}
+
+impl Decay {
+    fn start() -> Self {
+        Decay { time_s: 0.0, x: 1.0, rate_per_s: 1.0 }
+    }
+}
+
+impl Exchange for Decay {
+    fn continuous_state_count(&self) -> usize {
+        1
+    }
+    fn set_time(&mut self, time_s: f64) -> Result<(), String> {
+        self.time_s = time_s;
+        Ok(())
+    }
+    fn set_continuous_states(&mut self, states: &[f64]) -> Result<(), String> {
+        self.x = states[0];
+        Ok(())
+    }
+    fn get_continuous_states(&mut self, states: &mut [f64]) -> Result<(), String> {
+        states[0] = self.x;
+        Ok(())
+    }
+    fn get_derivatives(&mut self, derivatives: &mut [f64]) -> Result<(), String> {
+        derivatives[0] = -self.rate_per_s * self.x;
+        Ok(())
+    }
+    fn get_nominals(&mut self, nominals: &mut [f64]) -> Result<(), String> {
+        nominals[0] = 1.0;
+        Ok(())
+    }
+    fn update_discrete_states(&mut self) -> Result<EventUpdate, String> {
+        self.rate_per_s = if self.time_s >= EVENT_S { 2.0 } else { 1.0 };
+        Ok(EventUpdate { next_time_event_s: (self.time_s < EVENT_S).then_some(EVENT_S), ..EventUpdate::default() })
+    }
+}
+
+impl Slave for Decay {
+    fn get_real(&mut self, _vr: u32) -> Result<f64, String> {
+        Ok(self.x)
+    }
+    fn set_real(&mut self, _vr: u32, value: f64) -> Result<(), String> {
+        self.x = value;
+        Ok(())
+    }
+    fn set_real_input_derivative(&mut self, _vr: u32, _order: i32, _value: f64) -> Result<(), String> {
+        Err("no inputs".into())
+    }
+    fn exit_initialization_mode(&mut self) -> Result<(), String> {
+        Ok(())
+    }
+    fn do_step(&mut self, _t: f64, _h: f64) -> Result<(), StepFailure> {
+        Err(StepFailure::Error("a Model Exchange model takes no steps".into()))
+    }
+    fn reset(&mut self) {
+        *self = Decay::start();
+    }
+    fn exchange(&mut self) -> Option<&mut dyn Exchange> {
+        Some(self)
+    }
+    fn save_state(&self) -> Vec<u8> {
+        [self.time_s, self.x, self.rate_per_s].iter().flat_map(|v| v.to_le_bytes()).collect()
+    }
+    fn restore_state(&mut self, bytes: &[u8]) -> Result<(), String> {
+        let v: Vec<f64> = bytes.chunks_exact(8).map(|c| f64::from_le_bytes(c.try_into().unwrap())).collect();
+        [self.time_s, self.x, self.rate_per_s] = v.try_into().map_err(|_| "three numbers".to_string())?;
+        Ok(())
+    }
+}
+
+const MODELS: &[ModelFactory] =
+    &[ModelFactory { info, guid, create: |_: &InstantiateContext| Ok(Box::new(Decay::start())), configured_by: None }];
+
+fn callbacks() -> fmi2CallbackFunctions {
+    fmi2CallbackFunctions {
+        logger: Some(fmi_slave::fmi_sys::fmi2::logger::callback_logger_handler),
+        allocateMemory: None,
+        freeMemory: None,
+        stepFinished: None,
+        componentEnvironment: std::ptr::null_mut(),
+    }
+}
+
+fn instantiate(models: &[ModelFactory], guid: &str, kind: fmi2Type) -> fmi2Component {
+    let (name, token, callbacks) = (CString::new("decay").unwrap(), CString::new(guid).unwrap(), callbacks());
+    unsafe { fmi2::instantiate(models, name.as_ptr(), kind, token.as_ptr(), std::ptr::null(), &callbacks, 0, 0) }
+}
+
+/// One call on an instance, for a table of calls.
+type Call = fn(fmi2Component) -> fmi2Status;
+
+const OK: fmi2Status = fmi2Status_fmi2OK;
+const ERROR: fmi2Status = fmi2Status_fmi2Error;
+
+/// Instantiated for Model Exchange and initialised: in Event Mode at t = 0.
+fn in_event_mode() -> fmi2Component {
+    let c = instantiate(MODELS, guid(), fmi2Type_fmi2ModelExchange);
+    assert!(!c.is_null());
+    unsafe {
+        assert_eq!(fmi2::setup_experiment(c, 0, 0.0, 0.0, 0, 0.0), OK);
+        assert_eq!(fmi2::enter_initialization_mode(c), OK);
+        assert_eq!(fmi2::exit_initialization_mode(c), OK);
+    }
+    c
+}
+
+fn new_discrete_states(c: fmi2Component) -> fmi2EventInfo {
+    let mut info = fmi2EventInfo {
+        newDiscreteStatesNeeded: 1,
+        terminateSimulation: 1,
+        nominalsOfContinuousStatesChanged: 1,
+        valuesOfContinuousStatesChanged: 1,
+        nextEventTimeDefined: 0,
+        nextEventTime: -1.0,
+    };
+    assert_eq!(unsafe { fmi2::new_discrete_states(c, &mut info) }, OK);
+    info
+}
+
+/// Classic RK4 from the instance's time to `t_end` in `n` steps, as a fixed-step host calls it.
+fn integrate(c: fmi2Component, t0: f64, t_end: f64, n: usize) {
+    let h = (t_end - t0) / n as f64;
+    let mut x = [0.0];
+    assert_eq!(unsafe { fmi2::get_continuous_states(c, x.as_mut_ptr(), 1) }, OK);
+    let derivative = |t: f64, x: f64| {
+        let mut dx = [f64::NAN];
+        unsafe {
+            assert_eq!(fmi2::set_time(c, t), OK);
+            assert_eq!(fmi2::set_continuous_states(c, &x, 1), OK);
+            assert_eq!(fmi2::get_derivatives(c, dx.as_mut_ptr(), 1), OK);
+        }
+        dx[0]
+    };
+    for k in 0..n {
+        let t = t0 + k as f64 * h;
+        let k1 = derivative(t, x[0]);
+        let k2 = derivative(t + h / 2.0, x[0] + h / 2.0 * k1);
+        let k3 = derivative(t + h / 2.0, x[0] + h / 2.0 * k2);
+        let k4 = derivative(t + h, x[0] + h * k3);
+        x[0] += h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+        let (mut enter, mut terminate) = (1, 1);
+        unsafe {
+            assert_eq!(fmi2::set_time(c, t + h), OK);
+            assert_eq!(fmi2::set_continuous_states(c, x.as_ptr(), 1), OK);
+            assert_eq!(fmi2::completed_integrator_step(c, 1, &mut enter, &mut terminate), OK);
+        }
+        assert_eq!((enter, terminate), (0, 0), "no step events, no termination");
+    }
+}
+
+#[test]
+fn a_host_that_stops_at_the_time_event_integrates_the_closed_form() {
+    let c = in_event_mode();
+    let mut nominal = [0.0];
+    assert_eq!(unsafe { fmi2::get_nominals_of_continuous_states(c, nominal.as_mut_ptr(), 1) }, OK);
+    assert_eq!(nominal, [1.0]);
+    let first = new_discrete_states(c);
+    assert_eq!((first.nextEventTimeDefined, first.nextEventTime), (1, EVENT_S), "the time event is announced");
+    assert_eq!((first.newDiscreteStatesNeeded, first.terminateSimulation, first.valuesOfContinuousStatesChanged), (0, 0, 0));
+    assert_eq!(unsafe { fmi2::enter_continuous_time_mode(c) }, OK);
+    integrate(c, 0.0, EVENT_S, 1000);
+    assert_eq!(unsafe { fmi2::enter_event_mode(c) }, OK);
+    let second = new_discrete_states(c);
+    assert_eq!(second.nextEventTimeDefined, 0, "no event after the last one");
+    assert_eq!(unsafe { fmi2::enter_continuous_time_mode(c) }, OK);
+    integrate(c, EVENT_S, 2.0, 1000);
+    let mut x = 0.0;
+    assert_eq!(unsafe { fmi2::get_real(c, &X, 1, &mut x) }, OK);
+    let exact = (-1.0f64 - 2.0).exp();
+    assert!((x - exact).abs() < 1e-12, "x(2) = {x}, closed form {exact}");
+    assert_eq!(unsafe { fmi2::terminate(c) }, OK);
+    unsafe { fmi2::free_instance(c) };
+}
+
+#[test]
+fn the_model_exchange_calls_are_refused_outside_their_states_and_with_wrong_lengths() {
+    // Each refusal moves the instance to Error, so each gets a fresh one.
+    let refused: [(&str, Call); 6] = [
+        ("states set in Event Mode", |c| unsafe { fmi2::set_continuous_states(c, &0.5, 1) }),
+        ("a step of Co-Simulation", |c| unsafe { fmi2::do_step(c, 0.0, 0.1, 1) }),
+        ("a completed step in Event Mode", |c| {
+            let (mut a, mut b) = (0, 0);
+            unsafe { fmi2::completed_integrator_step(c, 1, &mut a, &mut b) }
+        }),
+        ("two derivatives of one state", |c| {
+            let mut two = [0.0; 2];
+            unsafe { fmi2::get_derivatives(c, two.as_mut_ptr(), 2) }
+        }),
+        ("an event indicator the model does not have", |c| {
+            let mut one = [0.0];
+            unsafe { fmi2::get_event_indicators(c, one.as_mut_ptr(), 1) }
+        }),
+        ("a time that is not finite", |c| unsafe { fmi2::set_time(c, f64::NAN) }),
+    ];
+    for (what, call) in refused {
+        let c = in_event_mode();
+        assert_eq!(call(c), ERROR, "{what}");
+        unsafe { fmi2::free_instance(c) };
+    }
+    let (mut x, mut dx) = ([0.0], [0.0]);
+    // A state that is not finite, in Continuous-Time Mode where states may be set.
+    let c = in_event_mode();
+    new_discrete_states(c);
+    assert_eq!(unsafe { fmi2::enter_continuous_time_mode(c) }, OK);
+    assert_eq!(unsafe { fmi2::new_discrete_states(c, &mut new_discrete_states_scratch()) }, ERROR, "no event update outside Event Mode");
+    unsafe { fmi2::free_instance(c) };
+    let c = in_event_mode();
+    assert_eq!(unsafe { fmi2::enter_continuous_time_mode(c) }, OK);
+    assert_eq!(unsafe { fmi2::set_continuous_states(c, &f64::INFINITY, 1) }, ERROR);
+    unsafe { fmi2::free_instance(c) };
+    // Before initialisation, only the nominals may be read.
+    let c = instantiate(MODELS, guid(), fmi2Type_fmi2ModelExchange);
+    assert_eq!(unsafe { fmi2::get_nominals_of_continuous_states(c, x.as_mut_ptr(), 1) }, OK);
+    assert_eq!(unsafe { fmi2::get_derivatives(c, dx.as_mut_ptr(), 1) }, ERROR);
+    unsafe { fmi2::free_instance(c) };
+}
+
+fn new_discrete_states_scratch() -> fmi2EventInfo {
+    fmi2EventInfo {
+        newDiscreteStatesNeeded: 0,
+        terminateSimulation: 0,
+        nominalsOfContinuousStatesChanged: 0,
+        valuesOfContinuousStatesChanged: 0,
+        nextEventTimeDefined: 0,
+        nextEventTime: 0.0,
+    }
+}
+
+#[test]
+fn a_co_simulation_model_is_not_instantiated_for_model_exchange_nor_a_co_simulation_instance_integrated() {
+    assert!(instantiate(toy::MODELS, toy::guid(), fmi2Type_fmi2ModelExchange).is_null());
+    let c = instantiate(MODELS, guid(), fmi2Type_fmi2CoSimulation);
+    assert!(!c.is_null());
+    unsafe {
+        assert_eq!(fmi2::setup_experiment(c, 0, 0.0, 0.0, 0, 0.0), OK);
+        assert_eq!(fmi2::enter_initialization_mode(c), OK);
+        assert_eq!(fmi2::exit_initialization_mode(c), OK);
+        assert_eq!(fmi2::set_time(c, 0.5), ERROR, "fmi2SetTime is Model Exchange's");
+        fmi2::free_instance(c);
+    }
+    assert!(instantiate(MODELS, guid(), 7).is_null(), "an fmuType that is neither");
+}
