@@ -3,15 +3,15 @@
 // argument lists are the C signatures.
 #![allow(clippy::missing_safety_doc, clippy::too_many_arguments)]
 
-//! The C side of FMI 3.0 Co-Simulation: the same [`Instance`] as FMI 2.0's, driven through the fmi3*
-//! functions. [`export_fmi3!`](crate::export_fmi3) turns them into the binary's exported symbols,
+//! The C side of FMI 3.0 Co-Simulation and Model Exchange: the same [`Instance`] as FMI 2.0's,
+//! driven through the fmi3* functions. [`export_fmi3!`](crate::export_fmi3) turns them into the binary's exported symbols,
 //! all 75 of `fmi3Functions.h` (the standard asks for every one, and importers such as fmpy bind
 //! them all at load): what a Co-Simulation FMU without event mode, clocks, intermediate update,
 //! directional derivatives or structural parameters does not do is refused with fmi3Error and a
 //! message naming the capability that is not declared.
 
 use crate::boundary::{self, input, output, text};
-use crate::instance::{Instance, IntegerAccess, Outcome, Sink, Status, FMI3};
+use crate::instance::{Instance, IntegerAccess, Outcome, Sink, Status, FMI3, FMI3_ME};
 use crate::slave::ModelFactory;
 use fmi_sys::fmi3::*;
 use std::ffi::c_char;
@@ -76,8 +76,32 @@ pub unsafe fn instantiate_co_simulation(
     })
 }
 
-/// fmi3InstantiateModelExchange and fmi3InstantiateScheduledExecution: interfaces the FMU does not
-/// implement. NULL, with the reason logged.
+pub unsafe fn instantiate_model_exchange(
+    registry: &[ModelFactory],
+    instance_name: fmi3String,
+    token: fmi3String,
+    resource_path: fmi3String,
+    logging_on: fmi3Boolean,
+    environment: fmi3InstanceEnvironment,
+    log_message: fmi3LogMessageCallback,
+) -> fmi3Instance {
+    let name = unsafe { text(instance_name) }.unwrap_or_default();
+    let precondition = if name.is_empty() { Err("instanceName must be a non-empty string".to_string()) } else { Ok(()) };
+    // Whether the model offers Model Exchange is the model's to say, once it is created.
+    boundary::instantiate(boundary::Request {
+        api: &FMI3_ME,
+        registry,
+        sink: Sink::Fmi3 { callback: log_message, environment },
+        name,
+        precondition,
+        token: unsafe { text(token) },
+        resources: unsafe { text(resource_path) }.map(|path| resource_dir(&path)),
+        logging_on,
+    })
+}
+
+/// fmi3InstantiateScheduledExecution: an interface the FMU does not implement. NULL, with the
+/// reason logged.
 pub unsafe fn instantiate_other(
     function: &str,
     instance_name: fmi3String,
@@ -86,7 +110,7 @@ pub unsafe fn instantiate_other(
 ) -> fmi3Instance {
     let name = unsafe { text(instance_name) }.unwrap_or_default();
     let logger = crate::instance::Logger::new(Sink::Fmi3 { callback: log_message, environment }, &name, &[], true);
-    logger.log(Status::Error, &format!("{function}: this FMU implements Co-Simulation only (use fmi3InstantiateCoSimulation)"));
+    logger.log(Status::Error, &format!("{function}: Scheduled Execution is not implemented (the FMU's interfaces are Co-Simulation and, where its model offers it, Model Exchange)"));
     std::ptr::null_mut()
 }
 
@@ -297,6 +321,135 @@ pub unsafe fn unsupported(c: fmi3Instance, function: &'static str, why: &'static
     unsafe { with_instance(c, function, |_| Err((Status::Error, format!("not provided: {why}")))) }
 }
 
+// Model Exchange. A Co-Simulation instance (no event mode) refuses these calls as before, naming
+// what it does not declare.
+
+/// Runs `body` on a Model Exchange instance; a Co-Simulation one refuses with `cs_why`.
+unsafe fn with_exchange(
+    c: fmi3Instance,
+    function: &'static str,
+    cs_why: &'static str,
+    body: impl FnOnce(&mut Instance) -> Outcome,
+) -> fmi3Status {
+    unsafe {
+        with_instance(c, function, |i| match i.api.model_exchange {
+            true => body(i),
+            false => Err((Status::Error, format!("not provided: {cs_why}"))),
+        })
+    }
+}
+
+const CS_ONLY: &str = "the FMU implements Co-Simulation only";
+
+pub unsafe fn enter_event_mode(c: fmi3Instance) -> fmi3Status {
+    const NAME: &str = "fmi3EnterEventMode";
+    unsafe { with_exchange(c, NAME, "the FMU has no event mode (hasEventMode = false)", |i| i.enter_event_mode(NAME)) }
+}
+
+pub unsafe fn update_discrete_states(
+    c: fmi3Instance,
+    need_update: *mut fmi3Boolean,
+    terminate: *mut fmi3Boolean,
+    nominals_changed: *mut fmi3Boolean,
+    values_changed: *mut fmi3Boolean,
+    next_defined: *mut fmi3Boolean,
+    next: *mut fmi3Float64,
+) -> fmi3Status {
+    const NAME: &str = "fmi3UpdateDiscreteStates";
+    unsafe {
+        with_exchange(c, NAME, "the FMU has no event mode (hasEventMode = false)", |i| {
+            let outs = (
+                output(need_update, 1, "discreteStatesNeedUpdate")?,
+                output(terminate, 1, "terminateSimulation")?,
+                output(nominals_changed, 1, "nominalsOfContinuousStatesChanged")?,
+                output(values_changed, 1, "valuesOfContinuousStatesChanged")?,
+                output(next_defined, 1, "nextEventTimeDefined")?,
+                output(next, 1, "nextEventTime")?,
+            );
+            let u = i.update_discrete_states(NAME)?;
+            (outs.0[0], outs.1[0], outs.2[0], outs.3[0]) =
+                (false, u.terminate_simulation, u.nominals_of_continuous_states_changed, u.values_of_continuous_states_changed);
+            (outs.4[0], outs.5[0]) = (u.next_time_event_s.is_some(), u.next_time_event_s.unwrap_or(0.0));
+            Ok(Status::Ok)
+        })
+    }
+}
+
+pub unsafe fn enter_continuous_time_mode(c: fmi3Instance) -> fmi3Status {
+    const NAME: &str = "fmi3EnterContinuousTimeMode";
+    unsafe { with_exchange(c, NAME, CS_ONLY, |i| i.enter_continuous_time_mode(NAME)) }
+}
+
+pub unsafe fn completed_integrator_step(
+    c: fmi3Instance,
+    _no_prior: fmi3Boolean,
+    enter_event_mode: *mut fmi3Boolean,
+    terminate: *mut fmi3Boolean,
+) -> fmi3Status {
+    const NAME: &str = "fmi3CompletedIntegratorStep";
+    unsafe {
+        with_exchange(c, NAME, CS_ONLY, |i| {
+            let (enter, stop) = (output(enter_event_mode, 1, "enterEventMode")?, output(terminate, 1, "terminateSimulation")?);
+            (enter[0], stop[0]) = i.completed_integrator_step(NAME)?;
+            Ok(Status::Ok)
+        })
+    }
+}
+
+pub unsafe fn set_time(c: fmi3Instance, time: fmi3Float64) -> fmi3Status {
+    const NAME: &str = "fmi3SetTime";
+    unsafe { with_exchange(c, NAME, CS_ONLY, |i| i.set_time(NAME, time)) }
+}
+
+pub unsafe fn set_continuous_states(c: fmi3Instance, x: *const fmi3Float64, n: usize) -> fmi3Status {
+    const NAME: &str = "fmi3SetContinuousStates";
+    unsafe { with_exchange(c, NAME, CS_ONLY, |i| i.set_continuous_states(NAME, input(x, n, "continuousStates")?)) }
+}
+
+pub unsafe fn get_continuous_state_derivatives(c: fmi3Instance, dx: *mut fmi3Float64, n: usize) -> fmi3Status {
+    const NAME: &str = "fmi3GetContinuousStateDerivatives";
+    unsafe { with_exchange(c, NAME, CS_ONLY, |i| i.get_derivatives(NAME, output(dx, n, "derivatives")?)) }
+}
+
+pub unsafe fn get_event_indicators(c: fmi3Instance, z: *mut fmi3Float64, n: usize) -> fmi3Status {
+    const NAME: &str = "fmi3GetEventIndicators";
+    unsafe { with_exchange(c, NAME, CS_ONLY, |i| i.get_event_indicators(NAME, output(z, n, "eventIndicators")?)) }
+}
+
+pub unsafe fn get_continuous_states(c: fmi3Instance, x: *mut fmi3Float64, n: usize) -> fmi3Status {
+    const NAME: &str = "fmi3GetContinuousStates";
+    unsafe { with_exchange(c, NAME, CS_ONLY, |i| i.get_continuous_states(NAME, output(x, n, "continuousStates")?)) }
+}
+
+pub unsafe fn get_nominals_of_continuous_states(c: fmi3Instance, nominals: *mut fmi3Float64, n: usize) -> fmi3Status {
+    const NAME: &str = "fmi3GetNominalsOfContinuousStates";
+    unsafe { with_exchange(c, NAME, CS_ONLY, |i| i.get_nominals(NAME, output(nominals, n, "nominals")?)) }
+}
+
+/// The models hosted here have no state events.
+pub unsafe fn get_number_of_event_indicators(c: fmi3Instance, n: *mut usize) -> fmi3Status {
+    const NAME: &str = "fmi3GetNumberOfEventIndicators";
+    unsafe {
+        with_exchange(c, NAME, CS_ONLY, |i| {
+            let out = output(n, 1, "nEventIndicators")?;
+            i.continuous_state_count(NAME)?;
+            out[0] = 0;
+            Ok(Status::Ok)
+        })
+    }
+}
+
+pub unsafe fn get_number_of_continuous_states(c: fmi3Instance, n: *mut usize) -> fmi3Status {
+    const NAME: &str = "fmi3GetNumberOfContinuousStates";
+    unsafe {
+        with_exchange(c, NAME, CS_ONLY, |i| {
+            let out = output(n, 1, "nContinuousStates")?;
+            out[0] = i.continuous_state_count(NAME)?;
+            Ok(Status::Ok)
+        })
+    }
+}
+
 pub fn version() -> *const c_char {
     fmi3Version.as_ptr() as *const c_char
 }
@@ -398,14 +551,15 @@ macro_rules! export_fmi3 {
             });
             $crate::fmi3_export!(fmi3InstantiateModelExchange, fmi3InstantiateModelExchangeTYPE, (
                 name: fmi3String,
-                _token: fmi3String,
-                _resources: fmi3String,
+                token: fmi3String,
+                resources: fmi3String,
                 _visible: fmi3Boolean,
-                _logging_on: fmi3Boolean,
+                logging_on: fmi3Boolean,
                 environment: fmi3InstanceEnvironment,
                 log_message: fmi3LogMessageCallback
             ) -> fmi3Instance {
-                unsafe { ffi::instantiate_other("fmi3InstantiateModelExchange", name, environment, log_message) }
+                ffi::report_panics_through_the_logger();
+                unsafe { ffi::instantiate_model_exchange($registry, name, token, resources, logging_on, environment, log_message) }
             });
             $crate::fmi3_export!(fmi3InstantiateScheduledExecution, fmi3InstantiateScheduledExecutionTYPE, (
                 name: fmi3String,
@@ -445,7 +599,9 @@ macro_rules! export_fmi3 {
             $crate::fmi3_export!(fmi3Reset, fmi3ResetTYPE, (instance: fmi3Instance) -> fmi3Status {
                 unsafe { ffi::reset(instance) }
             });
-            $crate::fmi3_export_unsupported!(fmi3EnterEventMode, fmi3EnterEventModeTYPE, "the FMU has no event mode (hasEventMode = false)", ());
+            $crate::fmi3_export!(fmi3EnterEventMode, fmi3EnterEventModeTYPE, (instance: fmi3Instance) -> fmi3Status {
+                unsafe { ffi::enter_event_mode(instance) }
+            });
 
             $crate::fmi3_export_values!(fmi3GetFloat64, fmi3GetFloat64TYPE, get_float64, *mut fmi3Float64);
             $crate::fmi3_export_values!(fmi3SetFloat64, fmi3SetFloat64TYPE, set_float64, *const fmi3Float64);
@@ -528,28 +684,43 @@ macro_rules! export_fmi3 {
             $crate::fmi3_export_unsupported!(fmi3SetShiftFraction, fmi3SetShiftFractionTYPE, "the model has no clocks",
                 (vr: *const fmi3ValueReference, n: usize, counters: *const fmi3UInt64, resolutions: *const fmi3UInt64));
             $crate::fmi3_export_unsupported!(fmi3EvaluateDiscreteStates, fmi3EvaluateDiscreteStatesTYPE, "providesEvaluateDiscreteStates = false", ());
-            $crate::fmi3_export_unsupported!(fmi3UpdateDiscreteStates, fmi3UpdateDiscreteStatesTYPE, "the FMU has no event mode (hasEventMode = false)",
-                (need_update: *mut fmi3Boolean, terminate: *mut fmi3Boolean, nominals_changed: *mut fmi3Boolean,
-                 values_changed: *mut fmi3Boolean, next_defined: *mut fmi3Boolean, next: *mut fmi3Float64));
+            $crate::fmi3_export!(fmi3UpdateDiscreteStates, fmi3UpdateDiscreteStatesTYPE, (instance: fmi3Instance,
+                need_update: *mut fmi3Boolean, terminate: *mut fmi3Boolean, nominals_changed: *mut fmi3Boolean,
+                values_changed: *mut fmi3Boolean, next_defined: *mut fmi3Boolean, next: *mut fmi3Float64) -> fmi3Status {
+                unsafe { ffi::update_discrete_states(instance, need_update, terminate, nominals_changed, values_changed, next_defined, next) }
+            });
 
-            $crate::fmi3_export_unsupported!(fmi3EnterContinuousTimeMode, fmi3EnterContinuousTimeModeTYPE, "the FMU implements Co-Simulation only", ());
-            $crate::fmi3_export_unsupported!(fmi3CompletedIntegratorStep, fmi3CompletedIntegratorStepTYPE, "the FMU implements Co-Simulation only",
-                (no_prior: fmi3Boolean, enter_event_mode: *mut fmi3Boolean, terminate: *mut fmi3Boolean));
-            $crate::fmi3_export_unsupported!(fmi3SetTime, fmi3SetTimeTYPE, "the FMU implements Co-Simulation only", (time: fmi3Float64));
-            $crate::fmi3_export_unsupported!(fmi3SetContinuousStates, fmi3SetContinuousStatesTYPE, "the FMU implements Co-Simulation only",
-                (x: *const fmi3Float64, n: usize));
-            $crate::fmi3_export_unsupported!(fmi3GetContinuousStateDerivatives, fmi3GetContinuousStateDerivativesTYPE, "the FMU implements Co-Simulation only",
-                (dx: *mut fmi3Float64, n: usize));
-            $crate::fmi3_export_unsupported!(fmi3GetEventIndicators, fmi3GetEventIndicatorsTYPE, "the FMU implements Co-Simulation only",
-                (z: *mut fmi3Float64, n: usize));
-            $crate::fmi3_export_unsupported!(fmi3GetContinuousStates, fmi3GetContinuousStatesTYPE, "the FMU implements Co-Simulation only",
-                (x: *mut fmi3Float64, n: usize));
-            $crate::fmi3_export_unsupported!(fmi3GetNominalsOfContinuousStates, fmi3GetNominalsOfContinuousStatesTYPE, "the FMU implements Co-Simulation only",
-                (nominals: *mut fmi3Float64, n: usize));
-            $crate::fmi3_export_unsupported!(fmi3GetNumberOfEventIndicators, fmi3GetNumberOfEventIndicatorsTYPE, "the FMU implements Co-Simulation only",
-                (n: *mut usize));
-            $crate::fmi3_export_unsupported!(fmi3GetNumberOfContinuousStates, fmi3GetNumberOfContinuousStatesTYPE, "the FMU implements Co-Simulation only",
-                (n: *mut usize));
+            $crate::fmi3_export!(fmi3EnterContinuousTimeMode, fmi3EnterContinuousTimeModeTYPE, (instance: fmi3Instance) -> fmi3Status {
+                unsafe { ffi::enter_continuous_time_mode(instance) }
+            });
+            $crate::fmi3_export!(fmi3CompletedIntegratorStep, fmi3CompletedIntegratorStepTYPE, (instance: fmi3Instance,
+                no_prior: fmi3Boolean, enter_event_mode: *mut fmi3Boolean, terminate: *mut fmi3Boolean) -> fmi3Status {
+                unsafe { ffi::completed_integrator_step(instance, no_prior, enter_event_mode, terminate) }
+            });
+            $crate::fmi3_export!(fmi3SetTime, fmi3SetTimeTYPE, (instance: fmi3Instance, time: fmi3Float64) -> fmi3Status {
+                unsafe { ffi::set_time(instance, time) }
+            });
+            $crate::fmi3_export!(fmi3SetContinuousStates, fmi3SetContinuousStatesTYPE, (instance: fmi3Instance, x: *const fmi3Float64, n: usize) -> fmi3Status {
+                unsafe { ffi::set_continuous_states(instance, x, n) }
+            });
+            $crate::fmi3_export!(fmi3GetContinuousStateDerivatives, fmi3GetContinuousStateDerivativesTYPE, (instance: fmi3Instance, dx: *mut fmi3Float64, n: usize) -> fmi3Status {
+                unsafe { ffi::get_continuous_state_derivatives(instance, dx, n) }
+            });
+            $crate::fmi3_export!(fmi3GetEventIndicators, fmi3GetEventIndicatorsTYPE, (instance: fmi3Instance, z: *mut fmi3Float64, n: usize) -> fmi3Status {
+                unsafe { ffi::get_event_indicators(instance, z, n) }
+            });
+            $crate::fmi3_export!(fmi3GetContinuousStates, fmi3GetContinuousStatesTYPE, (instance: fmi3Instance, x: *mut fmi3Float64, n: usize) -> fmi3Status {
+                unsafe { ffi::get_continuous_states(instance, x, n) }
+            });
+            $crate::fmi3_export!(fmi3GetNominalsOfContinuousStates, fmi3GetNominalsOfContinuousStatesTYPE, (instance: fmi3Instance, nominals: *mut fmi3Float64, n: usize) -> fmi3Status {
+                unsafe { ffi::get_nominals_of_continuous_states(instance, nominals, n) }
+            });
+            $crate::fmi3_export!(fmi3GetNumberOfEventIndicators, fmi3GetNumberOfEventIndicatorsTYPE, (instance: fmi3Instance, n: *mut usize) -> fmi3Status {
+                unsafe { ffi::get_number_of_event_indicators(instance, n) }
+            });
+            $crate::fmi3_export!(fmi3GetNumberOfContinuousStates, fmi3GetNumberOfContinuousStatesTYPE, (instance: fmi3Instance, n: *mut usize) -> fmi3Status {
+                unsafe { ffi::get_number_of_continuous_states(instance, n) }
+            });
 
             $crate::fmi3_export_unsupported!(fmi3EnterStepMode, fmi3EnterStepModeTYPE, "the FMU has no event mode to leave (hasEventMode = false)", ());
             $crate::fmi3_export!(fmi3GetOutputDerivatives, fmi3GetOutputDerivativesTYPE, (

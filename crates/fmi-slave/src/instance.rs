@@ -288,6 +288,42 @@ pub const FMI3: Api = {
     }
 };
 
+/// FMI 3.0 Model Exchange (the Reference FMUs' masks of FMI 3.0's state machine).
+pub const FMI3_ME: Api = {
+    use FsmState::*;
+    let mut names = FMI3.names;
+    names.instantiate = "fmi3InstantiateModelExchange";
+    let states = mask(&[InitializationMode, EventMode, ContinuousTimeMode, Terminated, Error]);
+    Api {
+        version: "3.0",
+        names,
+        allowed: Allowed {
+            not_fatal: mask(&[Instantiated, InitializationMode, EventMode, ContinuousTimeMode, Terminated, Error]),
+            setup: mask(&[Instantiated]),
+            exit_init: mask(&[InitializationMode]),
+            terminate: mask(&[EventMode, ContinuousTimeMode]),
+            get: mask(&[Instantiated, InitializationMode, EventMode, ContinuousTimeMode, Terminated, Error]),
+            set: mask(&[Instantiated, InitializationMode, EventMode, ContinuousTimeMode]),
+            do_step: 0,
+            output_derivatives: 0,
+            status: 0,
+            enter_event_mode: mask(&[ContinuousTimeMode]),
+            update_discrete_states: mask(&[EventMode]),
+            enter_continuous_time_mode: mask(&[EventMode]),
+            completed_integrator_step: mask(&[ContinuousTimeMode]),
+            set_time: mask(&[EventMode, ContinuousTimeMode]),
+            set_continuous_states: mask(&[ContinuousTimeMode]),
+            get_continuous_states: states,
+            get_derivatives: states,
+            get_nominals: states,
+        },
+        discard_state: EventMode,
+        has_time_variable: true,
+        typed_enumerations: true,
+        model_exchange: true,
+    }
+};
+
 impl Api {
     /// A state's name in this version's words.
     pub fn state_name(&self, state: FsmState) -> &'static str {
@@ -904,6 +940,12 @@ impl Instance {
             return Err((Status::Error, format!("{function}: nx = {n}, but the model has {count} continuous states")));
         }
         Ok(exchange)
+    }
+
+    /// The number of continuous states (FMI 3.0 asks in any state but Fatal).
+    pub fn continuous_state_count(&mut self, function: &str) -> Result<usize, (Status, String)> {
+        self.check_state(function, self.api.allowed.not_fatal)?;
+        Ok(self.exchange(function)?.continuous_state_count())
     }
 
     pub fn enter_event_mode(&mut self, function: &str) -> Outcome {

@@ -300,3 +300,141 @@ fn a_co_simulation_model_is_not_instantiated_for_model_exchange_nor_a_co_simulat
     }
     assert!(instantiate(MODELS, guid(), 7).is_null(), "an fmuType that is neither");
 }
+
+mod fmi3_exchange {
+    //! The same model through FMI 3.0's Model Exchange functions.
+
+    use super::{guid, EVENT_S, MODELS, X};
+    use fmi_slave::fmi3;
+    use fmi_slave::fmi_sys::fmi3::*;
+    use std::ffi::{c_void, CString};
+
+    unsafe extern "C" fn quiet(_env: *mut c_void, _status: fmi3Status, _category: fmi3String, _message: fmi3String) {}
+
+    const OK: fmi3Status = fmi3Status_fmi3OK;
+    const ERROR: fmi3Status = fmi3Status_fmi3Error;
+
+    fn instance() -> fmi3Instance {
+        let (name, token, resources) =
+            (CString::new("decay").unwrap(), CString::new(guid()).unwrap(), CString::new("/resources/").unwrap());
+        let c = unsafe {
+            fmi3::instantiate_model_exchange(
+                MODELS,
+                name.as_ptr(),
+                token.as_ptr(),
+                resources.as_ptr(),
+                false,
+                std::ptr::null_mut(),
+                Some(quiet),
+            )
+        };
+        assert!(!c.is_null());
+        c
+    }
+
+    /// (next event defined, next event time) of an event update.
+    fn update(c: fmi3Instance) -> (bool, f64) {
+        let (mut need, mut stop, mut nominals, mut values, mut defined, mut next) = (true, true, true, true, false, -1.0);
+        assert_eq!(
+            unsafe { fmi3::update_discrete_states(c, &mut need, &mut stop, &mut nominals, &mut values, &mut defined, &mut next) },
+            OK
+        );
+        assert_eq!((need, stop, nominals, values), (false, false, false, false));
+        (defined, next)
+    }
+
+    fn integrate(c: fmi3Instance, t0: f64, t_end: f64, n: usize) {
+        let h = (t_end - t0) / n as f64;
+        let mut x = [0.0];
+        assert_eq!(unsafe { fmi3::get_continuous_states(c, x.as_mut_ptr(), 1) }, OK);
+        let derivative = |t: f64, x: f64| {
+            let mut dx = [f64::NAN];
+            unsafe {
+                assert_eq!(fmi3::set_time(c, t), OK);
+                assert_eq!(fmi3::set_continuous_states(c, &x, 1), OK);
+                assert_eq!(fmi3::get_continuous_state_derivatives(c, dx.as_mut_ptr(), 1), OK);
+            }
+            dx[0]
+        };
+        for k in 0..n {
+            let t = t0 + k as f64 * h;
+            let k1 = derivative(t, x[0]);
+            let k2 = derivative(t + h / 2.0, x[0] + h / 2.0 * k1);
+            let k3 = derivative(t + h / 2.0, x[0] + h / 2.0 * k2);
+            let k4 = derivative(t + h, x[0] + h * k3);
+            x[0] += h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+            let (mut enter, mut terminate) = (true, true);
+            unsafe {
+                assert_eq!(fmi3::set_time(c, t + h), OK);
+                assert_eq!(fmi3::set_continuous_states(c, x.as_ptr(), 1), OK);
+                assert_eq!(fmi3::completed_integrator_step(c, true, &mut enter, &mut terminate), OK);
+            }
+            assert_eq!((enter, terminate), (false, false));
+        }
+    }
+
+    #[test]
+    fn a_host_that_stops_at_the_time_event_integrates_the_closed_form_through_fmi3() {
+        let c = instance();
+        let (mut states, mut indicators) = (0, 7);
+        unsafe {
+            assert_eq!(fmi3::get_number_of_continuous_states(c, &mut states), OK);
+            assert_eq!(fmi3::get_number_of_event_indicators(c, &mut indicators), OK);
+            assert_eq!((states, indicators), (1, 0));
+            assert_eq!(fmi3::enter_initialization_mode(c, false, 0.0, 0.0, false, 0.0), OK);
+            assert_eq!(fmi3::exit_initialization_mode(c), OK);
+            assert_eq!(
+                fmi3::enter_event_mode(c),
+                ERROR,
+                "initialization ends in Event Mode; FMI 3.0 enters it from Continuous-Time Mode only"
+            );
+            fmi3::free_instance(c);
+        }
+        let c = instance();
+        unsafe {
+            assert_eq!(fmi3::enter_initialization_mode(c, false, 0.0, 0.0, false, 0.0), OK);
+            assert_eq!(fmi3::exit_initialization_mode(c), OK);
+        }
+        assert_eq!(update(c), (true, EVENT_S));
+        assert_eq!(unsafe { fmi3::enter_continuous_time_mode(c) }, OK);
+        integrate(c, 0.0, EVENT_S, 1000);
+        assert_eq!(unsafe { fmi3::enter_event_mode(c) }, OK);
+        assert!(!update(c).0, "no event after the last one");
+        assert_eq!(unsafe { fmi3::enter_continuous_time_mode(c) }, OK);
+        integrate(c, EVENT_S, 2.0, 1000);
+        let mut x = 0.0;
+        assert_eq!(unsafe { fmi3::get_float64(c, &X, 1, &mut x, 1) }, OK);
+        let exact = (-3.0f64).exp();
+        assert!((x - exact).abs() < 1e-12, "x(2) = {x}, closed form {exact}");
+        assert_eq!(unsafe { fmi3::terminate(c) }, OK);
+        unsafe { fmi3::free_instance(c) };
+    }
+
+    #[test]
+    fn a_co_simulation_instance_refuses_the_model_exchange_calls() {
+        let (name, token, resources) =
+            (CString::new("decay").unwrap(), CString::new(guid()).unwrap(), CString::new("/resources/").unwrap());
+        let c = unsafe {
+            fmi3::instantiate_co_simulation(
+                MODELS,
+                name.as_ptr(),
+                token.as_ptr(),
+                resources.as_ptr(),
+                false,
+                false,
+                false,
+                false,
+                std::ptr::null(),
+                0,
+                std::ptr::null_mut(),
+                Some(quiet),
+                None,
+            )
+        };
+        assert!(!c.is_null());
+        let mut n = 9;
+        assert_eq!(unsafe { fmi3::get_number_of_continuous_states(c, &mut n) }, ERROR);
+        assert_eq!(n, 9, "nothing written on a refusal");
+        unsafe { fmi3::free_instance(c) };
+    }
+}

@@ -197,9 +197,26 @@ fn capabilities_the_fmu_does_not_declare_are_refused_by_name() {
     assert!(last_message().contains("the model has no String variables"));
     unsafe { reset(c) };
     assert_eq!(unsafe { no_values(c, "fmi3GetString", "String", Access::Get, std::ptr::null(), 0, 0) }, fmi3Status_fmi3OK);
-    let name = CString::new("me").unwrap();
-    assert!(unsafe { instantiate_other("fmi3InstantiateModelExchange", name.as_ptr(), std::ptr::null_mut(), Some(log_message)) }.is_null());
-    assert!(last_message().contains("Co-Simulation only"));
+    let name = CString::new("se").unwrap();
+    assert!(
+        unsafe { instantiate_other("fmi3InstantiateScheduledExecution", name.as_ptr(), std::ptr::null_mut(), Some(log_message)) }.is_null()
+    );
+    assert!(last_message().contains("Scheduled Execution is not implemented"));
+    // Model Exchange is the model's to offer; the shutter does not yet.
+    let (token, resources) = (CString::new(shutter::guid()).unwrap(), CString::new("/resources/").unwrap());
+    let me = unsafe {
+        instantiate_model_exchange(
+            MODELS,
+            name.as_ptr(),
+            token.as_ptr(),
+            resources.as_ptr(),
+            false,
+            std::ptr::null_mut(),
+            Some(log_message),
+        )
+    };
+    assert!(me.is_null());
+    assert!(last_message().contains("ShutterMicrovibration implements Co-Simulation only"), "{}", last_message());
     assert_eq!(unsafe { CStr::from_ptr(version() as *const c_char) }.to_str(), Ok("3.0"));
     unsafe { free_instance(c) };
 }
