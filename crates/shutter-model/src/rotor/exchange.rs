@@ -11,6 +11,8 @@
 //! the drive reaction Mx = −I_p ω̇ and the imbalance's tangential term need ω̇: so the input is the
 //! pair (ω, ω̇), both set by the host at the instant it evaluates, and the shaft angle is a state.
 
+use crate::numerics::linear::Jacobian;
+use crate::numerics::rosenbrock::StiffSystem;
 use crate::numerics::solver::OdeSystem;
 use crate::rotor::drive::{Segment, SpeedProfile};
 use crate::rotor::dynamics::{ModelError, ShutterModel, State, STATE_LEN};
@@ -86,6 +88,23 @@ impl ExchangeModel {
         let mut dydt = [0.0; STATE_LEN];
         self.model.derivative(self.time_s, &self.state, &mut dydt);
         dydt
+    }
+
+    /// ∂f/∂y at the current time and state (row i: ∂ẏᵢ/∂yⱼ over j), from the model's analytic
+    /// linearisation (the one RODAS4 uses): what a host's implicit solver asks for as directional
+    /// derivatives, without finite differences.
+    pub fn jacobian(&self) -> [[f64; STATE_LEN]; STATE_LEN] {
+        let (mut dydt, mut dfdt) = ([0.0; STATE_LEN], [0.0; STATE_LEN]);
+        let mut j: <ShutterModel as StiffSystem<STATE_LEN>>::Jacobian = Jacobian::<STATE_LEN>::zero();
+        self.model.linearize(self.time_s, &self.state, &mut dydt, &mut dfdt, &mut j);
+        std::array::from_fn(|row| std::array::from_fn(|col| Jacobian::<STATE_LEN>::entry(&j, row, col)))
+    }
+
+    /// The derivatives' change along `seed` over the states: J·seed (FMI's directional derivative
+    /// of the state derivatives with respect to the states).
+    pub fn directional_derivative(&self, seed: &State) -> State {
+        let j = self.jacobian();
+        std::array::from_fn(|row| (0..STATE_LEN).map(|col| j[row][col] * seed[col]).sum())
     }
 
     /// The size of each state component in ordinary operation (the preload deflection, its tilt,
@@ -219,6 +238,51 @@ mod tests {
         assert!((mx - expected).abs() <= 1e-9 * expected.abs(), "Mx {mx}, −I_p ω̇ = {expected}");
         assert_eq!(by_input.next_time_event_s(), None);
         assert!(by_profile.set_drive_input(1.0, 0.0).is_err());
+    }
+
+    /// The analytic Jacobian against central differences of the derivatives, column by column with
+    /// steps of 1e-5 of each state's nominal, on a state 5 ms into the stroke's ramp (balls loaded
+    /// unevenly, the rotor ringing): each column agrees to 1e-5 of its largest entry. A directional
+    /// derivative is the Jacobian times the seed.
+    #[test]
+    fn the_jacobian_is_the_derivatives_own_linearisation() {
+        let p = Parameters::default();
+        let profile = SpeedProfile::trapezoid(&p.drive);
+        let t = p.drive.start_time + 5e-3;
+        let mut sim = Simulation::new(&p, profile.clone()).unwrap();
+        sim.advance_to(t).unwrap();
+        let mut m = ExchangeModel::new(&p, ExchangeDrive::Profile(profile)).unwrap();
+        m.set_time(t);
+        m.update_discrete_states();
+        m.set_state(sim.state()).unwrap();
+        let (j, nominals, y) = (m.jacobian(), m.nominals(), *m.state());
+        for col in 0..STATE_LEN {
+            let h = 1e-5 * nominals[col];
+            let at = |m: &mut ExchangeModel, dy: f64| {
+                let mut shifted = y;
+                shifted[col] += dy;
+                m.set_state(&shifted).unwrap();
+                m.derivatives()
+            };
+            let (up, down) = (at(&mut m, h), at(&mut m, -h));
+            let column: Vec<f64> = (0..STATE_LEN).map(|row| (up[row] - down[row]) / (2.0 * h)).collect();
+            let scale = column.iter().chain((0..STATE_LEN).map(|row| &j[row][col])).fold(0.0_f64, |a, v| a.max(v.abs()));
+            for row in 0..STATE_LEN {
+                assert!(
+                    (j[row][col] - column[row]).abs() <= 1e-5 * scale.max(1e-300),
+                    "∂ẏ{row}/∂y{col}: analytic {}, differences {}",
+                    j[row][col],
+                    column[row]
+                );
+            }
+        }
+        m.set_state(&y).unwrap();
+        let seed: State = std::array::from_fn(|k| nominals[k] * (k as f64 - 4.5));
+        let jv = m.directional_derivative(&seed);
+        for row in 0..STATE_LEN {
+            let by_hand: f64 = (0..STATE_LEN).map(|col| j[row][col] * seed[col]).sum();
+            assert_eq!(jv[row], by_hand);
+        }
     }
 
     #[test]
