@@ -713,6 +713,7 @@ impl Instance {
         Ok(Status::Ok)
     }
 
+    #[inline]
     pub fn get_reals(&mut self, function: &'static str, vrs: &[u32], values: &mut [f64]) -> Outcome {
         self.check_state(function, self.api.allowed.get)?;
         if let Some(time) = self.time_value_reference.filter(|t| vrs.contains(t)) {
@@ -821,6 +822,7 @@ impl Instance {
         (Status::Error, format!("cannot set '{}': {why}", v.name))
     }
 
+    #[inline]
     pub fn set_reals(&mut self, function: &'static str, vrs: &[u32], values: &[f64]) -> Outcome {
         self.check_state(function, self.api.allowed.set)?;
         // Every value is checked before any is set: a refused call changes nothing the layer can
@@ -863,6 +865,7 @@ impl Instance {
         Ok(Status::Ok)
     }
 
+    #[inline]
     pub fn set_real_input_derivatives(&mut self, vrs: &[u32], orders: &[i32], values: &[f64]) -> Outcome {
         self.check_state(self.api.names.set_real_input_derivatives, self.api.allowed.set)?;
         for ((vr, order), value) in vrs.iter().zip(orders).zip(values) {
@@ -882,6 +885,7 @@ impl Instance {
         Ok(Status::Ok)
     }
 
+    #[inline]
     pub fn do_step(&mut self, t: f64, h: f64) -> Outcome {
         self.check_state(self.api.names.do_step, self.api.allowed.do_step)?;
         if !(h.is_finite() && h > 0.0) {
