@@ -54,6 +54,28 @@ pub(crate) unsafe fn text(p: *const c_char) -> Option<String> {
     }
 }
 
+/// One value the importer receives through a pointer argument (a flag, a time). Written through
+/// the pointer itself, never through a Rust reference: an importer may pass the same address for
+/// two flags it ignores, which is legal C, and two `&mut` to one place would not be.
+pub(crate) struct Out<T>(*mut T);
+
+impl<T> Out<T> {
+    pub fn write(&self, value: T) {
+        // SAFETY: non-null (checked by `out`), and the importer promises a writable T there.
+        unsafe { self.0.write(value) }
+    }
+}
+
+/// Checks a one-value output argument before anything is computed, so that a refused call writes
+/// nothing.
+pub(crate) fn out<T>(p: *mut T, what: &str) -> Result<Out<T>, (Status, String)> {
+    if p.is_null() {
+        Err((Status::Error, format!("{what} is NULL")))
+    } else {
+        Ok(Out(p))
+    }
+}
+
 /// An input array of `n` elements; NULL is allowed only for n = 0.
 pub(crate) unsafe fn input<'a, T>(p: *const T, n: usize, what: &str) -> Result<&'a [T], (Status, String)> {
     if n == 0 {

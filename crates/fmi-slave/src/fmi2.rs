@@ -9,7 +9,7 @@
 //! safe-as-possible wrappers that check pointers, catch panics, log, and dispatch to an [`Instance`]. [`export_fmi2!`](crate::export_fmi2)
 //! turns them into the binary's exported symbols.
 
-use crate::boundary::{self, input, output, text};
+use crate::boundary::{self, input, out, output, text};
 use crate::instance::{Instance, IntegerAccess, Outcome, Sink, Status, FMI2, FMI2_ME};
 use crate::slave::ModelFactory;
 use fmi_sys::fmi2::*;
@@ -602,16 +602,16 @@ pub unsafe fn new_discrete_states(c: fmi2Component, info: *mut fmi2EventInfo) ->
     const NAME: &str = "fmi2NewDiscreteStates";
     unsafe {
         with_instance(c, NAME, |i| {
-            let out = output(info, 1, "eventInfo")?;
+            let info = out(info, "eventInfo")?;
             let update = i.update_discrete_states(NAME)?;
-            out[0] = fmi2EventInfo {
+            info.write(fmi2EventInfo {
                 newDiscreteStatesNeeded: fmi2False as fmi2Boolean,
                 terminateSimulation: update.terminate_simulation as fmi2Boolean,
                 nominalsOfContinuousStatesChanged: update.nominals_of_continuous_states_changed as fmi2Boolean,
                 valuesOfContinuousStatesChanged: update.values_of_continuous_states_changed as fmi2Boolean,
                 nextEventTimeDefined: update.next_time_event_s.is_some() as fmi2Boolean,
                 nextEventTime: update.next_time_event_s.unwrap_or(0.0),
-            };
+            });
             Ok(Status::Ok)
         })
     }
@@ -630,10 +630,10 @@ pub unsafe fn completed_integrator_step(
     const NAME: &str = "fmi2CompletedIntegratorStep";
     unsafe {
         with_instance(c, NAME, |i| {
-            let enter = output(enter_event_mode, 1, "enterEventMode")?;
-            let terminate = output(terminate_simulation, 1, "terminateSimulation")?;
+            let (enter, terminate) = (out(enter_event_mode, "enterEventMode")?, out(terminate_simulation, "terminateSimulation")?);
             let (e, t) = i.completed_integrator_step(NAME)?;
-            (enter[0], terminate[0]) = (e as fmi2Boolean, t as fmi2Boolean);
+            enter.write(e as fmi2Boolean);
+            terminate.write(t as fmi2Boolean);
             Ok(Status::Ok)
         })
     }

@@ -10,7 +10,7 @@
 //! directional derivatives or structural parameters does not do is refused with fmi3Error and a
 //! message naming the capability that is not declared.
 
-use crate::boundary::{self, input, output, text};
+use crate::boundary::{self, input, out, output, text};
 use crate::instance::{Instance, IntegerAccess, Outcome, Sink, Status, FMI3, FMI3_ME};
 use crate::slave::ModelFactory;
 use fmi_sys::fmi3::*;
@@ -303,14 +303,17 @@ pub unsafe fn do_step(
 ) -> fmi3Status {
     unsafe {
         with_instance(c, "fmi3DoStep", |i| {
-            let event = output(event_handling_needed, 1, "eventHandlingNeeded")?;
-            let terminate = output(terminate_simulation, 1, "terminateSimulation")?;
-            let early = output(early_return, 1, "earlyReturn")?;
-            let last = output(last_successful_time, 1, "lastSuccessfulTime")?;
+            let event = out(event_handling_needed, "eventHandlingNeeded")?;
+            let terminate = out(terminate_simulation, "terminateSimulation")?;
+            let early = out(early_return, "earlyReturn")?;
+            let last = out(last_successful_time, "lastSuccessfulTime")?;
             let outcome = i.do_step(t, h);
             // No events, no early return; the instance's time is where the step ended, or where it
             // still stands after a discarded or refused one.
-            (event[0], terminate[0], early[0], last[0]) = (false, false, false, i.time());
+            for flag in [event, terminate, early] {
+                flag.write(false);
+            }
+            last.write(i.time());
             outcome
         })
     }
@@ -358,18 +361,26 @@ pub unsafe fn update_discrete_states(
     const NAME: &str = "fmi3UpdateDiscreteStates";
     unsafe {
         with_exchange(c, NAME, "the FMU has no event mode (hasEventMode = false)", |i| {
-            let outs = (
-                output(need_update, 1, "discreteStatesNeedUpdate")?,
-                output(terminate, 1, "terminateSimulation")?,
-                output(nominals_changed, 1, "nominalsOfContinuousStatesChanged")?,
-                output(values_changed, 1, "valuesOfContinuousStatesChanged")?,
-                output(next_defined, 1, "nextEventTimeDefined")?,
-                output(next, 1, "nextEventTime")?,
-            );
+            let flags = [
+                out(need_update, "discreteStatesNeedUpdate")?,
+                out(terminate, "terminateSimulation")?,
+                out(nominals_changed, "nominalsOfContinuousStatesChanged")?,
+                out(values_changed, "valuesOfContinuousStatesChanged")?,
+                out(next_defined, "nextEventTimeDefined")?,
+            ];
+            let next = out(next, "nextEventTime")?;
             let u = i.update_discrete_states(NAME)?;
-            (outs.0[0], outs.1[0], outs.2[0], outs.3[0]) =
-                (false, u.terminate_simulation, u.nominals_of_continuous_states_changed, u.values_of_continuous_states_changed);
-            (outs.4[0], outs.5[0]) = (u.next_time_event_s.is_some(), u.next_time_event_s.unwrap_or(0.0));
+            let values = [
+                false,
+                u.terminate_simulation,
+                u.nominals_of_continuous_states_changed,
+                u.values_of_continuous_states_changed,
+                u.next_time_event_s.is_some(),
+            ];
+            for (flag, value) in flags.iter().zip(values) {
+                flag.write(value);
+            }
+            next.write(u.next_time_event_s.unwrap_or(0.0));
             Ok(Status::Ok)
         })
     }
@@ -389,8 +400,10 @@ pub unsafe fn completed_integrator_step(
     const NAME: &str = "fmi3CompletedIntegratorStep";
     unsafe {
         with_exchange(c, NAME, CS_ONLY, |i| {
-            let (enter, stop) = (output(enter_event_mode, 1, "enterEventMode")?, output(terminate, 1, "terminateSimulation")?);
-            (enter[0], stop[0]) = i.completed_integrator_step(NAME)?;
+            let (enter, stop) = (out(enter_event_mode, "enterEventMode")?, out(terminate, "terminateSimulation")?);
+            let (e, t) = i.completed_integrator_step(NAME)?;
+            enter.write(e);
+            stop.write(t);
             Ok(Status::Ok)
         })
     }

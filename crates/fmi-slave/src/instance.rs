@@ -229,7 +229,8 @@ pub const FMI2_ME: Api = {
             get_derivatives: mask(&[EventMode, ContinuousTimeMode, Terminated, Error]),
             get_nominals: mask(&[Instantiated, EventMode, ContinuousTimeMode, Terminated, Error]),
         },
-        discard_state: EventMode,
+        // Model Exchange takes no steps, so nothing is ever discarded.
+        discard_state: Error,
         has_time_variable: false,
         typed_enumerations: false,
         model_exchange: true,
@@ -317,7 +318,8 @@ pub const FMI3_ME: Api = {
             get_derivatives: states,
             get_nominals: states,
         },
-        discard_state: EventMode,
+        // Model Exchange takes no steps, so nothing is ever discarded.
+        discard_state: Error,
         has_time_variable: true,
         typed_enumerations: true,
         model_exchange: true,
@@ -648,6 +650,7 @@ impl Instance {
         match self.state {
             FsmState::Instantiated => Phase::Instantiated,
             FsmState::InitializationMode => Phase::Initialization,
+            FsmState::ContinuousTimeMode => Phase::ContinuousTime,
             _ => Phase::Stepping,
         }
     }
@@ -691,6 +694,12 @@ impl Instance {
     pub fn exit_initialization_mode(&mut self) -> Outcome {
         self.check_state(self.api.names.exit_initialization_mode, self.api.allowed.exit_init)?;
         self.slave.exit_initialization_mode().map_err(|m| (Status::Error, m))?;
+        if self.api.model_exchange {
+            // The experiment's start is the model's time until the host sets another: importers
+            // such as fmpy ask for the first event update before any fmi2SetTime.
+            let (function, time) = (self.api.names.exit_initialization_mode, self.time);
+            self.exchange(function)?.set_time(time).map_err(|m| (Status::Error, m))?;
+        }
         self.state = if self.api.model_exchange { FsmState::EventMode } else { FsmState::StepComplete };
         self.log_model_warnings(self.api.names.exit_initialization_mode);
         Ok(Status::Ok)
@@ -868,6 +877,12 @@ impl Instance {
     #[inline]
     pub fn set_real_input_derivatives(&mut self, vrs: &[u32], orders: &[i32], values: &[f64]) -> Outcome {
         self.check_state(self.api.names.set_real_input_derivatives, self.api.allowed.set)?;
+        if self.api.model_exchange {
+            return Err((
+                Status::Error,
+                "input derivatives are Co-Simulation's: a Model Exchange host sets the inputs at each instant".into(),
+            ));
+        }
         for ((vr, order), value) in vrs.iter().zip(orders).zip(values) {
             let i = self.variable(*vr, BaseType::Real)?;
             let v = &self.info.variables[i];
@@ -1204,7 +1219,6 @@ fn article(name: &str) -> &'static str {
     }
 }
 
-/// The machine state an FMU state may put an instance into: any but fatal.
 /// What the model wrote must be finite: a NaN handed to the importer's solver would spread silently.
 fn finite_out(function: &str, what: &str, values: &[f64]) -> Outcome {
     match values.iter().position(|v| !v.is_finite()) {
@@ -1213,6 +1227,7 @@ fn finite_out(function: &str, what: &str, values: &[f64]) -> Outcome {
     }
 }
 
+/// The machine state an FMU state may put an instance into: any but fatal.
 fn restorable_machine_state(api: &Api, byte: u8) -> Result<FsmState, (Status, String)> {
     // Any state of this version but fatal: an FMI 2.0 state in stepFailed has no FMI 3.0 meaning.
     FsmState::from_u8(byte)

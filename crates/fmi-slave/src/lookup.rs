@@ -27,7 +27,7 @@ enum Rows {
     Sparse(BTreeMap<(u32, u8), u32>),
 }
 
-const PHASES: [Phase; 3] = [Phase::Instantiated, Phase::Initialization, Phase::Stepping];
+const PHASES: [Phase; 4] = [Phase::Instantiated, Phase::Initialization, Phase::Stepping, Phase::ContinuousTime];
 
 impl VariableLookup {
     fn new(info: &ModelInfo) -> Self {

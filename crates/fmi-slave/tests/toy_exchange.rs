@@ -14,6 +14,8 @@ use std::ffi::CString;
 use std::sync::OnceLock;
 
 const X: u32 = 0;
+/// A tunable Boolean parameter the model only keeps: changeable at events, not between them.
+const LABEL: u32 = 1;
 const EVENT_S: f64 = 1.0;
 
 fn info() -> &'static ModelInfo {
@@ -26,16 +28,28 @@ fn info() -> &'static ModelInfo {
         version: "1".into(),
         generation_tool: "test".into(),
         license: String::new(),
-        variables: vec![Variable {
-            name: "x".into(),
-            value_reference: X,
-            description: String::new(),
-            causality: Causality::Output,
-            variability: Variability::Continuous,
-            initial: Some(Initial::Exact),
-            var_type: VariableType::Real { unit: None, display_unit: None, min: None, max: None, start: Some(1.0) },
-            output_dependencies: vec![],
-        }],
+        variables: vec![
+            Variable {
+                name: "x".into(),
+                value_reference: X,
+                description: String::new(),
+                causality: Causality::Output,
+                variability: Variability::Continuous,
+                initial: Some(Initial::Exact),
+                var_type: VariableType::Real { unit: None, display_unit: None, min: None, max: None, start: Some(1.0) },
+                output_dependencies: vec![],
+            },
+            Variable {
+                name: "label".into(),
+                value_reference: LABEL,
+                description: String::new(),
+                causality: Causality::Parameter,
+                variability: Variability::Tunable,
+                initial: Some(Initial::Exact),
+                var_type: VariableType::Boolean { start: Some(false) },
+                output_dependencies: vec![],
+            },
+        ],
         units: vec![],
         log_categories: ["logStatusError", "logStatusFatal"]
             .iter()
@@ -105,6 +119,12 @@ impl Slave for Decay {
     }
     fn set_real_input_derivative(&mut self, _vr: u32, _order: i32, _value: f64) -> Result<(), String> {
         Err("no inputs".into())
+    }
+    fn set_boolean(&mut self, _vr: u32, _value: bool) -> Result<(), String> {
+        Ok(())
+    }
+    fn get_boolean(&mut self, _vr: u32) -> Result<bool, String> {
+        Ok(false)
     }
     fn exit_initialization_mode(&mut self) -> Result<(), String> {
         Ok(())
@@ -232,6 +252,29 @@ fn a_host_that_stops_at_the_time_event_integrates_the_closed_form() {
     unsafe { fmi2::free_instance(c) };
 }
 
+/// The experiment's start reaches the model before the first event update, which importers
+/// (fmpy among them) ask for before any fmi2SetTime: started at 1.5 s, past the event, the model
+/// announces none and decays at its later rate; one that still thought it was at 0 s would
+/// announce an event in the past.
+#[test]
+fn the_start_time_is_the_models_before_the_first_event_update() {
+    let c = instantiate(MODELS, guid(), fmi2Type_fmi2ModelExchange);
+    unsafe {
+        assert_eq!(fmi2::setup_experiment(c, 0, 0.0, 1.5, 0, 0.0), OK);
+        assert_eq!(fmi2::enter_initialization_mode(c), OK);
+        assert_eq!(fmi2::exit_initialization_mode(c), OK);
+    }
+    assert_eq!(new_discrete_states(c).nextEventTimeDefined, 0);
+    assert_eq!(unsafe { fmi2::enter_continuous_time_mode(c) }, OK);
+    integrate(c, 1.5, 2.0, 500);
+    let mut x = 0.0;
+    assert_eq!(unsafe { fmi2::get_real(c, &X, 1, &mut x) }, OK);
+    // x(1.5) = 1 (the start value), then the rate of 2/s for 0.5 s.
+    let exact = (-1.0f64).exp();
+    assert!((x - exact).abs() < 1e-12, "x(2) = {x}, closed form {exact}");
+    unsafe { fmi2::free_instance(c) };
+}
+
 #[test]
 fn the_model_exchange_calls_are_refused_outside_their_states_and_with_wrong_lengths() {
     // Each refusal moves the instance to Error, so each gets a fresh one.
@@ -258,6 +301,12 @@ fn the_model_exchange_calls_are_refused_outside_their_states_and_with_wrong_leng
         unsafe { fmi2::free_instance(c) };
     }
     let (mut x, mut dx) = ([0.0], [0.0]);
+    // A tunable parameter changes at an event, not between events (FMI 2.0 §3.2.3).
+    let c = in_event_mode();
+    assert_eq!(unsafe { fmi2::set_boolean(c, &LABEL, 1, &1) }, OK, "in Event Mode");
+    assert_eq!(unsafe { fmi2::enter_continuous_time_mode(c) }, OK);
+    assert_eq!(unsafe { fmi2::set_boolean(c, &LABEL, 1, &0) }, ERROR, "in Continuous-Time Mode");
+    unsafe { fmi2::free_instance(c) };
     // A state that is not finite, in Continuous-Time Mode where states may be set.
     let c = in_event_mode();
     new_discrete_states(c);

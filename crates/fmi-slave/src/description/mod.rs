@@ -108,6 +108,8 @@ impl Variable {
             Phase::Stepping => {
                 self.causality == Causality::Input || (self.causality == Causality::Parameter && self.variability == Variability::Tunable)
             }
+            // Model Exchange between events: only what varies continuously may change.
+            Phase::ContinuousTime => self.causality == Causality::Input && self.variability == Variability::Continuous,
         }
     }
 }
@@ -117,7 +119,10 @@ impl Variable {
 pub enum Phase {
     Instantiated,
     Initialization,
+    /// Co-Simulation between steps, Model Exchange's Event Mode.
     Stepping,
+    /// Model Exchange's Continuous-Time Mode.
+    ContinuousTime,
 }
 
 /// A unit in SI base units (FMI 2.0 BaseUnit): the exponents of kg, m, s, A, K, mol, cd, rad and

@@ -56,10 +56,14 @@ impl ExchangeModel {
         &self.state
     }
 
-    /// The host's time. The line in use stays until the host handles the next event, also when
-    /// the host's steps go past it (the line extends).
+    /// The host's time. The profile's line in use stays until the host handles the next event,
+    /// also when the host's steps go past it (the line extends). The input's (ω, ω̇) are the values
+    /// at the instant the host evaluates, whichever it set first, the time or the inputs.
     pub fn set_time(&mut self, time_s: f64) {
         self.time_s = time_s;
+        if matches!(self.drive, ExchangeDrive::Input { .. }) {
+            self.update_discrete_states();
+        }
     }
 
     /// The host's state; every component must be finite (the host's solver diverged otherwise).
@@ -233,6 +237,13 @@ mod tests {
         by_profile.update_discrete_states();
         by_input.set_drive_input(speed, accel).unwrap();
         assert_eq!(by_input.derivatives(), by_profile.derivatives());
+        // Inputs set before the time: the same values at the new instant, not extrapolated to it.
+        let later = t + 1e-3;
+        let (speed2, accel2) = profile.segment_after(later).nominal(later);
+        by_input.set_drive_input(speed2, accel2).unwrap();
+        by_input.set_time(later);
+        by_profile.set_time(later);
+        assert_eq!(by_input.derivatives(), by_profile.derivatives(), "inputs set first, then the time");
         let mx = by_input.outputs().to_array()[3];
         let expected = -p.rotor().inertia_polar * accel;
         assert!((mx - expected).abs() <= 1e-9 * expected.abs(), "Mx {mx}, −I_p ω̇ = {expected}");
@@ -276,12 +287,20 @@ mod tests {
                 );
             }
         }
+        // Along a seed over all states at once, against the central difference along it.
         m.set_state(&y).unwrap();
         let seed: State = std::array::from_fn(|k| nominals[k] * (k as f64 - 4.5));
         let jv = m.directional_derivative(&seed);
+        let along = |m: &mut ExchangeModel, e: f64| {
+            m.set_state(&std::array::from_fn(|k| y[k] + e * seed[k])).unwrap();
+            m.derivatives()
+        };
+        let e = 1e-5;
+        let (up, down) = (along(&mut m, e), along(&mut m, -e));
+        let scale = jv.iter().fold(0.0_f64, |a, v| a.max(v.abs()));
         for row in 0..STATE_LEN {
-            let by_hand: f64 = (0..STATE_LEN).map(|col| j[row][col] * seed[col]).sum();
-            assert_eq!(jv[row], by_hand);
+            let differences = (up[row] - down[row]) / (2.0 * e);
+            assert!((jv[row] - differences).abs() <= 1e-5 * scale, "row {row}: J·seed {}, differences {differences}", jv[row]);
         }
     }
 
