@@ -176,9 +176,19 @@ pub(crate) fn instantiate(request: Request) -> *mut c_void {
             logger.log(Status::Warning, &format!("{function}: {message}; continuing without resources"));
         }
         let context = InstantiateContext { instance_name: name.clone(), resource_dir, model_exchange: api.model_exchange };
-        let created = chosen.create(&context).and_then(|mut slave| match api.model_exchange && slave.exchange().is_none() {
-            true => Err(format!("{} implements Co-Simulation only", info.model_identifier)),
-            false => Ok(slave),
+        let created = chosen.create(&context).and_then(|mut slave| {
+            if !api.model_exchange {
+                return Ok(slave);
+            }
+            // The interface the description declares, with the states it lists, or none.
+            let declared = info.capabilities.model_exchange.then(|| info.continuous_states().len());
+            match (declared, slave.exchange().map(|e| e.continuous_state_count())) {
+                (Some(listed), Some(count)) if listed == count => Ok(slave),
+                (Some(listed), Some(count)) => {
+                    Err(format!("{} has {count} continuous states, but its description lists {listed}", info.model_identifier))
+                }
+                _ => Err(format!("{} implements Co-Simulation only", info.model_identifier)),
+            }
         });
         match created {
             Ok(slave) => {

@@ -16,6 +16,8 @@ use std::sync::OnceLock;
 const X: u32 = 0;
 /// A tunable Boolean parameter the model only keeps: changeable at events, not between them.
 const LABEL: u32 = 1;
+/// der(x), the state's derivative.
+const DER_X: u32 = 2;
 const EVENT_S: f64 = 1.0;
 
 fn info() -> &'static ModelInfo {
@@ -38,6 +40,7 @@ fn info() -> &'static ModelInfo {
                 initial: Some(Initial::Exact),
                 var_type: VariableType::Real { unit: None, display_unit: None, min: None, max: None, start: Some(1.0) },
                 output_dependencies: vec![],
+                derivative_of: None,
             },
             Variable {
                 name: "label".into(),
@@ -48,6 +51,18 @@ fn info() -> &'static ModelInfo {
                 initial: Some(Initial::Exact),
                 var_type: VariableType::Boolean { start: Some(false) },
                 output_dependencies: vec![],
+                derivative_of: None,
+            },
+            Variable {
+                name: "der(x)".into(),
+                value_reference: DER_X,
+                description: String::new(),
+                causality: Causality::Local,
+                variability: Variability::Continuous,
+                initial: Some(Initial::Calculated),
+                var_type: VariableType::Real { unit: None, display_unit: None, min: None, max: None, start: None },
+                output_dependencies: vec![],
+                derivative_of: Some(X),
             },
         ],
         units: vec![],
@@ -56,7 +71,7 @@ fn info() -> &'static ModelInfo {
             .map(|n| LogCategory { name: n.to_string(), description: String::new() })
             .collect(),
         default_experiment: None,
-        capabilities: Capabilities::default(),
+        capabilities: Capabilities { model_exchange: true, ..Capabilities::default() },
     })
 }
 
@@ -110,8 +125,8 @@ impl Exchange for Decay {
 }
 
 impl Slave for Decay {
-    fn get_real(&mut self, _vr: u32) -> Result<f64, String> {
-        Ok(self.x)
+    fn get_real(&mut self, vr: u32) -> Result<f64, String> {
+        Ok(if vr == DER_X { -self.rate_per_s * self.x } else { self.x })
     }
     fn set_real(&mut self, _vr: u32, value: f64) -> Result<(), String> {
         self.x = value;
@@ -486,4 +501,76 @@ mod fmi3_exchange {
         assert_eq!(n, 9, "nothing written on a refusal");
         unsafe { fmi3::free_instance(c) };
     }
+}
+
+/// The description declares Model Exchange beside Co-Simulation, from the same variables: der(x)
+/// names x as its state (FMI 2.0 by 1-based index, FMI 3.0 by value reference), is the one
+/// derivative of ModelStructure, and is computed at initialisation; x, given exactly, is not.
+#[test]
+fn the_description_declares_model_exchange_and_the_state_derivative() {
+    assert_eq!(info().continuous_states(), [X]);
+    let fmi2 = info().model_description_xml();
+    let me = fmi2.find("<ModelExchange modelIdentifier=\"Decay\"").expect("a ModelExchange element");
+    assert!(me < fmi2.find("<CoSimulation").unwrap(), "ModelExchange comes first (the XSD's order)");
+    let der = &fmi2[fmi2.find("name=\"der(x)\"").unwrap()..];
+    assert!(der[..der.find("</ScalarVariable>").unwrap()].contains("derivative=\"1\""), "{der}");
+    let structure = &fmi2[fmi2.find("<ModelStructure>").unwrap()..];
+    let derivatives = &structure[structure.find("<Derivatives>").unwrap()..structure.find("</Derivatives>").unwrap()];
+    assert_eq!(derivatives.matches("<Unknown ").count(), 1, "{derivatives}");
+    assert!(derivatives.contains("<Unknown index=\"3\"/>"), "{derivatives}");
+    let initial = &structure[structure.find("<InitialUnknowns>").unwrap()..];
+    assert!(initial.contains("<Unknown index=\"3\"/>") && !initial.contains("index=\"1\""), "{initial}");
+
+    let fmi3 = info().model_description_xml_fmi3();
+    assert!(fmi3.find("<ModelExchange modelIdentifier=\"Decay\"").unwrap() < fmi3.find("<CoSimulation").unwrap());
+    let der = &fmi3[fmi3.find("name=\"der(x)\"").unwrap()..];
+    assert!(der[..der.find("/>").unwrap()].contains("derivative=\"0\""), "{der}");
+    assert!(fmi3.contains("<ContinuousStateDerivative valueReference=\"2\"/>"), "{fmi3}");
+    assert!(fmi3.contains("<InitialUnknown valueReference=\"2\"/>"), "{fmi3}");
+    // A Co-Simulation model declares no Model Exchange.
+    assert!(!toy::info().model_description_xml().contains("ModelExchange"));
+}
+
+/// A slave that could integrate is not instantiated for Model Exchange under a description that
+/// does not declare it, even one that lists its state; nor under one whose states it does not have.
+#[test]
+fn model_exchange_needs_a_description_that_declares_it_with_the_models_states() {
+    fn undeclared() -> &'static ModelInfo {
+        static INFO: OnceLock<ModelInfo> = OnceLock::new();
+        INFO.get_or_init(|| ModelInfo { capabilities: Capabilities { model_exchange: false, ..info().capabilities }, ..info().clone() })
+    }
+    fn undeclared_guid() -> &'static str {
+        static GUID: OnceLock<String> = OnceLock::new();
+        GUID.get_or_init(|| undeclared().guid())
+    }
+    const UNDECLARED: &[ModelFactory] = &[ModelFactory {
+        info: undeclared,
+        guid: undeclared_guid,
+        create: |_: &InstantiateContext| Ok(Box::new(Decay::start())),
+        configured_by: None,
+    }];
+    assert!(instantiate(UNDECLARED, undeclared_guid(), fmi2Type_fmi2ModelExchange).is_null());
+    let c = instantiate(UNDECLARED, undeclared_guid(), fmi2Type_fmi2CoSimulation);
+    assert!(!c.is_null(), "Co-Simulation it is");
+    unsafe { fmi2::free_instance(c) };
+    // Declared, but listing no state for the model's one.
+    fn stateless() -> &'static ModelInfo {
+        static INFO: OnceLock<ModelInfo> = OnceLock::new();
+        INFO.get_or_init(|| ModelInfo {
+            variables: info().variables.iter().filter(|v| v.derivative_of.is_none()).cloned().collect(),
+            ..info().clone()
+        })
+    }
+    fn stateless_guid() -> &'static str {
+        static GUID: OnceLock<String> = OnceLock::new();
+        GUID.get_or_init(|| stateless().guid())
+    }
+    const STATELESS: &[ModelFactory] = &[ModelFactory {
+        info: stateless,
+        guid: stateless_guid,
+        create: |_: &InstantiateContext| Ok(Box::new(Decay::start())),
+        configured_by: None,
+    }];
+    assert!(stateless().capabilities.model_exchange && stateless().continuous_states().is_empty());
+    assert!(instantiate(STATELESS, stateless_guid(), fmi2Type_fmi2ModelExchange).is_null());
 }

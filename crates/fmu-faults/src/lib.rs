@@ -79,6 +79,7 @@ pub fn model_info() -> &'static ModelInfo {
             initial: Some(Initial::Exact),
             var_type: VariableType::Integer { min: Some(0), max: Some(Site::LeakInDoStep as i32), start: Some(0), labels: vec![] },
             output_dependencies: vec![],
+            derivative_of: None,
         });
         info
     })

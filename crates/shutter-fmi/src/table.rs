@@ -30,6 +30,7 @@ impl<R> Row<R> {
                 initial,
                 var_type,
                 output_dependencies: Vec::new(),
+                derivative_of: None,
             },
         }
     }

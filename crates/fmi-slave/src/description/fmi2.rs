@@ -25,6 +25,8 @@ pub struct Document<'a> {
     naming: &'static str,
     #[serde(rename = "@numberOfEventIndicators")]
     event_indicators: u32,
+    #[serde(rename = "ModelExchange", skip_serializing_if = "Option::is_none")]
+    model_exchange: Option<ModelExchange<'a>>,
     #[serde(rename = "CoSimulation")]
     co_simulation: CoSimulation<'a>,
     #[serde(rename = "UnitDefinitions", skip_serializing_if = "Units::is_empty")]
@@ -53,6 +55,28 @@ struct CoSimulation<'a> {
     max_output_derivative_order: u32,
     #[serde(rename = "@canRunAsynchronuously")]
     asynchronous: bool,
+    #[serde(rename = "@canBeInstantiatedOnlyOncePerProcess")]
+    once_per_process: bool,
+    #[serde(rename = "@canNotUseMemoryManagementFunctions")]
+    no_memory_management: bool,
+    #[serde(rename = "@canGetAndSetFMUstate")]
+    get_set_state: bool,
+    #[serde(rename = "@canSerializeFMUstate")]
+    serialize_state: bool,
+    #[serde(rename = "@providesDirectionalDerivative")]
+    directional_derivative: bool,
+}
+
+/// The Model Exchange interface: the same binary and variables, integrated by the importer.
+#[derive(Serialize)]
+struct ModelExchange<'a> {
+    #[serde(rename = "@modelIdentifier")]
+    model_identifier: &'a str,
+    #[serde(rename = "@needsExecutionTool")]
+    needs_execution_tool: bool,
+    /// No step events: the importer may skip fmi2CompletedIntegratorStep.
+    #[serde(rename = "@completedIntegratorStepNotNeeded")]
+    completed_step_not_needed: bool,
     #[serde(rename = "@canBeInstantiatedOnlyOncePerProcess")]
     once_per_process: bool,
     #[serde(rename = "@canNotUseMemoryManagementFunctions")]
@@ -226,6 +250,9 @@ enum TypeElement {
         max: Option<f64>,
         #[serde(rename = "@start", skip_serializing_if = "Option::is_none")]
         start: Option<f64>,
+        /// For a state derivative: the 1-based index of its state in ModelVariables.
+        #[serde(rename = "@derivative", skip_serializing_if = "Option::is_none")]
+        derivative: Option<usize>,
     },
     Integer {
         #[serde(rename = "@min", skip_serializing_if = "Option::is_none")]
@@ -245,6 +272,8 @@ enum TypeElement {
 struct Structure {
     #[serde(rename = "Outputs", skip_serializing_if = "Unknowns::is_empty")]
     outputs: Unknowns,
+    #[serde(rename = "Derivatives", skip_serializing_if = "Unknowns::is_empty")]
+    derivatives: Unknowns,
     #[serde(rename = "InitialUnknowns", skip_serializing_if = "Unknowns::is_empty")]
     initial_unknowns: Unknowns,
 }
@@ -290,14 +319,31 @@ impl<'a> Document<'a> {
                 dependencies: Some(v.output_dependencies.iter().map(|vr| index_of(*vr).to_string()).collect::<Vec<_>>().join(" ")),
             })
             .collect();
+        let variable_index = |vr: u32| {
+            info.variables.iter().position(|v| v.value_reference == vr).map(|i| i + 1).expect("a derivative names a declared state")
+        };
+        // Every derivative depends on (potentially) every state and input: `dependencies` omitted.
+        let derivatives = info
+            .variables
+            .iter()
+            .enumerate()
+            .filter(|(_, v)| v.derivative_of.is_some())
+            .map(|(i, _)| Unknown { index: i + 1, dependencies: None })
+            .collect();
+        let states = info.continuous_states();
         // Outputs and calculated parameters are computed at initialisation from (potentially) every
         // parameter and input: the conservative, always-correct declaration omits `dependencies`.
+        // So are the derivatives, and the states not given exactly (FMI 2.0 §2.2.8).
         let initial_unknowns = info
             .variables
             .iter()
             .enumerate()
             .filter(|(_, v)| {
-                v.causality == Causality::CalculatedParameter || (v.causality == Causality::Output && v.initial != Some(Initial::Exact))
+                let computed_state = states.contains(&v.value_reference) && v.initial != Some(Initial::Exact);
+                v.causality == Causality::CalculatedParameter
+                    || (v.causality == Causality::Output && v.initial != Some(Initial::Exact))
+                    || v.derivative_of.is_some()
+                    || computed_state
             })
             .map(|(i, _)| Unknown { index: i + 1, dependencies: None })
             .collect();
@@ -312,6 +358,16 @@ impl<'a> Document<'a> {
             generation_tool: &info.generation_tool,
             naming: "structured",
             event_indicators: 0,
+            model_exchange: c.model_exchange.then(|| ModelExchange {
+                model_identifier: &info.model_identifier,
+                needs_execution_tool: false,
+                completed_step_not_needed: true,
+                once_per_process: false,
+                no_memory_management: c.can_not_use_memory_management_functions,
+                get_set_state: c.can_get_and_set_fmu_state,
+                serialize_state: c.can_serialize_fmu_state,
+                directional_derivative: false,
+            }),
             co_simulation: CoSimulation {
                 model_identifier: &info.model_identifier,
                 needs_execution_tool: false,
@@ -346,6 +402,7 @@ impl<'a> Document<'a> {
                                 min: *min,
                                 max: *max,
                                 start: *start,
+                                derivative: v.derivative_of.map(variable_index),
                             },
                             VariableType::Integer { min, max, start, .. } => TypeElement::Integer { min: *min, max: *max, start: *start },
                             VariableType::Boolean { start } => TypeElement::Boolean { start: *start },
@@ -353,7 +410,11 @@ impl<'a> Document<'a> {
                     })
                     .collect(),
             },
-            structure: Structure { outputs: Unknowns { unknowns: outputs }, initial_unknowns: Unknowns { unknowns: initial_unknowns } },
+            structure: Structure {
+                outputs: Unknowns { unknowns: outputs },
+                derivatives: Unknowns { unknowns: derivatives },
+                initial_unknowns: Unknowns { unknowns: initial_unknowns },
+            },
         }
     }
 }

@@ -26,6 +26,8 @@ pub struct Document<'a> {
     generation_tool: &'a str,
     #[serde(rename = "@variableNamingConvention")]
     naming: &'static str,
+    #[serde(rename = "ModelExchange", skip_serializing_if = "Option::is_none")]
+    model_exchange: Option<ModelExchange<'a>>,
     #[serde(rename = "CoSimulation")]
     co_simulation: CoSimulation<'a>,
     #[serde(rename = "UnitDefinitions", skip_serializing_if = "Units::is_empty")]
@@ -72,6 +74,32 @@ struct CoSimulation<'a> {
     early_return: bool,
     #[serde(rename = "@hasEventMode")]
     event_mode: bool,
+    #[serde(rename = "@providesEvaluateDiscreteStates")]
+    evaluate_discrete_states: bool,
+}
+
+/// The Model Exchange interface, each capability stated as for Co-Simulation.
+#[derive(Serialize)]
+struct ModelExchange<'a> {
+    #[serde(rename = "@modelIdentifier")]
+    model_identifier: &'a str,
+    #[serde(rename = "@needsExecutionTool")]
+    needs_execution_tool: bool,
+    #[serde(rename = "@canBeInstantiatedOnlyOncePerProcess")]
+    once_per_process: bool,
+    #[serde(rename = "@canGetAndSetFMUState")]
+    get_set_state: bool,
+    #[serde(rename = "@canSerializeFMUState")]
+    serialize_state: bool,
+    #[serde(rename = "@providesDirectionalDerivatives")]
+    directional_derivatives: bool,
+    #[serde(rename = "@providesAdjointDerivatives")]
+    adjoint_derivatives: bool,
+    #[serde(rename = "@providesPerElementDependencies")]
+    per_element_dependencies: bool,
+    /// No step events: the importer may skip fmi3CompletedIntegratorStep.
+    #[serde(rename = "@needsCompletedIntegratorStep")]
+    needs_completed_step: bool,
     #[serde(rename = "@providesEvaluateDiscreteStates")]
     evaluate_discrete_states: bool,
 }
@@ -137,6 +165,9 @@ struct Attributes {
     max: Option<Value>,
     #[serde(rename = "@start", skip_serializing_if = "Option::is_none")]
     start: Option<Value>,
+    /// For a state derivative: the value reference of its state.
+    #[serde(rename = "@derivative", skip_serializing_if = "Option::is_none")]
+    derivative: Option<u32>,
 }
 
 #[derive(Serialize)]
@@ -160,6 +191,8 @@ enum Element {
 struct Structure {
     #[serde(rename = "Output")]
     outputs: Vec<Unknown>,
+    #[serde(rename = "ContinuousStateDerivative")]
+    derivatives: Vec<Unknown>,
     #[serde(rename = "InitialUnknown")]
     initial_unknowns: Vec<Unknown>,
 }
@@ -202,6 +235,7 @@ fn element(v: &Variable) -> Element {
         min: None,
         max: None,
         start: None,
+        derivative: None,
     };
     match &v.var_type {
         VariableType::Real { unit, display_unit, min, max, start } => Element::Float64(Attributes {
@@ -210,6 +244,7 @@ fn element(v: &Variable) -> Element {
             min: min.map(Value::Real),
             max: max.map(Value::Real),
             start: start.map(Value::Real),
+            derivative: v.derivative_of,
             ..attributes
         }),
         // The range is the type's items.
@@ -243,6 +278,7 @@ fn time(info: &ModelInfo) -> Element {
         min: None,
         max: None,
         start: None,
+        derivative: None,
     })
 }
 
@@ -258,12 +294,24 @@ impl<'a> Document<'a> {
                 dependencies: Some(v.output_dependencies.iter().map(u32::to_string).collect::<Vec<_>>().join(" ")),
             })
             .collect();
-        // As in FMI 2.0: computed at initialisation from (potentially) every parameter and input.
+        let derivatives = info
+            .variables
+            .iter()
+            .filter(|v| v.derivative_of.is_some())
+            .map(|v| Unknown { value_reference: v.value_reference, dependencies: None })
+            .collect();
+        let states = info.continuous_states();
+        // As in FMI 2.0: computed at initialisation from (potentially) every parameter and input,
+        // the derivatives and the states not given exactly among them.
         let initial_unknowns = info
             .variables
             .iter()
             .filter(|v| {
-                v.causality == Causality::CalculatedParameter || (v.causality == Causality::Output && v.initial != Some(Initial::Exact))
+                let computed_state = states.contains(&v.value_reference) && v.initial != Some(Initial::Exact);
+                v.causality == Causality::CalculatedParameter
+                    || (v.causality == Causality::Output && v.initial != Some(Initial::Exact))
+                    || v.derivative_of.is_some()
+                    || computed_state
             })
             .map(|v| Unknown { value_reference: v.value_reference, dependencies: None })
             .collect();
@@ -288,6 +336,18 @@ impl<'a> Document<'a> {
             license: &info.license,
             generation_tool: &info.generation_tool,
             naming: "structured",
+            model_exchange: c.model_exchange.then(|| ModelExchange {
+                model_identifier: &info.model_identifier,
+                needs_execution_tool: false,
+                once_per_process: false,
+                get_set_state: c.can_get_and_set_fmu_state,
+                serialize_state: c.can_serialize_fmu_state,
+                directional_derivatives: false,
+                adjoint_derivatives: false,
+                per_element_dependencies: false,
+                needs_completed_step: false,
+                evaluate_discrete_states: false,
+            }),
             co_simulation: CoSimulation {
                 model_identifier: &info.model_identifier,
                 needs_execution_tool: false,
@@ -309,7 +369,7 @@ impl<'a> Document<'a> {
             log_categories: Categories::of(info),
             default_experiment: Experiment::of(info),
             variables: Variables { variables: std::iter::once(time(info)).chain(info.variables.iter().map(element)).collect() },
-            structure: Structure { outputs, initial_unknowns },
+            structure: Structure { outputs, derivatives, initial_unknowns },
         }
     }
 }

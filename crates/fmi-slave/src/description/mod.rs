@@ -90,6 +90,9 @@ pub struct Variable {
     pub var_type: VariableType,
     /// For outputs: value references of the inputs the output depends on directly (empty: none).
     pub output_dependencies: Vec<u32>,
+    /// For a state derivative: the value reference of the continuous state it is the derivative of
+    /// (the state is then one of the model's continuous states, in the order of its derivatives).
+    pub derivative_of: Option<u32>,
 }
 
 impl Variable {
@@ -183,6 +186,9 @@ pub struct Capabilities {
     pub can_get_and_set_fmu_state: bool,
     pub can_serialize_fmu_state: bool,
     pub can_not_use_memory_management_functions: bool,
+    /// The model also offers Model Exchange: the description declares the interface beside
+    /// Co-Simulation, from the same variables.
+    pub model_exchange: bool,
 }
 
 impl Default for Capabilities {
@@ -194,6 +200,7 @@ impl Default for Capabilities {
             can_get_and_set_fmu_state: true,
             can_serialize_fmu_state: true,
             can_not_use_memory_management_functions: true,
+            model_exchange: false,
         }
     }
 }
@@ -232,6 +239,12 @@ impl ModelInfo {
     /// that it never collides with a variable and the table needs no row for it.
     pub fn time_value_reference(&self) -> u32 {
         self.variables.iter().map(|v| v.value_reference + 1).max().unwrap_or(0)
+    }
+
+    /// The continuous states' value references, in the order of their derivatives (the order of
+    /// fmi2GetContinuousStates and of ModelStructure's derivatives).
+    pub fn continuous_states(&self) -> Vec<u32> {
+        self.variables.iter().filter_map(|v| v.derivative_of).collect()
     }
 
     pub fn variable_by_name(&self, name: &str) -> Option<&Variable> {

@@ -23,6 +23,7 @@ pub fn info() -> &'static ModelInfo {
             initial,
             var_type,
             output_dependencies: vec![],
+            derivative_of: None,
         };
         ModelInfo {
             model_name: "Toy".into(),
