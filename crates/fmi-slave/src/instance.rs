@@ -289,40 +289,27 @@ pub const FMI3: Api = {
     }
 };
 
-/// FMI 3.0 Model Exchange (the Reference FMUs' masks of FMI 3.0's state machine).
+/// FMI 3.0 Model Exchange (the Reference FMUs' masks of FMI 3.0's state machine): FMI 2.0's table
+/// but for values read from instantiation on, Event Mode entered from Continuous-Time Mode only, and
+/// the derivatives and nominals read in the same states as the continuous states.
 pub const FMI3_ME: Api = {
     use FsmState::*;
     let mut names = FMI3.names;
     names.instantiate = "fmi3InstantiateModelExchange";
-    let states = mask(&[InitializationMode, EventMode, ContinuousTimeMode, Terminated, Error]);
+    let states = FMI2_ME.allowed.get_continuous_states;
     Api {
         version: "3.0",
         names,
         allowed: Allowed {
-            not_fatal: mask(&[Instantiated, InitializationMode, EventMode, ContinuousTimeMode, Terminated, Error]),
-            setup: mask(&[Instantiated]),
-            exit_init: mask(&[InitializationMode]),
-            terminate: mask(&[EventMode, ContinuousTimeMode]),
             get: mask(&[Instantiated, InitializationMode, EventMode, ContinuousTimeMode, Terminated, Error]),
-            set: mask(&[Instantiated, InitializationMode, EventMode, ContinuousTimeMode]),
-            do_step: 0,
-            output_derivatives: 0,
-            status: 0,
             enter_event_mode: mask(&[ContinuousTimeMode]),
-            update_discrete_states: mask(&[EventMode]),
-            enter_continuous_time_mode: mask(&[EventMode]),
-            completed_integrator_step: mask(&[ContinuousTimeMode]),
-            set_time: mask(&[EventMode, ContinuousTimeMode]),
-            set_continuous_states: mask(&[ContinuousTimeMode]),
-            get_continuous_states: states,
             get_derivatives: states,
             get_nominals: states,
+            ..FMI2_ME.allowed
         },
-        // Model Exchange takes no steps, so nothing is ever discarded.
-        discard_state: Error,
         has_time_variable: true,
         typed_enumerations: true,
-        model_exchange: true,
+        ..FMI2_ME
     }
 };
 
