@@ -166,18 +166,8 @@ impl Slave for Decay {
 const MODELS: &[ModelFactory] =
     &[ModelFactory { info, guid, create: |_: &InstantiateContext| Ok(Box::new(Decay::start())), configured_by: None }];
 
-fn callbacks() -> fmi2CallbackFunctions {
-    fmi2CallbackFunctions {
-        logger: Some(fmi_slave::fmi_sys::fmi2::logger::callback_logger_handler),
-        allocateMemory: None,
-        freeMemory: None,
-        stepFinished: None,
-        componentEnvironment: std::ptr::null_mut(),
-    }
-}
-
 fn instantiate(models: &[ModelFactory], guid: &str, kind: fmi2Type) -> fmi2Component {
-    let (name, token, callbacks) = (CString::new("decay").unwrap(), CString::new(guid).unwrap(), callbacks());
+    let (name, token, callbacks) = (CString::new("decay").unwrap(), CString::new(guid).unwrap(), toy::fmi2_callbacks());
     unsafe { fmi2::instantiate(models, name.as_ptr(), kind, token.as_ptr(), std::ptr::null(), &callbacks, 0, 0) }
 }
 
@@ -212,35 +202,42 @@ fn new_discrete_states(c: fmi2Component) -> fmi2EventInfo {
     info
 }
 
-/// Classic RK4 from the instance's time to `t_end` in `n` steps, as a fixed-step host calls it.
-fn integrate(c: fmi2Component, t0: f64, t_end: f64, n: usize) {
-    let h = (t_end - t0) / n as f64;
-    let mut x = [0.0];
-    assert_eq!(unsafe { fmi2::get_continuous_states(c, x.as_mut_ptr(), 1) }, OK);
-    let derivative = |t: f64, x: f64| {
-        let mut dx = [f64::NAN];
-        unsafe {
-            assert_eq!(fmi2::set_time(c, t), OK);
-            assert_eq!(fmi2::set_continuous_states(c, &x, 1), OK);
-            assert_eq!(fmi2::get_derivatives(c, dx.as_mut_ptr(), 1), OK);
-        }
-        dx[0]
-    };
+/// Classic RK4 of the one state from `x0` at `t0` to `t_end` in `n` steps, as a fixed-step host
+/// runs it: `derivative(t, x)` asks the model at (t, x), `accept(t, x)` hands it each accepted step.
+fn rk4(x0: f64, (t0, t_end): (f64, f64), n: usize, derivative: impl Fn(f64, f64) -> f64, accept: impl Fn(f64, f64)) {
+    let (h, mut x) = ((t_end - t0) / n as f64, x0);
     for k in 0..n {
         let t = t0 + k as f64 * h;
-        let k1 = derivative(t, x[0]);
-        let k2 = derivative(t + h / 2.0, x[0] + h / 2.0 * k1);
-        let k3 = derivative(t + h / 2.0, x[0] + h / 2.0 * k2);
-        let k4 = derivative(t + h, x[0] + h * k3);
-        x[0] += h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
-        let (mut enter, mut terminate) = (1, 1);
-        unsafe {
-            assert_eq!(fmi2::set_time(c, t + h), OK);
-            assert_eq!(fmi2::set_continuous_states(c, x.as_ptr(), 1), OK);
-            assert_eq!(fmi2::completed_integrator_step(c, 1, &mut enter, &mut terminate), OK);
-        }
-        assert_eq!((enter, terminate), (0, 0), "no step events, no termination");
+        let k1 = derivative(t, x);
+        let k2 = derivative(t + h / 2.0, x + h / 2.0 * k1);
+        let k3 = derivative(t + h / 2.0, x + h / 2.0 * k2);
+        let k4 = derivative(t + h, x + h * k3);
+        x += h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+        accept(t + h, x);
     }
+}
+
+/// [`rk4`] through FMI 2.0 from `t0` to `t_end`.
+fn integrate(c: fmi2Component, t0: f64, t_end: f64, n: usize) {
+    let mut x = [0.0];
+    assert_eq!(unsafe { fmi2::get_continuous_states(c, x.as_mut_ptr(), 1) }, OK);
+    let set = |t: f64, x: f64| unsafe {
+        assert_eq!(fmi2::set_time(c, t), OK);
+        assert_eq!(fmi2::set_continuous_states(c, &x, 1), OK);
+    };
+    let derivative = |t: f64, x: f64| {
+        set(t, x);
+        let mut dx = [f64::NAN];
+        assert_eq!(unsafe { fmi2::get_derivatives(c, dx.as_mut_ptr(), 1) }, OK);
+        dx[0]
+    };
+    let accept = |t: f64, x: f64| {
+        set(t, x);
+        let (mut enter, mut terminate) = (1, 1);
+        assert_eq!(unsafe { fmi2::completed_integrator_step(c, 1, &mut enter, &mut terminate) }, OK);
+        assert_eq!((enter, terminate), (0, 0), "no step events, no termination");
+    };
+    rk4(x[0], (t0, t_end), n, derivative, accept);
 }
 
 #[test]
@@ -407,34 +404,27 @@ mod fmi3_exchange {
         (defined, next)
     }
 
+    /// [`super::rk4`] through FMI 3.0 from `t0` to `t_end`.
     fn integrate(c: fmi3Instance, t0: f64, t_end: f64, n: usize) {
-        let h = (t_end - t0) / n as f64;
         let mut x = [0.0];
         assert_eq!(unsafe { fmi3::get_continuous_states(c, x.as_mut_ptr(), 1) }, OK);
+        let set = |t: f64, x: f64| unsafe {
+            assert_eq!(fmi3::set_time(c, t), OK);
+            assert_eq!(fmi3::set_continuous_states(c, &x, 1), OK);
+        };
         let derivative = |t: f64, x: f64| {
+            set(t, x);
             let mut dx = [f64::NAN];
-            unsafe {
-                assert_eq!(fmi3::set_time(c, t), OK);
-                assert_eq!(fmi3::set_continuous_states(c, &x, 1), OK);
-                assert_eq!(fmi3::get_continuous_state_derivatives(c, dx.as_mut_ptr(), 1), OK);
-            }
+            assert_eq!(unsafe { fmi3::get_continuous_state_derivatives(c, dx.as_mut_ptr(), 1) }, OK);
             dx[0]
         };
-        for k in 0..n {
-            let t = t0 + k as f64 * h;
-            let k1 = derivative(t, x[0]);
-            let k2 = derivative(t + h / 2.0, x[0] + h / 2.0 * k1);
-            let k3 = derivative(t + h / 2.0, x[0] + h / 2.0 * k2);
-            let k4 = derivative(t + h, x[0] + h * k3);
-            x[0] += h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+        let accept = |t: f64, x: f64| {
+            set(t, x);
             let (mut enter, mut terminate) = (true, true);
-            unsafe {
-                assert_eq!(fmi3::set_time(c, t + h), OK);
-                assert_eq!(fmi3::set_continuous_states(c, x.as_ptr(), 1), OK);
-                assert_eq!(fmi3::completed_integrator_step(c, true, &mut enter, &mut terminate), OK);
-            }
+            assert_eq!(unsafe { fmi3::completed_integrator_step(c, true, &mut enter, &mut terminate) }, OK);
             assert_eq!((enter, terminate), (false, false));
-        }
+        };
+        super::rk4(x[0], (t0, t_end), n, derivative, accept);
     }
 
     #[test]
@@ -476,25 +466,7 @@ mod fmi3_exchange {
 
     #[test]
     fn a_co_simulation_instance_refuses_the_model_exchange_calls() {
-        let (name, token, resources) =
-            (CString::new("decay").unwrap(), CString::new(guid()).unwrap(), CString::new("/resources/").unwrap());
-        let c = unsafe {
-            fmi3::instantiate_co_simulation(
-                MODELS,
-                name.as_ptr(),
-                token.as_ptr(),
-                resources.as_ptr(),
-                false,
-                false,
-                false,
-                false,
-                std::ptr::null(),
-                0,
-                std::ptr::null_mut(),
-                Some(quiet),
-                None,
-            )
-        };
+        let c = super::toy::fmi3_co_simulation(MODELS, guid(), Some("/resources/"), false, Some(quiet));
         assert!(!c.is_null());
         let mut n = 9;
         assert_eq!(unsafe { fmi3::get_number_of_continuous_states(c, &mut n) }, ERROR);

@@ -26,24 +26,7 @@ unsafe extern "C" fn log3(_env: *mut c_void, _status: fmi3Status, category: fmi3
 }
 
 fn fmi3_instance(logging_on: bool, resources: &str) -> fmi3Instance {
-    let (name, token, resources) = (CString::new("toy").unwrap(), CString::new(guid()).unwrap(), CString::new(resources).unwrap());
-    let c = unsafe {
-        fmi3::instantiate_co_simulation(
-            MODELS,
-            name.as_ptr(),
-            token.as_ptr(),
-            resources.as_ptr(),
-            false,
-            logging_on,
-            false,
-            false,
-            std::ptr::null(),
-            0,
-            std::ptr::null_mut(),
-            Some(log3),
-            None,
-        )
-    };
+    let c = toy::fmi3_co_simulation(MODELS, guid(), Some(resources), logging_on, Some(log3));
     assert!(!c.is_null(), "{:?}", take_log());
     c
 }
@@ -77,14 +60,7 @@ fn a_boolean_parameter_is_set_and_read_back_through_fmi3() {
 
 #[test]
 fn a_boolean_parameter_is_set_and_read_back_through_fmi2() {
-    let callbacks = fmi2CallbackFunctions {
-        // fmi-sys's C logger (Rust cannot define the variadic callback); its messages are not read.
-        logger: Some(fmi_slave::fmi_sys::fmi2::logger::callback_logger_handler),
-        allocateMemory: None,
-        freeMemory: None,
-        stepFinished: None,
-        componentEnvironment: std::ptr::null_mut(),
-    };
+    let callbacks = toy::fmi2_callbacks();
     let (name, token) = (CString::new("toy").unwrap(), CString::new(guid()).unwrap());
     let c =
         unsafe { fmi2::instantiate(MODELS, name.as_ptr(), fmi2Type_fmi2CoSimulation, token.as_ptr(), std::ptr::null(), &callbacks, 0, 0) };
@@ -154,13 +130,7 @@ fn a_value_reference_of_another_type_is_named_with_its_type() {
 
 #[test]
 fn fmi2_input_derivatives_are_for_inputs_of_order_one_and_up_with_finite_values() {
-    let callbacks = fmi2CallbackFunctions {
-        logger: Some(fmi_slave::fmi_sys::fmi2::logger::callback_logger_handler),
-        allocateMemory: None,
-        freeMemory: None,
-        stepFinished: None,
-        componentEnvironment: std::ptr::null_mut(),
-    };
+    let callbacks = toy::fmi2_callbacks();
     let (name, token) = (CString::new("toy").unwrap(), CString::new(guid()).unwrap());
     let c =
         unsafe { fmi2::instantiate(MODELS, name.as_ptr(), fmi2Type_fmi2CoSimulation, token.as_ptr(), std::ptr::null(), &callbacks, 0, 0) };

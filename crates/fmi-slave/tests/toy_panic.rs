@@ -8,7 +8,7 @@ mod toy;
 use fmi_slave::fmi3;
 use fmi_slave::fmi_sys::fmi3::*;
 use std::cell::RefCell;
-use std::ffi::{c_void, CStr, CString};
+use std::ffi::{c_void, CStr};
 
 thread_local! {
     static LOG: RefCell<Vec<String>> = const { RefCell::new(Vec::new()) };
@@ -27,24 +27,7 @@ fn step(c: fmi3Instance, t: f64) -> fmi3Status {
 #[test]
 fn a_panic_in_the_model_is_fatal_with_its_message_and_place_in_the_log() {
     fmi3::report_panics_through_the_logger();
-    let (name, token) = (CString::new("toy").unwrap(), CString::new(toy::guid()).unwrap());
-    let c = unsafe {
-        fmi3::instantiate_co_simulation(
-            toy::MODELS,
-            name.as_ptr(),
-            token.as_ptr(),
-            std::ptr::null(),
-            false,
-            false,
-            false,
-            false,
-            std::ptr::null(),
-            0,
-            std::ptr::null_mut(),
-            Some(log3),
-            None,
-        )
-    };
+    let c = toy::fmi3_co_simulation(toy::MODELS, toy::guid(), None, false, Some(log3));
     assert!(!c.is_null());
     // The toy panics at a step from t = 100 s.
     assert_eq!(unsafe { fmi3::enter_initialization_mode(c, false, 0.0, 100.0, false, 0.0) }, fmi3Status_fmi3OK);

@@ -1,10 +1,14 @@
 //! A model of the tests' own making: a switch (a tunable Boolean parameter) and a counter of the
 //! steps taken while it is on, which panics at a step from t = 100 s (for the panic test).
 
+use fmi_slave::fmi3;
+use fmi_slave::fmi_sys::fmi2::fmi2CallbackFunctions;
+use fmi_slave::fmi_sys::fmi3::{fmi3Instance, fmi3LogMessageCallback};
 use fmi_slave::{
     Capabilities, Causality, Initial, InstantiateContext, LogCategory, ModelFactory, ModelInfo, Slave, StepFailure, Variability, Variable,
     VariableType,
 };
+use std::ffi::CString;
 use std::sync::OnceLock;
 
 pub const SWITCH: u32 = 0;
@@ -126,3 +130,47 @@ pub fn guid() -> &'static str {
 
 pub const MODELS: &[ModelFactory] =
     &[ModelFactory { info, guid, create: |_: &InstantiateContext| Ok(Box::new(Toy::default())), configured_by: None }];
+
+/// The FMI 2.0 callbacks of these tests: fmi-sys's C logger (Rust cannot define the variadic
+/// callback); its messages are not read.
+#[allow(dead_code)] // Not every test binary that includes this module speaks FMI 2.0.
+pub fn fmi2_callbacks() -> fmi2CallbackFunctions {
+    fmi2CallbackFunctions {
+        logger: Some(fmi_slave::fmi_sys::fmi2::logger::callback_logger_handler),
+        allocateMemory: None,
+        freeMemory: None,
+        stepFinished: None,
+        componentEnvironment: std::ptr::null_mut(),
+    }
+}
+
+/// An FMI 3.0 Co-Simulation instance of the model `guid` names among `models`, without event mode,
+/// early return or intermediate update, with `resources` as resourcePath (None: NULL); NULL where it
+/// is refused.
+pub fn fmi3_co_simulation(
+    models: &[ModelFactory],
+    guid: &str,
+    resources: Option<&str>,
+    logging_on: bool,
+    log: fmi3LogMessageCallback,
+) -> fmi3Instance {
+    let (name, token) = (CString::new("toy").unwrap(), CString::new(guid).unwrap());
+    let resources = resources.map(|r| CString::new(r).unwrap());
+    unsafe {
+        fmi3::instantiate_co_simulation(
+            models,
+            name.as_ptr(),
+            token.as_ptr(),
+            resources.as_ref().map_or(std::ptr::null(), |r| r.as_ptr()),
+            false,
+            logging_on,
+            false,
+            false,
+            std::ptr::null(),
+            0,
+            std::ptr::null_mut(),
+            log,
+            None,
+        )
+    }
+}
