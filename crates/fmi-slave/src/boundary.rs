@@ -106,6 +106,7 @@ pub(crate) unsafe fn output<'a, T>(p: *mut T, n: usize, what: &str) -> Result<&'
 }
 
 /// Runs `body` on the instance behind `c`: panics become fatal, errors are logged.
+#[inline]
 pub unsafe fn with_instance(c: *mut c_void, function: &str, body: impl FnOnce(&mut Instance) -> Outcome) -> Status {
     if c.is_null() {
         return Status::Error;

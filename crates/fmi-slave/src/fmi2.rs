@@ -19,6 +19,7 @@ use std::path::PathBuf;
 pub use crate::boundary::report_panics_through_the_logger;
 
 /// Runs `body` on the instance behind `c` ([`crate::boundary::with_instance`]) with FMI 2.0's status.
+#[inline]
 pub unsafe fn with_instance(c: fmi2Component, function: &str, body: impl FnOnce(&mut Instance) -> Outcome) -> fmi2Status {
     unsafe { crate::boundary::with_instance(c, function, body) }.fmi2()
 }
@@ -113,6 +114,7 @@ pub unsafe fn reset(c: fmi2Component) -> fmi2Status {
 
 macro_rules! getter {
     ($fn:ident, $ty:ty, $name:literal, |$i:ident, $f:ident, $vr:ident, $v:ident| $call:expr) => {
+        #[inline]
         pub unsafe fn $fn(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, values: *mut $ty) -> fmi2Status {
             unsafe {
                 with_instance(c, $name, |$i| {
@@ -128,6 +130,7 @@ macro_rules! getter {
 
 macro_rules! setter {
     ($fn:ident, $ty:ty, $name:literal, |$i:ident, $f:ident, $vr:ident, $v:ident| $call:expr) => {
+        #[inline]
         pub unsafe fn $fn(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, values: *const $ty) -> fmi2Status {
             unsafe {
                 with_instance(c, $name, |$i| {
@@ -237,6 +240,7 @@ pub unsafe fn get_directional_derivative(c: fmi2Component) -> fmi2Status {
     }
 }
 
+#[inline]
 pub unsafe fn set_real_input_derivatives(
     c: fmi2Component,
     vr: *const fmi2ValueReference,
@@ -263,6 +267,7 @@ pub unsafe fn get_real_output_derivatives(c: fmi2Component) -> fmi2Status {
     }
 }
 
+#[inline]
 pub unsafe fn do_step(c: fmi2Component, t: f64, h: f64, _no_prior_state: fmi2Boolean) -> fmi2Status {
     unsafe { with_instance(c, "fmi2DoStep", |i| i.do_step(t, h)) }
 }

@@ -256,8 +256,9 @@ pub struct ShutterSlave {
     line_pending: bool,
     /// The start state, built on demand for outputs read during initialisation.
     preview: Option<Simulation>,
-    /// Right-hand-side evaluations of every step so far ([`Slave::work`]).
-    evaluations: u64,
+    /// Right-hand-side evaluations of the simulations this instance has dropped ([`Slave::work`]
+    /// adds the running one's): counted where a simulation goes, not at every step.
+    evaluations_of_earlier_runs: u64,
     /// The outputs at the current communication point, computed at their first read after a step,
     /// an input, a parameter or a restored state changed them; reading them again is a copy.
     outputs: Option<[f64; CHANNEL_COUNT]>,
@@ -297,7 +298,7 @@ impl ShutterSlave {
             simulation: None,
             line_pending: false,
             preview: None,
-            evaluations: 0,
+            evaluations_of_earlier_runs: 0,
             outputs: None,
             step_means: None,
             experiment_tolerance: None,
@@ -343,7 +344,19 @@ impl ShutterSlave {
     #[inline]
     fn check_input(&mut self, stepping: bool) {
         let away_from_start = self.omega != 0.0 || self.omega_slope != 0.0;
-        if self.source != SOURCE_INPUT && away_from_start && !self.warnings.ignored_input {
+        let ignored = self.source != SOURCE_INPUT && away_from_start && !self.warnings.ignored_input;
+        // Only once stepping: a master sets its inputs after initialisation, before the first step.
+        let never_set = stepping && self.source == SOURCE_INPUT && !(self.input_set || away_from_start) && !self.warnings.input_never_set;
+        if ignored || never_set {
+            self.warn_of_input(ignored, never_set);
+        }
+    }
+
+    /// Out of line: the check runs before every step, a warning at most twice per instance.
+    #[cold]
+    #[inline(never)]
+    fn warn_of_input(&mut self, ignored: bool, never_set: bool) {
+        if ignored {
             self.warnings.ignored_input = true;
             let what = if self.omega != 0.0 {
                 format!("the input omega = {} rad/s", self.omega)
@@ -355,8 +368,7 @@ impl ShutterSlave {
                  shaft and does not read the input; to drive the shaft from omega, set drive.source = 0"
             ));
         }
-        // Only once stepping: a master sets its inputs after initialisation, before the first step.
-        if stepping && self.source == SOURCE_INPUT && !(self.input_set || away_from_start) && !self.warnings.input_never_set {
+        if never_set {
             self.warnings.input_never_set = true;
             self.warnings.pending.push_back(
                 "drive.source = 0 (the input omega drives the shaft), but omega has never been set: the shaft stays at \
@@ -598,7 +610,9 @@ impl Slave for ShutterSlave {
 
     fn exit_initialization_mode(&mut self) -> Result<(), String> {
         self.parameters.validate().map_err(|e| e.to_string())?;
-        self.simulation = Some(self.build()?);
+        let built = self.build()?;
+        self.retire_simulation();
+        self.simulation = Some(built);
         self.line_pending = false;
         self.step_means = None;
         self.setup_changed();
@@ -624,9 +638,7 @@ impl Slave for ShutterSlave {
         // line since the instant it was last set (`input_changed`), which goes on over as many steps
         // as the importer makes without setting it again.
         let before = sim.snapshot();
-        let evaluations = sim.stats().evaluations;
         let outcome = sim.advance_to_with_impulse(t + h);
-        self.evaluations += sim.stats().evaluations.saturating_sub(evaluations);
         self.outputs = None;
         match outcome {
             Ok(impulse) => {
@@ -650,7 +662,7 @@ impl Slave for ShutterSlave {
     }
 
     fn work(&self) -> u64 {
-        self.evaluations
+        self.evaluations_of_earlier_runs + self.simulation.as_ref().map_or(0, |s| s.stats().evaluations)
     }
 
     fn save_state(&self) -> Vec<u8> {
@@ -734,6 +746,13 @@ impl ShutterSlave {
         }
     }
 
+    /// The running simulation is about to be replaced: its work still counts.
+    fn retire_simulation(&mut self) {
+        if let Some(sim) = self.simulation.take() {
+            self.evaluations_of_earlier_runs += sim.stats().evaluations;
+        }
+    }
+
     /// Puts a state in place. A running simulation built from the same parameters (a state of this
     /// run, the common case of a master that rolls back) is reused and only its speed line, time,
     /// state and step controller are set; otherwise one is built anew from the state's parameters.
@@ -754,6 +773,10 @@ impl ShutterSlave {
         self.omega_slope = saved.omega_slope;
         self.start_time = saved.start_time;
         self.step_means = saved.step_means;
+        // A simulation not reused below is dropped.
+        if rebuilt.is_some() || saved.simulation.is_none() {
+            self.retire_simulation();
+        }
         let previous = self.simulation.take();
         self.simulation = saved.simulation.as_ref().map(|snapshot| {
             let mut sim = rebuilt.or(previous).expect("reused when not rebuilt");
