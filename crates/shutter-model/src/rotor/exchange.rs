@@ -9,7 +9,12 @@
 //! at the event's instant, before it handles it, are the left limit (the line that led there).
 //! A host's inputs carry no time derivatives (Model Exchange has no fmi2SetRealInputDerivatives), yet
 //! the drive reaction Mx = −I_p ω̇ and the imbalance's tangential term need ω̇: so the input is the
-//! pair (ω, ω̇), both set by the host at the instant it evaluates, and the shaft angle is a state.
+//! pair (ω, ω̇) and the shaft angle is a state. The pair is the drive's speed and acceleration at the
+//! instant it holds, and the speed goes on along that line until the host sets the pair again:
+//! a host that sets the inputs at every evaluation gets them as set, whether it sets the time first
+//! (as FMI's pseudo-code does) or the inputs; one that sets them only at its communication points
+//! (fmpy) gets a piecewise-linear speed, exact on the ramps of a piecewise-linear profile, where
+//! holding the speed would lag it.
 
 use crate::numerics::linear::Jacobian;
 use crate::numerics::rosenbrock::StiffSystem;
@@ -18,6 +23,7 @@ use crate::rotor::drive::{Segment, SpeedProfile};
 use crate::rotor::dynamics::{ModelError, ShutterModel, State, STATE_LEN};
 use crate::rotor::outputs::Outputs;
 use crate::rotor::parameters::Parameters;
+use std::cell::Cell;
 
 /// Where the nominal shaft speed comes from.
 #[derive(Debug, Clone, PartialEq)]
@@ -35,6 +41,21 @@ pub struct ExchangeModel {
     drive: ExchangeDrive,
     time_s: f64,
     state: State,
+    /// When the host last handled an event, or when the input line holds from: the line in use
+    /// starts there.
+    event_time_s: f64,
+    /// The inputs were set and nothing was evaluated since: a new time then is the instant they
+    /// hold at (the host set them before the time).
+    inputs_unread: Cell<bool>,
+}
+
+/// What puts an [`ExchangeModel`] of the same parameters and drive back where it was: the host's
+/// time and state, and the instant of the last event (which fixes the profile's line in use).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ExchangeSnapshot {
+    pub time_s: f64,
+    pub state: State,
+    pub event_time_s: f64,
 }
 
 impl ExchangeModel {
@@ -43,7 +64,7 @@ impl ExchangeModel {
     pub fn new(params: &Parameters, drive: ExchangeDrive) -> Result<Self, ModelError> {
         let model = ShutterModel::new(params)?;
         let state = model.initial_state(params.initial.angle)?;
-        let mut m = Self { model, drive, time_s: 0.0, state };
+        let mut m = Self { model, drive, time_s: 0.0, state, event_time_s: 0.0, inputs_unread: Cell::new(false) };
         m.update_discrete_states();
         Ok(m)
     }
@@ -57,12 +78,12 @@ impl ExchangeModel {
     }
 
     /// The host's time. The profile's line in use stays until the host handles the next event,
-    /// also when the host's steps go past it (the line extends). The input's (ω, ω̇) are the values
-    /// at the instant the host evaluates, whichever it set first, the time or the inputs.
+    /// also when the host's steps go past it (the line extends). Inputs set since the last
+    /// evaluation hold at this new time; otherwise the input line goes on from where it holds.
     pub fn set_time(&mut self, time_s: f64) {
         self.time_s = time_s;
-        if matches!(self.drive, ExchangeDrive::Input { .. }) {
-            self.update_discrete_states();
+        if self.inputs_unread.get() {
+            self.anchor_inputs();
         }
     }
 
@@ -80,7 +101,8 @@ impl ExchangeModel {
         match &mut self.drive {
             ExchangeDrive::Input { speed_rad_s: w, accel_rad_s2: a } => {
                 (*w, *a) = (speed_rad_s, accel_rad_s2);
-                self.update_discrete_states();
+                self.anchor_inputs();
+                self.inputs_unread.set(true);
                 Ok(())
             }
             ExchangeDrive::Profile(_) => Err("the drive follows its own profile: it takes no input".into()),
@@ -89,6 +111,7 @@ impl ExchangeModel {
 
     /// dy/dt at the current time and state.
     pub fn derivatives(&self) -> State {
+        self.inputs_unread.set(false);
         let mut dydt = [0.0; STATE_LEN];
         self.model.derivative(self.time_s, &self.state, &mut dydt);
         dydt
@@ -98,6 +121,7 @@ impl ExchangeModel {
     /// linearisation (the one RODAS4 uses): what a host's implicit solver asks for as directional
     /// derivatives, without finite differences.
     pub fn jacobian(&self) -> [[f64; STATE_LEN]; STATE_LEN] {
+        self.inputs_unread.set(false);
         let (mut dydt, mut dfdt) = ([0.0; STATE_LEN], [0.0; STATE_LEN]);
         let mut j: <ShutterModel as StiffSystem<STATE_LEN>>::Jacobian = Jacobian::<STATE_LEN>::zero();
         self.model.linearize(self.time_s, &self.state, &mut dydt, &mut dfdt, &mut j);
@@ -130,12 +154,40 @@ impl ExchangeModel {
 
     /// The outputs (plate loads and the rest) at the current time and state.
     pub fn outputs(&self) -> Outputs {
+        self.inputs_unread.set(false);
         self.model.outputs(self.time_s, &self.state)
+    }
+
+    pub fn snapshot(&self) -> ExchangeSnapshot {
+        ExchangeSnapshot { time_s: self.time_s, state: self.state, event_time_s: self.event_time_s }
+    }
+
+    /// Back to a snapshot of a model with the same parameters and drive; an error (and no change)
+    /// for one holding a non-finite value.
+    pub fn restore(&mut self, snapshot: &ExchangeSnapshot) -> Result<(), String> {
+        if !(snapshot.time_s.is_finite() && snapshot.event_time_s.is_finite() && snapshot.event_time_s <= snapshot.time_s) {
+            return Err(format!(
+                "time {} s and last event {} s: allowed finite values, the event not after the time",
+                snapshot.time_s, snapshot.event_time_s
+            ));
+        }
+        self.set_state(&snapshot.state)?;
+        self.time_s = snapshot.event_time_s;
+        self.update_discrete_states();
+        self.set_time(snapshot.time_s);
+        Ok(())
     }
 
     /// Handles an event at the current time: the profile's line that starts here (or the input's
     /// line from now on) takes over.
     pub fn update_discrete_states(&mut self) {
+        self.inputs_unread.set(false);
+        self.anchor_inputs();
+    }
+
+    /// The line in use from now: the profile's that starts here, or the input's through its values.
+    fn anchor_inputs(&mut self) {
+        self.event_time_s = self.time_s;
         let segment = match &self.drive {
             ExchangeDrive::Profile(p) => p.segment_after(self.time_s),
             &ExchangeDrive::Input { speed_rad_s, accel_rad_s2 } => {
@@ -149,6 +201,7 @@ impl ExchangeModel {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::rotor::dynamics::ANGLE;
     use crate::Simulation;
 
     /// Classic RK4 over [t, t_end] in n steps on the exchange model, as a host would drive it:
@@ -172,6 +225,37 @@ mod tests {
         }
         m.set_time(t_end);
         m.set_state(&y).unwrap();
+    }
+
+    /// A snapshot taken on the ramp, past the event that started it, puts a fresh model on the same
+    /// line: the derivatives there and the next event are the original's to the bit. One that names
+    /// an event before the ramp's corner puts it on the line at rest: the event is the line.
+    #[test]
+    fn a_snapshot_restores_the_line_in_use_with_the_time_and_state() {
+        let p = Parameters::default();
+        let profile = SpeedProfile::trapezoid(&p.drive);
+        let mut original = ExchangeModel::new(&p, ExchangeDrive::Profile(profile.clone())).unwrap();
+        let corner = original.next_time_event_s().unwrap();
+        original.set_time(corner);
+        original.update_discrete_states();
+        rk4(&mut original, corner + 2e-3, 200);
+        let snapshot = original.snapshot();
+
+        let mut restored = ExchangeModel::new(&p, ExchangeDrive::Profile(profile)).unwrap();
+        restored.restore(&snapshot).unwrap();
+        assert_eq!(restored.snapshot(), snapshot);
+        assert_eq!(restored.derivatives(), original.derivatives());
+        assert_eq!(restored.next_time_event_s(), original.next_time_event_s());
+
+        let before_the_ramp = ExchangeSnapshot { event_time_s: 0.0, ..snapshot };
+        restored.restore(&before_the_ramp).unwrap();
+        assert_eq!(restored.next_time_event_s(), Some(corner), "the line at rest, until its corner");
+        assert_ne!(restored.derivatives(), original.derivatives());
+
+        let unordered = ExchangeSnapshot { event_time_s: snapshot.time_s + 1.0, ..snapshot };
+        let message = restored.restore(&unordered).unwrap_err();
+        assert!(message.contains("the event not after the time"), "{message}");
+        assert_eq!(restored.snapshot(), before_the_ramp, "a refused snapshot changes nothing");
     }
 
     /// A host that stops at each time event, handles it, and steps in between integrates the default
@@ -244,6 +328,16 @@ mod tests {
         by_input.set_time(later);
         by_profile.set_time(later);
         assert_eq!(by_input.derivatives(), by_profile.derivatives(), "inputs set first, then the time");
+        // Read at one instant, then evaluated later without new inputs: the speed goes on along the
+        // line (0.2 ms on, still on the ramp), to the round-off of the line's two sums.
+        let on = later + 2e-4;
+        by_input.set_time(on);
+        by_profile.set_time(on);
+        let (a, b) = (by_input.derivatives(), by_profile.derivatives());
+        for i in 0..STATE_LEN {
+            assert!((a[i] - b[i]).abs() <= 1e-12 * b[i].abs().max(1e-9), "component {i}: input line {}, profile {}", a[i], b[i]);
+        }
+        assert_eq!(a[ANGLE], profile.segment_after(on).nominal(on).0, "the shaft turns at the line's speed");
         let mx = by_input.outputs().to_array()[3];
         let expected = -p.rotor().inertia_polar * accel;
         assert!((mx - expected).abs() <= 1e-9 * expected.abs(), "Mx {mx}, −I_p ω̇ = {expected}");
