@@ -231,11 +231,26 @@ pub unsafe fn deserialize_fmu_state(c: fmi2Component, buffer: *const fmi2Byte, s
     }
 }
 
-pub unsafe fn get_directional_derivative(c: fmi2Component) -> fmi2Status {
+pub unsafe fn get_directional_derivative(
+    c: fmi2Component,
+    unknowns: *const fmi2ValueReference,
+    n_unknowns: usize,
+    knowns: *const fmi2ValueReference,
+    n_knowns: usize,
+    seed: *const fmi2Real,
+    sensitivity: *mut fmi2Real,
+) -> fmi2Status {
+    const NAME: &str = "fmi2GetDirectionalDerivative";
     unsafe {
-        with_instance(c, "fmi2GetDirectionalDerivative", |i| {
-            i.check_state("fmi2GetDirectionalDerivative", i.api.allowed.get)?;
-            Err((Status::Error, "not provided (providesDirectionalDerivative = false)".into()))
+        with_instance(c, NAME, |i| {
+            // A Co-Simulation instance answers as before: it does not provide them.
+            if !i.api.model_exchange {
+                i.check_state(NAME, i.api.allowed.get)?;
+                return Err((Status::Error, "not provided (providesDirectionalDerivative = false)".into()));
+            }
+            let (unknowns, knowns) = (input(unknowns, n_unknowns, "vUnknown_ref")?, input(knowns, n_knowns, "vKnown_ref")?);
+            let (seed, sensitivity) = (input(seed, n_knowns, "dvKnown")?, output(sensitivity, n_unknowns, "dvUnknown")?);
+            i.get_directional_derivative(NAME, unknowns, knowns, seed, sensitivity)
         })
     }
 }
@@ -536,14 +551,14 @@ macro_rules! export_fmi2 {
             #[no_mangle]
             pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
                 c: fmi2Component,
-                _u: *const fmi2ValueReference,
-                _nu: usize,
-                _z: *const fmi2ValueReference,
-                _nz: usize,
-                _dv: *const fmi2Real,
-                _dz: *mut fmi2Real,
+                unknowns: *const fmi2ValueReference,
+                n_unknowns: usize,
+                knowns: *const fmi2ValueReference,
+                n_knowns: usize,
+                seed: *const fmi2Real,
+                sensitivity: *mut fmi2Real,
             ) -> fmi2Status {
-                unsafe { ffi::get_directional_derivative(c) }
+                unsafe { ffi::get_directional_derivative(c, unknowns, n_unknowns, knowns, n_knowns, seed, sensitivity) }
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
@@ -592,6 +607,53 @@ macro_rules! export_fmi2 {
             #[no_mangle]
             pub unsafe extern "C" fn fmi2GetStringStatus(c: fmi2Component, kind: fmi2StatusKind, v: *mut fmi2String) -> fmi2Status {
                 unsafe { ffi::get_string_status(c, kind, v) }
+            }
+
+            // Model Exchange: exported by every binary; an instance made for Co-Simulation refuses them.
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2EnterEventMode(c: fmi2Component) -> fmi2Status {
+                unsafe { ffi::enter_event_mode(c) }
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2NewDiscreteStates(c: fmi2Component, info: *mut fmi2EventInfo) -> fmi2Status {
+                unsafe { ffi::new_discrete_states(c, info) }
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2EnterContinuousTimeMode(c: fmi2Component) -> fmi2Status {
+                unsafe { ffi::enter_continuous_time_mode(c) }
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2CompletedIntegratorStep(
+                c: fmi2Component,
+                no_set_fmu_state_prior: fmi2Boolean,
+                enter_event_mode: *mut fmi2Boolean,
+                terminate_simulation: *mut fmi2Boolean,
+            ) -> fmi2Status {
+                unsafe { ffi::completed_integrator_step(c, no_set_fmu_state_prior, enter_event_mode, terminate_simulation) }
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2SetTime(c: fmi2Component, time: fmi2Real) -> fmi2Status {
+                unsafe { ffi::set_time(c, time) }
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2SetContinuousStates(c: fmi2Component, x: *const fmi2Real, nx: usize) -> fmi2Status {
+                unsafe { ffi::set_continuous_states(c, x, nx) }
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2GetDerivatives(c: fmi2Component, derivatives: *mut fmi2Real, nx: usize) -> fmi2Status {
+                unsafe { ffi::get_derivatives(c, derivatives, nx) }
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2GetEventIndicators(c: fmi2Component, indicators: *mut fmi2Real, ni: usize) -> fmi2Status {
+                unsafe { ffi::get_event_indicators(c, indicators, ni) }
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2GetContinuousStates(c: fmi2Component, x: *mut fmi2Real, nx: usize) -> fmi2Status {
+                unsafe { ffi::get_continuous_states(c, x, nx) }
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi2GetNominalsOfContinuousStates(c: fmi2Component, nominals: *mut fmi2Real, nx: usize) -> fmi2Status {
+                unsafe { ffi::get_nominals_of_continuous_states(c, nominals, nx) }
             }
         }
     };

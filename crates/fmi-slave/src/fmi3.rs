@@ -419,6 +419,28 @@ pub unsafe fn set_continuous_states(c: fmi3Instance, x: *const fmi3Float64, n: u
     unsafe { with_exchange(c, NAME, CS_ONLY, |i| i.set_continuous_states(NAME, input(x, n, "continuousStates")?)) }
 }
 
+#[allow(clippy::too_many_arguments)] // fmi3GetDirectionalDerivative's own
+pub unsafe fn get_directional_derivative(
+    c: fmi3Instance,
+    unknowns: *const fmi3ValueReference,
+    n_unknowns: usize,
+    knowns: *const fmi3ValueReference,
+    n_knowns: usize,
+    seed: *const fmi3Float64,
+    n_seed: usize,
+    sensitivity: *mut fmi3Float64,
+    n_sensitivity: usize,
+) -> fmi3Status {
+    const NAME: &str = "fmi3GetDirectionalDerivative";
+    unsafe {
+        with_exchange(c, NAME, "providesDirectionalDerivatives = false", |i| {
+            let (unknowns, knowns) = (input(unknowns, n_unknowns, "unknowns")?, input(knowns, n_knowns, "knowns")?);
+            let (seed, sensitivity) = (input(seed, n_seed, "seed")?, output(sensitivity, n_sensitivity, "sensitivity")?);
+            i.get_directional_derivative(NAME, unknowns, knowns, seed, sensitivity)
+        })
+    }
+}
+
 pub unsafe fn get_continuous_state_derivatives(c: fmi3Instance, dx: *mut fmi3Float64, n: usize) -> fmi3Status {
     const NAME: &str = "fmi3GetContinuousStateDerivatives";
     unsafe { with_exchange(c, NAME, CS_ONLY, |i| i.get_derivatives(NAME, output(dx, n, "derivatives")?)) }
@@ -671,9 +693,11 @@ macro_rules! export_fmi3 {
                 unsafe { ffi::deserialize_fmu_state(instance, buffer, size, state) }
             });
 
-            $crate::fmi3_export_unsupported!(fmi3GetDirectionalDerivative, fmi3GetDirectionalDerivativeTYPE, "providesDirectionalDerivatives = false",
-                (unknowns: *const fmi3ValueReference, n_unknowns: usize, knowns: *const fmi3ValueReference, n_knowns: usize,
-                 seed: *const fmi3Float64, n_seed: usize, sensitivity: *mut fmi3Float64, n_sensitivity: usize));
+            $crate::fmi3_export!(fmi3GetDirectionalDerivative, fmi3GetDirectionalDerivativeTYPE,
+                (instance: fmi3Instance, unknowns: *const fmi3ValueReference, n_unknowns: usize, knowns: *const fmi3ValueReference,
+                 n_knowns: usize, seed: *const fmi3Float64, n_seed: usize, sensitivity: *mut fmi3Float64, n_sensitivity: usize) -> fmi3Status {
+                unsafe { ffi::get_directional_derivative(instance, unknowns, n_unknowns, knowns, n_knowns, seed, n_seed, sensitivity, n_sensitivity) }
+            });
             $crate::fmi3_export_unsupported!(fmi3GetAdjointDerivative, fmi3GetAdjointDerivativeTYPE, "providesAdjointDerivatives = false",
                 (unknowns: *const fmi3ValueReference, n_unknowns: usize, knowns: *const fmi3ValueReference, n_knowns: usize,
                  seed: *const fmi3Float64, n_seed: usize, sensitivity: *mut fmi3Float64, n_sensitivity: usize));

@@ -1027,6 +1027,54 @@ impl Instance {
         }
     }
 
+    /// fmiGetDirectionalDerivative: the unknowns' sensitivities to the knowns along `seed`, from
+    /// the model, once every reference is checked to be what the standard allows there.
+    pub fn get_directional_derivative(
+        &mut self,
+        function: &str,
+        unknowns: &[u32],
+        knowns: &[u32],
+        seed: &[f64],
+        sensitivity: &mut [f64],
+    ) -> Outcome {
+        self.check_state(function, self.api.allowed.get_continuous_states)?;
+        if !(self.api.model_exchange && self.info.capabilities.provides_directional_derivative) {
+            let interface = if self.api.model_exchange { "Model Exchange" } else { "Co-Simulation" };
+            return Err((Status::Error, format!("{function}: not provided in {interface} (providesDirectionalDerivative = false)")));
+        }
+        let states = self.info.continuous_states();
+        for vr in unknowns {
+            let v = &self.info.variables[self.variable(*vr, BaseType::Real)?];
+            if v.derivative_of.is_none() && v.causality != Causality::Output {
+                return Err((Status::Error, format!("{function}: unknown '{}' is neither a state derivative nor an output", v.name)));
+            }
+        }
+        for vr in knowns {
+            let v = &self.info.variables[self.variable(*vr, BaseType::Real)?];
+            if !states.contains(vr) && v.causality != Causality::Input {
+                return Err((Status::Error, format!("{function}: known '{}' is neither a continuous state nor an input", v.name)));
+            }
+        }
+        if seed.len() != knowns.len() || sensitivity.len() != unknowns.len() {
+            return Err((
+                Status::Error,
+                format!(
+                    "{function}: {} seeds for {} knowns, {} sensitivities for {} unknowns: one each",
+                    seed.len(),
+                    knowns.len(),
+                    sensitivity.len(),
+                    unknowns.len()
+                ),
+            ));
+        }
+        if let Some(k) = seed.iter().position(|v| !v.is_finite()) {
+            return Err((Status::Error, format!("{function}: seed[{k}] = {}: values must be finite", seed[k])));
+        }
+        let exchange = self.exchange(function)?;
+        exchange.directional_derivative(unknowns, knowns, seed, sensitivity).map_err(|m| (Status::Error, format!("{function}: {m}")))?;
+        finite_out(function, "sensitivity", sensitivity)
+    }
+
     /// The models hosted here have no state events: no event indicators.
     pub fn get_event_indicators(&mut self, function: &str, indicators: &mut [f64]) -> Outcome {
         self.check_state(function, self.api.allowed.get_continuous_states)?;

@@ -45,6 +45,19 @@ pub trait Exchange {
     /// The event at the current time is handled (entered Event Mode, or initialization ended): the
     /// model updates its discrete states and says what changed and when the next time event is.
     fn update_discrete_states(&mut self) -> Result<EventUpdate, String>;
+    /// Σⱼ ∂unknownᵢ/∂knownⱼ · seedⱼ into `sensitivity` (fmi2GetDirectionalDerivative) at the current
+    /// time, state and inputs. The layer has checked that each unknown is a state derivative or an
+    /// output and each known a continuous state or an input, that the arrays' lengths match and the
+    /// seed is finite. Only for a model that declares providesDirectionalDerivative.
+    fn directional_derivative(
+        &mut self,
+        _unknowns: &[u32],
+        _knowns: &[u32],
+        _seed: &[f64],
+        _sensitivity: &mut [f64],
+    ) -> Result<(), String> {
+        Err("not provided".into())
+    }
 }
 
 /// One model instance. The layer has already checked the calling sequence, the value reference and

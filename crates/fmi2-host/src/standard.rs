@@ -206,6 +206,21 @@ pub const CO_SIMULATION_FUNCTIONS: [&str; 34] = [
     "fmi2GetStringStatus",
 ];
 
+/// The 10 functions FMI 2.0 adds for Model Exchange; a binary that offers both interfaces exports
+/// them beside [`CO_SIMULATION_FUNCTIONS`].
+pub const MODEL_EXCHANGE_FUNCTIONS: [&str; 10] = [
+    "fmi2EnterEventMode",
+    "fmi2NewDiscreteStates",
+    "fmi2EnterContinuousTimeMode",
+    "fmi2CompletedIntegratorStep",
+    "fmi2SetTime",
+    "fmi2SetContinuousStates",
+    "fmi2GetDerivatives",
+    "fmi2GetEventIndicators",
+    "fmi2GetContinuousStates",
+    "fmi2GetNominalsOfContinuousStates",
+];
+
 /// The 75 functions of FMI 3.0's `fmi3Functions.h`: every FMI 3.0 binary exports all of them,
 /// whichever interfaces it implements (FMI 3.0 §2.5; importers such as fmpy bind every one at load).
 pub const FMI3_FUNCTIONS: [&str; 75] = [

@@ -889,13 +889,16 @@ impl World {
         }
     }
 
-    /// `[function]`: the layer declares providesDirectionalDerivative = false and the models
+    /// `[function]`: in Co-Simulation the models declare providesDirectionalDerivative = false and
     /// maxOutputDerivativeOrder = 0, and a synchronous slave has no step to cancel.
     fn unsupported(&mut self, target: Option<usize>, input: &mut Input) {
         let model = self.model(target);
         match input.u8() % 3 {
             0 => {
-                self.call(target, Function::GetDirectionalDerivative, Expect::Fail, |c| unsafe { ffi::get_directional_derivative(c) });
+                self.call(target, Function::GetDirectionalDerivative, Expect::Fail, |c| unsafe {
+                    let (vr, mut out) = (0, 0.0);
+                    ffi::get_directional_derivative(c, &vr, 1, &vr, 1, &1.0, &mut out)
+                });
             }
             1 => {
                 let expect = if model.info.capabilities.max_output_derivative_order == 0 { Expect::Fail } else { Expect::Either };

@@ -366,7 +366,7 @@ impl<'a> Document<'a> {
                 no_memory_management: c.can_not_use_memory_management_functions,
                 get_set_state: c.can_get_and_set_fmu_state,
                 serialize_state: c.can_serialize_fmu_state,
-                directional_derivative: false,
+                directional_derivative: c.provides_directional_derivative,
             }),
             co_simulation: CoSimulation {
                 model_identifier: &info.model_identifier,

@@ -342,7 +342,7 @@ impl<'a> Document<'a> {
                 once_per_process: false,
                 get_set_state: c.can_get_and_set_fmu_state,
                 serialize_state: c.can_serialize_fmu_state,
-                directional_derivatives: false,
+                directional_derivatives: c.provides_directional_derivative,
                 adjoint_derivatives: false,
                 per_element_dependencies: false,
                 needs_completed_step: false,

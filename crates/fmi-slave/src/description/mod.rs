@@ -189,6 +189,9 @@ pub struct Capabilities {
     /// The model also offers Model Exchange: the description declares the interface beside
     /// Co-Simulation, from the same variables.
     pub model_exchange: bool,
+    /// In Model Exchange, fmi2GetDirectionalDerivative (fmi3GetDirectionalDerivative) gives the
+    /// derivatives' and outputs' sensitivities to the states and inputs.
+    pub provides_directional_derivative: bool,
 }
 
 impl Default for Capabilities {
@@ -201,6 +204,7 @@ impl Default for Capabilities {
             can_serialize_fmu_state: true,
             can_not_use_memory_management_functions: true,
             model_exchange: false,
+            provides_directional_derivative: false,
         }
     }
 }
