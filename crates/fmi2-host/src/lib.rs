@@ -9,6 +9,7 @@
 
 pub use fmi_sys::fmi2 as sys;
 
+pub mod exchange;
 pub mod standard;
 pub mod unpacked;
 
@@ -149,6 +150,11 @@ impl<'a> Instantiation<'a> {
     /// A Co-Simulation instance without resources, debug logging off.
     pub fn co_simulation(name: &'a str, guid: &'a str) -> Self {
         Instantiation { name, guid, kind: fmi2Type_fmi2CoSimulation, resource_uri: None, logging_on: false }
+    }
+
+    /// The same for Model Exchange.
+    pub fn model_exchange(name: &'a str, guid: &'a str) -> Self {
+        Instantiation { kind: fmi2Type_fmi2ModelExchange, ..Self::co_simulation(name, guid) }
     }
 }
 
@@ -344,6 +350,65 @@ impl<'l> Instance<'l> {
 
     pub fn deserialize_fmu_state(&self, bytes: &[u8], state: &mut fmi2FMUstate) -> fmi2Status {
         unsafe { self.raw().fmi2DeSerializeFMUstate(self.component, bytes.as_ptr() as *const fmi2Byte, bytes.len(), state) }
+    }
+
+    // Model Exchange. A function the binary does not export is answered fmi2Error, as a missing
+    // capability would be.
+
+    pub fn enter_event_mode(&self) -> fmi2Status {
+        self.raw().fmi2EnterEventMode.as_ref().map_or(ERROR, |f| unsafe { f(self.component) })
+    }
+
+    pub fn new_discrete_states(&self) -> (fmi2Status, fmi2EventInfo) {
+        let mut info = fmi2EventInfo {
+            newDiscreteStatesNeeded: fmi2False as fmi2Boolean,
+            terminateSimulation: fmi2False as fmi2Boolean,
+            nominalsOfContinuousStatesChanged: fmi2False as fmi2Boolean,
+            valuesOfContinuousStatesChanged: fmi2False as fmi2Boolean,
+            nextEventTimeDefined: fmi2False as fmi2Boolean,
+            nextEventTime: 0.0,
+        };
+        let status = self.raw().fmi2NewDiscreteStates.as_ref().map_or(ERROR, |f| unsafe { f(self.component, &mut info) });
+        (status, info)
+    }
+
+    pub fn enter_continuous_time_mode(&self) -> fmi2Status {
+        self.raw().fmi2EnterContinuousTimeMode.as_ref().map_or(ERROR, |f| unsafe { f(self.component) })
+    }
+
+    /// fmi2CompletedIntegratorStep with noSetFMUStatePriorToCurrentPoint = true: the status, and
+    /// whether the FMU asks for event mode and to terminate.
+    pub fn completed_integrator_step(&self) -> (fmi2Status, bool, bool) {
+        let (mut enter, mut terminate) = (fmi2False as fmi2Boolean, fmi2False as fmi2Boolean);
+        let status = self
+            .raw()
+            .fmi2CompletedIntegratorStep
+            .as_ref()
+            .map_or(ERROR, |f| unsafe { f(self.component, fmi2True as fmi2Boolean, &mut enter, &mut terminate) });
+        (status, enter != 0, terminate != 0)
+    }
+
+    pub fn set_time(&self, t: f64) -> fmi2Status {
+        self.raw().fmi2SetTime.as_ref().map_or(ERROR, |f| unsafe { f(self.component, t) })
+    }
+
+    pub fn set_continuous_states(&self, x: &[f64]) -> fmi2Status {
+        self.raw().fmi2SetContinuousStates.as_ref().map_or(ERROR, |f| unsafe { f(self.component, x.as_ptr(), x.len()) })
+    }
+
+    pub fn get_continuous_states(&self, x: &mut [f64]) -> fmi2Status {
+        self.raw().fmi2GetContinuousStates.as_ref().map_or(ERROR, |f| unsafe { f(self.component, x.as_mut_ptr(), x.len()) })
+    }
+
+    pub fn get_derivatives(&self, dx: &mut [f64]) -> fmi2Status {
+        self.raw().fmi2GetDerivatives.as_ref().map_or(ERROR, |f| unsafe { f(self.component, dx.as_mut_ptr(), dx.len()) })
+    }
+
+    pub fn get_nominals_of_continuous_states(&self, nominals: &mut [f64]) -> fmi2Status {
+        self.raw()
+            .fmi2GetNominalsOfContinuousStates
+            .as_ref()
+            .map_or(ERROR, |f| unsafe { f(self.component, nominals.as_mut_ptr(), nominals.len()) })
     }
 }
 

@@ -61,6 +61,8 @@ pub struct ModelDescription {
     pub model_identifier: String,
     pub default_experiment: DefaultExperiment,
     pub variables: Vec<Variable>,
+    /// Model Exchange's continuous states: one per Real that declares itself a derivative.
+    pub state_count: usize,
 }
 
 impl ModelDescription {
@@ -164,6 +166,7 @@ pub fn parse_model_description(xml: &str) -> Result<ModelDescription, String> {
     let mut default_experiment = DefaultExperiment { start_s: None, stop_s: None, step_s: None };
     let mut variables = Vec::new();
     let mut open_variable: Option<(String, u32, String)> = None;
+    let mut state_count = 0;
     loop {
         let event = reader.read_event().map_err(|e| format!("modelDescription.xml at byte {}: {e}", reader.buffer_position()))?;
         let (element, empty) = match &event {
@@ -199,6 +202,9 @@ pub fn parse_model_description(xml: &str) -> Result<ModelDescription, String> {
             }
             tag @ (b"Real" | b"Integer" | b"Boolean" | b"String" | b"Enumeration") => {
                 if let Some((name, value_reference, causality)) = open_variable.take() {
+                    if tag == b"Real" && attribute(element, "derivative")?.is_some() {
+                        state_count += 1;
+                    }
                     let kind = match tag {
                         b"Real" => Kind::Real,
                         b"Boolean" => Kind::Boolean,
@@ -217,6 +223,7 @@ pub fn parse_model_description(xml: &str) -> Result<ModelDescription, String> {
         model_identifier: model_identifier.ok_or("modelDescription.xml declares no CoSimulation modelIdentifier")?,
         default_experiment,
         variables,
+        state_count,
     })
 }
 

@@ -8,10 +8,16 @@
 //! give bit-identical outputs; after the last step an illegal call (fmi2EnterInitializationMode in
 //! stepComplete) must be answered fmi2Error with a message through the logger.
 //!
+//! With `--interface model-exchange` it is a Model Exchange host instead: classic RK4 at
+//! `--solver-step` that stops at the FMU's time events ([`fmi2_host::exchange`]), with the outputs
+//! read at the same communication points and the same checks (the FMU state replayed with the host's
+//! own state beside it; the illegal call made in continuous-time mode).
+//!
 //! Built for Windows, it is the importer the Wine tests run against the win64 binary; built for
 //! Linux, the same program gives the linux64 reference.
 
-use clap::Parser;
+use clap::{Parser, ValueEnum};
+use fmi2_host::exchange::Integrator;
 use fmi2_host::sys::fmi2FMUstate;
 use fmi2_host::unpacked::{host_platform, Kind, UnpackedFmu};
 use fmi2_host::{record_messages, status_name, Instance, Instantiation, Library, ERROR};
@@ -21,9 +27,15 @@ use std::process::ExitCode;
 
 #[derive(Parser)]
 #[command(
-    about = "Run an FMI 2.0 Co-Simulation FMU as a master does, with FMU-state and illegal-call checks; write its Real outputs as CSV"
+    about = "Run an FMI 2.0 FMU as a master (Co-Simulation) or a solver (Model Exchange) does, with FMU-state and illegal-call checks; write its Real outputs as CSV"
 )]
 struct Args {
+    /// Which of the FMU's interfaces to run.
+    #[arg(long, value_enum, default_value_t = Interface::CoSimulation)]
+    interface: Interface,
+    /// Model Exchange: the longest step of the host's RK4 [s].
+    #[arg(long, default_value_t = 1e-5)]
+    solver_step: f64,
     /// The .fmu file.
     #[arg(long)]
     fmu: PathBuf,
@@ -47,6 +59,20 @@ struct Args {
     out: PathBuf,
 }
 
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum Interface {
+    CoSimulation,
+    ModelExchange,
+}
+
+/// What advances the instance from one communication point to the next.
+enum Driver {
+    /// fmi2DoStep.
+    Steps,
+    /// The host's integrator (its state is the host's, so an FMU state is restored with a copy).
+    Solver(Integrator),
+}
+
 fn set_start_value(fmu: &Instance, unpacked: &UnpackedFmu, assignment: &str) -> Result<(), String> {
     let (name, text) = assignment.split_once('=').ok_or_else(|| format!("--set {assignment}: expected NAME=VALUE"))?;
     let variable = unpacked.description.variable(name.trim())?;
@@ -62,12 +88,23 @@ fn set_start_value(fmu: &Instance, unpacked: &UnpackedFmu, assignment: &str) -> 
 }
 
 /// `steps` communication steps from step index `first`, returning the outputs after each.
-fn run_steps(fmu: &Instance, outputs: &[u32], start: f64, step: f64, first: usize, steps: usize) -> Result<Vec<Vec<f64>>, String> {
+fn run_steps(
+    fmu: &Instance,
+    driver: &mut Driver,
+    outputs: &[u32],
+    start: f64,
+    step: f64,
+    first: usize,
+    steps: usize,
+) -> Result<Vec<Vec<f64>>, String> {
     let mut rows = Vec::with_capacity(steps);
     for k in first..first + steps {
         // A master's time grid: t_k from the index, not a running sum.
         let t = start + k as f64 * step;
-        fmu.expect_ok(fmu.do_step(t, step), &format!("fmi2DoStep at {t} s"))?;
+        match driver {
+            Driver::Steps => fmu.expect_ok(fmu.do_step(t, step), &format!("fmi2DoStep at {t} s"))?,
+            Driver::Solver(integrator) => integrator.advance_to(fmu, start + (k + 1) as f64 * step)?,
+        }
         let (status, values) = fmu.get_real(outputs);
         fmu.expect_ok(status, "fmi2GetReal")?;
         rows.push(values);
@@ -95,7 +132,11 @@ fn run(args: &Args) -> Result<String, String> {
 
     record_messages();
     let resources = unpacked.resource_uri();
-    let how = Instantiation { resource_uri: Some(&resources), ..Instantiation::co_simulation("run", &description.guid) };
+    let kind = match args.interface {
+        Interface::CoSimulation => Instantiation::co_simulation("run", &description.guid),
+        Interface::ModelExchange => Instantiation::model_exchange("run", &description.guid),
+    };
+    let how = Instantiation { resource_uri: Some(&resources), ..kind };
     let fmu = Instance::instantiate(library, &how).ok_or_else(|| {
         format!("fmi2Instantiate returned NULL: {}", fmi2_host::last_message_of("run").map(|m| m.text).unwrap_or_default())
     })?;
@@ -105,6 +146,10 @@ fn run(args: &Args) -> Result<String, String> {
     fmu.expect_ok(fmu.setup_experiment(None, start, Some(start + steps as f64 * step)), "fmi2SetupExperiment")?;
     fmu.expect_ok(fmu.enter_initialization_mode(), "fmi2EnterInitializationMode")?;
     fmu.expect_ok(fmu.exit_initialization_mode(), "fmi2ExitInitializationMode")?;
+    let mut driver = match args.interface {
+        Interface::CoSimulation => Driver::Steps,
+        Interface::ModelExchange => Driver::Solver(Integrator::start(&fmu, start, description.state_count, args.solver_step)?),
+    };
 
     let outputs: Vec<_> = description.variables.iter().filter(|v| v.causality == "output" && v.kind == Kind::Real).collect();
     let vrs: Vec<u32> = outputs.iter().map(|v| v.value_reference).collect();
@@ -114,33 +159,44 @@ fn run(args: &Args) -> Result<String, String> {
 
     let middle = steps / 2;
     let replay = args.replay_steps.min(steps - middle);
-    rows.extend(run_steps(&fmu, &vrs, start, step, 0, middle)?);
+    rows.extend(run_steps(&fmu, &mut driver, &vrs, start, step, 0, middle)?);
     // The round trips: a state taken here, and its serialized copy, must replay the same steps.
     let mut state: fmi2FMUstate = std::ptr::null_mut();
     fmu.expect_ok(fmu.get_fmu_state(&mut state), "fmi2GetFMUstate")?;
+    let host = match &driver {
+        Driver::Solver(integrator) => Some(integrator.clone()),
+        Driver::Steps => None,
+    };
+    let restore_host = |driver: &mut Driver| {
+        if let (Driver::Solver(integrator), Some(host)) = (driver, &host) {
+            *integrator = host.clone();
+        }
+    };
     let bytes =
         fmu.serialize_fmu_state(state).map_err(|s| format!("fmi2SerializeFMUstate returned {}: {}", status_name(s), fmu.last_message()))?;
     let mut copy: fmi2FMUstate = std::ptr::null_mut();
     fmu.expect_ok(fmu.deserialize_fmu_state(&bytes, &mut copy), "fmi2DeSerializeFMUstate")?;
-    let ahead = run_steps(&fmu, &vrs, start, step, middle, replay)?;
+    let ahead = run_steps(&fmu, &mut driver, &vrs, start, step, middle, replay)?;
     fmu.expect_ok(fmu.set_fmu_state(state), "fmi2SetFMUstate")?;
-    if !same_bits(&ahead, &run_steps(&fmu, &vrs, start, step, middle, replay)?) {
+    restore_host(&mut driver);
+    if !same_bits(&ahead, &run_steps(&fmu, &mut driver, &vrs, start, step, middle, replay)?) {
         return Err(format!("the {replay} steps replayed from fmi2SetFMUstate differ from the first run"));
     }
     fmu.expect_ok(fmu.set_fmu_state(copy), "fmi2SetFMUstate of the deserialized state")?;
-    if !same_bits(&ahead, &run_steps(&fmu, &vrs, start, step, middle, replay)?) {
+    restore_host(&mut driver);
+    if !same_bits(&ahead, &run_steps(&fmu, &mut driver, &vrs, start, step, middle, replay)?) {
         return Err(format!("the {replay} steps replayed from the deserialized FMU state differ from the first run"));
     }
     fmu.expect_ok(fmu.free_fmu_state(&mut state), "fmi2FreeFMUstate")?;
     fmu.expect_ok(fmu.free_fmu_state(&mut copy), "fmi2FreeFMUstate of the deserialized state")?;
     rows.extend(ahead);
-    rows.extend(run_steps(&fmu, &vrs, start, step, middle + replay, steps - middle - replay)?);
+    rows.extend(run_steps(&fmu, &mut driver, &vrs, start, step, middle + replay, steps - middle - replay)?);
 
-    // An illegal call: initialisation after stepping.
+    // An illegal call: initialisation after stepping (in continuous-time mode for Model Exchange).
     let status = fmu.enter_initialization_mode();
     let answer = fmu.last_message();
     if status != ERROR || !answer.contains("fmi2EnterInitializationMode") {
-        return Err(format!("fmi2EnterInitializationMode in stepComplete returned {} with the message '{answer}'", status_name(status)));
+        return Err(format!("fmi2EnterInitializationMode after the run returned {} with the message '{answer}'", status_name(status)));
     }
     drop(fmu); // fmi2FreeInstance
 
@@ -159,8 +215,12 @@ fn run(args: &Args) -> Result<String, String> {
     std::fs::File::create(&args.out)
         .and_then(|mut f| f.write_all(csv.as_bytes()))
         .map_err(|e| format!("writing {}: {e}", args.out.display()))?;
+    let interface = match args.interface {
+        Interface::CoSimulation => "Co-Simulation".to_string(),
+        Interface::ModelExchange => format!("Model Exchange (RK4 at ≤ {} s)", args.solver_step),
+    };
     Ok(format!(
-        "{} on {platform}: {steps} steps of {step} s to {stop} s, {} outputs; FMU state and its {}-byte serialization replayed {replay} steps bit-identically; \
+        "{} ({interface}) on {platform}: {steps} steps of {step} s to {stop} s, {} outputs; FMU state and its {}-byte serialization replayed {replay} steps bit-identically; \
          the illegal call was answered fmi2Error: \"{answer}\"; wrote {}",
         description.model_name,
         outputs.len(),
