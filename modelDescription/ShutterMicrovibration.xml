@@ -1,5 +1,6 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="ShutterMicrovibration" guid="{2717f0a1-8963-547a-8402-0100e17d24e2}" description="Micro-vibration of the CSST survey-camera shutter: a rigid 5-DOF shaft on a preloaded pair of angular-contact ball bearings with Hertzian contacts, blade and cage imbalance; outputs the loads a force plate under the housing reads" author="shutter-fmu developers" version="0.1.0" license="MIT OR Apache-2.0" generationTool="shutter-fmu 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="ShutterMicrovibration" guid="{422361e9-fa59-5e78-a3b0-e7377c17e606}" description="Micro-vibration of the CSST survey-camera shutter: a rigid 5-DOF shaft on a preloaded pair of angular-contact ball bearings with Hertzian contacts, blade and cage imbalance; outputs the loads a force plate under the housing reads" author="shutter-fmu developers" version="0.1.0" license="MIT OR Apache-2.0" generationTool="shutter-fmu 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+  <ModelExchange modelIdentifier="ShutterMicrovibration" needsExecutionTool="false" completedIntegratorStepNotNeeded="true" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <CoSimulation modelIdentifier="ShutterMicrovibration" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="true" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="1">
@@ -42,6 +43,9 @@
     <Unit name="m">
       <BaseUnit m="1"/>
     </Unit>
+    <Unit name="m/s">
+      <BaseUnit m="1" s="-1"/>
+    </Unit>
     <Unit name="m/s2">
       <BaseUnit m="1" s="-2"/>
     </Unit>
@@ -52,6 +56,9 @@
     <Unit name="rad/s">
       <BaseUnit s="-1" rad="1"/>
       <DisplayUnit name="rpm" factor="9.549296585513721"/>
+    </Unit>
+    <Unit name="rad/s2">
+      <BaseUnit s="-2" rad="1"/>
     </Unit>
     <Unit name="s">
       <BaseUnit s="1"/>
@@ -66,7 +73,7 @@
   </LogCategories>
   <DefaultExperiment startTime="0" stopTime="2.42" stepSize="0.001"/>
   <ModelVariables>
-    <ScalarVariable name="omega" valueReference="0" description="nominal shaft speed ω_nom (used when drive.source = 0); constant, or (FMI 2.0) linear from the instant fmi2SetRealInputDerivatives sets its slope, until set again" causality="input" variability="continuous">
+    <ScalarVariable name="omega" valueReference="0" description="nominal shaft speed ω_nom (used when drive.source = 0): from the instant it is set, linear with the slope omega_dot (or the one fmi2SetRealInputDerivatives sets), until set again" causality="input" variability="continuous">
       <Real unit="rad/s" min="-50" max="50" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="Fx" valueReference="1" description="axial force on the plate (along the shaft)" causality="output" variability="continuous">
@@ -106,7 +113,7 @@
       <Real unit="rad"/>
     </ScalarVariable>
     <ScalarVariable name="shaft.speed" valueReference="13" description="shaft spin speed ω (with ripple)" causality="output" variability="continuous">
-      <Real unit="rad/s"/>
+      <Real unit="rad/s" derivative="13"/>
     </ScalarVariable>
     <ScalarVariable name="bearing.min_deflection" valueReference="14" description="smallest ball contact deflection δ; ≤ 0 means a ball lost contact" causality="output" variability="continuous">
       <Real unit="m"/>
@@ -330,13 +337,46 @@
     <ScalarVariable name="Mz_mean" valueReference="87" description="Mz averaged over the last communication step: its integral over the step (by the solver, along its own steps) divided by the step; Mz itself before the first step. A master that steps this FMU first (Gauss–Seidel) and holds it over the same step passes on the step's impulse exactly" causality="output" variability="continuous">
       <Real unit="N.m"/>
     </ScalarVariable>
+    <ScalarVariable name="omega_dot" valueReference="88" description="nominal shaft acceleration ω̇_nom (used when drive.source = 0): the slope of omega's line from the instant they are set, until set again; 0 holds omega. Connect the derivative of the speed connected to omega: Mx and the imbalance's tangential load follow it, and in Model Exchange it is the only source of ω̇. A slope set by fmi2SetRealInputDerivatives after omega takes its place" causality="input" variability="continuous">
+      <Real unit="rad/s2" start="0"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(shaft.x)" valueReference="89" description="rate of change of the shaft's axial displacement at O (a continuous state)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s" derivative="8"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(shaft.y)" valueReference="90" description="rate of change of the shaft's radial displacement along y at O (a continuous state)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s" derivative="9"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(shaft.z)" valueReference="91" description="rate of change of the shaft's radial displacement along z at O (a continuous state)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s" derivative="10"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(shaft.theta_y)" valueReference="92" description="rate of change of the shaft's tilt about y at O (a continuous state)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="rad/s" derivative="11"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(shaft.theta_z)" valueReference="93" description="rate of change of the shaft's tilt about z at O (a continuous state)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="rad/s" derivative="12"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(shaft.x,2)" valueReference="94" description="second time derivative of the shaft's axial displacement at O" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s2" derivative="90"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(shaft.y,2)" valueReference="95" description="second time derivative of the shaft's radial displacement along y at O" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s2" derivative="91"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(shaft.z,2)" valueReference="96" description="second time derivative of the shaft's radial displacement along z at O" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s2" derivative="92"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(shaft.theta_y,2)" valueReference="97" description="second time derivative of the shaft's tilt about y at O" causality="local" variability="continuous" initial="calculated">
+      <Real unit="rad/s2" derivative="93"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(shaft.theta_z,2)" valueReference="98" description="second time derivative of the shaft's tilt about z at O" causality="local" variability="continuous" initial="calculated">
+      <Real unit="rad/s2" derivative="94"/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
       <Unknown index="2" dependencies=""/>
       <Unknown index="3" dependencies=""/>
       <Unknown index="4" dependencies=""/>
-      <Unknown index="5" dependencies=""/>
+      <Unknown index="5" dependencies="1 89"/>
       <Unknown index="6" dependencies=""/>
       <Unknown index="7" dependencies=""/>
       <Unknown index="8" dependencies=""/>
@@ -355,6 +395,19 @@
       <Unknown index="87" dependencies=""/>
       <Unknown index="88" dependencies=""/>
     </Outputs>
+    <Derivatives>
+      <Unknown index="14"/>
+      <Unknown index="90"/>
+      <Unknown index="91"/>
+      <Unknown index="92"/>
+      <Unknown index="93"/>
+      <Unknown index="94"/>
+      <Unknown index="95"/>
+      <Unknown index="96"/>
+      <Unknown index="97"/>
+      <Unknown index="98"/>
+      <Unknown index="99"/>
+    </Derivatives>
     <InitialUnknowns>
       <Unknown index="2"/>
       <Unknown index="3"/>
@@ -393,6 +446,16 @@
       <Unknown index="86"/>
       <Unknown index="87"/>
       <Unknown index="88"/>
+      <Unknown index="90"/>
+      <Unknown index="91"/>
+      <Unknown index="92"/>
+      <Unknown index="93"/>
+      <Unknown index="94"/>
+      <Unknown index="95"/>
+      <Unknown index="96"/>
+      <Unknown index="97"/>
+      <Unknown index="98"/>
+      <Unknown index="99"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -869,11 +869,12 @@ fn wrong_guid_is_refused_and_logged() {
     assert!(Fmu::instantiate(&name, "{00000000-0000-0000-0000-000000000000}").is_none());
     let lines = log_of(&name);
     assert!(lines.iter().any(|(level, m)| *level == log::Level::Error && m.contains("fmuGUID") && m.contains(guid())), "log: {lines:?}");
-    // Model Exchange is not offered.
+    // Model Exchange is offered beside Co-Simulation; another interface type is not.
     let lib = lib().raw();
-    let name = unique("model-exchange");
-    assert!(Fmu::instantiate_as(&name, guid(), fmi2Type_fmi2ModelExchange).is_none());
-    assert!(!log_of(&name).is_empty());
+    assert!(Fmu::instantiate_as(&unique("model-exchange"), guid(), fmi2Type_fmi2ModelExchange).is_some());
+    let name = unique("unknown-type");
+    assert!(Fmu::instantiate_as(&name, guid(), 5).is_none());
+    assert!(log_of(&name).iter().any(|(level, m)| *level == log::Level::Error && m.contains("fmuType = 5")), "{:?}", log_of(&name));
     // The version functions.
     let version = unsafe { std::ffi::CStr::from_ptr(lib.fmi2GetVersion()) };
     assert_eq!(version.to_str().unwrap(), "2.0");
@@ -923,15 +924,71 @@ fn exports_exactly_the_fmi2_co_simulation_and_the_fmi3_functions() {
         exported.push(name.split('@').next().unwrap().to_string());
     }
     exported.sort();
-    // FMI 2.0's Co-Simulation functions and all of FMI 3.0's (one library serves both versions).
-    let mut expected: Vec<String> =
-        fmi2_host::standard::CO_SIMULATION_FUNCTIONS.iter().chain(&fmi2_host::standard::FMI3_FUNCTIONS).map(|s| s.to_string()).collect();
+    // All of FMI 2.0's functions, Co-Simulation and Model Exchange, and all of FMI 3.0's (one library
+    // serves both versions and both interfaces).
+    let standard = &fmi2_host::standard::CO_SIMULATION_FUNCTIONS;
+    let mut expected: Vec<String> = standard
+        .iter()
+        .chain(&fmi2_host::standard::MODEL_EXCHANGE_FUNCTIONS)
+        .chain(&fmi2_host::standard::FMI3_FUNCTIONS)
+        .map(|s| s.to_string())
+        .collect();
     expected.sort();
     assert_eq!(exported, expected, "nm -D --defined-only output:\n{text}");
     // And every one of them resolves through the dynamic loader.
     let lib = lib().raw();
     assert!(lib.fmi2DoStep.is_ok() && lib.fmi2GetStringStatus.is_ok() && lib.fmi2SetRealInputDerivatives.is_ok());
-    assert!(lib.fmi2EnterEventMode.is_err(), "a Model Exchange function is exported");
+    assert!(lib.fmi2EnterEventMode.is_ok() && lib.fmi2GetDerivatives.is_ok() && lib.fmi2GetNominalsOfContinuousStates.is_ok());
+}
+
+// ---- 7b. Model Exchange through the importer's own host -----------------------------------------
+
+/// The importer's RK4 host (`fmi2_host::exchange`, steps of at most 10 µs, stopping at the stroke's
+/// corners, which the FMU announces as time events) integrates the Model Exchange interface of the
+/// same binary to the Co-Simulation run: over the stroke's first 0.3 s, the ramp up and its ring
+/// included, the plate loads at every millisecond agree to 2e-6 of each load's peak (the
+/// Co-Simulation run's own error is about 1e-7 of it); and the host stopped at both corners.
+#[test]
+fn the_importers_model_exchange_host_integrates_the_stroke_to_the_co_simulation_run() {
+    let loads: Vec<u32> = CHANNELS[..PLATE_CHANNELS].iter().map(|c| vr(c.name)).collect();
+    let (step, steps) = (1e-3, 300);
+    let run = |kind: fmi2Type| -> (Vec<Vec<f64>>, Vec<f64>) {
+        let name = unique("interfaces");
+        let how = Instantiation { kind, ..Instantiation::co_simulation(&name, guid()) };
+        let fmu = Instance::instantiate(lib(), &how).unwrap_or_else(|| panic!("fmi2Instantiate: {:?}", log_of(&name)));
+        fmu.expect_ok(fmu.setup_experiment(None, 0.0, None), "fmi2SetupExperiment").unwrap();
+        fmu.expect_ok(fmu.enter_initialization_mode(), "fmi2EnterInitializationMode").unwrap();
+        fmu.expect_ok(fmu.exit_initialization_mode(), "fmi2ExitInitializationMode").unwrap();
+        let mut host = (kind == fmi2Type_fmi2ModelExchange).then(|| fmi2_host::exchange::Integrator::start(&fmu, 0.0, 11, 1e-5).unwrap());
+        let mut events = Vec::new();
+        let rows = (0..steps)
+            .map(|k| {
+                let t = k as f64 * step;
+                match host.as_mut() {
+                    Some(host) => {
+                        if let Some(e) = host.next_event_s.filter(|e| *e <= t + step) {
+                            events.push(e);
+                        }
+                        host.advance_to(&fmu, t + step).unwrap()
+                    }
+                    None => fmu.expect_ok(fmu.do_step(t, step), "fmi2DoStep").unwrap(),
+                }
+                let (status, values) = fmu.get_real(&loads);
+                fmu.expect_ok(status, "fmi2GetReal").unwrap();
+                values
+            })
+            .collect();
+        (rows, events)
+    };
+    let (co_simulation, _) = run(fmi2Type_fmi2CoSimulation);
+    let (model_exchange, events) = run(fmi2Type_fmi2ModelExchange);
+    let drive = Parameters::default().drive;
+    assert_eq!(events, vec![drive.start_time, drive.start_time + drive.accel_time], "the time events of the first 0.3 s");
+    for (j, name) in CHANNELS[..PLATE_CHANNELS].iter().map(|c| c.name).enumerate() {
+        let peak = co_simulation.iter().map(|r| r[j].abs()).fold(0.0, f64::max);
+        let worst = co_simulation.iter().zip(&model_exchange).map(|(a, b)| (a[j] - b[j]).abs()).fold(0.0, f64::max);
+        assert!(worst <= 2e-6 * peak.max(1e-12), "{name}: Model Exchange differs by {:.2e} of its peak {peak:.3e}", worst / peak);
+    }
 }
 
 // ---- 8. packaging -------------------------------------------------------------------------------

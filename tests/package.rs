@@ -137,9 +137,10 @@ fn pe_image(machine: u16, dll: bool, exports: &[&str]) -> Vec<u8> {
     image
 }
 
-/// Every function FMI 2.0 Co-Simulation and FMI 3.0 name, as the product's DLL exports them.
+/// Every function FMI 2.0 (both interfaces) and FMI 3.0 name, as the product's DLL exports them.
 fn fmi_functions() -> Vec<&'static str> {
-    fmi2_host::standard::CO_SIMULATION_FUNCTIONS.iter().chain(&fmi2_host::standard::FMI3_FUNCTIONS).copied().collect()
+    let standard = &fmi2_host::standard::CO_SIMULATION_FUNCTIONS;
+    standard.iter().chain(&fmi2_host::standard::MODEL_EXCHANGE_FUNCTIONS).chain(&fmi2_host::standard::FMI3_FUNCTIONS).copied().collect()
 }
 
 fn write(dir: &Path, name: &str, bytes: &[u8]) -> PathBuf {
@@ -272,6 +273,19 @@ fn a_windows_executable_or_a_dll_without_the_fmi_functions_is_refused() {
     let expected =
         format!("--add-binary {spec}: not an FMI 2.0 library for win64 (found: a PE x86_64 DLL without fmi2Instantiate, fmi2DoStep;");
     assert!(stderr.contains(&expected), "{stderr}");
+
+    // The shutter declares Model Exchange: a Co-Simulation-only binary cannot run it.
+    let co_simulation_only: Vec<&str> =
+        fmi_functions().into_iter().filter(|f| !fmi2_host::standard::MODEL_EXCHANGE_FUNCTIONS.contains(f)).collect();
+    let dll = write(dir.path(), "co_simulation.dll", &pe_image(X86_64, true, &co_simulation_only));
+    let spec = format!("win64={}", dll.display());
+    let stderr =
+        refused(&dir.path().join("fmu"), &["--binary".as_ref(), models_library().as_os_str(), "--add-binary".as_ref(), spec.as_ref()]);
+    let lacking = fmi2_host::standard::MODEL_EXCHANGE_FUNCTIONS.join(", ");
+    assert!(
+        stderr.contains(&format!("--add-binary {spec}: not an FMI 2.0 library for win64 (found: a PE x86_64 DLL without {lacking};")),
+        "{stderr}"
+    );
 }
 
 #[test]

@@ -185,8 +185,12 @@ fn the_dll_exports_exactly_the_fmi2_and_fmi3_functions_and_imports_only_windows_
     let bytes = std::fs::read(&build().dll).unwrap();
     let pe = PeFile64::parse(&*bytes).expect("a PE32+ image");
     let exports: BTreeSet<String> = pe.exports().unwrap().iter().map(|e| String::from_utf8_lossy(e.name()).into_owned()).collect();
-    let expected: BTreeSet<String> =
-        fmi2_host::standard::CO_SIMULATION_FUNCTIONS.iter().chain(&fmi2_host::standard::FMI3_FUNCTIONS).map(|s| s.to_string()).collect();
+    let expected: BTreeSet<String> = fmi2_host::standard::CO_SIMULATION_FUNCTIONS
+        .iter()
+        .chain(&fmi2_host::standard::MODEL_EXCHANGE_FUNCTIONS)
+        .chain(&fmi2_host::standard::FMI3_FUNCTIONS)
+        .map(|s| s.to_string())
+        .collect();
     assert_eq!(exports, expected, "the DLL's export table");
 
     let imported: BTreeSet<String> =
@@ -217,11 +221,17 @@ fn read_run(csv: &Path, summary: String) -> Run {
 
 /// Runs `fmu` with fmu-run on linux64 (natively) and on win64 (under Wine).
 fn both_platforms(fmu: &str, settings: &[&str], tag: &str) -> (Run, Run) {
+    both_platforms_with(fmu, settings, &[], tag)
+}
+
+/// The same with more of fmu-run's options.
+fn both_platforms_with(fmu: &str, settings: &[&str], options: &[&str], tag: &str) -> (Run, Run) {
     let b = build();
     let fmu = b.packaged.join(fmu);
     let out = b.scratch.path().join(tag);
     std::fs::create_dir_all(&out).unwrap();
     let mut args: Vec<String> = vec!["--fmu".into(), fmu.display().to_string(), "--step".into(), "1e-3".into()];
+    args.extend(options.iter().map(|o| o.to_string()));
     for s in settings {
         args.extend(["--set".to_string(), s.to_string()]);
     }
@@ -273,6 +283,17 @@ fn the_default_stroke_with_rk4_agrees_with_linux64_at_round_off() {
     let (linux, windows) = both_platforms("ShutterMicrovibration.fmu", &["solver.method=1", "solver.max_step=1e-4"], "rk4");
     assert_eq!(linux.rows.len(), 2421, "the default experiment, 2.42 s at 1 ms, and the start point");
     assert_within(&linux, &windows, 1e-12, "rk4, h = 1e-4 s");
+}
+
+#[test]
+fn the_model_exchange_interface_under_the_importers_rk4_agrees_with_linux64_at_round_off() {
+    // The importer's own host integrates the DLL's Model Exchange interface (fixed RK4 steps of
+    // 10 µs, stopping at the stroke's corners): the same arithmetic on both builds, as for RK4 in
+    // Co-Simulation; the FMU state round trip and the illegal call are made in continuous-time mode.
+    let (linux, windows) = both_platforms_with("ShutterMicrovibration.fmu", &[], &["--interface", "model-exchange"], "model-exchange");
+    assert_eq!(linux.rows.len(), 2421, "the default experiment, 2.42 s at 1 ms, and the start point");
+    assert!(linux.summary.contains("(Model Exchange"), "{}", linux.summary);
+    assert_within(&linux, &windows, 1e-12, "Model Exchange, RK4 at h ≤ 1e-5 s");
 }
 
 #[test]

@@ -1,5 +1,6 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="3.0" modelName="ShutterMicrovibration" instantiationToken="{2717f0a1-8963-547a-8402-0100e17d24e2}" description="Micro-vibration of the CSST survey-camera shutter: a rigid 5-DOF shaft on a preloaded pair of angular-contact ball bearings with Hertzian contacts, blade and cage imbalance; outputs the loads a force plate under the housing reads" author="shutter-fmu developers" version="0.1.0" license="MIT OR Apache-2.0" generationTool="shutter-fmu 0.1.0" variableNamingConvention="structured">
+<fmiModelDescription fmiVersion="3.0" modelName="ShutterMicrovibration" instantiationToken="{422361e9-fa59-5e78-a3b0-e7377c17e606}" description="Micro-vibration of the CSST survey-camera shutter: a rigid 5-DOF shaft on a preloaded pair of angular-contact ball bearings with Hertzian contacts, blade and cage imbalance; outputs the loads a force plate under the housing reads" author="shutter-fmu developers" version="0.1.0" license="MIT OR Apache-2.0" generationTool="shutter-fmu 0.1.0" variableNamingConvention="structured">
+  <ModelExchange modelIdentifier="ShutterMicrovibration" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUState="true" canSerializeFMUState="true" providesDirectionalDerivatives="true" providesAdjointDerivatives="false" providesPerElementDependencies="false" needsCompletedIntegratorStep="false" providesEvaluateDiscreteStates="false"/>
   <CoSimulation modelIdentifier="ShutterMicrovibration" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUState="true" canSerializeFMUState="true" providesDirectionalDerivatives="false" providesAdjointDerivatives="false" providesPerElementDependencies="false" canHandleVariableCommunicationStepSize="true" maxOutputDerivativeOrder="0" providesIntermediateUpdate="false" mightReturnEarlyFromDoStep="false" hasEventMode="false" providesEvaluateDiscreteStates="false"/>
   <UnitDefinitions>
     <Unit name="1">
@@ -42,6 +43,9 @@
     <Unit name="m">
       <BaseUnit m="1"/>
     </Unit>
+    <Unit name="m/s">
+      <BaseUnit m="1" s="-1"/>
+    </Unit>
     <Unit name="m/s2">
       <BaseUnit m="1" s="-2"/>
     </Unit>
@@ -52,6 +56,9 @@
     <Unit name="rad/s">
       <BaseUnit s="-1" rad="1"/>
       <DisplayUnit name="rpm" factor="9.549296585513721"/>
+    </Unit>
+    <Unit name="rad/s2">
+      <BaseUnit s="-2" rad="1"/>
     </Unit>
     <Unit name="s">
       <BaseUnit s="1"/>
@@ -86,8 +93,8 @@
   </LogCategories>
   <DefaultExperiment startTime="0" stopTime="2.42" stepSize="0.001"/>
   <ModelVariables>
-    <Float64 name="time" valueReference="88" description="simulation time" causality="independent" variability="continuous" unit="s"/>
-    <Float64 name="omega" valueReference="0" description="nominal shaft speed ω_nom (used when drive.source = 0); constant, or (FMI 2.0) linear from the instant fmi2SetRealInputDerivatives sets its slope, until set again" causality="input" variability="continuous" unit="rad/s" min="-50" max="50" start="0"/>
+    <Float64 name="time" valueReference="99" description="simulation time" causality="independent" variability="continuous" unit="s"/>
+    <Float64 name="omega" valueReference="0" description="nominal shaft speed ω_nom (used when drive.source = 0): from the instant it is set, linear with the slope omega_dot (or the one fmi2SetRealInputDerivatives sets), until set again" causality="input" variability="continuous" unit="rad/s" min="-50" max="50" start="0"/>
     <Float64 name="Fx" valueReference="1" description="axial force on the plate (along the shaft)" causality="output" variability="continuous" unit="N"/>
     <Float64 name="Fy" valueReference="2" description="radial force on the plate along y" causality="output" variability="continuous" unit="N"/>
     <Float64 name="Fz" valueReference="3" description="radial force on the plate along z" causality="output" variability="continuous" unit="N"/>
@@ -100,7 +107,7 @@
     <Float64 name="shaft.theta_y" valueReference="10" description="tilt of the shaft about y" causality="output" variability="continuous" unit="rad"/>
     <Float64 name="shaft.theta_z" valueReference="11" description="tilt of the shaft about z" causality="output" variability="continuous" unit="rad"/>
     <Float64 name="shaft.angle" valueReference="12" description="shaft spin angle α" causality="output" variability="continuous" unit="rad"/>
-    <Float64 name="shaft.speed" valueReference="13" description="shaft spin speed ω (with ripple)" causality="output" variability="continuous" unit="rad/s"/>
+    <Float64 name="shaft.speed" valueReference="13" description="shaft spin speed ω (with ripple)" causality="output" variability="continuous" unit="rad/s" derivative="12"/>
     <Float64 name="bearing.min_deflection" valueReference="14" description="smallest ball contact deflection δ; ≤ 0 means a ball lost contact" causality="output" variability="continuous" unit="m"/>
     <Float64 name="bearing.max_ball_load" valueReference="15" description="largest ball contact load" causality="output" variability="continuous" unit="N"/>
     <Float64 name="drive.speed" valueReference="16" description="set speed ω_set of the built-in trapezoid stroke (and of `--profile constant`)" causality="parameter" variability="fixed" initial="exact" unit="rad/s" min="-50" max="50" start="0.75"/>
@@ -175,12 +182,23 @@
     <Float64 name="Mx_mean" valueReference="85" description="Mx averaged over the last communication step: its integral over the step (by the solver, along its own steps) divided by the step; Mx itself before the first step. A master that steps this FMU first (Gauss–Seidel) and holds it over the same step passes on the step's impulse exactly" causality="output" variability="continuous" unit="N.m"/>
     <Float64 name="My_mean" valueReference="86" description="My averaged over the last communication step: its integral over the step (by the solver, along its own steps) divided by the step; My itself before the first step. A master that steps this FMU first (Gauss–Seidel) and holds it over the same step passes on the step's impulse exactly" causality="output" variability="continuous" unit="N.m"/>
     <Float64 name="Mz_mean" valueReference="87" description="Mz averaged over the last communication step: its integral over the step (by the solver, along its own steps) divided by the step; Mz itself before the first step. A master that steps this FMU first (Gauss–Seidel) and holds it over the same step passes on the step's impulse exactly" causality="output" variability="continuous" unit="N.m"/>
+    <Float64 name="omega_dot" valueReference="88" description="nominal shaft acceleration ω̇_nom (used when drive.source = 0): the slope of omega's line from the instant they are set, until set again; 0 holds omega. Connect the derivative of the speed connected to omega: Mx and the imbalance's tangential load follow it, and in Model Exchange it is the only source of ω̇. A slope set by fmi2SetRealInputDerivatives after omega takes its place" causality="input" variability="continuous" unit="rad/s2" start="0"/>
+    <Float64 name="der(shaft.x)" valueReference="89" description="rate of change of the shaft's axial displacement at O (a continuous state)" causality="local" variability="continuous" initial="calculated" unit="m/s" derivative="7"/>
+    <Float64 name="der(shaft.y)" valueReference="90" description="rate of change of the shaft's radial displacement along y at O (a continuous state)" causality="local" variability="continuous" initial="calculated" unit="m/s" derivative="8"/>
+    <Float64 name="der(shaft.z)" valueReference="91" description="rate of change of the shaft's radial displacement along z at O (a continuous state)" causality="local" variability="continuous" initial="calculated" unit="m/s" derivative="9"/>
+    <Float64 name="der(shaft.theta_y)" valueReference="92" description="rate of change of the shaft's tilt about y at O (a continuous state)" causality="local" variability="continuous" initial="calculated" unit="rad/s" derivative="10"/>
+    <Float64 name="der(shaft.theta_z)" valueReference="93" description="rate of change of the shaft's tilt about z at O (a continuous state)" causality="local" variability="continuous" initial="calculated" unit="rad/s" derivative="11"/>
+    <Float64 name="der(shaft.x,2)" valueReference="94" description="second time derivative of the shaft's axial displacement at O" causality="local" variability="continuous" initial="calculated" unit="m/s2" derivative="89"/>
+    <Float64 name="der(shaft.y,2)" valueReference="95" description="second time derivative of the shaft's radial displacement along y at O" causality="local" variability="continuous" initial="calculated" unit="m/s2" derivative="90"/>
+    <Float64 name="der(shaft.z,2)" valueReference="96" description="second time derivative of the shaft's radial displacement along z at O" causality="local" variability="continuous" initial="calculated" unit="m/s2" derivative="91"/>
+    <Float64 name="der(shaft.theta_y,2)" valueReference="97" description="second time derivative of the shaft's tilt about y at O" causality="local" variability="continuous" initial="calculated" unit="rad/s2" derivative="92"/>
+    <Float64 name="der(shaft.theta_z,2)" valueReference="98" description="second time derivative of the shaft's tilt about z at O" causality="local" variability="continuous" initial="calculated" unit="rad/s2" derivative="93"/>
   </ModelVariables>
   <ModelStructure>
     <Output valueReference="1" dependencies=""/>
     <Output valueReference="2" dependencies=""/>
     <Output valueReference="3" dependencies=""/>
-    <Output valueReference="4" dependencies=""/>
+    <Output valueReference="4" dependencies="0 88"/>
     <Output valueReference="5" dependencies=""/>
     <Output valueReference="6" dependencies=""/>
     <Output valueReference="7" dependencies=""/>
@@ -198,6 +216,17 @@
     <Output valueReference="85" dependencies=""/>
     <Output valueReference="86" dependencies=""/>
     <Output valueReference="87" dependencies=""/>
+    <ContinuousStateDerivative valueReference="13"/>
+    <ContinuousStateDerivative valueReference="89"/>
+    <ContinuousStateDerivative valueReference="90"/>
+    <ContinuousStateDerivative valueReference="91"/>
+    <ContinuousStateDerivative valueReference="92"/>
+    <ContinuousStateDerivative valueReference="93"/>
+    <ContinuousStateDerivative valueReference="94"/>
+    <ContinuousStateDerivative valueReference="95"/>
+    <ContinuousStateDerivative valueReference="96"/>
+    <ContinuousStateDerivative valueReference="97"/>
+    <ContinuousStateDerivative valueReference="98"/>
     <InitialUnknown valueReference="1"/>
     <InitialUnknown valueReference="2"/>
     <InitialUnknown valueReference="3"/>
@@ -235,5 +264,15 @@
     <InitialUnknown valueReference="85"/>
     <InitialUnknown valueReference="86"/>
     <InitialUnknown valueReference="87"/>
+    <InitialUnknown valueReference="89"/>
+    <InitialUnknown valueReference="90"/>
+    <InitialUnknown valueReference="91"/>
+    <InitialUnknown valueReference="92"/>
+    <InitialUnknown valueReference="93"/>
+    <InitialUnknown valueReference="94"/>
+    <InitialUnknown valueReference="95"/>
+    <InitialUnknown valueReference="96"/>
+    <InitialUnknown valueReference="97"/>
+    <InitialUnknown valueReference="98"/>
   </ModelStructure>
 </fmiModelDescription>

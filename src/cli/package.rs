@@ -134,7 +134,8 @@ pub(super) fn run(a: PackageArgs) -> Result<()> {
     for library in &libraries {
         let platform = fmi_platform(&library.platform).map_err(|e| input_error(format!("{}: {e}", library.given_as)))?;
         for version in &versions {
-            check_format(&library.given_as, &library.path, platform, *version)?;
+            let model_exchange = models.iter().any(|m| m.info.capabilities.model_exchange);
+            check_format(&library.given_as, &library.path, platform, *version, model_exchange)?;
             // Only the host can load its own platform's library, and see which models it holds.
             if host_platform() == Some(platform.name) {
                 check_instantiates(&library.given_as, &library.path, platform, &checked, *version)?;

@@ -746,7 +746,8 @@ mod tests {
     fn the_interface_is_what_nothing_inside_drives_and_what_the_chains_end_gives() {
         let (components, connections) = chain();
         let interface = SystemInterface::around(&components, &connections).unwrap();
-        assert_eq!(interface.inputs, vec![("omega".to_string(), ("shutter".to_string(), "omega".to_string()))]);
+        let shutter_input = |name: &str| (name.to_string(), ("shutter".to_string(), name.to_string()));
+        assert_eq!(interface.inputs, vec![shutter_input("omega"), shutter_input("omega_dot")]);
         let pointing_outputs: Vec<String> =
             components[1].info.variables.iter().filter(|v| v.causality == Causality::Output).map(|v| v.name.clone()).collect();
         assert_eq!(interface.outputs.iter().map(|(_, n)| n.clone()).collect::<Vec<_>>(), pointing_outputs);
@@ -772,7 +773,8 @@ mod tests {
         assert!(!flat.contains("<ssd:Connection startConnector="), "the default has no system connectors");
         assert!(nested.contains(r#"<ssd:Connection startConnector="omega" endElement="shutter" endConnector="omega"/>"#));
         assert!(nested.contains(r#"<ssd:Connection startElement="pointing" startConnector="psf.ree80" endConnector="psf.ree80"/>"#));
-        assert_eq!(nested.matches("<ssd:Connection ").count(), connections.len() + 1 + interface.outputs.len());
+        assert!(nested.contains(r#"<ssd:Connection startConnector="omega_dot" endElement="shutter" endConnector="omega_dot"/>"#));
+        assert_eq!(nested.matches("<ssd:Connection ").count(), connections.len() + 2 + interface.outputs.len());
         // Connector units are defined once at the end, with their exponents.
         assert!(nested.contains(r#"<ssc:Unit name="rad/s">"#) && nested.contains(r#"<ssc:Real unit="arcsec"/>"#));
         assert_eq!(flat.matches("<ssc:Unit ").count(), nested.matches("<ssc:Unit ").count());

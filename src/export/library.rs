@@ -35,6 +35,20 @@ pub const FMI2_REQUIRED: &[&str] = &[
     "fmi2SetBoolean",
 ];
 
+/// What an FMI 2.0 master also calls when it integrates a model that declares Model Exchange.
+pub const FMI2_MODEL_EXCHANGE_REQUIRED: &[&str] = &[
+    "fmi2EnterEventMode",
+    "fmi2NewDiscreteStates",
+    "fmi2EnterContinuousTimeMode",
+    "fmi2CompletedIntegratorStep",
+    "fmi2SetTime",
+    "fmi2SetContinuousStates",
+    "fmi2GetDerivatives",
+    "fmi2GetEventIndicators",
+    "fmi2GetContinuousStates",
+    "fmi2GetNominalsOfContinuousStates",
+];
+
 /// FMI 3.0's counterparts: Float64, Int32, Boolean and the Int64 of the Enumerations.
 pub const FMI3_REQUIRED: &[&str] = &[
     "fmi3GetVersion",
@@ -130,10 +144,11 @@ fn universal_slices(kind: FileKind, data: &[u8]) -> Option<Vec<Slice<'_>>> {
     }
 }
 
-/// Checks that `path` is a shared library for `platform` that exports the functions of `version`.
-/// `given_as` names the file as the user gave it (`--binary FILE`, `--add-binary win64=FILE` or its
-/// path), and every refusal is one line: that, the platform, what was found and what was expected.
-pub fn check_format(given_as: &str, path: &Path, platform: &Platform, version: FmiVersion) -> Result<()> {
+/// Checks that `path` is a shared library for `platform` that exports the functions of `version`,
+/// and those of Model Exchange when a model packaged from it declares that interface. `given_as`
+/// names the file as the user gave it (`--binary FILE`, `--add-binary win64=FILE` or its path), and
+/// every refusal is one line: that, the platform, what was found and what was expected.
+pub fn check_format(given_as: &str, path: &Path, platform: &Platform, version: FmiVersion, model_exchange: bool) -> Result<()> {
     let data = std::fs::read(path).map_err(|e| FileError::new(path, e))?;
     let accepted = machines(platform, version);
     let mut expected = describe(platform.format, accepted, ObjectKind::Dynamic);
@@ -177,9 +192,12 @@ pub fn check_format(given_as: &str, path: &Path, platform: &Platform, version: F
             _ => e.name(),
         })
         .collect();
-    let required = match version {
-        FmiVersion::V2 => FMI2_REQUIRED,
-        FmiVersion::V3 => FMI3_REQUIRED,
+    // FMI 3.0 binaries export all of fmi3Functions.h whatever they implement: the Co-Simulation
+    // set names a binary of the version; Model Exchange shows in the instantiation check.
+    let required: Vec<&str> = match version {
+        FmiVersion::V2 if model_exchange => FMI2_REQUIRED.iter().chain(FMI2_MODEL_EXCHANGE_REQUIRED).copied().collect(),
+        FmiVersion::V2 => FMI2_REQUIRED.to_vec(),
+        FmiVersion::V3 => FMI3_REQUIRED.to_vec(),
     };
     let missing: Vec<&str> = required.iter().copied().filter(|name| !exported.contains(&name.as_bytes())).collect();
     if !missing.is_empty() {
@@ -298,25 +316,32 @@ pub fn check_instantiates(
                     Some(dir) => Some(resource_uri(dir).and_then(|uri| CString::new(uri).map_err(|e| does_not_load(&e)))?),
                     None => None,
                 };
-                take_fmi2_messages();
-                // SAFETY: the strings and the callback struct outlive the instance, which is freed
-                // before they are; a resource location or none (NULL is allowed), logging off.
-                let instance = unsafe {
-                    instantiate(
-                        name.as_ptr(),
-                        fmi2::fmi2Type_fmi2CoSimulation,
-                        guid.as_ptr(),
-                        location.as_ref().map_or(std::ptr::null(), |l| l.as_ptr()),
-                        &callbacks,
-                        0,
-                        0,
-                    )
-                };
-                if instance.is_null() {
-                    return Err(refuse(info, "fmi2Instantiate", take_fmi2_messages()));
+                // Each interface the description declares must instantiate.
+                let mut kinds = vec![(fmi2::fmi2Type_fmi2CoSimulation, "fmi2Instantiate")];
+                if info.capabilities.model_exchange {
+                    kinds.push((fmi2::fmi2Type_fmi2ModelExchange, "fmi2Instantiate(fmi2ModelExchange)"));
                 }
-                // SAFETY: the instance fmi2Instantiate just returned, freed once.
-                unsafe { free_instance(instance) };
+                for (kind, function) in kinds {
+                    take_fmi2_messages();
+                    // SAFETY: the strings and the callback struct outlive the instance, which is
+                    // freed before they are; a resource location or none (NULL is allowed), logging off.
+                    let instance = unsafe {
+                        instantiate(
+                            name.as_ptr(),
+                            kind,
+                            guid.as_ptr(),
+                            location.as_ref().map_or(std::ptr::null(), |l| l.as_ptr()),
+                            &callbacks,
+                            0,
+                            0,
+                        )
+                    };
+                    if instance.is_null() {
+                        return Err(refuse(info, function, take_fmi2_messages()));
+                    }
+                    // SAFETY: the instance fmi2Instantiate just returned, freed once.
+                    unsafe { free_instance(instance) };
+                }
             }
             drop(library);
         }
@@ -362,6 +387,29 @@ pub fn check_instantiates(
                 }
                 // SAFETY: the instance just returned, freed once.
                 unsafe { free_instance(instance) };
+                if info.capabilities.model_exchange {
+                    let Ok(instantiate) = &library.fmi3InstantiateModelExchange else {
+                        return Err(does_not_load(&"fmi3InstantiateModelExchange does not resolve"));
+                    };
+                    // SAFETY: as for Co-Simulation.
+                    let instance = unsafe {
+                        instantiate(
+                            name.as_ptr(),
+                            token.as_ptr(),
+                            location.as_ref().map_or(std::ptr::null(), |l| l.as_ptr()),
+                            false,
+                            false,
+                            environment,
+                            Some(record_fmi3_message),
+                        )
+                    };
+                    if instance.is_null() {
+                        let logged = messages.into_inner().unwrap_or_else(|e| e.into_inner());
+                        return Err(refuse(info, "fmi3InstantiateModelExchange", logged));
+                    }
+                    // SAFETY: the instance just returned, freed once.
+                    unsafe { free_instance(instance) };
+                }
             }
             drop(library);
         }
@@ -389,5 +437,6 @@ mod tests {
         for name in FMI3_REQUIRED {
             assert!(fmi2_host::standard::FMI3_FUNCTIONS.contains(name), "{name} is no FMI 3.0 function");
         }
+        assert_eq!(FMI2_MODEL_EXCHANGE_REQUIRED, fmi2_host::standard::MODEL_EXCHANGE_FUNCTIONS);
     }
 }

@@ -91,8 +91,9 @@ def test_interface(model_description):
     assert cs.canInterpolateInputs and cs.canHandleVariableCommunicationStepSize
     by_name = {v.name: v for v in md.modelVariables}
     inputs = [v for v in md.modelVariables if v.causality == "input"]
-    assert [v.name for v in inputs] == ["omega"]
+    assert [v.name for v in inputs] == ["omega", "omega_dot"]
     assert inputs[0].type == "Real" and inputs[0].unit == "rad/s"
+    assert inputs[1].type == "Real" and inputs[1].unit == "rad/s2"
     assert output_names(md)[:6] == PLATE
     source = by_name["drive.source"]
     assert (source.type, source.causality, source.start) == ("Integer", "parameter", "1")

@@ -200,7 +200,12 @@ impl Instance {
         let model = models().iter().find(|m| request.guid.is_some_and(|g| g.to_bytes() == m.guid.as_bytes()));
         let has_logger = request.callbacks.is_some_and(|c| c.logger.is_some());
         let name = request.name.map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-        let valid = has_logger && !name.is_empty() && request.kind == fmi2Type_fmi2CoSimulation && model.is_some();
+        let offered = |kind| match kind {
+            fmi2Type_fmi2CoSimulation => true,
+            fmi2Type_fmi2ModelExchange => model.is_some_and(|m| m.info.capabilities.model_exchange),
+            _ => false,
+        };
+        let valid = has_logger && !name.is_empty() && model.is_some() && offered(request.kind);
         let (component, messages) = capture::during(|| {
             // SAFETY: every pointer is NULL or points to a live NUL-terminated string or callback
             // struct for the duration of the call (the slave copies what it keeps).
@@ -231,6 +236,13 @@ impl Instance {
             return None;
         }
         assert!(!component.is_null(), "fmi2Instantiate refused valid arguments: {:?}", texts(&messages));
+        if request.kind == fmi2Type_fmi2ModelExchange {
+            // The sequences follow Co-Simulation's state machine: a Model Exchange instance is
+            // checked to be made, and freed.
+            // SAFETY: returned by fmi2Instantiate just now, freed once.
+            unsafe { ffi::free_instance(component) };
+            return None;
+        }
         let model = model.expect("valid, so the GUID is known");
         let warned = logged(log::Level::Warn);
         // Built first, so that it is freed if a check below panics.

@@ -1,16 +1,20 @@
-//! The shutter model as an FMI 2.0 Co-Simulation slave (`ShutterMicrovibration`): its variable table,
-//! built from the parameter and output tables, and a [`Slave`] that drives a [`Simulation`].
+//! The shutter model as an FMI slave (`ShutterMicrovibration`): its variable table, built from the
+//! parameter and output tables, and a [`Slave`] that drives a [`Simulation`] in Co-Simulation and
+//! serves an [`ExchangeModel`] to the importer's solver in Model Exchange.
 //!
 //! This adapter is the only place that knows both the model and FMI: the physics modules know
 //! nothing of FMI, and the `fmi-slave` layer nothing of bearings.
 
 use crate::table::{check_choice, model_entry_points, Definition, Interface, Row};
 use crate::{bound, real};
-use fmi_slave::{Slave, Snapshot, StepFailure, VariableType};
+use fmi_slave::{EventUpdate, Exchange, InstantiateContext, Slave, Snapshot, StepFailure, VariableType};
 use serde::{Deserialize, Serialize};
 use shutter_model::analysis::modes;
+use shutter_model::numerics::solver::OdeSystem;
 use shutter_model::rotor::bearing::{BallSet, BearingProperties};
 use shutter_model::rotor::drive::{Segment, SpeedProfile};
+use shutter_model::rotor::dynamics::{State, ANGLE, STATE_LEN};
+use shutter_model::rotor::exchange::{ExchangeDrive, ExchangeModel, ExchangeSnapshot};
 use shutter_model::rotor::outputs::{CHANNELS, CHANNEL_COUNT, PLATE_CHANNELS};
 use shutter_model::rotor::parameters::{ParameterSpec, Parameters, RotorComposition, ValueKind, PARAMETER_TABLE};
 use shutter_model::rotor::reads::{unread_parameters, NominalSource, Unread};
@@ -89,7 +93,27 @@ enum Role {
     Calculated(Calculated),
     /// The mean of plate load i over the last communication step.
     StepMean(usize),
+    /// ω̇_nom: Model Exchange's drive acceleration, Co-Simulation's slope of the input line.
+    InputRate,
+    /// Velocity i of the shaft's 5 degrees of freedom (state i + 5).
+    Velocity(usize),
+    /// Acceleration i of the shaft's 5 degrees of freedom (the derivative of state i + 5).
+    Acceleration(usize),
 }
+
+/// The shaft's degrees of freedom as the state's first five components, with their units.
+const DEGREES_OF_FREEDOM: [(&str, &str, &str); 5] = [
+    ("shaft.x", "m", "axial displacement"),
+    ("shaft.y", "m", "radial displacement along y"),
+    ("shaft.z", "m", "radial displacement along z"),
+    ("shaft.theta_y", "rad", "tilt about y"),
+    ("shaft.theta_z", "rad", "tilt about z"),
+];
+
+/// Model Exchange's continuous states in their FMI order (the order of their derivatives in the
+/// variable table: der(shaft.angle) = shaft.speed comes first, then the velocities, then the
+/// accelerations) as indices into the model's state [q, q̇, α].
+const FMI_STATE_ORDER: [usize; STATE_LEN] = [ANGLE, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9];
 
 /// Labels of `drive.source`, by value.
 const SOURCE_LABELS: [&str; 2] = ["input", "trapezoid"];
@@ -104,14 +128,15 @@ fn definition() -> Definition<Role> {
     let mut rows = vec![Row::input(
         Role::Input,
         "omega",
-        "nominal shaft speed ω_nom (used when drive.source = 0); constant, or (FMI 2.0) linear from the instant fmi2SetRealInputDerivatives sets its slope, until set again",
+        "nominal shaft speed ω_nom (used when drive.source = 0): from the instant it is set, linear with the slope omega_dot (or the one fmi2SetRealInputDerivatives sets), until set again",
         real("rad/s", None, Some(-MAX_SPEED_RAD_S), Some(MAX_SPEED_RAD_S), Some(0.0)),
     )];
     for (i, c) in CHANNELS.iter().enumerate() {
         // ω = ω_nom (1 + ripple): the speed output follows the input at once; the plate loads follow
         // the state (Mx follows the input's derivative, not its value).
         let depends_on = if c.name == "shaft.speed" { vec![input_vr] } else { vec![] };
-        rows.push(Row::output(Role::Output(i), c.name, c.description, real(c.unit, None, None, None, None), depends_on));
+        let row = Row::output(Role::Output(i), c.name, c.description, real(c.unit, None, None, None, None), depends_on);
+        rows.push(if c.name == "shaft.speed" { row.derivative_of("shaft.angle") } else { row });
     }
     for spec in PARAMETER_TABLE {
         let start = (spec.get)(&defaults);
@@ -207,6 +232,43 @@ fn definition() -> Definition<Role> {
             vec![],
         ));
     }
+    // Model Exchange's drive input and the states beside the outputs, after the rest for the same
+    // reason.
+    let omega_dot_vr = rows.len() as u32;
+    rows.push(Row::input(
+        Role::InputRate,
+        "omega_dot",
+        "nominal shaft acceleration ω̇_nom (used when drive.source = 0): the slope of omega's line from the instant \
+         they are set, until set again; 0 holds omega. Connect the derivative of the speed connected to omega: Mx and \
+         the imbalance's tangential load follow it, and in Model Exchange it is the only source of ω̇. A slope set by \
+         fmi2SetRealInputDerivatives after omega takes its place",
+        real("rad/s2", None, None, None, Some(0.0)),
+    ));
+    // Mx is the drive's reaction −I_p ω̇, and with ripple ω̇ has a part proportional to ω_nom.
+    let mx = rows.iter().position(|r| r.variable.name == "Mx").expect("the plate's Mx is an output");
+    rows[mx].variable.output_dependencies = vec![input_vr, omega_dot_vr];
+    for (i, (state, unit, direction)) in DEGREES_OF_FREEDOM.iter().enumerate() {
+        rows.push(
+            Row::state(
+                Role::Velocity(i),
+                format!("der({state})"),
+                format!("rate of change of the shaft's {direction} at O (a continuous state)"),
+                real(&format!("{unit}/s"), None, None, None, None),
+            )
+            .derivative_of(*state),
+        );
+    }
+    for (i, (state, unit, direction)) in DEGREES_OF_FREEDOM.iter().enumerate() {
+        rows.push(
+            Row::state(
+                Role::Acceleration(i),
+                format!("der({state},2)"),
+                format!("second time derivative of the shaft's {direction} at O"),
+                real(&format!("{unit}/s2"), None, None, None, None),
+            )
+            .derivative_of(format!("der({state})")),
+        );
+    }
     let d = defaults.drive;
     Definition {
         identifier: MODEL_IDENTIFIER,
@@ -220,7 +282,7 @@ fn definition() -> Definition<Role> {
     }
 }
 
-model_entry_points!(INTERFACE, ShutterSlave::new());
+model_entry_points!(INTERFACE, |context: &InstantiateContext| ShutterSlave::new(context.model_exchange));
 
 /// The instance's state: what fmi2GetFMUstate keeps in memory, and as JSON what a serialized FMU
 /// state carries for the model.
@@ -239,6 +301,11 @@ struct SavedState {
     /// The mean plate loads over the last communication step (`None` before the first).
     #[serde(default)]
     step_means: Option<[f64; PLATE_CHANNELS]>,
+    #[serde(default)]
+    omega_dot: f64,
+    /// Model Exchange: the host's time and state once initialisation ended.
+    #[serde(default)]
+    exchange: Option<ExchangeSnapshot>,
 }
 
 /// One instance of the shutter FMU.
@@ -247,6 +314,14 @@ pub struct ShutterSlave {
     source: i32,
     omega: f64,
     omega_slope: f64,
+    /// The input omega_dot as set (see [`Role::InputRate`]).
+    omega_dot: f64,
+    /// Instantiated for Model Exchange: the importer's solver integrates [`Self::exchange`].
+    model_exchange: bool,
+    /// Model Exchange: the model the host integrates. Before initialisation ends it is the start
+    /// state's, rebuilt when the setup changes; from then on it is the run's ([`Self::exchange_running`]).
+    exchange: Option<ExchangeModel>,
+    exchange_running: bool,
     start_time: f64,
     /// Built at fmi2ExitInitializationMode.
     simulation: Option<Simulation>,
@@ -288,12 +363,16 @@ struct Warnings {
 }
 
 impl ShutterSlave {
-    fn new() -> Self {
+    fn new(model_exchange: bool) -> Self {
         Self {
             parameters: Parameters::default(),
             source: DEFAULT_SOURCE,
             omega: 0.0,
             omega_slope: 0.0,
+            omega_dot: 0.0,
+            model_exchange,
+            exchange: None,
+            exchange_running: false,
             start_time: 0.0,
             simulation: None,
             line_pending: false,
@@ -411,6 +490,10 @@ impl ShutterSlave {
     /// Out of line: the first read after every step comes here, a cached read should not.
     #[inline(never)]
     fn compute_outputs(&mut self) -> Result<&[f64; CHANNEL_COUNT], String> {
+        if self.model_exchange {
+            let outputs = self.host_model()?.outputs().to_array();
+            return Ok(self.outputs.insert(outputs));
+        }
         self.apply_line();
         if self.simulation.is_none() && self.preview.is_none() {
             self.build_preview()?;
@@ -433,6 +516,56 @@ impl ShutterSlave {
     fn setup_changed(&mut self) {
         self.preview = None;
         self.outputs = None;
+        if !self.exchange_running {
+            self.exchange = None;
+        }
+    }
+
+    /// Model Exchange's model: the run's, or before initialisation ends the start state's.
+    fn host_model(&mut self) -> Result<&mut ExchangeModel, String> {
+        if self.exchange.is_none() {
+            self.exchange = Some(self.build_exchange()?);
+        }
+        Ok(self.exchange.as_mut().expect("just built"))
+    }
+
+    /// An exchange model at the start time and state, on the drive's line there.
+    #[cold]
+    fn build_exchange(&self) -> Result<ExchangeModel, String> {
+        let drive = if self.source == SOURCE_TRAPEZOID {
+            ExchangeDrive::Profile(SpeedProfile::trapezoid(&self.parameters.drive))
+        } else {
+            ExchangeDrive::Input { speed_rad_s: self.omega, accel_rad_s2: self.omega_dot }
+        };
+        let mut model = ExchangeModel::new(&self.parameters, drive).map_err(|e| e.to_string())?;
+        model.set_time(self.start_time);
+        model.update_discrete_states();
+        Ok(model)
+    }
+
+    /// The model's state [q, q̇, α] now: the host's, the simulation's or the start state.
+    fn current_state(&mut self) -> Result<State, String> {
+        if self.model_exchange {
+            return Ok(*self.host_model()?.state());
+        }
+        self.apply_line();
+        if self.simulation.is_none() && self.preview.is_none() {
+            self.build_preview()?;
+        }
+        let sim = self.simulation.as_ref().or(self.preview.as_ref()).expect("one of them is there");
+        Ok(*sim.state())
+    }
+
+    /// The state's derivative now.
+    fn current_derivatives(&mut self) -> Result<State, String> {
+        if self.model_exchange {
+            return Ok(self.host_model()?.derivatives());
+        }
+        self.current_state()?;
+        let sim = self.simulation.as_ref().or(self.preview.as_ref()).expect("current_state built one");
+        let mut dydt = [0.0; STATE_LEN];
+        sim.model().derivative(sim.time_s(), sim.state(), &mut dydt);
+        Ok(dydt)
     }
 
     fn step_mean(&mut self, i: usize) -> Result<f64, String> {
@@ -482,9 +615,18 @@ impl ShutterSlave {
         if value.abs() > MAX_SPEED_RAD_S {
             return Err(format!("omega = {value} rad/s is out of range: allowed -{MAX_SPEED_RAD_S} ≤ value ≤ {MAX_SPEED_RAD_S}"));
         }
-        // A new value without a new derivative is held over the step.
+        // A new value without a new derivative goes on at the slope omega_dot (0 unless connected:
+        // held over the step).
         self.omega = value;
-        self.omega_slope = 0.0;
+        self.omega_slope = self.omega_dot;
+        self.input_set = true;
+        self.input_changed();
+        Ok(())
+    }
+
+    fn set_input_rate(&mut self, value: f64) -> Result<(), String> {
+        self.omega_dot = value;
+        self.omega_slope = value;
         self.input_set = true;
         self.input_changed();
         Ok(())
@@ -495,6 +637,11 @@ impl ShutterSlave {
     fn input_changed(&mut self) {
         self.setup_changed();
         self.line_pending = self.source == SOURCE_INPUT && self.simulation.is_some();
+        if self.source == SOURCE_INPUT {
+            if let Some(exchange) = self.exchange.as_mut() {
+                exchange.set_drive_input(self.omega, self.omega_dot).expect("an input drive takes inputs");
+            }
+        }
     }
 
     /// Puts a pending input line into the simulation, starting now.
@@ -525,6 +672,9 @@ impl Slave for ShutterSlave {
             Role::Parameter(spec) => Ok((spec.get)(&self.parameters)),
             Role::Calculated(d) => self.derived(d),
             Role::StepMean(i) => self.step_mean(i),
+            Role::InputRate => Ok(self.omega_dot),
+            Role::Velocity(i) => Ok(self.current_state()?[5 + i]),
+            Role::Acceleration(i) => Ok(self.current_derivatives()?[5 + i]),
             Role::DriveSource => Err("drive.source is an Integer".into()),
         }
     }
@@ -562,6 +712,7 @@ impl Slave for ShutterSlave {
     fn set_real(&mut self, vr: u32, value: f64) -> Result<(), String> {
         match Self::role(vr)? {
             Role::Input => self.set_input(value),
+            Role::InputRate => self.set_input_rate(value),
             Role::Parameter(spec) => self.set_parameter(spec, value),
             _ => Err(format!("value reference {vr} cannot be set")),
         }
@@ -610,9 +761,14 @@ impl Slave for ShutterSlave {
 
     fn exit_initialization_mode(&mut self) -> Result<(), String> {
         self.parameters.validate().map_err(|e| e.to_string())?;
-        let built = self.build()?;
-        self.retire_simulation();
-        self.simulation = Some(built);
+        if self.model_exchange {
+            self.exchange = Some(self.build_exchange()?);
+            self.exchange_running = true;
+        } else {
+            let built = self.build()?;
+            self.retire_simulation();
+            self.simulation = Some(built);
+        }
         self.line_pending = false;
         self.step_means = None;
         self.setup_changed();
@@ -654,7 +810,15 @@ impl Slave for ShutterSlave {
     }
 
     fn reset(&mut self) {
-        *self = Self::new();
+        *self = Self::new(self.model_exchange);
+    }
+
+    fn exchange(&mut self) -> Option<&mut dyn Exchange> {
+        if self.model_exchange {
+            Some(self)
+        } else {
+            None
+        }
     }
 
     fn take_warning(&mut self) -> Option<String> {
@@ -699,6 +863,190 @@ impl Slave for ShutterSlave {
     }
 }
 
+/// Model Exchange: the importer's solver holds the state in [`FMI_STATE_ORDER`].
+impl Exchange for ShutterSlave {
+    fn continuous_state_count(&self) -> usize {
+        STATE_LEN
+    }
+
+    fn set_time(&mut self, time_s: f64) -> Result<(), String> {
+        self.host_model()?.set_time(time_s);
+        self.outputs = None;
+        Ok(())
+    }
+
+    fn set_continuous_states(&mut self, states: &[f64]) -> Result<(), String> {
+        let mut state = [0.0; STATE_LEN];
+        for (value, &i) in states.iter().zip(&FMI_STATE_ORDER) {
+            state[i] = *value;
+        }
+        self.host_model()?.set_state(&state)?;
+        self.outputs = None;
+        Ok(())
+    }
+
+    fn get_continuous_states(&mut self, states: &mut [f64]) -> Result<(), String> {
+        in_fmi_order(self.host_model()?.state(), states);
+        Ok(())
+    }
+
+    fn get_derivatives(&mut self, derivatives: &mut [f64]) -> Result<(), String> {
+        in_fmi_order(&self.host_model()?.derivatives(), derivatives);
+        Ok(())
+    }
+
+    fn get_nominals(&mut self, nominals: &mut [f64]) -> Result<(), String> {
+        in_fmi_order(&self.host_model()?.nominals(), nominals);
+        Ok(())
+    }
+
+    /// State derivatives with respect to states come from the model's analytic Jacobian (what an
+    /// implicit solver asks for); outputs and inputs by central differences.
+    fn directional_derivative(&mut self, unknowns: &[u32], knowns: &[u32], seed: &[f64], sensitivity: &mut [f64]) -> Result<(), String> {
+        if !self.model_exchange {
+            return Err("not provided in Co-Simulation".into());
+        }
+        let unknowns = unknowns.iter().map(|vr| Self::unknown(*vr)).collect::<Result<Vec<_>, _>>()?;
+        let knowns = knowns.iter().map(|vr| Self::known(*vr)).collect::<Result<Vec<_>, _>>()?;
+        let analytic = unknowns.iter().all(|u| matches!(u, Unknown::Derivative(_))) && knowns.iter().all(|k| matches!(k, Known::State(_)));
+        if analytic {
+            let jacobian = self.host_model()?.jacobian();
+            for (out, u) in sensitivity.iter_mut().zip(&unknowns) {
+                let Unknown::Derivative(row) = *u else { unreachable!("checked above") };
+                *out = knowns
+                    .iter()
+                    .zip(seed)
+                    .map(|(k, s)| {
+                        let Known::State(col) = *k else { unreachable!("checked above") };
+                        jacobian[FMI_STATE_ORDER[row]][FMI_STATE_ORDER[col]] * s
+                    })
+                    .sum();
+            }
+        } else {
+            sensitivity.copy_from_slice(&self.differenced_directional_derivative(&unknowns, &knowns, seed)?);
+        }
+        self.outputs = None;
+        Ok(())
+    }
+
+    fn update_discrete_states(&mut self) -> Result<EventUpdate, String> {
+        let model = self.host_model()?;
+        model.update_discrete_states();
+        let next_time_event_s = model.next_time_event_s();
+        self.outputs = None;
+        Ok(EventUpdate { next_time_event_s, ..EventUpdate::default() })
+    }
+}
+
+/// What a directional derivative differentiates, by value reference.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Unknown {
+    /// The derivative of FMI state i.
+    Derivative(usize),
+    /// Output channel i (a plate load's step mean reads the load itself in Model Exchange).
+    Output(usize),
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Known {
+    /// FMI state i.
+    State(usize),
+    Omega,
+    OmegaDot,
+}
+
+impl ShutterSlave {
+    fn unknown(vr: u32) -> Result<Unknown, String> {
+        let info = model_info();
+        let states = info.continuous_states();
+        let v = &info.variables[vr as usize];
+        if let Some(i) = v.derivative_of.and_then(|s| states.iter().position(|x| *x == s)) {
+            return Ok(Unknown::Derivative(i));
+        }
+        match Self::role(vr)? {
+            Role::Output(i) | Role::StepMean(i) => Ok(Unknown::Output(i)),
+            _ => Err(format!("'{}' has no directional derivative", v.name)),
+        }
+    }
+
+    fn known(vr: u32) -> Result<Known, String> {
+        if let Some(i) = model_info().continuous_states().iter().position(|x| *x == vr) {
+            return Ok(Known::State(i));
+        }
+        match Self::role(vr)? {
+            Role::Input => Ok(Known::Omega),
+            Role::InputRate => Ok(Known::OmegaDot),
+            _ => Err(format!("value reference {vr} is neither a state nor an input")),
+        }
+    }
+
+    /// The unknowns' values at the host model's time, state and inputs.
+    fn unknown_values(&mut self, unknowns: &[Unknown]) -> Result<Vec<f64>, String> {
+        let model = self.host_model()?;
+        let (derivatives, outputs) = (model.derivatives(), model.outputs().to_array());
+        Ok(unknowns
+            .iter()
+            .map(|u| match *u {
+                Unknown::Derivative(i) => derivatives[FMI_STATE_ORDER[i]],
+                Unknown::Output(i) => outputs[i],
+            })
+            .collect())
+    }
+
+    /// Puts the host model at `step` along `seed` from the state `from` and the inputs as set.
+    fn displace(&mut self, knowns: &[Known], seed: &[f64], from: &State, step: f64) -> Result<(), String> {
+        let model = self.exchange.as_mut().expect("the host model is built");
+        let mut state = *from;
+        let (mut omega, mut omega_dot) = (self.omega, self.omega_dot);
+        for (k, s) in knowns.iter().zip(seed) {
+            match *k {
+                Known::State(i) => state[FMI_STATE_ORDER[i]] += step * s,
+                Known::Omega => omega += step * s,
+                Known::OmegaDot => omega_dot += step * s,
+            }
+        }
+        model.set_state(&state)?;
+        if self.source == SOURCE_INPUT {
+            model.set_drive_input(omega, omega_dot)?;
+        }
+        Ok(())
+    }
+
+    /// The directional derivative by central differences along the seed, for what the analytic
+    /// Jacobian does not cover (outputs, inputs): a step of 1e-6 of each known's nominal size.
+    fn differenced_directional_derivative(&mut self, unknowns: &[Unknown], knowns: &[Known], seed: &[f64]) -> Result<Vec<f64>, String> {
+        let nominals = self.host_model()?.nominals();
+        let size = |k: &Known| match *k {
+            Known::State(i) => nominals[FMI_STATE_ORDER[i]],
+            Known::Omega => MAX_SPEED_RAD_S,
+            Known::OmegaDot => MAX_SPEED_RAD_S / 0.01,
+        };
+        let reach = knowns.iter().zip(seed).map(|(k, s)| (s / size(k)).abs()).fold(0.0, f64::max);
+        if reach == 0.0 {
+            return Ok(vec![0.0; unknowns.len()]);
+        }
+        let step = 1e-6 / reach;
+        let snapshot = self.host_model()?.snapshot();
+        self.displace(knowns, seed, &snapshot.state, step)?;
+        let ahead = self.unknown_values(unknowns)?;
+        self.displace(knowns, seed, &snapshot.state, -step)?;
+        let behind = self.unknown_values(unknowns)?;
+        // Back where the host left it, inputs and line included.
+        let model = self.exchange.as_mut().expect("built");
+        if self.source == SOURCE_INPUT {
+            model.set_drive_input(self.omega, self.omega_dot)?;
+        }
+        model.restore(&snapshot)?;
+        Ok(ahead.iter().zip(&behind).map(|(a, b)| (a - b) / (2.0 * step)).collect())
+    }
+}
+
+fn in_fmi_order(state: &State, out: &mut [f64]) {
+    for (value, &i) in out.iter_mut().zip(&FMI_STATE_ORDER) {
+        *value = state[i];
+    }
+}
+
 /// What a state from outside must satisfy before it is installed: what fmi2Set* would accept.
 fn check_saved_state(saved: &SavedState) -> Result<(), String> {
     // Before initialisation ends the importer may hold a set whose relations do not hold yet
@@ -714,9 +1062,9 @@ fn check_saved_state(saved: &SavedState) -> Result<(), String> {
     if !(saved.omega.is_finite() && saved.omega.abs() <= MAX_SPEED_RAD_S) {
         return Err(format!("omega = {} rad/s in the state: allowed |value| ≤ {MAX_SPEED_RAD_S}", saved.omega));
     }
-    let times = [saved.omega_slope, saved.start_time, saved.line_start.unwrap_or(0.0)];
+    let times = [saved.omega_slope, saved.omega_dot, saved.start_time, saved.line_start.unwrap_or(0.0)];
     if times.iter().any(|v| !v.is_finite()) {
-        return Err(format!("the input slope and times in the state must be finite: {times:?}"));
+        return Err(format!("the input slopes and times in the state must be finite: {times:?}"));
     }
     if let Some(snapshot) = &saved.simulation {
         snapshot.validate()?;
@@ -743,6 +1091,8 @@ impl ShutterSlave {
             }),
             simulation: self.simulation.as_ref().map(|s| s.snapshot()),
             step_means: self.step_means,
+            omega_dot: self.omega_dot,
+            exchange: self.exchange.as_ref().filter(|_| self.exchange_running).map(ExchangeModel::snapshot),
         }
     }
 
@@ -766,7 +1116,29 @@ impl ShutterSlave {
             }
             _ => None,
         };
+        if saved.simulation.is_some() && self.model_exchange {
+            return Err("the state is of a Co-Simulation run; this instance was instantiated for Model Exchange".into());
+        }
+        let exchange = match &saved.exchange {
+            Some(_) if !self.model_exchange => {
+                return Err("the state is of a Model Exchange run; this instance was instantiated for Co-Simulation".into())
+            }
+            Some(snapshot) => {
+                let drive = if saved.source == SOURCE_TRAPEZOID {
+                    ExchangeDrive::Profile(SpeedProfile::trapezoid(&saved.parameters.drive))
+                } else {
+                    ExchangeDrive::Input { speed_rad_s: saved.omega, accel_rad_s2: saved.omega_dot }
+                };
+                let mut model = ExchangeModel::new(&saved.parameters, drive).map_err(|e| e.to_string())?;
+                model.restore(snapshot)?;
+                Some(model)
+            }
+            None => None,
+        };
         // Nothing fails from here on: a refused state has changed nothing.
+        self.exchange_running = exchange.is_some();
+        self.exchange = exchange;
+        self.omega_dot = saved.omega_dot;
         self.parameters.clone_from(&saved.parameters);
         self.source = saved.source;
         self.omega = saved.omega;

@@ -9,6 +9,9 @@ use std::sync::OnceLock;
 pub(crate) struct Row<R> {
     pub role: R,
     pub variable: Variable,
+    /// For a state derivative: the name of the state it is the derivative of, resolved to its
+    /// value reference when the table numbers its rows.
+    derivative_of: Option<String>,
 }
 
 impl<R> Row<R> {
@@ -32,7 +35,23 @@ impl<R> Row<R> {
                 output_dependencies: Vec::new(),
                 derivative_of: None,
             },
+            derivative_of: None,
         }
+    }
+
+    /// Declares this Real the time derivative of the continuous state `state` (a row of the same
+    /// table): Model Exchange's importer integrates it.
+    pub fn derivative_of(mut self, state: impl Into<String>) -> Self {
+        self.derivative_of = Some(state.into());
+        self
+    }
+
+    /// A continuous local of the model's state, computed from the start state at initialisation.
+    pub fn state(role: R, name: impl Into<String>, description: impl Into<String>, var_type: VariableType) -> Self {
+        let mut row = Self::new(role, name, description, Causality::Local, var_type);
+        row.variable.variability = Variability::Continuous;
+        row.variable.initial = Some(Initial::Calculated);
+        row
     }
 
     /// A continuous input.
@@ -95,10 +114,19 @@ pub(crate) struct VariableTable<R> {
 }
 
 impl<R> VariableTable<R> {
-    /// Numbers the rows: the value reference of each is its position.
+    /// Numbers the rows: the value reference of each is its position; and names each derivative's
+    /// state by its value reference.
     pub fn new(mut rows: Vec<Row<R>>) -> Self {
         for (vr, row) in rows.iter_mut().enumerate() {
             row.variable.value_reference = vr as u32;
+        }
+        let position = |name: &str, rows: &[Row<R>]| rows.iter().position(|row| row.variable.name == name);
+        for i in 0..rows.len() {
+            if let Some(state) = rows[i].derivative_of.clone() {
+                let vr = position(&state, &rows)
+                    .unwrap_or_else(|| panic!("{} is the derivative of {state}, which has no row", rows[i].variable.name));
+                rows[i].variable.derivative_of = Some(vr as u32);
+            }
         }
         Self { rows }
     }
@@ -117,8 +145,8 @@ impl<R> VariableTable<R> {
 }
 
 /// The public face of a model's adapter, the same for every model: `model_info`, `guid`,
-/// `value_reference` and the binary's `FACTORY`, from its [`Interface`] and the expression that makes
-/// a fresh slave.
+/// `value_reference` and the binary's `FACTORY`, from its [`Interface`] and the function that makes
+/// a fresh slave for an instantiation.
 macro_rules! model_entry_points {
     ($interface:ident, $new_slave:expr) => {
         /// The model's interface, from which modelDescription.xml, the GUID and the documentation come.
@@ -138,8 +166,9 @@ macro_rules! model_entry_points {
         /// The binary's entry for this model.
         pub const FACTORY: fmi_slave::ModelFactory = fmi_slave::ModelFactory { info: model_info, guid, create, configured_by: None };
 
-        fn create(_context: &fmi_slave::InstantiateContext) -> Result<Box<dyn fmi_slave::Slave>, String> {
-            Ok(Box::new($new_slave))
+        fn create(context: &fmi_slave::InstantiateContext) -> Result<Box<dyn fmi_slave::Slave>, String> {
+            let new_slave: fn(&fmi_slave::InstantiateContext) -> _ = $new_slave;
+            Ok(Box::new(new_slave(context)))
         }
     };
 }

@@ -169,8 +169,9 @@ fn every_parameter_row_writes_and_reads_its_own_parameter() {
 }
 
 /// The rows an importer sees: value reference = position, one row per name, the input first, every
-/// output channel in the library's order, the speed output depending on the input, and last the
-/// plate loads' step means, which depend on no input (they are means over the step just taken).
+/// output channel in the library's order, the speed output depending on the input and Mx on both
+/// inputs (the drive's reaction −I_p ω̇), then the plate loads' step means, which depend on no input
+/// (they are means over the step just taken), and last omega_dot and Model Exchange's states.
 #[test]
 fn the_shutter_table_is_the_input_the_channels_and_the_parameters() {
     let info = shutter_info();
@@ -184,17 +185,51 @@ fn the_shutter_table_is_the_input_the_channels_and_the_parameters() {
     let means: Vec<String> = CHANNELS[..PLATE_CHANNELS].iter().map(|c| format!("{}_mean", c.name)).collect();
     let expected: Vec<&str> = CHANNELS.iter().map(|c| c.name).chain(means.iter().map(String::as_str)).collect();
     assert_eq!(outputs, expected);
+    let omega_dot = variable(info, "omega_dot");
+    assert_eq!(omega_dot.causality, Causality::Input);
     for c in CHANNELS {
-        let expected = if c.name == "shaft.speed" { vec![omega.value_reference] } else { vec![] };
+        let expected = match c.name {
+            "shaft.speed" => vec![omega.value_reference],
+            "Mx" => vec![omega.value_reference, omega_dot.value_reference],
+            _ => vec![],
+        };
         assert_eq!(variable(info, c.name).output_dependencies, expected, "{}", c.name);
     }
-    let last = info.variables.len() - PLATE_CHANNELS;
-    for (v, (name, load)) in info.variables[last..].iter().zip(means.iter().zip(&CHANNELS)) {
+    let first_mean = variable(info, &means[0]).value_reference as usize;
+    for (v, (name, load)) in info.variables[first_mean..first_mean + PLATE_CHANNELS].iter().zip(means.iter().zip(&CHANNELS)) {
         assert_eq!((&v.name, &v.output_dependencies), (name, &vec![]));
         assert!(matches!(&v.var_type, VariableType::Real { unit: Some(u), .. } if u == load.unit), "{}: {:?}", v.name, v.var_type);
     }
     let calculated = info.variables.iter().filter(|v| v.causality == Causality::CalculatedParameter).count();
     assert_eq!(calculated, 16, "five bearing figures, six composed rotor figures and five natural frequencies");
+    assert_eq!(omega_dot.value_reference as usize, first_mean + PLATE_CHANNELS, "added after the step means");
+}
+
+/// Model Exchange's states are the shaft's angle, its five coordinates at O and their velocities, in
+/// the order of their derivatives: shaft.speed (the angle's), the velocities (the coordinates'), the
+/// accelerations (the velocities'), each a continuous Real in the units of its state per second.
+#[test]
+fn the_shutter_declares_its_eleven_states_and_their_derivatives() {
+    let info = shutter_info();
+    assert!(info.capabilities.model_exchange);
+    let coordinates = ["shaft.x", "shaft.y", "shaft.z", "shaft.theta_y", "shaft.theta_z"];
+    let velocities: Vec<String> = coordinates.iter().map(|c| format!("der({c})")).collect();
+    let names: Vec<&str> = std::iter::once("shaft.angle").chain(coordinates).chain(velocities.iter().map(String::as_str)).collect();
+    let states: Vec<&str> = info.continuous_states().iter().map(|vr| info.variables[*vr as usize].name.as_str()).collect();
+    assert_eq!(states, names);
+    let unit = |v: &fmi_slave::Variable| match &v.var_type {
+        VariableType::Real { unit, .. } => unit.clone().unwrap_or_default(),
+        other => panic!("{}: {other:?}", v.name),
+    };
+    for derivative in info.variables.iter().filter(|v| v.derivative_of.is_some()) {
+        let state = &info.variables[derivative.derivative_of.unwrap() as usize];
+        assert_eq!(derivative.variability, fmi_slave::Variability::Continuous, "{}", derivative.name);
+        let per_second = if unit(state).ends_with("/s") { format!("{}2", unit(state)) } else { format!("{}/s", unit(state)) };
+        assert_eq!(unit(derivative), per_second, "{} of {}", derivative.name, state.name);
+        let expected = if state.name == "shaft.angle" { "shaft.speed".to_string() } else { format!("der({})", state.name) };
+        let expected = expected.replace("der(der(", "der(").replace("))", ",2)");
+        assert_eq!(derivative.name, expected);
+    }
 }
 
 /// With the built-in stroke (the default source) the adapter's outputs at every communication point

@@ -202,8 +202,8 @@ fn capabilities_the_fmu_does_not_declare_are_refused_by_name() {
         unsafe { instantiate_other("fmi3InstantiateScheduledExecution", name.as_ptr(), std::ptr::null_mut(), Some(log_message)) }.is_null()
     );
     assert!(last_message().contains("Scheduled Execution is not implemented"));
-    // Model Exchange is the model's to offer; the shutter does not yet.
-    let (token, resources) = (CString::new(shutter::guid()).unwrap(), CString::new("/resources/").unwrap());
+    // Model Exchange is the model's to offer; the pointing model does not.
+    let (token, resources) = (CString::new(shutter_fmi::pointing::guid()).unwrap(), CString::new("/resources/").unwrap());
     let me = unsafe {
         instantiate_model_exchange(
             MODELS,
@@ -216,7 +216,7 @@ fn capabilities_the_fmu_does_not_declare_are_refused_by_name() {
         )
     };
     assert!(me.is_null());
-    assert!(last_message().contains("ShutterMicrovibration implements Co-Simulation only"), "{}", last_message());
+    assert!(last_message().contains("TelescopePointing implements Co-Simulation only"), "{}", last_message());
     assert_eq!(unsafe { CStr::from_ptr(version() as *const c_char) }.to_str(), Ok("3.0"));
     unsafe { free_instance(c) };
 }

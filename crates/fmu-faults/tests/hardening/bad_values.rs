@@ -54,7 +54,7 @@ fn bad_instantiate_arguments_give_null_with_a_message() {
         ("wrong GUID", Some("wrong-guid"), cs, Some("{00000000-0000-0000-0000-000000000000}"), "does not match"),
         ("empty GUID", Some("empty-guid"), cs, Some(""), "does not match"),
         ("NULL GUID", Some("null-guid"), cs, None, "fmuGUID is NULL"),
-        ("Model Exchange", Some("model-exchange"), fmi2Type_fmi2ModelExchange, Some(guid), "Co-Simulation only"),
+        ("unknown fmuType", Some("unknown-type"), 5, Some(guid), "fmuType = 5"),
         ("empty instance name", Some(""), cs, Some(guid), "instanceName"),
         ("NULL instance name", None, cs, Some(guid), "instanceName"),
     ];
@@ -75,11 +75,13 @@ fn bad_instantiate_arguments_give_null_with_a_message() {
         let log = fmi2_host::messages_of(&name);
         assert!(log.iter().any(|m| m.level == log::Level::Warn && m.text.contains("fmuResourceLocation")), "'{uri}': {log:?}");
     }
+    // Both interfaces the description declares instantiate.
+    assert!(instantiate(Some(&unique("model-exchange")), fmi2Type_fmi2ModelExchange, Some(guid), None, Some(&good)));
     // A NULL fmuResourceLocation and a good one are fine.
     assert!(instantiate(Some(&unique("null-uri")), cs, Some(guid), None, Some(&good)));
     let here = format!("file://{}/", std::env::temp_dir().display());
     assert!(instantiate(Some(&unique("good-uri")), cs, Some(guid), Some(&here), Some(&good)));
-    assert_eq!(cases, 14);
+    assert_eq!(cases, 15);
     report("fmi2Instantiate arguments", cases);
 }
 
