@@ -22,6 +22,9 @@
 //! max_step 0.1 s, ids suffixed `_automatic`) and with the Rosenbrock method at tolerance 1e-7,
 //! max_step 0.1 s (ids suffixed `_rosenbrock`), set through the FMU's solver.* parameters.
 //!
+//! Model Exchange (`me/<what>/<path>`): a right-hand side through the FMU against the library's,
+//! and an 11 × 11 Jacobian by directional derivatives against by finite differences.
+//!
 //! Run: `scripts/bench.sh fmi` for a summary table, or `cargo bench --bench fmi_calls`. To profile,
 //! `FMI_BENCH_KEEP=1 perf record target/release/deps/fmi_calls-… --bench <filter>`: the unpacked
 //! FMUs are then kept for perf to read their symbols (`FMI_BENCH_PAIRED=0.1ms/automatic` keeps the
@@ -400,6 +403,99 @@ fn bench_cosimulation(c: &mut Criterion, shutter: &Subject) {
     group.finish();
 }
 
+/// Model Exchange's calls (`me/<what>/<path>`), on an instance 3 ms into the stroke's ramp (the
+/// balls unevenly loaded, the shaft ringing), as a host's solver makes them:
+/// - `derivatives/fmu`: one right-hand side through the FMU, fmi2SetTime + fmi2SetContinuousStates +
+///   fmi2GetDerivatives; `derivatives/library`: the same evaluation of the library's ExchangeModel;
+/// - `jacobian/directional`: the 11 × 11 Jacobian an implicit solver needs, one
+///   fmi2GetDirectionalDerivative per column; `jacobian/differences`: the same by forward
+///   differences, 11 evaluations beside the one the solver already has.
+fn bench_model_exchange(c: &mut Criterion, shutter: &Subject) {
+    use shutter_model::rotor::exchange::{ExchangeDrive, ExchangeModel};
+    const STATES: usize = 11;
+    let guid = shutter.guid.to_str().expect("a UTF-8 GUID");
+    let how = fmi2_host::Instantiation::model_exchange("bench-me", guid);
+    let fmu = fmi2_host::Instance::instantiate(shutter.lib, &how).expect("the shutter instantiates for Model Exchange");
+    check(fmu.setup_experiment(None, 0.0, None), "fmi2SetupExperiment");
+    check(fmu.enter_initialization_mode(), "fmi2EnterInitializationMode");
+    check(fmu.exit_initialization_mode(), "fmi2ExitInitializationMode");
+    let p = Parameters::default();
+    let mut host = fmi2_host::exchange::Integrator::start(&fmu, 0.0, STATES, 1e-5).unwrap_or_else(|e| panic!("{e}"));
+    let at = p.drive.start_time + 3e-3;
+    host.advance_to(&fmu, at).unwrap_or_else(|e| panic!("{e}"));
+    let x = host.states.clone();
+    let mut nominals = [0.0; STATES];
+    check(fmu.get_nominals_of_continuous_states(&mut nominals), "fmi2GetNominalsOfContinuousStates");
+    // The library's model at the same time and state (FMI's order puts the angle first).
+    let mut library = ExchangeModel::new(&p, ExchangeDrive::Profile(SpeedProfile::trapezoid(&p.drive))).expect("the default model");
+    library.set_time(at);
+    library.update_discrete_states();
+    let mut state = [0.0; STATES];
+    state[10] = x[0];
+    state[..10].copy_from_slice(&x[1..]);
+    let info = shutter_fmi::shutter::model_info();
+    let states = info.continuous_states();
+    let derivatives: Vec<u32> =
+        states.iter().map(|s| info.variables.iter().find(|v| v.derivative_of == Some(*s)).expect("a derivative").value_reference).collect();
+
+    let mut group = c.benchmark_group("me");
+    let mut dx = [0.0; STATES];
+    group.bench_function("derivatives/fmu", |b| {
+        b.iter(|| {
+            fmu.set_time(black_box(at));
+            fmu.set_continuous_states(black_box(&x));
+            fmu.get_derivatives(&mut dx);
+            dx[1]
+        })
+    });
+    group.bench_function("derivatives/library", |b| {
+        b.iter(|| {
+            library.set_time(black_box(at));
+            library.set_state(black_box(&state)).expect("finite");
+            library.derivatives()[0]
+        })
+    });
+    let mut column = [0.0; STATES];
+    group.bench_function("jacobian/directional", |b| {
+        b.iter(|| {
+            fmu.set_continuous_states(black_box(&x));
+            let mut sum = 0.0;
+            for known in &states {
+                // SAFETY: a live Model Exchange component; arrays of the lengths passed.
+                let status = unsafe {
+                    fmu.lib().raw().fmi2GetDirectionalDerivative(
+                        fmu.component(),
+                        derivatives.as_ptr(),
+                        STATES,
+                        known,
+                        1,
+                        &1.0,
+                        column.as_mut_ptr(),
+                    )
+                };
+                assert_eq!(status, OK);
+                sum += column[0];
+            }
+            sum
+        })
+    });
+    group.bench_function("jacobian/differences", |b| {
+        b.iter(|| {
+            let mut sum = 0.0;
+            let mut shifted = x.clone();
+            for j in 0..STATES {
+                shifted[j] = x[j] + 1e-7 * nominals[j];
+                fmu.set_continuous_states(&shifted);
+                fmu.get_derivatives(&mut column);
+                shifted[j] = x[j];
+                sum += column[0];
+            }
+            sum
+        })
+    });
+    group.finish();
+}
+
 fn main() {
     let out = tempfile::tempdir().expect("a temporary folder");
     let mut subjects = project_subjects(out.path());
@@ -409,6 +505,7 @@ fn main() {
         bench_calls(&mut c, s);
     }
     bench_cosimulation(&mut c, &subjects[0]);
+    bench_model_exchange(&mut c, &subjects[0]);
     c.final_summary();
     // perf resolves the FMU's symbols from the mapped file after the run: keep it when asked.
     if std::env::var_os("FMI_BENCH_KEEP").is_some() {

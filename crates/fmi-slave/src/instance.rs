@@ -1042,7 +1042,6 @@ impl Instance {
             let interface = if self.api.model_exchange { "Model Exchange" } else { "Co-Simulation" };
             return Err((Status::Error, format!("{function}: not provided in {interface} (providesDirectionalDerivative = false)")));
         }
-        let states = self.info.continuous_states();
         for vr in unknowns {
             let v = &self.info.variables[self.variable(*vr, BaseType::Real)?];
             if v.derivative_of.is_none() && v.causality != Causality::Output {
@@ -1051,7 +1050,7 @@ impl Instance {
         }
         for vr in knowns {
             let v = &self.info.variables[self.variable(*vr, BaseType::Real)?];
-            if !states.contains(vr) && v.causality != Causality::Input {
+            if !self.lookup.is_state(*vr) && v.causality != Causality::Input {
                 return Err((Status::Error, format!("{function}: known '{}' is neither a continuous state nor an input", v.name)));
             }
         }

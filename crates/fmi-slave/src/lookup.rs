@@ -18,6 +18,8 @@ pub(crate) struct VariableLookup {
     /// For each row, bit p: settable in phase p ([`Phase`] as u8), so that fmi2Set* does not work
     /// the rules of FMI 2.0 §4.2.4 out again for every value.
     settable: Vec<u8>,
+    /// The continuous states' value references, in their order.
+    states: Vec<u32>,
 }
 
 #[derive(Debug)]
@@ -43,7 +45,13 @@ impl VariableLookup {
         };
         let settable =
             info.variables.iter().map(|v| PHASES.iter().filter(|p| v.settable_in(**p)).fold(0, |m, p| m | 1 << *p as u8)).collect();
-        VariableLookup { rows, settable }
+        VariableLookup { rows, settable, states: info.continuous_states() }
+    }
+
+    /// Whether `vr` is one of the model's continuous states.
+    #[inline]
+    pub fn is_state(&self, vr: u32) -> bool {
+        self.states.contains(&vr)
     }
 
     /// Whether the variable of `row` may be set in `phase`.

@@ -20,6 +20,7 @@ use shutter_model::rotor::parameters::{ParameterSpec, Parameters, RotorCompositi
 use shutter_model::rotor::reads::{unread_parameters, NominalSource, Unread};
 use shutter_model::rotor::simulation::{Simulation, SimulationSnapshot};
 use std::any::Any;
+use std::sync::OnceLock;
 
 pub const MODEL_IDENTIFIER: &str = "ShutterMicrovibration";
 
@@ -322,6 +323,10 @@ pub struct ShutterSlave {
     /// state's, rebuilt when the setup changes; from then on it is the run's ([`Self::exchange_running`]).
     exchange: Option<ExchangeModel>,
     exchange_running: bool,
+    /// The analytic Jacobian at the host model's time, state and inputs, in the model's order:
+    /// computed at the first directional derivative asked there, since importers ask for it one
+    /// column a call.
+    jacobian: Option<Box<[[f64; STATE_LEN]; STATE_LEN]>>,
     start_time: f64,
     /// Built at fmi2ExitInitializationMode.
     simulation: Option<Simulation>,
@@ -373,6 +378,7 @@ impl ShutterSlave {
             model_exchange,
             exchange: None,
             exchange_running: false,
+            jacobian: None,
             start_time: 0.0,
             simulation: None,
             line_pending: false,
@@ -516,6 +522,7 @@ impl ShutterSlave {
     fn setup_changed(&mut self) {
         self.preview = None;
         self.outputs = None;
+        self.jacobian = None;
         if !self.exchange_running {
             self.exchange = None;
         }
@@ -872,6 +879,7 @@ impl Exchange for ShutterSlave {
     fn set_time(&mut self, time_s: f64) -> Result<(), String> {
         self.host_model()?.set_time(time_s);
         self.outputs = None;
+        self.jacobian = None;
         Ok(())
     }
 
@@ -882,6 +890,7 @@ impl Exchange for ShutterSlave {
         }
         self.host_model()?.set_state(&state)?;
         self.outputs = None;
+        self.jacobian = None;
         Ok(())
     }
 
@@ -906,23 +915,34 @@ impl Exchange for ShutterSlave {
         if !self.model_exchange {
             return Err("not provided in Co-Simulation".into());
         }
-        let unknowns = unknowns.iter().map(|vr| Self::unknown(*vr)).collect::<Result<Vec<_>, _>>()?;
-        let knowns = knowns.iter().map(|vr| Self::known(*vr)).collect::<Result<Vec<_>, _>>()?;
-        let analytic = unknowns.iter().all(|u| matches!(u, Unknown::Derivative(_))) && knowns.iter().all(|k| matches!(k, Known::State(_)));
+        // Checked without allocating: the common call is a solver's Jacobian column.
+        let mut analytic = true;
+        for vr in unknowns {
+            analytic &= matches!(Self::unknown(*vr)?, Unknown::Derivative(_));
+        }
+        for vr in knowns {
+            analytic &= matches!(Self::known(*vr)?, Known::State(_));
+        }
         if analytic {
-            let jacobian = self.host_model()?.jacobian();
-            for (out, u) in sensitivity.iter_mut().zip(&unknowns) {
-                let Unknown::Derivative(row) = *u else { unreachable!("checked above") };
+            if self.jacobian.is_none() {
+                self.jacobian = Some(Box::new(self.host_model()?.jacobian()));
+            }
+            let jacobian = self.jacobian.as_deref().expect("just computed");
+            let table = sensitivities();
+            for (out, u) in sensitivity.iter_mut().zip(unknowns) {
+                let Some(Unknown::Derivative(row)) = table.unknown[*u as usize] else { unreachable!("checked above") };
                 *out = knowns
                     .iter()
                     .zip(seed)
                     .map(|(k, s)| {
-                        let Known::State(col) = *k else { unreachable!("checked above") };
+                        let Some(Known::State(col)) = table.known[*k as usize] else { unreachable!("checked above") };
                         jacobian[FMI_STATE_ORDER[row]][FMI_STATE_ORDER[col]] * s
                     })
                     .sum();
             }
         } else {
+            let unknowns = unknowns.iter().map(|vr| Self::unknown(*vr)).collect::<Result<Vec<_>, _>>()?;
+            let knowns = knowns.iter().map(|vr| Self::known(*vr)).collect::<Result<Vec<_>, _>>()?;
             sensitivity.copy_from_slice(&self.differenced_directional_derivative(&unknowns, &knowns, seed)?);
         }
         self.outputs = None;
@@ -934,6 +954,7 @@ impl Exchange for ShutterSlave {
         model.update_discrete_states();
         let next_time_event_s = model.next_time_event_s();
         self.outputs = None;
+        self.jacobian = None;
         Ok(EventUpdate { next_time_event_s, ..EventUpdate::default() })
     }
 }
@@ -955,29 +976,56 @@ enum Known {
     OmegaDot,
 }
 
-impl ShutterSlave {
-    fn unknown(vr: u32) -> Result<Unknown, String> {
+/// What each value reference is to a directional derivative, found once: an importer asks for a
+/// Jacobian one column a call, and each call names every unknown.
+struct Sensitivities {
+    unknown: Vec<Option<Unknown>>,
+    known: Vec<Option<Known>>,
+}
+
+fn sensitivities() -> &'static Sensitivities {
+    static TABLE: OnceLock<Sensitivities> = OnceLock::new();
+    TABLE.get_or_init(|| {
         let info = model_info();
         let states = info.continuous_states();
-        let v = &info.variables[vr as usize];
-        if let Some(i) = v.derivative_of.and_then(|s| states.iter().position(|x| *x == s)) {
-            return Ok(Unknown::Derivative(i));
-        }
-        match Self::role(vr)? {
-            Role::Output(i) | Role::StepMean(i) => Ok(Unknown::Output(i)),
-            _ => Err(format!("'{}' has no directional derivative", v.name)),
-        }
+        let unknown = info
+            .variables
+            .iter()
+            .map(|v| match (v.derivative_of.and_then(|s| states.iter().position(|x| *x == s)), INTERFACE.table().role(v.value_reference)) {
+                (Some(i), _) => Some(Unknown::Derivative(i)),
+                (None, Some(Role::Output(i) | Role::StepMean(i))) => Some(Unknown::Output(*i)),
+                _ => None,
+            })
+            .collect();
+        let known = info
+            .variables
+            .iter()
+            .map(|v| match (states.iter().position(|x| *x == v.value_reference), INTERFACE.table().role(v.value_reference)) {
+                (Some(i), _) => Some(Known::State(i)),
+                (None, Some(Role::Input)) => Some(Known::Omega),
+                (None, Some(Role::InputRate)) => Some(Known::OmegaDot),
+                _ => None,
+            })
+            .collect();
+        Sensitivities { unknown, known }
+    })
+}
+
+impl ShutterSlave {
+    fn unknown(vr: u32) -> Result<Unknown, String> {
+        sensitivities().unknown.get(vr as usize).copied().flatten().ok_or_else(|| {
+            let name = model_info().variables.get(vr as usize).map_or("?", |v| v.name.as_str());
+            format!("'{name}' (value reference {vr}) has no directional derivative")
+        })
     }
 
     fn known(vr: u32) -> Result<Known, String> {
-        if let Some(i) = model_info().continuous_states().iter().position(|x| *x == vr) {
-            return Ok(Known::State(i));
-        }
-        match Self::role(vr)? {
-            Role::Input => Ok(Known::Omega),
-            Role::InputRate => Ok(Known::OmegaDot),
-            _ => Err(format!("value reference {vr} is neither a state nor an input")),
-        }
+        sensitivities()
+            .known
+            .get(vr as usize)
+            .copied()
+            .flatten()
+            .ok_or_else(|| format!("value reference {vr} is neither a state nor an input"))
     }
 
     /// The unknowns' values at the host model's time, state and inputs.
