@@ -169,7 +169,7 @@ pub unsafe fn get_string(c: fmi2Component, vr: *const fmi2ValueReference, n: usi
 pub unsafe fn set_string(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, values: *const fmi2String) -> fmi2Status {
     unsafe {
         with_instance(c, "fmi2SetString", |i| {
-            i.check_state("fmi2SetString", i.api.allowed.set)?;
+            i.check_state("fmi2SetString", i.api.allowed.set_discrete)?;
             let vr = input(vr, n, "vr")?;
             input(values, n, "value")?;
             match vr.first() {

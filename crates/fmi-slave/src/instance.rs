@@ -85,6 +85,9 @@ pub struct Allowed {
     pub terminate: u16,
     pub get: u16,
     pub set: u16,
+    /// Setting Integers, Booleans and Strings: FMI 2.0's Model Exchange forbids it in
+    /// continuous-time mode, where only Reals (the continuous inputs) change.
+    pub set_discrete: u16,
     pub do_step: u16,
     pub output_derivatives: u16,
     /// FMI 2.0's fmi2Get*Status.
@@ -183,6 +186,7 @@ pub const FMI2: Api = {
             terminate: mask(&[StepComplete, StepFailed]),
             get: mask(&[InitializationMode, StepComplete, StepFailed, Terminated, Error]),
             set: mask(&[Instantiated, InitializationMode, StepComplete]),
+            set_discrete: mask(&[Instantiated, InitializationMode, StepComplete]),
             do_step: mask(&[StepComplete]),
             output_derivatives: mask(&[StepComplete, StepFailed, Terminated, Error]),
             status: mask(&[StepComplete, StepFailed, Terminated]),
@@ -216,6 +220,7 @@ pub const FMI2_ME: Api = {
             terminate: mask(&[EventMode, ContinuousTimeMode]),
             get: mask(&[InitializationMode, EventMode, ContinuousTimeMode, Terminated, Error]),
             set: mask(&[Instantiated, InitializationMode, EventMode, ContinuousTimeMode]),
+            set_discrete: mask(&[Instantiated, InitializationMode, EventMode]),
             do_step: 0,
             output_derivatives: 0,
             status: 0,
@@ -269,6 +274,7 @@ pub const FMI3: Api = {
             terminate: mask(&[StepComplete]),
             get: mask(&[Instantiated, InitializationMode, StepComplete, Terminated, Error]),
             set: mask(&[Instantiated, InitializationMode, StepComplete]),
+            set_discrete: mask(&[Instantiated, InitializationMode, StepComplete]),
             do_step: mask(&[StepComplete]),
             output_derivatives: mask(&[StepComplete, Terminated, Error]),
             status: 0,
@@ -303,6 +309,9 @@ pub const FMI3_ME: Api = {
         allowed: Allowed {
             get: mask(&[Instantiated, InitializationMode, EventMode, ContinuousTimeMode, Terminated, Error]),
             enter_event_mode: mask(&[ContinuousTimeMode]),
+            // FMI 3.0 lets any type's setter run in continuous-time mode, for continuous-time
+            // inputs; none of the models' Int32 or Boolean variables is one, so each is refused.
+            set_discrete: FMI2_ME.allowed.set,
             get_derivatives: states,
             get_nominals: states,
             ..FMI2_ME.allowed
@@ -841,7 +850,7 @@ impl Instance {
         vrs: &[u32],
         values: &[I],
     ) -> Outcome {
-        self.check_state(function, self.api.allowed.set)?;
+        self.check_state(function, self.api.allowed.set_discrete)?;
         for (vr, value) in vrs.iter().zip(values) {
             let i = self.settable_row(self.integer(*vr, access)?)?;
             let wide: i64 = (*value).into();
@@ -853,7 +862,7 @@ impl Instance {
     }
 
     pub fn set_booleans<B: CBoolean>(&mut self, function: &'static str, vrs: &[u32], values: &[B]) -> Outcome {
-        self.check_state(function, self.api.allowed.set)?;
+        self.check_state(function, self.api.allowed.set_discrete)?;
         for (vr, value) in vrs.iter().zip(values) {
             self.settable(*vr, BaseType::Boolean)?;
             self.slave.set_boolean(*vr, value.is_true()).map_err(|m| (Status::Error, m))?;
@@ -863,13 +872,18 @@ impl Instance {
 
     #[inline]
     pub fn set_real_input_derivatives(&mut self, vrs: &[u32], orders: &[i32], values: &[f64]) -> Outcome {
-        self.check_state(self.api.names.set_real_input_derivatives, self.api.allowed.set)?;
         if self.api.model_exchange {
+            let state = self.api.state_name(self.state);
             return Err((
                 Status::Error,
-                "input derivatives are Co-Simulation's: a Model Exchange host sets the inputs at each instant".into(),
+                format!(
+                    "{} must not be called in state {state} (in any state of Model Exchange): input derivatives are \
+                     Co-Simulation's, a Model Exchange host sets the inputs at each instant",
+                    self.api.names.set_real_input_derivatives
+                ),
             ));
         }
+        self.check_state(self.api.names.set_real_input_derivatives, self.api.allowed.set)?;
         for ((vr, order), value) in vrs.iter().zip(orders).zip(values) {
             let i = self.variable(*vr, BaseType::Real)?;
             let v = &self.info.variables[i];

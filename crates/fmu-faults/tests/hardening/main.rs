@@ -9,6 +9,7 @@ mod bad_values;
 mod common;
 mod fmu_state;
 mod matrix;
+mod model_exchange_matrix;
 mod numerics;
 mod panics;
 mod resources;
