@@ -5,9 +5,11 @@
 //! Each cycle: fmi2Instantiate, the `--set-integer` start values, fmi2SetupExperiment, initialisation, three steps, fmi2GetReal of the
 //! given value references, an FMU state taken, serialized, deserialized, restored and both freed,
 //! one state left unfreed (the instance must free it), one illegal call (fmi2Error), fmi2Reset, a
-//! second initialisation and step, fmi2FreeInstance.
+//! second initialisation and step, fmi2FreeInstance. With `--model-exchange` the instance is made for
+//! Model Exchange and the importer's RK4 host ([`fmi2_host::exchange`]) takes the steps.
 
 use clap::Parser;
+use fmi2_host::exchange::Integrator;
 use fmi2_host::{status_name, Instance, Instantiation, Library, OK};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -33,6 +35,12 @@ struct Args {
     /// Communication step, s.
     #[arg(long, default_value_t = 1e-3)]
     step: f64,
+    /// Instantiate for Model Exchange, with this many continuous states, and integrate with RK4.
+    #[arg(long, value_name = "STATES")]
+    model_exchange: Option<usize>,
+    /// Model Exchange: the longest RK4 step, s.
+    #[arg(long, default_value_t = 1e-5)]
+    solver_step: f64,
     /// Fail if the resident set grows by more than this between the end of the warm-up (a tenth of
     /// the cycles) and the last cycle.
     #[arg(long)]
@@ -54,17 +62,27 @@ fn resident_kib() -> Option<u64> {
 
 fn cycle(lib: &Library, args: &Args, k: usize) -> Result<(), String> {
     let name = format!("cycle-{k}");
-    let fmu = Instance::instantiate(lib, &Instantiation::co_simulation(&name, &args.guid))
-        .ok_or_else(|| format!("fmi2Instantiate returned NULL for '{name}'"))?;
+    let how = match args.model_exchange {
+        Some(_) => Instantiation::model_exchange(&name, &args.guid),
+        None => Instantiation::co_simulation(&name, &args.guid),
+    };
+    let fmu = Instance::instantiate(lib, &how).ok_or_else(|| format!("fmi2Instantiate returned NULL for '{name}'"))?;
+    // The steps: fmi2DoStep, or the host's integrator started after each initialisation.
+    let start = |fmu: &Instance| args.model_exchange.map(|n| Integrator::start(fmu, 0.0, n, args.solver_step)).transpose();
+    let step = |fmu: &Instance, host: &mut Option<Integrator>, t: f64| match host {
+        Some(host) => host.advance_to(fmu, t + args.step),
+        None => fmu.expect_ok(fmu.do_step(t, args.step), "fmi2DoStep"),
+    };
     for (vr, value) in &args.integers {
         fmu.expect_ok(fmu.set_integer(&[*vr], &[*value]), "fmi2SetInteger")?;
     }
     fmu.expect_ok(fmu.setup_experiment(None, 0.0, None), "fmi2SetupExperiment")?;
     fmu.expect_ok(fmu.enter_initialization_mode(), "fmi2EnterInitializationMode")?;
     fmu.expect_ok(fmu.exit_initialization_mode(), "fmi2ExitInitializationMode")?;
+    let mut host = start(&fmu)?;
     let mut t = 0.0;
     for _ in 0..3 {
-        fmu.expect_ok(fmu.do_step(t, args.step), "fmi2DoStep")?;
+        step(&fmu, &mut host, t)?;
         t += args.step;
     }
     let (status, values) = fmu.get_real(&args.reals);
@@ -82,15 +100,17 @@ fn cycle(lib: &Library, args: &Args, k: usize) -> Result<(), String> {
     fmu.expect_ok(fmu.free_fmu_state(&mut state), "fmi2FreeFMUstate")?;
     let mut forgotten = std::ptr::null_mut();
     fmu.expect_ok(fmu.get_fmu_state(&mut forgotten), "fmi2GetFMUstate")?;
-    // An illegal call: the error path (message, error state) must not leak either.
+    // An illegal call: the error path (message, error state) must not leak either. (A step with a
+    // gap in Co-Simulation; in Model Exchange any fmi2DoStep.)
     if fmu.do_step(t + 1.0, args.step) == OK {
-        return Err("a step with a gap was accepted".into());
+        return Err("an fmi2DoStep with a gap was accepted".into());
     }
     fmu.expect_ok(fmu.reset(), "fmi2Reset")?;
     fmu.expect_ok(fmu.setup_experiment(None, 0.0, None), "fmi2SetupExperiment after reset")?;
     fmu.expect_ok(fmu.enter_initialization_mode(), "fmi2EnterInitializationMode after reset")?;
     fmu.expect_ok(fmu.exit_initialization_mode(), "fmi2ExitInitializationMode after reset")?;
-    fmu.expect_ok(fmu.do_step(0.0, args.step), "fmi2DoStep after reset")?;
+    let mut host = start(&fmu)?;
+    step(&fmu, &mut host, 0.0)?;
     Ok(())
 }
 

@@ -67,6 +67,12 @@ fn ten_thousand_cycles_under_memcheck_lose_no_block() {
     assert!(text(&run).contains(&format!("cycles: {CYCLES}")), "{}", text(&run));
     let run = cycles(&MEMCHECK, binaries().product.path(), shutter_fmi::pointing::guid(), CYCLES / 5, &[]);
     assert!(run.status.success(), "memcheck over TelescopePointing cycles:\n{}", text(&run));
+    // Model Exchange: the importer's RK4 host (ten steps of 10 µs per 0.1 ms) instead of fmi2DoStep.
+    let exchange = ["--model-exchange", "11", "--step", "1e-4", "--reals"].map(String::from);
+    let exchange = [exchange.as_slice(), &[output_vrs()]].concat();
+    let run = cycles(&MEMCHECK, binaries().product.path(), shutter_fmi::shutter::guid(), CYCLES / 10, &exchange);
+    assert!(run.status.success(), "memcheck over ShutterMicrovibration Model Exchange cycles:\n{}", text(&run));
+    assert!(text(&run).contains(&format!("cycles: {}", CYCLES / 10)), "{}", text(&run));
     let run = cycles(&MEMCHECK, binaries().faulty.path(), fmu_faults::guid(), 20, &leak_site());
     assert_eq!(run.status.code(), Some(97), "memcheck sees a leak of 1 KiB per step: {}", text(&run));
     assert!(text(&run).contains("definitely lost"), "{}", text(&run));
