@@ -3,13 +3,15 @@ and gets the Co-Simulation run's plate loads, in FMI 2.0 and 3.0, with the built
 corners are time events) and with the same stroke given as a table of omega and omega_dot; and the
 state nominals are what makes fmpy's default tolerance accurate."""
 
+import subprocess
+
 import fmpy
 import fmpy.fmi2
 import numpy as np
 import pytest
 from fmpy.validation import validate_fmu
 
-from conftest import _run
+from conftest import REPO, _run
 
 LOADS = ("Fx", "Fy", "Fz", "Mx", "My", "Mz")
 NAMES = {"fmi2": "ShutterMicrovibration.fmu", "fmi3": "ShutterMicrovibration-fmi3.fmu"}
@@ -57,6 +59,18 @@ def test_fmpy_validates_the_archive_with_both_interfaces(packaged, version):
     md = fmpy.read_model_description(str(path))
     assert md.modelExchange is not None and md.coSimulation is not None
     assert len(md.derivatives) == 11
+
+
+@pytest.mark.parametrize("version", NAMES)
+def test_fmutools_checker_accepts_the_archive_with_both_interfaces(packaged, version):
+    """fmu-manipulation-toolbox's `fmutool -check`: the FMI XSD of the version and its semantic
+    checks (variabilities, initial and start values, ModelStructure's outputs and derivatives)."""
+    check = subprocess.run([str(REPO / ".venv" / "bin" / "fmutool"), "-input", str(packaged / NAMES[version]), "-check"],
+                           capture_output=True, text=True)
+    log = check.stdout + check.stderr
+    assert check.returncode == 0, log
+    number = "2.0" if version == "fmi2" else "3.0"
+    assert f"compliant with FMI-{number}" in log and f"No semantic error against the FMI-{number[0]} standard" in log, log
 
 
 @pytest.mark.parametrize("version", NAMES)
