@@ -65,6 +65,7 @@
 //! (λ₁ − λ₂)/(λ₁ + λ₂) of Σ ([`ellipticity`]).
 
 pub mod chain;
+pub mod exchange;
 mod model;
 mod parameters;
 mod psf;
