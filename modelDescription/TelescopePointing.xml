@@ -1,5 +1,6 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="TelescopePointing" guid="{4623d21d-c27b-552c-a677-f33bd8d1d05f}" description="Modal line-of-sight model of a telescope driven by the shutter's mount loads: LOS jitter over an exposure and the resulting PSF R_EE80 and ellipticity against their budgets. Default modes are illustrative; package it with your finite-element modes (package --chain --structure FILE)" author="shutter-fmu developers" version="0.1.0" license="MIT OR Apache-2.0" generationTool="shutter-fmu 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="TelescopePointing" guid="{4a454589-6a01-56b2-9ce6-85bf4ddb7629}" description="Modal line-of-sight model of a telescope driven by the shutter's mount loads: LOS jitter over an exposure and the resulting PSF R_EE80 and ellipticity against their budgets. Default modes are illustrative; package it with your finite-element modes (package --chain --structure FILE)" author="shutter-fmu developers" version="0.1.0" license="MIT OR Apache-2.0" generationTool="shutter-fmu 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+  <ModelExchange modelIdentifier="TelescopePointing" needsExecutionTool="false" completedIntegratorStepNotNeeded="true" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <CoSimulation modelIdentifier="TelescopePointing" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="true" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="1">
@@ -16,6 +17,15 @@
     </Unit>
     <Unit name="arcsec">
       <BaseUnit rad="1" factor="0.00000484813681109536"/>
+    </Unit>
+    <Unit name="arcsec.s">
+      <BaseUnit s="1" rad="1" factor="0.00000484813681109536"/>
+    </Unit>
+    <Unit name="arcsec2">
+      <BaseUnit rad="2" factor="0.000000000023504430539097885"/>
+    </Unit>
+    <Unit name="arcsec2.s">
+      <BaseUnit s="1" rad="2" factor="0.000000000023504430539097885"/>
     </Unit>
     <Unit name="s">
       <BaseUnit s="1"/>
@@ -210,6 +220,72 @@
     <ScalarVariable name="budget.ellipticity" valueReference="59" description="PSF ellipticity budget (0.15)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="1" min="0" start="0.15"/>
     </ScalarVariable>
+    <ScalarVariable name="mode[1].eta" valueReference="60" description="mode 1: modal coordinate η (a continuous state)" causality="local" variability="continuous" initial="calculated">
+      <Real/>
+    </ScalarVariable>
+    <ScalarVariable name="mode[2].eta" valueReference="61" description="mode 2: modal coordinate η (a continuous state)" causality="local" variability="continuous" initial="calculated">
+      <Real/>
+    </ScalarVariable>
+    <ScalarVariable name="mode[3].eta" valueReference="62" description="mode 3: modal coordinate η (a continuous state)" causality="local" variability="continuous" initial="calculated">
+      <Real/>
+    </ScalarVariable>
+    <ScalarVariable name="mode[4].eta" valueReference="63" description="mode 4: modal coordinate η (a continuous state)" causality="local" variability="continuous" initial="calculated">
+      <Real/>
+    </ScalarVariable>
+    <ScalarVariable name="der(mode[1].eta)" valueReference="64" description="mode 1: modal rate η̇ (a continuous state)" causality="local" variability="continuous" initial="calculated">
+      <Real derivative="61"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(mode[2].eta)" valueReference="65" description="mode 2: modal rate η̇ (a continuous state)" causality="local" variability="continuous" initial="calculated">
+      <Real derivative="62"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(mode[3].eta)" valueReference="66" description="mode 3: modal rate η̇ (a continuous state)" causality="local" variability="continuous" initial="calculated">
+      <Real derivative="63"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(mode[4].eta)" valueReference="67" description="mode 4: modal rate η̇ (a continuous state)" causality="local" variability="continuous" initial="calculated">
+      <Real derivative="64"/>
+    </ScalarVariable>
+    <ScalarVariable name="exposure.los_integral_x" valueReference="68" description="time integral of los.x over the exposure window so far (a continuous state; Model Exchange)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="arcsec.s"/>
+    </ScalarVariable>
+    <ScalarVariable name="exposure.los_integral_y" valueReference="69" description="time integral of los.y over the exposure window so far (a continuous state; Model Exchange)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="arcsec.s"/>
+    </ScalarVariable>
+    <ScalarVariable name="exposure.los_square_integral_xx" valueReference="70" description="time integral of los.x² over the exposure window so far (a continuous state; Model Exchange)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="arcsec2.s"/>
+    </ScalarVariable>
+    <ScalarVariable name="exposure.los_square_integral_xy" valueReference="71" description="time integral of los.x·los.y over the exposure window so far (a continuous state; Model Exchange)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="arcsec2.s"/>
+    </ScalarVariable>
+    <ScalarVariable name="exposure.los_square_integral_yy" valueReference="72" description="time integral of los.y² over the exposure window so far (a continuous state; Model Exchange)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="arcsec2.s"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(mode[1].eta,2)" valueReference="73" description="mode 1: modal acceleration η̈" causality="local" variability="continuous" initial="calculated">
+      <Real derivative="65"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(mode[2].eta,2)" valueReference="74" description="mode 2: modal acceleration η̈" causality="local" variability="continuous" initial="calculated">
+      <Real derivative="66"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(mode[3].eta,2)" valueReference="75" description="mode 3: modal acceleration η̈" causality="local" variability="continuous" initial="calculated">
+      <Real derivative="67"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(mode[4].eta,2)" valueReference="76" description="mode 4: modal acceleration η̈" causality="local" variability="continuous" initial="calculated">
+      <Real derivative="68"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(exposure.los_integral_x)" valueReference="77" description="los.x inside the exposure window, 0 outside" causality="local" variability="continuous" initial="calculated">
+      <Real unit="arcsec" derivative="69"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(exposure.los_integral_y)" valueReference="78" description="los.y inside the exposure window, 0 outside" causality="local" variability="continuous" initial="calculated">
+      <Real unit="arcsec" derivative="70"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(exposure.los_square_integral_xx)" valueReference="79" description="los.x² inside the exposure window, 0 outside" causality="local" variability="continuous" initial="calculated">
+      <Real unit="arcsec2" derivative="71"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(exposure.los_square_integral_xy)" valueReference="80" description="los.x·los.y inside the exposure window, 0 outside" causality="local" variability="continuous" initial="calculated">
+      <Real unit="arcsec2" derivative="72"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(exposure.los_square_integral_yy)" valueReference="81" description="los.y² inside the exposure window, 0 outside" causality="local" variability="continuous" initial="calculated">
+      <Real unit="arcsec2" derivative="73"/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
@@ -222,6 +298,21 @@
       <Unknown index="13" dependencies=""/>
       <Unknown index="14" dependencies=""/>
     </Outputs>
+    <Derivatives>
+      <Unknown index="65"/>
+      <Unknown index="66"/>
+      <Unknown index="67"/>
+      <Unknown index="68"/>
+      <Unknown index="74"/>
+      <Unknown index="75"/>
+      <Unknown index="76"/>
+      <Unknown index="77"/>
+      <Unknown index="78"/>
+      <Unknown index="79"/>
+      <Unknown index="80"/>
+      <Unknown index="81"/>
+      <Unknown index="82"/>
+    </Derivatives>
     <InitialUnknowns>
       <Unknown index="7"/>
       <Unknown index="8"/>
@@ -231,6 +322,28 @@
       <Unknown index="12"/>
       <Unknown index="13"/>
       <Unknown index="14"/>
+      <Unknown index="61"/>
+      <Unknown index="62"/>
+      <Unknown index="63"/>
+      <Unknown index="64"/>
+      <Unknown index="65"/>
+      <Unknown index="66"/>
+      <Unknown index="67"/>
+      <Unknown index="68"/>
+      <Unknown index="69"/>
+      <Unknown index="70"/>
+      <Unknown index="71"/>
+      <Unknown index="72"/>
+      <Unknown index="73"/>
+      <Unknown index="74"/>
+      <Unknown index="75"/>
+      <Unknown index="76"/>
+      <Unknown index="77"/>
+      <Unknown index="78"/>
+      <Unknown index="79"/>
+      <Unknown index="80"/>
+      <Unknown index="81"/>
+      <Unknown index="82"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

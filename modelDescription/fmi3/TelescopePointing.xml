@@ -1,5 +1,6 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="3.0" modelName="TelescopePointing" instantiationToken="{4623d21d-c27b-552c-a677-f33bd8d1d05f}" description="Modal line-of-sight model of a telescope driven by the shutter's mount loads: LOS jitter over an exposure and the resulting PSF R_EE80 and ellipticity against their budgets. Default modes are illustrative; package it with your finite-element modes (package --chain --structure FILE)" author="shutter-fmu developers" version="0.1.0" license="MIT OR Apache-2.0" generationTool="shutter-fmu 0.1.0" variableNamingConvention="structured">
+<fmiModelDescription fmiVersion="3.0" modelName="TelescopePointing" instantiationToken="{4a454589-6a01-56b2-9ce6-85bf4ddb7629}" description="Modal line-of-sight model of a telescope driven by the shutter's mount loads: LOS jitter over an exposure and the resulting PSF R_EE80 and ellipticity against their budgets. Default modes are illustrative; package it with your finite-element modes (package --chain --structure FILE)" author="shutter-fmu developers" version="0.1.0" license="MIT OR Apache-2.0" generationTool="shutter-fmu 0.1.0" variableNamingConvention="structured">
+  <ModelExchange modelIdentifier="TelescopePointing" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUState="true" canSerializeFMUState="true" providesDirectionalDerivatives="false" providesAdjointDerivatives="false" providesPerElementDependencies="false" needsCompletedIntegratorStep="false" providesEvaluateDiscreteStates="false"/>
   <CoSimulation modelIdentifier="TelescopePointing" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUState="true" canSerializeFMUState="true" providesDirectionalDerivatives="false" providesAdjointDerivatives="false" providesPerElementDependencies="false" canHandleVariableCommunicationStepSize="true" maxOutputDerivativeOrder="0" providesIntermediateUpdate="false" mightReturnEarlyFromDoStep="false" hasEventMode="false" providesEvaluateDiscreteStates="false"/>
   <UnitDefinitions>
     <Unit name="1">
@@ -17,6 +18,15 @@
     <Unit name="arcsec">
       <BaseUnit rad="1" factor="0.00000484813681109536"/>
     </Unit>
+    <Unit name="arcsec.s">
+      <BaseUnit s="1" rad="1" factor="0.00000484813681109536"/>
+    </Unit>
+    <Unit name="arcsec2">
+      <BaseUnit rad="2" factor="0.000000000023504430539097885"/>
+    </Unit>
+    <Unit name="arcsec2.s">
+      <BaseUnit s="1" rad="2" factor="0.000000000023504430539097885"/>
+    </Unit>
     <Unit name="s">
       <BaseUnit s="1"/>
     </Unit>
@@ -30,7 +40,7 @@
   </LogCategories>
   <DefaultExperiment startTime="0" stopTime="2.42" stepSize="0.001"/>
   <ModelVariables>
-    <Float64 name="time" valueReference="60" description="simulation time" causality="independent" variability="continuous" unit="s"/>
+    <Float64 name="time" valueReference="82" description="simulation time" causality="independent" variability="continuous" unit="s"/>
     <Float64 name="Fx" valueReference="0" description="shutter mount load Fx (connect the shutter FMU's output Fx)" causality="input" variability="continuous" unit="N" start="0"/>
     <Float64 name="Fy" valueReference="1" description="shutter mount load Fy (connect the shutter FMU's output Fy)" causality="input" variability="continuous" unit="N" start="0"/>
     <Float64 name="Fz" valueReference="2" description="shutter mount load Fz (connect the shutter FMU's output Fz)" causality="input" variability="continuous" unit="N" start="0"/>
@@ -91,6 +101,28 @@
     <Float64 name="optics.ree80" valueReference="57" description="R_EE80 of the optical PSF alone (circular Gaussian)" causality="parameter" variability="fixed" initial="exact" unit="arcsec" min="0" start="0.15"/>
     <Float64 name="budget.ree80" valueReference="58" description="R_EE80 budget (the survey camera's 0.17 arcsec)" causality="parameter" variability="fixed" initial="exact" unit="arcsec" min="0" start="0.17"/>
     <Float64 name="budget.ellipticity" valueReference="59" description="PSF ellipticity budget (0.15)" causality="parameter" variability="fixed" initial="exact" unit="1" min="0" start="0.15"/>
+    <Float64 name="mode[1].eta" valueReference="60" description="mode 1: modal coordinate η (a continuous state)" causality="local" variability="continuous" initial="calculated"/>
+    <Float64 name="mode[2].eta" valueReference="61" description="mode 2: modal coordinate η (a continuous state)" causality="local" variability="continuous" initial="calculated"/>
+    <Float64 name="mode[3].eta" valueReference="62" description="mode 3: modal coordinate η (a continuous state)" causality="local" variability="continuous" initial="calculated"/>
+    <Float64 name="mode[4].eta" valueReference="63" description="mode 4: modal coordinate η (a continuous state)" causality="local" variability="continuous" initial="calculated"/>
+    <Float64 name="der(mode[1].eta)" valueReference="64" description="mode 1: modal rate η̇ (a continuous state)" causality="local" variability="continuous" initial="calculated" derivative="60"/>
+    <Float64 name="der(mode[2].eta)" valueReference="65" description="mode 2: modal rate η̇ (a continuous state)" causality="local" variability="continuous" initial="calculated" derivative="61"/>
+    <Float64 name="der(mode[3].eta)" valueReference="66" description="mode 3: modal rate η̇ (a continuous state)" causality="local" variability="continuous" initial="calculated" derivative="62"/>
+    <Float64 name="der(mode[4].eta)" valueReference="67" description="mode 4: modal rate η̇ (a continuous state)" causality="local" variability="continuous" initial="calculated" derivative="63"/>
+    <Float64 name="exposure.los_integral_x" valueReference="68" description="time integral of los.x over the exposure window so far (a continuous state; Model Exchange)" causality="local" variability="continuous" initial="calculated" unit="arcsec.s"/>
+    <Float64 name="exposure.los_integral_y" valueReference="69" description="time integral of los.y over the exposure window so far (a continuous state; Model Exchange)" causality="local" variability="continuous" initial="calculated" unit="arcsec.s"/>
+    <Float64 name="exposure.los_square_integral_xx" valueReference="70" description="time integral of los.x² over the exposure window so far (a continuous state; Model Exchange)" causality="local" variability="continuous" initial="calculated" unit="arcsec2.s"/>
+    <Float64 name="exposure.los_square_integral_xy" valueReference="71" description="time integral of los.x·los.y over the exposure window so far (a continuous state; Model Exchange)" causality="local" variability="continuous" initial="calculated" unit="arcsec2.s"/>
+    <Float64 name="exposure.los_square_integral_yy" valueReference="72" description="time integral of los.y² over the exposure window so far (a continuous state; Model Exchange)" causality="local" variability="continuous" initial="calculated" unit="arcsec2.s"/>
+    <Float64 name="der(mode[1].eta,2)" valueReference="73" description="mode 1: modal acceleration η̈" causality="local" variability="continuous" initial="calculated" derivative="64"/>
+    <Float64 name="der(mode[2].eta,2)" valueReference="74" description="mode 2: modal acceleration η̈" causality="local" variability="continuous" initial="calculated" derivative="65"/>
+    <Float64 name="der(mode[3].eta,2)" valueReference="75" description="mode 3: modal acceleration η̈" causality="local" variability="continuous" initial="calculated" derivative="66"/>
+    <Float64 name="der(mode[4].eta,2)" valueReference="76" description="mode 4: modal acceleration η̈" causality="local" variability="continuous" initial="calculated" derivative="67"/>
+    <Float64 name="der(exposure.los_integral_x)" valueReference="77" description="los.x inside the exposure window, 0 outside" causality="local" variability="continuous" initial="calculated" unit="arcsec" derivative="68"/>
+    <Float64 name="der(exposure.los_integral_y)" valueReference="78" description="los.y inside the exposure window, 0 outside" causality="local" variability="continuous" initial="calculated" unit="arcsec" derivative="69"/>
+    <Float64 name="der(exposure.los_square_integral_xx)" valueReference="79" description="los.x² inside the exposure window, 0 outside" causality="local" variability="continuous" initial="calculated" unit="arcsec2" derivative="70"/>
+    <Float64 name="der(exposure.los_square_integral_xy)" valueReference="80" description="los.x·los.y inside the exposure window, 0 outside" causality="local" variability="continuous" initial="calculated" unit="arcsec2" derivative="71"/>
+    <Float64 name="der(exposure.los_square_integral_yy)" valueReference="81" description="los.y² inside the exposure window, 0 outside" causality="local" variability="continuous" initial="calculated" unit="arcsec2" derivative="72"/>
   </ModelVariables>
   <ModelStructure>
     <Output valueReference="6" dependencies=""/>
@@ -101,6 +133,19 @@
     <Output valueReference="11" dependencies=""/>
     <Output valueReference="12" dependencies=""/>
     <Output valueReference="13" dependencies=""/>
+    <ContinuousStateDerivative valueReference="64"/>
+    <ContinuousStateDerivative valueReference="65"/>
+    <ContinuousStateDerivative valueReference="66"/>
+    <ContinuousStateDerivative valueReference="67"/>
+    <ContinuousStateDerivative valueReference="73"/>
+    <ContinuousStateDerivative valueReference="74"/>
+    <ContinuousStateDerivative valueReference="75"/>
+    <ContinuousStateDerivative valueReference="76"/>
+    <ContinuousStateDerivative valueReference="77"/>
+    <ContinuousStateDerivative valueReference="78"/>
+    <ContinuousStateDerivative valueReference="79"/>
+    <ContinuousStateDerivative valueReference="80"/>
+    <ContinuousStateDerivative valueReference="81"/>
     <InitialUnknown valueReference="6"/>
     <InitialUnknown valueReference="7"/>
     <InitialUnknown valueReference="8"/>
@@ -109,5 +154,27 @@
     <InitialUnknown valueReference="11"/>
     <InitialUnknown valueReference="12"/>
     <InitialUnknown valueReference="13"/>
+    <InitialUnknown valueReference="60"/>
+    <InitialUnknown valueReference="61"/>
+    <InitialUnknown valueReference="62"/>
+    <InitialUnknown valueReference="63"/>
+    <InitialUnknown valueReference="64"/>
+    <InitialUnknown valueReference="65"/>
+    <InitialUnknown valueReference="66"/>
+    <InitialUnknown valueReference="67"/>
+    <InitialUnknown valueReference="68"/>
+    <InitialUnknown valueReference="69"/>
+    <InitialUnknown valueReference="70"/>
+    <InitialUnknown valueReference="71"/>
+    <InitialUnknown valueReference="72"/>
+    <InitialUnknown valueReference="73"/>
+    <InitialUnknown valueReference="74"/>
+    <InitialUnknown valueReference="75"/>
+    <InitialUnknown valueReference="76"/>
+    <InitialUnknown valueReference="77"/>
+    <InitialUnknown valueReference="78"/>
+    <InitialUnknown valueReference="79"/>
+    <InitialUnknown valueReference="80"/>
+    <InitialUnknown valueReference="81"/>
   </ModelStructure>
 </fmiModelDescription>

@@ -22,7 +22,7 @@ TIGHT = 1e-9
 @pytest.fixture(scope="module")
 def packaged(cli, tmp_path_factory):
     out = tmp_path_factory.mktemp("model-exchange")
-    _run([cli, "package", "--fmi", "2,3", "--out", out], "shutter-fmu package --fmi 2,3")
+    _run([cli, "package", "--chain", "--fmi", "2,3", "--out", out], "shutter-fmu package --chain --fmi 2,3")
     return out
 
 
@@ -134,6 +134,26 @@ def test_co_simulation_takes_omega_dot_as_the_slope_over_each_step(packaged, ver
     assert error_of_peak(with_slope, reference, skip=corners) <= 1e-6
     held = co_simulation(path, input=table[["time", "omega"]], start_values={"drive.source": 0})
     assert error_of_peak(held, reference, skip=corners) >= 1e-3
+
+
+@pytest.mark.parametrize("version", NAMES)
+def test_cvode_integrates_the_pointing_model_to_its_exact_stepping(packaged, version):
+    """TelescopePointing in Model Exchange under held loads (a step of Fy, My and Mz at t = 0, every
+    mode rung): CVODE at 1e-9 gives the LOS, the jitter and R_EE80 of the exact Co-Simulation
+    stepping over the whole exposure to 1e-6 of each figure's peak; the exposure's end is a time event."""
+    name = "TelescopePointing" + ("-fmi3" if version == "fmi3" else "") + ".fmu"
+    path = str(packaged / name)
+    figures = ["los.x", "los.y", "jitter.rms_x", "jitter.rms_y", "psf.ree80"]
+    loads = {"Fy": 0.5, "My": 0.2, "Mz": -0.1}
+    options = dict(output=figures, output_interval=1e-3, start_values=loads)
+    stepped = fmpy.simulate_fmu(path, fmi_type="CoSimulation", **options)
+    integrated = fmpy.simulate_fmu(path, fmi_type="ModelExchange", relative_tolerance=TIGHT, **options)
+    _, after = np.unique(integrated["time"][::-1], return_index=True)
+    after = len(integrated) - 1 - after
+    for figure in figures:
+        peak = np.abs(stepped[figure]).max()
+        got = np.interp(stepped["time"], integrated["time"][after], integrated[figure][after])
+        assert peak > 0 and np.abs(got - stepped[figure]).max() <= 1e-6 * peak, figure
 
 
 def test_the_nominals_make_fmpys_default_tolerance_accurate(packaged, monkeypatch):

@@ -37,6 +37,9 @@ pub(crate) fn unit_definition(name: &str) -> UnitDefinition {
         "rad" => b(0, 0, 0, 1),
         "rad/s" => b(0, 0, -1, 1),
         "rad/s2" => b(0, 0, -2, 1),
+        "arcsec.s" => Some(BaseUnit { rad: 1, s: 1, factor: std::f64::consts::PI / 648_000.0, ..Default::default() }),
+        "arcsec2" => Some(BaseUnit { rad: 2, factor: (std::f64::consts::PI / 648_000.0).powi(2), ..Default::default() }),
+        "arcsec2.s" => Some(BaseUnit { rad: 2, s: 1, factor: (std::f64::consts::PI / 648_000.0).powi(2), ..Default::default() }),
         "m/s" => b(0, 1, -1, 0),
         "Hz" => b(0, 0, -1, 0),
         "N" => b(1, 1, -2, 0),
@@ -89,9 +92,15 @@ pub(crate) fn log_categories() -> Vec<LogCategory> {
 /// The interface of one of the project's models: what every model shares (authorship, version, units
 /// of its variables, log categories, capabilities, a 1 ms default step from t = 0) around its own
 /// identifier, description, variables and stop time; Model Exchange where the variables declare states.
-pub(crate) fn project_model_info(identifier: &str, description: &str, variables: Vec<Variable>, stop_time_s: f64) -> ModelInfo {
-    // A model that declares its continuous states (and its adapter serves them, with their
-    // directional derivatives) offers Model Exchange beside Co-Simulation.
+pub(crate) fn project_model_info(
+    identifier: &str,
+    description: &str,
+    variables: Vec<Variable>,
+    stop_time_s: f64,
+    directional_derivatives: bool,
+) -> ModelInfo {
+    // A model that declares its continuous states (and its adapter serves them) offers Model
+    // Exchange beside Co-Simulation.
     let model_exchange = variables.iter().any(|v| v.derivative_of.is_some());
     ModelInfo {
         model_name: identifier.into(),
@@ -106,6 +115,10 @@ pub(crate) fn project_model_info(identifier: &str, description: &str, variables:
         log_categories: log_categories(),
         // Rounded so the XML reads 2.42 and not 2.4199999999999995.
         default_experiment: Some(DefaultExperiment { start_time: 0.0, stop_time: (stop_time_s * 1e9).round() / 1e9, step_size: 1e-3 }),
-        capabilities: Capabilities { model_exchange, provides_directional_derivative: model_exchange, ..Capabilities::default() },
+        capabilities: Capabilities {
+            model_exchange,
+            provides_directional_derivative: model_exchange && directional_derivatives,
+            ..Capabilities::default()
+        },
     }
 }

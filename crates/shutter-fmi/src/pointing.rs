@@ -1,14 +1,16 @@
-//! The telescope pointing model as an FMI 2.0 Co-Simulation slave (`TelescopePointing`): the six mount
-//! loads in, line of sight, exposure jitter and PSF figures out. Its variable table is built from
+//! The telescope pointing model as an FMI slave (`TelescopePointing`): the six mount loads in, line of
+//! sight, exposure jitter and PSF figures out; stepped exactly in Co-Simulation, its equations served
+//! to the importer's solver in Model Exchange ([`PointingExchange`]). Its variable table is built from
 //! [`PointingParameters`]: four mode slots of structured parameters (`mode[1].frequency` …), or,
 //! when the FMU was packaged with a user's structure ([`STRUCTURE_RESOURCE`] in `resources/`), that
 //! structure's modes as calculated parameters (`structure.mode[k].frequency` …).
 
 use crate::real;
 use crate::table::{Definition, Interface, Row, VariableTable};
-use fmi_slave::{Configured, ConfiguredBy, InstantiateContext, Slave, Snapshot, StepFailure, VariableType};
+use fmi_slave::{Configured, ConfiguredBy, EventUpdate, Exchange, InstantiateContext, Slave, Snapshot, StepFailure, VariableType};
 use quick_xml::escape::escape;
 use serde::{Deserialize, Serialize};
+use shutter_model::pointing::exchange::{PointingExchange, PointingExchangeSnapshot, WINDOW_STATES};
 use shutter_model::pointing::structure::StructuralModel;
 use shutter_model::pointing::{
     PointingModel, PointingParameters, PointingSnapshot, LOAD_NAMES, MAX_FREQUENCY_HZ, MIN_FREQUENCY_HZ, POINTING_CONTROLS,
@@ -57,6 +59,77 @@ enum Role {
     ModeCount,
     StructureFrequency(usize),
     StructureDamping(usize),
+    /// Model Exchange's states by their index in [`PointingExchange`]'s state (ηₖ, η̇ₖ, the window's
+    /// integrals), and the derivatives of the last two groups (η̈ₖ, the integrands).
+    State(usize),
+    StateDerivative(usize),
+}
+
+/// The window's integrals: name, unit of the integral, unit of its integrand, what it integrates.
+const WINDOW_ROWS: [(&str, &str, &str, &str); WINDOW_STATES] = [
+    ("exposure.los_integral_x", "arcsec.s", "arcsec", "los.x"),
+    ("exposure.los_integral_y", "arcsec.s", "arcsec", "los.y"),
+    ("exposure.los_square_integral_xx", "arcsec2.s", "arcsec2", "los.x²"),
+    ("exposure.los_square_integral_xy", "arcsec2.s", "arcsec2", "los.x·los.y"),
+    ("exposure.los_square_integral_yy", "arcsec2.s", "arcsec2", "los.y²"),
+];
+
+/// Model Exchange's states and derivatives of `n` modes named `prefix`mode[k]: ηₖ, der(ηₖ) (a state
+/// and ηₖ's derivative), the window's integrals, then der(ηₖ,2) and the integrands. The order of
+/// the derivatives is the FMI state order, [`PointingExchange`]'s: every η, every η̇, the integrals.
+fn exchange_rows(prefix: &str, n: usize) -> Vec<Row<Role>> {
+    let eta = |k: usize| format!("{prefix}mode[{}].eta", k + 1);
+    let mut rows = Vec::new();
+    for k in 0..n {
+        rows.push(Row::state(
+            Role::State(k),
+            eta(k),
+            format!("mode {}: modal coordinate η (a continuous state)", k + 1),
+            real("", None, None, None, None),
+        ));
+    }
+    for k in 0..n {
+        rows.push(
+            Row::state(
+                Role::State(n + k),
+                format!("der({})", eta(k)),
+                format!("mode {}: modal rate η̇ (a continuous state)", k + 1),
+                real("", None, None, None, None),
+            )
+            .derivative_of(eta(k)),
+        );
+    }
+    for (i, (name, unit, _, what)) in WINDOW_ROWS.iter().enumerate() {
+        rows.push(Row::state(
+            Role::State(2 * n + i),
+            *name,
+            format!("time integral of {what} over the exposure window so far (a continuous state; Model Exchange)"),
+            real(unit, None, None, None, None),
+        ));
+    }
+    for k in 0..n {
+        rows.push(
+            Row::state(
+                Role::StateDerivative(n + k),
+                format!("der({},2)", eta(k)),
+                format!("mode {}: modal acceleration η̈", k + 1),
+                real("", None, None, None, None),
+            )
+            .derivative_of(format!("der({})", eta(k))),
+        );
+    }
+    for (i, (name, _, unit, what)) in WINDOW_ROWS.iter().enumerate() {
+        rows.push(
+            Row::state(
+                Role::StateDerivative(2 * n + i),
+                format!("der({name})"),
+                format!("{what} inside the exposure window, 0 outside"),
+                real(unit, None, None, None, None),
+            )
+            .derivative_of(*name),
+        );
+    }
+    rows
 }
 
 fn mode_value(p: &PointingParameters, k: usize, f: ModeField) -> f64 {
@@ -163,6 +236,8 @@ fn definition() -> Definition<Role> {
         }
     }
     rows.extend(scalar_rows(&d));
+    // Model Exchange's states last, so that adding them kept every other value reference.
+    rows.extend(exchange_rows("", MODE_SLOTS));
     Definition {
         identifier: MODEL_IDENTIFIER,
         description: "Modal line-of-sight model of a telescope driven by the shutter's mount loads: LOS jitter over an \
@@ -171,6 +246,7 @@ fn definition() -> Definition<Role> {
             .into(),
         rows,
         stop_time_s: d.exposure_start_s + d.exposure_duration_s,
+        directional_derivatives: false,
     }
 }
 
@@ -209,6 +285,7 @@ fn structured_definition(structure: &StructuralModel, bytes: &[u8]) -> Definitio
             real("1", None, None, None, None),
         ));
     }
+    rows.extend(exchange_rows("structure.", n));
     let what = if structure.title.is_empty() { String::new() } else { format!(" ({})", structure.title) };
     Definition {
         identifier: MODEL_IDENTIFIER,
@@ -220,6 +297,7 @@ fn structured_definition(structure: &StructuralModel, bytes: &[u8]) -> Definitio
         ),
         rows,
         stop_time_s: d.exposure_start_s + d.exposure_duration_s,
+        directional_derivatives: false,
     }
 }
 
@@ -254,13 +332,13 @@ pub fn configure(bytes: &[u8]) -> Result<&'static Configured, String> {
     fresh.validate().map_err(|e| e.to_string())?;
     let d = structured_definition(&structure, bytes);
     let table = VariableTable::new(d.rows);
-    let info = crate::project_model_info(d.identifier, &d.description, table.variables(), d.stop_time_s);
+    let info = crate::project_model_info(d.identifier, &d.description, table.variables(), d.stop_time_s, d.directional_derivatives);
     let guid = info.guid();
     let layout: &'static Layout = Box::leak(Box::new(Layout { table: Box::leak(Box::new(table)), fresh, structured: true }));
     let configured: &'static Configured = Box::leak(Box::new(Configured {
         info,
         guid,
-        create: Box::new(move |_: &InstantiateContext| Ok(Box::new(PointingSlave::new(layout)))),
+        create: Box::new(move |context: &InstantiateContext| Ok(Box::new(PointingSlave::new(layout, context.model_exchange)))),
     }));
     known.push((bytes.to_vec(), configured));
     Ok(configured)
@@ -285,7 +363,7 @@ pub fn value_reference(name: &str) -> Option<u32> {
 pub const FACTORY: fmi_slave::ModelFactory = fmi_slave::ModelFactory {
     info: model_info,
     guid,
-    create: |_| Ok(Box::new(PointingSlave::new(slotted_layout()))),
+    create: |context| Ok(Box::new(PointingSlave::new(slotted_layout(), context.model_exchange))),
     configured_by: Some(ConfiguredBy { resource: STRUCTURE_RESOURCE, configure }),
 };
 /// The instance's state: what fmi2GetFMUstate keeps in memory, and as JSON what a serialized FMU
@@ -296,6 +374,9 @@ struct SavedState {
     loads: [f64; 6],
     slopes: [f64; 6],
     model: Option<PointingSnapshot>,
+    /// Model Exchange: the host's time and state once initialisation ended.
+    #[serde(default)]
+    exchange: Option<PointingExchangeSnapshot>,
 }
 
 pub struct PointingSlave {
@@ -309,6 +390,11 @@ pub struct PointingSlave {
     /// The outputs at the current communication point (the PSF figures cost a root search), made at
     /// their first read after a step, a parameter or a restored state changed them.
     figures: Option<[f64; OUTPUT_COUNT]>,
+    /// Instantiated for Model Exchange: the importer's solver integrates [`Self::exchange`].
+    model_exchange: bool,
+    /// Model Exchange's model: the start state's until initialisation ends, then the run's.
+    exchange: Option<PointingExchange>,
+    exchange_running: bool,
 }
 
 const OUTPUT_COUNT: usize = 8;
@@ -326,13 +412,71 @@ fn parameter_field(p: &mut PointingParameters, role: Role) -> Option<&mut f64> {
             }
         }
         Role::Scalar(i) => (POINTING_CONTROLS[i].field)(p),
-        Role::Load(_) | Role::Output(_) | Role::ModeCount | Role::StructureFrequency(_) | Role::StructureDamping(_) => return None,
+        Role::Load(_)
+        | Role::Output(_)
+        | Role::ModeCount
+        | Role::StructureFrequency(_)
+        | Role::StructureDamping(_)
+        | Role::State(_)
+        | Role::StateDerivative(_) => return None,
     })
 }
 
 impl PointingSlave {
-    fn new(layout: &'static Layout) -> Self {
-        Self { layout, parameters: layout.fresh.clone(), loads: [0.0; 6], slopes: [0.0; 6], model: None, steps: 0, figures: None }
+    fn new(layout: &'static Layout, model_exchange: bool) -> Self {
+        Self {
+            layout,
+            parameters: layout.fresh.clone(),
+            loads: [0.0; 6],
+            slopes: [0.0; 6],
+            model: None,
+            steps: 0,
+            figures: None,
+            model_exchange,
+            exchange: None,
+            exchange_running: false,
+        }
+    }
+
+    /// Model Exchange's model: the run's, or before initialisation ends the start state's.
+    fn host_model(&mut self) -> Result<&mut PointingExchange, String> {
+        if self.exchange.is_none() {
+            let mut model = PointingExchange::new(&self.parameters).map_err(|e| e.to_string())?;
+            model.set_loads(&self.loads).map_err(|e| e.to_string())?;
+            self.exchange = Some(model);
+        }
+        Ok(self.exchange.as_mut().expect("just built"))
+    }
+
+    /// The parameters changed: the start state's exchange model is no longer theirs.
+    fn setup_changed(&mut self) {
+        self.figures = None;
+        if !self.exchange_running {
+            self.exchange = None;
+        }
+    }
+
+    /// Model Exchange's state and its derivative now: the host's, or in Co-Simulation the stepping
+    /// model's run seen as that state.
+    fn exchange_view(&mut self) -> Result<(Vec<f64>, Vec<f64>), String> {
+        let view;
+        let model = if self.model_exchange {
+            &*self.host_model()?
+        } else {
+            let fresh;
+            let stepping = match &self.model {
+                Some(m) => m,
+                None => {
+                    fresh = PointingModel::new(&self.parameters).map_err(|e| e.to_string())?;
+                    &fresh
+                }
+            };
+            view = PointingExchange::of_stepping(stepping, &self.loads).map_err(|e| e.to_string())?;
+            &view
+        };
+        let mut derivatives = vec![0.0; model.state_count()];
+        model.derivatives(&mut derivatives);
+        Ok((model.state().to_vec(), derivatives))
     }
 
     fn role(&self, vr: u32) -> Result<Role, String> {
@@ -356,6 +500,11 @@ impl PointingSlave {
     #[inline(never)]
     #[cold]
     fn compute_figures(&mut self) -> Result<&[f64; OUTPUT_COUNT], String> {
+        if self.model_exchange {
+            let model = self.host_model()?;
+            let (los, jitter, psf) = (model.los_arcsec(), model.jitter(), model.psf());
+            return Ok(self.figures.insert(figures_of(los, &jitter, &psf)));
+        }
         let fresh;
         let model = match &self.model {
             Some(m) => m,
@@ -365,23 +514,19 @@ impl PointingSlave {
             }
         };
         let (los, jitter, psf) = (model.los_arcsec(), model.jitter(), model.psf());
-        Ok(self.figures.insert([
-            los[0],
-            los[1],
-            jitter.rms_x_arcsec,
-            jitter.rms_y_arcsec,
-            psf.ree80_arcsec,
-            psf.ellipticity,
-            psf.ree80_within_budget as u8 as f64,
-            psf.ellipticity_within_budget as u8 as f64,
-        ]))
+        Ok(self.figures.insert(figures_of(los, &jitter, &psf)))
     }
 
-    /// A new load value without a new derivative is held over the step.
+    /// A new load value without a new derivative is held over the step (in Model Exchange, from
+    /// now on).
     #[inline]
     fn set_load(&mut self, j: usize, value: f64) {
         self.loads[j] = value;
         self.slopes[j] = 0.0;
+        if let Some(exchange) = self.exchange.as_mut() {
+            exchange.set_loads(&self.loads).expect("the layer let only finite values through");
+            self.figures = None;
+        }
     }
 
     fn saved_state(&self) -> SavedState {
@@ -390,12 +535,27 @@ impl PointingSlave {
             loads: self.loads,
             slopes: self.slopes,
             model: self.model.as_ref().map(|m| m.snapshot()),
+            exchange: self.exchange.as_ref().filter(|_| self.exchange_running).map(PointingExchange::snapshot),
         }
     }
 
     /// Puts a state in place, reusing the running model when it has the same parameters (a state of
     /// this run); a refused state changes nothing.
     fn install(&mut self, saved: &SavedState) -> Result<(), String> {
+        if saved.model.is_some() && self.model_exchange {
+            return Err("the state is of a Co-Simulation run; this instance was instantiated for Model Exchange".into());
+        }
+        if saved.exchange.is_some() && !self.model_exchange {
+            return Err("the state is of a Model Exchange run; this instance was instantiated for Co-Simulation".into());
+        }
+        let exchange = match &saved.exchange {
+            Some(s) => {
+                let mut m = PointingExchange::new(&saved.parameters).map_err(|e| e.to_string())?;
+                m.restore(s)?;
+                Some(m)
+            }
+            None => None,
+        };
         let reuse = self.model.is_some() && self.parameters == saved.parameters;
         let rebuilt = match &saved.model {
             Some(s) if !reuse => {
@@ -418,8 +578,70 @@ impl PointingSlave {
         }
         self.loads = saved.loads;
         self.slopes = saved.slopes;
+        self.exchange_running = exchange.is_some();
+        self.exchange = exchange;
+        self.setup_changed();
+        Ok(())
+    }
+}
+
+/// The outputs in [`Output`]'s order.
+fn figures_of(
+    los: [f64; 2],
+    jitter: &shutter_model::pointing::JitterStatistics,
+    psf: &shutter_model::pointing::PsfFigures,
+) -> [f64; OUTPUT_COUNT] {
+    [
+        los[0],
+        los[1],
+        jitter.rms_x_arcsec,
+        jitter.rms_y_arcsec,
+        psf.ree80_arcsec,
+        psf.ellipticity,
+        psf.ree80_within_budget as u8 as f64,
+        psf.ellipticity_within_budget as u8 as f64,
+    ]
+}
+
+/// Model Exchange: the importer's solver holds [`PointingExchange`]'s state, in its order.
+impl Exchange for PointingSlave {
+    fn continuous_state_count(&self) -> usize {
+        2 * self.parameters.modes.len() + WINDOW_STATES
+    }
+
+    fn set_time(&mut self, time_s: f64) -> Result<(), String> {
+        self.host_model()?.set_time(time_s);
         self.figures = None;
         Ok(())
+    }
+
+    fn set_continuous_states(&mut self, states: &[f64]) -> Result<(), String> {
+        self.host_model()?.set_state(states)?;
+        self.figures = None;
+        Ok(())
+    }
+
+    fn get_continuous_states(&mut self, states: &mut [f64]) -> Result<(), String> {
+        states.copy_from_slice(self.host_model()?.state());
+        Ok(())
+    }
+
+    fn get_derivatives(&mut self, derivatives: &mut [f64]) -> Result<(), String> {
+        self.host_model()?.derivatives(derivatives);
+        Ok(())
+    }
+
+    fn get_nominals(&mut self, nominals: &mut [f64]) -> Result<(), String> {
+        nominals.copy_from_slice(&self.host_model()?.nominals());
+        Ok(())
+    }
+
+    fn update_discrete_states(&mut self) -> Result<EventUpdate, String> {
+        let model = self.host_model()?;
+        model.update_discrete_states();
+        let next_time_event_s = model.next_time_event_s();
+        self.figures = None;
+        Ok(EventUpdate { next_time_event_s, ..EventUpdate::default() })
     }
 }
 
@@ -432,6 +654,8 @@ impl Slave for PointingSlave {
             Role::Scalar(s) => Ok(scalar_value(&self.parameters, s)),
             Role::StructureFrequency(k) => Ok(self.parameters.modes[k].frequency_hz),
             Role::StructureDamping(k) => Ok(self.parameters.modes[k].damping_ratio * self.parameters.damping_scale),
+            Role::State(i) => Ok(self.exchange_view()?.0[i]),
+            Role::StateDerivative(i) => Ok(self.exchange_view()?.1[i]),
             Role::ModeCount => Err(format!("value reference {vr} is an Integer")),
         }
     }
@@ -482,7 +706,7 @@ impl Slave for PointingSlave {
             *parameter_field(&mut self.parameters, role).expect("a parameter row") = before;
             return Err(e.to_string());
         }
-        self.figures = None;
+        self.setup_changed();
         Ok(())
     }
 
@@ -507,7 +731,13 @@ impl Slave for PointingSlave {
     fn exit_initialization_mode(&mut self) -> Result<(), String> {
         // Outputs cached during initialisation came from a fresh model of these parameters: the
         // state this one starts in, so they stay valid.
-        self.model = Some(PointingModel::new(&self.parameters).map_err(|e| e.to_string())?);
+        if self.model_exchange {
+            self.exchange = None;
+            self.host_model()?;
+            self.exchange_running = true;
+        } else {
+            self.model = Some(PointingModel::new(&self.parameters).map_err(|e| e.to_string())?);
+        }
         Ok(())
     }
 
@@ -523,7 +753,15 @@ impl Slave for PointingSlave {
     }
 
     fn reset(&mut self) {
-        *self = Self::new(self.layout);
+        *self = Self::new(self.layout, self.model_exchange);
+    }
+
+    fn exchange(&mut self) -> Option<&mut dyn Exchange> {
+        if self.model_exchange {
+            Some(self)
+        } else {
+            None
+        }
     }
 
     fn save_state(&self) -> Vec<u8> {
@@ -565,6 +803,7 @@ impl Slave for PointingSlave {
             (Some(s), Some(m)) => m.snapshot_into(s),
             (s, m) => *s = m.as_ref().map(|m| m.snapshot()),
         }
+        saved.exchange = self.exchange.as_ref().filter(|_| self.exchange_running).map(PointingExchange::snapshot);
     }
 
     fn restore_snapshot(&mut self, snapshot: &(dyn Any + Send)) -> Result<(), String> {

@@ -280,6 +280,7 @@ fn definition() -> Definition<Role> {
         rows,
         // The stroke and 0.3 s of ring-down.
         stop_time_s: d.start_time + d.accel_time + d.hold_time + d.decel_time + 0.3,
+        directional_derivatives: true,
     }
 }
 

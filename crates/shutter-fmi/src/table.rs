@@ -180,6 +180,8 @@ pub(crate) struct Definition<R> {
     pub description: String,
     pub rows: Vec<Row<R>>,
     pub stop_time_s: f64,
+    /// In Model Exchange, the adapter answers fmi2GetDirectionalDerivative.
+    pub directional_derivatives: bool,
 }
 
 /// A model's interface, built once on first use: the table, the ModelInfo (modelDescription.xml,
@@ -199,7 +201,7 @@ impl<R: Send + Sync> Interface<R> {
         self.built.get_or_init(|| {
             let d = (self.define)();
             let table = VariableTable::new(d.rows);
-            let info = crate::project_model_info(d.identifier, &d.description, table.variables(), d.stop_time_s);
+            let info = crate::project_model_info(d.identifier, &d.description, table.variables(), d.stop_time_s, d.directional_derivatives);
             (table, info)
         })
     }

@@ -202,7 +202,7 @@ fn capabilities_the_fmu_does_not_declare_are_refused_by_name() {
         unsafe { instantiate_other("fmi3InstantiateScheduledExecution", name.as_ptr(), std::ptr::null_mut(), Some(log_message)) }.is_null()
     );
     assert!(last_message().contains("Scheduled Execution is not implemented"));
-    // Model Exchange is the model's to offer; the pointing model does not.
+    // Both models offer Model Exchange (a model that does not is refused: fmi-slave's toy tests).
     let (token, resources) = (CString::new(shutter_fmi::pointing::guid()).unwrap(), CString::new("/resources/").unwrap());
     let me = unsafe {
         instantiate_model_exchange(
@@ -215,8 +215,8 @@ fn capabilities_the_fmu_does_not_declare_are_refused_by_name() {
             Some(log_message),
         )
     };
-    assert!(me.is_null());
-    assert!(last_message().contains("TelescopePointing implements Co-Simulation only"), "{}", last_message());
+    assert!(!me.is_null(), "{}", last_message());
+    unsafe { free_instance(me) };
     assert_eq!(unsafe { CStr::from_ptr(version() as *const c_char) }.to_str(), Ok("3.0"));
     unsafe { free_instance(c) };
 }

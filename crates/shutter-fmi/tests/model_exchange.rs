@@ -268,3 +268,91 @@ fn directional_derivatives_of_the_outputs_follow_the_inputs_closed_forms() {
         slave.exchange().unwrap().directional_derivative(&[vr("bearing.preload")], &[vr("omega")], &[1.0], &mut [0.0]).unwrap_err();
     assert!(message.contains("bearing.preload"), "{message}");
 }
+
+// ---- the pointing model ---------------------------------------------------------------------
+
+fn pointing_instance(model_exchange: bool, loads: &[(&str, f64)]) -> Box<dyn Slave> {
+    let factory = MODELS.iter().find(|m| (m.guid)() == shutter_fmi::pointing::guid()).expect("the pointing model is hosted");
+    let context = InstantiateContext { instance_name: "pointing exchange test".into(), resource_dir: None, model_exchange };
+    let mut slave = (factory.create)(&context).expect("instantiates");
+    for (name, value) in loads {
+        slave.set_real(shutter_fmi::pointing::value_reference(name).unwrap(), *value).unwrap();
+    }
+    initialise(&mut *slave);
+    slave
+}
+
+/// RK4 on any number of states, to `end` in steps of at most `h`, stopping at the time events.
+fn integrate(slave: &mut dyn Slave, from: f64, end: f64, h: f64, next_event: &mut Option<f64>) -> Vec<f64> {
+    let exchange = slave.exchange().unwrap();
+    let n = exchange.continuous_state_count();
+    let mut x = vec![0.0; n];
+    exchange.get_continuous_states(&mut x).unwrap();
+    let mut t = from;
+    let evaluate = |exchange: &mut dyn fmi_slave::Exchange, t: f64, x: &[f64]| {
+        let mut d = vec![0.0; x.len()];
+        exchange.set_time(t).unwrap();
+        exchange.set_continuous_states(x).unwrap();
+        exchange.get_derivatives(&mut d).unwrap();
+        d
+    };
+    while t < end {
+        let stop = next_event.filter(|e| *e <= end).unwrap_or(end);
+        let steps = ((stop - t) / h).ceil().max(1.0) as usize;
+        let step = (stop - t) / steps as f64;
+        let exchange = slave.exchange().unwrap();
+        for k in 0..steps {
+            let tk = t + k as f64 * step;
+            let along = |a: f64, d: &[f64]| -> Vec<f64> { x.iter().zip(d).map(|(x, d)| x + a * d).collect() };
+            let k1 = evaluate(exchange, tk, &x);
+            let k2 = evaluate(exchange, tk + step / 2.0, &along(step / 2.0, &k1));
+            let k3 = evaluate(exchange, tk + step / 2.0, &along(step / 2.0, &k2));
+            let k4 = evaluate(exchange, tk + step, &along(step, &k3));
+            x = (0..n).map(|i| x[i] + step / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])).collect();
+        }
+        t = stop;
+        exchange.set_time(t).unwrap();
+        exchange.set_continuous_states(&x).unwrap();
+        if Some(stop) == *next_event {
+            *next_event = exchange.update_discrete_states().unwrap().next_time_event_s;
+        }
+    }
+    x
+}
+
+/// The pointing model in Model Exchange under held loads (a step of Fy and My at t = 0 ringing
+/// every mode), integrated by the test's RK4 at 10 µs, reads the Co-Simulation instance's LOS,
+/// jitter and R_EE80 after 0.3 s of the exposure to 1e-6 of each; its states are its variables; and
+/// an FMU state continues bit-identically.
+#[test]
+fn the_pointing_model_in_model_exchange_reads_the_co_simulation_figures() {
+    let loads = [("Fy", 0.5), ("My", 0.2), ("Mz", -0.1)];
+    let names = ["los.x", "los.y", "jitter.rms_x", "jitter.rms_y", "psf.ree80"];
+    let vr = |name: &str| shutter_fmi::pointing::value_reference(name).unwrap_or_else(|| panic!("{name}"));
+    let mut stepped = pointing_instance(false, &loads);
+    for k in 0..300 {
+        stepped.do_step(k as f64 * 1e-3, 1e-3).unwrap();
+    }
+    let mut exchanged = pointing_instance(true, &loads);
+    let mut next_event = exchanged.exchange().unwrap().update_discrete_states().unwrap().next_time_event_s;
+    assert_eq!(next_event, Some(2.42), "the exposure (0 to 2.42 s) is open from the start; its end is the event");
+    let x = integrate(&mut *exchanged, 0.0, 0.3, 1e-5, &mut next_event);
+    for name in names {
+        let (a, b) = (exchanged.get_real(vr(name)).unwrap(), stepped.get_real(vr(name)).unwrap());
+        assert!((a - b).abs() <= 1e-6 * b.abs(), "{name}: Model Exchange {a}, Co-Simulation {b}");
+    }
+    assert!(stepped.get_real(vr("jitter.rms_x")).unwrap() > 1e-6, "the loads move the LOS");
+    assert_eq!(exchanged.get_real(vr("mode[2].eta")).unwrap(), x[1]);
+    assert_eq!(exchanged.get_real(vr("der(mode[2].eta)")).unwrap(), x[4 + 1]);
+    assert_eq!(exchanged.get_real(vr("exposure.los_integral_x")).unwrap(), x[8]);
+    // The Co-Simulation instance shows the same states, from its exact stepping.
+    let integral = stepped.get_real(vr("exposure.los_integral_x")).unwrap();
+    assert!((integral - x[8]).abs() <= 1e-6 * x[8].abs(), "∫ los.x: stepped {integral}, integrated {}", x[8]);
+
+    let bytes = exchanged.save_state();
+    let ahead = integrate(&mut *exchanged, 0.3, 0.31, 1e-5, &mut next_event.clone());
+    let mut fresh = pointing_instance(true, &loads);
+    fresh.restore_state(&bytes).unwrap();
+    assert_eq!(integrate(&mut *fresh, 0.3, 0.31, 1e-5, &mut next_event), ahead, "continued from the bytes");
+    assert!(stepped.restore_state(&bytes).unwrap_err().contains("Model Exchange run"));
+}

@@ -81,6 +81,30 @@ impl PointingExchange {
         Ok(model)
     }
 
+    /// The same run as a stepping model's at its time: its modes' state, and the window's integrals
+    /// from its mean and covariance (S₁ = T·mean, S₂ = T·(cov + mean·meanᵀ)); the window as it is there.
+    pub fn of_stepping(model: &super::PointingModel, loads: &[f64; 6]) -> Result<Self, PointingError> {
+        let mut m = Self::new(model.parameters())?;
+        let n = m.modes.len();
+        for (k, [eta, rate]) in model.modal_state().into_iter().enumerate() {
+            m.state[k] = eta;
+            m.state[n + k] = rate;
+        }
+        let j = model.jitter();
+        let (t, mean, cov) = (j.duration_s, j.mean_arcsec, j.covariance_arcsec2);
+        m.state[2 * n..].copy_from_slice(&[
+            t * mean[0],
+            t * mean[1],
+            t * (cov[0][0] + mean[0] * mean[0]),
+            t * (cov[0][1] + mean[0] * mean[1]),
+            t * (cov[1][1] + mean[1] * mean[1]),
+        ]);
+        m.time_s = model.time_s();
+        m.set_loads(loads)?;
+        m.update_discrete_states();
+        Ok(m)
+    }
+
     pub fn state_count(&self) -> usize {
         self.state.len()
     }
@@ -302,6 +326,21 @@ mod tests {
         close(j.rms_y_arcsec, e.rms_y_arcsec, "rms y");
         close(host.psf().ree80_arcsec, exact.psf().ree80_arcsec, "R_EE80");
         assert!(e.rms_x_arcsec > 1e-6, "the loads move the LOS: rms {}", e.rms_x_arcsec);
+
+        // The stepping model's run seen as the host's state: the same figures.
+        let seen = PointingExchange::of_stepping(&exact, &loads).unwrap();
+        close(seen.jitter().rms_x_arcsec, e.rms_x_arcsec, "rms x of the stepping model's state");
+        close(seen.psf().ree80_arcsec, exact.psf().ree80_arcsec, "R_EE80 of the stepping model's state");
+        // Each block (the coordinates, the rates, the integrals) to 1e-5 of its largest member (the
+        // host's RK4 is that far off on the 300 Hz mode's phase after 15,000 steps).
+        let n = p.modes.len();
+        for block in [0..n, n..2 * n, 2 * n..2 * n + WINDOW_STATES] {
+            let largest = host.state()[block.clone()].iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+            for i in block {
+                let (a, b) = (seen.state()[i], host.state()[i]);
+                assert!((a - b).abs() <= 1e-5 * largest, "state {i}: stepping {a}, host {b}");
+            }
+        }
 
         let mut blind = PointingExchange::new(&p).unwrap();
         blind.set_loads(&loads).unwrap();
