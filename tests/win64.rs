@@ -321,6 +321,21 @@ fn pointing_agrees_at_round_off(fmu: &str, label: &str, what: &str) {
 }
 
 #[test]
+fn the_pointing_model_in_model_exchange_agrees_with_linux64_and_with_co_simulation() {
+    // The importer's RK4 host on the pointing model's Model Exchange interface, under constant
+    // loads: the two builds agree at round-off, and the integrated figures are the exact
+    // Co-Simulation stepping's to 1e-9 of each figure's peak (RK4 at 10 µs on modes up to 300 Hz).
+    let loads = ["Fy=0.5", "My=0.2", "Mz=-0.1"];
+    let (linux, windows) = both_platforms_with("TelescopePointing.fmu", &loads, &["--interface", "model-exchange"], "pointing-me");
+    assert!(linux.summary.contains("(Model Exchange"), "{}", linux.summary);
+    assert_within(&linux, &windows, 1e-12, "TelescopePointing, Model Exchange");
+    let (stepped, _) = both_platforms("TelescopePointing.fmu", &loads, "pointing-cs");
+    for (name, r) in relative_differences(&stepped, &linux) {
+        assert!(r <= 1e-9, "{name}: Model Exchange differs from Co-Simulation by {r:.2e} of its peak");
+    }
+}
+
+#[test]
 fn a_packaged_structure_is_read_from_its_resources_on_win64_and_agrees_with_linux64() {
     // The FMU is refused at instantiation unless its binary reads resources/structure.json and
     // builds the interface of the modelDescription: running at all shows the resource was read.
