@@ -309,9 +309,10 @@ pub const FMI3_ME: Api = {
         allowed: Allowed {
             get: mask(&[Instantiated, InitializationMode, EventMode, ContinuousTimeMode, Terminated, Error]),
             enter_event_mode: mask(&[ContinuousTimeMode]),
-            // FMI 3.0 lets any type's setter run in continuous-time mode, for continuous-time
-            // inputs; none of the models' Int32 or Boolean variables is one, so each is refused.
-            set_discrete: FMI2_ME.allowed.set,
+            // In continuous-time mode FMI 3.0 sets only continuous-time inputs and states, which no
+            // Int32, Int64 or Boolean is: their setters are refused there, as in FMI 2.0 (and in
+            // the Reference FMUs' masks).
+            set_discrete: FMI2_ME.allowed.set_discrete,
             get_derivatives: states,
             get_nominals: states,
             ..FMI2_ME.allowed
