@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from fmpy.validation import validate_fmu
 
-from conftest import REPO, _run
+from conftest import REPO, _run, load_script
 
 LOADS = ("Fx", "Fy", "Fz", "Mx", "My", "Mz")
 NAMES = {"fmi2": "ShutterMicrovibration.fmu", "fmi3": "ShutterMicrovibration-fmi3.fmu"}
@@ -154,6 +154,19 @@ def test_cvode_integrates_the_pointing_model_to_its_exact_stepping(packaged, ver
         peak = np.abs(stepped[figure]).max()
         got = np.interp(stepped["time"], integrated["time"][after], integrated[figure][after])
         assert peak > 0 and np.abs(got - stepped[figure]).max() <= 1e-6 * peak, figure
+
+
+def test_cvode_takes_its_jacobian_from_the_directional_derivatives(packaged):
+    """scripts/bench_model_exchange.py hands CVODE the FMU's directional derivatives as its
+    Jacobian: CVODE then differences nothing (no right-hand side spent on Jacobians, where fmpy's own
+    run spends hundreds), and the two runs of the stroke's first 0.3 s agree within their tolerance."""
+    bench = load_script("bench_model_exchange")
+    path = str(packaged / NAMES["fmi2"])
+    differenced, _, by_differences = bench.run(path, jacobian=False, stop_time=0.3)
+    exact, _, by_directional = bench.run(path, jacobian=True, stop_time=0.3)
+    assert by_differences["rhs_for_jacobians"] > 0 and by_differences["jacobians"] > 0, by_differences
+    assert by_directional["rhs_for_jacobians"] == 0 and by_directional["jacobians"] > 0, by_directional
+    assert bench.largest_difference_of_peak(exact, differenced) <= 1e-4
 
 
 def test_the_nominals_make_fmpys_default_tolerance_accurate(packaged, monkeypatch):
