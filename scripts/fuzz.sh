@@ -2,12 +2,14 @@
 # Fuzzes the FMI surface with the cargo-fuzz targets of fuzz/ (the harnesses are crates/fmu-fuzz):
 #   call_sequence  random fmi2* call sequences with random arguments on up to three instances
 #   fmi3_sequence  random fmi3* call sequences on up to two instances, against FMI 3.0's sequence
+#   exchange_sequence  random fmi2* calls on a Model Exchange instance, against FMI 2.0's Model
+#                  Exchange sequence
 #   state_bytes    random bytes as a serialized FMU state (DeSerialize, Set, step, read)
 #
 # Usage: scripts/fuzz.sh [SECONDS] [TARGET...]
 #   SECONDS  per target: the argument, else $FUZZ_SECONDS, else 600 (a long campaign). CI runs a
 #            bounded one, e.g. `scripts/fuzz.sh 45`.
-#   TARGET   call_sequence, state_bytes and/or fmi3_sequence; all three by default.
+#   TARGET   call_sequence, state_bytes, fmi3_sequence and/or exchange_sequence; all four by default.
 #   FUZZ_ARGS  extra libFuzzer flags, e.g. FUZZ_ARGS="-fork=1 -ignore_crashes=1" to keep going past
 #            findings in a long campaign.
 #
@@ -28,7 +30,7 @@ cd "$(dirname "$0")/.."
 seconds="${1:-${FUZZ_SECONDS:-600}}"
 [ $# -gt 0 ] && shift
 targets=("$@")
-[ ${#targets[@]} -gt 0 ] || targets=(call_sequence state_bytes fmi3_sequence)
+[ ${#targets[@]} -gt 0 ] || targets=(call_sequence state_bytes fmi3_sequence exchange_sequence)
 
 tools="$PWD/target/tools"
 cargo_fuzz="$tools/bin/cargo-fuzz"
@@ -47,7 +49,8 @@ for target in "${targets[@]}"; do
         call_sequence) max_len=512 ;;
         state_bytes) max_len=4096 ;;
         fmi3_sequence) max_len=512 ;;
-        *) echo "unknown target '$target' (call_sequence, state_bytes or fmi3_sequence)" >&2; exit 2 ;;
+        exchange_sequence) max_len=512 ;;
+        *) echo "unknown target '$target' (call_sequence, state_bytes, fmi3_sequence or exchange_sequence)" >&2; exit 2 ;;
     esac
     found="../target/fuzz-corpus/$target"
     mkdir -p "$found"

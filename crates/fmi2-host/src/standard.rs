@@ -392,3 +392,137 @@ pub mod fmi3 {
         }
     }
 }
+
+/// FMI 2.0's Model Exchange calling sequence (FMI 2.0.4 §3.2.3), for the matrix and fuzz tests of
+/// the FMUs' Model Exchange side: the interface's states and, for each function an importer calls,
+/// where it may be called and where it leads.
+pub mod model_exchange {
+    /// The non-fatal states of Model Exchange's state machine.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+    pub enum State {
+        Instantiated,
+        InitializationMode,
+        EventMode,
+        ContinuousTimeMode,
+        Terminated,
+        Error,
+    }
+    use State::*;
+
+    pub const STATES: [State; 6] = [Instantiated, InitializationMode, EventMode, ContinuousTimeMode, Terminated, Error];
+
+    impl State {
+        /// From the machine-state byte of the layer's FMU-state format (7 and 8 are Model Exchange's own).
+        pub fn from_layer_byte(byte: u8) -> Option<State> {
+            Some(match byte {
+                0 => Instantiated,
+                1 => InitializationMode,
+                4 => Terminated,
+                5 => Error,
+                7 => EventMode,
+                8 => ContinuousTimeMode,
+                _ => return None,
+            })
+        }
+    }
+
+    #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+    pub enum Function {
+        SetDebugLogging,
+        SetupExperiment,
+        EnterInitializationMode,
+        ExitInitializationMode,
+        Terminate,
+        Reset,
+        GetReal,
+        GetInteger,
+        SetReal,
+        SetInteger,
+        GetFmuState,
+        SetFmuState,
+        GetDirectionalDerivative,
+        EnterEventMode,
+        NewDiscreteStates,
+        EnterContinuousTimeMode,
+        CompletedIntegratorStep,
+        SetTime,
+        SetContinuousStates,
+        GetDerivatives,
+        GetEventIndicators,
+        GetContinuousStates,
+        GetNominalsOfContinuousStates,
+        /// Co-Simulation's: never allowed in Model Exchange.
+        DoStep,
+        SetRealInputDerivatives,
+    }
+    use Function::*;
+
+    pub const FUNCTIONS: [Function; 25] = [
+        SetDebugLogging,
+        SetupExperiment,
+        EnterInitializationMode,
+        ExitInitializationMode,
+        Terminate,
+        Reset,
+        GetReal,
+        GetInteger,
+        SetReal,
+        SetInteger,
+        GetFmuState,
+        SetFmuState,
+        GetDirectionalDerivative,
+        EnterEventMode,
+        NewDiscreteStates,
+        EnterContinuousTimeMode,
+        CompletedIntegratorStep,
+        SetTime,
+        SetContinuousStates,
+        GetDerivatives,
+        GetEventIndicators,
+        GetContinuousStates,
+        GetNominalsOfContinuousStates,
+        DoStep,
+        SetRealInputDerivatives,
+    ];
+
+    impl Function {
+        pub fn c_name(self) -> String {
+            format!("fmi2{self:?}").replace("FmuState", "FMUstate")
+        }
+
+        /// Where the function may be called. A Real (an input) may be set in continuous-time mode,
+        /// an Integer not; which variable may be set where is its variability's matter.
+        pub fn allowed(self) -> &'static [State] {
+            match self {
+                SetDebugLogging | Reset | GetFmuState | SetFmuState => &STATES,
+                SetupExperiment | EnterInitializationMode => &[Instantiated],
+                ExitInitializationMode => &[InitializationMode],
+                Terminate => &[EventMode, ContinuousTimeMode],
+                GetReal | GetInteger | GetDirectionalDerivative | GetEventIndicators | GetContinuousStates => {
+                    &[InitializationMode, EventMode, ContinuousTimeMode, Terminated, Error]
+                }
+                SetReal => &[Instantiated, InitializationMode, EventMode, ContinuousTimeMode],
+                SetInteger => &[Instantiated, InitializationMode, EventMode],
+                EnterEventMode => &[EventMode, ContinuousTimeMode],
+                NewDiscreteStates | EnterContinuousTimeMode => &[EventMode],
+                CompletedIntegratorStep | SetContinuousStates => &[ContinuousTimeMode],
+                SetTime => &[EventMode, ContinuousTimeMode],
+                GetDerivatives => &[EventMode, ContinuousTimeMode, Terminated, Error],
+                GetNominalsOfContinuousStates => &[Instantiated, EventMode, ContinuousTimeMode, Terminated, Error],
+                DoStep | SetRealInputDerivatives => &[],
+            }
+        }
+
+        /// The state after the call succeeds in `state`.
+        pub fn next_state(self, state: State) -> State {
+            match self {
+                EnterInitializationMode => InitializationMode,
+                ExitInitializationMode | EnterEventMode => EventMode,
+                EnterContinuousTimeMode => ContinuousTimeMode,
+                Terminate => Terminated,
+                Reset => Instantiated,
+                _ => state,
+            }
+        }
+    }
+}

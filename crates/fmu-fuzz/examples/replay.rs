@@ -7,8 +7,9 @@ fn main() {
         Some("call_sequence") => fmu_fuzz::call_sequence,
         Some("state_bytes") => fmu_fuzz::state_bytes,
         Some("fmi3_sequence") => fmu_fuzz::fmi3_sequence,
+        Some("exchange_sequence") => fmu_fuzz::exchange_sequence,
         _ => {
-            eprintln!("usage: replay call_sequence|state_bytes|fmi3_sequence FILE...");
+            eprintln!("usage: replay call_sequence|state_bytes|fmi3_sequence|exchange_sequence FILE...");
             std::process::exit(2);
         }
     };

@@ -19,6 +19,7 @@
 //! input does: `FMU_FUZZ_TRACE=1 cargo run -p fmu-fuzz --example replay -- <target> <file>`.
 
 pub mod capture;
+pub mod exchange_sequence;
 pub mod fmi3_sequence;
 pub mod input;
 pub mod models;
@@ -37,6 +38,13 @@ pub fn call_sequence(data: &[u8]) {
 pub fn fmi3_sequence(data: &[u8]) {
     capture::install();
     fmi3_sequence::World::new().run(&mut input::Input::new(data));
+}
+
+/// Interprets `data` as fmi2* calls on a Model Exchange instance (see [`exchange_sequence`]) and
+/// checks every answer against FMI 2.0's Model Exchange calling sequence.
+pub fn exchange_sequence(data: &[u8]) {
+    capture::install();
+    exchange_sequence::World::new().run(&mut input::Input::new(data));
 }
 
 /// Interprets `data` as a serialized FMU state (see [`state_bytes`](mod@state_bytes)) and checks

@@ -72,6 +72,11 @@ fn state_bytes_corpus() {
 }
 
 #[test]
+fn exchange_sequence_corpus() {
+    replay("exchange_sequence", fmu_fuzz::exchange_sequence);
+}
+
+#[test]
 fn fmi3_sequence_corpus() {
     replay("fmi3_sequence", fmu_fuzz::fmi3_sequence);
 }

@@ -1,7 +1,7 @@
 //! The call-sequence matrix of Model Exchange: the FMI 2.0 functions a Model Exchange importer
 //! calls, with valid arguments, on an instance of the shutter made for Model Exchange, in each of
 //! the interface's non-fatal states. The table below is written from FMI 2.0.4 §3.2.3 (the state
-//! machine of Model Exchange), not from the layer's masks. Allowed → fmi2OK and the state the
+//! machine of Model Exchange; `fmi2_host::standard::model_exchange`), not from the layer's masks. Allowed → fmi2OK and the state the
 //! standard prescribes; not allowed → fmi2Error, a log line naming the function and saying the
 //! sequence was illegal, and the error state. Co-Simulation's own functions are illegal in every
 //! state of a Model Exchange instance.
@@ -10,120 +10,9 @@ use crate::common::*;
 use fmi2_host::sys::*;
 use fmi2_host::{status_name, Instance, Instantiation, ERROR, OK};
 
-/// The states of FMI 2.0's Model Exchange state machine but fatal.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum MeState {
-    Instantiated,
-    InitializationMode,
-    EventMode,
-    ContinuousTimeMode,
-    Terminated,
-    Error,
-}
-use MeState::*;
-
-const STATES: [MeState; 6] = [Instantiated, InitializationMode, EventMode, ContinuousTimeMode, Terminated, Error];
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Call {
-    SetDebugLogging,
-    SetupExperiment,
-    EnterInitializationMode,
-    ExitInitializationMode,
-    Terminate,
-    Reset,
-    GetReal,
-    GetInteger,
-    SetReal,
-    SetInteger,
-    GetFmuState,
-    SetFmuState,
-    GetDirectionalDerivative,
-    EnterEventMode,
-    NewDiscreteStates,
-    EnterContinuousTimeMode,
-    CompletedIntegratorStep,
-    SetTime,
-    SetContinuousStates,
-    GetDerivatives,
-    GetEventIndicators,
-    GetContinuousStates,
-    GetNominalsOfContinuousStates,
-    // Co-Simulation's: never allowed in Model Exchange.
-    DoStep,
-    SetRealInputDerivatives,
-}
+use fmi2_host::standard::model_exchange::{Function as Call, State as MeState, FUNCTIONS as CALLS, STATES};
 use Call::*;
-
-const CALLS: [Call; 25] = [
-    SetDebugLogging,
-    SetupExperiment,
-    EnterInitializationMode,
-    ExitInitializationMode,
-    Terminate,
-    Reset,
-    GetReal,
-    GetInteger,
-    SetReal,
-    SetInteger,
-    GetFmuState,
-    SetFmuState,
-    GetDirectionalDerivative,
-    EnterEventMode,
-    NewDiscreteStates,
-    EnterContinuousTimeMode,
-    CompletedIntegratorStep,
-    SetTime,
-    SetContinuousStates,
-    GetDerivatives,
-    GetEventIndicators,
-    GetContinuousStates,
-    GetNominalsOfContinuousStates,
-    DoStep,
-    SetRealInputDerivatives,
-];
-
-impl Call {
-    fn c_name(self) -> String {
-        format!("fmi2{self:?}").replace("FmuState", "FMUstate")
-    }
-
-    /// FMI 2.0.4 §3.2.3's table: where each function may be called. A Real (the input) may be set
-    /// in continuous-time mode, an Integer not. (Which variable may be set where is a matter of its
-    /// variability, which `bad_values` checks: fmi2SetInteger is made with no values here.)
-    fn allowed(self) -> &'static [MeState] {
-        match self {
-            SetDebugLogging | Reset | GetFmuState | SetFmuState => &STATES,
-            SetupExperiment => &[Instantiated],
-            EnterInitializationMode => &[Instantiated],
-            ExitInitializationMode => &[InitializationMode],
-            Terminate => &[EventMode, ContinuousTimeMode],
-            GetReal | GetInteger | GetDirectionalDerivative | GetEventIndicators | GetContinuousStates => {
-                &[InitializationMode, EventMode, ContinuousTimeMode, Terminated, Error]
-            }
-            SetReal => &[Instantiated, InitializationMode, EventMode, ContinuousTimeMode],
-            SetInteger => &[Instantiated, InitializationMode, EventMode],
-            EnterEventMode => &[EventMode, ContinuousTimeMode],
-            NewDiscreteStates | EnterContinuousTimeMode => &[EventMode],
-            CompletedIntegratorStep | SetContinuousStates => &[ContinuousTimeMode],
-            SetTime => &[EventMode, ContinuousTimeMode],
-            GetDerivatives => &[EventMode, ContinuousTimeMode, Terminated, Error],
-            GetNominalsOfContinuousStates => &[Instantiated, EventMode, ContinuousTimeMode, Terminated, Error],
-            DoStep | SetRealInputDerivatives => &[],
-        }
-    }
-
-    fn next(self, state: MeState) -> MeState {
-        match self {
-            EnterInitializationMode => InitializationMode,
-            ExitInitializationMode | EnterEventMode => EventMode,
-            EnterContinuousTimeMode => ContinuousTimeMode,
-            Terminate => Terminated,
-            Reset => Instantiated,
-            _ => state,
-        }
-    }
-}
+use MeState::*;
 
 fn instance(prefix: &str) -> Instance<'static> {
     let target = shutter();
@@ -164,15 +53,8 @@ fn me_state(fmu: &Instance) -> MeState {
     let bytes = fmu.serialize_fmu_state(state).expect("a state just handed out serializes");
     assert_eq!(fmu.free_fmu_state(&mut state), OK);
     let guid_len = u32::from_le_bytes(bytes[12..16].try_into().unwrap()) as usize;
-    match bytes[16 + guid_len] {
-        0 => Instantiated,
-        1 => InitializationMode,
-        4 => Terminated,
-        5 => Error,
-        7 => EventMode,
-        8 => ContinuousTimeMode,
-        other => panic!("machine state byte {other} in a Model Exchange instance"),
-    }
+    let byte = bytes[16 + guid_len];
+    MeState::from_layer_byte(byte).unwrap_or_else(|| panic!("machine state byte {byte} in a Model Exchange instance"))
 }
 
 const STATE_COUNT: usize = 11;
@@ -247,7 +129,7 @@ fn every_model_exchange_call_in_every_state_answers_as_the_standard_says() {
             let status = call(&fmu, function);
             let log: Vec<String> = fmu.messages()[before..].iter().map(|m| m.text.clone()).collect();
             let allowed = function.allowed().contains(&state);
-            let (wanted, next) = if allowed { (OK, function.next(state)) } else { (ERROR, Error) };
+            let (wanted, next) = if allowed { (OK, function.next_state(state)) } else { (ERROR, Error) };
             let mut problems = Vec::new();
             if status != wanted {
                 problems.push(format!("returned {} instead of {}", status_name(status), status_name(wanted)));
@@ -271,7 +153,7 @@ fn every_model_exchange_call_in_every_state_answers_as_the_standard_says() {
 
 #[test]
 fn the_model_exchange_table_is_the_standards() {
-    // Spot checks of §3.2.3 entries that a careless transcription gets wrong.
+    // Spot checks of §3.2.3 entries that a careless transcription of the table gets wrong.
     assert!(GetEventIndicators.allowed().contains(&InitializationMode) && !GetDerivatives.allowed().contains(&InitializationMode));
     assert!(GetNominalsOfContinuousStates.allowed().contains(&Instantiated));
     assert!(SetReal.allowed().contains(&ContinuousTimeMode) && !SetInteger.allowed().contains(&ContinuousTimeMode));

@@ -168,8 +168,17 @@ impl PointingExchange {
 
     /// Each state's size in ordinary operation: a mode's static response to a unit load on its
     /// strongest input, and its rate at the mode's frequency; the integrals as the LOS those give,
-    /// held over the window.
+    /// held over the window. Always positive and finite: gains at the edge of the doubles saturate
+    /// at the largest one.
     pub fn nominals(&self) -> Vec<f64> {
+        let mut nominals = self.raw_nominals();
+        for v in &mut nominals {
+            *v = if v.is_finite() { v.max(f64::MIN_POSITIVE) } else { f64::MAX };
+        }
+        nominals
+    }
+
+    fn raw_nominals(&self) -> Vec<f64> {
         let n = self.modes.len();
         let static_eta: Vec<f64> =
             self.modes.iter().map(|m| m.b.iter().fold(0.0_f64, |a, b| a.max(b.abs())).max(1e-300) / (m.omega * m.omega)).collect();
@@ -353,6 +362,11 @@ mod tests {
 
     #[test]
     fn nominals_are_positive_and_a_snapshot_restores_the_run() {
+        // Gains at the edge of the doubles saturate instead of overflowing.
+        let mut extreme = PointingParameters::default();
+        extreme.modes[2].input_gain[1] = f64::MAX;
+        let nominals = PointingExchange::new(&extreme).unwrap().nominals();
+        assert!(nominals.iter().all(|v| v.is_finite() && *v > 0.0), "{nominals:?}");
         let p = PointingParameters::default();
         let mut m = PointingExchange::new(&p).unwrap();
         assert!(m.nominals().iter().all(|v| *v > 0.0 && v.is_finite()), "{:?}", m.nominals());

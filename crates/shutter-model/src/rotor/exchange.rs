@@ -163,13 +163,11 @@ impl ExchangeModel {
     }
 
     /// Back to a snapshot of a model with the same parameters and drive; an error (and no change)
-    /// for one holding a non-finite value.
+    /// for one holding a non-finite value. (The time may be before the last event: a host may set
+    /// it back, and its state must still come back.)
     pub fn restore(&mut self, snapshot: &ExchangeSnapshot) -> Result<(), String> {
-        if !(snapshot.time_s.is_finite() && snapshot.event_time_s.is_finite() && snapshot.event_time_s <= snapshot.time_s) {
-            return Err(format!(
-                "time {} s and last event {} s: allowed finite values, the event not after the time",
-                snapshot.time_s, snapshot.event_time_s
-            ));
+        if !(snapshot.time_s.is_finite() && snapshot.event_time_s.is_finite()) {
+            return Err(format!("time {} s and last event {} s: allowed finite values", snapshot.time_s, snapshot.event_time_s));
         }
         self.set_state(&snapshot.state)?;
         self.time_s = snapshot.event_time_s;
@@ -252,10 +250,14 @@ mod tests {
         assert_eq!(restored.next_time_event_s(), Some(corner), "the line at rest, until its corner");
         assert_ne!(restored.derivatives(), original.derivatives());
 
-        let unordered = ExchangeSnapshot { event_time_s: snapshot.time_s + 1.0, ..snapshot };
-        let message = restored.restore(&unordered).unwrap_err();
-        assert!(message.contains("the event not after the time"), "{message}");
+        let broken = ExchangeSnapshot { event_time_s: f64::NAN, ..snapshot };
+        let message = restored.restore(&broken).unwrap_err();
+        assert!(message.contains("allowed finite values"), "{message}");
         assert_eq!(restored.snapshot(), before_the_ramp, "a refused snapshot changes nothing");
+        // A host that set the time back before the last event gets that state back too.
+        let set_back = ExchangeSnapshot { time_s: snapshot.event_time_s - 1e-3, ..snapshot };
+        restored.restore(&set_back).unwrap();
+        assert_eq!(restored.snapshot(), set_back);
     }
 
     /// A host that stops at each time event, handles it, and steps in between integrates the default
