@@ -52,20 +52,23 @@ def model_exchange(path, **options):
     return fmpy.simulate_fmu(str(path), fmi_type="ModelExchange", output=LOADS, output_interval=1e-3, **options)
 
 
+@pytest.mark.parametrize("model,states", (("ShutterMicrovibration", 11), ("TelescopePointing", 2 * 4 + 5)))
 @pytest.mark.parametrize("version", NAMES)
-def test_fmpy_validates_the_archive_with_both_interfaces(packaged, version):
-    path = packaged / NAMES[version]
+def test_fmpy_validates_the_archives_with_both_interfaces(packaged, version, model, states):
+    path = packaged / (model + ("-fmi3" if version == "fmi3" else "") + ".fmu")
     assert validate_fmu(str(path)) == []
     md = fmpy.read_model_description(str(path))
     assert md.modelExchange is not None and md.coSimulation is not None
-    assert len(md.derivatives) == 11
+    assert len(md.derivatives) == states
 
 
+@pytest.mark.parametrize("model", ("ShutterMicrovibration", "TelescopePointing"))
 @pytest.mark.parametrize("version", NAMES)
-def test_fmutools_checker_accepts_the_archive_with_both_interfaces(packaged, version):
+def test_fmutools_checker_accepts_the_archives_with_both_interfaces(packaged, version, model):
     """fmu-manipulation-toolbox's `fmutool -check`: the FMI XSD of the version and its semantic
     checks (variabilities, initial and start values, ModelStructure's outputs and derivatives)."""
-    check = subprocess.run([str(REPO / ".venv" / "bin" / "fmutool"), "-input", str(packaged / NAMES[version]), "-check"],
+    name = model + ("-fmi3" if version == "fmi3" else "") + ".fmu"
+    check = subprocess.run([str(REPO / ".venv" / "bin" / "fmutool"), "-input", str(packaged / name), "-check"],
                            capture_output=True, text=True)
     log = check.stdout + check.stderr
     assert check.returncode == 0, log

@@ -307,6 +307,106 @@ fn null_arrays_and_implausible_lengths_are_refused_by_name() {
     report("NULL arrays and lengths", cases);
 }
 
+/// The same for Model Exchange's calls, on a shutter instance in continuous-time mode: a NULL
+/// where an array or an output belongs, an array of another length than the model's 11 states, an
+/// implausible length, a non-finite state or time: fmi2Error naming what was wrong, nothing read or
+/// written, the error state.
+#[test]
+fn model_exchange_calls_refuse_null_arrays_wrong_lengths_and_non_finite_values_by_name() {
+    let info = shutter_fmi::shutter::model_info();
+    let states = info.continuous_states();
+    let derivative = info.variables.iter().find(|v| v.derivative_of == Some(states[1])).unwrap().value_reference;
+    let known = states[1];
+    let (null, null_mut) = (std::ptr::null::<f64>(), std::ptr::null_mut::<f64>());
+    let n = states.len();
+    let huge = usize::MAX;
+    let calls: Vec<(&str, Call, &str)> = vec![
+        (
+            "SetContinuousStates x = NULL",
+            Box::new(move |f: &Instance| unsafe { f.lib().raw().fmi2SetContinuousStates(f.component(), null, n) }),
+            "x is NULL",
+        ),
+        ("SetContinuousStates nx = 10", Box::new(move |f: &Instance| f.set_continuous_states(&[0.0; 10])), "nx = 10, but the model has 11"),
+        ("SetContinuousStates NaN", Box::new(move |f: &Instance| f.set_continuous_states(&[f64::NAN; 11])), "must be finite"),
+        (
+            "SetContinuousStates nx huge",
+            Box::new(move |f: &Instance| unsafe { f.lib().raw().fmi2SetContinuousStates(f.component(), [0.0].as_ptr(), huge) }),
+            "implausible",
+        ),
+        (
+            "GetDerivatives NULL",
+            Box::new(move |f: &Instance| unsafe { f.lib().raw().fmi2GetDerivatives(f.component(), null_mut, n) }),
+            "derivatives is NULL",
+        ),
+        ("GetDerivatives nx = 12", Box::new(move |f: &Instance| f.get_derivatives(&mut [0.0; 12])), "nx = 12"),
+        (
+            "GetContinuousStates NULL",
+            Box::new(move |f: &Instance| unsafe { f.lib().raw().fmi2GetContinuousStates(f.component(), null_mut, n) }),
+            "x is NULL",
+        ),
+        (
+            "GetNominalsOfContinuousStates NULL",
+            Box::new(move |f: &Instance| unsafe { f.lib().raw().fmi2GetNominalsOfContinuousStates(f.component(), null_mut, n) }),
+            "x_nominal is NULL",
+        ),
+        (
+            "GetEventIndicators ni = 1",
+            Box::new(move |f: &Instance| unsafe { f.lib().raw().fmi2GetEventIndicators(f.component(), [0.0].as_mut_ptr(), 1) }),
+            "no event indicators",
+        ),
+        ("SetTime NaN", Box::new(move |f: &Instance| f.set_time(f64::NAN)), "allowed a finite value"),
+        (
+            "CompletedIntegratorStep enterEventMode = NULL",
+            Box::new(move |f: &Instance| unsafe {
+                f.lib().raw().fmi2CompletedIntegratorStep(f.component(), 1, std::ptr::null_mut(), &mut 0)
+            }),
+            "enterEventMode is NULL",
+        ),
+        (
+            "GetDirectionalDerivative dvUnknown = NULL",
+            Box::new(move |f: &Instance| unsafe {
+                f.lib().raw().fmi2GetDirectionalDerivative(f.component(), &derivative, 1, &known, 1, &1.0, std::ptr::null_mut())
+            }),
+            "dvUnknown is NULL",
+        ),
+        (
+            "GetDirectionalDerivative a parameter as known",
+            Box::new(move |f: &Instance| unsafe {
+                let preload = shutter_fmi::shutter::value_reference("bearing.preload").unwrap();
+                f.lib().raw().fmi2GetDirectionalDerivative(f.component(), &derivative, 1, &preload, 1, &1.0, &mut 0.0)
+            }),
+            "neither a continuous state nor an input",
+        ),
+        (
+            "GetDirectionalDerivative seed NaN",
+            Box::new(move |f: &Instance| unsafe {
+                f.lib().raw().fmi2GetDirectionalDerivative(f.component(), &derivative, 1, &known, 1, &f64::NAN, &mut 0.0)
+            }),
+            "seed[0] = NaN",
+        ),
+    ];
+    let mut cases = 0;
+    for (what, call, word) in &calls {
+        let target = shutter();
+        let name = unique("me-null-args");
+        let how = fmi2_host::Instantiation::model_exchange(&name, target.guid);
+        let fmu = Instance::instantiate(target.lib, &how).expect("a Model Exchange instance");
+        for (step, status) in [
+            ("fmi2SetupExperiment", fmu.setup_experiment(None, 0.0, None)),
+            ("fmi2EnterInitializationMode", fmu.enter_initialization_mode()),
+            ("fmi2ExitInitializationMode", fmu.exit_initialization_mode()),
+            ("fmi2EnterContinuousTimeMode", fmu.enter_continuous_time_mode()),
+        ] {
+            expect(status, OK, &fmu, step);
+        }
+        cases += 1;
+        let status = call(&fmu);
+        refused(&fmu, status, what, &[word]);
+    }
+    assert_eq!(cases, 14);
+    report("Model Exchange: NULL arrays, lengths and non-finite values", cases);
+}
+
 // ---- value references ---------------------------------------------------------------------------
 
 #[test]
