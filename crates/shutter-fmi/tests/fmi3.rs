@@ -401,3 +401,74 @@ fn every_settable_float64_of_both_models_refuses_values_outside_its_range_and_no
     eprintln!("FMI 3.0 bad-value sweep: {cases} cases");
     assert!(cases > 300, "{cases} cases");
 }
+
+/// Model Exchange's calls through FMI 3.0 refuse NULL arrays, wrong lengths and non-finite values
+/// by name, each on a fresh instance in continuous-time mode; the same calls with good arguments
+/// answer fmi3OK.
+#[test]
+fn model_exchange_calls_refuse_bad_arguments_by_name() {
+    let (name, token) = (CString::new("me-bad").unwrap(), CString::new(shutter::guid()).unwrap());
+    let fresh = || {
+        let c = unsafe {
+            instantiate_model_exchange(
+                MODELS,
+                name.as_ptr(),
+                token.as_ptr(),
+                std::ptr::null(),
+                false,
+                std::ptr::null_mut(),
+                Some(log_message),
+            )
+        };
+        assert!(!c.is_null(), "{}", last_message());
+        unsafe {
+            assert_eq!(enter_initialization_mode(c, false, 0.0, 0.0, false, 0.0), fmi3Status_fmi3OK);
+            assert_eq!(exit_initialization_mode(c), fmi3Status_fmi3OK);
+            assert_eq!(enter_continuous_time_mode(c), fmi3Status_fmi3OK);
+        }
+        c
+    };
+    let info = shutter::model_info();
+    let states = info.continuous_states();
+    let n = states.len();
+    let derivative = info.variables.iter().find(|v| v.derivative_of == Some(states[1])).unwrap().value_reference;
+    let known = states[1];
+    let mut x = vec![0.0; n + 1];
+    type BadCall = Box<dyn Fn(fmi3Instance, &mut [f64]) -> fmi3Status>;
+    let cases: Vec<(&str, BadCall)> = vec![
+        ("continuousStates is NULL", Box::new(move |c, _| unsafe { set_continuous_states(c, std::ptr::null(), n) })),
+        ("nx = 12, but the model has 11", Box::new(move |c, x| unsafe { set_continuous_states(c, x.as_ptr(), n + 1) })),
+        (
+            "values must be finite",
+            Box::new(move |c, x| unsafe {
+                x[0] = f64::NAN;
+                set_continuous_states(c, x.as_ptr(), n)
+            }),
+        ),
+        ("derivatives is NULL", Box::new(move |c, _| unsafe { get_continuous_state_derivatives(c, std::ptr::null_mut(), n) })),
+        ("nominals is NULL", Box::new(move |c, _| unsafe { get_nominals_of_continuous_states(c, std::ptr::null_mut(), n) })),
+        ("allowed a finite value", Box::new(move |c, _| unsafe { set_time(c, f64::INFINITY) })),
+        (
+            "sensitivity is NULL",
+            Box::new(move |c, _| unsafe { get_directional_derivative(c, &derivative, 1, &known, 1, &1.0, 1, std::ptr::null_mut(), 1) }),
+        ),
+    ];
+    for (words, call) in &cases {
+        let c = fresh();
+        x.iter_mut().for_each(|v| *v = 0.0);
+        assert_eq!(call(c, &mut x), fmi3Status_fmi3Error, "{words}");
+        assert!(last_message().contains(words), "{words}: {}", last_message());
+        unsafe { free_instance(c) };
+    }
+    // Good arguments pass.
+    let c = fresh();
+    let mut out = vec![0.0; n];
+    unsafe {
+        assert_eq!(get_continuous_states(c, out.as_mut_ptr(), n), fmi3Status_fmi3OK);
+        assert_eq!(set_continuous_states(c, out.as_ptr(), n), fmi3Status_fmi3OK);
+        assert_eq!(get_continuous_state_derivatives(c, out.as_mut_ptr(), n), fmi3Status_fmi3OK);
+        let mut sensitivity = 0.0;
+        assert_eq!(get_directional_derivative(c, &derivative, 1, &known, 1, &1.0, 1, &mut sensitivity, 1), fmi3Status_fmi3OK);
+        free_instance(c);
+    }
+}
