@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="ShutterMicrovibration" guid="{422361e9-fa59-5e78-a3b0-e7377c17e606}" description="Micro-vibration of the CSST survey-camera shutter: a rigid 5-DOF shaft on a preloaded pair of angular-contact ball bearings with Hertzian contacts, blade and cage imbalance; outputs the loads a force plate under the housing reads" author="shutter-fmu developers" version="0.1.0" license="MIT OR Apache-2.0" generationTool="shutter-fmu 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="ShutterMicrovibration" guid="{22c670ed-4e9e-5215-930e-75479ced85fd}" description="Micro-vibration of the CSST survey-camera shutter: a rigid 5-DOF shaft on a preloaded pair of angular-contact ball bearings with Hertzian contacts, blade and cage imbalance; outputs the loads a force plate under the housing reads" author="shutter-fmu developers" version="0.1.0" license="MIT OR Apache-2.0" generationTool="shutter-fmu 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <ModelExchange modelIdentifier="ShutterMicrovibration" needsExecutionTool="false" completedIntegratorStepNotNeeded="true" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <CoSimulation modelIdentifier="ShutterMicrovibration" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="true" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
@@ -373,27 +373,27 @@
   </ModelVariables>
   <ModelStructure>
     <Outputs>
-      <Unknown index="2" dependencies=""/>
-      <Unknown index="3" dependencies=""/>
-      <Unknown index="4" dependencies=""/>
-      <Unknown index="5" dependencies="1 89"/>
-      <Unknown index="6" dependencies=""/>
-      <Unknown index="7" dependencies=""/>
-      <Unknown index="8" dependencies=""/>
-      <Unknown index="9" dependencies=""/>
-      <Unknown index="10" dependencies=""/>
-      <Unknown index="11" dependencies=""/>
-      <Unknown index="12" dependencies=""/>
-      <Unknown index="13" dependencies=""/>
-      <Unknown index="14" dependencies="1"/>
-      <Unknown index="15" dependencies=""/>
-      <Unknown index="16" dependencies=""/>
-      <Unknown index="83" dependencies=""/>
-      <Unknown index="84" dependencies=""/>
-      <Unknown index="85" dependencies=""/>
-      <Unknown index="86" dependencies=""/>
-      <Unknown index="87" dependencies=""/>
-      <Unknown index="88" dependencies=""/>
+      <Unknown index="2" dependencies="8 9 10 11 12 13 90 91 92 93 94"/>
+      <Unknown index="3" dependencies="8 9 10 11 12 13 90 91 92 93 94"/>
+      <Unknown index="4" dependencies="8 9 10 11 12 13 90 91 92 93 94"/>
+      <Unknown index="5" dependencies="1 8 9 10 11 12 13 89 90 91 92 93 94"/>
+      <Unknown index="6" dependencies="8 9 10 11 12 13 90 91 92 93 94"/>
+      <Unknown index="7" dependencies="8 9 10 11 12 13 90 91 92 93 94"/>
+      <Unknown index="8" dependencies="8 9 10 11 12 13 90 91 92 93 94"/>
+      <Unknown index="9" dependencies="8 9 10 11 12 13 90 91 92 93 94"/>
+      <Unknown index="10" dependencies="8 9 10 11 12 13 90 91 92 93 94"/>
+      <Unknown index="11" dependencies="8 9 10 11 12 13 90 91 92 93 94"/>
+      <Unknown index="12" dependencies="8 9 10 11 12 13 90 91 92 93 94"/>
+      <Unknown index="13" dependencies="8 9 10 11 12 13 90 91 92 93 94"/>
+      <Unknown index="14" dependencies="1 8 9 10 11 12 13 90 91 92 93 94"/>
+      <Unknown index="15" dependencies="8 9 10 11 12 13 90 91 92 93 94"/>
+      <Unknown index="16" dependencies="8 9 10 11 12 13 90 91 92 93 94"/>
+      <Unknown index="83" dependencies="8 9 10 11 12 13 90 91 92 93 94"/>
+      <Unknown index="84" dependencies="8 9 10 11 12 13 90 91 92 93 94"/>
+      <Unknown index="85" dependencies="8 9 10 11 12 13 90 91 92 93 94"/>
+      <Unknown index="86" dependencies="8 9 10 11 12 13 90 91 92 93 94"/>
+      <Unknown index="87" dependencies="8 9 10 11 12 13 90 91 92 93 94"/>
+      <Unknown index="88" dependencies="8 9 10 11 12 13 90 91 92 93 94"/>
     </Outputs>
     <Derivatives>
       <Unknown index="14"/>

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="TelescopePointing" guid="{4a454589-6a01-56b2-9ce6-85bf4ddb7629}" description="Modal line-of-sight model of a telescope driven by the shutter's mount loads: LOS jitter over an exposure and the resulting PSF R_EE80 and ellipticity against their budgets. Default modes are illustrative; package it with your finite-element modes (package --chain --structure FILE)" author="shutter-fmu developers" version="0.1.0" license="MIT OR Apache-2.0" generationTool="shutter-fmu 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="TelescopePointing" guid="{a3cfdbd7-1141-5f44-a594-29a29f0f4e79}" description="Modal line-of-sight model of a telescope driven by the shutter's mount loads: LOS jitter over an exposure and the resulting PSF R_EE80 and ellipticity against their budgets. Default modes are illustrative; package it with your finite-element modes (package --chain --structure FILE)" author="shutter-fmu developers" version="0.1.0" license="MIT OR Apache-2.0" generationTool="shutter-fmu 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <ModelExchange modelIdentifier="TelescopePointing" needsExecutionTool="false" completedIntegratorStepNotNeeded="true" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <CoSimulation modelIdentifier="TelescopePointing" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="true" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
@@ -289,14 +289,14 @@
   </ModelVariables>
   <ModelStructure>
     <Outputs>
-      <Unknown index="7" dependencies=""/>
-      <Unknown index="8" dependencies=""/>
-      <Unknown index="9" dependencies=""/>
-      <Unknown index="10" dependencies=""/>
-      <Unknown index="11" dependencies=""/>
-      <Unknown index="12" dependencies=""/>
-      <Unknown index="13" dependencies=""/>
-      <Unknown index="14" dependencies=""/>
+      <Unknown index="7" dependencies="61 62 63 64 65 66 67 68 69 70 71 72 73"/>
+      <Unknown index="8" dependencies="61 62 63 64 65 66 67 68 69 70 71 72 73"/>
+      <Unknown index="9" dependencies="61 62 63 64 65 66 67 68 69 70 71 72 73"/>
+      <Unknown index="10" dependencies="61 62 63 64 65 66 67 68 69 70 71 72 73"/>
+      <Unknown index="11" dependencies="61 62 63 64 65 66 67 68 69 70 71 72 73"/>
+      <Unknown index="12" dependencies="61 62 63 64 65 66 67 68 69 70 71 72 73"/>
+      <Unknown index="13" dependencies="61 62 63 64 65 66 67 68 69 70 71 72 73"/>
+      <Unknown index="14" dependencies="61 62 63 64 65 66 67 68 69 70 71 72 73"/>
     </Outputs>
     <Derivatives>
       <Unknown index="65"/>

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="3.0" modelName="ShutterMicrovibration" instantiationToken="{422361e9-fa59-5e78-a3b0-e7377c17e606}" description="Micro-vibration of the CSST survey-camera shutter: a rigid 5-DOF shaft on a preloaded pair of angular-contact ball bearings with Hertzian contacts, blade and cage imbalance; outputs the loads a force plate under the housing reads" author="shutter-fmu developers" version="0.1.0" license="MIT OR Apache-2.0" generationTool="shutter-fmu 0.1.0" variableNamingConvention="structured">
+<fmiModelDescription fmiVersion="3.0" modelName="ShutterMicrovibration" instantiationToken="{22c670ed-4e9e-5215-930e-75479ced85fd}" description="Micro-vibration of the CSST survey-camera shutter: a rigid 5-DOF shaft on a preloaded pair of angular-contact ball bearings with Hertzian contacts, blade and cage imbalance; outputs the loads a force plate under the housing reads" author="shutter-fmu developers" version="0.1.0" license="MIT OR Apache-2.0" generationTool="shutter-fmu 0.1.0" variableNamingConvention="structured">
   <ModelExchange modelIdentifier="ShutterMicrovibration" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUState="true" canSerializeFMUState="true" providesDirectionalDerivatives="true" providesAdjointDerivatives="false" providesPerElementDependencies="false" needsCompletedIntegratorStep="false" providesEvaluateDiscreteStates="false"/>
   <CoSimulation modelIdentifier="ShutterMicrovibration" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUState="true" canSerializeFMUState="true" providesDirectionalDerivatives="false" providesAdjointDerivatives="false" providesPerElementDependencies="false" canHandleVariableCommunicationStepSize="true" maxOutputDerivativeOrder="0" providesIntermediateUpdate="false" mightReturnEarlyFromDoStep="false" hasEventMode="false" providesEvaluateDiscreteStates="false"/>
   <UnitDefinitions>
@@ -195,27 +195,27 @@
     <Float64 name="der(shaft.theta_z,2)" valueReference="98" description="second time derivative of the shaft's tilt about z at O" causality="local" variability="continuous" initial="calculated" unit="rad/s2" derivative="93"/>
   </ModelVariables>
   <ModelStructure>
-    <Output valueReference="1" dependencies=""/>
-    <Output valueReference="2" dependencies=""/>
-    <Output valueReference="3" dependencies=""/>
-    <Output valueReference="4" dependencies="0 88"/>
-    <Output valueReference="5" dependencies=""/>
-    <Output valueReference="6" dependencies=""/>
-    <Output valueReference="7" dependencies=""/>
-    <Output valueReference="8" dependencies=""/>
-    <Output valueReference="9" dependencies=""/>
-    <Output valueReference="10" dependencies=""/>
-    <Output valueReference="11" dependencies=""/>
-    <Output valueReference="12" dependencies=""/>
-    <Output valueReference="13" dependencies="0"/>
-    <Output valueReference="14" dependencies=""/>
-    <Output valueReference="15" dependencies=""/>
-    <Output valueReference="82" dependencies=""/>
-    <Output valueReference="83" dependencies=""/>
-    <Output valueReference="84" dependencies=""/>
-    <Output valueReference="85" dependencies=""/>
-    <Output valueReference="86" dependencies=""/>
-    <Output valueReference="87" dependencies=""/>
+    <Output valueReference="1"/>
+    <Output valueReference="2"/>
+    <Output valueReference="3"/>
+    <Output valueReference="4"/>
+    <Output valueReference="5"/>
+    <Output valueReference="6"/>
+    <Output valueReference="7"/>
+    <Output valueReference="8"/>
+    <Output valueReference="9"/>
+    <Output valueReference="10"/>
+    <Output valueReference="11"/>
+    <Output valueReference="12"/>
+    <Output valueReference="13"/>
+    <Output valueReference="14"/>
+    <Output valueReference="15"/>
+    <Output valueReference="82"/>
+    <Output valueReference="83"/>
+    <Output valueReference="84"/>
+    <Output valueReference="85"/>
+    <Output valueReference="86"/>
+    <Output valueReference="87"/>
     <ContinuousStateDerivative valueReference="13"/>
     <ContinuousStateDerivative valueReference="89"/>
     <ContinuousStateDerivative valueReference="90"/>

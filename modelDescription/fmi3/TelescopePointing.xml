@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="3.0" modelName="TelescopePointing" instantiationToken="{4a454589-6a01-56b2-9ce6-85bf4ddb7629}" description="Modal line-of-sight model of a telescope driven by the shutter's mount loads: LOS jitter over an exposure and the resulting PSF R_EE80 and ellipticity against their budgets. Default modes are illustrative; package it with your finite-element modes (package --chain --structure FILE)" author="shutter-fmu developers" version="0.1.0" license="MIT OR Apache-2.0" generationTool="shutter-fmu 0.1.0" variableNamingConvention="structured">
+<fmiModelDescription fmiVersion="3.0" modelName="TelescopePointing" instantiationToken="{a3cfdbd7-1141-5f44-a594-29a29f0f4e79}" description="Modal line-of-sight model of a telescope driven by the shutter's mount loads: LOS jitter over an exposure and the resulting PSF R_EE80 and ellipticity against their budgets. Default modes are illustrative; package it with your finite-element modes (package --chain --structure FILE)" author="shutter-fmu developers" version="0.1.0" license="MIT OR Apache-2.0" generationTool="shutter-fmu 0.1.0" variableNamingConvention="structured">
   <ModelExchange modelIdentifier="TelescopePointing" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUState="true" canSerializeFMUState="true" providesDirectionalDerivatives="false" providesAdjointDerivatives="false" providesPerElementDependencies="false" needsCompletedIntegratorStep="false" providesEvaluateDiscreteStates="false"/>
   <CoSimulation modelIdentifier="TelescopePointing" needsExecutionTool="false" canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUState="true" canSerializeFMUState="true" providesDirectionalDerivatives="false" providesAdjointDerivatives="false" providesPerElementDependencies="false" canHandleVariableCommunicationStepSize="true" maxOutputDerivativeOrder="0" providesIntermediateUpdate="false" mightReturnEarlyFromDoStep="false" hasEventMode="false" providesEvaluateDiscreteStates="false"/>
   <UnitDefinitions>
@@ -125,14 +125,14 @@
     <Float64 name="der(exposure.los_square_integral_yy)" valueReference="81" description="los.y² inside the exposure window, 0 outside" causality="local" variability="continuous" initial="calculated" unit="arcsec2" derivative="72"/>
   </ModelVariables>
   <ModelStructure>
-    <Output valueReference="6" dependencies=""/>
-    <Output valueReference="7" dependencies=""/>
-    <Output valueReference="8" dependencies=""/>
-    <Output valueReference="9" dependencies=""/>
-    <Output valueReference="10" dependencies=""/>
-    <Output valueReference="11" dependencies=""/>
-    <Output valueReference="12" dependencies=""/>
-    <Output valueReference="13" dependencies=""/>
+    <Output valueReference="6"/>
+    <Output valueReference="7"/>
+    <Output valueReference="8"/>
+    <Output valueReference="9"/>
+    <Output valueReference="10"/>
+    <Output valueReference="11"/>
+    <Output valueReference="12"/>
+    <Output valueReference="13"/>
     <ContinuousStateDerivative valueReference="64"/>
     <ContinuousStateDerivative valueReference="65"/>
     <ContinuousStateDerivative valueReference="66"/>

@@ -452,10 +452,14 @@ def test_fmu_state_rollback(fmu_dir, model_description, source):
 
 
 def test_direct_feedthrough_of_shaft_speed(fmu_dir, model_description):
-    """shaft.speed declares a direct dependency on omega (ModelStructure): fmi2GetReal must show a new
-    input at once, not only after the next fmi2DoStep (it once did)."""
-    dependencies = {o.variable.name: [d.name for d in (o.dependencies or [])] for o in model_description.outputs}
-    assert dependencies["shaft.speed"] == ["omega"]
+    """shaft.speed declares a direct dependency on omega (ModelStructure; beside the continuous
+    states, the knowns of Model Exchange): fmi2GetReal must show a new input at once, not only after
+    the next fmi2DoStep (it once did)."""
+    inputs = {o.variable.name: [d.name for d in (o.dependencies or []) if d.causality == "input"] for o in model_description.outputs}
+    assert inputs["shaft.speed"] == ["omega"] and inputs["Mx"] == ["omega", "omega_dot"] and inputs["Fy"] == []
+    states = {d.variable.derivative.name for d in model_description.derivatives}
+    speed = next(o for o in model_description.outputs if o.variable.name == "shaft.speed")
+    assert states <= {d.name for d in speed.dependencies}
     slave, vr = new_slave(fmu_dir, model_description, "feedthrough", 0)
     try:
         slave.doStep(0.0, 1e-3)

@@ -71,3 +71,28 @@ fn choices_are_enumerations_whose_items_are_their_labels() {
     assert!(v3.contains(&format!("<EnumerationType name=\"solver.method.choices\">{items}\n    </EnumerationType>")), "{v3}");
     assert!(v3.contains(&format!("declaredType=\"solver.method.choices\" start=\"{}\"/>", start.unwrap())));
 }
+
+/// In Model Exchange the continuous states are knowns: FMI 2.0's Outputs list each output's
+/// dependencies as the inputs it follows at once and every state (by index); FMI 3.0 leaves the
+/// attribute out (every known), since importers read a list of value references differently
+/// (OMSimulator as FMI 2.0-style indices).
+#[test]
+fn outputs_depend_on_the_states_in_model_exchange() {
+    for info in [shutter::model_info(), pointing::model_info()] {
+        assert!(info.capabilities.model_exchange);
+        let index = |vr: u32| info.variables.iter().position(|v| v.value_reference == vr).unwrap() + 1;
+        let states: Vec<usize> = info.continuous_states().iter().map(|vr| index(*vr)).collect();
+        let v2 = info.model_description_xml();
+        let outputs = &v2[v2.find("<Outputs>").unwrap()..v2.find("</Outputs>").unwrap()];
+        for v in info.variables.iter().filter(|v| v.causality == fmi_slave::Causality::Output) {
+            let mut knowns: Vec<usize> = v.output_dependencies.iter().map(|vr| index(*vr)).chain(states.iter().copied()).collect();
+            knowns.sort_unstable();
+            let listed = knowns.iter().map(usize::to_string).collect::<Vec<_>>().join(" ");
+            let entry = format!("<Unknown index=\"{}\" dependencies=\"{listed}\"/>", index(v.value_reference));
+            assert!(outputs.contains(&entry), "{}: {entry} not in {outputs}", v.name);
+        }
+        let v3 = info.model_description_xml_fmi3();
+        assert!(v3.contains("<Output valueReference=") && !v3.contains("<Output valueReference=\"0\" dependencies"));
+        assert!(!v3.lines().any(|l| l.trim_start().starts_with("<Output ") && l.contains("dependencies")), "{}", info.model_identifier);
+    }
+}

@@ -289,9 +289,13 @@ impl<'a> Document<'a> {
             .variables
             .iter()
             .filter(|v| v.causality == Causality::Output)
+            // `dependencies` is written only where it says something every importer reads alike: an
+            // empty list (no direct feedthrough) in a Co-Simulation-only model. A list of value
+            // references is read as FMI 2.0-style indices by some importers (OMSimulator), and in
+            // Model Exchange every output depends on the states: absent means "on every known".
             .map(|v| Unknown {
                 value_reference: v.value_reference,
-                dependencies: Some(v.output_dependencies.iter().map(u32::to_string).collect::<Vec<_>>().join(" ")),
+                dependencies: (!c.model_exchange && v.output_dependencies.is_empty()).then(String::new),
             })
             .collect();
         let derivatives = info
