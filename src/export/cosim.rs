@@ -63,6 +63,12 @@ pub struct Connection {
     pub to: (String, String),
 }
 
+/// OMSimulator's namespace for its annotations (as its own SSPs declare it).
+const OMS_NAMESPACE: &str = "https://raw.githubusercontent.com/OpenModelica/OMSimulator/master/schema/oms.xsd";
+/// The tolerance OMSimulator's fixed-step master is given (its own default); the FMUs' solvers take
+/// theirs from their parameters, not from the master.
+const OMS_RELATIVE_TOLERANCE: f64 = 1e-4;
+
 /// The experiment the system descriptions announce.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Experiment {
@@ -195,6 +201,8 @@ mod ssd {
         pub ns_ssd: &'static str,
         #[serde(rename = "@xmlns:ssc")]
         pub ns_ssc: &'static str,
+        #[serde(rename = "@xmlns:oms")]
+        pub ns_oms: &'static str,
         #[serde(rename = "@version")]
         pub version: &'static str,
         #[serde(rename = "@name")]
@@ -218,6 +226,46 @@ mod ssd {
         pub elements: Elements,
         #[serde(rename = "ssd:Connections")]
         pub connections: Connections,
+        #[serde(rename = "ssd:Annotations")]
+        pub annotations: SystemAnnotations,
+    }
+
+    /// The root system's vendor annotation that OMSimulator needs to load an SSP at all: its
+    /// fixed-step master and step (an `ssc:Annotation`, which other tools skip).
+    #[derive(Serialize)]
+    pub struct SystemAnnotations {
+        #[serde(rename = "ssc:Annotation")]
+        pub annotation: OpenModelicaAnnotation,
+    }
+
+    #[derive(Serialize)]
+    pub struct OpenModelicaAnnotation {
+        #[serde(rename = "@type")]
+        pub kind: &'static str,
+        #[serde(rename = "oms:Annotations")]
+        pub annotations: OmsAnnotations,
+    }
+
+    #[derive(Serialize)]
+    pub struct OmsAnnotations {
+        #[serde(rename = "oms:SimulationInformation")]
+        pub simulation: SimulationInformation,
+    }
+
+    #[derive(Serialize)]
+    pub struct SimulationInformation {
+        #[serde(rename = "oms:FixedStepMaster")]
+        pub master: FixedStepMaster,
+    }
+
+    #[derive(Serialize)]
+    pub struct FixedStepMaster {
+        #[serde(rename = "@description")]
+        pub description: &'static str,
+        #[serde(rename = "@stepSize")]
+        pub step_size: f64,
+        #[serde(rename = "@relativeTolerance")]
+        pub relative_tolerance: f64,
     }
 
     #[derive(Serialize)]
@@ -446,6 +494,7 @@ pub fn ssd_xml(
     let description = ssd::Description {
         ns_ssd: "http://ssp-standard.org/SSP1/SystemStructureDescription",
         ns_ssc: "http://ssp-standard.org/SSP1/SystemStructureCommon",
+        ns_oms: OMS_NAMESPACE,
         version: "1.0",
         name: name.to_string(),
         system: ssd::System {
@@ -453,6 +502,20 @@ pub fn ssd_xml(
             connectors: system_connectors,
             elements: ssd::Elements { components: elements },
             connections: ssd::Connections { connections: wires },
+            annotations: ssd::SystemAnnotations {
+                annotation: ssd::OpenModelicaAnnotation {
+                    kind: "org.openmodelica",
+                    annotations: ssd::OmsAnnotations {
+                        simulation: ssd::SimulationInformation {
+                            master: ssd::FixedStepMaster {
+                                description: "oms-ma",
+                                step_size: experiment.step_s,
+                                relative_tolerance: OMS_RELATIVE_TOLERANCE,
+                            },
+                        },
+                    },
+                },
+            },
         },
         units: ssp_units(components.iter().map(|c| c.info), &units.iter().map(String::as_str).collect::<Vec<_>>()),
         experiment: ssd::Experiment { start: experiment.start_s, stop: experiment.stop_s },
@@ -775,6 +838,13 @@ mod tests {
         assert!(nested.contains(r#"<ssd:Connection startElement="pointing" startConnector="psf.ree80" endConnector="psf.ree80"/>"#));
         assert!(nested.contains(r#"<ssd:Connection startConnector="omega_dot" endElement="shutter" endConnector="omega_dot"/>"#));
         assert_eq!(nested.matches("<ssd:Connection ").count(), connections.len() + 2 + interface.outputs.len());
+        // OMSimulator's annotation closes the root system, with the experiment's step.
+        for ssd in [&flat, &nested] {
+            let annotation = r#"<ssd:Annotations><ssc:Annotation type="org.openmodelica"><oms:Annotations><oms:SimulationInformation><oms:FixedStepMaster description="oms-ma" stepSize="0.0001" relativeTolerance="0.0001"/></oms:SimulationInformation></oms:Annotations></ssc:Annotation></ssd:Annotations></ssd:System>"#;
+            let compact: String = ssd.lines().map(str::trim).collect();
+            assert!(compact.contains(annotation), "{ssd}");
+            assert!(ssd.contains(r#"xmlns:oms="https://raw.githubusercontent.com/OpenModelica/OMSimulator/master/schema/oms.xsd""#));
+        }
         // Connector units are defined once at the end, with their exponents.
         assert!(nested.contains(r#"<ssc:Unit name="rad/s">"#) && nested.contains(r#"<ssc:Real unit="arcsec"/>"#));
         assert_eq!(flat.matches("<ssc:Unit ").count(), nested.matches("<ssc:Unit ").count());
