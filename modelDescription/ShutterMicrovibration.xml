@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="ShutterMicrovibration" guid="{22c670ed-4e9e-5215-930e-75479ced85fd}" description="Micro-vibration of the CSST survey-camera shutter: a rigid 5-DOF shaft on a preloaded pair of angular-contact ball bearings with Hertzian contacts, blade and cage imbalance; outputs the loads a force plate under the housing reads" author="shutter-fmu developers" version="0.1.0" license="MIT OR Apache-2.0" generationTool="shutter-fmu 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="ShutterMicrovibration" guid="{bed7a6b2-7b0f-54da-a2f7-9a85bfbc9f50}" description="Micro-vibration of the CSST survey-camera shutter: a rigid 5-DOF shaft on a preloaded pair of angular-contact ball bearings with Hertzian contacts, blade and cage imbalance; outputs the loads a force plate under the housing reads" author="shutter-fmu developers" version="0.1.0" license="MIT OR Apache-2.0" generationTool="shutter-fmu 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <ModelExchange modelIdentifier="ShutterMicrovibration" needsExecutionTool="false" completedIntegratorStepNotNeeded="true" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <CoSimulation modelIdentifier="ShutterMicrovibration" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="true" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
@@ -340,34 +340,34 @@
     <ScalarVariable name="omega_dot" valueReference="88" description="nominal shaft acceleration ω̇_nom (used when drive.source = 0): the slope of omega's line from the instant they are set, until set again; 0 holds omega. Connect the derivative of the speed connected to omega: Mx and the imbalance's tangential load follow it, and in Model Exchange it is the only source of ω̇. A slope set by fmi2SetRealInputDerivatives after omega takes its place" causality="input" variability="continuous">
       <Real unit="rad/s2" start="0"/>
     </ScalarVariable>
-    <ScalarVariable name="der(shaft.x)" valueReference="89" description="rate of change of the shaft's axial displacement at O (a continuous state)" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="shaft.velocity.x" valueReference="89" description="rate of change of the shaft's axial displacement at O (a continuous state)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" derivative="8"/>
     </ScalarVariable>
-    <ScalarVariable name="der(shaft.y)" valueReference="90" description="rate of change of the shaft's radial displacement along y at O (a continuous state)" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="shaft.velocity.y" valueReference="90" description="rate of change of the shaft's radial displacement along y at O (a continuous state)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" derivative="9"/>
     </ScalarVariable>
-    <ScalarVariable name="der(shaft.z)" valueReference="91" description="rate of change of the shaft's radial displacement along z at O (a continuous state)" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="shaft.velocity.z" valueReference="91" description="rate of change of the shaft's radial displacement along z at O (a continuous state)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" derivative="10"/>
     </ScalarVariable>
-    <ScalarVariable name="der(shaft.theta_y)" valueReference="92" description="rate of change of the shaft's tilt about y at O (a continuous state)" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="shaft.velocity.theta_y" valueReference="92" description="rate of change of the shaft's tilt about y at O (a continuous state)" causality="local" variability="continuous" initial="calculated">
       <Real unit="rad/s" derivative="11"/>
     </ScalarVariable>
-    <ScalarVariable name="der(shaft.theta_z)" valueReference="93" description="rate of change of the shaft's tilt about z at O (a continuous state)" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="shaft.velocity.theta_z" valueReference="93" description="rate of change of the shaft's tilt about z at O (a continuous state)" causality="local" variability="continuous" initial="calculated">
       <Real unit="rad/s" derivative="12"/>
     </ScalarVariable>
-    <ScalarVariable name="der(shaft.x,2)" valueReference="94" description="second time derivative of the shaft's axial displacement at O" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(shaft.velocity.x)" valueReference="94" description="second time derivative of the shaft's axial displacement at O" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="90"/>
     </ScalarVariable>
-    <ScalarVariable name="der(shaft.y,2)" valueReference="95" description="second time derivative of the shaft's radial displacement along y at O" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(shaft.velocity.y)" valueReference="95" description="second time derivative of the shaft's radial displacement along y at O" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="91"/>
     </ScalarVariable>
-    <ScalarVariable name="der(shaft.z,2)" valueReference="96" description="second time derivative of the shaft's radial displacement along z at O" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(shaft.velocity.z)" valueReference="96" description="second time derivative of the shaft's radial displacement along z at O" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="92"/>
     </ScalarVariable>
-    <ScalarVariable name="der(shaft.theta_y,2)" valueReference="97" description="second time derivative of the shaft's tilt about y at O" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(shaft.velocity.theta_y)" valueReference="97" description="second time derivative of the shaft's tilt about y at O" causality="local" variability="continuous" initial="calculated">
       <Real unit="rad/s2" derivative="93"/>
     </ScalarVariable>
-    <ScalarVariable name="der(shaft.theta_z,2)" valueReference="98" description="second time derivative of the shaft's tilt about z at O" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(shaft.velocity.theta_z)" valueReference="98" description="second time derivative of the shaft's tilt about z at O" causality="local" variability="continuous" initial="calculated">
       <Real unit="rad/s2" derivative="94"/>
     </ScalarVariable>
   </ModelVariables>

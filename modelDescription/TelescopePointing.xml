@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="TelescopePointing" guid="{a3cfdbd7-1141-5f44-a594-29a29f0f4e79}" description="Modal line-of-sight model of a telescope driven by the shutter's mount loads: LOS jitter over an exposure and the resulting PSF R_EE80 and ellipticity against their budgets. Default modes are illustrative; package it with your finite-element modes (package --chain --structure FILE)" author="shutter-fmu developers" version="0.1.0" license="MIT OR Apache-2.0" generationTool="shutter-fmu 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="TelescopePointing" guid="{9eb8d8f5-29e0-5a2e-b915-aff0b2d51125}" description="Modal line-of-sight model of a telescope driven by the shutter's mount loads: LOS jitter over an exposure and the resulting PSF R_EE80 and ellipticity against their budgets. Default modes are illustrative; package it with your finite-element modes (package --chain --structure FILE)" author="shutter-fmu developers" version="0.1.0" license="MIT OR Apache-2.0" generationTool="shutter-fmu 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <ModelExchange modelIdentifier="TelescopePointing" needsExecutionTool="false" completedIntegratorStepNotNeeded="true" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <CoSimulation modelIdentifier="TelescopePointing" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="true" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
@@ -232,16 +232,16 @@
     <ScalarVariable name="mode[4].eta" valueReference="63" description="mode 4: modal coordinate η (a continuous state)" causality="local" variability="continuous" initial="calculated">
       <Real/>
     </ScalarVariable>
-    <ScalarVariable name="der(mode[1].eta)" valueReference="64" description="mode 1: modal rate η̇ (a continuous state)" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="mode[1].eta_rate" valueReference="64" description="mode 1: modal rate η̇ (a continuous state)" causality="local" variability="continuous" initial="calculated">
       <Real derivative="61"/>
     </ScalarVariable>
-    <ScalarVariable name="der(mode[2].eta)" valueReference="65" description="mode 2: modal rate η̇ (a continuous state)" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="mode[2].eta_rate" valueReference="65" description="mode 2: modal rate η̇ (a continuous state)" causality="local" variability="continuous" initial="calculated">
       <Real derivative="62"/>
     </ScalarVariable>
-    <ScalarVariable name="der(mode[3].eta)" valueReference="66" description="mode 3: modal rate η̇ (a continuous state)" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="mode[3].eta_rate" valueReference="66" description="mode 3: modal rate η̇ (a continuous state)" causality="local" variability="continuous" initial="calculated">
       <Real derivative="63"/>
     </ScalarVariable>
-    <ScalarVariable name="der(mode[4].eta)" valueReference="67" description="mode 4: modal rate η̇ (a continuous state)" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="mode[4].eta_rate" valueReference="67" description="mode 4: modal rate η̇ (a continuous state)" causality="local" variability="continuous" initial="calculated">
       <Real derivative="64"/>
     </ScalarVariable>
     <ScalarVariable name="exposure.los_integral_x" valueReference="68" description="time integral of los.x over the exposure window so far (a continuous state; Model Exchange)" causality="local" variability="continuous" initial="calculated">
@@ -259,16 +259,16 @@
     <ScalarVariable name="exposure.los_square_integral_yy" valueReference="72" description="time integral of los.y² over the exposure window so far (a continuous state; Model Exchange)" causality="local" variability="continuous" initial="calculated">
       <Real unit="arcsec2.s"/>
     </ScalarVariable>
-    <ScalarVariable name="der(mode[1].eta,2)" valueReference="73" description="mode 1: modal acceleration η̈" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(mode[1].eta_rate)" valueReference="73" description="mode 1: modal acceleration η̈" causality="local" variability="continuous" initial="calculated">
       <Real derivative="65"/>
     </ScalarVariable>
-    <ScalarVariable name="der(mode[2].eta,2)" valueReference="74" description="mode 2: modal acceleration η̈" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(mode[2].eta_rate)" valueReference="74" description="mode 2: modal acceleration η̈" causality="local" variability="continuous" initial="calculated">
       <Real derivative="66"/>
     </ScalarVariable>
-    <ScalarVariable name="der(mode[3].eta,2)" valueReference="75" description="mode 3: modal acceleration η̈" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(mode[3].eta_rate)" valueReference="75" description="mode 3: modal acceleration η̈" causality="local" variability="continuous" initial="calculated">
       <Real derivative="67"/>
     </ScalarVariable>
-    <ScalarVariable name="der(mode[4].eta,2)" valueReference="76" description="mode 4: modal acceleration η̈" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(mode[4].eta_rate)" valueReference="76" description="mode 4: modal acceleration η̈" causality="local" variability="continuous" initial="calculated">
       <Real derivative="68"/>
     </ScalarVariable>
     <ScalarVariable name="der(exposure.los_integral_x)" valueReference="77" description="los.x inside the exposure window, 0 outside" causality="local" variability="continuous" initial="calculated">

@@ -74,11 +74,14 @@ const WINDOW_ROWS: [(&str, &str, &str, &str); WINDOW_STATES] = [
     ("exposure.los_square_integral_yy", "arcsec2.s", "arcsec2", "los.y²"),
 ];
 
-/// Model Exchange's states and derivatives of `n` modes named `prefix`mode[k]: ηₖ, der(ηₖ) (a state
-/// and ηₖ's derivative), the window's integrals, then der(ηₖ,2) and the integrands. The order of
-/// the derivatives is the FMI state order, [`PointingExchange`]'s: every η, every η̇, the integrals.
+/// Model Exchange's states and derivatives of `n` modes named `prefix`mode[k]: ηₖ, then η̇ₖ
+/// (`eta_rate`, a state and ηₖ's derivative), the window's integrals, then der(η̇ₖ) and the
+/// integrands. The order of the derivatives is the FMI state order, [`PointingExchange`]'s: every
+/// η, every η̇, the integrals. (The rate has a name of its own so that no name needs FMI's
+/// der(name,2), whose comma breaks the CSV headers importers write.)
 fn exchange_rows(prefix: &str, n: usize) -> Vec<Row<Role>> {
     let eta = |k: usize| format!("{prefix}mode[{}].eta", k + 1);
+    let rate = |k: usize| format!("{prefix}mode[{}].eta_rate", k + 1);
     let mut rows = Vec::new();
     for k in 0..n {
         rows.push(Row::state(
@@ -92,7 +95,7 @@ fn exchange_rows(prefix: &str, n: usize) -> Vec<Row<Role>> {
         rows.push(
             Row::state(
                 Role::State(n + k),
-                format!("der({})", eta(k)),
+                rate(k),
                 format!("mode {}: modal rate η̇ (a continuous state)", k + 1),
                 real("", None, None, None, None),
             )
@@ -111,11 +114,11 @@ fn exchange_rows(prefix: &str, n: usize) -> Vec<Row<Role>> {
         rows.push(
             Row::state(
                 Role::StateDerivative(n + k),
-                format!("der({},2)", eta(k)),
+                format!("der({})", rate(k)),
                 format!("mode {}: modal acceleration η̈", k + 1),
                 real("", None, None, None, None),
             )
-            .derivative_of(format!("der({})", eta(k))),
+            .derivative_of(rate(k)),
         );
     }
     for (i, (name, _, unit, what)) in WINDOW_ROWS.iter().enumerate() {

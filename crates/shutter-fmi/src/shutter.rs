@@ -112,7 +112,7 @@ const DEGREES_OF_FREEDOM: [(&str, &str, &str); 5] = [
 ];
 
 /// Model Exchange's continuous states in their FMI order (the order of their derivatives in the
-/// variable table: der(shaft.angle) = shaft.speed comes first, then the velocities, then the
+/// variable table: shaft.speed (the angle's) comes first, then the velocities, then the
 /// accelerations) as indices into the model's state [q, q̇, α].
 const FMI_STATE_ORDER: [usize; STATE_LEN] = [ANGLE, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9];
 
@@ -248,11 +248,14 @@ fn definition() -> Definition<Role> {
     // Mx is the drive's reaction −I_p ω̇, and with ripple ω̇ has a part proportional to ω_nom.
     let mx = rows.iter().position(|r| r.variable.name == "Mx").expect("the plate's Mx is an output");
     rows[mx].variable.output_dependencies = vec![input_vr, omega_dot_vr];
+    // The velocities are states with names of their own (shaft.velocity.x …), so that no name
+    // needs FMI's der(name,2), whose comma breaks the CSV headers importers write (OMSimulator's).
+    let velocity = |state: &str| state.replacen("shaft.", "shaft.velocity.", 1);
     for (i, (state, unit, direction)) in DEGREES_OF_FREEDOM.iter().enumerate() {
         rows.push(
             Row::state(
                 Role::Velocity(i),
-                format!("der({state})"),
+                velocity(state),
                 format!("rate of change of the shaft's {direction} at O (a continuous state)"),
                 real(&format!("{unit}/s"), None, None, None, None),
             )
@@ -263,11 +266,11 @@ fn definition() -> Definition<Role> {
         rows.push(
             Row::state(
                 Role::Acceleration(i),
-                format!("der({state},2)"),
+                format!("der({})", velocity(state)),
                 format!("second time derivative of the shaft's {direction} at O"),
                 real(&format!("{unit}/s2"), None, None, None, None),
             )
-            .derivative_of(format!("der({state})")),
+            .derivative_of(velocity(state)),
         );
     }
     let d = defaults.drive;

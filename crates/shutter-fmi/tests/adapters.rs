@@ -213,7 +213,7 @@ fn the_shutter_declares_its_eleven_states_and_their_derivatives() {
     let info = shutter_info();
     assert!(info.capabilities.model_exchange);
     let coordinates = ["shaft.x", "shaft.y", "shaft.z", "shaft.theta_y", "shaft.theta_z"];
-    let velocities: Vec<String> = coordinates.iter().map(|c| format!("der({c})")).collect();
+    let velocities: Vec<String> = coordinates.iter().map(|c| c.replacen("shaft.", "shaft.velocity.", 1)).collect();
     let names: Vec<&str> = std::iter::once("shaft.angle").chain(coordinates).chain(velocities.iter().map(String::as_str)).collect();
     let states: Vec<&str> = info.continuous_states().iter().map(|vr| info.variables[*vr as usize].name.as_str()).collect();
     assert_eq!(states, names);
@@ -226,8 +226,11 @@ fn the_shutter_declares_its_eleven_states_and_their_derivatives() {
         assert_eq!(derivative.variability, fmi_slave::Variability::Continuous, "{}", derivative.name);
         let per_second = if unit(state).ends_with("/s") { format!("{}2", unit(state)) } else { format!("{}/s", unit(state)) };
         assert_eq!(unit(derivative), per_second, "{} of {}", derivative.name, state.name);
-        let expected = if state.name == "shaft.angle" { "shaft.speed".to_string() } else { format!("der({})", state.name) };
-        let expected = expected.replace("der(der(", "der(").replace("))", ",2)");
+        let expected = match state.name.as_str() {
+            "shaft.angle" => "shaft.speed".to_string(),
+            velocity if velocity.starts_with("shaft.velocity.") => format!("der({velocity})"),
+            position => position.replacen("shaft.", "shaft.velocity.", 1),
+        };
         assert_eq!(derivative.name, expected);
     }
 }

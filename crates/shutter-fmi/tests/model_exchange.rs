@@ -81,8 +81,8 @@ impl Host {
 
 /// 5 ms into the stroke's ramp, the variables an importer reads are the host's state and
 /// derivatives in the order the description gives them: shaft.angle and shaft.x … shaft.theta_z
-/// are states 0 … 5, der(shaft.x) … the velocities 6 … 10; shaft.speed is der(shaft.angle) and the
-/// accelerations der(shaft.x,2) … are the velocities' derivatives.
+/// are states 0 … 5, shaft.velocity.x … the velocities 6 … 10; shaft.speed is the angle's derivative
+/// and der(shaft.velocity.x) … are the velocities'.
 #[test]
 fn the_variables_an_importer_reads_are_the_hosts_state_and_derivatives() {
     let drive = Parameters::default().drive;
@@ -98,9 +98,10 @@ fn the_variables_an_importer_reads_are_the_hosts_state_and_derivatives() {
     assert_eq!(slave.get_real(vr("shaft.speed")).unwrap(), dx[0]);
     for (i, name) in names.iter().enumerate() {
         assert_eq!(slave.get_real(vr(name)).unwrap(), host.x[1 + i], "{name}");
-        assert_eq!(slave.get_real(vr(&format!("der({name})"))).unwrap(), host.x[6 + i], "der({name})");
+        let velocity = name.replacen("shaft.", "shaft.velocity.", 1);
+        assert_eq!(slave.get_real(vr(&velocity)).unwrap(), host.x[6 + i], "{velocity}");
         assert_eq!(dx[1 + i], host.x[6 + i], "the derivative of {name} is its velocity");
-        assert_eq!(slave.get_real(vr(&format!("der({name},2)"))).unwrap(), dx[6 + i], "der({name},2)");
+        assert_eq!(slave.get_real(vr(&format!("der({velocity})"))).unwrap(), dx[6 + i], "der({velocity})");
     }
     assert!(host.x[1..6].iter().any(|v| *v != 0.0), "the ramp moves the shaft: {:?}", &host.x[1..6]);
     let mut nominals = [0.0; STATES];
@@ -343,7 +344,7 @@ fn the_pointing_model_in_model_exchange_reads_the_co_simulation_figures() {
     }
     assert!(stepped.get_real(vr("jitter.rms_x")).unwrap() > 1e-6, "the loads move the LOS");
     assert_eq!(exchanged.get_real(vr("mode[2].eta")).unwrap(), x[1]);
-    assert_eq!(exchanged.get_real(vr("der(mode[2].eta)")).unwrap(), x[4 + 1]);
+    assert_eq!(exchanged.get_real(vr("mode[2].eta_rate")).unwrap(), x[4 + 1]);
     assert_eq!(exchanged.get_real(vr("exposure.los_integral_x")).unwrap(), x[8]);
     // The Co-Simulation instance shows the same states, from its exact stepping.
     let integral = stepped.get_real(vr("exposure.los_integral_x")).unwrap();
