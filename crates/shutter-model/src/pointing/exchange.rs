@@ -16,7 +16,6 @@
 
 use super::model::{JitterStatistics, PsfFigures};
 use super::parameters::{PointingError, PointingParameters, LOAD_NAMES};
-use super::psf::{ellipticity, encircled_energy_radius, optical_covariance, EE80};
 use serde::{Deserialize, Serialize};
 
 /// The integrals of the window: S₁ (x, y), S₂ (xx, xy, yy).
@@ -213,40 +212,17 @@ impl PointingExchange {
     pub fn jitter(&self) -> JitterStatistics {
         let t = (self.time_s.min(self.window.1) - self.window.0).max(0.0);
         if t <= 0.0 {
-            return JitterStatistics {
-                mean_arcsec: [0.0; 2],
-                covariance_arcsec2: [[0.0; 2]; 2],
-                rms_x_arcsec: 0.0,
-                rms_y_arcsec: 0.0,
-                duration_s: 0.0,
-            };
+            return JitterStatistics::NONE;
         }
         let s = &self.state[2 * self.modes.len()..];
         let mean = [s[0] / t, s[1] / t];
         let xy = s[3] / t - mean[0] * mean[1];
-        let cov = [[s[2] / t - mean[0] * mean[0], xy], [xy, s[4] / t - mean[1] * mean[1]]];
-        JitterStatistics {
-            mean_arcsec: mean,
-            covariance_arcsec2: cov,
-            rms_x_arcsec: cov[0][0].max(0.0).sqrt(),
-            rms_y_arcsec: cov[1][1].max(0.0).sqrt(),
-            duration_s: t,
-        }
+        JitterStatistics::of(mean, [[s[2] / t - mean[0] * mean[0], xy], [xy, s[4] / t - mean[1] * mean[1]]], t)
     }
 
     /// The PSF figures of the jitter so far, as [`super::PointingModel::psf`] gives them.
     pub fn psf(&self) -> PsfFigures {
-        let o = optical_covariance(self.params.optics_ree80_arcsec);
-        let j = self.jitter().covariance_arcsec2;
-        let cov = [[o[0][0] + j[0][0], o[0][1] + j[0][1]], [o[1][0] + j[1][0], o[1][1] + j[1][1]]];
-        let ree80 = encircled_energy_radius(cov, EE80);
-        let e = ellipticity(cov);
-        PsfFigures {
-            ree80_arcsec: ree80,
-            ellipticity: e,
-            ree80_within_budget: ree80 <= self.params.budget_ree80_arcsec,
-            ellipticity_within_budget: e <= self.params.budget_ellipticity,
-        }
+        PsfFigures::of(&self.params, self.jitter().covariance_arcsec2)
     }
 
     pub fn snapshot(&self) -> PointingExchangeSnapshot {

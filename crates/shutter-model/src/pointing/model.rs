@@ -81,6 +81,28 @@ pub struct JitterStatistics {
     pub duration_s: f64,
 }
 
+impl JitterStatistics {
+    /// Before the window: nothing seen, every figure zero.
+    pub(super) const NONE: Self = JitterStatistics {
+        mean_arcsec: [0.0; 2],
+        covariance_arcsec2: [[0.0; 2]; 2],
+        rms_x_arcsec: 0.0,
+        rms_y_arcsec: 0.0,
+        duration_s: 0.0,
+    };
+
+    /// From the mean and covariance over a window's part of length `duration_s`.
+    pub(super) fn of(mean_arcsec: [f64; 2], covariance_arcsec2: [[f64; 2]; 2], duration_s: f64) -> Self {
+        JitterStatistics {
+            mean_arcsec,
+            covariance_arcsec2,
+            rms_x_arcsec: covariance_arcsec2[0][0].max(0.0).sqrt(),
+            rms_y_arcsec: covariance_arcsec2[1][1].max(0.0).sqrt(),
+            duration_s,
+        }
+    }
+}
+
 /// PSF figures of the exposed image: the optical Gaussian blurred by the jitter.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct PsfFigures {
@@ -88,6 +110,23 @@ pub struct PsfFigures {
     pub ellipticity: f64,
     pub ree80_within_budget: bool,
     pub ellipticity_within_budget: bool,
+}
+
+impl PsfFigures {
+    /// From the optics and a jitter covariance: the Gaussian optical PSF blurred by the jitter
+    /// treated as Gaussian with that covariance, Σ = Σ_optics + Σ_jitter, against the budgets.
+    pub(super) fn of(params: &PointingParameters, jitter_arcsec2: [[f64; 2]; 2]) -> Self {
+        let (o, j) = (optical_covariance(params.optics_ree80_arcsec), jitter_arcsec2);
+        let cov = [[o[0][0] + j[0][0], o[0][1] + j[0][1]], [o[1][0] + j[1][0], o[1][1] + j[1][1]]];
+        let ree80 = encircled_energy_radius(cov, EE80);
+        let e = ellipticity(cov);
+        PsfFigures {
+            ree80_arcsec: ree80,
+            ellipticity: e,
+            ree80_within_budget: ree80 <= params.budget_ree80_arcsec,
+            ellipticity_within_budget: e <= params.budget_ellipticity,
+        }
+    }
 }
 
 /// Everything that evolves: enough to continue bit-identically (FMU get/set state).
@@ -306,40 +345,16 @@ impl PointingModel {
     pub fn jitter(&self) -> JitterStatistics {
         let m = &self.moments;
         if m.duration_s <= 0.0 {
-            return JitterStatistics {
-                mean_arcsec: [0.0; 2],
-                covariance_arcsec2: [[0.0; 2]; 2],
-                rms_x_arcsec: 0.0,
-                rms_y_arcsec: 0.0,
-                duration_s: 0.0,
-            };
+            return JitterStatistics::NONE;
         }
         let t = m.duration_s;
         let off = 0.5 * (m.m2[0][1] + m.m2[1][0]) / t;
-        let cov = [[m.m2[0][0] / t, off], [off, m.m2[1][1] / t]];
-        JitterStatistics {
-            mean_arcsec: m.mean,
-            covariance_arcsec2: cov,
-            rms_x_arcsec: cov[0][0].max(0.0).sqrt(),
-            rms_y_arcsec: cov[1][1].max(0.0).sqrt(),
-            duration_s: t,
-        }
+        JitterStatistics::of(m.mean, [[m.m2[0][0] / t, off], [off, m.m2[1][1] / t]], t)
     }
 
-    /// PSF figures from the optics and the jitter covariance so far: the Gaussian optical PSF blurred
-    /// by the jitter treated as Gaussian with that covariance, Σ = Σ_optics + Σ_jitter.
+    /// PSF figures from the optics and the jitter covariance so far (see [`PsfFigures::of`]).
     pub fn psf(&self) -> PsfFigures {
-        let o = optical_covariance(self.params.optics_ree80_arcsec);
-        let j = self.jitter().covariance_arcsec2;
-        let cov = [[o[0][0] + j[0][0], o[0][1] + j[0][1]], [o[1][0] + j[1][0], o[1][1] + j[1][1]]];
-        let ree80 = encircled_energy_radius(cov, EE80);
-        let e = ellipticity(cov);
-        PsfFigures {
-            ree80_arcsec: ree80,
-            ellipticity: e,
-            ree80_within_budget: ree80 <= self.params.budget_ree80_arcsec,
-            ellipticity_within_budget: e <= self.params.budget_ellipticity,
-        }
+        PsfFigures::of(&self.params, self.jitter().covariance_arcsec2)
     }
 
     /// The evolving state (serde; for FMU get/set state).
