@@ -6,26 +6,14 @@
 //! the function, and the error state (FMI 3.0 "Terminated" after an error); in the fatal state →
 //! fmi3Fatal for everything. The functions are called in-process, as the exports call them.
 
+mod fmi3_support;
+
+use fmi3_support::{calls, log_message, machine_state_byte, status_name, take_log};
 use fmi_slave::fmi3::*;
 use fmi_slave::fmi_sys::fmi3::*;
-use std::cell::RefCell;
-use std::ffi::{CStr, CString};
+use std::ffi::CString;
 
 use fmi2_host::standard::fmi3::{Function, State, State::*};
-
-/// Declares the calls of the matrix and `CALLS`, all of them in order: one list, so that a call
-/// added to the enum is in the matrix too.
-macro_rules! calls {
-    ($($(#[$doc:meta])* $call:ident,)*) => {
-        /// The calls of the matrix, with the arguments each is made with.
-        #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-        enum Call {
-            $($(#[$doc])* $call,)*
-        }
-
-        const CALLS: &[Call] = &[$(Call::$call,)*];
-    };
-}
 
 calls! {
     SetDebugLogging,
@@ -117,19 +105,6 @@ impl Call {
     }
 }
 
-thread_local! {
-    static LOG: RefCell<Vec<String>> = const { RefCell::new(Vec::new()) };
-}
-
-unsafe extern "C" fn log_message(_env: fmi3InstanceEnvironment, _status: fmi3Status, _category: fmi3String, message: fmi3String) {
-    let text = unsafe { CStr::from_ptr(message) }.to_string_lossy().into_owned();
-    LOG.with(|log| log.borrow_mut().push(text));
-}
-
-fn take_log() -> Vec<String> {
-    LOG.with(|log| std::mem::take(&mut *log.borrow_mut()))
-}
-
 fn vr(name: &str) -> u32 {
     shutter_fmi::shutter::model_info().variable_by_name(name).unwrap_or_else(|| panic!("{name}")).value_reference
 }
@@ -183,25 +158,17 @@ fn step(c: fmi3Instance) -> fmi3Status {
     unsafe { do_step(c, 0.0, 1e-3, true, &mut event, &mut terminate, &mut early, &mut last) }
 }
 
-/// The machine-state byte of an FMU state (the layer's documented format, shared with FMI 2.0).
+/// The machine state an FMU state of the instance records; in the fatal state there is none.
 fn machine_state(c: fmi3Instance) -> State {
-    let mut s: fmi3FMUState = std::ptr::null_mut();
-    if unsafe { get_fmu_state(c, &mut s) } == fmi3Status_fmi3Fatal {
-        return Fatal;
-    }
-    let mut size = 0;
-    unsafe { serialized_fmu_state_size(c, s, &mut size) };
-    let mut bytes = vec![0u8; size];
-    unsafe { serialize_fmu_state(c, s, bytes.as_mut_ptr(), size) };
-    unsafe { free_fmu_state(c, &mut s) };
-    let guid_len = u32::from_le_bytes(bytes[12..16].try_into().unwrap()) as usize;
-    match bytes[16 + guid_len] {
-        0 => Instantiated,
-        1 => InitializationMode,
-        2 => StepMode,
-        4 => Terminated,
-        5 => TerminatedAfterError,
-        other => panic!("machine state byte {other}, which FMI 3.0 does not have"),
+    match machine_state_byte(c) {
+        Err(status) if status == fmi3Status_fmi3Fatal => Fatal,
+        Err(status) => panic!("fmi3GetFMUState returned {}", status_name(status)),
+        Ok(0) => Instantiated,
+        Ok(1) => InitializationMode,
+        Ok(2) => StepMode,
+        Ok(4) => Terminated,
+        Ok(5) => TerminatedAfterError,
+        Ok(other) => panic!("machine state byte {other}, which FMI 3.0 does not have"),
     }
 }
 
@@ -280,10 +247,6 @@ fn call(c: fmi3Instance, call: Call) -> fmi3Status {
             Call::SetTime => unsupported(c, "fmi3SetTime", "the FMU implements Co-Simulation only"),
         }
     }
-}
-
-fn status_name(s: fmi3Status) -> &'static str {
-    ["fmi3OK", "fmi3Warning", "fmi3Discard", "fmi3Error", "fmi3Fatal"].get(s as usize).copied().unwrap_or("?")
 }
 
 fn run_matrix(states: &[State]) -> usize {

@@ -9,10 +9,12 @@
 //! not allowed → fmi3Error, a log line naming the function and saying it must not be called, and the
 //! error state. In-process, as the exports call them.
 
+mod fmi3_support;
+
+use fmi3_support::{calls, log_message, machine_state_byte, status_name, take_log};
 use fmi_slave::fmi3::*;
 use fmi_slave::fmi_sys::fmi3::*;
-use std::cell::RefCell;
-use std::ffi::{CStr, CString};
+use std::ffi::CString;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum MeState {
@@ -31,8 +33,7 @@ const SETTABLE: &[MeState] = &STATES;
 /// Initialization Mode, the Initialized super state (Event and Continuous-Time Mode), Terminated.
 const AFTER_INSTANTIATION: &[MeState] = &[InitializationMode, EventMode, ContinuousTimeMode, Terminated, TerminatedAfterError];
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Call {
+calls! {
     SetDebugLogging,
     EnterInitializationMode,
     ExitInitializationMode,
@@ -60,61 +61,9 @@ enum Call {
 }
 use Call::*;
 
-const CALLS: [Call; 24] = [
-    SetDebugLogging,
-    EnterInitializationMode,
-    ExitInitializationMode,
-    EnterEventMode,
-    Terminate,
-    Reset,
-    GetFloat64,
-    SetFloat64Input,
-    SetInt32Empty,
-    GetFMUState,
-    SetFMUState,
-    SerializeFMUState,
-    GetDirectionalDerivative,
-    UpdateDiscreteStates,
-    EnterContinuousTimeMode,
-    CompletedIntegratorStep,
-    SetTime,
-    SetContinuousStates,
-    GetContinuousStateDerivatives,
-    GetEventIndicators,
-    GetContinuousStates,
-    GetNominalsOfContinuousStates,
-    GetNumberOfContinuousStates,
-    DoStep,
-];
-
 impl Call {
-    fn c_name(self) -> &'static str {
-        match self {
-            SetDebugLogging => "fmi3SetDebugLogging",
-            EnterInitializationMode => "fmi3EnterInitializationMode",
-            ExitInitializationMode => "fmi3ExitInitializationMode",
-            EnterEventMode => "fmi3EnterEventMode",
-            Terminate => "fmi3Terminate",
-            Reset => "fmi3Reset",
-            GetFloat64 => "fmi3GetFloat64",
-            SetFloat64Input => "fmi3SetFloat64",
-            SetInt32Empty => "fmi3SetInt32",
-            GetFMUState => "fmi3GetFMUState",
-            SetFMUState => "fmi3SetFMUState",
-            SerializeFMUState => "fmi3SerializeFMUState",
-            GetDirectionalDerivative => "fmi3GetDirectionalDerivative",
-            UpdateDiscreteStates => "fmi3UpdateDiscreteStates",
-            EnterContinuousTimeMode => "fmi3EnterContinuousTimeMode",
-            CompletedIntegratorStep => "fmi3CompletedIntegratorStep",
-            SetTime => "fmi3SetTime",
-            SetContinuousStates => "fmi3SetContinuousStates",
-            GetContinuousStateDerivatives => "fmi3GetContinuousStateDerivatives",
-            GetEventIndicators => "fmi3GetEventIndicators",
-            GetContinuousStates => "fmi3GetContinuousStates",
-            GetNominalsOfContinuousStates => "fmi3GetNominalsOfContinuousStates",
-            GetNumberOfContinuousStates => "fmi3GetNumberOfContinuousStates",
-            DoStep => "fmi3DoStep",
-        }
+    fn c_name(self) -> String {
+        format!("fmi3{}", format!("{self:?}").trim_end_matches("Input").trim_end_matches("Empty"))
     }
 
     fn allowed(self) -> &'static [MeState] {
@@ -158,19 +107,6 @@ impl Call {
     }
 }
 
-thread_local! {
-    static LOG: RefCell<Vec<String>> = const { RefCell::new(Vec::new()) };
-}
-
-unsafe extern "C" fn log_message(_env: fmi3InstanceEnvironment, _status: fmi3Status, _category: fmi3String, message: fmi3String) {
-    let text = unsafe { CStr::from_ptr(message) }.to_string_lossy().into_owned();
-    LOG.with(|log| log.borrow_mut().push(text));
-}
-
-fn take_log() -> Vec<String> {
-    LOG.with(|log| std::mem::take(&mut *log.borrow_mut()))
-}
-
 fn vr(name: &str) -> u32 {
     shutter_fmi::shutter::model_info().variable_by_name(name).unwrap_or_else(|| panic!("{name}")).value_reference
 }
@@ -209,24 +145,16 @@ fn in_state(state: MeState) -> fmi3Instance {
     c
 }
 
-/// The machine-state byte of an FMU state (the layer's format, shared with FMI 2.0).
+/// The machine state an FMU state of the instance records.
 fn machine_state(c: fmi3Instance) -> MeState {
-    let mut s: fmi3FMUState = std::ptr::null_mut();
-    assert_eq!(unsafe { get_fmu_state(c, &mut s) }, fmi3Status_fmi3OK, "{:?}", take_log());
-    let mut size = 0;
-    unsafe { serialized_fmu_state_size(c, s, &mut size) };
-    let mut bytes = vec![0u8; size];
-    unsafe { serialize_fmu_state(c, s, bytes.as_mut_ptr(), size) };
-    unsafe { free_fmu_state(c, &mut s) };
-    let guid_len = u32::from_le_bytes(bytes[12..16].try_into().unwrap()) as usize;
-    match bytes[16 + guid_len] {
-        0 => Instantiated,
-        1 => InitializationMode,
-        4 => Terminated,
-        5 => TerminatedAfterError,
-        7 => EventMode,
-        8 => ContinuousTimeMode,
-        other => panic!("machine state byte {other} in a Model Exchange instance"),
+    match machine_state_byte(c) {
+        Ok(0) => Instantiated,
+        Ok(1) => InitializationMode,
+        Ok(4) => Terminated,
+        Ok(5) => TerminatedAfterError,
+        Ok(7) => EventMode,
+        Ok(8) => ContinuousTimeMode,
+        other => panic!("machine state {other:?} in a Model Exchange instance: {:?}", take_log()),
     }
 }
 
@@ -296,7 +224,7 @@ fn call(c: fmi3Instance, call: Call) -> fmi3Status {
 fn every_model_exchange_call_in_every_state_answers_as_fmi3_says() {
     let mut failures = Vec::new();
     let mut cases = 0;
-    for function in CALLS {
+    for &function in CALLS {
         for state in STATES {
             cases += 1;
             let c = in_state(state);
@@ -307,10 +235,10 @@ fn every_model_exchange_call_in_every_state_answers_as_fmi3_says() {
                 if allowed { (fmi3Status_fmi3OK, function.next(state)) } else { (fmi3Status_fmi3Error, TerminatedAfterError) };
             let mut problems = Vec::new();
             if status != wanted {
-                problems.push(format!("returned {status} instead of {wanted}"));
+                problems.push(format!("returned {} instead of {}", status_name(status), status_name(wanted)));
             }
             if !allowed
-                && !log.iter().any(|m| m.contains(function.c_name()) && (m.contains("must not be called") || m.contains("not provided")))
+                && !log.iter().any(|m| m.contains(&function.c_name()) && (m.contains("must not be called") || m.contains("not provided")))
             {
                 problems.push(format!("no log line says {} was refused here: {log:?}", function.c_name()));
             }
