@@ -543,12 +543,7 @@ impl ShutterSlave {
     /// An exchange model at the start time and state, on the drive's line there.
     #[cold]
     fn build_exchange(&self) -> Result<ExchangeModel, String> {
-        let drive = if self.source == SOURCE_TRAPEZOID {
-            ExchangeDrive::Profile(SpeedProfile::trapezoid(&self.parameters.drive))
-        } else {
-            ExchangeDrive::Input { speed_rad_s: self.omega, accel_rad_s2: self.omega_dot }
-        };
-        let mut model = ExchangeModel::new(&self.parameters, drive).map_err(|e| e.to_string())?;
+        let mut model = new_exchange_model(&self.parameters, self.source, self.omega, self.omega_dot)?;
         model.set_time(self.start_time);
         model.update_discrete_states();
         Ok(model)
@@ -1093,6 +1088,17 @@ impl ShutterSlave {
     }
 }
 
+/// An exchange model of these parameters on the drive `source` names: the built-in stroke, or the
+/// inputs (ω, ω̇).
+fn new_exchange_model(parameters: &Parameters, source: i32, omega: f64, omega_dot: f64) -> Result<ExchangeModel, String> {
+    let drive = if source == SOURCE_TRAPEZOID {
+        ExchangeDrive::Profile(SpeedProfile::trapezoid(&parameters.drive))
+    } else {
+        ExchangeDrive::Input { speed_rad_s: omega, accel_rad_s2: omega_dot }
+    };
+    ExchangeModel::new(parameters, drive).map_err(|e| e.to_string())
+}
+
 fn in_fmi_order(state: &State, out: &mut [f64]) {
     for (value, &i) in out.iter_mut().zip(&FMI_STATE_ORDER) {
         *value = state[i];
@@ -1176,12 +1182,7 @@ impl ShutterSlave {
                 return Err("the state is of a Model Exchange run; this instance was instantiated for Co-Simulation".into())
             }
             Some(snapshot) => {
-                let drive = if saved.source == SOURCE_TRAPEZOID {
-                    ExchangeDrive::Profile(SpeedProfile::trapezoid(&saved.parameters.drive))
-                } else {
-                    ExchangeDrive::Input { speed_rad_s: saved.omega, accel_rad_s2: saved.omega_dot }
-                };
-                let mut model = ExchangeModel::new(&saved.parameters, drive).map_err(|e| e.to_string())?;
+                let mut model = new_exchange_model(&saved.parameters, saved.source, saved.omega, saved.omega_dot)?;
                 model.restore(snapshot)?;
                 Some(model)
             }
