@@ -26,28 +26,33 @@ fn initialise(slave: &mut dyn Slave) {
     slave.exit_initialization_mode().unwrap();
 }
 
-/// The host's view: its time, its state vector, the next time event the model announced.
-struct Host {
+/// The host's view of a model with `N` states: its time, its state vector, the next time event
+/// the model announced.
+#[derive(Clone)]
+struct Host<const N: usize> {
     time_s: f64,
-    x: [f64; STATES],
+    x: [f64; N],
     next_event_s: Option<f64>,
 }
 
-impl Host {
+/// The shutter's host.
+type ShutterHost = Host<STATES>;
+
+impl<const N: usize> Host<N> {
     /// Takes over an initialised instance: handles the event at the start, reads the start state.
     fn start(slave: &mut dyn Slave) -> Self {
         let exchange = slave.exchange().expect("a Model Exchange instance has its exchange side");
         let update = exchange.update_discrete_states().unwrap();
-        let mut x = [0.0; STATES];
+        let mut x = [0.0; N];
         exchange.get_continuous_states(&mut x).unwrap();
         Host { time_s: 0.0, x, next_event_s: update.next_time_event_s }
     }
 
-    fn derivatives(slave: &mut dyn Slave, t: f64, x: &[f64; STATES]) -> [f64; STATES] {
+    fn derivatives(slave: &mut dyn Slave, t: f64, x: &[f64; N]) -> [f64; N] {
         let exchange = slave.exchange().unwrap();
         exchange.set_time(t).unwrap();
         exchange.set_continuous_states(x).unwrap();
-        let mut dx = [0.0; STATES];
+        let mut dx = [0.0; N];
         exchange.get_derivatives(&mut dx).unwrap();
         dx
     }
@@ -61,7 +66,7 @@ impl Host {
             for k in 0..n {
                 let t = self.time_s + k as f64 * step;
                 let y = self.x;
-                let axpy = |a: f64, d: &[f64; STATES]| -> [f64; STATES] { std::array::from_fn(|i| y[i] + a * d[i]) };
+                let axpy = |a: f64, d: &[f64; N]| -> [f64; N] { std::array::from_fn(|i| y[i] + a * d[i]) };
                 let k1 = Self::derivatives(slave, t, &y);
                 let k2 = Self::derivatives(slave, t + step / 2.0, &axpy(step / 2.0, &k1));
                 let k3 = Self::derivatives(slave, t + step / 2.0, &axpy(step / 2.0, &k2));
@@ -88,11 +93,11 @@ fn the_variables_an_importer_reads_are_the_hosts_state_and_derivatives() {
     let drive = Parameters::default().drive;
     let mut slave = instantiate(true);
     initialise(&mut *slave);
-    let mut host = Host::start(&mut *slave);
+    let mut host = ShutterHost::start(&mut *slave);
     assert_eq!(host.next_event_s, Some(drive.start_time), "the ramp's start is the first time event");
     host.advance(&mut *slave, drive.start_time + 5e-3, 2e-6);
     assert_eq!(host.next_event_s, Some(drive.start_time + drive.accel_time), "the ramp's end is next");
-    let dx = Host::derivatives(&mut *slave, host.time_s, &host.x);
+    let dx = ShutterHost::derivatives(&mut *slave, host.time_s, &host.x);
     let names = ["shaft.x", "shaft.y", "shaft.z", "shaft.theta_y", "shaft.theta_z"];
     assert_eq!(slave.get_real(vr("shaft.angle")).unwrap(), host.x[0]);
     assert_eq!(slave.get_real(vr("shaft.speed")).unwrap(), dx[0]);
@@ -117,7 +122,7 @@ fn a_model_exchange_state_continues_bit_identically_and_only_in_model_exchange()
     let drive = Parameters::default().drive;
     let mut slave = instantiate(true);
     initialise(&mut *slave);
-    let mut host = Host::start(&mut *slave);
+    let mut host = ShutterHost::start(&mut *slave);
     let t1 = drive.start_time + 2e-3;
     host.advance(&mut *slave, t1, 2e-6);
     let bytes = slave.save_state();
@@ -127,14 +132,14 @@ fn a_model_exchange_state_continues_bit_identically_and_only_in_model_exchange()
     let reference = (host.x, slave.get_real(vr("Fy")).unwrap());
 
     slave.restore_snapshot(&*snapshot).unwrap();
-    let mut again = Host { time_s: t1, x: x1, next_event_s: event1 };
+    let mut again = ShutterHost { time_s: t1, x: x1, next_event_s: event1 };
     again.advance(&mut *slave, t1 + 1e-3, 2e-6);
     assert_eq!((again.x, slave.get_real(vr("Fy")).unwrap()), reference, "restored in the same instance");
 
     let mut fresh = instantiate(true);
     initialise(&mut *fresh);
     fresh.restore_state(&bytes).unwrap();
-    let mut continued = Host { time_s: t1, x: x1, next_event_s: event1 };
+    let mut continued = ShutterHost { time_s: t1, x: x1, next_event_s: event1 };
     let mut x = [0.0; STATES];
     fresh.exchange().unwrap().get_continuous_states(&mut x).unwrap();
     assert_eq!(x, x1, "the state comes back with the bytes");
@@ -190,7 +195,7 @@ fn omega_dot_is_the_co_simulation_slope_of_the_input_line() {
     assert_eq!(held.0, speed, "omega held");
 }
 
-fn exchange_instance(source: i32) -> (Box<dyn Slave>, Host) {
+fn exchange_instance(source: i32) -> (Box<dyn Slave>, ShutterHost) {
     let drive = Parameters::default().drive;
     let mut slave = instantiate(true);
     slave.set_integer(vr("drive.source"), source).unwrap();
@@ -199,7 +204,7 @@ fn exchange_instance(source: i32) -> (Box<dyn Slave>, Host) {
         slave.set_real(vr("omega"), 0.3).unwrap();
         slave.set_real(vr("omega_dot"), 40.0).unwrap();
     }
-    let mut host = Host::start(&mut *slave);
+    let mut host = ShutterHost::start(&mut *slave);
     // On the ramp, the shaft ringing: every state matters.
     host.advance(&mut *slave, drive.start_time + 3e-3, 2e-6);
     (slave, host)
@@ -217,7 +222,7 @@ fn directional_derivatives_of_the_derivatives_are_the_differenced_jacobian() {
         states.iter().map(|s| info.variables.iter().find(|v| v.derivative_of == Some(*s)).unwrap().value_reference).collect();
     let mut nominals = [0.0; STATES];
     slave.exchange().unwrap().get_nominals(&mut nominals).unwrap();
-    let before = Host::derivatives(&mut *slave, host.time_s, &host.x);
+    let before = ShutterHost::derivatives(&mut *slave, host.time_s, &host.x);
     for j in 0..STATES {
         let mut column = [0.0; STATES];
         slave.exchange().unwrap().directional_derivative(&derivatives, &[states[j]], &[1.0], &mut column).unwrap();
@@ -227,15 +232,17 @@ fn directional_derivatives_of_the_derivatives_are_the_differenced_jacobian() {
             x[j] += d;
             x
         };
-        let (ahead, behind) =
-            (Host::derivatives(&mut *slave, host.time_s, &shifted(h)), Host::derivatives(&mut *slave, host.time_s, &shifted(-h)));
+        let (ahead, behind) = (
+            ShutterHost::derivatives(&mut *slave, host.time_s, &shifted(h)),
+            ShutterHost::derivatives(&mut *slave, host.time_s, &shifted(-h)),
+        );
         let largest = column.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
         for i in 0..STATES {
             let differenced = (ahead[i] - behind[i]) / (2.0 * h);
             assert!((column[i] - differenced).abs() <= 1e-5 * largest.max(1e-12), "∂ẋ{i}/∂x{j}: {} against {differenced}", column[i]);
         }
     }
-    assert_eq!(Host::derivatives(&mut *slave, host.time_s, &host.x), before);
+    assert_eq!(ShutterHost::derivatives(&mut *slave, host.time_s, &host.x), before);
     // A seed over several states is the sum of their columns.
     let (mut pair, mut first, mut second) = ([0.0; STATES], [0.0; STATES], [0.0; STATES]);
     let exchange = slave.exchange().unwrap();
@@ -254,7 +261,7 @@ fn directional_derivatives_of_the_derivatives_are_the_differenced_jacobian() {
 fn directional_derivatives_of_the_outputs_follow_the_inputs_closed_forms() {
     let (mut slave, host) = exchange_instance(shutter::SOURCE_INPUT);
     let outputs = [vr("Mx"), vr("shaft.speed"), vr("Fy")];
-    let before = (Host::derivatives(&mut *slave, host.time_s, &host.x), slave.get_real(vr("Mx")).unwrap());
+    let before = (ShutterHost::derivatives(&mut *slave, host.time_s, &host.x), slave.get_real(vr("Mx")).unwrap());
     let exchange = slave.exchange().unwrap();
     let (mut by_rate, mut by_speed) = ([0.0; 3], [0.0; 3]);
     exchange.directional_derivative(&outputs, &[vr("omega_dot")], &[1.0], &mut by_rate).unwrap();
@@ -263,7 +270,7 @@ fn directional_derivatives_of_the_outputs_follow_the_inputs_closed_forms() {
     assert!((by_rate[0] + inertia_polar).abs() <= 1e-8 * inertia_polar, "∂Mx/∂omega_dot = {}", by_rate[0]);
     assert!((by_speed[1] - 1.0).abs() <= 1e-8, "∂shaft.speed/∂omega = {}", by_speed[1]);
     assert!(by_rate[2].abs() <= 1e-9 && by_speed[2].abs() <= 1e-9, "Fy follows the state: {} {}", by_rate[2], by_speed[2]);
-    assert_eq!((Host::derivatives(&mut *slave, host.time_s, &host.x), slave.get_real(vr("Mx")).unwrap()), before);
+    assert_eq!((ShutterHost::derivatives(&mut *slave, host.time_s, &host.x), slave.get_real(vr("Mx")).unwrap()), before);
     // What is neither: a parameter as the unknown.
     let message =
         slave.exchange().unwrap().directional_derivative(&[vr("bearing.preload")], &[vr("omega")], &[1.0], &mut [0.0]).unwrap_err();
@@ -283,44 +290,6 @@ fn pointing_instance(model_exchange: bool, loads: &[(&str, f64)]) -> Box<dyn Sla
     slave
 }
 
-/// RK4 on any number of states, to `end` in steps of at most `h`, stopping at the time events.
-fn integrate(slave: &mut dyn Slave, from: f64, end: f64, h: f64, next_event: &mut Option<f64>) -> Vec<f64> {
-    let exchange = slave.exchange().unwrap();
-    let n = exchange.continuous_state_count();
-    let mut x = vec![0.0; n];
-    exchange.get_continuous_states(&mut x).unwrap();
-    let mut t = from;
-    let evaluate = |exchange: &mut dyn fmi_slave::Exchange, t: f64, x: &[f64]| {
-        let mut d = vec![0.0; x.len()];
-        exchange.set_time(t).unwrap();
-        exchange.set_continuous_states(x).unwrap();
-        exchange.get_derivatives(&mut d).unwrap();
-        d
-    };
-    while t < end {
-        let stop = next_event.filter(|e| *e <= end).unwrap_or(end);
-        let steps = ((stop - t) / h).ceil().max(1.0) as usize;
-        let step = (stop - t) / steps as f64;
-        let exchange = slave.exchange().unwrap();
-        for k in 0..steps {
-            let tk = t + k as f64 * step;
-            let along = |a: f64, d: &[f64]| -> Vec<f64> { x.iter().zip(d).map(|(x, d)| x + a * d).collect() };
-            let k1 = evaluate(exchange, tk, &x);
-            let k2 = evaluate(exchange, tk + step / 2.0, &along(step / 2.0, &k1));
-            let k3 = evaluate(exchange, tk + step / 2.0, &along(step / 2.0, &k2));
-            let k4 = evaluate(exchange, tk + step, &along(step, &k3));
-            x = (0..n).map(|i| x[i] + step / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])).collect();
-        }
-        t = stop;
-        exchange.set_time(t).unwrap();
-        exchange.set_continuous_states(&x).unwrap();
-        if Some(stop) == *next_event {
-            *next_event = exchange.update_discrete_states().unwrap().next_time_event_s;
-        }
-    }
-    x
-}
-
 /// The pointing model in Model Exchange under held loads (a step of Fy and My at t = 0 ringing
 /// every mode), integrated by the test's RK4 at 10 µs, reads the Co-Simulation instance's LOS,
 /// jitter and R_EE80 after 0.3 s of the exposure to 1e-6 of each; its states are its variables; and
@@ -335,9 +304,11 @@ fn the_pointing_model_in_model_exchange_reads_the_co_simulation_figures() {
         stepped.do_step(k as f64 * 1e-3, 1e-3).unwrap();
     }
     let mut exchanged = pointing_instance(true, &loads);
-    let mut next_event = exchanged.exchange().unwrap().update_discrete_states().unwrap().next_time_event_s;
-    assert_eq!(next_event, Some(2.42), "the exposure (0 to 2.42 s) is open from the start; its end is the event");
-    let x = integrate(&mut *exchanged, 0.0, 0.3, 1e-5, &mut next_event);
+    // 4 mode slots: η and η̇ of each, and the window's 5 integrals.
+    let mut host = Host::<13>::start(&mut *exchanged);
+    assert_eq!(host.next_event_s, Some(2.42), "the exposure (0 to 2.42 s) is open from the start; its end is the event");
+    host.advance(&mut *exchanged, 0.3, 1e-5);
+    let x = host.x;
     for name in names {
         let (a, b) = (exchanged.get_real(vr(name)).unwrap(), stepped.get_real(vr(name)).unwrap());
         assert!((a - b).abs() <= 1e-6 * b.abs(), "{name}: Model Exchange {a}, Co-Simulation {b}");
@@ -351,9 +322,11 @@ fn the_pointing_model_in_model_exchange_reads_the_co_simulation_figures() {
     assert!((integral - x[8]).abs() <= 1e-6 * x[8].abs(), "∫ los.x: stepped {integral}, integrated {}", x[8]);
 
     let bytes = exchanged.save_state();
-    let ahead = integrate(&mut *exchanged, 0.3, 0.31, 1e-5, &mut next_event.clone());
+    let mut ahead = host.clone();
+    ahead.advance(&mut *exchanged, 0.31, 1e-5);
     let mut fresh = pointing_instance(true, &loads);
     fresh.restore_state(&bytes).unwrap();
-    assert_eq!(integrate(&mut *fresh, 0.3, 0.31, 1e-5, &mut next_event), ahead, "continued from the bytes");
+    host.advance(&mut *fresh, 0.31, 1e-5);
+    assert_eq!(host.x, ahead.x, "continued from the bytes");
     assert!(stepped.restore_state(&bytes).unwrap_err().contains("Model Exchange run"));
 }
