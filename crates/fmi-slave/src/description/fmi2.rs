@@ -307,28 +307,26 @@ impl<'a> Document<'a> {
                 .iter()
                 .position(|v| v.value_reference == vr && v.var_type.kind() == BaseType::Real)
                 .map(|i| i + 1)
-                .expect("dependencies name declared inputs")
+                .expect("dependencies name declared Reals (inputs, states)")
         };
         // An output depends on the inputs it follows at once and, in Model Exchange (where the
         // continuous states are knowns too), on the states: all of them, the safe superset.
         let states = info.continuous_states();
-        let outputs =
-            info.variables
-                .iter()
-                .enumerate()
-                .filter(|(_, v)| v.causality == Causality::Output)
-                .map(|(i, v)| {
-                    let mut knowns: Vec<usize> = v.output_dependencies.iter().map(|vr| index_of(*vr)).collect();
-                    if c.model_exchange {
-                        knowns.extend(states.iter().map(|vr| {
-                            info.variables.iter().position(|s| s.value_reference == *vr).map(|k| k + 1).expect("a declared state")
-                        }));
-                    }
-                    knowns.sort_unstable();
-                    knowns.dedup();
-                    Unknown { index: i + 1, dependencies: Some(knowns.iter().map(usize::to_string).collect::<Vec<_>>().join(" ")) }
-                })
-                .collect();
+        let outputs = info
+            .variables
+            .iter()
+            .enumerate()
+            .filter(|(_, v)| v.causality == Causality::Output)
+            .map(|(i, v)| {
+                let mut knowns: Vec<usize> = v.output_dependencies.iter().map(|vr| index_of(*vr)).collect();
+                if c.model_exchange {
+                    knowns.extend(states.iter().map(|vr| index_of(*vr)));
+                }
+                knowns.sort_unstable();
+                knowns.dedup();
+                Unknown { index: i + 1, dependencies: Some(knowns.iter().map(usize::to_string).collect::<Vec<_>>().join(" ")) }
+            })
+            .collect();
         let variable_index = |vr: u32| {
             info.variables.iter().position(|v| v.value_reference == vr).map(|i| i + 1).expect("a derivative names a declared state")
         };
