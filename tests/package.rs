@@ -293,7 +293,24 @@ fn a_platform_fmi_does_not_name_is_refused_with_the_allowed_ones() {
     let dir = tempfile::tempdir().unwrap();
     let stderr = refused(&dir.path().join("fmu"), &["--add-binary".as_ref(), "win16=fmu_models.dll".as_ref()]);
     assert!(
-        stderr.contains("--add-binary win16=fmu_models.dll: platform 'win16' is not an FMI platform: allowed win32, win64, linux32, linux64, darwin32, darwin64"),
+        stderr.contains("--add-binary win16=fmu_models.dll: platform 'win16' is not an FMI platform: allowed win32, win64, linux32, linux64, aarch64-linux, darwin32, darwin64"),
         "{stderr}"
     );
+}
+
+#[test]
+fn this_machines_library_is_neither_an_aarch64_linux_nor_a_mac_library() {
+    // The machine names the refusal: an x86_64 ELF library given for aarch64 Linux, and for the
+    // Macs, whose darwin64 takes either machine's Mach-O library, or both in one universal file.
+    if host_platform() != Some("linux64") {
+        eprintln!("skipped: needs a linux64 host library");
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    for (platform, expected) in [("aarch64-linux", "an ELF aarch64 shared object"), ("darwin64", "a Mach-O x86_64 or aarch64 dynamic library")] {
+        let spec = format!("{platform}={}", models_library().display());
+        let stderr = refused(&dir.path().join("fmu"), &["--add-binary".as_ref(), spec.as_ref()]);
+        let message = format!("--add-binary {spec}: not a shared library for {platform} (found: an ELF x86_64 shared object; expected {expected})");
+        assert!(stderr.contains(&message), "{stderr}");
+    }
 }

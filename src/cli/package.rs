@@ -23,8 +23,9 @@ pub(super) struct PackageArgs {
     #[arg(long, value_name = "FILE")]
     binary: Option<PathBuf>,
     /// Add a library built elsewhere, e.g. --add-binary win64=fmu_models.dll (repeatable); PLATFORM
-    /// is an FMI 2.0 one (win32, win64, linux32, linux64, darwin32, darwin64), and the file must be
-    /// a shared library of its format and machine that exports the FMI functions.
+    /// is an FMI 2.0 folder (win32, win64, linux32, linux64, aarch64-linux, darwin32, darwin64), and
+    /// the file must be a shared library of its format and machine that exports the FMI functions
+    /// (for darwin64 a universal one, or either Mac machine's alone).
     #[arg(long = "add-binary", value_name = "PLATFORM=FILE")]
     add_binary: Vec<String>,
     /// Package only the host's library (and --add-binary ones), not the cross builds found in target/.
@@ -143,14 +144,12 @@ pub(super) fn run(a: PackageArgs) -> Result<()> {
         }
     }
     let binaries: Vec<(String, PathBuf)> = libraries.into_iter().map(|l| (l.platform, l.path)).collect();
-    let platforms: Vec<&str> = binaries.iter().map(|(p, _)| p.as_str()).collect();
     let mut archives = Vec::new();
     for model in &models {
         let info = model.info;
         for version in &versions {
             let contents = FmuContents { about_html: &model.about_html, resources: &model.resources };
             let fmu = write_fmu(info, *version, &binaries, contents, &a.out)?;
-            let folders: Vec<&str> = platforms.iter().map(|p| version.platform_folder(p)).collect();
             report!(
                 "wrote {} (FMI {}, {} {}, GUID {}, platforms {})",
                 fmu.path.display(),
@@ -158,7 +157,7 @@ pub(super) fn run(a: PackageArgs) -> Result<()> {
                 info.model_identifier,
                 info.version,
                 info.guid(),
-                folders.join(", ")
+                fmu.platform_folders.join(", ")
             );
             if *version == FmiVersion::V2 {
                 archives.push((fmu.file_name, fmu.archive));
@@ -308,7 +307,7 @@ fn libraries(a: &PackageArgs) -> Result<Vec<GivenLibrary>> {
             if let (Ok(cross), Ok(own)) = (modified(&path), modified(host_library)) {
                 if cross < own {
                     eprintln!(
-                        "warning: {} is older than {}: if the model changed since, rebuild it with scripts/cross-win64.sh",
+                        "warning: {} is older than {}: if the model changed since, rebuild it with scripts/build.sh",
                         path.display(),
                         host_library.display()
                     );

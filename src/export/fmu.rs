@@ -4,6 +4,7 @@
 //! description, its platform folders and its file name. The archive is deterministic: sorted
 //! entries, fixed timestamps and permissions, so the same inputs give the same bytes.
 
+use super::library::machine_parts;
 use crate::error::{Error, Result};
 use crate::io::{write_atomically, FileError};
 use fmi_slave::{Causality, ModelInfo, VariableType};
@@ -14,32 +15,46 @@ use std::path::{Path, PathBuf};
 /// Static files every FMU carries (from `fmu-template/`), as (path in the archive, bytes).
 const TEMPLATE_FILES: &[(&str, &[u8])] = &[("documentation/style.css", include_bytes!("../../fmu-template/documentation/style.css"))];
 
-/// An FMI platform: its FMI 2.0 folder (the name `--add-binary` takes), its FMI 3.0 folder, and
-/// what a shared library for it is.
+/// An FMI platform: its FMI 2.0 folder (the name `--add-binary` takes), the machines its library
+/// is built for with each one's FMI 3.0 folder, and what a shared library for it is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Platform {
     pub name: &'static str,
-    /// FMI 3.0 names architecture-system tuples (FMI 3.0 §2.5.1.4).
-    pub fmi3_folder: &'static str,
     pub extension: &'static str,
     pub format: object::BinaryFormat,
-    /// The first is the machine the folders name; FMI 2.0's darwin64 also takes Apple silicon's
-    /// (the host platform of an aarch64 Mac), FMI 3.0 gives that one a folder of its own.
-    pub machines: &'static [object::Architecture],
+    /// FMI 3.0 names architecture-system tuples, one machine each (FMI 3.0 §2.5.1.4). FMI 2.0's
+    /// darwin64 holds both of a Mac's machines: one universal library, as fmpy loads darwin64 on
+    /// Intel and on Apple silicon alike.
+    pub machines: &'static [(object::Architecture, &'static str)],
 }
 
-/// The platforms of FMI 2.0 (§2.3: win32, win64, linux32, linux64, darwin32, darwin64).
+/// The platforms of FMI 2.0 (§2.3: win32, win64, linux32, linux64, darwin32, darwin64), and
+/// aarch64 Linux: for a platform outside those six, FMI 2.0.4 §2.3 names the folder by FMI 3.0's
+/// tuple.
 pub const PLATFORMS: &[Platform] = {
     use object::{Architecture::*, BinaryFormat::*};
     &[
-        Platform { name: "win32", fmi3_folder: "x86-windows", extension: "dll", format: Pe, machines: &[I386] },
-        Platform { name: "win64", fmi3_folder: "x86_64-windows", extension: "dll", format: Pe, machines: &[X86_64] },
-        Platform { name: "linux32", fmi3_folder: "x86-linux", extension: "so", format: Elf, machines: &[I386] },
-        Platform { name: "linux64", fmi3_folder: "x86_64-linux", extension: "so", format: Elf, machines: &[X86_64] },
-        Platform { name: "darwin32", fmi3_folder: "x86-darwin", extension: "dylib", format: MachO, machines: &[I386] },
-        Platform { name: "darwin64", fmi3_folder: "x86_64-darwin", extension: "dylib", format: MachO, machines: &[X86_64, Aarch64] },
+        Platform { name: "win32", extension: "dll", format: Pe, machines: &[(I386, "x86-windows")] },
+        Platform { name: "win64", extension: "dll", format: Pe, machines: &[(X86_64, "x86_64-windows")] },
+        Platform { name: "linux32", extension: "so", format: Elf, machines: &[(I386, "x86-linux")] },
+        Platform { name: "linux64", extension: "so", format: Elf, machines: &[(X86_64, "x86_64-linux")] },
+        Platform { name: "aarch64-linux", extension: "so", format: Elf, machines: &[(Aarch64, "aarch64-linux")] },
+        Platform { name: "darwin32", extension: "dylib", format: MachO, machines: &[(I386, "x86-darwin")] },
+        Platform {
+            name: "darwin64",
+            extension: "dylib",
+            format: MachO,
+            machines: &[(X86_64, "x86_64-darwin"), (Aarch64, "aarch64-darwin")],
+        },
     ]
 };
+
+impl Platform {
+    /// Whether a library of this platform may be built for `machine`.
+    pub fn accepts(&self, machine: object::Architecture) -> bool {
+        self.machines.iter().any(|(m, _)| *m == machine)
+    }
+}
 
 /// The FMI platform of a folder name, or why it is none.
 pub fn fmi_platform(name: &str) -> Result<&'static Platform> {
@@ -81,13 +96,23 @@ impl FmiVersion {
         }
     }
 
-    /// The binaries folder of an FMI 2.0 platform name in this version (FMI 3.0 names
-    /// architecture-system tuples).
-    pub fn platform_folder(self, platform: &str) -> &str {
-        match (self, PLATFORMS.iter().find(|p| p.name == platform)) {
-            (Self::V3, Some(known)) => known.fmi3_folder,
-            _ => platform,
+    /// The binaries a library of `platform` becomes in an FMU of this version, as (folder, bytes):
+    /// FMI 2.0 carries the file whole in the platform's folder; FMI 3.0 gives each machine the
+    /// library holds a folder of its own, so a universal Mach-O goes in as its thin parts.
+    pub fn binaries<'a>(self, platform: &Platform, library: &'a [u8]) -> Result<Vec<(&'static str, &'a [u8])>> {
+        if self == Self::V2 {
+            return Ok(vec![(platform.name, library)]);
         }
+        let parts = machine_parts(library).map_err(|e| Error::Input(format!("a {} library that does not read: {e}", platform.name)))?;
+        let binaries: Vec<(&'static str, &[u8])> = platform
+            .machines
+            .iter()
+            .filter_map(|(machine, folder)| parts.iter().find(|(m, _)| m == machine).map(|(_, bytes)| (*folder, *bytes)))
+            .collect();
+        if binaries.is_empty() {
+            return Err(Error::Input(format!("a {} library for none of its machines", platform.name)));
+        }
+        Ok(binaries)
     }
 }
 
@@ -95,6 +120,7 @@ impl FmiVersion {
 pub fn host_platform() -> Option<&'static str> {
     match (std::env::consts::OS, std::env::consts::ARCH) {
         ("linux", "x86_64") => Some("linux64"),
+        ("linux", "aarch64") => Some("aarch64-linux"),
         ("windows", "x86_64") => Some("win64"),
         ("macos", "x86_64") | ("macos", "aarch64") => Some("darwin64"),
         _ => None,
@@ -112,10 +138,19 @@ pub fn default_library_path() -> Option<PathBuf> {
     Some(exe.parent()?.join(host_library_file_name()))
 }
 
-/// Cross builds `package` takes beside the host's library: (rustc target triple, FMI platform folder).
-/// `scripts/cross-win64.sh` makes the first; the others are what a cross build elsewhere would use.
-pub const CROSS_TARGETS: &[(&str, &str)] =
-    &[("x86_64-pc-windows-gnu", "win64"), ("x86_64-pc-windows-msvc", "win64"), ("x86_64-unknown-linux-gnu", "linux64")];
+/// Cross builds `package` takes beside the host's library: (target folder, FMI platform folder),
+/// the first of a platform that exists winning. `scripts/cross.sh` makes the gnu Windows build, the
+/// aarch64 Linux one and the universal macOS one (cargo-zigbuild's `universal2-apple-darwin`
+/// folder); the others are what a cross build elsewhere would give.
+pub const CROSS_TARGETS: &[(&str, &str)] = &[
+    ("x86_64-pc-windows-gnu", "win64"),
+    ("x86_64-pc-windows-msvc", "win64"),
+    ("x86_64-unknown-linux-gnu", "linux64"),
+    ("aarch64-unknown-linux-gnu", "aarch64-linux"),
+    ("universal2-apple-darwin", "darwin64"),
+    ("aarch64-apple-darwin", "darwin64"),
+    ("x86_64-apple-darwin", "darwin64"),
+];
 
 fn library_file_name(platform: &str) -> &'static str {
     match platform {
@@ -141,7 +176,13 @@ pub fn cross_built_libraries(host_library: &Path) -> Vec<(String, PathBuf)> {
 }
 
 /// Builds the `.fmu` archive in memory: `binaries` are (FMI 2.0 platform, library path) pairs.
-pub fn fmu_archive(info: &ModelInfo, version: FmiVersion, binaries: &[(String, PathBuf)], contents: FmuContents) -> Result<Vec<u8>> {
+/// Returns its bytes and the platform folders it carries, in the order of `binaries`.
+pub fn fmu_archive(
+    info: &ModelInfo,
+    version: FmiVersion,
+    binaries: &[(String, PathBuf)],
+    contents: FmuContents,
+) -> Result<(Vec<u8>, Vec<&'static str>)> {
     if binaries.is_empty() {
         return Err(Error::Input("no binary to package".into()));
     }
@@ -151,16 +192,20 @@ pub fn fmu_archive(info: &ModelInfo, version: FmiVersion, binaries: &[(String, P
     ];
     entries.extend(TEMPLATE_FILES.iter().map(|(p, b)| (p.to_string(), b.to_vec())));
     entries.extend(contents.resources.iter().map(|(name, bytes)| (format!("resources/{name}"), bytes.clone())));
+    let mut folders = Vec::new();
     for (platform, path) in binaries {
-        let ext = fmi_platform(platform)?.extension;
+        let platform = fmi_platform(platform)?;
         let bytes = std::fs::read(path).map_err(|e| FileError::new(path, e))?;
-        let name = format!("binaries/{}/{}.{ext}", version.platform_folder(platform), info.model_identifier);
-        if entries.iter().any(|(n, _)| *n == name) {
-            return Err(Error::Input(format!("two binaries given for platform {platform}")));
+        for (folder, binary) in version.binaries(platform, &bytes)? {
+            let name = format!("binaries/{folder}/{}.{}", info.model_identifier, platform.extension);
+            if entries.iter().any(|(n, _)| *n == name) {
+                return Err(Error::Input(format!("two binaries given for platform {}", platform.name)));
+            }
+            entries.push((name, binary.to_vec()));
+            folders.push(folder);
         }
-        entries.push((name, bytes));
     }
-    deterministic_zip(entries.iter().map(|(n, b)| (n.clone(), b.as_slice())).collect())
+    Ok((deterministic_zip(entries.iter().map(|(n, b)| (n.clone(), b.as_slice())).collect())?, folders))
 }
 
 /// A zip whose bytes depend only on its entries: sorted names, fixed timestamps and permissions.
@@ -185,6 +230,8 @@ pub struct WrittenFmu {
     /// `<modelIdentifier>.fmu` or `<modelIdentifier>-fmi3.fmu`.
     pub file_name: String,
     pub archive: Vec<u8>,
+    /// The folders under `binaries/`.
+    pub platform_folders: Vec<&'static str>,
 }
 
 /// Writes `<out_dir>/<modelIdentifier>.fmu` (FMI 2.0) or `<modelIdentifier>-fmi3.fmu` atomically.
@@ -195,11 +242,11 @@ pub fn write_fmu(
     contents: FmuContents,
     out_dir: &Path,
 ) -> Result<WrittenFmu> {
-    let archive = fmu_archive(info, version, binaries, contents)?;
+    let (archive, platform_folders) = fmu_archive(info, version, binaries, contents)?;
     let file_name = version.file_name(info);
     let path = out_dir.join(&file_name);
     write_atomically(&path, &archive)?;
-    Ok(WrittenFmu { path, file_name, archive })
+    Ok(WrittenFmu { path, file_name, archive, platform_folders })
 }
 
 fn format_real(v: Option<f64>) -> String {
@@ -306,23 +353,28 @@ mod tests {
     use super::*;
 
     #[test]
-    fn every_fmi2_platform_has_its_fmi3_folder_and_library_extension() {
+    fn every_fmi2_platform_has_its_fmi3_folders_and_library_extension() {
+        use object::Architecture::*;
         let expected = [
-            ("win32", "x86-windows", "dll"),
-            ("win64", "x86_64-windows", "dll"),
-            ("linux32", "x86-linux", "so"),
-            ("linux64", "x86_64-linux", "so"),
-            ("darwin32", "x86-darwin", "dylib"),
-            ("darwin64", "x86_64-darwin", "dylib"),
+            ("win32", vec![(I386, "x86-windows")], "dll"),
+            ("win64", vec![(X86_64, "x86_64-windows")], "dll"),
+            ("linux32", vec![(I386, "x86-linux")], "so"),
+            ("linux64", vec![(X86_64, "x86_64-linux")], "so"),
+            ("aarch64-linux", vec![(Aarch64, "aarch64-linux")], "so"),
+            ("darwin32", vec![(I386, "x86-darwin")], "dylib"),
+            ("darwin64", vec![(X86_64, "x86_64-darwin"), (Aarch64, "aarch64-darwin")], "dylib"),
         ];
-        for (name, fmi3_folder, extension) in expected {
-            assert_eq!(fmi_platform(name).unwrap().extension, extension, "{name}");
-            assert_eq!(FmiVersion::V2.platform_folder(name), name);
-            assert_eq!(FmiVersion::V3.platform_folder(name), fmi3_folder);
+        for (name, machines, extension) in &expected {
+            let platform = fmi_platform(name).unwrap();
+            assert_eq!(platform.extension, *extension, "{name}");
+            assert_eq!(platform.machines, machines.as_slice(), "{name}");
         }
         assert_eq!(PLATFORMS.len(), expected.len());
         let refused = fmi_platform("x86_64-linux").unwrap_err().to_string();
-        assert_eq!(refused, "platform 'x86_64-linux' is not an FMI platform: allowed win32, win64, linux32, linux64, darwin32, darwin64");
+        assert_eq!(
+            refused,
+            "platform 'x86_64-linux' is not an FMI platform: allowed win32, win64, linux32, linux64, aarch64-linux, darwin32, darwin64"
+        );
     }
 
     #[test]
@@ -339,7 +391,13 @@ mod tests {
         touch("x86_64-pc-windows-msvc/release/fmu_models.dll"); // the same platform: the first one wins
         let debug = touch("x86_64-pc-windows-gnu/debug/fmu_models.dll"); // another profile
         touch("x86_64-unknown-linux-gnu/release/libfmu_models.so"); // the host's platform
-        assert_eq!(cross_built_libraries(&host), vec![("win64".to_string(), gnu)]);
+        let arm = touch("aarch64-unknown-linux-gnu/release/libfmu_models.so");
+        touch("aarch64-apple-darwin/release/libfmu_models.dylib"); // one half of the universal one below
+        let universal = touch("universal2-apple-darwin/release/libfmu_models.dylib");
+        assert_eq!(
+            cross_built_libraries(&host),
+            vec![("win64".to_string(), gnu), ("aarch64-linux".to_string(), arm), ("darwin64".to_string(), universal)]
+        );
         assert_eq!(cross_built_libraries(&target.path().join("debug/libfmu_models.so")), vec![("win64".to_string(), debug)]);
         assert!(cross_built_libraries(&target.path().join("bench/libfmu_models.so")).is_empty());
     }

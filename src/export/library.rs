@@ -75,15 +75,6 @@ fn version_name(version: FmiVersion) -> &'static str {
     }
 }
 
-/// The machines a library may be built for under `platform` in `version`: FMI 3.0's folder names
-/// exactly one.
-fn machines(platform: &Platform, version: FmiVersion) -> &'static [Architecture] {
-    match version {
-        FmiVersion::V2 => platform.machines,
-        FmiVersion::V3 => &platform.machines[..1],
-    }
-}
-
 fn format_name(format: BinaryFormat) -> String {
     match format {
         BinaryFormat::Elf => "ELF".into(),
@@ -127,60 +118,67 @@ fn describe(format: BinaryFormat, machines: &[Architecture], kind: ObjectKind) -
     format!("{article} {format} {} {what}", machines.join(" or "))
 }
 
-/// One machine's library in a universal Mach-O, or why it does not read.
-type Slice<'data> = (Architecture, object::Result<&'data [u8]>);
-
-/// A universal Mach-O carries one library per machine, of which the platform's is checked; None
-/// for every other file.
-fn universal_slices(kind: FileKind, data: &[u8]) -> Option<Vec<Slice<'_>>> {
-    match kind {
-        FileKind::MachOFat32 => {
-            MachOFatFile32::parse(data).ok().map(|f| f.arches().iter().map(|a| (a.architecture(), a.data(data))).collect())
-        }
-        FileKind::MachOFat64 => {
-            MachOFatFile64::parse(data).ok().map(|f| f.arches().iter().map(|a| (a.architecture(), a.data(data))).collect())
-        }
-        _ => None,
+/// The machines a library holds, each with its bytes: the parts of a universal Mach-O, or the
+/// file itself.
+pub fn machine_parts(data: &[u8]) -> object::Result<Vec<(Architecture, &[u8])>> {
+    fn parts<'data, Fat: FatArch>(arches: &[Fat], data: &'data [u8]) -> object::Result<Vec<(Architecture, &'data [u8])>> {
+        arches.iter().map(|a| Ok((a.architecture(), a.data(data)?))).collect()
+    }
+    match FileKind::parse(data)? {
+        FileKind::MachOFat32 => parts(MachOFatFile32::parse(data)?.arches(), data),
+        FileKind::MachOFat64 => parts(MachOFatFile64::parse(data)?.arches(), data),
+        _ => Ok(vec![(object::File::parse(data)?.architecture(), data)]),
     }
 }
 
 /// Checks that `path` is a shared library for `platform` that exports the functions of `version`,
-/// and those of Model Exchange when a model packaged from it declares that interface. `given_as`
-/// names the file as the user gave it (`--binary FILE`, `--add-binary win64=FILE` or its path), and
-/// every refusal is one line: that, the platform, what was found and what was expected.
+/// and those of Model Exchange when a model packaged from it declares that interface; of a
+/// universal Mach-O, every part for one of the platform's machines. `given_as` names the file as
+/// the user gave it (`--binary FILE`, `--add-binary win64=FILE` or its path), and every refusal is
+/// one line: that, the platform, what was found and what was expected.
 pub fn check_format(given_as: &str, path: &Path, platform: &Platform, version: FmiVersion, model_exchange: bool) -> Result<()> {
     let data = std::fs::read(path).map_err(|e| FileError::new(path, e))?;
-    let accepted = machines(platform, version);
-    let mut expected = describe(platform.format, accepted, ObjectKind::Dynamic);
-    if version == FmiVersion::V3 && platform.machines.len() > 1 {
-        expected += &format!(" for {}'s {}", version_name(version), platform.fmi3_folder);
-    }
+    let accepted: Vec<Architecture> = platform.machines.iter().map(|(m, _)| *m).collect();
+    let expected = describe(platform.format, &accepted, ObjectKind::Dynamic);
     let refuse = |found: String| {
         Error::Input(format!("{given_as}: not a shared library for {} (found: {found}; expected {expected})", platform.name))
     };
-    let slices = match FileKind::parse(&*data) {
-        Ok(kind) => universal_slices(kind, &data),
+    let universal = match FileKind::parse(&*data) {
+        Ok(kind) => matches!(kind, FileKind::MachOFat32 | FileKind::MachOFat64),
         Err(_) => return Err(refuse("unknown file format".into())),
     };
-    let library = match slices {
-        None => &data[..],
-        Some(slices) => match slices.iter().find(|(machine, _)| accepted.contains(machine)) {
-            Some((_, Ok(slice))) => slice,
-            Some((machine, Err(e))) => {
-                return Err(refuse(format!("a universal Mach-O whose {} part does not read ({e})", machine_name(*machine))))
-            }
-            None => {
-                let found: Vec<Architecture> = slices.iter().map(|(m, _)| *m).collect();
-                return Err(refuse(format!(
-                    "a universal Mach-O of {}",
-                    found.iter().map(|m| machine_name(*m)).collect::<Vec<_>>().join(", ")
-                )));
-            }
-        },
-    };
+    let parts = machine_parts(&data).map_err(|e| {
+        refuse(if universal {
+            format!("a universal Mach-O whose parts do not read ({e})")
+        } else {
+            format!("a file that does not read as an object file ({e})")
+        })
+    })?;
+    // A thin file is checked whatever its machine, so that a wrong one is named in the refusal.
+    let libraries: Vec<&[u8]> =
+        if universal { parts.iter().filter(|(m, _)| platform.accepts(*m)).map(|(_, bytes)| *bytes).collect() } else { vec![&data[..]] };
+    if libraries.is_empty() {
+        let found: Vec<String> = parts.iter().map(|(m, _)| machine_name(*m)).collect();
+        return Err(refuse(format!("a universal Mach-O of {}", found.join(", "))));
+    }
+    for library in libraries {
+        check_library(given_as, library, platform, version, model_exchange, &refuse)?;
+    }
+    Ok(())
+}
+
+/// One machine's library: its format, machine, kind and exports.
+fn check_library(
+    given_as: &str,
+    library: &[u8],
+    platform: &Platform,
+    version: FmiVersion,
+    model_exchange: bool,
+    refuse: &dyn Fn(String) -> Error,
+) -> Result<()> {
     let file = object::File::parse(library).map_err(|e| refuse(format!("a file that does not read as an object file ({e})")))?;
     let found = describe(file.format(), &[file.architecture()], file.kind());
-    if file.format() != platform.format || !accepted.contains(&file.architecture()) || file.kind() != ObjectKind::Dynamic {
+    if file.format() != platform.format || !platform.accepts(file.architecture()) || file.kind() != ObjectKind::Dynamic {
         return Err(refuse(found));
     }
     let exports = file.exports().map_err(|e| refuse(format!("{found} whose export table does not read ({e})")))?;

@@ -5,12 +5,15 @@
 use quick_xml::events::{BytesStart, Event};
 use std::path::{Path, PathBuf};
 
-/// The FMI 2.0 platform folder of the machine this importer was built for.
+/// The FMI 2.0 platform folder of the machine this importer was built for: one of FMI 2.0's six,
+/// or for another machine FMI 3.0's tuple, as FMI 2.0.4 §2.3 says (darwin64 serves both of a Mac's
+/// machines, as in fmpy).
 pub fn host_platform() -> &'static str {
     match (std::env::consts::OS, std::env::consts::ARCH) {
         ("windows", "x86_64") => "win64",
         ("windows", _) => "win32",
         ("linux", "x86_64") => "linux64",
+        ("linux", "aarch64") => "aarch64-linux",
         ("linux", _) => "linux32",
         ("macos", _) => "darwin64",
         _ => "unknown",
