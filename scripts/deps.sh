@@ -4,9 +4,14 @@
 #   python3-venv, valgrind (memcheck over the FMU's instantiate/step/free cycles);
 # - rustfmt and clippy (test.sh checks the formatting and the lints), with rustup;
 # - for the Windows binary: the Rust target x86_64-pc-windows-gnu (rustup), mingw-w64's C toolchain
-#   (the linker) and wine64 (the tests run the win64 binary under it), from Debian.
-# The Windows part is not fatal here: main.sh then packages linux64 only and says so, and test.sh
-# fails on it (scripts/cross-win64.sh --check tells which piece is missing).
+#   (the linker) and wine64 (the tests run the win64 binary under it), from Debian;
+# - for the aarch64 Linux binary: the Rust target, Debian's cross gcc and arm64 C library, and
+#   qemu-user (the tests run the binary and its importer under qemu-aarch64);
+# - for the macOS binaries: the Rust targets of both Mac machines, zig from PyPI (ziglang) and
+#   cargo-zigbuild from crates.io, in ~/.cache/shutter-fmu (scripts/cross.sh says why not in target/).
+# The cross parts are not fatal here: main.sh then packages the platforms it can build and says in
+# one line which it skips, and test.sh fails on it (scripts/cross.sh PLATFORM --check tells which
+# piece is missing).
 set -euo pipefail
 export DEBIAN_FRONTEND=noninteractive
 updated=
@@ -31,10 +36,30 @@ if [ ${#windows[@]} -gt 0 ]; then
     # Without recommends: wine64's pull in fonts and desktop integration the tests do not use.
     apt_install --no-install-recommends "${windows[@]}" || echo "deps: could not install ${windows[*]} from Debian" >&2
 fi
-triple=x86_64-pc-windows-gnu
-if [ ! -d "$(rustc --print sysroot)/lib/rustlib/$triple/lib" ]; then
-    echo "installing the Rust target $triple" >&2
-    rustup target add "$triple" >/dev/null || echo "deps: could not install the Rust target $triple" >&2
+arm=($(missing gcc-aarch64-linux-gnu libc6-dev-arm64-cross qemu-user))
+if [ ${#arm[@]} -gt 0 ]; then
+    echo "installing ${arm[*]} (the aarch64 Linux cross build and its QEMU tests)" >&2
+    apt_install --no-install-recommends "${arm[@]}" || echo "deps: could not install ${arm[*]} from Debian" >&2
+fi
+for triple in x86_64-pc-windows-gnu aarch64-unknown-linux-gnu aarch64-apple-darwin x86_64-apple-darwin; do
+    if [ ! -d "$(rustc --print sysroot)/lib/rustlib/$triple/lib" ]; then
+        echo "installing the Rust target $triple" >&2
+        rustup target add "$triple" >/dev/null || echo "deps: could not install the Rust target $triple" >&2
+    fi
+done
+tools=${SHUTTER_FMU_TOOLS:-$HOME/.cache/shutter-fmu}
+zig_version=0.17.1
+if ! "$tools/zig/bin/python" -c "import importlib.metadata as m, sys; sys.exit(m.version('ziglang') != '$zig_version')" 2>/dev/null; then
+    echo "installing zig $zig_version (PyPI's ziglang) into $tools/zig" >&2
+    { python3 -m venv "$tools/zig" &&
+        "$tools/zig/bin/python" -m pip install --quiet --disable-pip-version-check "ziglang==$zig_version"; } ||
+        echo "deps: could not install zig from PyPI" >&2
+fi
+zigbuild_version=0.25.0
+if [ "$("$tools/cargo-zigbuild/bin/cargo-zigbuild" --version 2>/dev/null)" != "cargo-zigbuild $zigbuild_version" ]; then
+    echo "installing cargo-zigbuild $zigbuild_version into $tools/cargo-zigbuild" >&2
+    cargo install --quiet --locked --version "$zigbuild_version" --root "$tools/cargo-zigbuild" cargo-zigbuild ||
+        echo "deps: could not install cargo-zigbuild from crates.io" >&2
 fi
 for component in rustfmt clippy; do
     if ! cargo "${component/rustfmt/fmt}" --version >/dev/null 2>&1; then

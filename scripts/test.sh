@@ -19,9 +19,11 @@ scripts/deps.sh
 cargo fmt --all --check
 cargo clippy --release --locked --workspace --all-targets -- -D warnings
 # The FMU's shared libraries and the CLI first: the importer and Python tests load what this builds,
-# and every FMU they package carries the win64 DLL (a release without it is a failed release, so a
-# missing cross toolchain stops here with the line saying what is missing).
-scripts/build.sh --require-win64 -- -p fmi2-host -p fmu-faults --lib --bin fmu-run --bin panic-sites
+# and every FMU they package carries the win64, aarch64-linux and darwin64 binaries (a release
+# without one is a failed release, so a missing cross toolchain stops here with the line saying
+# what is missing). The Windows and aarch64 builds carry the importer and the panic-site runner
+# the Wine and QEMU tests run.
+scripts/build.sh --require -- -p fmi2-host -p fmu-faults --lib --bin fmu-run --bin panic-sites
 cargo test --release --locked --workspace
 scripts/venv.sh
 # The slowest tests are listed, so a run that grows past the CI budget says where.

@@ -1,4 +1,4 @@
-//! The Windows binary every FMU carries: cross-built here with mingw-w64 (`scripts/cross-win64.sh`),
+//! The Windows binary every FMU carries: cross-built here with mingw-w64 (`scripts/cross.sh win64`),
 //! packaged by `shutter-fmu package` without flags, and run under Wine by the project's own importer
 //! (`fmu-run` of `crates/fmi2-host`) cross-compiled for Windows, the way an importer on Windows loads
 //! it: from the unzipped FMU, with LoadLibrary. Its outputs must agree with the linux64 binary's at
@@ -7,6 +7,9 @@
 //! Needs the cross toolchain and Wine (`scripts/deps.sh` installs both); without them these tests
 //! fail, as a release without win64 is a failed release.
 
+mod cross_platform;
+
+use cross_platform::{assert_within, relative_differences, run_both, Run};
 use fmi2_host::{cargo_artifacts, find_artifact};
 use object::read::pe::PeFile64;
 use object::{LittleEndian, Object};
@@ -19,8 +22,9 @@ use std::sync::OnceLock;
 const WORKSPACE: &str = env!("CARGO_MANIFEST_DIR");
 
 /// The Windows build these tests need (scripts/test.sh builds the same, so cargo finds it fresh).
-const CROSS_BUILD: [&str; 13] = [
-    "scripts/cross-win64.sh",
+const CROSS_BUILD: [&str; 14] = [
+    "scripts/cross.sh",
+    "win64",
     "build",
     "-p",
     "fmu-binary",
@@ -205,20 +209,6 @@ fn the_dll_exports_exactly_the_fmi2_and_fmi3_functions_and_imports_only_windows_
     assert_eq!(stamp, 0, "the COFF header carries a time stamp");
 }
 
-struct Run {
-    header: Vec<String>,
-    rows: Vec<Vec<f64>>,
-    summary: String,
-}
-
-fn read_run(csv: &Path, summary: String) -> Run {
-    let text = std::fs::read_to_string(csv).unwrap();
-    let mut lines = text.lines();
-    let header = lines.next().unwrap().split(',').map(str::to_string).collect();
-    let rows = lines.map(|l| l.split(',').map(|v| v.parse::<f64>().unwrap()).collect()).collect();
-    Run { header, rows, summary }
-}
-
 /// Runs `fmu` with fmu-run on linux64 (natively) and on win64 (under Wine).
 fn both_platforms(fmu: &str, settings: &[&str], tag: &str) -> (Run, Run) {
     both_platforms_with(fmu, settings, &[], tag)
@@ -229,51 +219,14 @@ fn both_platforms_with(fmu: &str, settings: &[&str], options: &[&str], tag: &str
     let b = build();
     let fmu = b.packaged.join(fmu);
     let out = b.scratch.path().join(tag);
-    std::fs::create_dir_all(&out).unwrap();
     let mut args: Vec<String> = vec!["--fmu".into(), fmu.display().to_string(), "--step".into(), "1e-3".into()];
     args.extend(options.iter().map(|o| o.to_string()));
     for s in settings {
         args.extend(["--set".to_string(), s.to_string()]);
     }
-    let linux_csv = out.join("linux64.csv");
-    let native = Command::new(&b.native_runner).args(&args).arg("--out").arg(&linux_csv).output().unwrap();
-    assert!(native.status.success(), "fmu-run on linux64: {}", String::from_utf8_lossy(&native.stderr));
-    let windows_csv = out.join("win64.csv");
-    let wine = wine_command(b).arg(b.windows_bin.join("fmu-run.exe")).args(&args).arg("--out").arg(&windows_csv).output().unwrap();
-    assert!(wine.status.success(), "fmu-run.exe on win64 under Wine: {}", String::from_utf8_lossy(&wine.stderr));
-    let linux = read_run(&linux_csv, String::from_utf8_lossy(&native.stdout).into_owned());
-    let windows = read_run(&windows_csv, String::from_utf8_lossy(&wine.stdout).into_owned());
-    (linux, windows)
-}
-
-/// The largest difference of each channel over the run, relative to the channel's peak on linux64.
-fn relative_differences(linux: &Run, windows: &Run) -> Vec<(String, f64)> {
-    assert_eq!(linux.header, windows.header);
-    assert_eq!(linux.rows.len(), windows.rows.len(), "communication points");
-    let mut worst = Vec::new();
-    for (j, name) in linux.header.iter().enumerate().skip(1) {
-        let peak = linux.rows.iter().map(|r| r[j].abs()).fold(0.0, f64::max);
-        let difference = linux.rows.iter().zip(&windows.rows).map(|(a, b)| (a[j] - b[j]).abs()).fold(0.0, f64::max);
-        assert!(peak > 0.0 || difference == 0.0, "{name} is zero on linux64 and not on win64");
-        worst.push((name.clone(), if peak > 0.0 { difference / peak } else { 0.0 }));
-    }
-    for (a, b) in linux.rows.iter().zip(&windows.rows) {
-        assert_eq!(a[0].to_bits(), b[0].to_bits(), "communication times");
-    }
-    worst
-}
-
-fn assert_within(linux: &Run, windows: &Run, limit: f64, what: &str) {
-    for run in [linux, windows] {
-        // fmu-run's own checks: FMU states replayed bit-identically, the illegal call refused.
-        assert!(run.summary.contains("bit-identically") && run.summary.contains("answered fmi2Error"), "{}", run.summary);
-    }
-    let worst = relative_differences(linux, windows);
-    let (name, largest) = worst.iter().cloned().fold((String::new(), 0.0), |a, b| if b.1 > a.1 { b } else { a });
-    eprintln!("{what}: win64 vs linux64 over {} points, largest difference {largest:.2e} of peak ({name})", linux.rows.len());
-    for (name, r) in &worst {
-        assert!(*r <= limit, "{what}: {name} differs by {r:.3e} of its peak, more than {limit:e}; all: {worst:?}");
-    }
+    let mut wine = wine_command(b);
+    wine.arg(b.windows_bin.join("fmu-run.exe"));
+    run_both(&b.native_runner, wine, &args, &out, "win64")
 }
 
 #[test]
@@ -282,7 +235,7 @@ fn the_default_stroke_with_rk4_agrees_with_linux64_at_round_off() {
     // in the last bit, and RK4 carries that forward without amplifying it through step decisions.
     let (linux, windows) = both_platforms("ShutterMicrovibration.fmu", &["solver.method=1", "solver.max_step=1e-4"], "rk4");
     assert_eq!(linux.rows.len(), 2421, "the default experiment, 2.42 s at 1 ms, and the start point");
-    assert_within(&linux, &windows, 1e-12, "rk4, h = 1e-4 s");
+    assert_within(&linux, &windows, 1e-12, "rk4, h = 1e-4 s", "win64");
 }
 
 #[test]
@@ -293,7 +246,7 @@ fn the_model_exchange_interface_under_the_importers_rk4_agrees_with_linux64_at_r
     let (linux, windows) = both_platforms_with("ShutterMicrovibration.fmu", &[], &["--interface", "model-exchange"], "model-exchange");
     assert_eq!(linux.rows.len(), 2421, "the default experiment, 2.42 s at 1 ms, and the start point");
     assert!(linux.summary.contains("(Model Exchange"), "{}", linux.summary);
-    assert_within(&linux, &windows, 1e-12, "Model Exchange, RK4 at h ≤ 1e-5 s");
+    assert_within(&linux, &windows, 1e-12, "Model Exchange, RK4 at h ≤ 1e-5 s", "win64");
 }
 
 #[test]
@@ -302,7 +255,7 @@ fn the_default_stroke_with_the_default_solver_agrees_with_linux64_to_the_toleran
     // between Dormand–Prince and RODAS4, turn last-bit differences of libm into differences of the
     // order of the local error tolerance (1e-9 on states scaled by δ₀).
     let (linux, windows) = both_platforms("ShutterMicrovibration.fmu", &[], "default");
-    assert_within(&linux, &windows, 1e-6, "default (automatic, tol 1e-9)");
+    assert_within(&linux, &windows, 1e-6, "default (automatic, tol 1e-9)", "win64");
 }
 
 #[test]
@@ -317,7 +270,7 @@ fn pointing_agrees_at_round_off(fmu: &str, label: &str, what: &str) {
     let (linux, windows) = both_platforms(fmu, &["Fy=0.5", "My=0.2", "Mz=-0.1"], label);
     let peak_los = linux.rows.iter().map(|r| r[1].abs()).fold(0.0, f64::max);
     assert!(peak_los > 1e-6, "the loads must move the line of sight (peak {peak_los} arcsec)");
-    assert_within(&linux, &windows, 1e-12, what);
+    assert_within(&linux, &windows, 1e-12, what, "win64");
 }
 
 #[test]
@@ -328,7 +281,7 @@ fn the_pointing_model_in_model_exchange_agrees_with_linux64_and_with_co_simulati
     let loads = ["Fy=0.5", "My=0.2", "Mz=-0.1"];
     let (linux, windows) = both_platforms_with("TelescopePointing.fmu", &loads, &["--interface", "model-exchange"], "pointing-me");
     assert!(linux.summary.contains("(Model Exchange"), "{}", linux.summary);
-    assert_within(&linux, &windows, 1e-12, "TelescopePointing, Model Exchange");
+    assert_within(&linux, &windows, 1e-12, "TelescopePointing, Model Exchange", "win64");
     let (stepped, _) = both_platforms("TelescopePointing.fmu", &loads, "pointing-cs");
     for (name, r) in relative_differences(&stepped, &linux) {
         assert!(r <= 1e-9, "{name}: Model Exchange differs from Co-Simulation by {r:.2e} of its peak");

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The linker for the x86_64-pc-windows-gnu target (.cargo/config.toml): mingw-w64's gcc, with the
+# The linker of the x86_64-pc-windows-gnu target (.cargo/config.toml): mingw-w64's gcc, with the
 # export list rustc writes for a DLL cut down to the fmi2* and fmi3* functions. rustc exports every #[no_mangle]
 # item of every crate it links into a cdylib (fmi-sys brings `callback_log`, an importer-side helper);
 # on Linux a version script hides those, PE has no such thing, so the .def file is filtered here.
