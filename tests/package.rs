@@ -307,10 +307,13 @@ fn this_machines_library_is_neither_an_aarch64_linux_nor_a_mac_library() {
         return;
     }
     let dir = tempfile::tempdir().unwrap();
-    for (platform, expected) in [("aarch64-linux", "an ELF aarch64 shared object"), ("darwin64", "a Mach-O x86_64 or aarch64 dynamic library")] {
+    for (platform, expected) in
+        [("aarch64-linux", "an ELF aarch64 shared object"), ("darwin64", "a Mach-O x86_64 or aarch64 dynamic library")]
+    {
         let spec = format!("{platform}={}", models_library().display());
         let stderr = refused(&dir.path().join("fmu"), &["--add-binary".as_ref(), spec.as_ref()]);
-        let message = format!("--add-binary {spec}: not a shared library for {platform} (found: an ELF x86_64 shared object; expected {expected})");
+        let message =
+            format!("--add-binary {spec}: not a shared library for {platform} (found: an ELF x86_64 shared object; expected {expected})");
         assert!(stderr.contains(&message), "{stderr}");
     }
 }

@@ -138,24 +138,27 @@ fn the_fmu_binary_depends_on_nothing_of_the_command() {
     }
 }
 
-/// Every crate the Windows build of the FMU library alone uses (`scripts/cross-win64.sh build -p
-/// fmu-binary`, the user's build) has the features it has when the Windows test programs are built
-/// beside it (scripts/test.sh, tests/win64.rs): else cargo compiles the shared crates twice.
+/// Every crate the Windows and the aarch64 Linux builds of the FMU library alone use
+/// (`scripts/cross.sh PLATFORM build -p fmu-binary`, the user's build) has the features it has when
+/// the test programs are built beside it (scripts/test.sh, tests/win64.rs, tests/aarch64_linux.rs):
+/// else cargo compiles the shared crates twice.
 #[test]
-fn the_windows_library_resolves_alike_alone_and_beside_the_test_programs() {
+fn the_cross_built_libraries_resolve_alike_alone_and_beside_the_test_programs() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let resolved = |packages: &[&str]| -> std::collections::BTreeSet<String> {
-        let mut command = std::process::Command::new(env!("CARGO"));
-        command.current_dir(root).args(["tree", "--locked", "--offline", "--target", "x86_64-pc-windows-gnu", "-e", "normal,build"]);
-        for p in packages {
-            command.args(["-p", p]);
-        }
-        let out = command.args(["-f", "{p}|{f}", "--prefix", "none"]).output().expect("cargo tree runs");
-        assert!(out.status.success(), "cargo tree: {}", String::from_utf8_lossy(&out.stderr));
-        String::from_utf8_lossy(&out.stdout).lines().map(|l| l.trim_end_matches(" (*)").to_string()).collect()
-    };
-    let alone = resolved(&["fmu-binary"]);
-    let beside = resolved(&["fmu-binary", "fmi2-host", "fmu-faults"]);
-    let differing: Vec<&String> = alone.difference(&beside).collect();
-    assert!(differing.is_empty(), "resolved otherwise beside the test programs: {differing:?}");
+    for target in ["x86_64-pc-windows-gnu", "aarch64-unknown-linux-gnu"] {
+        let resolved = |packages: &[&str]| -> std::collections::BTreeSet<String> {
+            let mut command = std::process::Command::new(env!("CARGO"));
+            command.current_dir(root).args(["tree", "--locked", "--offline", "--target", target, "-e", "normal,build"]);
+            for p in packages {
+                command.args(["-p", p]);
+            }
+            let out = command.args(["-f", "{p}|{f}", "--prefix", "none"]).output().expect("cargo tree runs");
+            assert!(out.status.success(), "cargo tree: {}", String::from_utf8_lossy(&out.stderr));
+            String::from_utf8_lossy(&out.stdout).lines().map(|l| l.trim_end_matches(" (*)").to_string()).collect()
+        };
+        let alone = resolved(&["fmu-binary"]);
+        let beside = resolved(&["fmu-binary", "fmi2-host", "fmu-faults"]);
+        let differing: Vec<&String> = alone.difference(&beside).collect();
+        assert!(differing.is_empty(), "{target}: resolved otherwise beside the test programs: {differing:?}");
+    }
 }
