@@ -1,14 +1,14 @@
 #!/usr/bin/env bash
-# The main job: build the FMU binary for linux64 and, cross-compiled, for win64; package
-# target/fmu/ShutterMicrovibration.fmu with both and its embedded default parameters (and the
-# pointing FMU and the chain's system files beside it); simulate it with fmpy (the built-in stroke
-# of MODEL.md §10) at 0.1 ms communication steps, which show the impacts' crests, and plot the
-# plate loads.
+# The main job: build the FMU binary for linux64 and, cross-compiled, for win64, aarch64 Linux
+# and macOS; package target/fmu/ShutterMicrovibration.fmu with them all and its embedded default
+# parameters (and the pointing FMU and the chain's system files beside it); simulate it with fmpy
+# (the built-in stroke of MODEL.md §10) at 0.1 ms communication steps, which show the impacts'
+# crests, and plot the plate loads.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/deps.sh
 scripts/build.sh
-# package takes target/x86_64-pc-windows-gnu/release/fmu_models.dll by itself when it is there;
+# package takes the cross builds in target/<triple>/release/ by itself when they are there;
 # --chain adds TelescopePointing.fmu, ShutterPointing.ssp and OspSystemStructure.xml.
 target/release/shutter-fmu package --chain --out target/fmu
 scripts/venv.sh
