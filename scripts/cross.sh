@@ -41,14 +41,14 @@ case "$platform" in
             [ -f "$d/mm_malloc.h" ] && echo "$d"; done | tail -n 1)
         [ -n "$include" ] || unavailable "libclang's builtin headers (libclang-dev) are missing"
         export BINDGEN_EXTRA_CLANG_ARGS_x86_64_pc_windows_gnu="-I$include"
-        cargo=(cargo)
+        cargo=cargo
         ;;
     aarch64-linux)
         triple=aarch64-unknown-linux-gnu
         need_target "$triple"
         command -v aarch64-linux-gnu-gcc >/dev/null || unavailable "the cross gcc aarch64-linux-gnu-gcc is missing"
         [ -f /usr/aarch64-linux-gnu/lib/libc.so.6 ] || unavailable "the arm64 C library (libc6-dev-arm64-cross) is missing"
-        cargo=(cargo)
+        cargo=cargo
         ;;
     darwin64)
         triple=universal2-apple-darwin
@@ -56,11 +56,11 @@ case "$platform" in
         # Outside the checkout: zig names its headers relative to the working folder when they lie
         # under it, and bindgen reads them from another folder. scripts/deps.sh installs them here.
         tools=${SHUTTER_FMU_TOOLS:-$HOME/.cache/shutter-fmu}
-        # zig from PyPI in a Python environment of its own, run as `python -m ziglang`: the way
-        # cargo-zigbuild also finds the C headers it hands to bindgen.
-        python=$tools/zig/bin/python
-        [ -x "$python" ] && "$python" -c 'import ziglang' 2>/dev/null || unavailable "zig ($tools/zig, PyPI's ziglang) is missing"
-        [ -x "$tools/cargo-zigbuild/bin/cargo-zigbuild" ] || unavailable "cargo-zigbuild is missing"
+        # zig and cargo-zigbuild from PyPI in a Python environment of their own; zig runs as
+        # `python -m ziglang`, the way cargo-zigbuild also finds the C headers it hands to bindgen.
+        python=$tools/macos/bin/python
+        [ -x "$python" ] && "$python" -c 'import ziglang' 2>/dev/null || unavailable "zig ($tools/macos, PyPI's ziglang) is missing"
+        [ -x "$tools/macos/bin/cargo-zigbuild" ] || unavailable "cargo-zigbuild ($tools/macos) is missing"
         export CARGO_ZIGBUILD_PYTHON_PATH=$python
         # The link's SDK: zig's stub of libSystem, which names Apple silicon's entries arm64e.x1 (read
         # by zig's linker as arm64, unknown to LLD), with that name spelled arm64; the SDK's libc
@@ -78,8 +78,7 @@ case "$platform" in
             export "CARGO_TARGET_${t}_LINKER=$root/scripts/link/darwin.sh"
             export "CARGO_TARGET_${t}_RUSTFLAGS=-Clinker-flavor=ld64.lld"
         done
-        export PATH=$tools/cargo-zigbuild/bin:$PATH
-        cargo=(cargo zigbuild)
+        cargo=$tools/macos/bin/cargo-zigbuild
         ;;
     *)
         echo "scripts/cross.sh: unknown platform '$platform': allowed win64, aarch64-linux, darwin64" >&2
@@ -95,8 +94,8 @@ if [ $# -eq 0 ]; then
 fi
 command=$1
 shift
-if [ "${cargo[*]}" = "cargo zigbuild" ]; then
+if [ "$platform" = darwin64 ]; then
     [ "$command" = build ] || { echo "scripts/cross.sh darwin64: only 'build' (cargo zigbuild)" >&2; exit 2; }
-    exec cargo zigbuild --release --locked --target "$triple" "$@"
+    command=zigbuild
 fi
-exec cargo "$command" --release --locked --target "$triple" "$@"
+exec "$cargo" "$command" --release --locked --target "$triple" "$@"

@@ -7,8 +7,8 @@
 #   (the linker) and wine64 (the tests run the win64 binary under it), from Debian;
 # - for the aarch64 Linux binary: the Rust target, Debian's cross gcc and arm64 C library, and
 #   qemu-user (the tests run the binary and its importer under qemu-aarch64);
-# - for the macOS binaries: the Rust targets of both Mac machines, zig from PyPI (ziglang) and
-#   cargo-zigbuild from crates.io, in ~/.cache/shutter-fmu (scripts/cross.sh says why not in target/).
+# - for the macOS binaries: the Rust targets of both Mac machines, and zig and cargo-zigbuild from
+#   PyPI in ~/.cache/shutter-fmu/macos (scripts/cross.sh says why not in target/).
 # The cross parts are not fatal here: main.sh then packages the platforms it can build and says in
 # one line which it skips, and test.sh fails on it (scripts/cross.sh PLATFORM --check tells which
 # piece is missing).
@@ -47,19 +47,16 @@ for triple in x86_64-pc-windows-gnu aarch64-unknown-linux-gnu aarch64-apple-darw
         rustup target add "$triple" >/dev/null || echo "deps: could not install the Rust target $triple" >&2
     fi
 done
-tools=${SHUTTER_FMU_TOOLS:-$HOME/.cache/shutter-fmu}
-zig_version=0.17.1
-if ! "$tools/zig/bin/python" -c "import importlib.metadata as m, sys; sys.exit(m.version('ziglang') != '$zig_version')" 2>/dev/null; then
-    echo "installing zig $zig_version (PyPI's ziglang) into $tools/zig" >&2
-    { python3 -m venv "$tools/zig" &&
-        "$tools/zig/bin/python" -m pip install --quiet --disable-pip-version-check "ziglang==$zig_version"; } ||
-        echo "deps: could not install zig from PyPI" >&2
-fi
-zigbuild_version=0.25.0
-if [ "$("$tools/cargo-zigbuild/bin/cargo-zigbuild" --version 2>/dev/null)" != "cargo-zigbuild $zigbuild_version" ]; then
-    echo "installing cargo-zigbuild $zigbuild_version into $tools/cargo-zigbuild" >&2
-    cargo install --quiet --locked --version "$zigbuild_version" --root "$tools/cargo-zigbuild" cargo-zigbuild ||
-        echo "deps: could not install cargo-zigbuild from crates.io" >&2
+# The macOS build's zig and cargo-zigbuild, from PyPI; the stamp holds the pins, so a change reinstalls.
+macos=${SHUTTER_FMU_TOOLS:-$HOME/.cache/shutter-fmu}/macos
+if ! cmp -s scripts/requirements-macos.txt "$macos/.requirements" 2>/dev/null; then
+    echo "installing zig and cargo-zigbuild (scripts/requirements-macos.txt) into $macos" >&2
+    if python3 -m venv "$macos" &&
+        "$macos/bin/python" -m pip install --quiet --disable-pip-version-check -r scripts/requirements-macos.txt; then
+        cp scripts/requirements-macos.txt "$macos/.requirements"
+    else
+        echo "deps: could not install zig and cargo-zigbuild from PyPI" >&2
+    fi
 fi
 for component in rustfmt clippy; do
     if ! cargo "${component/rustfmt/fmt}" --version >/dev/null 2>&1; then
