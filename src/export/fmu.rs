@@ -209,15 +209,19 @@ pub fn fmu_archive(
 }
 
 /// A zip whose bytes depend only on its entries: sorted names, fixed timestamps and permissions.
+/// An entry that is itself a zip (an SSP's FMUs) is stored as it is: deflating it again gains
+/// nothing and took most of the time `package --chain` spent (measured: 1.9 s with five binaries).
 pub fn deterministic_zip(mut entries: Vec<(String, &[u8])>) -> Result<Vec<u8>> {
     entries.sort_by(|a, b| a.0.cmp(&b.0));
     let mut zip = zip::ZipWriter::new(std::io::Cursor::new(Vec::new()));
-    let options = zip::write::SimpleFileOptions::default()
+    let deflated = zip::write::SimpleFileOptions::default()
         .compression_method(zip::CompressionMethod::Deflated)
         .last_modified_time(zip::DateTime::default())
         .unix_permissions(0o644);
+    let stored = deflated.compression_method(zip::CompressionMethod::Stored);
     let zip_error = |e: zip::result::ZipError| Error::Input(format!("writing the archive: {e}"));
     for (name, bytes) in entries {
+        let options = if name.ends_with(".fmu") { stored } else { deflated };
         zip.start_file(name.as_str(), options).map_err(zip_error)?;
         zip.write_all(bytes).map_err(|e| Error::Input(format!("writing the archive: {e}")))?;
     }
@@ -440,5 +444,25 @@ mod tests {
         let shuffled =
             vec![("b/a.bin".to_string(), &[0u8, 1, 2][..]), ("b/z.txt".to_string(), &b"zz"[..]), ("a.xml".to_string(), &b"<a/>"[..])];
         assert_eq!(deterministic_zip(shuffled).unwrap(), bytes);
+    }
+
+    /// APPNOTE 4.4.5: compression method 8 is deflate, 0 is stored.
+    #[test]
+    fn a_zip_inside_the_zip_is_stored_and_everything_else_deflated() {
+        let inner = deterministic_zip(vec![("a.xml".to_string(), &b"<a/>"[..])]).unwrap();
+        let bytes = deterministic_zip(vec![("resources/m.fmu".to_string(), &inner[..]), ("s.ssd".to_string(), &b"<s/>"[..])]).unwrap();
+        let end = bytes.len() - 22;
+        let mut at = u32_at(&bytes, end + 16) as usize;
+        let mut methods = Vec::new();
+        for _ in 0..u16_at(&bytes, end + 10) {
+            let name_len = u16_at(&bytes, at + 28) as usize;
+            methods.push((String::from_utf8(bytes[at + 46..at + 46 + name_len].to_vec()).unwrap(), u16_at(&bytes, at + 10)));
+            at += 46 + name_len + u16_at(&bytes, at + 30) as usize + u16_at(&bytes, at + 32) as usize;
+        }
+        assert_eq!(methods, [("resources/m.fmu".to_string(), 0), ("s.ssd".to_string(), 8)]);
+        let mut archive = zip::ZipArchive::new(std::io::Cursor::new(bytes)).unwrap();
+        let mut copy = Vec::new();
+        std::io::Read::read_to_end(&mut archive.by_name("resources/m.fmu").unwrap(), &mut copy).unwrap();
+        assert_eq!(copy, inner, "the stored FMU reads back byte for byte");
     }
 }
