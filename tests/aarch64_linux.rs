@@ -17,7 +17,6 @@ use object::elf::DT_NEEDED;
 use object::read::elf::{Dyn, ElfFile64};
 use object::{Architecture, Endianness, Object, ObjectKind};
 use std::collections::BTreeSet;
-use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::OnceLock;
@@ -109,11 +108,7 @@ fn qemu(program: &Path) -> Command {
 }
 
 fn entry(archive: &Path, name: &str) -> Option<Vec<u8>> {
-    let mut zip = zip::ZipArchive::new(std::fs::File::open(archive).unwrap()).unwrap();
-    let mut file = zip.by_name(name).ok()?;
-    let mut bytes = Vec::new();
-    file.read_to_end(&mut bytes).unwrap();
-    Some(bytes)
+    fmi2_host::unpacked::archive_entry(archive, name).unwrap()
 }
 
 #[test]

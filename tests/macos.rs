@@ -16,7 +16,6 @@ use goblin::mach::load_command::CommandVariant;
 use goblin::mach::{Mach, MachO};
 use sha2::{Digest, Sha256};
 use std::collections::BTreeSet;
-use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::OnceLock;
@@ -61,11 +60,7 @@ fn build() -> &'static Build {
 }
 
 fn entry(archive: &Path, name: &str) -> Option<Vec<u8>> {
-    let mut zip = zip::ZipArchive::new(std::fs::File::open(archive).unwrap()).unwrap();
-    let mut file = zip.by_name(name).ok()?;
-    let mut bytes = Vec::new();
-    file.read_to_end(&mut bytes).unwrap();
-    Some(bytes)
+    fmi2_host::unpacked::archive_entry(archive, name).unwrap()
 }
 
 /// The universal file's parts: (CPU type, bytes).

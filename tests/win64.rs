@@ -14,7 +14,6 @@ use fmi2_host::{cargo_artifacts, find_artifact};
 use object::read::pe::PeFile64;
 use object::{LittleEndian, Object};
 use std::collections::BTreeSet;
-use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::OnceLock;
@@ -153,11 +152,7 @@ fn wine_command(build: &Build) -> Command {
 }
 
 fn entry(archive: &Path, name: &str) -> Option<Vec<u8>> {
-    let mut zip = zip::ZipArchive::new(std::fs::File::open(archive).unwrap()).unwrap();
-    let mut file = zip.by_name(name).ok()?;
-    let mut bytes = Vec::new();
-    file.read_to_end(&mut bytes).unwrap();
-    Some(bytes)
+    fmi2_host::unpacked::archive_entry(archive, name).unwrap()
 }
 
 #[test]

@@ -127,6 +127,21 @@ impl UnpackedFmu {
     }
 }
 
+/// One file of an FMU (or any zip) without unpacking the rest, as its bytes; None when the archive
+/// has no entry of that name.
+pub fn archive_entry(archive: &Path, name: &str) -> Result<Option<Vec<u8>>, String> {
+    let file = std::fs::File::open(archive).map_err(|e| format!("{}: {e}", archive.display()))?;
+    let mut zip = zip::ZipArchive::new(file).map_err(|e| format!("{} is not a zip archive: {e}", archive.display()))?;
+    let mut entry = match zip.by_name(name) {
+        Ok(entry) => entry,
+        Err(zip::result::ZipError::FileNotFound) => return Ok(None),
+        Err(e) => return Err(format!("{}: {name}: {e}", archive.display())),
+    };
+    let mut bytes = Vec::new();
+    std::io::Read::read_to_end(&mut entry, &mut bytes).map_err(|e| format!("{}: {name}: {e}", archive.display()))?;
+    Ok(Some(bytes))
+}
+
 /// `file:///C:/a/b` on Windows, `file:///a/b` elsewhere (RFC 8089), with spaces and the like escaped.
 pub fn file_uri(path: &Path) -> String {
     let text = path.to_string_lossy().replace('\\', "/");
