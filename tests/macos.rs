@@ -31,7 +31,9 @@ struct Build {
     /// The FMUs, packaged by `shutter-fmu package --chain` and `--fmi 3` without flags.
     packaged: PathBuf,
     packaged_fmi3: PathBuf,
-    _scratch: tempfile::TempDir,
+    /// The command line built for this machine.
+    cli: PathBuf,
+    scratch: tempfile::TempDir,
 }
 
 fn build() -> &'static Build {
@@ -52,10 +54,12 @@ fn build() -> &'static Build {
         assert!(package.status.success(), "package: {}", String::from_utf8_lossy(&package.stderr));
         let said = String::from_utf8_lossy(&package.stdout);
         assert!(said.contains("darwin64"), "package did not take the universal library by itself:\n{said}");
+        let warned = String::from_utf8_lossy(&package.stderr);
+        assert!(!warned.contains("install name"), "package warned of the cross-built library:\n{warned}");
         let packaged_fmi3 = scratch.path().join("fmi3");
         let package = Command::new(&cli).args(["package", "--fmi", "3", "--out"]).arg(&packaged_fmi3).output().unwrap();
         assert!(package.status.success(), "package --fmi 3: {}", String::from_utf8_lossy(&package.stderr));
-        Build { universal, packaged, packaged_fmi3, _scratch: scratch }
+        Build { universal, packaged, packaged_fmi3, cli, scratch }
     })
 }
 
@@ -163,6 +167,33 @@ fn each_machines_library_has_a_relative_install_name_and_links_only_system_libra
             "CPU type {cpu:#x}: a load command names {WORKSPACE}"
         );
     }
+}
+
+#[test]
+fn package_warns_of_a_library_whose_install_name_is_an_absolute_path() {
+    // What a Mac's own `cargo build` gives without the book's flag: the same library with the
+    // build folder as its install name (here one of the same length, written over the name).
+    let b = build();
+    let (_, arm) = parts(&std::fs::read(&b.universal).unwrap()).into_iter().find(|(cpu, _)| *cpu == CPU_TYPE_ARM64).unwrap();
+    let (relative, absolute) = (b"@rpath/libfmu_models.dylib\0", b"/usr/x/libfmu_models.dylib\0");
+    let at = arm.windows(relative.len()).position(|w| w == relative).expect("the install name in the load commands");
+    let mut patched = arm.clone();
+    patched[at..at + absolute.len()].copy_from_slice(absolute);
+    let library = b.scratch.path().join("absolute.dylib");
+    std::fs::write(&library, &patched).unwrap();
+    let spec = format!("darwin64={}", library.display());
+    let out = Command::new(&b.cli)
+        .args(["package", "--fmi", "2,3", "--add-binary", &spec, "--out"])
+        .arg(b.scratch.path().join("absolute"))
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "a warning, not a refusal: {stderr}");
+    let expected =
+        format!("warning: --add-binary {spec}: the aarch64 library's install name is the absolute path /usr/x/libfmu_models.dylib: dyld");
+    assert!(stderr.contains(&expected), "{stderr}");
+    assert!(stderr.contains("link it with -install_name @rpath/libfmu_models.dylib"), "{stderr}");
+    assert_eq!(stderr.matches("install name is the absolute path").count(), 1, "once, not once per FMI version: {stderr}");
 }
 
 /// Reads a big-endian u32 of a code signature blob.

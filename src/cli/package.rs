@@ -134,9 +134,13 @@ pub(super) fn run(a: PackageArgs) -> Result<()> {
     // Every library before any FMU is written: a refused one leaves no FMU behind.
     for library in &libraries {
         let platform = fmi_platform(&library.platform).map_err(|e| input_error(format!("{}: {e}", library.given_as)))?;
-        for version in &versions {
+        for (k, version) in versions.iter().enumerate() {
             let model_exchange = models.iter().any(|m| m.info.capabilities.model_exchange);
-            check_format(&library.given_as, &library.path, platform, *version, model_exchange)?;
+            let warnings = check_format(&library.given_as, &library.path, platform, *version, model_exchange)?;
+            // The same file for every version: its warnings once.
+            for warning in warnings.iter().filter(|_| k == 0) {
+                eprintln!("warning: {warning}");
+            }
             // Only the host can load its own platform's library, and see which models it holds.
             if host_platform() == Some(platform.name) {
                 check_instantiates(&library.given_as, &library.path, platform, &checked, *version)?;

@@ -9,8 +9,8 @@ use crate::io::FileError;
 use fmi_slave::fmi_sys::fmi2::{self, Fmi2Binding};
 use fmi_slave::fmi_sys::fmi3::{self, Fmi3Binding};
 use fmi_slave::ModelInfo;
-use object::read::macho::{FatArch, MachOFatFile32, MachOFatFile64};
-use object::{Architecture, BinaryFormat, FileKind, Object, ObjectKind};
+use object::read::macho::{FatArch, LoadCommandVariant, MachOFatFile32, MachOFatFile64, MachOFile64};
+use object::{Architecture, BinaryFormat, Endianness, FileKind, Object, ObjectKind};
 use std::ffi::{c_void, CStr, CString};
 use std::path::Path;
 use std::sync::{Mutex, Once};
@@ -135,8 +135,9 @@ pub fn machine_parts(data: &[u8]) -> object::Result<Vec<(Architecture, &[u8])>> 
 /// and those of Model Exchange when a model packaged from it declares that interface; of a
 /// universal Mach-O, every part for one of the platform's machines. `given_as` names the file as
 /// the user gave it (`--binary FILE`, `--add-binary win64=FILE` or its path), and every refusal is
-/// one line: that, the platform, what was found and what was expected.
-pub fn check_format(given_as: &str, path: &Path, platform: &Platform, version: FmiVersion, model_exchange: bool) -> Result<()> {
+/// one line: that, the platform, what was found and what was expected. Returns what a library
+/// that passes still gets wrong, as warnings.
+pub fn check_format(given_as: &str, path: &Path, platform: &Platform, version: FmiVersion, model_exchange: bool) -> Result<Vec<String>> {
     let data = std::fs::read(path).map_err(|e| FileError::new(path, e))?;
     let accepted: Vec<Architecture> = platform.machines.iter().map(|(m, _)| *m).collect();
     let expected = describe(platform.format, &accepted, ObjectKind::Dynamic);
@@ -161,10 +162,32 @@ pub fn check_format(given_as: &str, path: &Path, platform: &Platform, version: F
         let found: Vec<String> = parts.iter().map(|(m, _)| machine_name(*m)).collect();
         return Err(refuse(format!("a universal Mach-O of {}", found.join(", "))));
     }
+    let mut warnings = Vec::new();
     for library in libraries {
         check_library(given_as, library, platform, version, model_exchange, &refuse)?;
+        if let Some(name) = install_name(library).filter(|name| name.starts_with('/')) {
+            let machine = object::File::parse(library).map(|f| machine_name(f.architecture())).unwrap_or_default();
+            warnings.push(format!(
+                "{given_as}: the {machine} library's install name is the absolute path {name}: dyld takes a second \
+                 library of the same absolute install name for the one already loaded, so FMUs of two builds would run \
+                 one binary in one process; link it with -install_name @rpath/{} (docs/platforms.md)",
+                name.rsplit('/').next().unwrap_or_default()
+            ));
+        }
     }
-    Ok(())
+    Ok(warnings)
+}
+
+/// A Mach-O library's install name (its LC_ID_DYLIB); None for any other file.
+fn install_name(library: &[u8]) -> Option<String> {
+    let file = MachOFile64::<Endianness>::parse(library).ok()?;
+    let mut commands = file.macho_load_commands().ok()?;
+    while let Ok(Some(command)) = commands.next() {
+        if let Ok(LoadCommandVariant::IdDylib(dylib)) = command.variant() {
+            return command.string(file.endian(), dylib.dylib.name).ok().map(|name| String::from_utf8_lossy(name).into_owned());
+        }
+    }
+    None
 }
 
 /// One machine's library: its format, machine, kind and exports.
