@@ -69,7 +69,11 @@ case "$platform" in
         mkdir -p "$sdk/usr/lib"
         zig_lib="$("$python" -c 'import ziglang, os; print(os.path.dirname(ziglang.__file__))')/lib"
         sed 's/arm64e\.x1-/arm64-/g' "$zig_lib/libc/darwin/libSystem.tbd" >"$sdk/usr/lib/libSystem.tbd.new"
-        mv "$sdk/usr/lib/libSystem.tbd.new" "$sdk/usr/lib/libSystem.tbd"
+        if cmp -s "$sdk/usr/lib/libSystem.tbd.new" "$sdk/usr/lib/libSystem.tbd"; then
+            rm "$sdk/usr/lib/libSystem.tbd.new"
+        else
+            mv "$sdk/usr/lib/libSystem.tbd.new" "$sdk/usr/lib/libSystem.tbd"
+        fi
         ln -sf libSystem.tbd "$sdk/usr/lib/libc.tbd"
         ln -sf libSystem.tbd "$sdk/usr/lib/libm.tbd"
         export SDKROOT=$sdk
