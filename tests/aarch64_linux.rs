@@ -11,8 +11,8 @@
 
 mod cross_platform;
 
-use cross_platform::{assert_within, run_both, Run};
-use fmi2_host::{cargo_artifacts, find_artifact};
+use cross_platform::{assert_within, cross_build, entry, native_programs, package_as_a_user, run_both, Packaged, Run};
+use fmi2_host::find_artifact;
 use object::elf::DT_NEEDED;
 use object::read::elf::{Dyn, ElfFile64};
 use object::{Architecture, Endianness, Object, ObjectKind};
@@ -22,24 +22,6 @@ use std::process::Command;
 use std::sync::OnceLock;
 
 const WORKSPACE: &str = env!("CARGO_MANIFEST_DIR");
-
-/// The aarch64 build these tests need (scripts/test.sh builds the same, so cargo finds it fresh).
-const CROSS_BUILD: [&str; 14] = [
-    "scripts/cross.sh",
-    "aarch64-linux",
-    "build",
-    "-p",
-    "fmu-binary",
-    "-p",
-    "fmi2-host",
-    "-p",
-    "fmu-faults",
-    "--lib",
-    "--bin",
-    "fmu-run",
-    "--bin",
-    "panic-sites",
-];
 
 /// Where Debian's libc6-arm64-cross puts the arm64 C library and its dynamic loader: QEMU looks up
 /// the programs' absolute library paths (/lib/ld-linux-aarch64.so.1) under it.
@@ -68,30 +50,18 @@ struct Build {
 fn build() -> &'static Build {
     static BUILD: OnceLock<Build> = OnceLock::new();
     BUILD.get_or_init(|| {
-        let workspace = Path::new(WORKSPACE);
-        let native = fmi2_host::build_release(workspace, &[]).unwrap_or_else(|e| panic!("{e}"));
-        let cli = find_artifact(&native, "shutter-fmu", "bin").unwrap().path.clone();
-        let native_runner = find_artifact(&native, "fmu-run", "bin").unwrap().path.clone();
-
-        let mut cross = Command::new("bash");
-        cross.current_dir(workspace).args(CROSS_BUILD);
-        let arm = cargo_artifacts(cross).unwrap_or_else(|e| panic!("the cross build failed: {e}"));
+        let (cli, native_runner) = native_programs();
+        let arm = cross_build("aarch64-linux");
         let library = find_artifact(&arm, "fmu_models", "cdylib").unwrap().path.clone();
         let faulty_library = find_artifact(&arm, "fmu_faults", "cdylib").unwrap().path.clone();
         let runner = find_artifact(&arm, "fmu-run", "bin").unwrap().path.clone();
         let panic_sites = find_artifact(&arm, "panic-sites", "bin").unwrap().path.clone();
-        assert!(library.starts_with(workspace.join("target/aarch64-unknown-linux-gnu")), "{library:?}");
+        assert!(library.starts_with(Path::new(WORKSPACE).join("target/aarch64-unknown-linux-gnu")), "{library:?}");
 
         let scratch = tempfile::tempdir().unwrap();
-        let packaged = scratch.path().join("fmu");
-        let package = Command::new(&cli).args(["package", "--chain", "--out"]).arg(&packaged).output().unwrap();
-        assert!(package.status.success(), "package: {}", String::from_utf8_lossy(&package.stderr));
-        let said = String::from_utf8_lossy(&package.stdout);
-        assert!(said.contains("aarch64-linux"), "package did not take the cross-built library by itself:\n{said}");
-
-        let packaged_fmi3 = scratch.path().join("fmi3");
-        let package = Command::new(&cli).args(["package", "--fmi", "3", "--out"]).arg(&packaged_fmi3).output().unwrap();
-        assert!(package.status.success(), "package --fmi 3: {}", String::from_utf8_lossy(&package.stderr));
+        let Packaged { chain: packaged, chain_said, fmi3: packaged_fmi3, fmi3_said, .. } = package_as_a_user(&cli, scratch.path());
+        assert!(chain_said.contains("aarch64-linux"), "package did not take the cross-built library by itself:\n{chain_said}");
+        assert!(fmi3_said.contains("aarch64-linux"), "package --fmi 3 did not take it:\n{fmi3_said}");
 
         let build = Build { library, faulty_library, runner, panic_sites, native_runner, packaged, packaged_fmi3, scratch };
         let first = qemu(&build.runner).arg("--help").output().expect("qemu-aarch64 (scripts/deps.sh installs Debian's qemu-user)");
@@ -105,10 +75,6 @@ fn qemu(program: &Path) -> Command {
     let mut command = Command::new("qemu-aarch64");
     command.env("QEMU_LD_PREFIX", ARM64_SYSROOT).arg(program);
     command
-}
-
-fn entry(archive: &Path, name: &str) -> Option<Vec<u8>> {
-    fmi2_host::unpacked::archive_entry(archive, name).unwrap()
 }
 
 #[test]

@@ -10,6 +10,11 @@
 //! against the code directory. The binaries are structure-checked, not run, until a Mac runs the
 //! same importer (docs/platforms.md).
 
+// The macOS binaries are not run: of the shared module, only the build and the packaging serve here.
+#[allow(dead_code)]
+mod cross_platform;
+
+use cross_platform::{entry, native_programs, package_as_a_user, Packaged};
 use goblin::mach::constants::cputype::{CPU_TYPE_ARM64, CPU_TYPE_X86_64};
 use goblin::mach::header::MH_DYLIB;
 use goblin::mach::load_command::CommandVariant;
@@ -40,8 +45,7 @@ fn build() -> &'static Build {
     static BUILD: OnceLock<Build> = OnceLock::new();
     BUILD.get_or_init(|| {
         let workspace = Path::new(WORKSPACE);
-        let native = fmi2_host::build_release(workspace, &[]).unwrap_or_else(|e| panic!("{e}"));
-        let cli = fmi2_host::find_artifact(&native, "shutter-fmu", "bin").unwrap().path.clone();
+        let (cli, _) = native_programs();
         // cargo-zigbuild joins the two machines' libraries after cargo is done, so the universal
         // file is not among cargo's artifacts: it has a fixed place.
         let cross = Command::new("bash").current_dir(workspace).args(["scripts/cross.sh", "darwin64"]).output().unwrap();
@@ -49,22 +53,11 @@ fn build() -> &'static Build {
         let universal = workspace.join("target/universal2-apple-darwin/release/libfmu_models.dylib");
 
         let scratch = tempfile::tempdir().unwrap();
-        let packaged = scratch.path().join("fmu");
-        let package = Command::new(&cli).args(["package", "--chain", "--out"]).arg(&packaged).output().unwrap();
-        assert!(package.status.success(), "package: {}", String::from_utf8_lossy(&package.stderr));
-        let said = String::from_utf8_lossy(&package.stdout);
-        assert!(said.contains("darwin64"), "package did not take the universal library by itself:\n{said}");
-        let warned = String::from_utf8_lossy(&package.stderr);
-        assert!(!warned.contains("install name"), "package warned of the cross-built library:\n{warned}");
-        let packaged_fmi3 = scratch.path().join("fmi3");
-        let package = Command::new(&cli).args(["package", "--fmi", "3", "--out"]).arg(&packaged_fmi3).output().unwrap();
-        assert!(package.status.success(), "package --fmi 3: {}", String::from_utf8_lossy(&package.stderr));
+        let Packaged { chain: packaged, chain_said, chain_warned, fmi3: packaged_fmi3, .. } = package_as_a_user(&cli, scratch.path());
+        assert!(chain_said.contains("darwin64"), "package did not take the universal library by itself:\n{chain_said}");
+        assert!(!chain_warned.contains("install name"), "package warned of the cross-built library:\n{chain_warned}");
         Build { universal, packaged, packaged_fmi3, cli, scratch }
     })
-}
-
-fn entry(archive: &Path, name: &str) -> Option<Vec<u8>> {
-    fmi2_host::unpacked::archive_entry(archive, name).unwrap()
 }
 
 /// The universal file's parts: (CPU type, bytes).

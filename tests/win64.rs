@@ -9,8 +9,10 @@
 
 mod cross_platform;
 
-use cross_platform::{assert_within, relative_differences, run_both, Run};
-use fmi2_host::{cargo_artifacts, find_artifact};
+use cross_platform::{
+    assert_within, cross_build, entry, native_programs, package_as_a_user, relative_differences, run_both, Packaged, Run,
+};
+use fmi2_host::find_artifact;
 use object::read::pe::PeFile64;
 use object::{LittleEndian, Object};
 use std::collections::BTreeSet;
@@ -19,24 +21,6 @@ use std::process::Command;
 use std::sync::OnceLock;
 
 const WORKSPACE: &str = env!("CARGO_MANIFEST_DIR");
-
-/// The Windows build these tests need (scripts/test.sh builds the same, so cargo finds it fresh).
-const CROSS_BUILD: [&str; 14] = [
-    "scripts/cross.sh",
-    "win64",
-    "build",
-    "-p",
-    "fmu-binary",
-    "-p",
-    "fmi2-host",
-    "-p",
-    "fmu-faults",
-    "--lib",
-    "--bin",
-    "fmu-run",
-    "--bin",
-    "panic-sites",
-];
 
 /// The DLLs the Windows binary may import: all ship with Windows (10 and 11; the api-ms-win-core
 /// set is an API set Windows resolves itself). No C or C++ runtime DLL of mingw (libgcc_s_seh-1,
@@ -81,14 +65,8 @@ fn wine_binary() -> PathBuf {
 fn build() -> &'static Build {
     static BUILD: OnceLock<Build> = OnceLock::new();
     BUILD.get_or_init(|| {
-        let workspace = Path::new(WORKSPACE);
-        let native = fmi2_host::build_release(workspace, &[]).unwrap_or_else(|e| panic!("{e}"));
-        let cli = find_artifact(&native, "shutter-fmu", "bin").unwrap().path.clone();
-        let native_runner = find_artifact(&native, "fmu-run", "bin").unwrap().path.clone();
-
-        let mut cross = Command::new("bash");
-        cross.current_dir(workspace).args(CROSS_BUILD);
-        let windows = cargo_artifacts(cross).unwrap_or_else(|e| panic!("the cross build failed: {e}"));
+        let (cli, native_runner) = native_programs();
+        let windows = cross_build("win64");
         let dll = find_artifact(&windows, "fmu_models", "cdylib").unwrap().path.clone();
         let runner = find_artifact(&windows, "fmu-run", "bin").unwrap().path.clone();
         let faulty_dll = find_artifact(&windows, "fmu_faults", "cdylib").unwrap().path.clone();
@@ -111,17 +89,9 @@ fn build() -> &'static Build {
             .expect("mingw-w64's gcc (scripts/deps.sh installs gcc-mingw-w64-x86-64)");
         assert!(shim.status.success(), "building the Wine stand-in: {}", String::from_utf8_lossy(&shim.stderr));
 
-        let packaged = scratch.path().join("fmu");
-        let package = Command::new(&cli).args(["package", "--chain", "--out"]).arg(&packaged).output().unwrap();
-        assert!(package.status.success(), "package: {}", String::from_utf8_lossy(&package.stderr));
-        let said = String::from_utf8_lossy(&package.stdout);
-        assert!(said.contains("platforms linux64, win64"), "package did not take the cross-built DLL by itself:\n{said}");
-
-        let packaged_fmi3 = scratch.path().join("fmi3");
-        let package = Command::new(&cli).args(["package", "--fmi", "3", "--out"]).arg(&packaged_fmi3).output().unwrap();
-        assert!(package.status.success(), "package --fmi 3: {}", String::from_utf8_lossy(&package.stderr));
-        let said = String::from_utf8_lossy(&package.stdout);
-        assert!(said.contains("platforms x86_64-linux, x86_64-windows"), "package --fmi 3 did not take the DLL:\n{said}");
+        let Packaged { chain: packaged, chain_said, fmi3: packaged_fmi3, fmi3_said, .. } = package_as_a_user(&cli, scratch.path());
+        assert!(chain_said.contains("platforms linux64, win64"), "package did not take the cross-built DLL by itself:\n{chain_said}");
+        assert!(fmi3_said.contains("platforms x86_64-linux, x86_64-windows"), "package --fmi 3 did not take the DLL:\n{fmi3_said}");
 
         // The chain with a user's structure: TelescopePointing reads resources/structure.json at
         // instantiation, which on Windows comes as a file URI of a drive path.
@@ -149,10 +119,6 @@ fn wine_command(build: &Build) -> Command {
     let prefix = Path::new(WORKSPACE).join("target/wine-prefix");
     command.env("WINEPREFIX", prefix).env("WINEDEBUG", "-all").env("WINEDLLOVERRIDES", "mscoree,mshtml=");
     command
-}
-
-fn entry(archive: &Path, name: &str) -> Option<Vec<u8>> {
-    fmi2_host::unpacked::archive_entry(archive, name).unwrap()
 }
 
 #[test]

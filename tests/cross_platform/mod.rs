@@ -1,9 +1,61 @@
 //! What the tests of a cross-built binary share: the project's importer (`fmu-run`) run on linux64
 //! and, cross-built, on the other platform (win64 under Wine, aarch64-linux under QEMU), and the
-//! two runs compared channel by channel at every communication point.
+//! two runs compared channel by channel at every communication point; and the builds and packages
+//! those tests and the macOS ones start from.
 
-use std::path::Path;
+use fmi2_host::{cargo_artifacts, find_artifact, Artifact};
+use std::path::{Path, PathBuf};
 use std::process::Command;
+
+const WORKSPACE: &str = env!("CARGO_MANIFEST_DIR");
+
+/// This machine's build of the command line and of fmu-run: (shutter-fmu, fmu-run).
+pub fn native_programs() -> (PathBuf, PathBuf) {
+    let native = fmi2_host::build_release(Path::new(WORKSPACE), &[]).unwrap_or_else(|e| panic!("{e}"));
+    let program = |name: &str| find_artifact(&native, name, "bin").unwrap().path.clone();
+    (program("shutter-fmu"), program("fmu-run"))
+}
+
+/// The cross build the run tests need for `platform` (win64 or aarch64-linux): the FMU library, the
+/// fault-injection one, fmu-run and panic-sites, as scripts/test.sh builds them, so cargo finds
+/// them fresh.
+pub fn cross_build(platform: &str) -> Vec<Artifact> {
+    let mut cross = Command::new("bash");
+    cross.current_dir(WORKSPACE).args(["scripts/cross.sh", platform, "build", "-p", "fmu-binary", "-p", "fmi2-host", "-p", "fmu-faults"]);
+    cross.args(["--lib", "--bin", "fmu-run", "--bin", "panic-sites"]);
+    cargo_artifacts(cross).unwrap_or_else(|e| panic!("the {platform} cross build failed: {e}"))
+}
+
+/// What `package` wrote and printed, run the way a user runs it, without flags.
+pub struct Packaged {
+    /// `package --chain`: both FMUs, the SSP and the OSP file.
+    pub chain: PathBuf,
+    /// Its report (stdout) and its warnings (stderr).
+    pub chain_said: String,
+    #[allow(dead_code)] // read where a warning is expected or ruled out: the macOS tests
+    pub chain_warned: String,
+    /// `package --fmi 3`, and its report.
+    pub fmi3: PathBuf,
+    pub fmi3_said: String,
+}
+
+/// Packages into `dir`/fmu and `dir`/fmi3 with `cli`.
+pub fn package_as_a_user(cli: &Path, dir: &Path) -> Packaged {
+    let run = |args: &[&str], out: &Path| {
+        let package = Command::new(cli).arg("package").args(args).arg("--out").arg(out).output().unwrap();
+        assert!(package.status.success(), "package {args:?}: {}", String::from_utf8_lossy(&package.stderr));
+        (String::from_utf8_lossy(&package.stdout).into_owned(), String::from_utf8_lossy(&package.stderr).into_owned())
+    };
+    let (chain, fmi3) = (dir.join("fmu"), dir.join("fmi3"));
+    let (chain_said, chain_warned) = run(&["--chain"], &chain);
+    let (fmi3_said, _) = run(&["--fmi", "3"], &fmi3);
+    Packaged { chain, chain_said, chain_warned, fmi3, fmi3_said }
+}
+
+/// One file of an FMU or an SSP.
+pub fn entry(archive: &Path, name: &str) -> Option<Vec<u8>> {
+    fmi2_host::unpacked::archive_entry(archive, name).unwrap()
+}
 
 /// One run of fmu-run: its CSV (time first) and the summary it printed.
 pub struct Run {
